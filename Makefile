@@ -1,0 +1,25 @@
+PY := .venv/bin/python
+VENV_STAMP := .venv/.installed
+
+.PHONY: test run lint typecheck bench clean
+
+$(VENV_STAMP): pyproject.toml
+	test -x $(PY) || python3 -m venv .venv
+	$(PY) -m pip install --upgrade pip
+	$(PY) -m pip install -e '.[test,dev,dmp]'
+	touch $(VENV_STAMP)
+
+test: $(VENV_STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+	$(PY) -m mypy
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest
+
+run: $(VENV_STAMP)
+	MUJOCO_GL=$${MUJOCO_GL:-egl} .venv/bin/fwmg synthetic
+
+bench: $(VENV_STAMP)
+	for f in benchmarks/bench_*.py; do MUJOCO_GL=egl $(PY) $$f || exit 1; done
+
+clean:
+	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache

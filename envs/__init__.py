@@ -1,0 +1,1 @@
+"""MuJoCo simulation of the bimanual Panda benchmark: scenes, tasks, control, success checks."""

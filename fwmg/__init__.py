@@ -1,0 +1,31 @@
+"""fwmg: frame-weighted motion generation, learning skills from few demonstrations.
+
+Pure numpy/scipy: nothing in this package imports MuJoCo.
+"""
+
+from fwmg.errors import (
+    DemoFileError,
+    FitError,
+    FwmgError,
+    InvalidDemonstrationError,
+    InvalidFrameError,
+    InvalidTrajectoryError,
+    NotFittedError,
+    UnknownMethodError,
+)
+from fwmg.frames import Frame
+from fwmg.trajectory import Demonstration, Trajectory
+
+__all__ = [
+    "DemoFileError",
+    "Demonstration",
+    "FitError",
+    "Frame",
+    "FwmgError",
+    "InvalidDemonstrationError",
+    "InvalidFrameError",
+    "InvalidTrajectoryError",
+    "NotFittedError",
+    "Trajectory",
+    "UnknownMethodError",
+]
