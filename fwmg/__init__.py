@@ -3,6 +3,13 @@
 Pure numpy/scipy: nothing in this package imports MuJoCo.
 """
 
+from fwmg.demo_file import (
+    SCHEMA_VERSION,
+    DemoRecord,
+    load_demo,
+    load_demos,
+    save_demo,
+)
 from fwmg.errors import (
     DemoFileError,
     FitError,
@@ -17,7 +24,9 @@ from fwmg.frames import Frame
 from fwmg.trajectory import Demonstration, Trajectory
 
 __all__ = [
+    "SCHEMA_VERSION",
     "DemoFileError",
+    "DemoRecord",
     "Demonstration",
     "FitError",
     "Frame",
@@ -28,4 +37,7 @@ __all__ = [
     "NotFittedError",
     "Trajectory",
     "UnknownMethodError",
+    "load_demo",
+    "load_demos",
+    "save_demo",
 ]
