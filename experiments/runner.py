@@ -1,0 +1,322 @@
+"""The parallel trial runner.
+
+A trial is (task, method, situation, seed). The runner is generic over a *pipeline*: a
+picklable object with ``fit(FitSpec) -> model`` and ``trial(model, TrialSpec) -> dict``. Trials
+run inline (``jobs=1``), in a ``ProcessPoolExecutor`` or in any ``concurrent.futures.Executor``
+passed in (e.g. Dask's ``Client.get_executor()``). Each worker process fits each model once
+and caches it. The parent appends each row to the results store as soon as its trial finishes,
+so an interrupted run loses only the trials in flight and a rerun skips the finished ones.
+Exceptions and NaN inside a trial become a row with a failure reason; they never stop the run.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import time
+import traceback
+import zlib
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from tqdm import tqdm
+
+from experiments.results import ResultsStore, Row, json_safe, sort_rows, trial_key
+
+FAILURE_FIT = "fit_failed"
+"""Reason of a trial whose method could not be fitted."""
+FAILURE_EXCEPTION = "exception"
+"""Reason of a trial that raised inside the pipeline (message in the row's ``error``)."""
+FAILURE_NAN = "nan"
+"""Reason of a trial whose outcome contained NaN."""
+FAILURE_WORKER = "worker_error"
+"""Reason of a trial whose worker process died or could not run it."""
+
+
+@dataclass(frozen=True)
+class FitSpec:
+    """What to fit: everything a worker needs to refit the model deterministically.
+
+    Attributes:
+        task: task name.
+        method: method name (registry key).
+        demos: demo file paths, in order.
+        seed: seed of the fit's random generator.
+        params: method parameter overrides as sorted ``(name, value)`` pairs.
+    """
+
+    task: str
+    method: str
+    demos: tuple[str, ...]
+    seed: int
+    params: tuple[tuple[str, Any], ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "task": self.task,
+            "method": self.method,
+            "demos": list(self.demos),
+            "seed": self.seed,
+            "params": dict(self.params),
+        }
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One trial.
+
+    Attributes:
+        task: task name.
+        method: method name.
+        situation_set: the set the situation comes from ("random20", "validation", "random").
+        situation: index of the situation in its set.
+        seed: the run's seed.
+        fit: how to fit the method the trial executes.
+        situation_params: the situation as a JSON-safe dict (``Situation.to_dict()``).
+        ground_truth: path of the demo recorded in this situation (for J_DTW), or None.
+    """
+
+    task: str
+    method: str
+    situation_set: str
+    situation: int
+    seed: int
+    fit: FitSpec
+    situation_params: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    ground_truth: str | None = None
+
+    @property
+    def key(self) -> tuple[Any, ...]:
+        return (self.task, self.method, self.situation_set, self.situation, self.seed)
+
+    def base_row(self) -> Row:
+        return {
+            "task": self.task,
+            "method": self.method,
+            "situation_set": self.situation_set,
+            "situation": self.situation,
+            "seed": self.seed,
+        }
+
+    def rng(self) -> np.random.Generator:
+        """The trial's own generator, derived from the seed and the trial's identity."""
+        return np.random.default_rng(spawn_key(self.seed, *self.key[:-1]))
+
+
+def spawn_key(seed: int, *names: Any) -> np.random.SeedSequence:
+    """A seed sequence from ``seed`` and stable hashes of ``names`` (independent streams)."""
+    words = [int(seed) & 0xFFFFFFFF]
+    for n in names:
+        words.append(zlib.crc32(str(n).encode()) if not isinstance(n, int) else int(n) & 0xFFFFFFFF)
+    return np.random.SeedSequence(words)
+
+
+class Pipeline(Protocol):
+    """What the runner runs. Implementations must be picklable (module-level classes)."""
+
+    def fit(self, spec: FitSpec) -> Any: ...
+
+    def trial(self, model: Any, spec: TrialSpec) -> Row: ...
+
+
+_MODEL_CACHE: dict[tuple[str, FitSpec], tuple[Any, BaseException | None, float]] = {}
+
+
+def _cached_fit(pipeline: Pipeline, spec: FitSpec) -> tuple[Any, BaseException | None, float]:
+    key = (type(pipeline).__qualname__, spec)
+    if key not in _MODEL_CACHE:
+        t0 = time.perf_counter()
+        try:
+            _MODEL_CACHE[key] = (pipeline.fit(spec), None, time.perf_counter() - t0)
+        except Exception as exc:
+            _MODEL_CACHE[key] = (None, exc, time.perf_counter() - t0)
+    return _MODEL_CACHE[key]
+
+
+def clear_model_cache() -> None:
+    """Forget the models fitted in this process."""
+    _MODEL_CACHE.clear()
+
+
+def _has_nan(value: Any) -> bool:
+    if isinstance(value, float):
+        return math.isnan(value)
+    if isinstance(value, dict):
+        return any(_has_nan(v) for v in value.values())
+    if isinstance(value, (list, tuple)):
+        return any(_has_nan(v) for v in value)
+    return False
+
+
+def _error_text(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}"[:500]
+
+
+def execute_trial(pipeline: Pipeline, spec: TrialSpec) -> Row:
+    """Run one trial in this process and return its row; never raises for trial failures."""
+    t0 = time.perf_counter()
+    row = spec.base_row()
+    row.update(success=False, reason=None, dtw=None, sim_time_s=0.0, worker=os.getpid())
+    model, fit_error, fit_time = _cached_fit(pipeline, spec.fit)
+    row["fit_time_s"] = fit_time
+    if fit_error is not None:
+        row.update(reason=FAILURE_FIT, error=_error_text(fit_error))
+    else:
+        try:
+            result = pipeline.trial(model, spec)
+        except Exception as exc:
+            row.update(reason=FAILURE_EXCEPTION, error=_error_text(exc))
+            row["traceback"] = traceback.format_exc(limit=4)[-2000:]
+        else:
+            nan_fields = sorted(k for k, v in result.items() if _has_nan(v))
+            row.update(json_safe(result))
+            if nan_fields:
+                row.update(
+                    success=False, reason=FAILURE_NAN, error=f"NaN in {', '.join(nan_fields)}"
+                )
+            row["success"] = bool(row.get("success", False))
+            if row["success"]:
+                row["reason"] = None
+            elif row.get("reason") is None:
+                row["reason"] = FAILURE_EXCEPTION
+    row["wall_time_s"] = time.perf_counter() - t0
+    return json_safe(row)
+
+
+def default_jobs() -> int:
+    """Number of worker processes by default: the number of cores."""
+    return max(1, os.cpu_count() or 1)
+
+
+def make_process_pool(jobs: int) -> ProcessPoolExecutor:
+    """A process pool that starts clean interpreters (no forked MuJoCo/EGL state)."""
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
+
+
+def dask_executor(address: str) -> Executor:
+    """``distributed.Client(address).get_executor()``; needs the optional ``dask`` extra."""
+    try:
+        import distributed
+    except ImportError as exc:  # the optional extra is not installed
+        from experiments.errors import UsageError
+
+        raise UsageError(
+            "--scheduler needs the optional Dask extra: pip install 'fwmg[dask]'."
+        ) from exc
+    return distributed.Client(address).get_executor()  # type: ignore[no-any-return]
+
+
+@dataclass
+class RunReport:
+    """What ``run_trials`` did.
+
+    Attributes:
+        rows: rows of every requested trial present in the store, sorted by key.
+        new: number of trials run now.
+        skipped: number already in the store.
+        remaining: requested trials still missing (non-zero after ``max_trials``).
+    """
+
+    rows: list[Row]
+    new: int
+    skipped: int
+    remaining: int
+
+
+def run_trials(
+    specs: Sequence[TrialSpec],
+    pipeline: Pipeline,
+    store: ResultsStore,
+    *,
+    jobs: int = 1,
+    executor: Executor | None = None,
+    max_trials: int | None = None,
+    progress: bool = True,
+    description: str = "trials",
+    on_row: Callable[[Row], None] | None = None,
+) -> RunReport:
+    """Run the trials of ``specs`` not yet in ``store``, appending each row as it finishes.
+
+    Args:
+        specs: the trials (their keys must be unique).
+        pipeline: fits models and runs trials; pickled to the workers.
+        store: where rows go; trials whose key is already there are skipped.
+        jobs: worker processes when no executor is given; 1 runs inline in this process.
+        executor: any ``concurrent.futures.Executor`` (it is not shut down here).
+        max_trials: stop after this many new trials (the rest stay to do), None for all.
+        progress: show a tqdm bar (done, success rate so far, ETA) on stderr.
+        description: label of the bar.
+        on_row: called in this process with each new row after it is stored.
+    """
+    keys = [s.key for s in specs]
+    if len(set(keys)) != len(keys):
+        raise ValueError("trial specs must have unique (task, method, situation set, index, seed).")
+    done = store.done_keys()
+    todo = sorted((s for s in specs if s.key not in done), key=lambda s: s.key)
+    skipped = len(specs) - len(todo)
+    if max_trials is not None:
+        todo_now = todo[: max(0, max_trials)]
+    else:
+        todo_now = todo
+    bar = tqdm(
+        total=len(todo_now),
+        desc=description,
+        unit="trial",
+        disable=not progress,
+        dynamic_ncols=True,
+    )
+    n_success = 0
+
+    def record(row: Row) -> None:
+        nonlocal n_success
+        store.append(row)
+        n_success += bool(row.get("success"))
+        bar.update(1)
+        bar.set_postfix(success=f"{n_success}/{bar.n}")
+        if on_row is not None:
+            on_row(row)
+
+    try:
+        if executor is None and jobs <= 1:
+            for spec in todo_now:
+                record(execute_trial(pipeline, spec))
+        else:
+            _run_in_executor(todo_now, pipeline, record, executor, jobs)
+    finally:
+        bar.close()
+    wanted = set(keys)
+    rows = sort_rows(r for r in store.read() if trial_key(r) in wanted)
+    return RunReport(
+        rows=rows, new=len(todo_now), skipped=skipped, remaining=len(specs) - len(rows)
+    )
+
+
+def _run_in_executor(
+    specs: Iterable[TrialSpec],
+    pipeline: Pipeline,
+    record: Callable[[Row], None],
+    executor: Executor | None,
+    jobs: int,
+) -> None:
+    own = executor is None
+    ex = make_process_pool(jobs) if executor is None else executor
+    try:
+        futures: dict[Future[Row], TrialSpec] = {
+            ex.submit(execute_trial, pipeline, s): s for s in specs
+        }
+        for fut in as_completed(futures):
+            spec = futures[fut]
+            try:
+                row = fut.result()
+            except Exception as exc:  # the worker died or could not unpickle the trial
+                row = spec.base_row()
+                row.update(success=False, reason=FAILURE_WORKER, error=_error_text(exc), dtw=None)
+                row.update(sim_time_s=0.0, wall_time_s=0.0)
+            record(row)
+    finally:
+        if own:
+            ex.shutdown(wait=True, cancel_futures=True)

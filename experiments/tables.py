@@ -1,0 +1,343 @@
+"""Tables built from result files only: success rates per task x method, the paper's Table 1.
+
+Every function here reads rows (from the JSONL files) and returns or writes text; nothing runs
+a trial. Rows are sorted by key first, so the tables do not depend on completion order.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from experiments.results import ResultsStore, Row, sort_rows, write_text_atomic
+from experiments.stats import wilson_interval
+
+PAPER_TABLE1: dict[tuple[str, str, str], float] = {
+    ("roller_on_holder", "training", "fwmg"): 0.0151,
+    ("roller_on_holder", "training", "tpgmm-augmented"): 0.0393,
+    ("roller_on_holder", "training", "tpgmm"): 0.0293,
+    ("roller_on_holder", "validation", "fwmg"): 0.0805,
+    ("roller_on_holder", "validation", "tpgmm-augmented"): 0.1687,
+    ("roller_on_holder", "validation", "tpgmm"): 0.6657,
+    ("flower_in_vase", "training", "fwmg"): 0.0214,
+    ("flower_in_vase", "training", "tpgmm-augmented"): 0.0591,
+    ("flower_in_vase", "training", "tpgmm"): 0.0427,
+    ("flower_in_vase", "validation", "fwmg"): 0.0786,
+    ("flower_in_vase", "validation", "tpgmm-augmented"): 0.1639,
+    ("flower_in_vase", "validation", "tpgmm"): 0.7062,
+}
+"""J_DTW of the paper's Table 1, keyed by (task, split, method)."""
+
+PAPER_SUCCESS: dict[tuple[str, str], float] = {
+    ("flower_in_vase", "fwmg"): 0.70,
+    ("flower_in_vase", "tpgmm-augmented"): 0.35,
+    ("flower_in_vase", "tpgmm"): 0.0,
+}
+"""Success rates over 20 random situations reported by the paper, keyed by (task, method)."""
+
+TABLE1_METHODS = ("fwmg", "tpgmm-augmented", "tpgmm")
+"""The three methods of the paper's Table 1, in its column order."""
+
+
+@dataclass(frozen=True)
+class SuccessSummary:
+    """Success statistics of one task x method.
+
+    Attributes:
+        task, method: what was run.
+        trials: number of trials; successes: how many succeeded.
+        rate, low, high: success rate and its Wilson 95% interval.
+        reasons: failure reason -> count, most frequent first.
+        dtw_mean: mean J_DTW over the trials with ground truth, or None.
+        dtw_n: number of those trials.
+    """
+
+    task: str
+    method: str
+    trials: int
+    successes: int
+    rate: float
+    low: float
+    high: float
+    reasons: tuple[tuple[str, int], ...]
+    dtw_mean: float | None
+    dtw_n: int
+
+    def reasons_text(self) -> str:
+        return ", ".join(f"{r} {n}" for r, n in self.reasons) or "-"
+
+
+def _order(values: Iterable[str], preferred: Sequence[str]) -> list[str]:
+    vals = set(values)
+    head = [v for v in preferred if v in vals]
+    return head + sorted(vals - set(head))
+
+
+def summarise_trials(
+    rows: Iterable[Row],
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> list[SuccessSummary]:
+    """Success rate, interval, failure reasons and mean J_DTW per (task, method)."""
+    groups: dict[tuple[str, str], list[Row]] = {}
+    for r in sort_rows(rows):
+        groups.setdefault((r["task"], r["method"]), []).append(r)
+    tasks = _order({t for t, _ in groups}, task_order)
+    methods = _order({m for _, m in groups}, method_order)
+    out = []
+    for t in tasks:
+        for m in methods:
+            rs = groups.get((t, m))
+            if not rs:
+                continue
+            k = sum(bool(r.get("success")) for r in rs)
+            ci = wilson_interval(k, len(rs))
+            reasons = Counter(str(r.get("reason")) for r in rs if not r.get("success"))
+            dtws = [float(r["dtw"]) for r in rs if r.get("dtw") is not None]
+            out.append(
+                SuccessSummary(
+                    task=t,
+                    method=m,
+                    trials=len(rs),
+                    successes=k,
+                    rate=ci.rate,
+                    low=ci.low,
+                    high=ci.high,
+                    reasons=tuple(sorted(reasons.items(), key=lambda kv: (-kv[1], kv[0]))),
+                    dtw_mean=sum(dtws) / len(dtws) if dtws else None,
+                    dtw_n=len(dtws),
+                )
+            )
+    return out
+
+
+def _fmt(x: float | None, digits: int = 4) -> str:
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.0f}%"
+
+
+SUCCESS_COLUMNS = (
+    "task",
+    "method",
+    "trials",
+    "successes",
+    "success_rate",
+    "ci95_low",
+    "ci95_high",
+    "paper_success_rate",
+    "dtw_mean",
+    "dtw_n",
+    "failure_reasons",
+)
+
+
+def success_records(summaries: Sequence[SuccessSummary]) -> list[dict[str, Any]]:
+    """Summaries as flat records (the CSV columns)."""
+    return [
+        {
+            "task": s.task,
+            "method": s.method,
+            "trials": s.trials,
+            "successes": s.successes,
+            "success_rate": round(s.rate, 6),
+            "ci95_low": round(s.low, 6),
+            "ci95_high": round(s.high, 6),
+            "paper_success_rate": PAPER_SUCCESS.get((s.task, s.method)),
+            "dtw_mean": None if s.dtw_mean is None else round(s.dtw_mean, 6),
+            "dtw_n": s.dtw_n,
+            "failure_reasons": s.reasons_text(),
+        }
+        for s in summaries
+    ]
+
+
+def to_csv(records: Sequence[dict[str, Any]], columns: Sequence[str]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(columns), lineterminator="\n")
+    w.writeheader()
+    for r in records:
+        w.writerow({c: "" if r.get(c) is None else r.get(c) for c in columns})
+    return buf.getvalue()
+
+
+def to_markdown(header: Sequence[str], body: Sequence[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in body]
+    return "\n".join(lines) + "\n"
+
+
+def success_markdown(summaries: Sequence[SuccessSummary]) -> str:
+    """Success rates with Wilson 95% intervals, the paper's rate where it reports one."""
+    body = [
+        [
+            s.task,
+            s.method,
+            f"{s.successes}/{s.trials}",
+            _pct(s.rate),
+            f"[{_pct(s.low)}, {_pct(s.high)}]",
+            _pct(PAPER_SUCCESS.get((s.task, s.method))),
+            _fmt(s.dtw_mean),
+            s.reasons_text(),
+        ]
+        for s in summaries
+    ]
+    header = ["task", "method", "success", "rate", "Wilson 95%", "paper", "J_DTW", "failures"]
+    return to_markdown(header, body)
+
+
+def success_text(summaries: Sequence[SuccessSummary]) -> str:
+    """The per task x method summary printed by ``fwmg evaluate``."""
+    lines = []
+    for s in summaries:
+        dtw = "" if s.dtw_mean is None else f"  J_DTW {s.dtw_mean:.4f} (n={s.dtw_n})"
+        lines.append(
+            f"{s.task:18s} {s.method:16s} {s.successes:3d}/{s.trials:<3d} "
+            f"{100 * s.rate:5.1f}%  95% CI [{100 * s.low:5.1f}%, {100 * s.high:5.1f}%]{dtw}"
+        )
+        if s.reasons:
+            lines.append(f"{'':35s}failures: {s.reasons_text()}")
+    return "\n".join(lines) + "\n"
+
+
+def write_success_tables(
+    rows: Iterable[Row],
+    out_dir: str | Path,
+    stem: str = "success",
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> list[SuccessSummary]:
+    """Write ``<stem>.csv`` and ``<stem>.md`` into ``out_dir``; return the summaries."""
+    summaries = summarise_trials(rows, task_order, method_order)
+    out = Path(out_dir)
+    write_text_atomic(out / f"{stem}.csv", to_csv(success_records(summaries), SUCCESS_COLUMNS))
+    write_text_atomic(out / f"{stem}.md", success_markdown(summaries))
+    return summaries
+
+
+def jdtw_key(row: Row) -> tuple[Any, ...]:
+    """Identity of a J_DTW row: (task, method, split, index, n_demos, combination)."""
+    return (
+        row["task"],
+        row["method"],
+        row["split"],
+        row["index"],
+        row.get("n_demos", 0),
+        row.get("combination", 0),
+    )
+
+
+@dataclass(frozen=True)
+class Table1Row:
+    task: str
+    split: str
+    method: str
+    jdtw: float
+    n: int
+    percent_of_tpgmm: float | None
+    paper: float | None
+    paper_percent: float | None
+
+
+def table1(
+    rows: Iterable[Row], task_order: Sequence[str] = (), methods: Sequence[str] = TABLE1_METHODS
+) -> list[Table1Row]:
+    """Mean J_DTW per (task, split, method) on the protocol's demos (``n_demos == 2``)."""
+    acc: dict[tuple[str, str, str], list[float]] = {}
+    for r in sorted(rows, key=jdtw_key):
+        if r.get("experiment", "table1") != "table1" or r.get("dtw") is None:
+            continue
+        acc.setdefault((r["task"], r["split"], r["method"]), []).append(float(r["dtw"]))
+    tasks = _order({k[0] for k in acc}, task_order)
+    out = []
+    for t in tasks:
+        for split in ("training", "validation"):
+            ref = acc.get((t, split, "tpgmm"))
+            ref_mean = sum(ref) / len(ref) if ref else None
+            paper_ref = PAPER_TABLE1.get((t, split, "tpgmm"))
+            for m in methods:
+                vals = acc.get((t, split, m))
+                if not vals:
+                    continue
+                mean = sum(vals) / len(vals)
+                paper = PAPER_TABLE1.get((t, split, m))
+                out.append(
+                    Table1Row(
+                        task=t,
+                        split=split,
+                        method=m,
+                        jdtw=mean,
+                        n=len(vals),
+                        percent_of_tpgmm=mean / ref_mean if ref_mean else None,
+                        paper=paper,
+                        paper_percent=paper / paper_ref
+                        if paper is not None and paper_ref
+                        else None,
+                    )
+                )
+    return out
+
+
+TABLE1_COLUMNS = (
+    "task",
+    "split",
+    "method",
+    "jdtw",
+    "n",
+    "percent_of_tpgmm",
+    "paper_jdtw",
+    "paper_percent_of_tpgmm",
+)
+
+
+def write_table1(
+    rows: Iterable[Row], out_dir: str | Path, task_order: Sequence[str] = ()
+) -> list[Table1Row]:
+    """Write ``table1.csv`` and ``table1.md`` (ours next to the paper's); return the rows."""
+    t1 = table1(rows, task_order)
+    records = [
+        {
+            "task": r.task,
+            "split": r.split,
+            "method": r.method,
+            "jdtw": round(r.jdtw, 6),
+            "n": r.n,
+            "percent_of_tpgmm": None
+            if r.percent_of_tpgmm is None
+            else round(100 * r.percent_of_tpgmm, 1),
+            "paper_jdtw": r.paper,
+            "paper_percent_of_tpgmm": None
+            if r.paper_percent is None
+            else round(100 * r.paper_percent, 1),
+        }
+        for r in t1
+    ]
+    out = Path(out_dir)
+    write_text_atomic(out / "table1.csv", to_csv(records, TABLE1_COLUMNS))
+    body = []
+    for r in t1:
+        ours = f"{r.jdtw:.4f}" + (
+            f" ({_pct(r.percent_of_tpgmm)})" if r.method != "tpgmm" and r.percent_of_tpgmm else ""
+        )
+        paper = "-"
+        if r.paper is not None:
+            paper = f"{r.paper:.4f}" + (
+                f" ({_pct(r.paper_percent)})" if r.method != "tpgmm" and r.paper_percent else ""
+            )
+        body.append([r.task, r.split, r.method, ours, paper])
+    header = ["task", "error", "method", "ours J_DTW (% of TP-GMM)", "paper J_DTW (% of TP-GMM)"]
+    write_text_atomic(out / "table1.md", to_markdown(header, body))
+    return t1
+
+
+def read_rows(path: str | Path) -> list[Row]:
+    """Every row of a JSONL results file (empty if it does not exist)."""
+    return ResultsStore(path, key=None).read()

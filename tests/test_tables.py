@@ -1,0 +1,90 @@
+"""Tables from result rows: success summaries with Wilson intervals, Table 1 next to the paper."""
+
+from __future__ import annotations
+
+import csv
+import random
+from pathlib import Path
+
+import pytest
+
+from experiments.tables import (
+    PAPER_TABLE1,
+    summarise_trials,
+    table1,
+    write_success_tables,
+    write_table1,
+)
+
+
+def trial_rows() -> list[dict[str, object]]:
+    rows = []
+    for m, k in (("fwmg", 14), ("tpgmm", 0), ("tpgmm-augmented", 7)):
+        for i in range(20):
+            ok = i < k
+            rows.append(
+                {
+                    "task": "flower_in_vase",
+                    "method": m,
+                    "situation_set": "random20",
+                    "situation": i,
+                    "seed": 0,
+                    "success": ok,
+                    "reason": None if ok else ("collision_target" if i % 3 else "ik_failed"),
+                    "dtw": None,
+                    "wall_time_s": random.random(),
+                }
+            )
+    return rows
+
+
+def test_summary_counts_rates_intervals_and_reasons() -> None:
+    s = {x.method: x for x in summarise_trials(trial_rows(), method_order=("fwmg",))}
+    assert next(iter(s)) == "fwmg"
+    assert (s["fwmg"].successes, s["fwmg"].trials) == (14, 20)
+    assert s["fwmg"].low == pytest.approx(0.4810, abs=1e-4)
+    assert s["fwmg"].high == pytest.approx(0.8545, abs=1e-4)
+    assert sum(n for _, n in s["tpgmm"].reasons) == 20
+    assert dict(s["tpgmm"].reasons) == {"collision_target": 13, "ik_failed": 7}
+    assert s["fwmg"].dtw_mean is None
+
+
+def test_summary_independent_of_row_order(tmp_path: Path) -> None:
+    rows = trial_rows()
+    shuffled = rows[::-1]
+    write_success_tables(rows, tmp_path / "a")
+    write_success_tables(shuffled, tmp_path / "b")
+    for name in ("success.csv", "success.md"):
+        assert (tmp_path / "a" / name).read_text() == (tmp_path / "b" / name).read_text()
+
+
+def test_success_csv_and_markdown(tmp_path: Path) -> None:
+    write_success_tables(trial_rows(), tmp_path)
+    with (tmp_path / "success.csv").open() as fh:
+        recs = list(csv.DictReader(fh))
+    assert {r["method"] for r in recs} == {"fwmg", "tpgmm", "tpgmm-augmented"}
+    fw = next(r for r in recs if r["method"] == "fwmg")
+    assert float(fw["success_rate"]) == 0.7 and float(fw["paper_success_rate"]) == 0.7
+    md = (tmp_path / "success.md").read_text()
+    assert "| flower_in_vase | fwmg | 14/20 | 70% | [48%, 85%] | 70% |" in md
+
+
+def test_table1_percentages_and_paper_numbers(tmp_path: Path) -> None:
+    rows = []
+    for split, vals in (("training", (0.01, 0.02, 0.04)), ("validation", (0.1, 0.2, 0.8))):
+        for m, v in zip(("fwmg", "tpgmm-augmented", "tpgmm"), vals):
+            for i in range(2):
+                rows.append(
+                    {"task": "flower_in_vase", "method": m, "split": split, "index": i, "dtw": v}
+                )
+    t1 = {(r.split, r.method): r for r in table1(rows)}
+    assert t1[("validation", "fwmg")].jdtw == pytest.approx(0.1)
+    assert t1[("validation", "fwmg")].percent_of_tpgmm == pytest.approx(0.125)
+    assert t1[("training", "tpgmm-augmented")].percent_of_tpgmm == pytest.approx(0.5)
+    paper = PAPER_TABLE1[("flower_in_vase", "validation", "fwmg")]
+    assert t1[("validation", "fwmg")].paper == paper
+    assert t1[("validation", "fwmg")].paper_percent == pytest.approx(0.0786 / 0.7062)
+    write_table1(rows, tmp_path)
+    md = (tmp_path / "table1.md").read_text()
+    assert "0.1000 (12%)" in md and "0.0786 (11%)" in md
+    assert len((tmp_path / "table1.csv").read_text().splitlines()) == 7
