@@ -21,13 +21,16 @@ from fwmg.errors import (
     UnknownMethodError,
 )
 from fwmg.frames import Frame
+from fwmg.tpgmm import TPGMM, EMDiagnostics
 from fwmg.trajectory import Demonstration, Trajectory
 
 __all__ = [
     "SCHEMA_VERSION",
+    "TPGMM",
     "DemoFileError",
     "DemoRecord",
     "Demonstration",
+    "EMDiagnostics",
     "FitError",
     "Frame",
     "FwmgError",
