@@ -1,0 +1,220 @@
+"""Demo datasets: record the scripted expert's demos of a situation set into a directory.
+
+A dataset directory holds one ``.npz`` per demo (``fwmg.demo_file`` schema) and an
+``index.json`` listing them in order. Demo ``i`` of a dataset is recorded with its own
+generator ``numpy.random.default_rng([seed, i])``, so that it does not depend on the other
+demos: an interrupted ``record`` rerun skips the finished, valid files and records only the
+rest, and gives the same dataset as an uninterrupted run. Files and the index are written
+atomically, so an interruption never leaves a half-written file under its final name.
+
+Sets: ``train`` (2) and ``validation`` (4) are the fixed situation sets of ``envs.situations``;
+``pool`` is :data:`POOL_SIZE` demos in situations sampled with ``default_rng([seed, POOL_SALT])``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fwmg.demo_file import DemoRecord, load_demo, load_demos, read_index, save_demo, write_index
+from fwmg.errors import DemoFileError
+
+DEMO_SETS = ("train", "validation", "pool")
+"""Names accepted by :func:`record_dataset`."""
+
+POOL_SIZE = 14
+"""Demos per task in the ``pool`` set (the size of the authors' real flower dataset)."""
+
+POOL_SALT = 14_000
+"""Second seed word of the pool's situation sampler, apart from the per-demo seeds."""
+
+
+class RecordingError(ValueError):
+    """A dataset cannot be recorded as asked (unknown set, or the expert kept failing)."""
+
+
+@dataclass(frozen=True)
+class DemoJob:
+    """One demo to record: demo ``index`` of set ``set_name``, in ``situation``."""
+
+    task: str
+    set_name: str
+    index: int
+    situation: Any
+    seed: int
+
+    @property
+    def file_name(self) -> str:
+        return f"{self.task}_{self.set_name}_{self.index:03d}.npz"
+
+    @property
+    def seed_words(self) -> list[int]:
+        return [self.seed, self.index]
+
+
+def dataset_situations(task: str, set_name: str, seed: int) -> list[Any]:
+    """The situations of ``set_name`` for ``task`` (``pool`` depends on ``seed``)."""
+    if set_name not in DEMO_SETS:
+        raise RecordingError(f"unknown demo set {set_name!r}; valid sets are {list(DEMO_SETS)}.")
+    import envs  # the package's public API; imported here as envs/__init__ may import this module
+
+    if set_name == "pool":
+        rng = np.random.default_rng([seed, POOL_SALT])
+        return list(envs.sample_situations(task, POOL_SIZE, rng))
+    return list(envs.situation_set(task, set_name))
+
+
+def _matches(record: DemoRecord, job: DemoJob) -> bool:
+    meta = record.metadata
+    return bool(
+        meta.get("task") == job.task
+        and meta.get("situation") == _json_value(job.situation.to_dict())
+        and meta.get("seed") == job.seed_words
+        and meta.get("source") == "scripted"
+    )
+
+
+def _json_value(value: Any) -> Any:
+    """``value`` as it reads back from JSON (tuples become lists)."""
+    return json.loads(json.dumps(value))
+
+
+def _existing(path: Path, job: DemoJob) -> DemoRecord | None:
+    """The finished demo at ``path`` if it is valid and was recorded for ``job``."""
+    if not path.is_file():
+        return None
+    try:
+        record = load_demo(path)
+    except DemoFileError:
+        return None
+    return record if _matches(record, job) else None
+
+
+def _index_entry(job: DemoJob, record: DemoRecord) -> dict[str, Any]:
+    return {
+        "file": job.file_name,
+        "index": job.index,
+        "seed": job.seed_words,
+        "situation": _json_value(job.situation.to_dict()),
+        "attempts": record.metadata.get("attempts", 1),
+        "n_samples": len(record),
+        "duration_s": float(record.time[-1] - record.time[0]),
+    }
+
+
+def record_one(job: DemoJob, out_dir: str) -> Path:
+    """Record the expert's demo for ``job`` and save it; return its path (worker process)."""
+    from envs.expert import record_expert_demo  # the simulator, only where it is needed
+
+    record = record_expert_demo(
+        job.task,
+        job.situation,
+        np.random.default_rng(job.seed_words),
+        metadata={"set": job.set_name, "index": job.index, "seed": job.seed_words},
+    )
+    return save_demo(Path(out_dir) / job.file_name, record)
+
+
+def record_dataset(
+    task: str,
+    set_name: str,
+    out_dir: str | os.PathLike[str],
+    seed: int,
+    *,
+    jobs: int = 1,
+    limit: int | None = None,
+    executor: Executor | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    situations: Sequence[Any] | None = None,
+    recorder: Callable[[DemoJob, str], object] | None = None,
+) -> list[dict[str, Any]]:
+    """Record the expert's demos of ``set_name`` for ``task`` into ``out_dir``.
+
+    Finished valid demos already in ``out_dir`` are kept; the index is rewritten atomically
+    after each new demo, listing the demos finished so far in set order.
+
+    Args:
+        task: a registered task name.
+        set_name: ``train``, ``validation`` or ``pool``.
+        out_dir: dataset directory (created if missing).
+        seed: dataset seed; demo ``i`` uses ``default_rng([seed, i])``.
+        jobs: worker processes (ignored when ``executor`` is given).
+        limit: record at most this many new demos, then stop (None: all).
+        executor: any ``concurrent.futures.Executor`` to record in.
+        progress: called as ``progress(done, total)`` after each demo.
+        situations: the set's situations (default: :func:`dataset_situations`).
+        recorder: records and saves one demo as ``out_dir/job.file_name`` (default
+            :func:`record_one`; must be picklable to run in worker processes).
+
+    Returns:
+        The index entries of the finished demos, in set order.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if set_name not in DEMO_SETS:
+        raise RecordingError(f"unknown demo set {set_name!r}; valid sets are {list(DEMO_SETS)}.")
+    if situations is None:
+        situations = dataset_situations(task, set_name, seed)
+    record = recorder or record_one
+    all_jobs = [DemoJob(task, set_name, i, s, seed) for i, s in enumerate(situations)]
+    entries: dict[int, dict[str, Any]] = {}
+    todo: list[DemoJob] = []
+    for job in all_jobs:
+        existing = _existing(out / job.file_name, job)
+        if existing is None:
+            todo.append(job)
+        else:
+            entries[job.index] = _index_entry(job, existing)
+    if limit is not None:
+        todo = todo[: max(0, limit)]
+    info = {"task": task, "set": set_name, "seed": seed, "n_demos": len(all_jobs)}
+
+    def finish(job: DemoJob) -> None:
+        entries[job.index] = _index_entry(job, load_demo(out / job.file_name))
+        write_index(out, [entries[i] for i in sorted(entries)], **info)
+        if progress is not None:
+            progress(len(entries), len(all_jobs))
+
+    write_index(out, [entries[i] for i in sorted(entries)], **info)
+    if executor is None and jobs <= 1:
+        for job in todo:
+            record(job, str(out))
+            finish(job)
+    else:
+        own = executor is None
+        pool = executor if executor is not None else ProcessPoolExecutor(max_workers=jobs)
+        try:
+            futures = [(job, pool.submit(record, job, str(out))) for job in todo]
+            for job, future in futures:
+                future.result()
+                finish(job)
+        finally:
+            if own:
+                pool.shutdown(cancel_futures=True)
+    return [entries[i] for i in sorted(entries)]
+
+
+def load_dataset(out_dir: str | os.PathLike[str]) -> list[DemoRecord]:
+    """Every demo of a dataset directory, validated, in index order (``fwmg.load_demos``)."""
+    return load_demos(out_dir)
+
+
+def dataset_info(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
+    """The dataset-level fields of ``out_dir/index.json`` (task, set, seed, n_demos)."""
+    return {k: v for k, v in read_index(out_dir).items() if k != "demos"}
+
+
+def is_complete(out_dir: str | os.PathLike[str]) -> bool:
+    """True if the index lists every demo of its set."""
+    try:
+        index = read_index(out_dir)
+    except DemoFileError:
+        return False
+    return len(index["demos"]) == index.get("n_demos", -1)

@@ -1,0 +1,150 @@
+"""Demo datasets: resumable, atomic recording; interrupted + rerun equals uninterrupted."""
+
+from __future__ import annotations
+
+import json
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from envs.recording import DemoJob, RecordingError, record_dataset
+from fwmg.demo_file import INDEX_FILE, DemoRecord, load_demo, load_demos, read_index, save_demo
+from fwmg.frames import Frame
+
+
+@dataclass(frozen=True)
+class FakeSituation:
+    x: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"x": self.x, "pair": (1, 2)}
+
+
+SITUATIONS = [FakeSituation(0.1 * i) for i in range(5)]
+CALLS: list[int] = []
+
+
+def fake_recorder(job: DemoJob, out_dir: str) -> None:
+    """Stands in for the simulated expert: a random walk seeded like a real demo."""
+    CALLS.append(job.index)
+    rng = np.random.default_rng(job.seed_words)
+    n = 30
+    X = np.cumsum(rng.normal(0, 0.01, (n, 3)), axis=0)
+    q = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    record = DemoRecord(
+        time=np.arange(n) * 0.01,
+        tcp_positions=X,
+        tcp_orientations=q,
+        gripper_command=(np.arange(n) > 10).astype(float),
+        gripper_width=np.full(n, 0.04),
+        joint_positions=rng.normal(size=(n, 7)),
+        object_poses=np.hstack([X, q]),
+        frames=[
+            Frame.identity(),
+            Frame.from_pose([job.situation.x, 0, 0], [1, 0, 0, 0]),
+            Frame.identity(),
+        ],
+        metadata={
+            "task": job.task,
+            "source": "scripted",
+            "situation": job.situation.to_dict(),
+            "seed": job.seed_words,
+            "created": f"call {len(CALLS)}",
+        },
+    )
+    save_demo(Path(out_dir) / job.file_name, record)
+
+
+def _record(out: Path, **kwargs: Any) -> list[dict[str, Any]]:
+    return record_dataset(
+        "fake_task",
+        "pool",
+        out,
+        seed=5,
+        situations=SITUATIONS,
+        recorder=fake_recorder,
+        **kwargs,
+    )
+
+
+def _dataset(out: Path) -> tuple[list[DemoRecord], dict[str, Any]]:
+    return load_demos(out), read_index(out)
+
+
+def _same(a: list[DemoRecord], b: list[DemoRecord]) -> bool:
+    strip = lambda m: {k: v for k, v in m.items() if k != "created"}  # noqa: E731
+    return len(a) == len(b) and all(
+        x.arrays_equal(y) and strip(x.metadata) == strip(y.metadata) for x, y in zip(a, b)
+    )
+
+
+def test_interrupted_then_rerun_equals_uninterrupted(tmp_path: Path) -> None:
+    full, part = tmp_path / "full", tmp_path / "part"
+    _record(full)
+    CALLS.clear()
+    entries = _record(part, limit=2)  # the interruption: stop after two demos
+    assert [e["index"] for e in entries] == [0, 1]
+    assert len(read_index(part)["demos"]) == 2
+    CALLS.clear()
+    _record(part)
+    assert CALLS == [2, 3, 4]  # finished demos are not redone
+    demos_full, index_full = _dataset(full)
+    demos_part, index_part = _dataset(part)
+    assert _same(demos_full, demos_part)
+    assert index_full == index_part
+    assert sorted(p.name for p in part.iterdir()) == sorted(p.name for p in full.iterdir())
+
+
+def test_rerun_replaces_a_corrupt_or_foreign_file(tmp_path: Path) -> None:
+    _record(tmp_path)
+    reference = load_demos(tmp_path)
+    files = [tmp_path / e["file"] for e in read_index(tmp_path)["demos"]]
+    files[1].write_bytes(files[1].read_bytes()[:100])  # truncated by a crash
+    files[3].unlink()  # deleted
+    # A valid demo file, but recorded for another situation: must not be kept.
+    other = load_demo(files[4])
+    save_demo(
+        files[4],
+        DemoRecord(
+            **{k: getattr(other, k) for k in ("time", "tcp_positions", "tcp_orientations")},
+            gripper_command=other.gripper_command,
+            gripper_width=other.gripper_width,
+            joint_positions=other.joint_positions,
+            object_poses=other.object_poses,
+            frames=other.frames,
+            metadata={**other.metadata, "situation": {"x": 99.0}},
+        ),
+    )
+    CALLS.clear()
+    _record(tmp_path)
+    assert CALLS == [1, 3, 4]
+    assert _same(load_demos(tmp_path), reference)
+
+
+def test_complete_dataset_rerun_records_nothing(tmp_path: Path) -> None:
+    _record(tmp_path)
+    before = (tmp_path / INDEX_FILE).read_text()
+    CALLS.clear()
+    _record(tmp_path)
+    assert CALLS == []
+    assert (tmp_path / INDEX_FILE).read_text() == before
+
+
+def test_index_lists_demos_in_order_with_dataset_fields(tmp_path: Path) -> None:
+    entries = _record(tmp_path, executor=ThreadPoolExecutor(2))
+    index = json.loads((tmp_path / INDEX_FILE).read_text())
+    assert index["task"] == "fake_task" and index["set"] == "pool" and index["seed"] == 5
+    assert index["n_demos"] == 5
+    assert [d["file"] for d in index["demos"]] == [f"fake_task_pool_{i:03d}.npz" for i in range(5)]
+    assert [d["seed"] for d in index["demos"]] == [[5, i] for i in range(5)]
+    assert entries == index["demos"]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp files left
+
+
+def test_unknown_set_is_rejected(tmp_path: Path) -> None:
+    with pytest.raises(RecordingError, match=r"'tests'.*'train', 'validation', 'pool'"):
+        record_dataset("fake_task", "tests", tmp_path, 0, situations=SITUATIONS)
