@@ -3,6 +3,7 @@
 Pure numpy/scipy: nothing in this package imports MuJoCo.
 """
 
+from fwmg.augment import AugmentedTPGMM, SituationSampler, perturbation_sampler
 from fwmg.demo_file import (
     SCHEMA_VERSION,
     DemoRecord,
@@ -10,6 +11,7 @@ from fwmg.demo_file import (
     load_demos,
     save_demo,
 )
+from fwmg.dmp import DMPMethod
 from fwmg.errors import (
     DemoFileError,
     FitError,
@@ -21,12 +23,24 @@ from fwmg.errors import (
     UnknownMethodError,
 )
 from fwmg.frames import Frame
+from fwmg.methods import (
+    METHODS,
+    Method,
+    MethodSpec,
+    get_method_spec,
+    make_method,
+    method_names,
+    register_method,
+)
 from fwmg.tpgmm import TPGMM, EMDiagnostics
 from fwmg.trajectory import Demonstration, Trajectory
 
 __all__ = [
+    "METHODS",
     "SCHEMA_VERSION",
     "TPGMM",
+    "AugmentedTPGMM",
+    "DMPMethod",
     "DemoFileError",
     "DemoRecord",
     "Demonstration",
@@ -37,10 +51,18 @@ __all__ = [
     "InvalidDemonstrationError",
     "InvalidFrameError",
     "InvalidTrajectoryError",
+    "Method",
+    "MethodSpec",
     "NotFittedError",
+    "SituationSampler",
     "Trajectory",
     "UnknownMethodError",
+    "get_method_spec",
     "load_demo",
     "load_demos",
+    "make_method",
+    "method_names",
+    "perturbation_sampler",
+    "register_method",
     "save_demo",
 ]

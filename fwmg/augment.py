@@ -1,0 +1,150 @@
+"""Augmented TP-GMM: TP-GMM trained on the demos plus frame-weighted synthetic demos.
+
+The paper's sect. 3.3 / 4: the frame-weighted generator, fitted on the few training demos,
+generates trajectories for new situations; they are added as demonstrations (2 -> 9 in the
+paper) and TP-GMM is fitted on the union.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Literal
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from fwmg.errors import FitError, InvalidDemonstrationError, NotFittedError
+from fwmg.frames import Frame
+from fwmg.methods import Method
+from fwmg.tpgmm import TPGMM
+from fwmg.trajectory import Demonstration, Trajectory
+
+SituationSampler = Callable[[np.random.Generator], list[Frame]]
+"""Draws a situation, the task frames ``[frame 1, frame 2]``, from the generator passed in."""
+
+
+def perturbation_sampler(
+    demos: Sequence[Demonstration],
+    position_std: float = 0.05,
+    rotation_std: float = 0.15,
+) -> SituationSampler:
+    """Situations made by randomly perturbing the training demos' frames.
+
+    Each draw picks a training demo uniformly and moves each of its frames independently: the
+    origin by ``N(0, position_std^2)`` per axis (metres) and the rotation by a random rotation
+    vector ``N(0, rotation_std^2)`` per axis (radians) applied in the world,
+    ``A' = exp([r]) A``. It is the default of :class:`AugmentedTPGMM` for users without a
+    simulator's situation sampler; a task's own sampler (reachable, collision-free situations)
+    is better.
+    """
+    frame_sets = [list(d.frames) for d in demos]
+    if not frame_sets:
+        raise FitError("perturbation_sampler needs at least one demonstration.")
+
+    def sample(rng: np.random.Generator) -> list[Frame]:
+        frames = frame_sets[int(rng.integers(len(frame_sets)))]
+        out = []
+        for frame in frames:
+            turn = Rotation.from_rotvec(rng.normal(0.0, rotation_std, 3)).as_matrix()
+            out.append(Frame(turn @ frame.A, frame.b + rng.normal(0.0, position_std, 3)))
+        return out
+
+    return sample
+
+
+def _default_generator() -> Method:
+    from fwmg.generator import FrameWeightedGenerator
+
+    return FrameWeightedGenerator()
+
+
+class AugmentedTPGMM:
+    """TP-GMM fitted on the training demos augmented with generated ones.
+
+    Args:
+        situation_sampler: ``sampler(rng) -> [frame 1, frame 2]`` drawing new situations (e.g.
+            the simulation's situation sampler). None: :func:`perturbation_sampler` of the
+            training demos, with its default scales.
+        n_total: size of the augmented training set (the paper's 9). Training sets already this
+            large are not augmented.
+        generator: the (unfitted) method that generates the synthetic demos; default a
+            ``fwmg.FrameWeightedGenerator()`` with its defaults. It is fitted on the training
+            demos in :meth:`fit`.
+        n_components, reg, tol, max_iter, reproduction: passed to :class:`fwmg.TPGMM`.
+        seed: seeds the situation draws and the generator's ``rng``, and TP-GMM.
+
+    Attributes (after fit):
+        generator: the fitted generator.
+        synthetic_demos: the generated demonstrations (``metadata["synthetic"] = True``).
+        tpgmm: the fitted TP-GMM.
+    """
+
+    def __init__(
+        self,
+        situation_sampler: SituationSampler | None = None,
+        n_total: int = 9,
+        generator: Method | None = None,
+        n_components: int = 6,
+        reg: float = 1e-6,
+        tol: float = 1e-6,
+        max_iter: int = 200,
+        reproduction: Literal["joint", "per-frame"] = "joint",
+        seed: int = 0,
+    ) -> None:
+        if int(n_total) < 1:
+            raise FitError(f"n_total must be >= 1, got {n_total}.")
+        self.situation_sampler = situation_sampler
+        self.n_total = int(n_total)
+        self.seed = int(seed)
+        self.generator: Method | None = generator
+        self.tpgmm = TPGMM(
+            n_components=n_components,
+            reg=reg,
+            tol=tol,
+            max_iter=max_iter,
+            reproduction=reproduction,
+            seed=seed,
+        )
+        self.synthetic_demos: list[Demonstration] = []
+        self._fitted = False
+
+    def __repr__(self) -> str:
+        return f"AugmentedTPGMM(n_total={self.n_total}, tpgmm={self.tpgmm!r}, seed={self.seed})"
+
+    def fit(self, demos: Sequence[Demonstration]) -> AugmentedTPGMM:
+        """Fit the generator on ``demos``, generate up to ``n_total``, fit TP-GMM on the union.
+
+        Raises:
+            InvalidDemonstrationError: the sampler returned something other than the model's
+                number of ``Frame`` objects; errors of the generator and TP-GMM propagate.
+        """
+        demos = list(demos)
+        rng = np.random.default_rng(self.seed)
+        sampler = self.situation_sampler or perturbation_sampler(demos)
+        generator = self.generator if self.generator is not None else _default_generator()
+        generator.fit(demos)
+        self.generator = generator
+        synthetic = []
+        for i in range(max(0, self.n_total - len(demos))):
+            frames = list(sampler(rng))
+            if len(frames) != self.tpgmm.n_frames or not all(isinstance(f, Frame) for f in frames):
+                raise InvalidDemonstrationError(
+                    f"situation_sampler must return {self.tpgmm.n_frames} fwmg.Frame objects "
+                    f"[frame 1, frame 2], got {[type(f).__name__ for f in frames]}."
+                )
+            trajectory = generator.generate(frames, rng=rng)
+            synthetic.append(
+                trajectory.to_demonstration(frames, metadata={"synthetic": True, "index": i})
+            )
+        self.synthetic_demos = synthetic
+        self.tpgmm.fit(demos + synthetic)
+        self._fitted = True
+        return self
+
+    def generate(
+        self, frames: Sequence[Frame], rng: np.random.Generator | None = None
+    ) -> Trajectory:
+        """TP-GMM's GMR mean path (with covariances) for the situation ``frames``."""
+        if not self._fitted:
+            raise NotFittedError("AugmentedTPGMM is not fitted; call fit(demos) before generate.")
+        return self.tpgmm.generate(frames, rng=rng)

@@ -1,0 +1,193 @@
+"""Cartesian DMP baseline, wrapping the ``movement_primitives`` library (dfki-ric).
+
+A dynamic movement primitive (Ijspeert et al., "Dynamical movement primitives: learning
+attractor models for motor behaviors", Neural Computation 25(2), 2013) is fitted to one
+reference demonstration and replayed with a new start and goal: the start is the reference's
+first point carried rigidly with frame 1 into the new frame 1, the goal its last point carried
+rigidly with frame 2 into the new frame 2. With orientations, ``movement_primitives``'
+``CartesianDMP`` (position + ``wxyz`` quaternion, the library's order too) is used and the start
+and goal orientations are carried the same way; without, a 3-D ``DMP``.
+
+``movement_primitives`` (and its ``pytransform3d`` dependency) is imported inside the class,
+so ``fwmg`` imports without it; it is in the ``dmp`` extra.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from fwmg.errors import FitError, InvalidDemonstrationError, NotFittedError
+from fwmg.frames import Frame
+from fwmg.trajectory import Demonstration, Trajectory
+
+
+def nearest_situation_index(demos: Sequence[Demonstration], frames: Sequence[Frame]) -> int:
+    """Index of the demo whose frame 2, seen from its frame 1, is nearest to the new one.
+
+    Distance: ``|b2' - b̂2'|`` (metres) plus ``rotation_scale * angle(A2'^T Â2')`` with
+    0.1 m per radian, where primes are frame 2 expressed in frame 1.
+    """
+    new_rel = frames[1].relative_to(frames[0])
+    costs = []
+    for demo in demos:
+        rel = demo.frames[1].relative_to(demo.frames[0])
+        angle = Rotation.from_matrix(rel.A.T @ new_rel.A).magnitude()
+        costs.append(float(np.linalg.norm(rel.b - new_rel.b)) + 0.1 * float(angle))
+    return int(np.argmin(costs))
+
+
+def _quat_wxyz(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    q = Rotation.from_matrix(R).as_quat()[[3, 0, 1, 2]]
+    return np.asarray(q if q[0] >= 0 else -q)
+
+
+def _matrix(q_wxyz: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.asarray(Rotation.from_quat(q_wxyz[[1, 2, 3, 0]]).as_matrix())
+
+
+class DMPMethod:
+    """DMP fitted to a reference demo, replayed from the new start to the new goal.
+
+    Args:
+        n_weights_per_dim: radial basis functions of the forcing term per dimension.
+        reference: index of the training demo to imitate; None picks, per situation, the demo
+            whose frame 2 (seen from frame 1) is nearest to the new one
+            (``nearest_situation_index``), so every demo is imitated at fit time.
+        use_orientations: imitate orientations with a Cartesian DMP when the demos have them.
+        int_dt: integration step of the DMP, seconds of its (normalised) time.
+        regularization: ridge coefficient of the forcing-term regression.
+    """
+
+    def __init__(
+        self,
+        n_weights_per_dim: int = 20,
+        reference: int | None = None,
+        use_orientations: bool = True,
+        int_dt: float = 0.001,
+        regularization: float = 1e-8,
+    ) -> None:
+        if int(n_weights_per_dim) < 1:
+            raise FitError(f"n_weights_per_dim must be >= 1, got {n_weights_per_dim}.")
+        self.n_weights_per_dim = int(n_weights_per_dim)
+        self.reference = reference
+        self.use_orientations = bool(use_orientations)
+        self.int_dt = float(int_dt)
+        self.regularization = float(regularization)
+        self._demos: list[Demonstration] = []
+        self._dmps: list[Any] = []
+        self._oriented = False
+
+    def __repr__(self) -> str:
+        return (
+            f"DMPMethod(n_weights_per_dim={self.n_weights_per_dim}, reference={self.reference}, "
+            f"use_orientations={self.use_orientations})"
+        )
+
+    @staticmethod
+    def _time(demo: Demonstration) -> NDArray[np.float64]:
+        if demo.time is not None and demo.time[-1] > demo.time[0]:
+            return np.asarray(demo.time - demo.time[0])
+        return np.linspace(0.0, 1.0, len(demo))
+
+    def _make_dmp(self, demo: Demonstration) -> Any:
+        from movement_primitives.dmp import DMP, CartesianDMP
+
+        t = self._time(demo)
+        # A uniform grid of the demo's length: the DMP's output samples are the demo's.
+        dt = float(t[-1]) / (len(demo) - 1)
+        grid = np.linspace(0.0, float(t[-1]), len(demo))
+        kwargs = {
+            "execution_time": float(t[-1]),
+            "dt": dt,
+            "n_weights_per_dim": self.n_weights_per_dim,
+            "int_dt": min(self.int_dt, dt),
+        }
+        if self._oriented:
+            assert demo.orientations is not None
+            Y = np.hstack([demo.positions, demo.orientations])
+            dmp = CartesianDMP(**kwargs)
+        else:
+            Y = demo.positions
+            dmp = DMP(n_dims=3, **kwargs)
+        Y = np.asarray([np.interp(grid, t, y) for y in Y.T]).T
+        if self._oriented:
+            Y[:, 3:] /= np.linalg.norm(Y[:, 3:], axis=1, keepdims=True)
+        dmp.imitate(grid, Y, regularization_coefficient=self.regularization)
+        return dmp
+
+    def fit(self, demos: Sequence[Demonstration]) -> DMPMethod:
+        """Imitate the reference demo (or every demo when ``reference`` is None).
+
+        Raises:
+            InvalidDemonstrationError: a demo is not a Demonstration or has fewer than 2 frames.
+            FitError: no demos, or ``reference`` out of range.
+        """
+        demos = list(demos)
+        if not demos:
+            raise FitError("DMP needs at least one demonstration, got none.")
+        for i, demo in enumerate(demos):
+            if not isinstance(demo, Demonstration):
+                raise InvalidDemonstrationError(
+                    f"demos[{i}] is a {type(demo).__name__} without task frames; the DMP "
+                    "baseline needs fwmg.Demonstration objects with frames 1 and 2."
+                )
+        if self.reference is not None and not -len(demos) <= self.reference < len(demos):
+            raise FitError(
+                f"reference={self.reference} is out of range for {len(demos)} demonstrations; "
+                f"use 0..{len(demos) - 1} or None (nearest situation)."
+            )
+        self._oriented = self.use_orientations and all(d.orientations is not None for d in demos)
+        self._demos = demos
+        chosen = range(len(demos)) if self.reference is None else [self.reference % len(demos)]
+        self._dmps = [self._make_dmp(demos[i]) if i in chosen else None for i in range(len(demos))]
+        return self
+
+    def generate(
+        self, frames: Sequence[Frame], rng: np.random.Generator | None = None
+    ) -> Trajectory:
+        """Replay the reference's DMP from the new start to the new goal.
+
+        Args:
+            frames: new frames 1 and 2 (further frames are ignored).
+            rng: unused (a DMP rollout is deterministic); accepted for the Method protocol.
+
+        Returns:
+            Trajectory with the reference's number of points, orientations when fitted with
+            them, and the reference's time stamps when it had them.
+        """
+        del rng
+        if not self._demos:
+            raise NotFittedError("DMPMethod is not fitted; call fit(demos) before generate.")
+        frames = list(frames)
+        if len(frames) < 2 or not all(isinstance(f, Frame) for f in frames):
+            raise InvalidDemonstrationError(
+                f"generate needs frames 1 and 2 as fwmg.Frame objects, got {len(frames)}."
+            )
+        if self.reference is None:
+            index = nearest_situation_index(self._demos, frames)
+        else:
+            index = self.reference % len(self._demos)
+        demo, dmp = self._demos[index], self._dmps[index]
+        old1, old2 = demo.frames[0], demo.frames[1]
+        new1, new2 = frames[0], frames[1]
+        start = new1.to_world(old1.to_local(demo.positions[0]))
+        goal = new2.to_world(old2.to_local(demo.positions[-1]))
+        if self._oriented:
+            assert demo.orientations is not None
+            q_start = _quat_wxyz(new1.A @ old1.A.T @ _matrix(demo.orientations[0]))
+            q_goal = _quat_wxyz(new2.A @ old2.A.T @ _matrix(demo.orientations[-1]))
+            dmp.configure(start_y=np.r_[start, q_start], goal_y=np.r_[goal, q_goal])
+        else:
+            dmp.configure(start_y=start, goal_y=goal)
+        _, Y = dmp.open_loop()
+        Y = np.asarray(Y)[: len(demo)]
+        return Trajectory(
+            positions=Y[:, :3],
+            orientations=Y[:, 3:] if self._oriented else None,
+            time=None if demo.time is None else np.linspace(demo.time[0], demo.time[-1], len(Y)),
+        )
