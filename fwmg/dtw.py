@@ -1,0 +1,280 @@
+"""Exact normalised dynamic time warping (DTW), compiled with numba.
+
+The distance is the one of the paper and of the authors' released code (``dtw-python``'s
+``normalizedDistance`` with ``step_pattern=symmetric2`` and Euclidean cost):
+
+    g(0, 0) = c(0, 0)                               # the first cell counted once
+    g(i, j) = min(g(i-1, j-1) + 2 c(i, j), g(i-1, j) + c(i, j), g(i, j-1) + c(i, j))
+    D(X, Y) = g(N-1, M-1) / (N + M)
+
+with ``c(i, j) = |x_i - y_j|``. An optional Sakoe-Chiba band restricts the cells to
+``|j - i (M-1)/(N-1)| <= r`` around the diagonal joining the two end cells; ``r`` is raised
+to ``max(1, (1 + (M-1)/(N-1)) / 2)`` when smaller, the least radius that keeps a warping
+path for any lengths.
+
+For a fixed optimal warping path the distance is a weighted sum of point distances (weight 2
+on diagonal steps, 1 on the others and on the first cell), which gives its gradient with
+respect to the points of ``Y`` (:func:`dtw_distance_and_gradient`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fwmg.errors import FwmgError, InvalidTrajectoryError
+
+
+class DTWResult(NamedTuple):
+    """DTW distance with its optimal warping path.
+
+    Attributes:
+        distance: The normalised distance ``g(N-1, M-1) / (N + M)``.
+        path: Matched index pairs ``(i, j)`` from ``(0, 0)`` to ``(N-1, M-1)``, (K, 2) int.
+        weights: Step weight of each path cell (1 first cell and horizontal/vertical steps,
+            2 diagonal steps), (K,); ``distance = sum(weights * c(path)) / (N + M)``.
+    """
+
+    distance: float
+    path: NDArray[np.int64]
+    weights: NDArray[np.float64]
+
+
+@numba.njit(cache=True, nogil=True)
+def _band_limits(n: int, m: int, radius: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    lo = np.zeros(n, dtype=np.int64)
+    hi = np.full(n, m - 1, dtype=np.int64)
+    if radius < 0.0:
+        return lo, hi
+    slope = (m - 1) / (n - 1) if n > 1 else 0.0
+    r = max(radius, 1.0, 0.5 * (1.0 + slope))
+    for i in range(n):
+        centre = i * slope
+        lo[i] = max(0, math.ceil(centre - r))
+        hi[i] = min(m - 1, math.floor(centre + r))
+    return lo, hi
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _cost(X: NDArray[np.float64], Y: NDArray[np.float64], i: int, j: int) -> float:
+    s = 0.0
+    for k in range(X.shape[1]):
+        diff = X[i, k] - Y[j, k]
+        s += diff * diff
+    return math.sqrt(s)
+
+
+@numba.njit(cache=True, nogil=True)
+def _dtw_distance(X: NDArray[np.float64], Y: NDArray[np.float64], radius: float) -> float:
+    n, m = X.shape[0], Y.shape[0]
+    lo, hi = _band_limits(n, m, radius)
+    # Two rows with a sentinel column 0 (always inf) so no step needs a bounds test.
+    prev = np.full(m + 1, np.inf)
+    cur = np.full(m + 1, np.inf)
+    costs = np.empty(m)
+    for i in range(n):
+        a, b = lo[i], hi[i]
+        # Point costs first (no loop-carried dependency), then the diagonal and vertical
+        # candidates from the previous row, and only the horizontal candidate in the
+        # sequential recurrence.
+        for j in range(a, b + 1):
+            costs[j] = _cost(X, Y, i, j)
+        if i == 0:
+            cur[1] = costs[0]
+            for j in range(1, b + 1):
+                cur[j + 1] = cur[j] + costs[j]
+        else:
+            if i >= 2:  # cur holds row i-2: clear it so cells outside the band read as inf
+                for j in range(lo[i - 2], hi[i - 2] + 1):
+                    cur[j + 1] = np.inf
+            for j in range(a, b + 1):
+                c = costs[j]
+                up = prev[j + 1] + c
+                diag = prev[j] + 2.0 * c
+                cur[j + 1] = diag if diag < up else up
+            run = cur[a + 1]  # carried in a register, not re-read from memory
+            for j in range(a + 1, b + 1):
+                left = run + costs[j]
+                vertical_or_diagonal = cur[j + 1]
+                run = left if left < vertical_or_diagonal else vertical_or_diagonal
+                cur[j + 1] = run
+        prev, cur = cur, prev
+    return prev[m] / (n + m)
+
+
+@numba.njit(cache=True, nogil=True)
+def _dtw_matrix(
+    X: NDArray[np.float64], Y: NDArray[np.float64], radius: float
+) -> NDArray[np.float64]:
+    """Accumulated cost ``g``, (N, M), inf outside the band; same arithmetic as above."""
+    n, m = X.shape[0], Y.shape[0]
+    lo, hi = _band_limits(n, m, radius)
+    G = np.full((n + 1, m + 1), np.inf)  # row 0 and column 0 are inf sentinels
+    costs = np.empty(m)
+    for i in range(n):
+        a, b = lo[i], hi[i]
+        for j in range(a, b + 1):
+            costs[j] = _cost(X, Y, i, j)
+        prev = G[i]
+        cur = G[i + 1]
+        if i == 0:
+            cur[1] = costs[0]
+            for j in range(1, b + 1):
+                cur[j + 1] = cur[j] + costs[j]
+            continue
+        for j in range(a, b + 1):
+            c = costs[j]
+            up = prev[j + 1] + c
+            diag = prev[j] + 2.0 * c
+            cur[j + 1] = diag if diag < up else up
+        run = cur[a + 1]
+        for j in range(a + 1, b + 1):
+            left = run + costs[j]
+            vertical_or_diagonal = cur[j + 1]
+            run = left if left < vertical_or_diagonal else vertical_or_diagonal
+            cur[j + 1] = run
+    return G[1:, 1:]
+
+
+@numba.njit(cache=True, nogil=True)
+def _backtrack(
+    X: NDArray[np.float64], Y: NDArray[np.float64], g: NDArray[np.float64]
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    n, m = g.shape
+    path = np.empty((n + m - 1, 2), dtype=np.int64)
+    weights = np.empty(n + m - 1)
+    i, j = n - 1, m - 1
+    k = 0
+    while i > 0 or j > 0:
+        path[k, 0] = i
+        path[k, 1] = j
+        c = _cost(X, Y, i, j)
+        # Same candidate order and arithmetic as the forward pass: the chosen step is the
+        # one that produced g[i, j].
+        best = np.inf
+        step = 2
+        if i > 0:
+            if j > 0:
+                best = g[i - 1, j - 1] + 2.0 * c
+                step = 0
+            up = g[i - 1, j] + c
+            if up < best:
+                best = up
+                step = 1
+        if j > 0:
+            left = g[i, j - 1] + c
+            if left < best:
+                step = 2
+        if step == 0:
+            weights[k] = 2.0
+            i -= 1
+            j -= 1
+        elif step == 1:
+            weights[k] = 1.0
+            i -= 1
+        else:
+            weights[k] = 1.0
+            j -= 1
+        k += 1
+    path[k, 0] = 0
+    path[k, 1] = 0
+    weights[k] = 1.0  # the first cell is counted once
+    k += 1
+    return path[:k][::-1].copy(), weights[:k][::-1].copy()
+
+
+@numba.njit(cache=True, nogil=True)
+def _dtw_gradient_y(
+    X: NDArray[np.float64], Y: NDArray[np.float64], radius: float
+) -> tuple[float, NDArray[np.float64]]:
+    n, m = X.shape[0], Y.shape[0]
+    g = _dtw_matrix(X, Y, radius)
+    path, weights = _backtrack(X, Y, g)
+    grad = np.zeros_like(Y)
+    scale = 1.0 / (n + m)
+    for k in range(path.shape[0]):
+        i, j = path[k, 0], path[k, 1]
+        c = _cost(X, Y, i, j)
+        if c > 0.0:  # |.| is not differentiable at 0; 0 is a valid subgradient there
+            w = weights[k] * scale / c
+            for a in range(Y.shape[1]):
+                grad[j, a] += w * (Y[j, a] - X[i, a])
+    return g[n - 1, m - 1] / (n + m), grad
+
+
+def _as_series(values: ArrayLike, what: str) -> NDArray[np.float64]:
+    S = np.ascontiguousarray(values, dtype=np.float64)
+    if S.ndim == 1:
+        S = S[:, None]
+    if S.ndim != 2 or S.shape[0] < 1 or S.shape[1] < 1:
+        raise InvalidTrajectoryError(
+            f"{what} must have shape (N, D) (or (N,)) with N >= 1, got {np.shape(values)}."
+        )
+    if not np.all(np.isfinite(S)):
+        raise InvalidTrajectoryError(f"{what} contains NaN or inf; DTW needs finite values.")
+    return S
+
+
+def _prepare(
+    X: ArrayLike, Y: ArrayLike, band: float | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    Xa = _as_series(X, "X")
+    Ya = _as_series(Y, "Y")
+    if Xa.shape[1] != Ya.shape[1]:
+        raise InvalidTrajectoryError(
+            f"X and Y must have the same point dimension, got {Xa.shape[1]} and {Ya.shape[1]}."
+        )
+    if band is None:
+        return Xa, Ya, -1.0
+    if not np.isfinite(band) or band < 0:
+        raise FwmgError(f"band must be None or a finite radius >= 0 (samples), got {band!r}.")
+    return Xa, Ya, float(band)
+
+
+def dtw_distance(X: ArrayLike, Y: ArrayLike, band: float | None = None) -> float:
+    """Normalised symmetric2 DTW distance between two series.
+
+    Args:
+        X: First series, (N, D) (or (N,) for scalars).
+        Y: Second series, (M, D).
+        band: Sakoe-Chiba radius in samples of ``Y`` around the diagonal, or None for the
+            exact unconstrained distance. A radius at least ``max(N, M)`` equals no band.
+
+    Returns:
+        ``g(N-1, M-1) / (N + M)`` (metres for positions).
+
+    Raises:
+        InvalidTrajectoryError: bad shapes, mismatched dimensions or NaN/inf.
+        FwmgError: a negative or non-finite band.
+    """
+    Xa, Ya, radius = _prepare(X, Y, band)
+    return float(_dtw_distance(Xa, Ya, radius))
+
+
+def dtw_path(X: ArrayLike, Y: ArrayLike, band: float | None = None) -> DTWResult:
+    """DTW distance and one optimal warping path (same arguments as :func:`dtw_distance`)."""
+    Xa, Ya, radius = _prepare(X, Y, band)
+    g = _dtw_matrix(Xa, Ya, radius)
+    path, weights = _backtrack(Xa, Ya, g)
+    distance = float(g[-1, -1] / (Xa.shape[0] + Ya.shape[0]))
+    return DTWResult(distance=distance, path=path, weights=weights)
+
+
+def dtw_distance_and_gradient(
+    X: ArrayLike, Y: ArrayLike, band: float | None = None
+) -> tuple[float, NDArray[np.float64]]:
+    """DTW distance and its gradient with respect to ``Y`` for the fixed optimal path.
+
+    ``dD/dy_j = sum_{(i, j) in path} w_ij (y_j - x_i) / |y_j - x_i| / (N + M)`` (0 for a
+    zero-distance cell, a valid subgradient).
+
+    Returns:
+        The distance and the gradient, shaped like ``Y`` (M, D).
+    """
+    Xa, Ya, radius = _prepare(X, Y, band)
+    distance, grad = _dtw_gradient_y(Xa, Ya, radius)
+    return float(distance), grad

@@ -1,0 +1,259 @@
+"""Fitting the frame-2 relevance weights ``w`` (sect. 2.2 of the paper, DESIGN 2.4).
+
+The objective is the mean normalised DTW over all ordered pairs of demonstrations,
+
+    J(w) = 1 / (M (M-1)) sum_{i != k} L(X_i, X̂_{i,k}(w)),
+
+where ``X̂_{i,k}`` is demo ``k`` transformed into demo ``i``'s situation with
+``f2 = Phi(d_k) w`` (``d_k`` the progress index of demo ``k``), minimised by SLSQP under
+``0 <= Phi(d) w <= 1`` on a grid of progress values.
+
+Gradient: for the fixed optimal warping path ``L`` is a weighted sum of point distances, so
+``dL/dw = Phi(d_k)^T (dL/dx̂_t . dx̂_t/df2_t)_t`` with the analytic ``dx̂_t/df2_t`` of
+:func:`fwmg.transform.transform_local`. The value reported is always the exact DTW mean.
+
+Conditioning: the unnormalised basis is nearly collinear (condition number ~1e8 on the grid
+for ``Q = 10, h = 5``), so SLSQP runs on whitened coordinates ``z = S V^T w`` from the SVD
+``Phi_grid = U S V^T``: ``Phi_grid w = U z``. This is an exact linear change of variables
+(same problem, same optimum) that spares the quasi-Newton method the ill-conditioning.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import minimize
+
+from fwmg.dtw import _dtw_distance, _dtw_gradient_y
+from fwmg.errors import FitError, FwmgError, InvalidDemonstrationError
+from fwmg.progress import progress_index
+from fwmg.relevance import DEFAULT_N_BASIS, DEFAULT_SPREAD, progress_grid, rbf_basis
+from fwmg.trajectory import Demonstration, check_same_frame_count
+from fwmg.transform import SituationChange, situation_change, transform_local
+
+F2Function = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+"""Relevance weight of frame 2 as a function of progress values, (T,) -> (T,)."""
+
+
+@dataclass(frozen=True)
+class FitDiagnostics:
+    """What the fit did.
+
+    Attributes:
+        objective: Exact mean normalised DTW over the ordered pairs at the returned ``w``.
+        initial_objective: The same at the initial ``w``.
+        iterations: SLSQP iterations.
+        n_evaluations: Objective (with gradient) evaluations.
+        time_s: Wall time of the fit, seconds.
+        success: SLSQP's success flag.
+        message: SLSQP's exit message.
+        n_pairs: Number of ordered pairs ``M (M-1)``.
+        max_constraint_violation: Largest violation of ``0 <= f2 <= 1`` on the grid.
+    """
+
+    objective: float
+    initial_objective: float
+    iterations: int
+    n_evaluations: int
+    time_s: float
+    success: bool
+    message: str
+    n_pairs: int
+    max_constraint_violation: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> FitDiagnostics:
+        return cls(**{k: data[k] for k in cls.__dataclass_fields__})
+
+
+@dataclass(frozen=True)
+class _Pair:
+    """Demo ``k`` (the reference) reproduced in demo ``i``'s situation."""
+
+    X_ref_local: NDArray[np.float64]  # (T_k, 3) demo k in its frame 1
+    progress: NDArray[np.float64]  # (T_k,) d_k
+    basis: NDArray[np.float64]  # (T_k, Q) Phi(d_k)
+    change: SituationChange
+    target: NDArray[np.float64]  # (T_i, 3) demo i, world
+
+
+def check_two_frame_demos(demos: Sequence[Demonstration], minimum: int = 2) -> None:
+    """Raise unless ``demos`` are at least ``minimum`` Demonstrations with exactly 2 frames."""
+    if len(demos) < minimum:
+        raise FitError(
+            f"fitting needs at least {minimum} demonstrations (one ordered pair), got {len(demos)}."
+        )
+    for i, demo in enumerate(demos):
+        if not isinstance(demo, Demonstration):
+            raise InvalidDemonstrationError(
+                f"demos[{i}] is {type(demo).__name__}; expected fwmg.Demonstration."
+            )
+    n_frames = check_same_frame_count(demos)
+    if n_frames != 2:
+        raise InvalidDemonstrationError(
+            f"frame-weighted fitting needs demonstrations with exactly 2 frames, got {n_frames}; "
+            "split multi-frame demos into segments first (fwmg.split_at_gripper_events)."
+        )
+
+
+class PairwiseObjective:
+    """``J`` and its path-fixed gradient for a set of two-frame demonstrations.
+
+    Args:
+        demos: At least 2 demonstrations with exactly 2 frames each.
+        n_basis: Number of basis functions ``Q``.
+        spread: Basis spread ``h``.
+        band: Optional Sakoe-Chiba radius for every DTW (None: exact).
+    """
+
+    def __init__(
+        self,
+        demos: Sequence[Demonstration],
+        n_basis: int = DEFAULT_N_BASIS,
+        spread: float = DEFAULT_SPREAD,
+        band: float | None = None,
+    ) -> None:
+        check_two_frame_demos(demos)
+        if band is not None and (not np.isfinite(band) or band < 0):
+            raise FwmgError(f"band must be None or a finite radius >= 0, got {band!r}.")
+        self.radius = -1.0 if band is None else float(band)
+        self.n_basis = n_basis
+        self.spread = spread
+        progress = [progress_index(d.positions) for d in demos]
+        bases = [rbf_basis(p, n_basis, spread) for p in progress]
+        local = [d.frames[0].to_local(d.positions) for d in demos]
+        self.pairs: list[_Pair] = [
+            _Pair(
+                X_ref_local=local[k],
+                progress=progress[k],
+                basis=bases[k],
+                change=situation_change(demos[k].frames, demos[i].frames),
+                target=np.ascontiguousarray(demos[i].positions),
+            )
+            for i in range(len(demos))
+            for k in range(len(demos))
+            if i != k
+        ]
+
+    @property
+    def n_pairs(self) -> int:
+        return len(self.pairs)
+
+    def value(self, w: NDArray[np.float64]) -> float:
+        """Exact ``J(w)``."""
+        return self.value_for(lambda d: rbf_basis(d, self.n_basis, self.spread) @ w)
+
+    def value_for(self, f2: F2Function) -> float:
+        """Exact mean DTW for any relevance function ``f2(d)`` (for ablations)."""
+        total = 0.0
+        for pair in self.pairs:
+            X_hat, _ = transform_local(pair.X_ref_local, pair.change, f2(pair.progress))
+            total += _dtw_distance(pair.target, np.ascontiguousarray(X_hat), self.radius)
+        return total / self.n_pairs
+
+    def value_and_gradient(self, w: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        """``J(w)`` and ``dJ/dw`` (Q,) for the optimal warping paths at ``w``."""
+        total = 0.0
+        grad = np.zeros_like(w)
+        for pair in self.pairs:
+            f2 = pair.basis @ w
+            X_hat, dX_df2 = transform_local(pair.X_ref_local, pair.change, f2, with_jacobian=True)
+            assert dX_df2 is not None
+            value, dL_dX = _dtw_gradient_y(pair.target, np.ascontiguousarray(X_hat), self.radius)
+            total += value
+            grad += pair.basis.T @ np.einsum("ta,ta->t", dL_dX, dX_df2)
+        return total / self.n_pairs, grad / self.n_pairs
+
+
+def fit_relevance_weights(
+    demos: Sequence[Demonstration],
+    n_basis: int = DEFAULT_N_BASIS,
+    spread: float = DEFAULT_SPREAD,
+    n_grid: int = 100,
+    max_iter: int = 200,
+    ftol: float = 1e-10,
+    band: float | None = None,
+    w0: NDArray[np.float64] | None = None,
+) -> tuple[NDArray[np.float64], FitDiagnostics]:
+    """Fit ``w`` by SLSQP over all ordered pairs of ``demos``.
+
+    Args:
+        demos: At least 2 two-frame demonstrations.
+        n_basis: Number of basis functions ``Q``.
+        spread: Basis spread ``h``.
+        n_grid: Number of progress values in [0, 1] where ``0 <= f2 <= 1`` is imposed.
+        max_iter: SLSQP iteration limit.
+        ftol: SLSQP's tolerance on the objective.
+        band: Optional Sakoe-Chiba radius for the DTW (None: exact, the paper's).
+        w0: Initial weights (Q,); default zeros (``f2 = 0``, feasible).
+
+    Returns:
+        ``w`` (Q,) and the :class:`FitDiagnostics`. ``w`` is the best feasible point SLSQP
+        evaluated (its last iterate unless a line search overshot).
+
+    Raises:
+        FitError: fewer than 2 demos, or a non-finite objective.
+        InvalidDemonstrationError: demos that are not two-frame Demonstrations.
+    """
+    start = time.perf_counter()
+    objective = PairwiseObjective(demos, n_basis, spread, band)
+    grid_basis = rbf_basis(progress_grid(n_grid), n_basis, spread)  # (G, Q)
+    U, S, Vt = np.linalg.svd(grid_basis, full_matrices=False)
+    to_w = Vt.T / S  # w = to_w @ z
+    w_init = np.zeros(n_basis) if w0 is None else np.asarray(w0, dtype=np.float64)
+    if w_init.shape != (n_basis,) or not np.all(np.isfinite(w_init)):
+        raise FitError(f"w0 must be a finite array of shape ({n_basis},), got {w_init.shape}.")
+    z_init = S * (Vt @ w_init)
+
+    best: dict[str, Any] = {"value": np.inf, "z": z_init, "count": 0}
+
+    def violation(z: NDArray[np.float64]) -> float:
+        f = U @ z
+        return float(max(0.0, -f.min(), f.max() - 1.0))
+
+    def fun(z: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        value, grad_w = objective.value_and_gradient(to_w @ z)
+        best["count"] += 1
+        if not np.isfinite(value):
+            raise FitError("the fit objective became non-finite; check the demonstrations.")
+        if value < best["value"] and violation(z) <= 1e-9:
+            best["value"], best["z"] = value, z.copy()
+        return value, to_w.T @ grad_w
+
+    constraint_jac = np.vstack([U, -U])
+    constraints = {
+        "type": "ineq",
+        "fun": lambda z: np.concatenate([U @ z, 1.0 - U @ z]),
+        "jac": lambda z: constraint_jac,
+    }
+    initial_value = objective.value(w_init)
+    result = minimize(
+        fun,
+        z_init,
+        jac=True,
+        method="SLSQP",
+        constraints=[constraints],
+        options={"maxiter": max_iter, "ftol": ftol},
+    )
+    z_best = best["z"] if np.isfinite(best["value"]) else np.asarray(result.x)
+    w = to_w @ z_best
+    diagnostics = FitDiagnostics(
+        objective=objective.value(w),
+        initial_objective=initial_value,
+        iterations=int(getattr(result, "nit", 0)),
+        n_evaluations=int(best["count"]),
+        time_s=time.perf_counter() - start,
+        success=bool(result.success),
+        message=str(result.message),
+        n_pairs=objective.n_pairs,
+        max_constraint_violation=violation(z_best),
+    )
+    return w, diagnostics

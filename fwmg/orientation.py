@@ -1,0 +1,123 @@
+"""Orientations of generated trajectories (DESIGN 2.7), unit quaternions in ``wxyz`` order.
+
+Two ways to orient a generated path:
+
+* ``"slerp"`` (the paper's): keep the reference's grasp orientation (its first orientation,
+  expressed in frame 1 and mapped to the new frame 1) and slerp it, over the progress index,
+  to the target-aligned orientation (the reference's final orientation expressed in frame 2,
+  mapped to the new frame 2).
+* ``"frame-weighted"``: apply the same rotations as the positions, ``R̂_t = Â1 T_t A1^T R_t``
+  with ``T_t = exp(f2_t theta u)`` of step 3; ``f2 = 0`` keeps the orientations rigid with
+  frame 1 and ``f2 = 1`` rigid with frame 2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation, Slerp
+
+from fwmg.errors import FwmgError, InvalidTrajectoryError
+from fwmg.frames import Frame
+from fwmg.transform import situation_change, weighted_rotations
+
+OrientationMode = Literal["slerp", "frame-weighted"]
+ORIENTATION_MODES: tuple[str, ...] = ("slerp", "frame-weighted")
+
+
+def rotations_from_wxyz(quaternions: ArrayLike) -> Rotation:
+    """Rotations from quaternions (T, 4) or (4,) in ``wxyz`` order."""
+    q = np.asarray(quaternions, dtype=np.float64)
+    if q.shape[-1] != 4:
+        raise InvalidTrajectoryError(
+            f"quaternions must have a last axis of 4 (wxyz), got {q.shape}."
+        )
+    return Rotation.from_quat(q[..., [1, 2, 3, 0]])
+
+
+def rotations_to_wxyz(rotations: Rotation) -> NDArray[np.float64]:
+    """Quaternions (T, 4) ``wxyz`` of a rotation stack, signs made continuous along ``t``.
+
+    The first quaternion has ``w >= 0``; each next one is flipped when needed so that
+    consecutive quaternions have a non-negative dot product (no spurious 2 pi jumps).
+    """
+    q = np.atleast_2d(rotations.as_quat())[:, [3, 0, 1, 2]]
+    signs = np.ones(q.shape[0])
+    if q[0, 0] < 0:
+        signs[0] = -1.0
+    dots = np.einsum("ta,ta->t", q[1:], q[:-1])
+    signs[1:] = np.where(dots < 0, -1.0, 1.0)
+    return np.asarray(q * np.cumprod(signs)[:, None])
+
+
+def slerp_orientations(
+    reference_orientations: ArrayLike,
+    frames_demo: Sequence[Frame],
+    frames_new: Sequence[Frame],
+    progress: ArrayLike,
+) -> NDArray[np.float64]:
+    """The paper's orientation: slerp from the mapped grasp to the target-aligned orientation.
+
+    Args:
+        reference_orientations: The reference's orientations (T_ref, 4) ``wxyz``; only the
+            first and the last are used.
+        frames_demo: The reference's frames ``[frame 1, frame 2, ...]``.
+        frames_new: The new situation's frames.
+        progress: Progress values (T,) in [0, 1] at which to evaluate the slerp.
+
+    Returns:
+        Orientations (T, 4) ``wxyz``: ``Â1 A1^T R_0`` at ``d = 0`` and ``Â2 A2^T R_end`` at
+        ``d = 1``.
+    """
+    R = rotations_from_wxyz(reference_orientations)
+    d = np.asarray(progress, dtype=np.float64)
+    if d.ndim != 1 or np.any(d < -1e-12) or np.any(d > 1 + 1e-12) or not np.all(np.isfinite(d)):
+        raise InvalidTrajectoryError("progress must be a 1-D array of values in [0, 1].")
+    f1_demo, f2_demo = frames_demo[0], frames_demo[1]
+    f1_new, f2_new = frames_new[0], frames_new[1]
+    start = Rotation.from_matrix(f1_new.A @ f1_demo.A.T) * R[0]
+    end = Rotation.from_matrix(f2_new.A @ f2_demo.A.T) * R[len(R) - 1]
+    key_rotations = Rotation.concatenate([start, end])
+    slerp = Slerp(np.array([0.0, 1.0]), key_rotations)
+    return rotations_to_wxyz(slerp(np.clip(d, 0.0, 1.0)))
+
+
+def frame_weighted_orientations(
+    orientations: ArrayLike,
+    frames_demo: Sequence[Frame],
+    frames_new: Sequence[Frame],
+    f2_values: ArrayLike,
+) -> NDArray[np.float64]:
+    """Orientations moved like the positions: ``R̂_t = Â1 exp(f2_t theta u) A1^T R_t``.
+
+    Args:
+        orientations: The reference's orientations (T, 4) ``wxyz``.
+        frames_demo: The reference's frames.
+        frames_new: The new situation's frames.
+        f2_values: Relevance of frame 2 at each point (T,).
+
+    Returns:
+        Orientations (T, 4) ``wxyz``.
+    """
+    R = rotations_from_wxyz(orientations)
+    f2 = np.asarray(f2_values, dtype=np.float64)
+    if f2.shape != (len(R),):
+        raise InvalidTrajectoryError(
+            f"f2_values must have shape ({len(R)},) like the orientations, got {f2.shape}."
+        )
+    change = situation_change(frames_demo, frames_new)
+    T = weighted_rotations(change, f2)
+    world_from_new1 = Rotation.from_matrix(change.A1_new)
+    demo1_from_world = Rotation.from_matrix(change.A1_demo.T)
+    return rotations_to_wxyz(world_from_new1 * T * demo1_from_world * R)
+
+
+def check_orientation_mode(mode: str | None) -> None:
+    """Raise unless ``mode`` is None or one of :data:`ORIENTATION_MODES`."""
+    if mode is not None and mode not in ORIENTATION_MODES:
+        raise FwmgError(
+            f"unknown orientation mode {mode!r}; valid: {', '.join(ORIENTATION_MODES)} or None."
+        )

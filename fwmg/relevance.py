@@ -1,0 +1,65 @@
+"""Relevance weight of frame 2 as a weighted sum of radial basis functions.
+
+``f2(d) = Phi(d)^T w`` with ``Phi_q(d) = exp(-h (d - c_q)^2)``, ``Q`` centres
+``c_q = linspace(0, 1, Q)`` and spread ``h`` (the authors' released definition: the basis is
+*not* normalised, so ``w`` are not convex weights). The paper uses ``Q = 10`` and ``h = 5``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fwmg.errors import FwmgError
+
+DEFAULT_N_BASIS = 10
+DEFAULT_SPREAD = 5.0
+
+
+def _check_basis_parameters(n_basis: int, spread: float) -> None:
+    if not isinstance(n_basis, (int, np.integer)) or isinstance(n_basis, bool) or n_basis < 1:
+        raise FwmgError(f"n_basis must be a positive integer, got {n_basis!r}.")
+    if not np.isfinite(spread) or spread <= 0:
+        raise FwmgError(f"spread must be a finite positive number, got {spread!r}.")
+
+
+def basis_centres(n_basis: int = DEFAULT_N_BASIS) -> NDArray[np.float64]:
+    """Centres ``c_q`` of the basis, shape (Q,): ``linspace(0, 1, Q)`` (0.5 when ``Q = 1``)."""
+    _check_basis_parameters(n_basis, 1.0)
+    if n_basis == 1:
+        return np.array([0.5])
+    return np.linspace(0.0, 1.0, int(n_basis))
+
+
+def rbf_basis(
+    d: ArrayLike, n_basis: int = DEFAULT_N_BASIS, spread: float = DEFAULT_SPREAD
+) -> NDArray[np.float64]:
+    """Basis matrix ``Phi`` evaluated at progress values ``d``.
+
+    Args:
+        d: Progress values, shape (T,) (a scalar is treated as (1,)). Values outside [0, 1]
+            are allowed (the basis is defined everywhere).
+        n_basis: Number of basis functions ``Q``.
+        spread: Spread ``h`` in ``exp(-h (d - c_q)^2)``.
+
+    Returns:
+        ``Phi``, shape (T, Q): ``Phi[t, q] = exp(-h (d_t - c_q)^2)``.
+
+    Raises:
+        FwmgError: if ``d`` is not finite or not 1-D, or the parameters are invalid.
+    """
+    _check_basis_parameters(n_basis, spread)
+    d_arr = np.atleast_1d(np.asarray(d, dtype=np.float64))
+    if d_arr.ndim != 1:
+        raise FwmgError(f"progress values d must be 1-D, got shape {d_arr.shape}.")
+    if not np.all(np.isfinite(d_arr)):
+        raise FwmgError("progress values d contain NaN or inf; they must be finite.")
+    c = basis_centres(n_basis)
+    return np.exp(-float(spread) * (d_arr[:, None] - c[None, :]) ** 2)
+
+
+def progress_grid(n_points: int = 100) -> NDArray[np.float64]:
+    """The grid of progress values on which ``0 <= f2 <= 1`` is enforced, shape (n_points,)."""
+    if n_points < 2:
+        raise FwmgError(f"the constraint grid needs at least 2 points, got {n_points}.")
+    return np.linspace(0.0, 1.0, n_points)
