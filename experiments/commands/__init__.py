@@ -4,6 +4,6 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from experiments.commands import synthetic
+from experiments.commands import evaluate, fit, generate, paper, render, synthetic, view
 
-COMMANDS: list[ModuleType] = [synthetic]
+COMMANDS: list[ModuleType] = [synthetic, fit, generate, evaluate, paper, view, render]

@@ -1,0 +1,226 @@
+"""Shared options and input checks of the ``fwmg`` subcommands.
+
+Every check raises :class:`experiments.errors.UsageError` (exit code 2) with a message that
+says what was wrong and what is valid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import uuid
+from collections.abc import Sequence
+from concurrent.futures import Executor
+from pathlib import Path
+
+from experiments.errors import UsageError
+
+DEFAULT_OUT = "results"
+
+
+def add_seed(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
+
+
+def add_out(
+    p: argparse.ArgumentParser, default: str | None = DEFAULT_OUT, what: str = "output folder"
+) -> None:
+    p.add_argument("--out", default=default, help=f"{what} (default {default})")
+
+
+def add_jobs(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="worker processes for trials (default: the number of cores; 1 runs inline)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run trials on a Dask cluster at ADDRESS (needs the 'dask' extra)",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def task_names() -> list[str]:
+    import envs
+
+    return list(envs.task_names())
+
+
+def method_names() -> list[str]:
+    import fwmg
+
+    return list(fwmg.method_names())
+
+
+def _split(value: str) -> list[str]:
+    return [v.strip() for v in value.split(",") if v.strip()]
+
+
+def resolve_tasks(value: str | None, default: Sequence[str] | None = None) -> list[str]:
+    """Task names from ``T``, ``T1,T2`` or ``all``; unknown names list the valid ones."""
+    valid = task_names()
+    if value is None:
+        return list(default) if default is not None else valid
+    names = valid if value == "all" else _split(value)
+    if not names:
+        raise UsageError(f"no task given; valid tasks are {', '.join(valid)} (or all).")
+    for n in names:
+        if n not in valid:
+            raise UsageError(f"unknown task {n!r}; valid tasks are {', '.join(valid)} (or all).")
+    return names
+
+
+def resolve_methods(value: str | None, default: Sequence[str] | None = None) -> list[str]:
+    """Method names from ``M``, ``M1,M2`` or ``all``; unknown names list the valid ones."""
+    valid = method_names()
+    if value is None:
+        return list(default) if default is not None else valid
+    names = valid if value == "all" else _split(value)
+    if not names:
+        raise UsageError(f"no method given; valid methods are {', '.join(valid)} (or all).")
+    for n in names:
+        if n not in valid:
+            raise UsageError(
+                f"unknown method {n!r}; valid methods are {', '.join(valid)} (or all)."
+            )
+    return names
+
+
+def parse_situations(value: str) -> str | int:
+    """``random20``, ``validation``, ``train`` or a positive count of sampled situations."""
+    from experiments.protocol import SITUATION_SETS
+
+    if value in SITUATION_SETS:
+        return value
+    try:
+        n = int(value)
+    except ValueError:
+        raise UsageError(
+            f"--situations must be one of {', '.join(SITUATION_SETS)} or a positive count, "
+            f"got {value!r}."
+        ) from None
+    if n <= 0:
+        raise UsageError(f"--situations count must be positive, got {n}.")
+    return n
+
+
+def positive(value: int | None, option: str, allow_none: bool = True) -> int | None:
+    """``value`` if it is a positive integer (or None when allowed)."""
+    if value is None and allow_none:
+        return None
+    if value is None or value <= 0:
+        raise UsageError(f"{option} must be a positive integer, got {value}.")
+    return value
+
+
+def writable_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
+    """Create ``path`` if needed and check that files can be written in it."""
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        probe = p / f".write-test-{uuid.uuid4().hex}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise UsageError(
+            f"{option} {str(p)!r} is not a writable folder: {exc.strerror or exc}."
+        ) from None
+    return p
+
+
+def writable_file(path: str | os.PathLike[str], option: str = "--out") -> Path:
+    """Check that ``path`` (a file) can be written: its folder is writable."""
+    p = Path(path)
+    if p.is_dir():
+        raise UsageError(f"{option} {str(p)!r} is a folder; give a file name.")
+    writable_dir(p.parent if str(p.parent) else ".", option)
+    return p
+
+
+def demo_files(folder: Path) -> list[str]:
+    """Demo files of a folder: those its ``index.json`` lists, else its ``*.npz`` sorted."""
+    from experiments.protocol import dataset_files
+    from fwmg import DemoFileError
+
+    if (folder / "index.json").exists():
+        try:
+            return dataset_files(folder)
+        except DemoFileError as exc:
+            raise UsageError(str(exc)) from None
+    return [str(p) for p in sorted(folder.glob("*.npz"))]
+
+
+def resolve_demo_folder(
+    root: str | os.PathLike[str], task: str, set_name: str = "train", minimum: int = 2
+) -> list[str]:
+    """The validated demo files of ``task`` in a ``--demos`` folder.
+
+    Looks in ``root/<task>/<set_name>``, ``root/<task>`` and ``root``, in that order, for a
+    folder with an ``index.json`` or ``.npz`` files. Every file is loaded and validated; a
+    corrupt one is named in the error.
+    """
+    import fwmg
+
+    base = Path(root)
+    if not base.is_dir():
+        raise UsageError(f"demo folder {str(base)!r} does not exist (--demos).")
+    for folder in (base / task / set_name, base / task, base):
+        files = demo_files(folder) if folder.is_dir() else []
+        if files:
+            break
+    else:
+        raise UsageError(
+            f"no demos for {task!r} in {str(base)!r}: expected .npz demo files (and index.json) "
+            f"there or in {task}/{set_name}/; record some with "
+            f"`fwmg record --task {task} --set {set_name} --out {base}`."
+        )
+    for f in files:
+        try:
+            record = fwmg.load_demo(f)
+        except fwmg.DemoFileError as exc:
+            msg = str(exc)
+            raise UsageError(msg if f in msg else f"{f}: {msg}") from None
+        if record.metadata.get("task") not in (None, task):
+            raise UsageError(
+                f"{f} is a demo of {record.metadata.get('task')!r}, not of {task!r}; "
+                "give a folder of this task's demos."
+            )
+    if len(files) < minimum:
+        raise UsageError(
+            f"{str(folder)!r} holds {len(files)} demo(s) of {task!r}; at least {minimum} are needed."
+        )
+    return files
+
+
+def executor_from_args(args: argparse.Namespace) -> tuple[Executor | None, int]:
+    """The executor and job count the options ask for (an executor only for ``--scheduler``)."""
+    from experiments.runner import dask_executor, default_jobs
+
+    jobs = positive(args.jobs, "--jobs") or default_jobs()
+    if getattr(args, "scheduler", None):
+        return dask_executor(args.scheduler), jobs
+    return None, jobs
+
+
+def progress_enabled(args: argparse.Namespace) -> bool:
+    return not getattr(args, "no_progress", False)
+
+
+def resolve_task(value: str) -> str:
+    """Exactly one known task name."""
+    valid = task_names()
+    if value not in valid:
+        raise UsageError(f"unknown task {value!r}; valid tasks are {', '.join(valid)}.")
+    return value
+
+
+def resolve_method(value: str) -> str:
+    """Exactly one known method name."""
+    valid = method_names()
+    if value not in valid:
+        raise UsageError(f"unknown method {value!r}; valid methods are {', '.join(valid)}.")
+    return value

@@ -1,0 +1,95 @@
+"""``fwmg evaluate``: run trials headless, print success rates, write JSONL, CSV, Markdown."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from experiments import cliargs
+from experiments.errors import UsageError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "evaluate",
+        help="run trials headless and report success rates (Wilson 95%%) and J_DTW",
+        description="Fit each method on the training demos and execute its plans in simulation, "
+        "headless. Prints, per task and method, the success rate with a Wilson 95%% interval, "
+        "the failure reasons and J_DTW where ground truth exists (validation situations). "
+        "Writes <out>/trials.jsonl (one row per trial; a rerun skips finished trials), "
+        "<out>/evaluation.csv and <out>/evaluation.md. Without --demos, the protocol's training "
+        "and validation demos are recorded by the scripted expert and cached in <out>/demos.",
+    )
+    p.add_argument("--task", default="all", help="task name, comma list, or all (default all)")
+    p.add_argument("--method", default="all", help="method name, comma list, or all (default all)")
+    p.add_argument(
+        "--situations",
+        default="random20",
+        help="random20, validation, train, or a count N of situations sampled from --seed",
+    )
+    p.add_argument(
+        "--demos",
+        default=None,
+        help="folder of training demos (index.json + .npz, or <task>/train/ inside it)",
+    )
+    cliargs.add_seed(p)
+    cliargs.add_out(p, "results/evaluate")
+    cliargs.add_jobs(p)
+    p.add_argument("--max-trials", type=int, default=None, help=argparse.SUPPRESS)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from experiments.pipeline import (
+        evaluation_specs,
+        prepare_demos,
+        run_evaluation,
+        write_evaluation_tables,
+    )
+    from experiments.runner import make_process_pool
+    from experiments.tables import success_text
+
+    tasks = cliargs.resolve_tasks(args.task)
+    methods = cliargs.resolve_methods(args.method)
+    which = cliargs.parse_situations(args.situations)
+    if args.max_trials is not None and args.max_trials < 0:
+        raise UsageError(f"--max-trials must be >= 0, got {args.max_trials}.")
+    out = cliargs.writable_dir(args.out)
+    executor, jobs = cliargs.executor_from_args(args)
+    progress = cliargs.progress_enabled(args)
+    t0 = time.perf_counter()
+    own = executor is None and jobs > 1
+    if own:
+        executor = make_process_pool(jobs)
+    try:
+        sets = ("train", "validation") if which == "validation" else ("train",)
+        specs = []
+        for task in tasks:
+            demos = prepare_demos(
+                task,
+                out,
+                args.seed,
+                demos_dir=args.demos,
+                sets=sets,
+                executor=executor,
+                jobs=jobs,
+                progress=progress,
+            )
+            specs += evaluation_specs(task, methods, which, demos, args.seed)
+        report = run_evaluation(
+            specs, out, executor=executor, jobs=jobs, max_trials=args.max_trials, progress=progress
+        )
+    finally:
+        if own and executor is not None:
+            executor.shutdown(cancel_futures=True)
+    summaries = write_evaluation_tables(out, specs, task_order=tasks, method_order=methods)
+    sys.stdout.write(cliargs_summary_header(report.new, report.skipped, report.remaining, t0))
+    sys.stdout.write(success_text(summaries))
+    print(f"wrote {out / 'trials.jsonl'}, {out / 'evaluation.csv'}, {out / 'evaluation.md'}")
+    return 0
+
+
+def cliargs_summary_header(new: int, skipped: int, remaining: int, t0: float) -> str:
+    left = f", {remaining} still to run (rerun to resume)" if remaining else ""
+    return f"{new} trials run, {skipped} already done{left} ({time.perf_counter() - t0:.1f} s)\n"

@@ -1,0 +1,39 @@
+"""``fwmg fit``: fit a method on a task's training demos and save the model."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from experiments import cliargs
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "fit",
+        help="fit a method on training demos and save the model (JSON + npz, no pickle)",
+        description="Fit METHOD per segment (reach: start->source, transport: source->target) on "
+        "the demos in --demos and save <out>/model.json: method, parameters, seed and the demo "
+        "files with their SHA-256, from which the model is refitted deterministically, plus the "
+        "method's own saved file where it has one.",
+    )
+    p.add_argument("--task", required=True, help="task name")
+    p.add_argument("--method", required=True, help="method name (see the fwmg.METHODS registry)")
+    p.add_argument("--demos", required=True, help="folder of training demos (index.json + .npz)")
+    cliargs.add_seed(p)
+    cliargs.add_out(p, None, "output folder (default results/models/<task>_<method>)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from experiments.models import save_fitted
+    from experiments.runner import FitSpec
+
+    task = cliargs.resolve_task(args.task)
+    method = cliargs.resolve_method(args.method)
+    files = cliargs.resolve_demo_folder(args.demos, task)
+    out = cliargs.writable_dir(args.out or Path("results") / "models" / f"{task}_{method}")
+    spec = FitSpec(task=task, method=method, demos=tuple(files), seed=args.seed)
+    path, _ = save_fitted(spec, out)
+    print(f"fitted {method} on {len(files)} demos of {task}: {path}")
+    return 0

@@ -1,0 +1,123 @@
+"""``fwmg paper``: regenerate the paper's tables, figures and videos (DESIGN section 4)."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from experiments import cliargs
+from experiments.errors import UsageError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "paper",
+        help="regenerate the paper's tables, figures and videos into results/",
+        description="Record the protocol's demos (training 2, validation 4, pool 14 per task) "
+        "with the scripted expert unless --demos is given, compute Table 1 (J_DTW, percentage "
+        "of TP-GMM, next to the paper's numbers), the relevance weights (Fig. 5), trajectories "
+        "against ground truth (Fig. 6), error against the number of demos (Fig. 7a) and of "
+        "augmented demos (Fig. 7b), run the success-rate trials of every method on both tasks "
+        "(Fig. 8 and a table) and render one successful and one failed trial per method. "
+        "Everything goes into --out; a rerun reuses what is there.",
+    )
+    p.add_argument("--tasks", default="all", help="task names (comma list) or all (default all)")
+    p.add_argument(
+        "--methods",
+        default=None,
+        help="methods of the success-rate study (comma list or all; default: the paper's "
+        "three and the ablations)",
+    )
+    p.add_argument(
+        "--situations",
+        default="random20",
+        help="random20 (default) or a count N of sampled situations",
+    )
+    p.add_argument(
+        "--demos", default=None, help="folder of demos (<task>/{train,validation,pool}/)"
+    )
+    p.add_argument(
+        "--pool-size", type=int, default=14, help="pool demos per task (Fig. 7a; default 14)"
+    )
+    p.add_argument(
+        "--combinations",
+        type=int,
+        default=10,
+        help="combinations per number of demos (Fig. 7a; default 10)",
+    )
+    p.add_argument(
+        "--repeats",
+        type=int,
+        default=2,
+        help="seeds per number of augmented demos (Fig. 7b; default 2)",
+    )
+    p.add_argument("--no-video", action="store_true", help="do not render the example videos")
+    p.add_argument(
+        "--report-only",
+        action="store_true",
+        help="only rebuild tables and figures from the files in --out",
+    )
+    cliargs.add_seed(p)
+    cliargs.add_out(p, cliargs.DEFAULT_OUT)
+    cliargs.add_jobs(p)
+    p.add_argument("--max-trials", type=int, default=None, help=argparse.SUPPRESS)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from experiments.paper import PaperConfig, run_paper
+    from experiments.protocol import PAPER_METHODS
+    from experiments.report import CONFIG_FILE, build_report
+
+    out = cliargs.writable_dir(args.out)
+    if args.report_only:
+        if not (Path(out) / CONFIG_FILE).exists():
+            raise UsageError(
+                f"{out} holds no paper run ({CONFIG_FILE} missing); run `fwmg paper` first."
+            )
+        for f in build_report(out):
+            print(f)
+        return 0
+    tasks = cliargs.resolve_tasks(args.tasks)
+    methods = cliargs.resolve_methods(args.methods, default=PAPER_METHODS)
+    which = cliargs.parse_situations(args.situations)
+    if which in ("validation", "train"):
+        raise UsageError(
+            "fwmg paper's success study uses random20 or a count N; use fwmg evaluate for other sets."
+        )
+    pool_size = cliargs.positive(args.pool_size, "--pool-size", allow_none=False)
+    combinations = cliargs.positive(args.combinations, "--combinations", allow_none=False)
+    repeats = cliargs.positive(args.repeats, "--repeats", allow_none=False)
+    assert pool_size is not None and combinations is not None and repeats is not None
+    if pool_size < 2:
+        raise UsageError(
+            f"--pool-size must be at least 2 (Fig. 7a starts at 2 demos), got {pool_size}."
+        )
+    if args.demos is not None and not Path(args.demos).is_dir():
+        raise UsageError(f"demo folder {args.demos!r} does not exist (--demos).")
+    executor, jobs = cliargs.executor_from_args(args)
+    config = PaperConfig(
+        tasks=tuple(tasks),
+        methods=tuple(methods),
+        situations=which,
+        seed=args.seed,
+        pool_size=pool_size,
+        combinations=combinations,
+        repeats=repeats,
+        video=not args.no_video,
+        demos_dir=args.demos,
+    )
+    t0 = time.perf_counter()
+    files = run_paper(
+        config,
+        out,
+        executor=executor,
+        jobs=jobs,
+        progress=cliargs.progress_enabled(args),
+        max_trials=args.max_trials,
+    )
+    print((out / "table1.md").read_text())
+    print((out / "success.md").read_text())
+    print(f"{len(files)} files in {out} ({time.perf_counter() - t0:.0f} s)")
+    return 0

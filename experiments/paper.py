@@ -1,0 +1,173 @@
+"""``fwmg paper`` as a function: demos -> J_DTW studies -> trials -> report -> videos.
+
+Every step writes files into the output folder and skips what is already there, so a rerun
+after an interruption continues where it stopped; the report is then rebuilt from the files.
+One process pool serves all steps, so each worker fits each model once.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Sequence
+from concurrent.futures import Executor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from experiments.analysis import N_AUGMENTED, N_DEMOS_METHODS, AnalysisBlock, run_block
+from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation, situation_label
+from experiments.protocol import PAPER_METHODS, ProtocolDemos
+from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
+from experiments.results import write_json_atomic
+from experiments.runner import make_process_pool
+from experiments.tables import TABLE1_METHODS
+
+
+@dataclass(frozen=True)
+class PaperConfig:
+    """What ``fwmg paper`` regenerates.
+
+    Attributes:
+        tasks: tasks, in report order.
+        methods: methods of the success-rate study.
+        situations: ``random20`` or a count of sampled situations.
+        seed: the run's seed.
+        pool_size: pool demos per task (Fig. 7a; numbers of demos go up to min(6, pool_size)).
+        combinations: combinations of pool demos per number of demos (Fig. 7a).
+        repeats: sampler seeds per number of augmented demos (Fig. 7b).
+        n_augmented: numbers of augmented demos (Fig. 7b).
+        video: render one successful and one failed trial per method.
+    """
+
+    tasks: tuple[str, ...]
+    methods: tuple[str, ...] = PAPER_METHODS
+    situations: str | int = "random20"
+    seed: int = 0
+    pool_size: int = 14
+    combinations: int = 10
+    repeats: int = 2
+    n_augmented: tuple[int, ...] = N_AUGMENTED
+    video: bool = True
+    demos_dir: str | None = field(default=None)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["situation_set"] = situation_label(self.situations)
+        return d
+
+
+def analysis_blocks(
+    config: PaperConfig, demos: dict[str, ProtocolDemos], out: Path
+) -> list[AnalysisBlock]:
+    """The J_DTW studies of every task."""
+    blocks = []
+    adir = str(out / "analysis")
+    for t in config.tasks:
+        d = demos[t]
+        common: dict[str, Any] = {
+            "task": t,
+            "train": d.train,
+            "validation": d.validation,
+            "seed": config.seed,
+            "out_dir": adir,
+        }
+        extra = tuple(m for m in config.methods if m not in TABLE1_METHODS)
+        blocks.append(AnalysisBlock("table1", methods=(*TABLE1_METHODS, *extra), **common))
+        blocks.append(
+            AnalysisBlock(
+                "n_demos",
+                pool=d.pool,
+                methods=N_DEMOS_METHODS,
+                combinations=config.combinations,
+                **common,
+            )
+        )
+        blocks.append(
+            AnalysisBlock(
+                "augmented", repeats=config.repeats, n_augmented=config.n_augmented, **common
+            )
+        )
+    return blocks
+
+
+def _log(msg: str, progress: bool) -> None:
+    if progress:
+        print(msg, file=sys.stderr, flush=True)
+
+
+def run_paper(
+    config: PaperConfig,
+    out: Path,
+    *,
+    executor: Executor | None = None,
+    jobs: int = 1,
+    progress: bool = True,
+    max_trials: int | None = None,
+) -> list[Path]:
+    """Regenerate the paper's tables, figures (and videos) into ``out``; return the files."""
+    timing: dict[str, float] = {}
+    t_start = time.perf_counter()
+    write_json_atomic(out / CONFIG_FILE, config.to_dict())
+    own = executor is None and jobs > 1
+    ex = make_process_pool(jobs) if own else executor
+    try:
+        t0 = time.perf_counter()
+        demos = {
+            t: prepare_demos(
+                t,
+                out,
+                config.seed,
+                demos_dir=config.demos_dir,
+                sets=("train", "validation", "pool"),
+                pool_size=config.pool_size,
+                executor=ex,
+                jobs=jobs,
+                progress=progress,
+            )
+            for t in config.tasks
+        }
+        timing["demos_s"] = time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        _log("J_DTW studies (Table 1, Figs. 5-7) ...", progress)
+        blocks = analysis_blocks(config, demos, out)
+        if ex is None:
+            for b in blocks:
+                run_block(b)
+        else:
+            for f in [ex.submit(run_block, b) for b in blocks]:
+                f.result()
+        timing["analysis_s"] = time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        specs = []
+        for t in config.tasks:
+            specs += evaluation_specs(t, config.methods, config.situations, demos[t], config.seed)
+        report = run_evaluation(
+            specs, out, executor=ex, jobs=jobs, max_trials=max_trials, progress=progress
+        )
+        timing["trials_s"] = time.perf_counter() - t0
+        timing["trials"] = float(report.new)
+
+        videos: list[Path] = []
+        if config.video and report.remaining == 0:
+            from experiments.videos import render_examples
+
+            t0 = time.perf_counter()
+            _log("videos ...", progress)
+            videos = render_examples(out, report.rows, specs, executor=ex, task_order=config.tasks)
+            timing["videos_s"] = time.perf_counter() - t0
+    finally:
+        if own and ex is not None:
+            ex.shutdown(cancel_futures=True)
+    timing["total_s"] = time.perf_counter() - t_start
+    write_json_atomic(out / TIMING_FILE, timing)
+    files = build_report(out)
+    return [*files, *videos]
+
+
+def default_tasks() -> Sequence[str]:
+    import envs
+
+    return tuple(envs.task_names())

@@ -1,0 +1,144 @@
+"""The evaluation pipeline shared by ``fwmg evaluate`` and ``fwmg paper``.
+
+demos (given, or recorded and cached under ``<out>/demos``) -> trial specs -> runner ->
+``<out>/trials.jsonl`` -> success tables (read back from the file).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from concurrent.futures import Executor
+from pathlib import Path
+from typing import Any
+
+from experiments.cliargs import resolve_demo_folder
+from experiments.protocol import (
+    ProtocolDemos,
+    SimPipeline,
+    record_protocol_demos,
+    situations_of,
+    trial_specs,
+)
+from experiments.results import ResultsStore, trial_key
+from experiments.runner import Pipeline, RunReport, TrialSpec, run_trials
+from experiments.tables import SuccessSummary, write_success_tables
+
+TRIALS_FILE = "trials.jsonl"
+
+
+def _progress_printer(enabled: bool) -> Any:
+    if not enabled:
+        return None
+
+    def show(label: str, done: int, total: int) -> None:
+        end = "\n" if done >= total else ""
+        print(f"\rrecording {label}: {done}/{total} demos", end=end, file=sys.stderr, flush=True)
+
+    return show
+
+
+def prepare_demos(
+    task: str,
+    out: Path,
+    seed: int,
+    *,
+    demos_dir: str | None = None,
+    sets: Sequence[str] = ("train", "validation"),
+    pool_size: int | None = None,
+    executor: Executor | None = None,
+    jobs: int = 1,
+    progress: bool = True,
+) -> ProtocolDemos:
+    """The demo files of ``task``: training from ``demos_dir`` when given (validated), the rest
+    (and everything when it is not given) recorded by the scripted expert into ``out/demos``.
+
+    A ``demos_dir`` with ``<task>/validation`` or ``<task>/pool`` subfolders supplies those
+    sets too.
+    """
+    given: dict[str, tuple[str, ...]] = {}
+    if demos_dir is not None:
+        given["train"] = tuple(resolve_demo_folder(demos_dir, task, "train"))
+        for s in sets:
+            sub = Path(demos_dir) / task / s
+            if s != "train" and sub.is_dir():
+                given[s] = tuple(resolve_demo_folder(demos_dir, task, s, minimum=1))
+    missing = [s for s in sets if s not in given]
+    recorded = (
+        record_protocol_demos(
+            task,
+            out / "demos",
+            seed,
+            sets=missing,
+            pool_size=pool_size,
+            jobs=jobs,
+            executor=executor,
+            progress=_progress_printer(progress),
+        )
+        if missing
+        else ProtocolDemos(task, (), ())
+    )
+    pool = given.get("pool", recorded.pool)
+    if pool_size is not None:
+        pool = pool[:pool_size]
+    return ProtocolDemos(
+        task=task,
+        train=given.get("train", recorded.train),
+        validation=given.get("validation", recorded.validation),
+        pool=pool,
+    )
+
+
+def situation_label(which: str | int) -> str:
+    """The ``situation_set`` field of the trials: a set name, or ``sampledN``."""
+    return which if isinstance(which, str) else f"sampled{which}"
+
+
+def evaluation_specs(
+    task: str, methods: Sequence[str], which: str | int, demos: ProtocolDemos, seed: int
+) -> list[TrialSpec]:
+    """Trials of ``methods`` on the situations ``which`` of ``task`` (validation ones carry their
+    ground-truth demo)."""
+    situations = situations_of(task, which, seed)
+    gt: Sequence[str] | None = None
+    if which == "validation":
+        gt = demos.validation
+    elif which == "train":
+        gt = demos.train
+    return trial_specs(task, methods, situation_label(which), situations, demos.train, seed, gt)
+
+
+def run_evaluation(
+    specs: Sequence[TrialSpec],
+    out: Path,
+    *,
+    executor: Executor | None = None,
+    jobs: int = 1,
+    max_trials: int | None = None,
+    progress: bool = True,
+    pipeline: Pipeline | None = None,
+) -> RunReport:
+    """Run the trials not yet in ``out/trials.jsonl``."""
+    return run_trials(
+        specs,
+        pipeline if pipeline is not None else SimPipeline(),
+        ResultsStore(out / TRIALS_FILE),
+        jobs=jobs,
+        executor=executor,
+        max_trials=max_trials,
+        progress=progress,
+        description="trials",
+    )
+
+
+def write_evaluation_tables(
+    out: Path,
+    specs: Sequence[TrialSpec],
+    stem: str = "evaluation",
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> list[SuccessSummary]:
+    """Tables of the trials ``specs`` read back from ``out/trials.jsonl``."""
+    wanted = {s.key for s in specs}
+    rows = [r for r in ResultsStore(out / TRIALS_FILE).read() if trial_key(r) in wanted]
+    return write_success_tables(rows, out, stem, task_order, method_order)

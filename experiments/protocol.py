@@ -1,0 +1,443 @@
+"""The paper's protocol, glued from the streams: demos, fits, generated plans, trials.
+
+Per task: 2 training demos, 4 validation demos (their situations are trials with ground truth)
+and a pool of demos for the "error vs number of demos" study, all recorded by the scripted
+expert and cached under ``<out>/demos/<task>/<set>/``.
+
+- **J_DTW** (the paper's metric, ``fwmg.dtw_distance`` on positions) is computed on the
+  transport-and-place segment: methods are fitted on the training demos' transport segments
+  (frames source, target) and generate in a demo's (source, target) frames.
+- **Execution**: the plan for a situation is the method's full motion through
+  ``fwmg.Segmented`` (reach segment frames (start, source), transport segment frames (source,
+  target)); the gripper comes from the segments; methods that give positions only get
+  orientations by the paper's slerp rule from the reference demo. ``envs`` turns it into a
+  ``Plan`` and runs the trial.
+
+Every function here that touches MuJoCo imports ``envs`` lazily, so that the pipeline's core
+(runner, results, tables, plots) imports without it.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+import fwmg
+from experiments.results import Row
+from experiments.runner import FitSpec, TrialSpec, spawn_key
+from fwmg import Demonstration, Frame, Trajectory
+
+SEGMENT_FRAMES: list[tuple[int, int]] = [(0, 1), (1, 2)]
+"""Frames of the segments: reach-and-grasp (start, source), transport-and-place (source, target)."""
+
+TRANSPORT = 1
+"""Index of the transport-and-place segment (the paper's J_DTW is computed on it)."""
+
+PAPER_METHODS = (
+    "fwmg",
+    "tpgmm-augmented",
+    "tpgmm",
+    "fixed-f2-0",
+    "fixed-f2-1",
+    "linear-f2",
+    "switch-f2",
+)
+"""Methods whose success rates ``fwmg paper`` reports: the paper's three and the ablations."""
+
+SITUATION_SETS = ("random20", "validation", "train")
+"""Named situation sets; an integer N means N situations sampled from the seed."""
+
+DEMO_SETS = ("train", "validation", "pool")
+
+
+# --------------------------------------------------------------------------- demos
+
+
+@dataclass(frozen=True)
+class ProtocolDemos:
+    """Demo file paths of one task, per set, in set order."""
+
+    task: str
+    train: tuple[str, ...]
+    validation: tuple[str, ...]
+    pool: tuple[str, ...] = ()
+
+
+def dataset_files(directory: str | Path) -> list[str]:
+    """Paths of the demos a dataset directory's ``index.json`` lists, in order."""
+    from fwmg.demo_file import read_index
+
+    directory = Path(directory)
+    return [str(directory / e["file"]) for e in read_index(directory)["demos"]]
+
+
+def record_protocol_demos(
+    task: str,
+    demo_root: str | Path,
+    seed: int,
+    *,
+    sets: Sequence[str] = DEMO_SETS,
+    pool_size: int | None = None,
+    jobs: int = 1,
+    executor: Any = None,
+    progress: Callable[[str, int, int], None] | None = None,
+) -> ProtocolDemos:
+    """Record (or reuse the cached) expert demos of ``task`` under ``demo_root/<task>/<set>``.
+
+    Args:
+        pool_size: record only the first ``pool_size`` pool demos (None: the whole pool).
+    """
+    from envs.recording import record_dataset
+
+    files: dict[str, tuple[str, ...]] = {}
+    for set_name in sets:
+        out = Path(demo_root) / task / set_name
+        limit = pool_size if set_name == "pool" else None
+        if limit is not None:
+            # The pool is recorded in set order; only the missing head is recorded.
+            have = len(dataset_files(out)) if (out / "index.json").exists() else 0
+            limit = max(0, limit - have)
+        record_dataset(
+            task,
+            set_name,
+            out,
+            seed,
+            jobs=jobs,
+            executor=executor,
+            limit=limit,
+            progress=None
+            if progress is None
+            else functools.partial(progress, f"{task} {set_name}"),
+        )
+        paths = dataset_files(out)
+        if set_name == "pool" and pool_size is not None:
+            paths = paths[:pool_size]
+        files[set_name] = tuple(paths)
+    return ProtocolDemos(
+        task=task,
+        train=files.get("train", ()),
+        validation=files.get("validation", ()),
+        pool=files.get("pool", ()),
+    )
+
+
+@functools.lru_cache(maxsize=256)
+def load_demonstration(path: str) -> Demonstration:
+    """The 3-frame demonstration [start, source, target] stored in a demo file (cached)."""
+    return fwmg.load_demo(path).to_demonstration()
+
+
+def load_demonstrations(paths: Sequence[str]) -> list[Demonstration]:
+    return [load_demonstration(str(p)) for p in paths]
+
+
+def segments(demo: Demonstration) -> list[Demonstration]:
+    """The reach and transport segments of a 3-frame demo (split at its gripper events)."""
+    return list(fwmg.split_at_gripper_events(demo, SEGMENT_FRAMES))
+
+
+def transport_segment(demo: Demonstration) -> Demonstration:
+    """The transport-and-place segment (frames source, target) of a 3-frame demo."""
+    return segments(demo)[TRANSPORT]
+
+
+# --------------------------------------------------------------------------- situations
+
+
+def situation_from_dict(params: dict[str, Any]) -> Any:
+    import envs
+
+    return envs.Situation.from_dict(params)
+
+
+def _start_frame(task: str, situation: Any) -> Frame:
+    import envs
+
+    env = envs.make(task, situation)
+    pos, quat = env.tcp_pose()
+    return Frame.from_pose(pos, quat)
+
+
+def situation_frames(task: str, situation: Any) -> list[Frame]:
+    """[start (TCP at t=0), source (frame 1), target (frame 2)] of a situation.
+
+    The right arm starts at the same home pose in every situation, so the start frame is
+    computed once per task (from a built scene); source and target come from the situation's
+    numbers (``envs.task_env.situation_frames``), which is what the scene is built from.
+    """
+    import envs
+    from envs.task_env import situation_frames as container_frames
+
+    start = _first_start_frame(task, situation)
+    source, target = container_frames(envs.get_task(task), situation)
+    return [start, source, target]
+
+
+_START_FRAMES: dict[str, Frame] = {}
+
+
+def _first_start_frame(task: str, situation: Any) -> Frame:
+    if task not in _START_FRAMES:
+        _START_FRAMES[task] = _start_frame(task, situation)
+    return _START_FRAMES[task]
+
+
+def situations_of(task: str, which: str | int, seed: int) -> list[Any]:
+    """The situations of a named set, or ``which`` situations sampled from ``seed``."""
+    import envs
+
+    if isinstance(which, int):
+        return list(
+            envs.sample_situations(
+                task, which, np.random.default_rng(spawn_key(seed, task, "situations"))
+            )
+        )
+    return list(envs.situation_set(task, which))
+
+
+@dataclass(frozen=True)
+class SimSituationSampler:
+    """``situation_sampler`` for augmented TP-GMM: frames of simulator-sampled situations.
+
+    Draws a situation with ``envs.sample_situations`` (reachable, collision-free, seeded by the
+    generator passed in) and returns the frames ``frame_indices`` of [start, source, target].
+    """
+
+    task: str
+    frame_indices: tuple[int, ...] = (1, 2)
+
+    def __call__(self, rng: np.random.Generator) -> list[Frame]:
+        import envs
+
+        situation = envs.sample_situations(self.task, 1, rng)[0]
+        frames = situation_frames(self.task, situation)
+        return [frames[i] for i in self.frame_indices]
+
+
+# --------------------------------------------------------------------------- methods
+
+
+def _accepts(fn: Callable[..., Any], name: str) -> bool:
+    try:
+        params = inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return False
+    return name in params
+
+
+SEEDED_METHODS = ("tpgmm-augmented",)
+"""Methods whose fit draws random numbers; they get a seed derived from the run's seed."""
+
+
+def make_method(
+    name: str, task: str, seed: int, frame_indices: tuple[int, ...] = (1, 2), **overrides: Any
+) -> Any:
+    """A fresh, unfitted method from the registry, with the protocol's wiring.
+
+    ``tpgmm-augmented`` gets a :class:`SimSituationSampler` for the segment's frames and a seed
+    derived from ``seed``, the task and the segment.
+    """
+    kwargs = dict(overrides)
+    if name == "tpgmm-augmented" and "situation_sampler" not in kwargs:
+        kwargs["situation_sampler"] = SimSituationSampler(task, frame_indices)
+    if name in SEEDED_METHODS and "seed" not in kwargs:
+        kwargs["seed"] = int(spawn_key(seed, task, name, *frame_indices).generate_state(1)[0])
+    return fwmg.make_method(name, **kwargs)
+
+
+class _SegmentFactory:
+    """Picklable factory of one method per segment for ``fwmg.Segmented``."""
+
+    def __init__(self, name: str, task: str, seed: int, params: dict[str, Any]):
+        self.name, self.task, self.seed, self.params = name, task, seed, params
+        self._calls = 0
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        # Segmented asks for one method per segment, in segment order.
+        segment = kwargs.get("segment", args[0] if args else self._calls)
+        self._calls += 1
+        frames = SEGMENT_FRAMES[int(segment) % len(SEGMENT_FRAMES)]
+        return make_method(self.name, self.task, self.seed, tuple(frames), **self.params)
+
+
+@dataclass
+class FittedMotion:
+    """A method fitted for execution, with what generating a full plan needs."""
+
+    spec: FitSpec
+    model: Any
+    demos: list[Demonstration]
+
+
+def fit_segmented(spec: FitSpec) -> FittedMotion:
+    """Fit ``spec.method`` per segment on the demo files of ``spec`` (deterministic)."""
+    demos = load_demonstrations(spec.demos)
+    factory = _SegmentFactory(spec.method, spec.task, spec.seed, dict(spec.params))
+    model = fwmg.Segmented(factory, segment_frames=SEGMENT_FRAMES).fit(demos)
+    return FittedMotion(spec=spec, model=model, demos=demos)
+
+
+def fit_transport(
+    name: str, task: str, demos: Sequence[Demonstration], seed: int, **overrides: Any
+) -> Any:
+    """``name`` fitted on the transport segments of ``demos`` (the J_DTW protocol)."""
+    method = make_method(name, task, seed, (1, 2), **overrides)
+    return method.fit([transport_segment(d) for d in demos])
+
+
+def _generate(
+    model: Any, frames: Sequence[Frame], rng: np.random.Generator, **kwargs: Any
+) -> Trajectory:
+    accepted = {k: v for k, v in kwargs.items() if _accepts(model.generate, k)}
+    return model.generate(list(frames), rng=rng, **accepted)
+
+
+def reference_index(demos: Sequence[Demonstration], frames: Sequence[Frame]) -> int:
+    """The demo whose frame 2, seen from its frame 1, is nearest to the new situation's.
+
+    ``frames`` and each demo's frames are the two frames of one segment.
+    """
+
+    def rel(fs: Sequence[Frame]) -> NDArray[np.float64]:
+        return fs[0].A.T @ (fs[1].b - fs[0].b)
+
+    target = rel(frames)
+    return int(np.argmin([np.linalg.norm(rel(d.frames) - target) for d in demos]))
+
+
+def segment_slices(gripper: NDArray[np.float64] | None, n: int) -> list[slice]:
+    """Point ranges of the reach (gripper open before the first close) and transport parts."""
+    if gripper is None:
+        return [slice(0, 0), slice(0, n)]
+    closed = np.flatnonzero(np.asarray(gripper) >= 0.5)
+    first = int(closed[0]) if closed.size else n
+    return [slice(0, first), slice(first, n)]
+
+
+def with_orientations(
+    traj: Trajectory, frames: Sequence[Frame], demos: Sequence[Demonstration]
+) -> Trajectory:
+    """``traj`` with orientations: its own, or per segment the paper's slerp rule from the
+    segment's reference demo (``fwmg.slerp_orientations`` over the generated path's progress).
+
+    Args:
+        traj: a full generated motion (both segments, gripper set).
+        frames: the situation's [start, source, target] frames.
+        demos: the 3-frame training demos.
+    """
+    if traj.orientations is not None:
+        return traj
+    n = len(traj)
+    Q = np.zeros((n, 4))
+    for k, part in enumerate(segment_slices(traj.gripper, n)):
+        if part.stop - part.start == 0:
+            continue
+        a, b = SEGMENT_FRAMES[k]
+        seg_frames = [frames[a], frames[b]]
+        segs = [segments(d)[k] for d in demos]
+        ref = segs[reference_index(segs, seg_frames)]
+        X = traj.positions[part]
+        d = fwmg.progress_index(X) if len(X) > 1 else np.zeros(1)
+        Q[part] = fwmg.slerp_orientations(ref.orientations, list(ref.frames), seg_frames, d)
+    return Trajectory(
+        positions=traj.positions,
+        orientations=Q,
+        gripper=traj.gripper,
+        time=traj.time,
+        progress=traj.progress,
+    )
+
+
+def generate_motion(
+    motion: FittedMotion, frames: Sequence[Frame], rng: np.random.Generator
+) -> Trajectory:
+    """The full motion (reach + transport, with gripper and orientations) for ``frames``."""
+    traj = _generate(motion.model, frames, rng, orientation="slerp")
+    return with_orientations(traj, frames, motion.demos)
+
+
+def transport_part(traj: Trajectory) -> NDArray[np.float64]:
+    """Positions of the transport segment of a generated motion (where the gripper is closed)."""
+    if traj.gripper is None:
+        return traj.positions
+    closed = np.flatnonzero(np.asarray(traj.gripper) >= 0.5)
+    if closed.size < 2:
+        return traj.positions
+    return traj.positions[closed[0] : closed[-1] + 1]
+
+
+def jdtw(X: NDArray[np.float64], Y: NDArray[np.float64]) -> float:
+    """The paper's J_DTW between two position sequences (normalised DTW, metres)."""
+    return float(fwmg.dtw_distance(X, Y))
+
+
+# --------------------------------------------------------------------------- trials
+
+
+@dataclass(frozen=True)
+class SimPipeline:
+    """The runner's pipeline for simulated trials: fit per segment, generate, execute."""
+
+    def fit(self, spec: FitSpec) -> FittedMotion:
+        return fit_segmented(spec)
+
+    def trial(self, model: FittedMotion, spec: TrialSpec) -> Row:
+        import envs
+
+        situation = situation_from_dict(spec.situation_params)
+        frames = situation_frames(spec.task, situation)
+        traj = generate_motion(model, frames, spec.rng())
+        plan = envs.Plan.from_trajectory(traj)
+        outcome = envs.run_trial(spec.task, situation, plan)
+        result = outcome.to_dict()
+        row: Row = {
+            "success": bool(outcome.success),
+            "reason": outcome.reason,
+            "sim_time_s": float(outcome.sim_time_s),
+            "trial_wall_time_s": float(outcome.wall_time_s),
+            "plan_points": len(plan),
+        }
+        for k in ("tracking_error", "contact"):
+            if k in result:
+                row[k] = result[k]
+        row["dtw"] = None
+        if spec.ground_truth:
+            gt = transport_segment(load_demonstration(spec.ground_truth))
+            row["dtw"] = jdtw(transport_part(traj), gt.positions)
+        return row
+
+
+def trial_specs(
+    task: str,
+    methods: Sequence[str],
+    situation_set: str,
+    situations: Sequence[Any],
+    train_demos: Sequence[str],
+    seed: int,
+    ground_truth: Sequence[str] | None = None,
+) -> list[TrialSpec]:
+    """One trial per (method, situation) of a task."""
+    specs = []
+    for m in methods:
+        fit = FitSpec(task=task, method=m, demos=tuple(str(p) for p in train_demos), seed=seed)
+        for i, s in enumerate(situations):
+            specs.append(
+                TrialSpec(
+                    task=task,
+                    method=m,
+                    situation_set=situation_set,
+                    situation=i,
+                    seed=seed,
+                    fit=fit,
+                    situation_params=s.to_dict(),
+                    ground_truth=None if ground_truth is None else str(ground_truth[i]),
+                )
+            )
+    return specs
