@@ -12,6 +12,7 @@ from fwmg.demo_file import (
     save_demo,
 )
 from fwmg.dmp import DMPMethod
+from fwmg.dtw import DTWResult, dtw_distance, dtw_distance_and_gradient, dtw_path
 from fwmg.errors import (
     DemoFileError,
     FitError,
@@ -19,10 +20,13 @@ from fwmg.errors import (
     InvalidDemonstrationError,
     InvalidFrameError,
     InvalidTrajectoryError,
+    ModelFileError,
     NotFittedError,
     UnknownMethodError,
 )
+from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_relevance_weights
 from fwmg.frames import Frame
+from fwmg.generator import FrameWeightedGenerator, situation_distance
 from fwmg.methods import (
     METHODS,
     Method,
@@ -32,37 +36,77 @@ from fwmg.methods import (
     method_names,
     register_method,
 )
+from fwmg.orientation import (
+    ORIENTATION_MODES,
+    OrientationMode,
+    frame_weighted_orientations,
+    slerp_orientations,
+)
+from fwmg.preprocess import drop_close_points, resample_arc_length
+from fwmg.progress import progress_index
+from fwmg.relevance import basis_centres, progress_grid, rbf_basis
+from fwmg.segmentation import Segmented, gripper_events, split_at_gripper_events
+from fwmg.synthetic import make_synthetic_demos, synthetic_f2
 from fwmg.tpgmm import TPGMM, EMDiagnostics
 from fwmg.trajectory import Demonstration, Trajectory
+from fwmg.transform import SituationChange, situation_change, transform_trajectory
 
 __all__ = [
     "METHODS",
+    "ORIENTATION_MODES",
     "SCHEMA_VERSION",
     "TPGMM",
     "AugmentedTPGMM",
     "DMPMethod",
+    "DTWResult",
     "DemoFileError",
     "DemoRecord",
     "Demonstration",
     "EMDiagnostics",
+    "FitDiagnostics",
     "FitError",
     "Frame",
+    "FrameWeightedGenerator",
     "FwmgError",
     "InvalidDemonstrationError",
     "InvalidFrameError",
     "InvalidTrajectoryError",
     "Method",
     "MethodSpec",
+    "ModelFileError",
     "NotFittedError",
+    "OrientationMode",
+    "PairwiseObjective",
+    "Segmented",
+    "SituationChange",
     "SituationSampler",
     "Trajectory",
     "UnknownMethodError",
+    "basis_centres",
+    "drop_close_points",
+    "dtw_distance",
+    "dtw_distance_and_gradient",
+    "dtw_path",
+    "fit_relevance_weights",
+    "frame_weighted_orientations",
     "get_method_spec",
+    "gripper_events",
     "load_demo",
     "load_demos",
     "make_method",
+    "make_synthetic_demos",
     "method_names",
     "perturbation_sampler",
+    "progress_grid",
+    "progress_index",
+    "rbf_basis",
     "register_method",
+    "resample_arc_length",
     "save_demo",
+    "situation_change",
+    "situation_distance",
+    "slerp_orientations",
+    "split_at_gripper_events",
+    "synthetic_f2",
+    "transform_trajectory",
 ]

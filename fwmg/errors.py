@@ -36,3 +36,7 @@ class UnknownMethodError(FwmgError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
+
+
+class ModelFileError(FwmgError):
+    """A saved model file is missing, corrupt or not a model of the expected kind."""

@@ -1,9 +1,23 @@
 """Synthetic two-frame demonstrations with a known frame-2 relevance (for tests and demos).
 
-One base path, from just above frame 1 over an arc to just above frame 2, is transformed with
-a known sigmoid ``f2`` (:func:`synthetic_f2`) into situations whose frame-2 pose relative to
-frame 1 differs clearly (random offsets of 10-25 cm and tilts of 15-40 degrees). Everything is
-drawn from the ``numpy.random.Generator`` passed in.
+One base path is moved by a known sigmoid relevance ``f2`` (:func:`synthetic_f2`) into
+situations whose frame 2 sits at a clearly different place relative to frame 1, and whose
+frame 1 has a random pose in the world.
+
+The construction makes the data exactly consistent with the method, so a correct fit
+reproduces every demo from every other one (training error ~0) and recovers ``f2``:
+
+* the base path is a straight line (in frame-1 coordinates) towards frame 2, and every
+  situation offsets frame 2 by a vector of the same length ``offset`` perpendicular to that
+  line. Then ``|Δx_t + Δf_t δ_i|`` is the same for every demo ``i``, so all demos share one
+  progress index ``d`` (eq. 1), and the transformation between any two of them with
+  ``f2(d)`` is exact;
+* the relevance used is ``f2`` of that shared progress index (a fixed point, found by
+  iteration), not of the base path's;
+* frame 2's orientation relative to frame 1 is the same in every situation (rotations of
+  frame 2 about different centres do not compose exactly under the method).
+
+Everything random is drawn from the ``numpy.random.Generator`` passed in.
 """
 
 from __future__ import annotations
@@ -14,13 +28,15 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from fwmg.errors import FwmgError
 from fwmg.frames import Frame
-from fwmg.orientation import frame_weighted_orientations, rotations_to_wxyz
+from fwmg.orientation import rotations_to_wxyz
 from fwmg.progress import progress_index
 from fwmg.trajectory import Demonstration
-from fwmg.transform import transform_trajectory
 
 SIGMOID_SLOPE = 10.0
 """Slope of the true relevance ``f2(d) = 1 / (1 + exp(-slope (d - 0.5)))``."""
+
+DEFAULT_OFFSET = 0.15
+"""Distance (m) between frame 2's position in a situation and in the base situation."""
 
 
 def synthetic_f2(d: ArrayLike) -> NDArray[np.float64]:
@@ -29,87 +45,108 @@ def synthetic_f2(d: ArrayLike) -> NDArray[np.float64]:
     return np.asarray(1.0 / (1.0 + np.exp(-SIGMOID_SLOPE * (d_arr - 0.5))))
 
 
-def base_situation() -> list[Frame]:
-    """Frames ``[frame 1, frame 2]`` of the base path (world, metres)."""
-    frame1 = Frame(Rotation.from_euler("z", 20, degrees=True).as_matrix(), [0.45, -0.25, 0.10])
-    frame2 = Frame(
-        Rotation.from_euler("xz", [25, -10], degrees=True).as_matrix(), [0.50, 0.25, 0.35]
-    )
-    return [frame1, frame2]
+def base_frame2_in_frame1() -> Frame:
+    """Frame 2 of the base situation expressed in frame 1 (35 cm away, tilted 25 degrees)."""
+    A = Rotation.from_euler("xz", [25, -10], degrees=True).as_matrix()
+    return Frame(A, [0.10, 0.50, 0.25])
 
 
-def base_path(n_points: int = 110) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The base path (positions (T, 3), orientations (T, 4) wxyz) in :func:`base_situation`.
-
-    A cubic Bezier curve from 5 cm above frame 1 to 8 cm along frame 2's z axis, lifted in
-    between; orientations slerp from pointing down to frame 2's orientation turned over.
-    """
-    frame1, frame2 = base_situation()
-    p0 = frame1.to_world([0.0, 0.0, 0.05])
-    p3 = frame2.to_world([0.0, 0.0, 0.08])
-    p1 = p0 + np.array([0.0, 0.05, 0.25])
-    p2 = frame2.to_world([0.0, 0.0, 0.30])
+def base_path_local(n_points: int = 110) -> NDArray[np.float64]:
+    """The base path in frame-1 coordinates, (n_points, 3): a straight line, evenly sampled,
+    from 5 cm above frame 1 to 8 cm along the base frame 2's z axis."""
+    frame2 = base_frame2_in_frame1()
+    start = np.array([0.0, 0.0, 0.05])
+    end = frame2.to_world([0.0, 0.0, 0.08])
     s = np.linspace(0.0, 1.0, n_points)[:, None]
-    X = (1 - s) ** 3 * p0 + 3 * (1 - s) ** 2 * s * p1 + 3 * (1 - s) * s**2 * p2 + s**3 * p3
-    down = Rotation.from_euler("x", 180, degrees=True)
-    keys = Rotation.concatenate(
-        [Rotation.from_matrix(frame1.A) * down, Rotation.from_matrix(frame2.A) * down]
-    )
-    orientations = rotations_to_wxyz(Slerp(np.array([0.0, 1.0]), keys)(s[:, 0]))
-    return X, orientations
+    return np.asarray((1 - s) * start + s * end)
 
 
-def sample_situation(rng: np.random.Generator) -> list[Frame]:
-    """A random situation ``[frame 1, frame 2]`` around the base one.
+def _perpendicular_basis(direction: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Two unit vectors (2, 3) orthogonal to ``direction`` and to each other."""
+    e = direction / np.linalg.norm(direction)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(e[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(e, helper)
+    u /= np.linalg.norm(u)
+    return np.stack([u, np.cross(e, u)])
 
-    Frame 1 moves by up to 15 cm in x, y and turns by up to 60 degrees about z; frame 2,
-    relative to frame 1, moves by 10-25 cm and tilts by 15-40 degrees about a random axis.
+
+def shared_relevance(
+    X_local: NDArray[np.float64], offset: float, tol: float = 1e-14, max_iter: int = 200
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Progress ``d`` (T,) shared by every synthetic demo and ``f2(d)`` (T,) (fixed point).
+
+    Solves ``f = synthetic_f2(progress_index(X + f δ))`` for any ``δ`` perpendicular to the
+    line with ``|δ| = offset`` (all give the same ``d``).
     """
-    base1, base2 = base_situation()
-    base2_in_1 = base2.relative_to(base1)
-    yaw = Rotation.from_euler("z", rng.uniform(-60, 60), degrees=True)
-    frame1 = Frame(
-        (yaw * Rotation.from_matrix(base1.A)).as_matrix(),
-        base1.b + np.array([*rng.uniform(-0.15, 0.15, 2), 0.0]),
-    )
-    direction = rng.normal(size=3)
-    offset = direction / np.linalg.norm(direction) * rng.uniform(0.10, 0.25)
-    axis = rng.normal(size=3)
-    tilt = Rotation.from_rotvec(axis / np.linalg.norm(axis) * np.deg2rad(rng.uniform(15, 40)))
-    frame2_in_1 = Frame(
-        (tilt * Rotation.from_matrix(base2_in_1.A)).as_matrix(), base2_in_1.b + offset
-    )
-    return [frame1, frame1.compose(frame2_in_1)]
+    direction = X_local[-1] - X_local[0]
+    delta = offset * _perpendicular_basis(direction)[0]
+    f = synthetic_f2(progress_index(X_local))
+    for _ in range(max_iter):
+        d = progress_index(X_local + f[:, None] * delta)
+        f_next = synthetic_f2(d)
+        if np.max(np.abs(f_next - f)) < tol:
+            return d, f_next
+        f = f_next
+    raise FwmgError("the synthetic relevance fixed point did not converge; use a smaller offset.")
+
+
+def sample_situation(
+    rng: np.random.Generator, offset: float = DEFAULT_OFFSET
+) -> tuple[list[Frame], NDArray[np.float64]]:
+    """A random situation ``[frame 1, frame 2]`` and frame 2's offset ``δ`` (3,) in frame 1.
+
+    Frame 1 sits at (0.45, -0.25, 0.10) m +- 15 cm in x and y, turned by up to 60 degrees
+    about z. Frame 2, in frame-1 coordinates, is the base frame 2 moved by ``offset`` metres
+    in a uniformly random direction perpendicular to the base path.
+    """
+    yaw = rng.uniform(-np.pi / 3, np.pi / 3)
+    position = np.array([0.45, -0.25, 0.10]) + np.array([*rng.uniform(-0.15, 0.15, 2), 0.0])
+    frame1 = Frame(Rotation.from_euler("z", yaw).as_matrix(), position)
+    X = base_path_local(2)
+    basis = _perpendicular_basis(X[-1] - X[0])
+    phi = rng.uniform(0.0, 2 * np.pi)
+    delta = offset * (np.cos(phi) * basis[0] + np.sin(phi) * basis[1])
+    frame2_local = base_frame2_in_frame1()
+    frame2 = frame1.compose(Frame(frame2_local.A, frame2_local.b + delta))
+    return [frame1, frame2], delta
 
 
 def make_synthetic_demos(
-    n: int, rng: np.random.Generator, n_points: int = 110
+    n: int, rng: np.random.Generator, n_points: int = 110, offset: float = DEFAULT_OFFSET
 ) -> list[Demonstration]:
     """``n`` two-frame demonstrations: the base path moved by :func:`synthetic_f2`.
 
     Args:
         n: Number of demonstrations (>= 1).
-        rng: Source of all randomness (situations).
-        n_points: Points per demonstration.
+        rng: Source of all randomness (the situations).
+        n_points: Points per demonstration (>= 2).
+        offset: Distance (m) of each situation's frame 2 from the base one, in frame 1.
 
     Returns:
         Demonstrations with positions (n_points, 3), orientations (n_points, 4) ``wxyz``
-        (frame-weighted with the same ``f2``) and 2 frames; ``metadata["synthetic"] = True``.
+        (slerped from pointing down to frame 2's orientation turned over, rigid with the
+        frames), 2 frames, and ``metadata = {"synthetic": True, "offset_in_frame1": δ}``.
     """
     if n < 1 or n_points < 2:
         raise FwmgError(f"need n >= 1 demos and n_points >= 2, got n={n}, n_points={n_points}.")
-    X, orientations = base_path(n_points)
-    frames_base = base_situation()
-    f2 = synthetic_f2(progress_index(X))
+    if not 0 < offset < 0.5:
+        raise FwmgError(f"offset must be in (0, 0.5) m, got {offset}.")
+    X_local = base_path_local(n_points)
+    d, f2 = shared_relevance(X_local, offset)
+    down = Rotation.from_euler("x", np.pi)
+    keys = Rotation.concatenate([down, Rotation.from_matrix(base_frame2_in_frame1().A) * down])
+    orientations_local = Slerp(np.array([0.0, 1.0]), keys)(d)
     demos = []
     for _ in range(n):
-        frames = sample_situation(rng)
+        frames, delta = sample_situation(rng, offset)
+        positions_local = X_local + f2[:, None] * delta
+        world_rotation = Rotation.from_matrix(frames[0].A)
         demos.append(
             Demonstration(
-                positions=transform_trajectory(X, frames_base, frames, f2),
+                positions=frames[0].to_world(positions_local),
                 frames=frames,
-                orientations=frame_weighted_orientations(orientations, frames_base, frames, f2),
-                metadata={"synthetic": True},
+                orientations=rotations_to_wxyz(world_rotation * orientations_local),
+                metadata={"synthetic": True, "offset_in_frame1": delta.tolist()},
             )
         )
     return demos

@@ -73,16 +73,20 @@ def situation_change(frames_demo: Sequence[Frame], frames_new: Sequence[Frame]) 
     """
     _check_frames(frames_demo, "frames_demo")
     _check_frames(frames_new, "frames_new")
-    f2_demo_local = frames_demo[1].relative_to(frames_demo[0])
-    f2_new_local = frames_new[1].relative_to(frames_new[0])
-    rotvec = Rotation.from_matrix(f2_new_local.A @ f2_demo_local.A.T).as_rotvec()
+    # Plain matrix algebra: the frames are already validated rotations.
+    A1, b1 = frames_demo[0].A, frames_demo[0].b
+    A1_new, b1_new = frames_new[0].A, frames_new[0].b
+    A2_local, b2_local = A1.T @ frames_demo[1].A, A1.T @ (frames_demo[1].b - b1)
+    A2_new_local = A1_new.T @ frames_new[1].A
+    b2_new_local = A1_new.T @ (frames_new[1].b - b1_new)
+    rotvec = Rotation.from_matrix(A2_new_local @ A2_local.T).as_rotvec()
     return SituationChange(
-        A1_demo=np.asarray(frames_demo[0].A),
-        b1_demo=np.asarray(frames_demo[0].b),
-        A1_new=np.asarray(frames_new[0].A),
-        b1_new=np.asarray(frames_new[0].b),
-        translation=np.asarray(f2_new_local.b - f2_demo_local.b),
-        b2_new_local=np.asarray(f2_new_local.b),
+        A1_demo=np.asarray(A1),
+        b1_demo=np.asarray(b1),
+        A1_new=np.asarray(A1_new),
+        b1_new=np.asarray(b1_new),
+        translation=np.asarray(b2_new_local - b2_local),
+        b2_new_local=np.asarray(b2_new_local),
         rotvec=np.asarray(rotvec, dtype=np.float64),
     )
 

@@ -1,0 +1,344 @@
+"""The frame-weighted motion generator (the paper's method, sect. 2).
+
+Fit: the frame-2 relevance ``f2(d) = Phi(d)^T w`` is fitted on two-frame demonstrations
+(:mod:`fwmg.fit`). Generate: a reference demonstration is transformed into the new
+situation with ``f2`` at its progress index (:mod:`fwmg.transform`), its orientations
+following :mod:`fwmg.orientation`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fwmg.errors import FwmgError, InvalidDemonstrationError, ModelFileError, NotFittedError
+from fwmg.fit import FitDiagnostics, PairwiseObjective, check_two_frame_demos, fit_relevance_weights
+from fwmg.frames import Frame
+from fwmg.model_io import demonstration_from_state, demonstration_state, load_state, save_state
+from fwmg.orientation import (
+    OrientationMode,
+    check_orientation_mode,
+    frame_weighted_orientations,
+    slerp_orientations,
+)
+from fwmg.progress import progress_index
+from fwmg.relevance import DEFAULT_N_BASIS, DEFAULT_SPREAD, _check_basis_parameters, rbf_basis
+from fwmg.trajectory import Demonstration, Trajectory
+from fwmg.transform import situation_change, transform_local
+
+try:
+    from typing import Self
+except ImportError:  # Python 3.10
+    from typing_extensions import Self
+
+DEFAULT_ROTATION_WEIGHT = 0.1
+"""Metres per radian when comparing frame-2 poses for reference selection (10 deg ~ 1.7 cm)."""
+
+MODEL_KIND = "fwmg.FrameWeightedGenerator"
+MODEL_VERSION = 1
+
+
+def check_situation(frames: Sequence[Frame], n_frames: int = 2) -> list[Frame]:
+    """Return ``frames`` as a list after checking it holds ``n_frames`` ``Frame`` objects."""
+    frames = list(frames)
+    if len(frames) != n_frames:
+        raise InvalidDemonstrationError(
+            f"a situation for this model needs {n_frames} frames [frame 1, frame 2], got {len(frames)}."
+        )
+    for i, frame in enumerate(frames):
+        if not isinstance(frame, Frame):
+            raise InvalidDemonstrationError(
+                f"frames[{i}] is {type(frame).__name__}; frames must be fwmg.Frame objects."
+            )
+    return frames
+
+
+def situation_distance(
+    frames_a: Sequence[Frame], frames_b: Sequence[Frame], rotation_weight: float
+) -> float:
+    """Distance between two situations: their frame-2 poses seen from frame 1.
+
+    ``|b2'_a - b2'_b| + rotation_weight * angle(A2'_a^T A2'_b)`` with ``X' = frame 1^-1 X``
+    (metres + metres-per-radian times radians). Frame 1's own pose does not matter: the
+    method is exactly equivariant to it.
+    """
+    A_a, b_a = _frame2_in_frame1(frames_a)
+    A_b, b_b = _frame2_in_frame1(frames_b)
+    return _pose_distance(A_a, b_a, A_b, b_b, rotation_weight)
+
+
+def _frame2_in_frame1(frames: Sequence[Frame]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    A1, b1 = frames[0].A, frames[0].b
+    return A1.T @ frames[1].A, A1.T @ (frames[1].b - b1)
+
+
+def _pose_distance(
+    A_a: NDArray[np.float64],
+    b_a: NDArray[np.float64],
+    A_b: NDArray[np.float64],
+    b_b: NDArray[np.float64],
+    rotation_weight: float,
+) -> float:
+    cos_angle = 0.5 * (float(np.trace(A_a.T @ A_b)) - 1.0)
+    angle = float(np.arccos(np.clip(cos_angle, -1.0, 1.0)))
+    return float(np.linalg.norm(b_a - b_b)) + rotation_weight * angle
+
+
+class FrameWeightedGenerator:
+    """Frame-weighted motion generation: learn ``f2`` from few demos, transform a reference.
+
+    Args:
+        n_basis: Number of RBFs ``Q`` (paper: 10).
+        spread: RBF spread ``h`` (paper: 5), ``Phi_q(d) = exp(-h (d - c_q)^2)``, not normalised.
+        orientation: Default orientation rule of :meth:`generate`: ``"slerp"`` (the paper's),
+            ``"frame-weighted"`` or None (positions only).
+        rotation_weight: Metres per radian in the reference-selection metric
+            (:func:`situation_distance`).
+        n_grid: Progress values where ``0 <= f2 <= 1`` is imposed during the fit.
+        max_iter: SLSQP iteration limit.
+        band: Optional Sakoe-Chiba radius of the fit's DTW (None: exact, the paper's).
+
+    Attributes:
+        w: Fitted basis weights, (Q,), after :meth:`fit`.
+        demos: The training demonstrations (the candidate references).
+        diagnostics: :class:`fwmg.FitDiagnostics` of the fit (objective = exact mean DTW
+            over ordered pairs, iterations, time, success, message).
+
+    Subclassing (ablations): override :meth:`weights` to change ``f2(d)`` and
+    :meth:`_fit_relevance` to change how it is fitted (or not, e.g. a fixed ``f2``:
+    set ``self.w`` to anything or leave it None and set ``self.diagnostics`` with
+    :meth:`_evaluate`). :meth:`fit` validates and stores the demos, then calls
+    :meth:`_fit_relevance`; :meth:`generate` only uses :meth:`weights`, so everything else
+    (reference selection, orientation, segmentation, saving) is inherited. ``save`` stores
+    ``w`` and the constructor parameters of this class; subclasses with more state extend
+    :meth:`_params`.
+    """
+
+    def __init__(
+        self,
+        n_basis: int = DEFAULT_N_BASIS,
+        spread: float = DEFAULT_SPREAD,
+        orientation: OrientationMode | None = "slerp",
+        rotation_weight: float = DEFAULT_ROTATION_WEIGHT,
+        n_grid: int = 100,
+        max_iter: int = 200,
+        band: float | None = None,
+    ) -> None:
+        _check_basis_parameters(n_basis, spread)
+        check_orientation_mode(orientation)
+        if not np.isfinite(rotation_weight) or rotation_weight < 0:
+            raise FwmgError(f"rotation_weight must be >= 0 (m/rad), got {rotation_weight!r}.")
+        self.n_basis = int(n_basis)
+        self.spread = float(spread)
+        self.orientation: OrientationMode | None = orientation
+        self.rotation_weight = float(rotation_weight)
+        self.n_grid = int(n_grid)
+        self.max_iter = int(max_iter)
+        self.band = band
+        self.w: NDArray[np.float64] | None = None
+        self.demos: list[Demonstration] = []
+        self.diagnostics: FitDiagnostics | None = None
+        self._progress: list[NDArray[np.float64]] = []
+        self._local: list[NDArray[np.float64]] = []
+        self._frame2_local: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+
+    # -- fitting -------------------------------------------------------------------------
+
+    def fit(self, demos: Sequence[Demonstration]) -> Self:
+        """Fit ``f2`` on at least 2 demonstrations with exactly 2 frames each.
+
+        Raises:
+            FitError: fewer than 2 demos.
+            InvalidDemonstrationError: not Demonstrations, or not exactly 2 frames each.
+        """
+        check_two_frame_demos(demos)
+        self._set_demos(demos)
+        self._fit_relevance(self.demos)
+        return self
+
+    def _set_demos(self, demos: Sequence[Demonstration]) -> None:
+        self.demos = list(demos)
+        self._progress = [progress_index(d.positions) for d in self.demos]
+        self._local = [d.frames[0].to_local(d.positions) for d in self.demos]
+        self._frame2_local = [_frame2_in_frame1(d.frames) for d in self.demos]
+
+    def _fit_relevance(self, demos: Sequence[Demonstration]) -> None:
+        """Set ``self.w`` and ``self.diagnostics`` (override for other fits)."""
+        self.w, self.diagnostics = fit_relevance_weights(
+            demos,
+            n_basis=self.n_basis,
+            spread=self.spread,
+            n_grid=self.n_grid,
+            max_iter=self.max_iter,
+            band=self.band,
+        )
+
+    def _evaluate(self, demos: Sequence[Demonstration]) -> float:
+        """Exact mean DTW over ordered pairs of ``demos`` with the current :meth:`weights`."""
+        objective = PairwiseObjective(demos, self.n_basis, self.spread, self.band)
+        return objective.value_for(self.weights)
+
+    # -- relevance -----------------------------------------------------------------------
+
+    def weights(self, d: ArrayLike) -> NDArray[np.float64]:
+        """Relevance of frame 2, ``f2(d) = Phi(d)^T w``, shaped like ``d``.
+
+        Raises:
+            NotFittedError: before :meth:`fit`.
+        """
+        if self.w is None:
+            raise NotFittedError("FrameWeightedGenerator.weights needs fit(demos) first.")
+        d_arr = np.asarray(d, dtype=np.float64)
+        values = rbf_basis(d_arr.ravel(), self.n_basis, self.spread) @ self.w
+        return np.asarray(values.reshape(d_arr.shape))
+
+    # -- generation ----------------------------------------------------------------------
+
+    def _check_fitted(self) -> None:
+        if not self.demos:
+            raise NotFittedError(f"{type(self).__name__}.generate needs fit(demos) first.")
+
+    def select_reference(self, frames: Sequence[Frame]) -> int:
+        """Index of the training demo whose situation is nearest to ``frames``.
+
+        Nearest by :func:`situation_distance` (frame-2 pose in frame 1: position distance
+        plus ``rotation_weight`` times rotation angle); ties go to the lowest index.
+        """
+        self._check_fitted()
+        frames = check_situation(frames)
+        A_new, b_new = _frame2_in_frame1(frames)
+        distances = [
+            _pose_distance(A, b, A_new, b_new, self.rotation_weight) for A, b in self._frame2_local
+        ]
+        return int(np.argmin(distances))
+
+    def generate(
+        self,
+        frames: Sequence[Frame],
+        rng: np.random.Generator | None = None,
+        *,
+        reference: int | None = None,
+        orientation: OrientationMode | Literal["default"] | None = "default",
+    ) -> Trajectory:
+        """Generate the motion for a new situation.
+
+        Args:
+            frames: The new situation ``[frame 1, frame 2]``.
+            rng: Unused (the method is deterministic); accepted for the Method protocol.
+            reference: Index of the training demo to transform; None selects it with
+                :meth:`select_reference`.
+            orientation: ``"slerp"``, ``"frame-weighted"``, None (no orientations), or
+                ``"default"`` for the constructor's choice. Orientations are produced only
+                when the reference has them.
+
+        Returns:
+            A Trajectory with positions (T, 3) (T = the reference's length), orientations
+            (T, 4) ``wxyz`` or None, the reference's gripper and time, and ``progress`` (T,).
+        """
+        del rng
+        self._check_fitted()
+        frames = check_situation(frames)
+        mode = self.orientation if orientation == "default" else orientation
+        check_orientation_mode(mode)
+        index = (
+            self.select_reference(frames) if reference is None else self._check_reference(reference)
+        )
+        demo = self.demos[index]
+        d = self._progress[index]
+        f2 = np.asarray(self.weights(d), dtype=np.float64)
+        positions, _ = transform_local(
+            self._local[index], situation_change(demo.frames, frames), f2
+        )
+        orientations = None
+        if demo.orientations is not None and mode == "slerp":
+            orientations = slerp_orientations(demo.orientations, demo.frames, frames, d)
+        elif demo.orientations is not None and mode == "frame-weighted":
+            orientations = frame_weighted_orientations(demo.orientations, demo.frames, frames, f2)
+        return Trajectory(
+            positions=positions,
+            orientations=orientations,
+            gripper=demo.gripper,
+            time=demo.time,
+            progress=d,
+        )
+
+    def _check_reference(self, reference: int) -> int:
+        n = len(self.demos)
+        if isinstance(reference, bool) or not isinstance(reference, (int, np.integer)):
+            raise FwmgError(
+                f"reference must be None or a demo index in 0..{n - 1}, got {reference!r}."
+            )
+        if not 0 <= int(reference) < n:
+            raise FwmgError(
+                f"reference {reference} is out of range; valid demo indices: 0..{n - 1}."
+            )
+        return int(reference)
+
+    # -- persistence ---------------------------------------------------------------------
+
+    def _params(self) -> dict[str, Any]:
+        """Constructor arguments, JSON-serialisable (extend in subclasses with more)."""
+        return {
+            "n_basis": self.n_basis,
+            "spread": self.spread,
+            "orientation": self.orientation,
+            "rotation_weight": self.rotation_weight,
+            "n_grid": self.n_grid,
+            "max_iter": self.max_iter,
+            "band": self.band,
+        }
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Save the fitted model (parameters, ``w``, diagnostics, training demos) to a
+        ``.npz`` or ``.json`` file, atomically and without pickle."""
+        self._check_fitted()
+        arrays: dict[str, NDArray[Any]] = {}
+        demo_meta = []
+        for i, demo in enumerate(self.demos):
+            demo_arrays, meta = demonstration_state(demo, f"demo{i}_")
+            arrays.update(demo_arrays)
+            demo_meta.append(meta)
+        if self.w is not None:
+            arrays["w"] = self.w
+        header = {
+            "kind": MODEL_KIND,
+            "class": type(self).__name__,
+            "version": MODEL_VERSION,
+            "params": self._params(),
+            "n_demos": len(self.demos),
+            "demo_metadata": demo_meta,
+            "diagnostics": None if self.diagnostics is None else self.diagnostics.to_dict(),
+        }
+        save_state(path, arrays, header)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Self:
+        """Load a model written by :meth:`save`.
+
+        Raises:
+            ModelFileError: missing, corrupt, or not a frame-weighted generator file.
+        """
+        arrays, meta = load_state(path)
+        if meta.get("kind") != MODEL_KIND or meta.get("version") != MODEL_VERSION:
+            raise ModelFileError(
+                f"{path} is not a {MODEL_KIND} file of version {MODEL_VERSION} "
+                f"(kind={meta.get('kind')!r}, version={meta.get('version')!r})."
+            )
+        try:
+            model = cls(**meta["params"])
+            demos = [
+                demonstration_from_state(arrays, f"demo{i}_", meta["demo_metadata"][i])
+                for i in range(int(meta["n_demos"]))
+            ]
+        except (KeyError, TypeError, IndexError) as exc:
+            raise ModelFileError(f"{path} has an incomplete header: {exc}") from None
+        model._set_demos(demos)
+        if "w" in arrays:
+            model.w = np.asarray(arrays["w"], dtype=np.float64)
+        if meta.get("diagnostics") is not None:
+            model.diagnostics = FitDiagnostics.from_dict(meta["diagnostics"])
+        return model

@@ -1,0 +1,247 @@
+"""Tasks with more than two frames (sect. 2.5): segments at gripper events, joined back.
+
+A demonstration of a pick-and-place task carries the frames ``[start, source, target]`` and a
+gripper command that is 0 (open), then 1 (closed) from the grasp, then 0 again from the
+release. :func:`split_at_gripper_events` cuts it into two-frame segments: segment 0 (reach,
+frames ``(0, 1)``) from the first point up to the close event, segment 1 (transport, frames
+``(1, 2)``) from the close event to the open event. The point at an event (the first point
+with the new command) belongs to both segments so that they meet; points after the last
+event used (the retreat after release) are not learned.
+
+:class:`Segmented` fits one method per segment and generates a continuous motion with the
+gripper command per point. It works with any method with ``fit(demos) -> self`` and
+``generate(frames, rng=None) -> Trajectory``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fwmg.errors import FwmgError, InvalidDemonstrationError, NotFittedError
+from fwmg.frames import Frame
+from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration, Trajectory, check_same_frame_count
+
+try:
+    from typing import Self
+except ImportError:  # Python 3.10
+    from typing_extensions import Self
+
+DEFAULT_SEGMENT_FRAMES: tuple[tuple[int, int], ...] = ((0, 1), (1, 2))
+"""Reach-and-grasp (start, source) and transport-and-place (source, target)."""
+
+GRIPPER_THRESHOLD = 0.5
+"""A gripper command at or above this is closed."""
+
+
+class _SegmentMethod(Protocol):
+    def fit(self, demos: Sequence[Demonstration]) -> Any: ...
+
+    def generate(
+        self, frames: Sequence[Frame], rng: np.random.Generator | None = None
+    ) -> Trajectory: ...
+
+
+def gripper_events(gripper: NDArray[np.float64]) -> NDArray[np.intp]:
+    """Indices ``t`` where the gripper state (closed = command >= 0.5) differs from ``t-1``."""
+    closed = np.asarray(gripper) >= GRIPPER_THRESHOLD
+    return np.flatnonzero(closed[1:] != closed[:-1]) + 1
+
+
+def _check_segment_frames(
+    segment_frames: Sequence[tuple[int, int]], n_frames: int | None = None
+) -> tuple[tuple[int, int], ...]:
+    pairs = tuple((int(a), int(b)) for a, b in segment_frames)
+    if not pairs:
+        raise FwmgError("segment_frames must list at least one (frame 1, frame 2) index pair.")
+    for a, b in pairs:
+        if n_frames is not None and not (0 <= a < n_frames and 0 <= b < n_frames):
+            raise InvalidDemonstrationError(
+                f"segment frames ({a}, {b}) are out of range for demos with {n_frames} frames "
+                f"(valid indices 0..{n_frames - 1})."
+            )
+    return pairs
+
+
+def split_at_gripper_events(
+    demo: Demonstration, segment_frames: Sequence[tuple[int, int]] = DEFAULT_SEGMENT_FRAMES
+) -> list[Demonstration]:
+    """Cut a multi-frame demonstration into two-frame segments at its gripper events.
+
+    Segment ``k`` runs from gripper event ``k-1`` (the first point for ``k = 0``) to event
+    ``k`` inclusive (the last point when the demo has no event ``k``), with frames
+    ``(demo.frames[a_k], demo.frames[b_k])``. Per-point arrays are sliced alike;
+    ``metadata`` gains ``"segment": k``.
+
+    Args:
+        demo: A demonstration with a gripper command.
+        segment_frames: The frame index pair of each segment, in order.
+
+    Returns:
+        One Demonstration per segment.
+
+    Raises:
+        InvalidDemonstrationError: no gripper, too few gripper events, frame indices out of
+            range, or a segment shorter than 2 points or of zero length.
+    """
+    pairs = _check_segment_frames(segment_frames, demo.n_frames)
+    if demo.gripper is None:
+        raise InvalidDemonstrationError(
+            "splitting at gripper events needs a demonstration with a gripper command (T,)."
+        )
+    events = gripper_events(demo.gripper)
+    if len(events) < len(pairs) - 1:
+        raise InvalidDemonstrationError(
+            f"{len(pairs)} segments need at least {len(pairs) - 1} gripper events "
+            f"(0->1 close, 1->0 open), the demo has {len(events)}."
+        )
+    last = len(demo) - 1
+    bounds = [0, *(int(e) for e in events[: len(pairs)])]
+    if len(bounds) == len(pairs):
+        bounds.append(last)
+    segments = []
+    for k, (a, b) in enumerate(pairs):
+        start, end = bounds[k], bounds[k + 1]
+        window = slice(start, end + 1)
+        positions = demo.positions[window]
+        length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum())
+        if end - start < 1 or length < MIN_PATH_LENGTH:
+            raise InvalidDemonstrationError(
+                f"segment {k} (points {start}..{end}) has {end - start + 1} points and length "
+                f"{length:.3g} m; a segment needs at least 2 points and must move."
+            )
+        segments.append(
+            Demonstration(
+                positions=positions,
+                frames=[demo.frames[a], demo.frames[b]],
+                orientations=None if demo.orientations is None else demo.orientations[window],
+                gripper=demo.gripper[window],
+                time=None if demo.time is None else demo.time[window],
+                metadata={**demo.metadata, "segment": k},
+            )
+        )
+    return segments
+
+
+def _arc_fraction(positions: NDArray[np.float64]) -> NDArray[np.float64]:
+    steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
+    total = float(steps.sum())
+    if total < MIN_PATH_LENGTH:  # a standing segment: fade over its point count instead
+        return np.linspace(0.0, 1.0, positions.shape[0])
+    return np.concatenate([[0.0], np.cumsum(steps) / total])
+
+
+class Segmented:
+    """One method per segment of a multi-frame task, joined into one continuous motion.
+
+    Args:
+        method_factory: Called with no arguments once per segment, in segment order, to make
+            a fresh method with ``fit(demos) -> self`` and ``generate(frames, rng=None) ->
+            Trajectory`` (e.g. ``fwmg.FrameWeightedGenerator`` or ``fwmg.TPGMM``).
+        segment_frames: The frame index pair of each segment (default reach ``(0, 1)`` and
+            transport ``(1, 2)``).
+        blend_fraction: Joins: each later segment is shifted so it starts where the previous
+            one ended, the offset fading out linearly over this fraction of its arc length.
+
+    Attributes:
+        methods: The fitted method of each segment.
+        gripper_states: The gripper command during each segment and after the last event,
+            (n_segments + 1,), from the first training demo.
+
+    The generated Trajectory has the gripper per point as in the demos: segment ``k``'s points
+    carry ``gripper_states[k]``, each join point the next segment's state (the grasp is
+    commanded on arrival), and the last point the state after the last event (the release).
+    Orientations are concatenated when every segment has them; time continues across joins
+    when every segment has it.
+    """
+
+    def __init__(
+        self,
+        method_factory: Callable[[], _SegmentMethod],
+        segment_frames: Sequence[tuple[int, int]] = DEFAULT_SEGMENT_FRAMES,
+        blend_fraction: float = 0.25,
+    ) -> None:
+        if not 0.0 <= blend_fraction <= 1.0:
+            raise FwmgError(f"blend_fraction must be in [0, 1], got {blend_fraction!r}.")
+        self.method_factory = method_factory
+        self.segment_frames = _check_segment_frames(segment_frames)
+        self.blend_fraction = float(blend_fraction)
+        self.methods: list[_SegmentMethod] = []
+        self.gripper_states: NDArray[np.float64] | None = None
+        self.n_frames: int | None = None
+
+    def fit(self, demos: Sequence[Demonstration]) -> Self:
+        """Split every demo and fit one fresh method per segment on its segments."""
+        if not demos:
+            raise InvalidDemonstrationError("Segmented.fit needs at least one demonstration.")
+        n_frames = check_same_frame_count(demos)
+        _check_segment_frames(self.segment_frames, n_frames)
+        splits = [split_at_gripper_events(d, self.segment_frames) for d in demos]
+        methods = []
+        for k in range(len(self.segment_frames)):
+            method = self.method_factory()
+            method.fit([segments[k] for segments in splits])
+            methods.append(method)
+        first = splits[0]
+        states = [float(first[0].gripper[0])]  # type: ignore[index]
+        states += [float(seg.gripper[-1]) for seg in first]  # type: ignore[index]
+        self.methods = methods
+        self.gripper_states = np.asarray(states)
+        self.n_frames = n_frames
+        return self
+
+    def generate_segments(
+        self, frames: Sequence[Frame], rng: np.random.Generator | None = None
+    ) -> list[Trajectory]:
+        """Each segment's motion in the new situation, not joined."""
+        if not self.methods or self.n_frames is None:
+            raise NotFittedError("Segmented.generate needs fit(demos) first.")
+        frames = list(frames)
+        if len(frames) != self.n_frames:
+            raise InvalidDemonstrationError(
+                f"this model was fitted on demos with {self.n_frames} frames; got {len(frames)}."
+            )
+        return [
+            method.generate([frames[a], frames[b]], rng=rng)
+            for method, (a, b) in zip(self.methods, self.segment_frames)
+        ]
+
+    def generate(
+        self, frames: Sequence[Frame], rng: np.random.Generator | None = None
+    ) -> Trajectory:
+        """The joined motion for the situation ``frames`` (all the task's frames)."""
+        parts = self.generate_segments(frames, rng)
+        assert self.gripper_states is not None
+        positions = [parts[0].positions]
+        gripper = [np.full(len(parts[0]), self.gripper_states[0])]
+        for k, part in enumerate(parts[1:], start=1):
+            offset = positions[-1][-1] - part.positions[0]
+            fade = np.zeros(len(part))
+            if self.blend_fraction > 0:
+                fade = np.clip(1.0 - _arc_fraction(part.positions) / self.blend_fraction, 0.0, 1.0)
+            fade[0] = 1.0
+            positions.append((part.positions + fade[:, None] * offset)[1:])
+            gripper[-1][-1] = self.gripper_states[k]
+            gripper.append(np.full(len(part) - 1, self.gripper_states[k]))
+        gripper[-1][-1] = self.gripper_states[-1]
+        orientations = None
+        if all(p.orientations is not None for p in parts):
+            orientations = np.concatenate(
+                [parts[0].orientations, *(p.orientations[1:] for p in parts[1:])]  # type: ignore[index]
+            )
+        time: NDArray[np.float64] | None = None
+        if all(p.time is not None for p in parts):
+            times = [parts[0].time]
+            for part in parts[1:]:
+                assert part.time is not None and times[-1] is not None
+                times.append((part.time - part.time[0] + times[-1][-1])[1:])
+            time = np.concatenate(times)  # type: ignore[arg-type]
+        return Trajectory(
+            positions=np.concatenate(positions),
+            orientations=orientations,
+            gripper=np.concatenate(gripper),
+            time=time,
+        )
