@@ -90,7 +90,15 @@ def shared_relevance(
     raise FwmgError("the synthetic relevance fixed point did not converge; use a smaller offset.")
 
 
-def sample_situation(
+def sample_situation(rng: np.random.Generator, offset: float = DEFAULT_OFFSET) -> list[Frame]:
+    """A random situation ``[frame 1, frame 2]`` (a ``fwmg.SituationSampler``).
+
+    See :func:`sample_situation_and_offset`.
+    """
+    return sample_situation_and_offset(rng, offset)[0]
+
+
+def sample_situation_and_offset(
     rng: np.random.Generator, offset: float = DEFAULT_OFFSET
 ) -> tuple[list[Frame], NDArray[np.float64]]:
     """A random situation ``[frame 1, frame 2]`` and frame 2's offset ``δ`` (3,) in frame 1.
@@ -138,7 +146,7 @@ def make_synthetic_demos(
     orientations_local = Slerp(np.array([0.0, 1.0]), keys)(d)
     demos = []
     for _ in range(n):
-        frames, delta = sample_situation(rng, offset)
+        frames, delta = sample_situation_and_offset(rng, offset)
         positions_local = X_local + f2[:, None] * delta
         world_rotation = Rotation.from_matrix(frames[0].A)
         demos.append(
