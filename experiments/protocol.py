@@ -364,13 +364,8 @@ def generate_motion(
 
 
 def transport_part(traj: Trajectory) -> NDArray[np.float64]:
-    """Positions of the transport segment of a generated motion (where the gripper is closed)."""
-    if traj.gripper is None:
-        return traj.positions
-    closed = np.flatnonzero(np.asarray(traj.gripper) >= 0.5)
-    if closed.size < 2:
-        return traj.positions
-    return traj.positions[closed[0] : closed[-1] + 1]
+    """Positions of the transport segment of a generated motion (from the grasp point on)."""
+    return traj.positions[segment_slices(traj.gripper, len(traj))[TRANSPORT]]
 
 
 def jdtw(X: NDArray[np.float64], Y: NDArray[np.float64]) -> float:

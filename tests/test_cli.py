@@ -1,0 +1,182 @@
+"""The ``fwmg`` command line: help, bad input (exit code 2, clear message), and real
+``evaluate`` runs: resume after an interruption and determinism."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from experiments.cli import EXIT_USAGE, main
+from experiments.results import ResultsStore, without_timing
+
+TASK = "flower_in_vase"
+MY_COMMANDS = ("fit", "generate", "evaluate", "paper", "view", "render")
+
+
+@pytest.mark.parametrize("command", MY_COMMANDS)
+def test_help_lists_common_options(command: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    assert "--seed" in text and "--out" in text
+    if command in ("evaluate", "paper"):
+        assert "--jobs" in text and "--scheduler" in text
+
+
+def run_bad(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    assert main(argv) == EXIT_USAGE
+    return capsys.readouterr().err
+
+
+def test_unknown_task_lists_valid_ones(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import envs
+
+    err = run_bad(["evaluate", "--task", "juggling", "--out", str(tmp_path)], capsys)
+    assert "unknown task 'juggling'" in err
+    for name in envs.task_names():
+        assert name in err
+
+
+def test_unknown_method_lists_valid_ones(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import fwmg
+
+    err = run_bad(["evaluate", "--task", TASK, "--method", "magic", "--out", str(tmp_path)], capsys)
+    assert "unknown method 'magic'" in err
+    for name in fwmg.method_names():
+        assert name in err
+    err = run_bad(
+        ["paper", "--tasks", TASK, "--methods", "fwmg,magic", "--out", str(tmp_path)], capsys
+    )
+    assert "unknown method 'magic'" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["evaluate", "--task", TASK, "--situations", "0"], "must be positive, got 0"),
+        (["evaluate", "--task", TASK, "--situations", "-5"], "must be positive, got -5"),
+        (["evaluate", "--task", TASK, "--situations", "lots"], "random20"),
+        (["evaluate", "--task", TASK, "--jobs", "0"], "--jobs must be a positive integer"),
+        (["paper", "--tasks", TASK, "--pool-size", "0"], "--pool-size must be a positive integer"),
+        (["paper", "--tasks", TASK, "--combinations", "-1"], "--combinations must be a positive"),
+    ],
+)
+def test_zero_or_negative_counts(
+    argv: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    err = run_bad([*argv, "--out", str(tmp_path)], capsys)
+    assert message in err
+
+
+def test_missing_demo_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    missing = tmp_path / "no_such_demos"
+    for argv in (
+        ["evaluate", "--task", TASK, "--method", "fwmg", "--demos", str(missing)],
+        ["fit", "--task", TASK, "--method", "fwmg", "--demos", str(missing)],
+        ["paper", "--tasks", TASK, "--demos", str(missing)],
+    ):
+        err = run_bad([*argv, "--out", str(tmp_path / "out")], capsys)
+        assert "does not exist" in err and str(missing) in err
+
+
+def test_unwritable_out(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    for argv in (["evaluate", "--task", TASK], ["paper", "--tasks", TASK]):
+        err = run_bad([*argv, "--out", str(blocker / "results")], capsys)
+        assert "not a writable folder" in err and str(blocker) in err
+
+
+def test_corrupt_demo_file_is_named(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    demos = tmp_path / "demos"
+    demos.mkdir()
+    good = demos / "demo_000.npz"
+    bad = demos / "demo_001.npz"
+    np.savez(good, x=np.zeros(3))  # wrong schema
+    bad.write_bytes(b"PK\x03\x04 truncated zip")
+    (demos / "index.json").write_text(
+        json.dumps({"schema_version": 1, "demos": [{"file": bad.name}, {"file": good.name}]})
+    )
+    err = run_bad(
+        [
+            "fit",
+            "--task",
+            TASK,
+            "--method",
+            "fwmg",
+            "--demos",
+            str(demos),
+            "--out",
+            str(tmp_path / "m"),
+        ],
+        capsys,
+    )
+    assert str(bad) in err
+
+
+@pytest.fixture(scope="module")
+def train_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from envs.recording import record_dataset
+
+    root = tmp_path_factory.mktemp("demos")
+    record_dataset(TASK, "train", root / TASK / "train", seed=0)
+    return root
+
+
+def evaluate(out: Path, demos: Path, *extra: str) -> list[dict[str, object]]:
+    argv = [
+        "evaluate",
+        "--task",
+        TASK,
+        "--method",
+        "fwmg,tpgmm",
+        "--situations",
+        "2",
+        "--demos",
+        str(demos),
+    ]
+    assert main([*argv, "--jobs", "1", "--no-progress", "--out", str(out), *extra]) == 0
+    return ResultsStore(out / "trials.jsonl").read()
+
+
+@pytest.mark.slow
+def test_evaluate_resume_and_determinism(
+    train_demos: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    full = evaluate(tmp_path / "full", train_demos)
+    assert len(full) == 4
+    for r in full:
+        for f in (
+            "task",
+            "method",
+            "situation",
+            "seed",
+            "success",
+            "reason",
+            "dtw",
+            "sim_time_s",
+            "wall_time_s",
+        ):
+            assert f in r
+        assert r["reason"] not in ("exception", "fit_failed", "worker_error"), r.get("error")
+    text = capsys.readouterr().out
+    assert "95% CI" in text and "fwmg" in text
+    assert (tmp_path / "full" / "evaluation.csv").is_file() and (
+        tmp_path / "full" / "evaluation.md"
+    ).is_file()
+
+    part = evaluate(tmp_path / "resumed", train_demos, "--max-trials", "1")
+    assert len(part) == 1
+    resumed = evaluate(tmp_path / "resumed", train_demos)
+    key = lambda r: (r["method"], r["situation"])  # noqa: E731
+    assert [without_timing(r) for r in sorted(resumed, key=key)] == [
+        without_timing(r) for r in sorted(full, key=key)
+    ]
+    md_full = (tmp_path / "full" / "evaluation.md").read_text()
+    assert (tmp_path / "resumed" / "evaluation.md").read_text() == md_full
