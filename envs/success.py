@@ -1,0 +1,497 @@
+"""Success predicates and contact classification of both tasks: plain functions of the model, the
+data, the scene ids (``envs.task_env.SceneIds``) and the trial's contact history.
+
+Terms (container frame ``C``: origin at the vase mouth / rod tip, z along the container axis out
+of the opening / up the rod; the target's ``C`` is read from the ``target_frame`` site in the
+current data, since the target moves with the left hand):
+
+* **Robot**: every collision geom of the right arm (links, hand, both fingers).
+* **Target side**: the target container's geoms and every other geom of the left arm.
+* **Touching**: a MuJoCo contact between two geoms with penetration ``dist < 0`` or a normal
+  force of at least ``CONTACT_FORCE_MIN`` (``mj_contactForce``); contacts only within the
+  contact margin and carrying no force are ignored. Contacts are examined at every physics step.
+* **Held**: the object touches a geom of the right left-finger and one of the right
+  right-finger (pads or finger bodies).
+* **Grasp**: the object is held at some control tick in the ``GRASP_TIMEOUT_S`` after a close
+  command.
+* **Lift-off**: the first control tick after a grasp at which the object is out of the source:
+  flower: the stem's lower end (the flower frame's origin) is more than ``LIFT_CLEARANCE`` above
+  the source rim (``z_C > 0.005 m``); roller: the centre of the roller's lower end face (the end
+  with the smaller ``z_C``) is more than ``LIFT_CLEARANCE`` above the rod tip.
+* **Release**: the first open command after a grasp.
+
+Collisions (the first one ends the trial, its contact is kept):
+
+* ``collision_source``: the robot touches the source container at any time; or the object
+  touches the source container after lift-off.
+* ``collision_target``: the robot touches the target side at any time; the object touches the
+  left arm at any time; or the object touches the target container before release, except while
+  it is *inside* the target, which is the object's resting contact during placement:
+  flower: the stem's lower end is inside the cavity (``FLOWER_IN_CAVITY``: ``z_C < -0.01`` m,
+  at least 1 cm below the rim, ``z_C`` above the vase floor minus 1 cm, radial distance
+  ``r_C`` below the inner radius) and the contact point is inside the cavity too (its
+  ``r_C <= inner radius + wall / 2`` and ``z_C < -0.003`` m: inner wall or floor, not the rim
+  top or the outer wall); roller: the rod is threaded through the hole (``ROLLER_THREADED``:
+  the centre of the roller's lower end face is more than 5 mm below the rod tip and within the
+  hole radius of the rod axis).
+  After release every object-target contact is resting contact.
+
+Outcome at the end of the trial (``flower_in_vase_success``, ``roller_on_holder_success``):
+
+* success: a grasp happened, then lift-off, then release, no collision, and at the final check
+  (after the retreat and 1 s of settling, so at least 1 s after release) the object is placed:
+  flower: the stem's lower end is inside the target cavity (``FLOWER_IN_CAVITY``); roller: the rod
+  is threaded through the hole (``ROLLER_THREADED``) with the lower end face below the rod tip by
+  at least ``ROLLER_MIN_DEPTH``; in both, the object touches the target container (it rests on
+  it), is not held, and moves slower than ``REST_SPEED``.
+* otherwise, in order: the collision's reason; ``grasp_failed`` (no grasp, or the object lost
+  before lift-off); ``dropped`` (the object lost between lift-off and release); ``not_placed``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+FAILURE_REASONS = (
+    "ik_failed",
+    "grasp_failed",
+    "collision_source",
+    "collision_target",
+    "not_placed",
+    "dropped",
+    "unstable_sim",
+    "timeout",
+)
+"""The closed set of failure reasons of a trial."""
+
+CONTACT_FORCE_MIN = 0.01
+"""Normal force (N) from which a contact within the margin counts as touching."""
+
+LIFT_CLEARANCE = 0.005
+"""Height above the source rim / rod tip that counts as lifted out, m."""
+
+FLOWER_RIM_DEPTH = 0.01
+"""How far below the rim the stem's lower end must be to be inside the cavity, m."""
+
+ROLLER_THREAD_DEPTH = 0.005
+"""How far below the rod tip the roller's lower end must be for the rod to be threaded, m."""
+
+ROLLER_MIN_DEPTH = 0.02
+"""Depth below the rod tip of the roller's lower end for a final placement, m."""
+
+REST_SPEED = 0.05
+"""Largest object speed (m/s) at the final check."""
+
+GRASP_TIMEOUT_S = 0.5
+"""Time after a close command within which the object must be held, s."""
+
+# Geom categories of the contact table.
+OTHER, ROBOT, FINGER_L, FINGER_R, OBJECT, SOURCE, TARGET, LEFT_ARM = range(8)
+N_CATEGORIES = 8
+CATEGORY_NAMES = (
+    "other",
+    "robot",
+    "left finger",
+    "right finger",
+    "object",
+    "source",
+    "target",
+    "left arm",
+)
+
+# Contact kinds (values of the pair table).
+IGNORE, GRIP, ROBOT_SOURCE, ROBOT_TARGET, OBJECT_SOURCE, OBJECT_TARGET = range(6)
+
+
+@dataclass(frozen=True)
+class ContactEvent:
+    """One contact (the first offending one of a trial).
+
+    Attributes:
+        geom1, geom2: Geom names.
+        body1, body2: Body names.
+        time: Simulation time, s.
+        normal_force: Normal force from ``mj_contactForce``, N.
+        position: (3,) contact point, world frame.
+        reason: ``collision_source`` or ``collision_target``.
+    """
+
+    geom1: str
+    geom2: str
+    body1: str
+    body2: str
+    time: float
+    normal_force: float
+    position: tuple[float, float, float]
+    reason: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "geom1": self.geom1,
+            "geom2": self.geom2,
+            "body1": self.body1,
+            "body2": self.body2,
+            "time": self.time,
+            "normal_force": self.normal_force,
+            "position": list(self.position),
+            "reason": self.reason,
+        }
+
+
+@dataclass
+class ContactHistory:
+    """Events of a trial, filled at the control rate (times in s, None when not happened).
+
+    Attributes:
+        grasp_time: First time the object was held after a close command.
+        lift_off_time: First time after the grasp the object was out of the source.
+        release_time: First open command after the grasp.
+        lost_time: Time the object was lost from the grasp before release.
+        first_offending: The first offending contact.
+    """
+
+    grasp_time: float | None = None
+    lift_off_time: float | None = None
+    release_time: float | None = None
+    lost_time: float | None = None
+    first_offending: ContactEvent | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "grasp_time": self.grasp_time,
+            "lift_off_time": self.lift_off_time,
+            "release_time": self.release_time,
+            "lost_time": self.lost_time,
+            "first_offending": None
+            if self.first_offending is None
+            else self.first_offending.to_dict(),
+        }
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Outcome of a success predicate: ``success`` and, on failure, a ``FAILURE_REASONS`` entry."""
+
+    success: bool
+    reason: str | None
+
+
+def geom_categories(model: mujoco.MjModel, ids: Any) -> NDArray[np.intp]:
+    """(ngeom,) category of each geom (see the module constants)."""
+    cat = np.full(model.ngeom, OTHER, dtype=np.intp)
+    cat[ids.left.arm_geoms] = LEFT_ARM
+    cat[ids.right.arm_geoms] = ROBOT
+    left_finger = model.body("right/left_finger").id
+    for g in ids.right.finger_geoms:
+        cat[g] = FINGER_L if model.geom_bodyid[g] == left_finger else FINGER_R
+    cat[ids.object_geoms] = OBJECT
+    cat[ids.source_geoms] = SOURCE
+    cat[ids.target_geoms] = TARGET
+    return cat
+
+
+def pair_table(after_lift_off: bool, after_release: bool) -> NDArray[np.intp]:
+    """(N_CATEGORIES**2,) contact kind of each ordered category pair ``a * N + b``.
+
+    Object-source contacts only count after lift-off, object-target contacts only before
+    release (the geometric "inside" exception is applied by the caller).
+    """
+    table = np.full((N_CATEGORIES, N_CATEGORIES), IGNORE, dtype=np.intp)
+
+    def put(a: int, b: int, kind: int) -> None:
+        table[a, b] = table[b, a] = kind
+
+    for robot in (ROBOT, FINGER_L, FINGER_R):
+        put(robot, SOURCE, ROBOT_SOURCE)
+        put(robot, TARGET, ROBOT_TARGET)
+        put(robot, LEFT_ARM, ROBOT_TARGET)
+    put(OBJECT, FINGER_L, GRIP)
+    put(OBJECT, FINGER_R, GRIP)
+    put(OBJECT, LEFT_ARM, ROBOT_TARGET)
+    if after_lift_off:
+        put(OBJECT, SOURCE, OBJECT_SOURCE)
+    if not after_release:
+        put(OBJECT, TARGET, OBJECT_TARGET)
+    return table.ravel()
+
+
+def site_frame(data: mujoco.MjData, site: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(origin (3,), rotation (3, 3)) of a site in the world."""
+    return data.site_xpos[site].copy(), data.site_xmat[site].reshape(3, 3).copy()
+
+
+def to_frame(
+    frame: tuple[NDArray[np.float64], NDArray[np.float64]], p: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """World point(s) ``p`` (..., 3) in the frame (origin, rotation)."""
+    b, A = frame
+    return np.asarray((np.asarray(p) - b) @ A)
+
+
+def object_pose(data: mujoco.MjData, ids: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Object origin (3,) and rotation (3, 3), world frame."""
+    return data.xpos[ids.object_body].copy(), data.xmat[ids.object_body].reshape(3, 3).copy()
+
+
+# Flower in vase -------------------------------------------------------------------------------
+
+
+def flower_foot(data: mujoco.MjData, ids: Any, site: int) -> NDArray[np.float64]:
+    """(3,) the stem's lower end (flower frame origin) in the container frame of ``site``."""
+    return to_frame(site_frame(data, site), data.xpos[ids.object_body])
+
+
+def flower_in_cavity(config: Any, foot_C: NDArray[np.float64]) -> bool:
+    """``FLOWER_IN_CAVITY``: the stem's lower end is inside the vase cavity (frame ``C``)."""
+    r = math.hypot(foot_C[0], foot_C[1])
+    floor = -config.vase_height
+    return bool(floor - 0.01 < foot_C[2] < -FLOWER_RIM_DEPTH and r < config.vase_inner_radius)
+
+
+def flower_out_of_vase(config: Any, foot_C: NDArray[np.float64]) -> bool:
+    """The stem's lower end is more than ``LIFT_CLEARANCE`` above the rim."""
+    return bool(foot_C[2] > LIFT_CLEARANCE)
+
+
+def flower_contact_inside(config: Any, point_C: NDArray[np.float64]) -> bool:
+    """A contact point (frame ``C``) on the cavity's inner wall or floor, not rim or outside."""
+    r = math.hypot(point_C[0], point_C[1])
+    return bool(r <= config.vase_inner_radius + config.vase_wall / 2 and point_C[2] < -0.003)
+
+
+# Roller on holder -----------------------------------------------------------------------------
+
+
+def roller_lower_end(data: mujoco.MjData, ids: Any, site: int, config: Any) -> NDArray[np.float64]:
+    """(3,) centre of the roller's lower end face (smaller ``z_C``) in the frame of ``site``."""
+    frame = site_frame(data, site)
+    pos, R = object_pose(data, ids)
+    half = config.roller_length / 2
+    ends = to_frame(frame, np.stack([pos + half * R[:, 2], pos - half * R[:, 2]]))
+    return np.asarray(ends[int(np.argmin(ends[:, 2]))])
+
+
+def roller_threaded(
+    config: Any, end_C: NDArray[np.float64], depth: float = ROLLER_THREAD_DEPTH
+) -> bool:
+    """``ROLLER_THREADED``: the lower end face is ``depth`` below the rod tip, around the rod."""
+    r = math.hypot(end_C[0], end_C[1])
+    return bool(end_C[2] < -depth and r < config.roller_inner_radius)
+
+
+def roller_off_rod(config: Any, end_C: NDArray[np.float64]) -> bool:
+    """The roller's lower end face is more than ``LIFT_CLEARANCE`` above the rod tip."""
+    return bool(end_C[2] > LIFT_CLEARANCE)
+
+
+# Task checks ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TaskChecks:
+    """The geometric tests of one task, used by the trial's monitor and the predicates.
+
+    Attributes:
+        out_of_source: (model, data, ids, config) -> the object is lifted out of the source.
+        target_contact_allowed: (model, data, ids, config, contact point (3,) world) -> an
+            object-target contact before release is resting contact inside the target.
+        placed: (model, data, ids, config) -> the object is placed in/on the target.
+    """
+
+    out_of_source: Callable[..., bool]
+    target_contact_allowed: Callable[..., bool]
+    placed: Callable[..., bool]
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def _flower_out_of_source(model: Any, data: mujoco.MjData, ids: Any, config: Any) -> bool:
+    return flower_out_of_vase(config, flower_foot(data, ids, ids.source_site))
+
+
+def _flower_target_allowed(
+    model: Any, data: mujoco.MjData, ids: Any, config: Any, point: NDArray[np.float64]
+) -> bool:
+    frame = site_frame(data, ids.target_site)
+    foot = to_frame(frame, data.xpos[ids.object_body])
+    return flower_in_cavity(config, foot) and flower_contact_inside(config, to_frame(frame, point))
+
+
+def _flower_placed(model: Any, data: mujoco.MjData, ids: Any, config: Any) -> bool:
+    return flower_in_cavity(config, flower_foot(data, ids, ids.target_site))
+
+
+def _roller_out_of_source(model: Any, data: mujoco.MjData, ids: Any, config: Any) -> bool:
+    return roller_off_rod(config, roller_lower_end(data, ids, ids.source_site, config))
+
+
+def _roller_target_allowed(
+    model: Any, data: mujoco.MjData, ids: Any, config: Any, point: NDArray[np.float64]
+) -> bool:
+    return roller_threaded(config, roller_lower_end(data, ids, ids.target_site, config))
+
+
+def _roller_placed(model: Any, data: mujoco.MjData, ids: Any, config: Any) -> bool:
+    end = roller_lower_end(data, ids, ids.target_site, config)
+    return roller_threaded(config, end, depth=ROLLER_MIN_DEPTH)
+
+
+TASK_CHECKS: dict[str, TaskChecks] = {
+    "flower_in_vase": TaskChecks(_flower_out_of_source, _flower_target_allowed, _flower_placed),
+    "roller_on_holder": TaskChecks(_roller_out_of_source, _roller_target_allowed, _roller_placed),
+}
+"""Geometric checks per registered task name."""
+
+
+def task_checks(task: str) -> TaskChecks:
+    try:
+        return TASK_CHECKS[task]
+    except KeyError:
+        raise KeyError(
+            f"No success checks for task {task!r}; known: {sorted(TASK_CHECKS)}."
+        ) from None
+
+
+# Contacts in the current data -----------------------------------------------------------------
+
+
+def contact_normal_force(model: mujoco.MjModel, data: mujoco.MjData, i: int) -> float:
+    """Normal force (N) of contact ``i``."""
+    f = np.zeros(6)
+    mujoco.mj_contactForce(model, data, i, f)
+    return float(f[0])
+
+
+def touching_pairs(
+    model: mujoco.MjModel, data: mujoco.MjData, categories: NDArray[np.intp], a: int, b: int
+) -> list[int]:
+    """Indices of the touching contacts between geoms of categories ``a`` and ``b``."""
+    n = data.ncon
+    if n == 0:
+        return []
+    g = data.contact.geom[:n]
+    c = categories[g]
+    hits = np.flatnonzero(((c[:, 0] == a) & (c[:, 1] == b)) | ((c[:, 0] == b) & (c[:, 1] == a)))
+    return [int(i) for i in hits if is_touching(model, data, int(i))]
+
+
+def is_touching(model: mujoco.MjModel, data: mujoco.MjData, i: int) -> bool:
+    """Contact ``i`` penetrates or carries at least ``CONTACT_FORCE_MIN`` of normal force."""
+    return (
+        bool(data.contact.dist[i] < 0.0)
+        or contact_normal_force(model, data, i) >= CONTACT_FORCE_MIN
+    )
+
+
+def is_held(model: mujoco.MjModel, data: mujoco.MjData, categories: NDArray[np.intp]) -> bool:
+    """The object touches both right fingers."""
+    return bool(touching_pairs(model, data, categories, OBJECT, FINGER_L)) and bool(
+        touching_pairs(model, data, categories, OBJECT, FINGER_R)
+    )
+
+
+def object_touches_target(
+    model: mujoco.MjModel, data: mujoco.MjData, categories: NDArray[np.intp]
+) -> bool:
+    return bool(touching_pairs(model, data, categories, OBJECT, TARGET))
+
+
+def contact_event(model: mujoco.MjModel, data: mujoco.MjData, i: int, reason: str) -> ContactEvent:
+    """The ``ContactEvent`` of contact ``i`` in the current data."""
+    g1, g2 = (int(x) for x in data.contact.geom[i])
+    b1, b2 = int(model.geom_bodyid[g1]), int(model.geom_bodyid[g2])
+    pos = data.contact.pos[i]
+    return ContactEvent(
+        geom1=model.geom(g1).name,
+        geom2=model.geom(g2).name,
+        body1=model.body(b1).name,
+        body2=model.body(b2).name,
+        time=float(data.time),
+        normal_force=contact_normal_force(model, data, i),
+        position=(float(pos[0]), float(pos[1]), float(pos[2])),
+        reason=reason,
+    )
+
+
+def offending_contact(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    ids: Any,
+    task: str,
+    config: Any,
+    categories: NDArray[np.intp],
+    table: NDArray[np.intp],
+) -> ContactEvent | None:
+    """The first offending contact in the current data, given the phase's pair ``table``."""
+    n = data.ncon
+    if n == 0:
+        return None
+    g = data.contact.geom[:n]
+    c = categories[g]
+    kinds = table[c[:, 0] * N_CATEGORIES + c[:, 1]]
+    if int(kinds.max()) < ROBOT_SOURCE:
+        return None
+    checks = task_checks(task)
+    for i in np.flatnonzero(kinds >= ROBOT_SOURCE):
+        i = int(i)
+        kind = int(kinds[i])
+        if not is_touching(model, data, i):
+            continue
+        if kind == OBJECT_TARGET and checks.target_contact_allowed(
+            model, data, ids, config, data.contact.pos[i]
+        ):
+            continue
+        reason = "collision_source" if kind in (ROBOT_SOURCE, OBJECT_SOURCE) else "collision_target"
+        return contact_event(model, data, i, reason)
+    return None
+
+
+def judge(
+    task: str,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    ids: Any,
+    history: ContactHistory,
+    config: Any,
+    categories: NDArray[np.intp] | None = None,
+) -> Verdict:
+    """The outcome from the history and the final state (see the module docstring)."""
+    if history.first_offending is not None:
+        return Verdict(False, history.first_offending.reason)
+    if history.grasp_time is None:
+        return Verdict(False, "grasp_failed")
+    if history.lift_off_time is None:
+        return Verdict(False, "grasp_failed")
+    if history.lost_time is not None:
+        return Verdict(False, "dropped")
+    if history.release_time is None:
+        return Verdict(False, "not_placed")
+    cats = geom_categories(model, ids) if categories is None else categories
+    speed = float(np.linalg.norm(data.qvel[ids.object_dof : ids.object_dof + 3]))
+    placed = (
+        task_checks(task).placed(model, data, ids, config)
+        and object_touches_target(model, data, cats)
+        and not is_held(model, data, cats)
+        and speed < REST_SPEED
+    )
+    return Verdict(True, None) if placed else Verdict(False, "not_placed")
+
+
+def flower_in_vase_success(
+    model: mujoco.MjModel, data: mujoco.MjData, ids: Any, history: ContactHistory, config: Any
+) -> Verdict:
+    """Flower-in-vase success predicate (module docstring)."""
+    return judge("flower_in_vase", model, data, ids, history, config)
+
+
+def roller_on_holder_success(
+    model: mujoco.MjModel, data: mujoco.MjData, ids: Any, history: ContactHistory, config: Any
+) -> Verdict:
+    """Roller-on-holder success predicate (module docstring)."""
+    return judge("roller_on_holder", model, data, ids, history, config)

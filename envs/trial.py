@@ -1,0 +1,520 @@
+"""``run_trial(task, situation, plan) -> TrialOutcome``: execute a plan in simulation, honestly.
+
+Timeline of a trial (simulation time from 0):
+
+1. The plan is timed (``Plan.timed``) and sampled at every control tick; the controller
+   (``envs.control``) tracks it: IK at the control rate, joint impedance at the physics rate,
+   the gripper actuator commanded open (``scene.GRIPPER_OPEN``) or closed (``GRIPPER_CLOSED``).
+2. After the plan, if its last gripper command is open and a release happened, the TCP retreats
+   along its own tool -z axis by ``retreat_distance`` (minimum-jerk, ``retreat_duration_s``).
+3. The arm then holds for ``settle_s`` (1 s) and the success predicate is evaluated
+   (``envs.success.judge``).
+
+Monitoring: contacts every physics step (``envs.success.offending_contact``; the first
+offending contact ends the trial), grasp / lift-off / release / loss of the object at every
+control tick, instability (non-finite state, a joint speed above ``max_joint_speed``, or
+MuJoCo's bad-acceleration warning) at every control tick. A trial that would run past
+``horizon_s`` (the task's, by default) stops there with ``timeout``. The run never raises on a
+bad plan: IK failures, collisions and blow-ups are outcomes. Failures are reported in this
+order of precedence when several apply at the same tick: ``unstable_sim``, ``ik_failed``,
+collisions, ``grasp_failed`` / ``dropped``.
+
+Log (``TrialLog``), one row per control tick from t = 0 (the state at the start of the tick,
+with that tick's command) plus a last row with the final state: everything a
+``fwmg.DemoRecord`` needs. Rows are only written from finite states.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import mink
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from envs import scene
+from envs.control import ArmIK, ControlConfig, JointImpedance, _pose_error
+from envs.plan import Plan, TimingConfig, min_jerk
+from envs.success import (
+    GRASP_TIMEOUT_S,
+    ContactEvent,
+    ContactHistory,
+    geom_categories,
+    is_held,
+    judge,
+    offending_contact,
+    pair_table,
+    task_checks,
+)
+
+Observer = Callable[[mujoco.MjModel, mujoco.MjData, float], None]
+"""Called after every control tick with (model, data, time); used by ``render_trial``."""
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """Settings of a trial (defaults documented in the module docstring).
+
+    Attributes:
+        control: Controller settings; ``control.control_dt`` is replaced by the task's
+            ``control_dt`` when ``use_task_rates``.
+        timing: Limits used to time an untimed plan.
+        retreat_distance: Retreat along the tool -z axis after the final release, m.
+        retreat_duration_s: Duration of the retreat, s.
+        settle_s: Hold after the retreat before the success check, s.
+        horizon_s: Longest trial, s; None uses the task's ``horizon_s``.
+        lost_grace_s: How long the object may be not held (while the gripper is closed after
+            a grasp) before it counts as lost, s.
+        max_joint_speed: A joint speed (rad/s or m/s) above this is an unstable simulation.
+        stop_on_failure: End the trial at the first failure (otherwise run to the end and keep
+            the first failure; used for videos).
+        use_task_rates: Take ``control_dt`` from the task config.
+    """
+
+    control: ControlConfig = field(default_factory=ControlConfig)
+    timing: TimingConfig = field(default_factory=TimingConfig)
+    retreat_distance: float = 0.08
+    retreat_duration_s: float = 0.8
+    settle_s: float = 1.0
+    horizon_s: float | None = None
+    lost_grace_s: float = 0.1
+    max_joint_speed: float = 50.0
+    stop_on_failure: bool = True
+    use_task_rates: bool = True
+
+
+def _floats(a: NDArray[np.float64]) -> list[Any]:
+    return np.asarray(a, dtype=np.float64).tolist()  # type: ignore[no-any-return]
+
+
+@dataclass(frozen=True, eq=False)
+class TrialLog:
+    """The executed trial at the control rate (K rows).
+
+    Attributes:
+        time: (K,) s.
+        tcp_pos: (K, 3) right TCP position, world.
+        tcp_quat: (K, 4) right TCP orientation, wxyz.
+        gripper_cmd: (K,) gripper command, 0 open / 1 closed.
+        gripper_width: (K,) opening between the right pads (finger joint sum), m.
+        q: (K, 7) right arm joint positions, rad.
+        object_pose: (K, 7) carried object position and wxyz quaternion, world.
+        target_pos: (K, 3) commanded TCP position (plan, then retreat), world.
+        target_quat: (K, 4) commanded TCP orientation, wxyz.
+    """
+
+    time: NDArray[np.float64]
+    tcp_pos: NDArray[np.float64]
+    tcp_quat: NDArray[np.float64]
+    gripper_cmd: NDArray[np.float64]
+    gripper_width: NDArray[np.float64]
+    q: NDArray[np.float64]
+    object_pose: NDArray[np.float64]
+    target_pos: NDArray[np.float64]
+    target_quat: NDArray[np.float64]
+
+    FIELDS = (
+        "time",
+        "tcp_pos",
+        "tcp_quat",
+        "gripper_cmd",
+        "gripper_width",
+        "q",
+        "object_pose",
+        "target_pos",
+        "target_quat",
+    )
+
+    def __len__(self) -> int:
+        return int(self.time.shape[0])
+
+    def get(self, name: str, default: Any = None) -> Any:
+        return getattr(self, name, default) if name in self.FIELDS else default
+
+    def to_dict(self) -> dict[str, list[Any]]:
+        return {name: _floats(getattr(self, name)) for name in self.FIELDS}
+
+
+@dataclass(frozen=True, eq=False)
+class TrialOutcome:
+    """What a trial did.
+
+    Attributes:
+        task: Task name.
+        success: Whether the success predicate held.
+        reason: None on success, else one of ``envs.success.FAILURE_REASONS``.
+        contact: The first offending contact (or None).
+        log: The executed trajectory at the control rate.
+        tracking_error: Summary of the TCP error against the commanded pose over the plan
+            (``rms_m``, ``max_m``, ``rms_rad``, ``max_rad``) and of the IK's own error
+            (``ik_max_m``, ``ik_max_rad``).
+        wall_time_s: Wall-clock duration of the trial (simulation only, the scene build
+            excluded: ``build_time_s``).
+        sim_time_s: Simulated duration.
+        plan_duration_s: Duration of the timed plan.
+        events: Grasp / lift-off / release / loss times (``ContactHistory.to_dict``).
+        detail: A sentence on why the trial failed (or None).
+        build_time_s: Wall time to build the scene and the controller.
+    """
+
+    task: str
+    success: bool
+    reason: str | None
+    contact: ContactEvent | None
+    log: TrialLog
+    tracking_error: dict[str, float]
+    wall_time_s: float
+    sim_time_s: float
+    plan_duration_s: float
+    events: dict[str, Any]
+    detail: str | None = None
+    build_time_s: float = 0.0
+
+    def to_dict(self, include_log: bool = True) -> dict[str, Any]:
+        """JSON-safe dict (no NaN: the log holds finite rows only)."""
+        out: dict[str, Any] = {
+            "task": self.task,
+            "success": self.success,
+            "reason": self.reason,
+            "contact": None if self.contact is None else self.contact.to_dict(),
+            "tracking_error": dict(self.tracking_error),
+            "wall_time_s": self.wall_time_s,
+            "sim_time_s": self.sim_time_s,
+            "plan_duration_s": self.plan_duration_s,
+            "events": self.events,
+            "detail": self.detail,
+            "build_time_s": self.build_time_s,
+        }
+        if include_log:
+            out["log"] = self.log.to_dict()
+        return out
+
+    def same_result(self, other: TrialOutcome) -> bool:
+        """Identical outcome and log (wall times aside): the determinism check."""
+        a, b = self.to_dict(), other.to_dict()
+        for d in (a, b):
+            d.pop("wall_time_s")
+            d.pop("build_time_s")
+        return a == b
+
+
+def _plan_from(plan: Any) -> Plan:
+    return plan if isinstance(plan, Plan) else Plan.from_trajectory(plan)
+
+
+def _retreat_poses(
+    pos: NDArray[np.float64], quat: NDArray[np.float64], distance: float, s: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """(M, 3) TCP positions moved by ``distance * min_jerk(s)`` along the tool's -z axis."""
+    R = np.empty(9)
+    mujoco.mju_quat2Mat(R, quat)
+    tool_z = R.reshape(3, 3)[:, 2]
+    return np.asarray(pos[None, :] - (distance * min_jerk(s))[:, None] * tool_z[None, :])
+
+
+class _Trial:
+    """One trial's state; ``run`` executes it (see the module docstring)."""
+
+    def __init__(self, task: str, situation: Any, plan: Plan, config: TrialConfig, env: Any = None):
+        import envs  # the package API (make); imported late as envs/__init__ imports this module
+
+        self.task = task
+        self.config = config
+        self.env = env if env is not None else envs.make(task, situation)
+        self.model, self.data = self.env.model, self.env.data
+        self.ids = self.env.ids
+        self.task_config = self.env.config
+        m, ids = self.model, self.ids
+        control = config.control
+        if config.use_task_rates:
+            control = replace(control, control_dt=float(self.task_config.control_dt))
+        self.control = control
+        self.n_sub = max(1, round(control.control_dt / m.opt.timestep))
+        self.dt_phys = float(m.opt.timestep)
+        self.dt = self.n_sub * self.dt_phys
+        horizon = config.horizon_s if config.horizon_s is not None else self.task_config.horizon_s
+        self.horizon = float(horizon)
+
+        d = self.data
+        q_right = d.qpos[ids.right.qpos].copy()
+        link0 = m.body("right/link0").id
+        self.ik = ArmIK(q_right, control, base_pose=(d.xpos[link0].copy(), d.xquat[link0].copy()))
+        self.q_left = d.qpos[ids.left.qpos].copy()
+        K, D, L = (
+            np.asarray(x, dtype=np.float64)
+            for x in (control.stiffness, control.damping, control.torque_limits)
+        )
+        self.impedance = JointImpedance(
+            m,
+            np.concatenate([ids.right.qpos, ids.left.qpos]),
+            np.concatenate([ids.right.dof, ids.left.dof]),
+            np.concatenate([ids.right.actuators, ids.left.actuators]),
+            np.concatenate([K, K]),
+            np.concatenate([D, D]),
+            np.concatenate([L, L]),
+        )
+        self.impedance.set_target(np.concatenate([q_right, self.q_left]), np.zeros(14))
+        # The law reads these arrays in place: writing them retargets it.
+        self.q_target, self.qd_target = self.impedance.q_d, self.impedance.qd_d
+        self.categories = geom_categories(m, ids)
+        self.checks = task_checks(task)
+        self.plan = plan
+        self.timed = plan.timed(config.timing)
+        self._schedule()
+
+    def _schedule(self) -> None:
+        """Commanded TCP pose and gripper per control tick: plan, retreat, settle."""
+        cfg, timed = self.config, self.timed
+        self.plan_duration = timed.duration
+        n_plan = math.floor(self.plan_duration / self.dt + 1e-9) + 1
+        t_plan = np.arange(n_plan) * self.dt
+        P, Q, G = timed.sample(t_plan)
+        released = bool(G[-1] == 0.0 and np.any(G == 1.0))
+        n_ret = math.ceil(cfg.retreat_duration_s / self.dt) if released else 0
+        n_settle = math.ceil(cfg.settle_s / self.dt)
+        s = np.arange(1, n_ret + 1) / max(n_ret, 1)
+        P_ret = _retreat_poses(P[-1], Q[-1], cfg.retreat_distance, s)
+        P_end = P_ret[-1:] if n_ret else P[-1:]
+        self.target_pos = np.concatenate([P, P_ret, np.repeat(P_end, n_settle, axis=0)])
+        self.target_quat = np.concatenate([Q, np.repeat(Q[-1:], n_ret + n_settle, axis=0)])
+        self.gripper = np.concatenate([G, np.full(n_ret + n_settle, G[-1])])
+        self.n_plan = n_plan
+        self.n_ticks = len(self.gripper)
+
+    def run(self, observer: Observer | None = None) -> TrialOutcome:
+        wall0 = _time.perf_counter()
+        m, d, ids, cfg = self.model, self.data, self.ids, self.config
+        n_max = min(self.n_ticks, math.floor(self.horizon / self.dt + 1e-9))
+        timed_out = n_max < self.n_ticks
+        log = {
+            "time": np.zeros(n_max + 1),
+            "tcp_pos": np.zeros((n_max + 1, 3)),
+            "tcp_quat": np.zeros((n_max + 1, 4)),
+            "gripper_cmd": np.zeros(n_max + 1),
+            "gripper_width": np.zeros(n_max + 1),
+            "q": np.zeros((n_max + 1, 7)),
+            "object_pose": np.zeros((n_max + 1, 7)),
+            "target_pos": np.zeros((n_max + 1, 3)),
+            "target_quat": np.zeros((n_max + 1, 4)),
+        }
+        history = ContactHistory()
+        table = pair_table(after_lift_off=False, after_release=False)
+        err_pos = np.zeros(n_max + 1)
+        err_rot = np.zeros(n_max + 1)
+        ik_max = [0.0, 0.0]
+        tcp = ids.right.tcp_site
+        grip_act = ids.right.gripper_actuator
+        fq = ids.right.finger_qpos
+        oq = ids.object_qpos
+        rq = ids.right.qpos
+        bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        imp = self.impedance
+        q_target, qd_target = self.q_target, self.qd_target
+        reason: str | None = None
+        detail: str | None = None
+        contact: ContactEvent | None = None
+        ik_bad_since: float | None = None
+        close_time: float | None = None
+        not_held_since: float | None = None
+        prev_cmd = 0.0
+        quat = np.empty(4)
+        k = 0
+        rows = 0
+        for k in range(n_max):
+            t = k * self.dt
+            cmd = float(self.gripper[k])
+            tp, tq = self.target_pos[k], self.target_quat[k]
+            # Log the state at the start of the tick with this tick's command.
+            mujoco.mju_mat2Quat(quat, d.site_xmat[tcp])
+            log["time"][k] = d.time
+            log["tcp_pos"][k] = d.site_xpos[tcp]
+            log["tcp_quat"][k] = quat
+            log["gripper_cmd"][k] = cmd
+            log["gripper_width"][k] = d.qpos[fq[0]] + d.qpos[fq[1]]
+            log["q"][k] = d.qpos[rq]
+            log["object_pose"][k] = d.qpos[oq : oq + 7]
+            log["target_pos"][k] = tp
+            log["target_quat"][k] = tq
+            err_pos[k], err_rot[k] = _pose_error(d.site_xpos[tcp], d.site_xmat[tcp], tp, tq)
+            rows = k + 1
+
+            # Gripper events and grasp state (control rate).
+            if cmd != prev_cmd:
+                if cmd == 1.0:
+                    close_time = t
+                elif history.grasp_time is not None and history.release_time is None:
+                    history.release_time = t
+                    table = pair_table(history.lift_off_time is not None, after_release=True)
+                prev_cmd = cmd
+            if cmd == 1.0 and history.release_time is None:
+                held = is_held(m, d, self.categories)
+                if history.grasp_time is None:
+                    if held:
+                        history.grasp_time = t
+                    elif close_time is not None and t - close_time > GRASP_TIMEOUT_S:
+                        reason, detail = "grasp_failed", "the object was not held after closing"
+                else:
+                    if held:
+                        not_held_since = None
+                    elif not_held_since is None:
+                        not_held_since = t
+                    elif t - not_held_since > cfg.lost_grace_s and history.lost_time is None:
+                        history.lost_time = not_held_since
+                        if history.lift_off_time is None:
+                            reason, detail = "grasp_failed", "the object slipped before lift-off"
+                        else:
+                            reason, detail = "dropped", "the object was lost during transport"
+                    if history.lift_off_time is None and self.checks.out_of_source(
+                        m, d, ids, self.task_config
+                    ):
+                        history.lift_off_time = t
+                        table = pair_table(after_lift_off=True, after_release=False)
+            if reason is not None and cfg.stop_on_failure:
+                break
+
+            # IK tick.
+            try:
+                e_pos, e_rot = self.ik.step(tp, tq, self.dt)
+            except mink.NoSolutionFound:
+                reason, detail = "ik_failed", f"the IK QP has no solution at t = {t:.3f} s"
+                break
+            ik_max[0], ik_max[1] = max(ik_max[0], e_pos), max(ik_max[1], e_rot)
+            if (
+                e_pos > self.control.ik_position_tolerance
+                or e_rot > self.control.ik_orientation_tolerance
+            ):
+                if ik_bad_since is None:
+                    ik_bad_since = t
+                elif t - ik_bad_since > self.control.ik_grace_s:
+                    reason = "ik_failed"
+                    detail = (
+                        f"the IK could not reach the plan from t = {ik_bad_since:.3f} s "
+                        f"(error {e_pos:.3f} m, {e_rot:.3f} rad)"
+                    )
+                    break
+            else:
+                ik_bad_since = None
+            q_prev = q_target[:7].copy()
+            qd = self.ik.qd
+            qd_target[:7] = qd
+            d.ctrl[grip_act] = scene.GRIPPER_CLOSED if cmd == 1.0 else scene.GRIPPER_OPEN
+
+            # Physics steps: impedance at every step, toward q_d interpolated along the tick.
+            for j in range(1, self.n_sub + 1):
+                q_target[:7] = q_prev + qd * (j * self.dt_phys)
+                mujoco.mj_step1(m, d)
+                imp.apply(d)
+                mujoco.mj_step2(m, d)
+                if d.ncon and contact is None:
+                    contact = offending_contact(
+                        m, d, ids, self.task, self.task_config, self.categories, table
+                    )
+                    if contact is not None:
+                        history.first_offending = contact
+            q_target[:7] = self.ik.q
+
+            # Instability.
+            if (
+                d.warning[bad_qacc].number > 0
+                or not np.isfinite(d.qpos).all()
+                or not np.isfinite(d.qvel).all()
+                or float(np.abs(d.qvel).max()) > cfg.max_joint_speed
+            ):
+                reason, detail = "unstable_sim", f"the simulation diverged at t = {d.time:.3f} s"
+                break
+            if contact is not None and reason is None:
+                reason = contact.reason
+                detail = f"{contact.geom1} touched {contact.geom2} at t = {contact.time:.3f} s"
+                if cfg.stop_on_failure:
+                    break
+            if observer is not None:
+                observer(m, d, float(d.time))
+        else:
+            # Final row: the state the verdict is taken on.
+            mujoco.mj_forward(m, d)
+            mujoco.mju_mat2Quat(quat, d.site_xmat[tcp])
+            k = n_max
+            log["time"][k] = d.time
+            log["tcp_pos"][k] = d.site_xpos[tcp]
+            log["tcp_quat"][k] = quat
+            log["gripper_cmd"][k] = self.gripper[min(k, self.n_ticks - 1)]
+            log["gripper_width"][k] = d.qpos[fq[0]] + d.qpos[fq[1]]
+            log["q"][k] = d.qpos[rq]
+            log["object_pose"][k] = d.qpos[oq : oq + 7]
+            log["target_pos"][k] = self.target_pos[min(k, self.n_ticks - 1)]
+            log["target_quat"][k] = self.target_quat[min(k, self.n_ticks - 1)]
+            rows = n_max + 1
+            if reason is None:
+                if timed_out:
+                    reason = "timeout"
+                    detail = (
+                        f"the plan, retreat and settling need {self.n_ticks * self.dt:.2f} s, "
+                        f"more than the horizon of {self.horizon:.2f} s"
+                    )
+                else:
+                    verdict = judge(
+                        self.task, m, d, ids, history, self.task_config, self.categories
+                    )
+                    reason = verdict.reason
+                    if reason is not None:
+                        detail = f"final check: {reason}"
+
+        wall = _time.perf_counter() - wall0
+        trial_log = TrialLog(**{name: arr[:rows].copy() for name, arr in log.items()})
+        n_eval = min(rows, self.n_plan)
+        ep, er = err_pos[:n_eval], err_rot[:n_eval]
+        tracking = {
+            "rms_m": float(np.sqrt(np.mean(ep**2))) if n_eval else 0.0,
+            "max_m": float(ep.max()) if n_eval else 0.0,
+            "rms_rad": float(np.sqrt(np.mean(er**2))) if n_eval else 0.0,
+            "max_rad": float(er.max()) if n_eval else 0.0,
+            "ik_max_m": float(ik_max[0]),
+            "ik_max_rad": float(ik_max[1]),
+        }
+        sim_time = float(d.time) if np.isfinite(d.time) else rows * self.dt
+        return TrialOutcome(
+            task=self.task,
+            success=reason is None,
+            reason=reason,
+            contact=contact,
+            log=trial_log,
+            tracking_error=tracking,
+            wall_time_s=wall,
+            sim_time_s=sim_time,
+            plan_duration_s=self.plan_duration,
+            events=history.to_dict(),
+            detail=detail,
+        )
+
+
+def run_trial(
+    task: str,
+    situation: Any,
+    plan: Plan | Any,
+    config: TrialConfig | None = None,
+    observer: Observer | None = None,
+    env: Any = None,
+) -> TrialOutcome:
+    """Execute ``plan`` in ``situation`` of ``task`` and judge it (see the module docstring).
+
+    Args:
+        task: Registered task name.
+        situation: ``envs.Situation`` of that task.
+        plan: A ``Plan`` or a ``fwmg.Trajectory``-like object (``Plan.from_trajectory``).
+        config: Trial settings (defaults: ``TrialConfig()``).
+        observer: Called after every control tick with (model, data, time).
+        env: A freshly made or reset ``envs.make(task, situation)`` to reuse (optional).
+
+    Returns:
+        The outcome; failures are outcomes, never exceptions.
+    """
+    t0 = _time.perf_counter()
+    trial = _Trial(task, situation, _plan_from(plan), config or TrialConfig(), env=env)
+    build = _time.perf_counter() - t0
+    outcome = trial.run(observer)
+    return replace(outcome, build_time_s=build)
