@@ -3,6 +3,7 @@
 Pure numpy/scipy: nothing in this package imports MuJoCo.
 """
 
+from fwmg.ablations import FixedF2Generator, LinearF2Generator, SwitchF2Generator
 from fwmg.augment import AugmentedTPGMM, SituationSampler, perturbation_sampler
 from fwmg.demo_file import (
     SCHEMA_VERSION,
@@ -65,12 +66,14 @@ __all__ = [
     "EMDiagnostics",
     "FitDiagnostics",
     "FitError",
+    "FixedF2Generator",
     "Frame",
     "FrameWeightedGenerator",
     "FwmgError",
     "InvalidDemonstrationError",
     "InvalidFrameError",
     "InvalidTrajectoryError",
+    "LinearF2Generator",
     "Method",
     "MethodSpec",
     "ModelFileError",
@@ -80,6 +83,7 @@ __all__ = [
     "Segmented",
     "SituationChange",
     "SituationSampler",
+    "SwitchF2Generator",
     "Trajectory",
     "UnknownMethodError",
     "basis_centres",
