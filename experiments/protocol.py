@@ -375,6 +375,19 @@ def jdtw(X: NDArray[np.float64], Y: NDArray[np.float64]) -> float:
 
 # --------------------------------------------------------------------------- trials
 
+TRIAL_FIELDS = (
+    "success",
+    "reason",
+    "detail",
+    "contact",
+    "tracking_error",
+    "events",
+    "sim_time_s",
+    "plan_duration_s",
+    "build_time_s",
+)
+"""Fields of ``TrialOutcome.to_dict()`` copied into a trial row."""
+
 
 @dataclass(frozen=True)
 class SimPipeline:
@@ -384,24 +397,19 @@ class SimPipeline:
         return fit_segmented(spec)
 
     def trial(self, model: FittedMotion, spec: TrialSpec) -> Row:
-        import envs
+        from envs.plan import Plan
+        from envs.trial import run_trial
 
         situation = situation_from_dict(spec.situation_params)
         frames = situation_frames(spec.task, situation)
         traj = generate_motion(model, frames, spec.rng())
-        plan = envs.Plan.from_trajectory(traj)
-        outcome = envs.run_trial(spec.task, situation, plan)
-        result = outcome.to_dict()
-        row: Row = {
-            "success": bool(outcome.success),
-            "reason": outcome.reason,
-            "sim_time_s": float(outcome.sim_time_s),
-            "trial_wall_time_s": float(outcome.wall_time_s),
-            "plan_points": len(plan),
-        }
-        for k in ("tracking_error", "contact"):
-            if k in result:
-                row[k] = result[k]
+        plan = Plan.from_trajectory(traj)
+        outcome = run_trial(spec.task, situation, plan)
+        result = outcome.to_dict(include_log=False)
+        row: Row = {k: result.get(k) for k in TRIAL_FIELDS}
+        row["success"] = bool(outcome.success)
+        row["trial_wall_time_s"] = result.get("wall_time_s")
+        row["plan_points"] = len(plan)
         row["dtw"] = None
         if spec.ground_truth:
             gt = transport_segment(load_demonstration(spec.ground_truth))

@@ -21,7 +21,9 @@ Row = dict[str, Any]
 TRIAL_KEY_FIELDS = ("task", "method", "situation_set", "situation", "seed")
 """Fields that identify a trial row."""
 
-TIMING_FIELDS = frozenset({"wall_time_s", "sim_time_s", "fit_time_s", "worker"})
+TIMING_FIELDS = frozenset(
+    {"wall_time_s", "fit_time_s", "trial_wall_time_s", "build_time_s", "worker", "traceback"}
+)
 """Fields that vary between otherwise identical runs (timings, which process ran it)."""
 
 

@@ -123,17 +123,21 @@ class Pipeline(Protocol):
     def trial(self, model: Any, spec: TrialSpec) -> Row: ...
 
 
-_MODEL_CACHE: dict[tuple[str, FitSpec], tuple[Any, BaseException | None, float]] = {}
+Fitted = tuple[Any, "str | None", float]
+"""A fit's result: (model or None, error text or None, fit wall time in seconds)."""
+
+_MODEL_CACHE: dict[tuple[str, FitSpec], Fitted] = {}
 
 
-def _cached_fit(pipeline: Pipeline, spec: FitSpec) -> tuple[Any, BaseException | None, float]:
+def fit_model(pipeline: Pipeline, spec: FitSpec) -> Fitted:
+    """Fit ``spec`` (errors become the error text); cached per process."""
     key = (type(pipeline).__qualname__, spec)
     if key not in _MODEL_CACHE:
         t0 = time.perf_counter()
         try:
             _MODEL_CACHE[key] = (pipeline.fit(spec), None, time.perf_counter() - t0)
         except Exception as exc:
-            _MODEL_CACHE[key] = (None, exc, time.perf_counter() - t0)
+            _MODEL_CACHE[key] = (None, _error_text(exc), time.perf_counter() - t0)
     return _MODEL_CACHE[key]
 
 
@@ -156,15 +160,21 @@ def _error_text(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"[:500]
 
 
-def execute_trial(pipeline: Pipeline, spec: TrialSpec) -> Row:
-    """Run one trial in this process and return its row; never raises for trial failures."""
+def execute_trial(pipeline: Pipeline, spec: TrialSpec, fitted: Fitted | None = None) -> Row:
+    """Run one trial in this process and return its row; never raises for trial failures.
+
+    Args:
+        fitted: the model, fitted elsewhere (it joins this process's cache); None fits here.
+    """
     t0 = time.perf_counter()
     row = spec.base_row()
     row.update(success=False, reason=None, dtw=None, sim_time_s=0.0, worker=os.getpid())
-    model, fit_error, fit_time = _cached_fit(pipeline, spec.fit)
+    if fitted is not None:
+        _MODEL_CACHE.setdefault((type(pipeline).__qualname__, spec.fit), fitted)
+    model, fit_error, fit_time = fit_model(pipeline, spec.fit)
     row["fit_time_s"] = fit_time
     if fit_error is not None:
-        row.update(reason=FAILURE_FIT, error=_error_text(fit_error))
+        row.update(reason=FAILURE_FIT, error=fit_error)
     else:
         try:
             result = pipeline.trial(model, spec)
@@ -304,9 +314,20 @@ def _run_in_executor(
 ) -> None:
     own = executor is None
     ex = make_process_pool(jobs) if executor is None else executor
+    specs = list(specs)
     try:
+        # Each model is fitted once, in parallel, then shipped with its trials: no worker
+        # refits what another one already fitted.
+        fit_specs = sorted({s.fit for s in specs}, key=lambda f: (f.task, f.method, f.demos))
+        fit_futures = [ex.submit(fit_model, pipeline, f) for f in fit_specs]
+        fitted: dict[FitSpec, Fitted | None] = {}
+        for f, fut in zip(fit_specs, fit_futures):
+            try:
+                fitted[f] = fut.result()
+            except Exception:  # e.g. a model that cannot travel back: each worker fits it
+                fitted[f] = None
         futures: dict[Future[Row], TrialSpec] = {
-            ex.submit(execute_trial, pipeline, s): s for s in specs
+            ex.submit(execute_trial, pipeline, s, fitted[s.fit]): s for s in specs
         }
         for fut in as_completed(futures):
             spec = futures[fut]

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from experiments.protocol import SimPipeline, generate_motion, situation_frames, situation_from_dict
 from experiments.results import Row
-from experiments.runner import TrialSpec, _cached_fit
+from experiments.runner import TrialSpec, fit_model
 
 VIDEO_WIDTH = 320
 VIDEO_HEIGHT = 240
@@ -21,16 +21,18 @@ VIDEO_FPS = 20
 
 def render_spec(spec: TrialSpec, path: str) -> str:
     """Re-run trial ``spec`` with rendering; write the MP4 to ``path``. Runs in a worker."""
-    import envs
+    from envs.render import render_trial
+
+    from envs.plan import Plan
 
     pipeline = SimPipeline()
-    motion, error, _ = _cached_fit(pipeline, spec.fit)
+    motion, error, _ = fit_model(pipeline, spec.fit)
     if error is not None:
-        raise error
+        raise RuntimeError(f"fitting {spec.fit.method} failed: {error}")
     situation = situation_from_dict(spec.situation_params)
     traj = generate_motion(motion, situation_frames(spec.task, situation), spec.rng())
-    plan = envs.Plan.from_trajectory(traj)
-    envs.render_trial(
+    plan = Plan.from_trajectory(traj)
+    render_trial(
         spec.task, situation, plan, path, width=VIDEO_WIDTH, height=VIDEO_HEIGHT, fps=VIDEO_FPS
     )
     return path

@@ -181,7 +181,7 @@ def test_process_pool_matches_inline_and_caches_fits(tmp_path: Path) -> None:
     )
     assert stable(pooled.rows) == stable(inline.rows)
     lines = log.read_text().splitlines()
-    assert len(lines) == len(set(lines)), "a worker fitted the same (task, method) twice"
+    assert len(lines) == 4, "each (task, method) is fitted exactly once for the whole pool"
     assert len({line.split(" ", 1)[1] for line in lines}) == 4
 
 

@@ -37,8 +37,6 @@ def has_display() -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
     if args.speed <= 0:
         raise UsageError(f"--speed must be positive, got {args.speed}.")
     if args.demo is None and (args.task is None or args.method is None):
@@ -61,24 +59,23 @@ def run(args: argparse.Namespace) -> int:
         task = record.metadata["task"]
         t, q, obj = record.time, record.joint_positions, record.object_poses
     else:
+        from envs.plan import Plan
+        from envs.trial import run_trial
         from experiments.commands.render import trial_spec_from_args
         from experiments.protocol import generate_motion, situation_frames
-        from experiments.runner import _cached_fit
+        from experiments.runner import fit_model
 
         spec = trial_spec_from_args(args)
         task = spec.task
         situation = envs.Situation.from_dict(spec.situation_params)
         from experiments.protocol import SimPipeline
 
-        motion, error, _ = _cached_fit(SimPipeline(), spec.fit)
+        motion, error, _ = fit_model(SimPipeline(), spec.fit)
         if error is not None:
-            raise error
+            raise UsageError(f"fitting {spec.fit.method} failed: {error}")
         traj = generate_motion(motion, situation_frames(task, situation), spec.rng())
-        outcome = envs.run_trial(task, situation, envs.Plan.from_trajectory(traj))
-        log = outcome.log
-        t = np.asarray(log["time"])
-        q = np.asarray(log["right_q"] if "right_q" in log else log["joint_positions"])
-        obj = np.asarray(log["object_pose"] if "object_pose" in log else log["object_poses"])
+        outcome = run_trial(task, situation, Plan.from_trajectory(traj))
+        t, q, obj = outcome.log.time, outcome.log.q, outcome.log.object_pose
         print(f"trial: success={outcome.success} reason={outcome.reason}")
     _replay(envs.make(task, situation), t, q, obj, args.speed)
     return 0
