@@ -1,1 +1,51 @@
 """MuJoCo simulation of the bimanual Panda benchmark: scenes, tasks, control, success checks."""
+
+from envs.control import ControlConfig
+from envs.errors import EnvsError, SituationError, UnknownSituationSetError, UnknownTaskError
+from envs.plan import InvalidPlanError, Plan, TimingConfig
+from envs.registry import TASKS, TaskSpec, get_task, task_names
+from envs.sampling import (
+    SITUATION_SETS,
+    check_situation,
+    generate_situation_sets,
+    make_situation,
+    sample_situations,
+    situation_set,
+    solve_left_q,
+)
+from envs.situation import Situation
+from envs.success import FAILURE_REASONS, ContactEvent
+from envs.task_env import SceneIds, TaskEnv, make
+from envs.trial import TrialConfig, TrialLog, TrialOutcome, run_trial
+
+__all__ = [
+    "FAILURE_REASONS",
+    "SITUATION_SETS",
+    "TASKS",
+    "ContactEvent",
+    "ControlConfig",
+    "EnvsError",
+    "InvalidPlanError",
+    "Plan",
+    "SceneIds",
+    "Situation",
+    "SituationError",
+    "TaskEnv",
+    "TaskSpec",
+    "TimingConfig",
+    "TrialConfig",
+    "TrialLog",
+    "TrialOutcome",
+    "UnknownSituationSetError",
+    "UnknownTaskError",
+    "check_situation",
+    "generate_situation_sets",
+    "get_task",
+    "make",
+    "make_situation",
+    "run_trial",
+    "sample_situations",
+    "situation_set",
+    "solve_left_q",
+    "task_names",
+]

@@ -31,7 +31,7 @@
         <geom group="3" contype="2" conaffinity="5" density="0" rgba="0.5 0.6 0.7 0.3"/>
         <default class="pad">
           <geom type="box" condim="4" friction="1.5 0.005 0.0001" solref="0.004 1"
-            solimp="0.95 0.99 0.001" priority="1" margin="0.001" rgba="0.2 0.2 0.2 1"/>
+            solimp="0.95 0.99 0.001" priority="1" rgba="0.2 0.2 0.2 1"/>
         </default>
       </default>
       <default class="finger">

@@ -1,0 +1,70 @@
+"""The explicit task registry: tests, CLI and experiments iterate over :data:`TASKS`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Any
+
+from envs.errors import UnknownTaskError
+from envs.tasks import flower_in_vase, roller_on_holder
+from envs.tasks.common import GeomDef, SituationRanges
+from fwmg.frames import Frame
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """A registered task: its name, default config and geometry functions.
+
+    Attributes:
+        name: Registry key, e.g. ``"flower_in_vase"``.
+        config: The task's frozen config dataclass (``physics_dt``, ``control_dt``,
+            ``horizon_s``, object sizes and masses, ``ranges``).
+        module: The task module (``container_geoms``, ``object_geoms``, ``object_in_container``,
+            ``grasp_in_object``, ``left_tcp_in_container``).
+    """
+
+    name: str
+    config: Any
+    module: ModuleType
+
+    @property
+    def ranges(self) -> SituationRanges:
+        return self.config.ranges  # type: ignore[no-any-return]
+
+    def container_geoms(self, config: Any = None) -> list[GeomDef]:
+        return self.module.container_geoms(config or self.config)  # type: ignore[no-any-return]
+
+    def object_geoms(self, config: Any = None) -> list[GeomDef]:
+        return self.module.object_geoms(config or self.config)  # type: ignore[no-any-return]
+
+    def object_in_container(self, config: Any = None) -> Frame:
+        return self.module.object_in_container(config or self.config)  # type: ignore[no-any-return]
+
+    def grasp_in_object(self, config: Any = None) -> Frame:
+        return self.module.grasp_in_object(config or self.config)  # type: ignore[no-any-return]
+
+    def left_tcp_in_container(self, config: Any = None) -> Frame:
+        return self.module.left_tcp_in_container(config or self.config)  # type: ignore[no-any-return]
+
+
+def _spec(module: ModuleType) -> TaskSpec:
+    return TaskSpec(name=module.NAME, config=module.default_config(), module=module)
+
+
+TASKS: dict[str, TaskSpec] = {m.NAME: _spec(m) for m in (roller_on_holder, flower_in_vase)}
+"""Every task, by name."""
+
+
+def task_names() -> list[str]:
+    return list(TASKS)
+
+
+def get_task(name: str) -> TaskSpec:
+    """The registered task ``name``; an unknown name raises :class:`UnknownTaskError`."""
+    try:
+        return TASKS[name]
+    except (KeyError, TypeError):
+        raise UnknownTaskError(
+            f"Unknown task {name!r}; registered tasks: {', '.join(sorted(TASKS))}."
+        ) from None

@@ -1,0 +1,327 @@
+"""Situations "within the kinematic limits of the task": checks, sampling and the fixed sets.
+
+A situation is valid when (:func:`check_situation`):
+
+1. every number lies in the task's :class:`~envs.tasks.common.SituationRanges`;
+2. ``left_q`` is inside the left arm's joint ranges and puts the left TCP where it must be to
+   hold the target container at frame 2 (within 2 mm / 0.02 rad);
+3. the right arm reaches the nominal grasp pose and the nominal place pose (mink IK on the
+   robot-only model converges within 1 mm / 0.01 rad, 0.05 rad inside the joint ranges);
+4. nothing collides at rest (the object's resting contact with the source excepted), with the
+   right arm at its grasp configuration (gripper open), nor at its place configuration (object in
+   the target, fingers on the object: those contacts and the object's resting contact with the
+   target excepted). A collision is a contact with penetration (``dist < 0``).
+
+:func:`sample_situations` draws uniformly in the ranges, solves ``left_q`` with mink and keeps the
+draws that pass the checks: deterministic given the Generator. The fixed sets ``train`` (2),
+``validation`` (4) and ``random20`` (20) come from fixed seeds and are stored as JSON in
+``envs/situations/``; ``python -m envs.sampling`` regenerates them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from envs import scene
+from envs.errors import SituationError, UnknownSituationSetError
+from envs.reach import ArmIK, IKResult, seed_grid, world_to_base
+from envs.registry import TaskSpec, get_task, task_names
+from envs.situation import Situation
+from envs.task_env import TaskEnv, left_tcp_target, situation_frames
+from fwmg.frames import Frame
+
+SITUATIONS_DIR = Path(__file__).resolve().parent / "situations"
+SITUATION_SETS: dict[str, tuple[int, int]] = {
+    "train": (2, 1000),
+    "validation": (4, 2000),
+    "random20": (20, 3000),
+}
+"""Set name -> (size, base seed). The seed of a set is ``[base seed, task index]``."""
+
+LEFT_POSITION_TOLERANCE = 2e-3
+LEFT_ORIENTATION_TOLERANCE = 2e-2
+MAX_ATTEMPTS_PER_SITUATION = 100
+
+_IK: ArmIK | None = None
+
+
+def _ik() -> ArmIK:
+    global _IK
+    if _IK is None:
+        _IK = ArmIK()
+    return _IK
+
+
+def _rotation_angle(A: NDArray[np.float64], B: NDArray[np.float64]) -> float:
+    return float(np.arccos(np.clip((np.trace(A.T @ B) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+def solve_left_q(
+    task: str, target_position: Iterable[float], target_tilt: float, target_yaw: float
+) -> NDArray[np.float64]:
+    """Left arm configuration (7,) holding ``task``'s target container at the given pose.
+
+    Raises:
+        SituationError: the left arm cannot reach that pose.
+    """
+    spec = get_task(task)
+    probe = Situation(task, (0.5, 0.0, 0.0), tuple(target_position), target_tilt, target_yaw,
+                      tuple(scene.HOME_Q))  # fmt: skip
+    _, frame2 = situation_frames(spec, probe)
+    goal = world_to_base(left_tcp_target(spec, frame2), scene.LEFT_BASE_POS)
+    result = _ik().solve_from_seeds(goal, seed_grid(goal))
+    if not result.converged:
+        raise SituationError(
+            f"{task}: the left arm cannot hold the target at {np.round(frame2.b, 3).tolist()} "
+            f"(tilt {target_tilt:.3f}, yaw {target_yaw:.3f} rad): IK error "
+            f"{result.position_error * 1e3:.1f} mm / {result.orientation_error:.3f} rad."
+        )
+    return result.q
+
+
+def _check_ranges(spec: TaskSpec, s: Situation) -> None:
+    values = {
+        "source_x": s.source_xy_yaw[0],
+        "source_y": s.source_xy_yaw[1],
+        "source_yaw": s.source_xy_yaw[2],
+        "target_x": s.target_position[0],
+        "target_y": s.target_position[1],
+        "target_z": s.target_position[2],
+        "target_tilt": s.target_tilt,
+        "target_yaw": s.target_yaw,
+    }
+    bad = [
+        f"{name} = {values[name]:.4g} not in {r}"
+        for name, r in spec.ranges.named().items()
+        if not r.contains(values[name])
+    ]
+    if bad:
+        raise SituationError(f"{spec.name}: situation outside the task's ranges: {'; '.join(bad)}.")
+
+
+def _check_left(spec: TaskSpec, s: Situation) -> None:
+    ik = _ik()
+    q = np.asarray(s.left_q)
+    lo, hi = ik.model.jnt_range[:7, 0], ik.model.jnt_range[:7, 1]
+    if np.any(q < lo - 1e-6) or np.any(q > hi + 1e-6):
+        raise SituationError(
+            f"{spec.name}: left_q {np.round(q, 3).tolist()} is outside the left arm's joint "
+            f"ranges (with margin) {np.round(np.column_stack([lo, hi]), 3).tolist()}."
+        )
+    _, frame2 = situation_frames(spec, s)
+    goal = world_to_base(left_tcp_target(spec, frame2), scene.LEFT_BASE_POS)
+    reached = ik.fk(q)
+    dp = float(np.linalg.norm(reached.b - goal.b))
+    da = _rotation_angle(reached.A, goal.A)
+    if dp > LEFT_POSITION_TOLERANCE or da > LEFT_ORIENTATION_TOLERANCE:
+        raise SituationError(
+            f"{spec.name}: left_q does not hold the target at frame 2: the left TCP is "
+            f"{dp * 1e3:.1f} mm / {da:.3f} rad off (tolerance {LEFT_POSITION_TOLERANCE * 1e3:g} mm"
+            f" / {LEFT_ORIENTATION_TOLERANCE:g} rad); solve it with envs.solve_left_q."
+        )
+
+
+def right_reach(env: TaskEnv) -> dict[str, IKResult]:
+    """Right-arm IK results for the nominal grasp and place poses of ``env``."""
+    ik = _ik()
+    out = {}
+    for name, pose in (("grasp", env.grasp_frame()), ("place", env.place_frame())):
+        goal = world_to_base(pose, scene.RIGHT_BASE_POS)
+        out[name] = ik.solve_from_seeds(goal, seed_grid(goal))
+    return out
+
+
+def _geom_label(model: mujoco.MjModel, g: int) -> str:
+    return model.geom(g).name or f"{model.body(model.geom_bodyid[g]).name}[{g}]"
+
+
+def collisions(env: TaskEnv, allowed: set[frozenset[str]] | None = None) -> list[str]:
+    """Penetrating contacts in ``env.data`` (after ``mj_forward``) not between allowed groups.
+
+    Groups: ``object``, ``source``, ``target``, ``right_fingers``; ``allowed`` holds pairs of
+    groups (as frozensets) whose contacts are fine.
+    """
+    m, d, ids = env.model, env.data, env.ids
+    groups = {
+        **{int(g): "object" for g in ids.object_geoms},
+        **{int(g): "source" for g in ids.source_geoms},
+        **{int(g): "target" for g in ids.target_geoms},
+        **{int(g): "right_fingers" for g in ids.right.finger_geoms},
+    }
+    out = []
+    for c in d.contact[: d.ncon]:
+        if c.dist >= 0.0:
+            continue
+        pair = frozenset((groups.get(int(c.geom1), "other"), groups.get(int(c.geom2), "other")))
+        if allowed and pair in allowed:
+            continue
+        out.append(f"{_geom_label(m, c.geom1)} / {_geom_label(m, c.geom2)} ({c.dist * 1e3:.2f} mm)")
+    return out
+
+
+def _set_object(env: TaskEnv, pose: Frame) -> None:
+    a = env.ids.object_qpos
+    env.data.qpos[a : a + 3] = pose.b
+    env.data.qpos[a + 3 : a + 7] = pose.quat_wxyz
+
+
+def check_situation(situation: Situation) -> None:
+    """Raise :class:`SituationError` unless ``situation`` passes every check (module docstring)."""
+    spec = get_task(situation.task)
+    _check_ranges(spec, situation)
+    _check_left(spec, situation)
+    env = TaskEnv(spec, situation)
+    rest_contacts = collisions(env, {frozenset(("object", "source"))})
+    if rest_contacts:
+        raise SituationError(f"{spec.name}: collision at rest: {'; '.join(rest_contacts)}.")
+    reach = right_reach(env)
+    for name, result in reach.items():
+        if not result.converged:
+            raise SituationError(
+                f"{spec.name}: the right arm cannot reach the {name} pose: IK error "
+                f"{result.position_error * 1e3:.1f} mm / {result.orientation_error:.3f} rad."
+            )
+    r = env.ids.right
+    env.data.qpos[r.qpos] = reach["grasp"].q
+    mujoco.mj_forward(env.model, env.data)
+    grasp_contacts = collisions(env, {frozenset(("object", "source"))})
+    if grasp_contacts:
+        raise SituationError(
+            f"{spec.name}: collision with the right arm at the grasp pose: {'; '.join(grasp_contacts)}."
+        )
+    place = env.place_frame()
+    grasp = env.grasp_frame()
+    obj_rest = env.frames[0].compose(spec.object_in_container())
+    # The object follows the hand rigidly from the grasp to the place pose.
+    obj_placed = place.compose(obj_rest.relative_to(grasp))
+    env.data.qpos[r.qpos] = reach["place"].q
+    env.data.qpos[r.finger_qpos] = spec.config.object_width / 2
+    _set_object(env, obj_placed)
+    mujoco.mj_forward(env.model, env.data)
+    allowed = {frozenset(("object", "target")), frozenset(("object", "right_fingers"))}
+    place_contacts = collisions(env, allowed)
+    if place_contacts:
+        raise SituationError(
+            f"{spec.name}: collision at the place pose: {'; '.join(place_contacts)}."
+        )
+    env.reset()
+
+
+def make_situation(
+    task: str,
+    source_xy_yaw: Iterable[float],
+    target_position: Iterable[float],
+    target_tilt: float,
+    target_yaw: float,
+) -> Situation:
+    """A checked situation; ``left_q`` is solved with mink. Raises :class:`SituationError`."""
+    get_task(task)
+    left_q = solve_left_q(task, target_position, target_tilt, target_yaw)
+    situation = Situation(
+        task, tuple(source_xy_yaw), tuple(target_position), target_tilt, target_yaw, tuple(left_q)
+    )
+    check_situation(situation)
+    return situation
+
+
+def sample_situations(task: str, n: int, rng: np.random.Generator) -> list[Situation]:
+    """``n`` valid situations of ``task`` drawn uniformly in its ranges (rejection sampling).
+
+    Raises:
+        SituationError: fewer than ``n`` valid draws in ``n * MAX_ATTEMPTS_PER_SITUATION``.
+    """
+    spec = get_task(task)
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}.")
+    if n < 0:
+        raise ValueError(f"n must be >= 0, got {n}.")
+    r = spec.ranges
+    out: list[Situation] = []
+    attempts = 0
+    while len(out) < n:
+        if attempts >= max(1, n) * MAX_ATTEMPTS_PER_SITUATION:
+            raise SituationError(
+                f"{task}: only {len(out)} of {n} valid situations in {attempts} draws; "
+                "the ranges are mostly unreachable."
+            )
+        attempts += 1
+        source = (r.source_x.sample(rng), r.source_y.sample(rng), r.source_yaw.sample(rng))
+        target = (r.target_x.sample(rng), r.target_y.sample(rng), r.target_z.sample(rng))
+        tilt, yaw = r.target_tilt.sample(rng), r.target_yaw.sample(rng)
+        try:
+            out.append(make_situation(task, source, target, tilt, yaw))
+        except SituationError:
+            continue
+    return out
+
+
+def _set_path(task: str, name: str) -> Path:
+    return SITUATIONS_DIR / f"{task}_{name}.json"
+
+
+def situation_set(task: str, name: str) -> list[Situation]:
+    """The stored situation set ``name`` (``train``, ``validation``, ``random20``) of ``task``."""
+    get_task(task)
+    if name not in SITUATION_SETS:
+        raise UnknownSituationSetError(
+            f"Unknown situation set {name!r}; stored sets: {', '.join(SITUATION_SETS)}."
+        )
+    path = _set_path(task, name)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise SituationError(
+            f"Cannot read situation set {path}: {exc}; regenerate with `python -m envs.sampling`."
+        ) from None
+    return [Situation.from_dict(d) for d in data["situations"]]
+
+
+def set_seed(task: str, name: str) -> list[int]:
+    """The seed words of set ``name`` of ``task``: ``[base seed, task index]``."""
+    return [SITUATION_SETS[name][1], task_names().index(task)]
+
+
+def generate_situation_sets(tasks: Iterable[str] | None = None) -> list[Path]:
+    """Sample every fixed set from its seed and write it atomically as JSON; returns paths."""
+    paths = []
+    for task in tasks or task_names():
+        for name, (size, _) in SITUATION_SETS.items():
+            seed = set_seed(task, name)
+            situations = sample_situations(task, size, np.random.default_rng(seed))
+            payload: dict[str, Any] = {
+                "task": task,
+                "set": name,
+                "seed": seed,
+                "situations": [s.to_dict() for s in situations],
+            }
+            path = _set_path(task, name)
+            _write_json(path, payload)
+            paths.append(path)
+    return paths
+
+
+def _write_json(path: Path, payload: dict[str, Any]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(payload, f, indent=1)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+if __name__ == "__main__":
+    for p in generate_situation_sets():
+        print(p)

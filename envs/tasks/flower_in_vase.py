@@ -1,0 +1,197 @@
+"""Flower in vase: take a flower out of the vase on the table, put it into the vase in the left
+hand.
+
+Vase (source on the table, target in the left hand, identical): a hollow cylinder from a ring of
+16 wall boxes and a bottom disc. Flower: a thin stem (capsule) with a stem weight at its foot
+(a small box, as florists use, so the flower stands upright on the vase floor) and a head.
+Frame origin ``C`` at the centre of the vase mouth, z up the vase axis. The right hand grasps
+the stem from the side a few centimetres below the head; the left hand grips the vase body.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from envs.tasks.common import (
+    GeomDef,
+    Range,
+    SituationRanges,
+    frame_from,
+    left_hand_mount,
+    ring_of_boxes,
+    side_grasp,
+)
+from fwmg.frames import Frame
+
+NAME = "flower_in_vase"
+
+VASE_RGBA = (0.2, 0.45, 0.7, 1.0)
+STEM_RGBA = (0.2, 0.55, 0.2, 1.0)
+HEAD_RGBA = (0.9, 0.25, 0.35, 1.0)
+CENTRE_RGBA = (0.95, 0.8, 0.2, 1.0)
+
+
+def _default_ranges() -> SituationRanges:
+    return SituationRanges(
+        source_x=Range(0.40, 0.60),
+        source_y=Range(-0.20, 0.15),
+        source_yaw=Range(-0.5, 0.5),
+        target_x=Range(-0.05, 0.46),
+        target_y=Range(-0.70, -0.55),
+        target_z=Range(0.07, 0.39),
+        target_tilt=Range(math.radians(30.0), math.radians(45.0)),
+        target_yaw=Range(-0.35, 0.35),
+    )
+
+
+@dataclass(frozen=True)
+class FlowerInVaseConfig:
+    """Timesteps, geometry (m, kg) and situation ranges of the flower-in-vase task.
+
+    The vase: 7 cm outer diameter (the left hand opens 8 cm), 4 mm wall, 14 cm tall, 0.3 kg.
+    The flower: a 6 mm stem, 30 cm long, a 5 cm head, 35 g in all including a 15 g stem weight.
+    """
+
+    physics_dt: float = 0.002
+    control_dt: float = 0.01
+    horizon_s: float = 30.0
+    vase_outer_radius: float = 0.035
+    vase_wall: float = 0.004
+    vase_height: float = 0.14
+    vase_bottom: float = 0.008
+    vase_mass: float = 0.3
+    vase_segments: int = 16
+    stem_radius: float = 0.003
+    stem_length: float = 0.30
+    stem_mass: float = 0.01
+    weight_half_size: float = 0.008
+    weight_half_height: float = 0.004
+    weight_mass: float = 0.015
+    head_radius: float = 0.025
+    head_mass: float = 0.01
+    grasp_height: float = 0.25
+    """Height of the grasp point above the stem's foot (6 cm below the head's centre), m."""
+    grasp_approach_yaw: float = -math.pi / 2
+    grasp_axis_sign: float = -1.0
+    ranges: SituationRanges = field(default_factory=_default_ranges)
+
+    @property
+    def opening_height(self) -> float:
+        """Height of frame ``C`` (vase mouth) above the vase's bottom face, m."""
+        return self.vase_height
+
+    @property
+    def left_grip_depth(self) -> float:
+        """Distance from the vase mouth down to the left TCP (middle of the vase), m."""
+        return self.vase_height / 2
+
+    @property
+    def left_gripper_width(self) -> float:
+        return 2 * self.vase_outer_radius
+
+    @property
+    def object_width(self) -> float:
+        """Width across the grasped stem, m."""
+        return 2 * self.stem_radius
+
+    @property
+    def vase_inner_radius(self) -> float:
+        return self.vase_outer_radius - self.vase_wall
+
+
+def default_config() -> FlowerInVaseConfig:
+    return FlowerInVaseConfig()
+
+
+def container_geoms(config: FlowerInVaseConfig) -> list[GeomDef]:
+    """Vase geoms in frame ``C`` (mouth centre at the origin)."""
+    h = config.vase_height
+    wall_mass = config.vase_mass * 0.8
+    geoms = ring_of_boxes(
+        "wall",
+        config.vase_inner_radius,
+        config.vase_outer_radius,
+        -h,
+        0.0,
+        config.vase_segments,
+        VASE_RGBA,
+        wall_mass,
+    )
+    geoms.append(
+        GeomDef(
+            name="bottom",
+            type="cylinder",
+            size=(config.vase_inner_radius + 0.001, config.vase_bottom / 2),
+            pos=(0.0, 0.0, -h + config.vase_bottom / 2),
+            rgba=VASE_RGBA,
+            mass=config.vase_mass - wall_mass,
+        )
+    )
+    return geoms
+
+
+def object_geoms(config: FlowerInVaseConfig) -> list[GeomDef]:
+    """Flower geoms in the object frame (origin at the foot of the stem, z up the stem)."""
+    L = config.stem_length
+    wz = config.weight_half_height
+    return [
+        GeomDef(
+            name="weight",
+            type="box",
+            size=(config.weight_half_size, config.weight_half_size, wz),
+            pos=(0.0, 0.0, wz),
+            rgba=STEM_RGBA,
+            mass=config.weight_mass,
+        ),
+        GeomDef(
+            name="stem",
+            type="capsule",
+            size=(config.stem_radius, (L - 2 * wz) / 2),
+            pos=(0.0, 0.0, wz + L / 2),
+            rgba=STEM_RGBA,
+            mass=config.stem_mass,
+        ),
+        GeomDef(
+            name="head",
+            type="sphere",
+            size=(config.head_radius,),
+            pos=(0.0, 0.0, L + config.head_radius * 0.6),
+            rgba=HEAD_RGBA,
+            mass=config.head_mass,
+        ),
+        GeomDef(
+            name="petals",
+            type="cylinder",
+            size=(config.head_radius * 1.5, 0.004),
+            pos=(0.0, 0.0, L + config.head_radius * 0.9),
+            rgba=HEAD_RGBA,
+            collide=False,
+        ),
+        GeomDef(
+            name="centre",
+            type="sphere",
+            size=(config.head_radius * 0.45,),
+            pos=(0.0, 0.0, L + config.head_radius * 1.3),
+            rgba=CENTRE_RGBA,
+            collide=False,
+        ),
+    ]
+
+
+def object_in_container(config: FlowerInVaseConfig) -> Frame:
+    """The flower standing on the vase floor, in frame ``C``."""
+    z = -config.vase_height + config.vase_bottom
+    return frame_from(np.eye(3), [0.0, 0.0, z])
+
+
+def grasp_in_object(config: FlowerInVaseConfig) -> Frame:
+    """Nominal TCP pose in the flower frame: side grasp on the stem below the head."""
+    R = side_grasp(config.grasp_approach_yaw, config.grasp_axis_sign)
+    return frame_from(R, [0.0, 0.0, config.grasp_height])
+
+
+def left_tcp_in_container(config: FlowerInVaseConfig) -> Frame:
+    return left_hand_mount(config.left_grip_depth)

@@ -1,0 +1,151 @@
+"""Roller on holder: take a paper roller off the holder on the table, slide it onto the holder in
+the left hand.
+
+Holder (source on the table, target in the left hand, identical): a square base block with a
+vertical rod. Roller: a tube (ring of 16 boxes). Frame origin ``C`` at the rod tip, z up the rod.
+The right hand grasps the roller from the side across its outer diameter at mid-height, the
+fingers closing on two opposite flat faces of the ring; the left hand grips the base block.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from envs.tasks.common import (
+    GeomDef,
+    Range,
+    SituationRanges,
+    frame_from,
+    left_hand_mount,
+    ring_of_boxes,
+    side_grasp,
+)
+from fwmg.frames import Frame
+
+NAME = "roller_on_holder"
+
+ROLLER_RGBA = (0.93, 0.91, 0.84, 1.0)
+HOLDER_RGBA = (0.45, 0.3, 0.2, 1.0)
+ROD_RGBA = (0.7, 0.7, 0.72, 1.0)
+
+
+def _default_ranges() -> SituationRanges:
+    return SituationRanges(
+        source_x=Range(0.40, 0.60),
+        source_y=Range(-0.20, 0.15),
+        source_yaw=Range(-0.5, 0.5),
+        target_x=Range(0.0, 0.46),
+        target_y=Range(-0.70, -0.55),
+        target_z=Range(0.20, 0.42),
+        target_tilt=Range(math.radians(30.0), math.radians(45.0)),
+        target_yaw=Range(-0.35, 0.35),
+    )
+
+
+@dataclass(frozen=True)
+class RollerOnHolderConfig:
+    """Timesteps, geometry (m, kg) and situation ranges of the roller-on-holder task.
+
+    The roller: outer diameter 6 cm (the Franka Hand opens 8 cm), hole 3 cm, 10 cm long,
+    0.12 kg (a small roll of paper). The rod is 2 cm thick, so the roller has 5 mm of radial
+    clearance; it is 16 cm long, 6 cm longer than the roller.
+    """
+
+    physics_dt: float = 0.002
+    control_dt: float = 0.01
+    horizon_s: float = 30.0
+    roller_outer_radius: float = 0.03
+    roller_inner_radius: float = 0.015
+    roller_length: float = 0.10
+    roller_mass: float = 0.12
+    roller_segments: int = 16
+    rod_radius: float = 0.01
+    rod_length: float = 0.16
+    base_half_size: float = 0.035
+    base_height: float = 0.03
+    holder_mass: float = 0.35
+    grasp_approach_yaw: float = -math.pi / 2
+    """Azimuth of the right hand's approach in the source frame, rad (0: along +x_C)."""
+    grasp_axis_sign: float = -1.0
+    """TCP x axis = sign * roller axis."""
+    ranges: SituationRanges = field(default_factory=_default_ranges)
+
+    @property
+    def opening_height(self) -> float:
+        """Height of frame ``C`` (rod tip) above the holder's bottom face, m."""
+        return self.base_height + self.rod_length
+
+    @property
+    def left_grip_depth(self) -> float:
+        """Distance from the rod tip down to the left TCP at the base block's centre, m."""
+        return self.rod_length + self.base_height / 2
+
+    @property
+    def left_gripper_width(self) -> float:
+        return 2 * self.base_half_size
+
+    @property
+    def object_width(self) -> float:
+        """Width across the grasped faces of the roller, m."""
+        return 2 * self.roller_outer_radius
+
+
+def default_config() -> RollerOnHolderConfig:
+    return RollerOnHolderConfig()
+
+
+def container_geoms(config: RollerOnHolderConfig) -> list[GeomDef]:
+    """Holder geoms in frame ``C`` (rod tip at the origin)."""
+    top = -config.rod_length
+    return [
+        GeomDef(
+            name="base",
+            type="box",
+            size=(config.base_half_size, config.base_half_size, config.base_height / 2),
+            pos=(0.0, 0.0, top - config.base_height / 2),
+            rgba=HOLDER_RGBA,
+            mass=0.8 * config.holder_mass,
+        ),
+        GeomDef(
+            name="rod",
+            type="cylinder",
+            size=(config.rod_radius, config.rod_length / 2),
+            pos=(0.0, 0.0, top + config.rod_length / 2),
+            rgba=ROD_RGBA,
+            mass=0.2 * config.holder_mass,
+        ),
+    ]
+
+
+def object_geoms(config: RollerOnHolderConfig) -> list[GeomDef]:
+    """Roller geoms in the object frame (origin at the roller's centre, z along its axis)."""
+    half = config.roller_length / 2
+    return ring_of_boxes(
+        "ring",
+        config.roller_inner_radius,
+        config.roller_outer_radius,
+        -half,
+        half,
+        config.roller_segments,
+        ROLLER_RGBA,
+        config.roller_mass,
+    )
+
+
+def object_in_container(config: RollerOnHolderConfig) -> Frame:
+    """The roller at rest on the holder base, in frame ``C``."""
+    z = -config.rod_length + config.roller_length / 2
+    return frame_from(np.eye(3), [0.0, 0.0, z])
+
+
+def grasp_in_object(config: RollerOnHolderConfig) -> Frame:
+    """Nominal TCP pose in the roller frame: side grasp at mid-height across the diameter."""
+    R = side_grasp(config.grasp_approach_yaw, config.grasp_axis_sign)
+    return frame_from(R, [0.0, 0.0, 0.0])
+
+
+def left_tcp_in_container(config: RollerOnHolderConfig) -> Frame:
+    return left_hand_mount(config.left_grip_depth)
