@@ -132,7 +132,10 @@ def test_report_rebuilt_from_files(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
     """``fwmg paper`` on 1 task, 2 situations, a small pool, no video: every file, every method."""
-    pytest.importorskip("envs.trial")
+    import envs
+
+    if not (Path(envs.__file__).parent / "situations" / f"{TASK}_train.json").exists():
+        pytest.skip("the stored situation sets (envs/situations/*.json) are not generated yet")
     from experiments.cli import main
 
     out = tmp_path / "results"
@@ -175,3 +178,77 @@ def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
     table1 = (out / "table1.md").read_text()
     for m in ("fwmg", "tpgmm-augmented", "tpgmm"):
         assert f"| {m} |" in table1
+
+
+def write_fake_demos(folder: Path, n: int, rng: np.random.Generator) -> list[str]:
+    """3-frame demo files (reach + transport) built around fwmg's synthetic transport demos."""
+    import fwmg
+    from fwmg.synthetic import make_synthetic_demos
+
+    folder.mkdir(parents=True)
+    start = fwmg.Frame(np.diag([1.0, -1.0, -1.0]), [0.3, 0.0, 0.6])
+    paths = []
+    for i, demo in enumerate(make_synthetic_demos(n, rng, n_points=60)):
+        s = np.linspace(0.0, 1.0, 30)[:, None]
+        reach = (1 - s) * start.b + s * demo.positions[0]
+        X = np.vstack([reach[:-1], demo.positions])
+        T = len(X)
+        grip = np.r_[np.zeros(len(reach) - 1), np.ones(len(demo.positions) - 1), 0.0]
+        quats = np.vstack([np.tile(start.quat_wxyz, (len(reach) - 1, 1)), demo.orientations])
+        record = fwmg.DemoRecord(
+            time=np.arange(T) * 0.05,
+            tcp_positions=X,
+            tcp_orientations=quats,
+            gripper_command=grip,
+            gripper_width=0.04 * (1 - grip),
+            joint_positions=np.zeros((T, 7)),
+            object_poses=np.tile([0, 0, 0, 1.0, 0, 0, 0], (T, 1)),
+            frames=[start, *demo.frames],
+            metadata={"task": "synthetic", "source": "scripted"},
+        )
+        paths.append(str(fwmg.save_demo(folder / f"demo_{i:03d}.npz", record)))
+    return paths
+
+
+def test_jdtw_studies_on_synthetic_demos(tmp_path: Path) -> None:
+    """Table 1 and Fig. 7a blocks on data the frame-weighted method models exactly."""
+    from experiments.analysis import AnalysisBlock, analysis_key, run_block
+
+    rng = np.random.default_rng(7)
+    train = tuple(write_fake_demos(tmp_path / "train", 2, rng))
+    val = tuple(write_fake_demos(tmp_path / "val", 3, rng))
+    pool = tuple(write_fake_demos(tmp_path / "pool", 4, rng))
+    common = {
+        "task": "synthetic",
+        "train": train,
+        "validation": val,
+        "seed": 0,
+        "out_dir": str(tmp_path / "a"),
+    }
+    t1 = AnalysisBlock("table1", methods=("fwmg", "tpgmm", "fixed-f2-0"), **common)
+    assert run_block(t1) == 3 * (2 + 3)
+    rows = ResultsStore(t1.rows_path, key=analysis_key).read()
+    mean = {
+        (m, s): np.mean([r["dtw"] for r in rows if r["method"] == m and r["split"] == s])
+        for m in ("fwmg", "tpgmm", "fixed-f2-0")
+        for s in ("training", "validation")
+    }
+    assert mean[("fwmg", "validation")] < 0.2 * mean[("tpgmm", "validation")]
+    assert mean[("fwmg", "validation")] < 0.5 * mean[("fixed-f2-0", "validation")]
+    assert mean[("fwmg", "training")] < 0.005  # leave-one-out on exactly consistent demos
+    with np.load(tmp_path / "a" / "synthetic_relevance.npz") as z:
+        f2 = z["f2"]
+        assert z["phi"].shape == (len(z["d"]), 10)
+    assert f2[0] < 0.2 and f2[-1] > 0.8  # the synthetic relevance rises from 0 to 1
+    with np.load(tmp_path / "a" / "synthetic_trajectories.npz") as z:
+        assert list(z["situations"]) == [0, 1] and z["fwmg_0"].shape[1] == 3
+    mtime = t1.rows_path.stat().st_mtime_ns
+    run_block(t1)  # up to date: not recomputed
+    assert t1.rows_path.stat().st_mtime_ns == mtime
+
+    nd = AnalysisBlock("n_demos", pool=pool, methods=("fwmg", "tpgmm"), combinations=2, **common)
+    run_block(nd)
+    rows = ResultsStore(nd.rows_path, key=analysis_key).read()
+    assert sorted({r["n_demos"] for r in rows}) == [2, 3, 4]
+    assert all(np.isfinite(r["dtw"]) for r in rows)
+    assert len([r for r in rows if r["n_demos"] == 4]) == 2  # C(4, 4) = 1 combination per method
