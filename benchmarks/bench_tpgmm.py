@@ -1,16 +1,24 @@
-"""TP-GMM speed: fit (6 components, 9 demos x 200 points x 2 frames) and generate.
+"""TP-GMM speed, and the baselines' errors on the synthetic task.
 
-Targets (issue 3): fit <= 0.5 s, generate <= 10 ms. Run: ``.venv/bin/python benchmarks/bench_tpgmm.py``.
+1. Speed: fit (6 components, 9 demos x 200 points x 2 frames) and generate. Targets (issue 3):
+   fit <= 0.5 s, generate <= 10 ms.
+2. J_DTW (mean normalised DTW to the ground truth) of every registered method on the synthetic
+   two-frame task (``fwmg.synthetic``), the paper's protocol: 2 training demos, 4 validation
+   demos, for several data seeds. The augmented TP-GMM draws its situations from the task's
+   own sampler (``fwmg.synthetic.sample_situation``).
+
+Run: ``.venv/bin/python benchmarks/bench_tpgmm.py``.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
-from fwmg import TPGMM
+from fwmg import TPGMM, dtw_distance, make_method, method_names
 from fwmg.synthetic import make_synthetic_demos, sample_situation
 
 FIT_TARGET_S = 0.5
@@ -47,6 +55,51 @@ def main() -> None:
     worst_gen = max(r[3] for r in rows)
     ok = worst_fit <= FIT_TARGET_S and worst_gen <= GENERATE_TARGET_S
     print("within targets" if ok else "OVER TARGET")
+    print()
+    errors_table()
+
+
+def errors_table(seeds: range = range(10), n_train: int = 2, n_validation: int = 4) -> None:
+    """Mean training / validation J_DTW per method over data ``seeds``."""
+    variants: list[tuple[str, str, dict[str, Any]]] = [(n, n, {}) for n in method_names()]
+    variants += [
+        ("tpgmm reproduction=per-frame", "tpgmm", {"reproduction": "per-frame"}),
+        ("tpgmm-augmented, perturbation sampler", "tpgmm-augmented", {"situation_sampler": None}),
+    ]
+    training: dict[str, list[float]] = {label: [] for label, _, _ in variants}
+    validation: dict[str, list[float]] = {label: [] for label, _, _ in variants}
+    for seed in seeds:
+        demos = make_synthetic_demos(n_train + n_validation, np.random.default_rng(seed))
+        train, held_out = demos[:n_train], demos[n_train:]
+        for label, name, extra in variants:
+            overrides = dict(extra)
+            if name == "tpgmm-augmented":
+                overrides = {"situation_sampler": sample_situation, "seed": seed, **overrides}
+            method = make_method(name, **overrides).fit(train)
+            for errors, subset in ((training[label], train), (validation[label], held_out)):
+                errors.append(
+                    float(
+                        np.mean(
+                            [
+                                dtw_distance(d.positions, method.generate(d.frames).positions)
+                                for d in subset
+                            ]
+                        )
+                    )
+                )
+    reference = float(np.mean(validation["tpgmm"]))
+    print(
+        f"J_DTW on the synthetic task: {n_train} training / {n_validation} validation demos, "
+        f"mean (min-max) over {len(seeds)} data seeds; % of TP-GMM's validation error"
+    )
+    print("| method | training | validation | validation % of TP-GMM |")
+    print("|---|---|---|---|")
+    for label, _, _ in variants:
+        t, v = np.array(training[label]), np.array(validation[label])
+        print(
+            f"| {label} | {t.mean():.3g} ({t.min():.3g}-{t.max():.3g}) | "
+            f"{v.mean():.3g} ({v.min():.3g}-{v.max():.3g}) | {100 * v.mean() / reference:.0f}% |"
+        )
 
 
 if __name__ == "__main__":
