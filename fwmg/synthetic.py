@@ -35,6 +35,9 @@ from fwmg.trajectory import Demonstration
 SIGMOID_SLOPE = 10.0
 """Slope of the true relevance ``f2(d) = 1 / (1 + exp(-slope (d - 0.5)))``."""
 
+GOLDEN_ANGLE = np.pi * (3.0 - np.sqrt(5.0))
+"""Radians between the offset directions of consecutive synthetic demos (~137.5 degrees)."""
+
 DEFAULT_OFFSET = 0.15
 """Distance (m) between frame 2's position in a situation and in the base situation."""
 
@@ -99,20 +102,21 @@ def sample_situation(rng: np.random.Generator, offset: float = DEFAULT_OFFSET) -
 
 
 def sample_situation_and_offset(
-    rng: np.random.Generator, offset: float = DEFAULT_OFFSET
+    rng: np.random.Generator, offset: float = DEFAULT_OFFSET, direction: float | None = None
 ) -> tuple[list[Frame], NDArray[np.float64]]:
     """A random situation ``[frame 1, frame 2]`` and frame 2's offset ``δ`` (3,) in frame 1.
 
     Frame 1 sits at (0.45, -0.25, 0.10) m +- 15 cm in x and y, turned by up to 60 degrees
     about z. Frame 2, in frame-1 coordinates, is the base frame 2 moved by ``offset`` metres
-    in a uniformly random direction perpendicular to the base path.
+    in a direction perpendicular to the base path: at angle ``direction`` (radians) about
+    the path, uniformly random when None.
     """
     yaw = rng.uniform(-np.pi / 3, np.pi / 3)
     position = np.array([0.45, -0.25, 0.10]) + np.array([*rng.uniform(-0.15, 0.15, 2), 0.0])
     frame1 = Frame(Rotation.from_euler("z", yaw).as_matrix(), position)
     X = base_path_local(2)
     basis = _perpendicular_basis(X[-1] - X[0])
-    phi = rng.uniform(0.0, 2 * np.pi)
+    phi = rng.uniform(0.0, 2 * np.pi) if direction is None else direction
     delta = offset * (np.cos(phi) * basis[0] + np.sin(phi) * basis[1])
     frame2_local = base_frame2_in_frame1()
     frame2 = frame1.compose(Frame(frame2_local.A, frame2_local.b + delta))
@@ -144,9 +148,13 @@ def make_synthetic_demos(
     down = Rotation.from_euler("x", np.pi)
     keys = Rotation.concatenate([down, Rotation.from_matrix(base_frame2_in_frame1().A) * down])
     orientations_local = Slerp(np.array([0.0, 1.0]), keys)(d)
+    # Golden-angle directions (jittered by up to 5 degrees) keep the situations apart: for
+    # n <= 6 any two offsets differ by at least ~27 degrees, i.e. ~0.45 * offset.
+    first = rng.uniform(0.0, 2 * np.pi)
     demos = []
-    for _ in range(n):
-        frames, delta = sample_situation_and_offset(rng, offset)
+    for i in range(n):
+        direction = first + i * GOLDEN_ANGLE + rng.uniform(-1.0, 1.0) * np.deg2rad(5.0)
+        frames, delta = sample_situation_and_offset(rng, offset, direction)
         positions_local = X_local + f2[:, None] * delta
         world_rotation = Rotation.from_matrix(frames[0].A)
         demos.append(

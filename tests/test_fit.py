@@ -1,0 +1,106 @@
+"""Fitting w: objective, analytic gradient, recovery of a known f2, determinism, bad input."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from fwmg import (
+    Demonstration,
+    FitError,
+    Frame,
+    InvalidDemonstrationError,
+    PairwiseObjective,
+    dtw_distance,
+    fit_relevance_weights,
+    make_synthetic_demos,
+    progress_grid,
+    progress_index,
+    rbf_basis,
+    synthetic_f2,
+    transform_trajectory,
+)
+
+
+@pytest.fixture(scope="module")
+def demos() -> list[Demonstration]:
+    return make_synthetic_demos(4, np.random.default_rng(42))
+
+
+def test_objective_is_the_mean_dtw_over_ordered_pairs(demos: list[Demonstration]) -> None:
+    w = np.random.default_rng(0).uniform(0, 0.3, size=10)
+    expected = []
+    for i, k in itertools.permutations(range(4), 2):
+        d = progress_index(demos[k].positions)
+        X_hat = transform_trajectory(
+            demos[k].positions, demos[k].frames, demos[i].frames, rbf_basis(d) @ w
+        )
+        expected.append(dtw_distance(demos[i].positions, X_hat))
+    objective = PairwiseObjective(demos)
+    assert objective.n_pairs == 12
+    assert objective.value(w) == pytest.approx(np.mean(expected), abs=1e-14)
+    assert objective.value_and_gradient(w)[0] == pytest.approx(np.mean(expected), abs=1e-14)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_gradient_matches_finite_differences(demos: list[Demonstration], seed: int) -> None:
+    objective = PairwiseObjective(demos[:3])
+    w = np.random.default_rng(seed).uniform(-0.1, 0.3, size=10)
+    _, grad = objective.value_and_gradient(w)
+    eps = 1e-7
+    numeric = np.array(
+        [
+            (objective.value(w + eps * e) - objective.value(w - eps * e)) / (2 * eps)
+            for e in np.eye(10)
+        ]
+    )
+    np.testing.assert_allclose(grad, numeric, rtol=1e-4, atol=1e-8)
+
+
+def test_recovers_a_known_sigmoid(demos: list[Demonstration]) -> None:
+    w, diagnostics = fit_relevance_weights(demos)
+    grid = progress_grid(100)
+    fitted = rbf_basis(grid) @ w
+    assert np.max(np.abs(fitted - synthetic_f2(grid))) < 0.05
+    assert diagnostics.objective < 1e-3  # reproduction (training) error, metres
+    assert diagnostics.objective < diagnostics.initial_objective
+    assert fitted.min() >= -1e-9 and fitted.max() <= 1 + 1e-9
+    assert diagnostics.max_constraint_violation <= 1e-9
+    assert diagnostics.success and diagnostics.iterations > 0 and diagnostics.time_s > 0
+    assert diagnostics.n_pairs == 12
+    assert diagnostics.objective == pytest.approx(PairwiseObjective(demos).value(w), abs=0)
+
+
+def test_fit_is_deterministic(demos: list[Demonstration]) -> None:
+    w1, d1 = fit_relevance_weights(demos[:2])
+    w2, d2 = fit_relevance_weights(demos[:2])
+    np.testing.assert_array_equal(w1, w2)
+    assert d1.objective == d2.objective and d1.iterations == d2.iterations
+
+
+def test_band_fit_agrees_with_the_exact_fit(demos: list[Demonstration]) -> None:
+    w_exact, _ = fit_relevance_weights(demos[:2])
+    w_band, d_band = fit_relevance_weights(demos[:2], band=20)
+    grid = progress_grid(100)
+    assert np.max(np.abs(rbf_basis(grid) @ (w_exact - w_band))) < 0.01
+    assert d_band.objective < 1e-3
+
+
+def test_bad_input_raises(demos: list[Demonstration]) -> None:
+    with pytest.raises(FitError, match="at least 2 demonstrations"):
+        fit_relevance_weights(demos[:1])
+    with pytest.raises(FitError, match="at least 2 demonstrations"):
+        fit_relevance_weights([])
+    three_frames = Demonstration(
+        positions=demos[1].positions, frames=[*demos[1].frames, Frame.identity()]
+    )
+    with pytest.raises(InvalidDemonstrationError, match="same number of frames"):
+        fit_relevance_weights([demos[0], three_frames])
+    with pytest.raises(InvalidDemonstrationError, match="exactly 2 frames"):
+        fit_relevance_weights([three_frames, three_frames])
+    with pytest.raises(InvalidDemonstrationError, match=r"fwmg\.Demonstration"):
+        fit_relevance_weights([demos[0], demos[1].positions])  # type: ignore[list-item]
+    with pytest.raises(FitError, match="w0"):
+        fit_relevance_weights(demos[:2], w0=np.zeros(3))
