@@ -70,7 +70,7 @@ class AugmentedTPGMM:
         generator: the (unfitted) method that generates the synthetic demos; default a
             ``fwmg.FrameWeightedGenerator()`` with its defaults. It is fitted on the training
             demos in :meth:`fit`.
-        n_components, reg, tol, max_iter, reproduction: passed to :class:`fwmg.TPGMM`.
+        n_components, reg, tol, max_iter, reproduction, orientation: passed to :class:`fwmg.TPGMM`.
         seed: seeds the situation draws and the generator's ``rng``, and TP-GMM.
 
     Attributes (after fit):
@@ -89,6 +89,7 @@ class AugmentedTPGMM:
         tol: float = 1e-6,
         max_iter: int = 200,
         reproduction: Literal["joint", "per-frame"] = "joint",
+        orientation: Literal["slerp"] | None = "slerp",
         seed: int = 0,
     ) -> None:
         if int(n_total) < 1:
@@ -103,6 +104,7 @@ class AugmentedTPGMM:
             tol=tol,
             max_iter=max_iter,
             reproduction=reproduction,
+            orientation=orientation,
             seed=seed,
         )
         self.synthetic_demos: list[Demonstration] = []

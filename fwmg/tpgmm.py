@@ -29,7 +29,10 @@ from scipy.cluster.vq import kmeans2
 
 from fwmg.errors import FitError, InvalidDemonstrationError, InvalidTrajectoryError, NotFittedError
 from fwmg.frames import Frame
-from fwmg.trajectory import Demonstration, Trajectory
+from fwmg.generator import DEFAULT_ROTATION_WEIGHT, situation_distance
+from fwmg.orientation import slerp_orientations
+from fwmg.progress import progress_index
+from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration, Trajectory
 
 _LOG_2PI = float(np.log(2.0 * np.pi))
 
@@ -190,6 +193,12 @@ class TPGMM:
             then the product of the conditionals). With few, spread demos EM often makes
             components with strong ``s``-position correlations in one frame, and ``"joint"``
             then lets that frame bend the fused path; ``"per-frame"`` is more robust there.
+        orientation: TP-GMM models positions only. With ``"slerp"`` and demos that have
+            orientations, generated trajectories get the paper's orientation rule
+            (:func:`fwmg.orientation.slerp_orientations`: the grasp orientation of the training
+            demo nearest to the new situation, carried with frame 1, slerped over the
+            generated path's progress index to its final orientation carried with frame 2), so
+            the baseline can be executed like the other methods; None: no orientations.
     """
 
     def __init__(
@@ -202,6 +211,7 @@ class TPGMM:
         init: Literal["kbins", "kmeans"] = "kbins",
         seed: int = 0,
         reproduction: Literal["joint", "per-frame"] = "joint",
+        orientation: Literal["slerp"] | None = "slerp",
     ) -> None:
         if int(n_components) < 1:
             raise FitError(f"n_components must be a positive integer, got {n_components}.")
@@ -217,6 +227,8 @@ class TPGMM:
             raise FitError(f"init must be 'kbins' or 'kmeans', got {init!r}.")
         if reproduction not in ("joint", "per-frame"):
             raise FitError(f"reproduction must be 'joint' or 'per-frame', got {reproduction!r}.")
+        if orientation not in ("slerp", None):
+            raise FitError(f"orientation must be 'slerp' or None, got {orientation!r}.")
         self.n_components = int(n_components)
         self.reg = float(reg)
         self.tol = float(tol)
@@ -225,6 +237,8 @@ class TPGMM:
         self.init = init
         self.seed = int(seed)
         self.reproduction = reproduction
+        self.orientation = orientation
+        self._demos: list[Demonstration] = []
         self._priors: NDArray[np.float64] | None = None
         self._means: NDArray[np.float64] | None = None
         self._covariances: NDArray[np.float64] | None = None
@@ -236,7 +250,7 @@ class TPGMM:
         return (
             f"TPGMM(n_components={self.n_components}, reg={self.reg:g}, tol={self.tol:g}, "
             f"max_iter={self.max_iter}, n_frames={self.n_frames}, init={self.init!r}, "
-            f"seed={self.seed}, reproduction={self.reproduction!r})"
+            f"seed={self.seed}, reproduction={self.reproduction!r}, orientation={self.orientation!r})"
         )
 
     # -- fitted parameters -------------------------------------------------------------------
@@ -410,6 +424,7 @@ class TPGMM:
                 "EM produced non-finite parameters; the demonstrations may be degenerate."
             )
         self._priors, self._means, self._covariances = priors, means, covs
+        self._demos = demos
         self._mean_length = round(float(np.mean([len(d) for d in demos])))
         durations = [float(d.time[-1] - d.time[0]) for d in demos if d.time is not None]
         self._mean_duration = float(np.mean(durations)) if len(durations) == len(demos) else None
@@ -469,8 +484,9 @@ class TPGMM:
             n_steps: number of output points; default the mean training demo length.
 
         Returns:
-            Trajectory with positions (n_steps, 3), covariances (n_steps, 3, 3), and ``time``
-            set to ``s`` times the mean demo duration when every demo had time stamps.
+            Trajectory with positions (n_steps, 3), covariances (n_steps, 3, 3), orientations
+            (n_steps, 4) ``wxyz`` per ``orientation`` when the demos had them, and ``time`` set
+            to ``s`` times the mean demo duration when every demo had time stamps.
         """
         del rng
         n = self.default_n_steps if n_steps is None else int(n_steps)
@@ -493,6 +509,23 @@ class TPGMM:
         duration = self._mean_duration
         return Trajectory(
             positions=positions,
+            orientations=self._orientations(frames, positions, s),
             covariances=covariances,
             time=None if duration is None else s * duration,
         )
+
+    def _orientations(
+        self, frames: Sequence[Frame], positions: NDArray[np.float64], s: NDArray[np.float64]
+    ) -> NDArray[np.float64] | None:
+        """The slerp orientation rule on the generated path, or None (see ``orientation``)."""
+        if self.orientation is None or any(d.orientations is None for d in self._demos):
+            return None
+        frames = list(frames)
+        reference = min(
+            self._demos,
+            key=lambda d: situation_distance(d.frames, frames, DEFAULT_ROTATION_WEIGHT),
+        )
+        length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum())
+        progress = progress_index(positions) if length > MIN_PATH_LENGTH else s
+        assert reference.orientations is not None
+        return slerp_orientations(reference.orientations, reference.frames, frames, progress)

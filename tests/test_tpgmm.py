@@ -16,6 +16,7 @@ from fwmg import (
     NotFittedError,
     Trajectory,
 )
+from fwmg.generator import situation_distance
 from fwmg.tpgmm import gaussian_mixture_regression, product_of_gaussians, task_parameters
 
 
@@ -251,5 +252,27 @@ def test_not_fitted_and_bad_parameters() -> None:
         TPGMM(n_components=0)
     with pytest.raises(FitError, match="reproduction"):
         TPGMM(reproduction="mean")  # type: ignore[arg-type]
+    with pytest.raises(FitError, match="orientation"):
+        TPGMM(orientation="frame-weighted")  # type: ignore[arg-type]
     with pytest.raises(FitError, match="init"):
         TPGMM(init="random")  # type: ignore[arg-type]
+
+
+def test_orientations_follow_the_slerp_rule_of_the_nearest_demo() -> None:
+    from fwmg.orientation import slerp_orientations
+    from fwmg.progress import progress_index
+    from fwmg.synthetic import make_synthetic_demos, sample_situation
+
+    demos = make_synthetic_demos(3, np.random.default_rng(2), n_points=60)
+    frames = sample_situation(np.random.default_rng(3))
+    out = TPGMM().fit(demos).generate(frames)
+    assert out.orientations is not None and out.orientations.shape == (len(out), 4)
+    nearest = min(demos, key=lambda d: situation_distance(d.frames, frames, 0.1))
+    assert nearest.orientations is not None
+    expected = slerp_orientations(
+        nearest.orientations, nearest.frames, frames, progress_index(out.positions)
+    )
+    np.testing.assert_allclose(np.abs(np.sum(out.orientations * expected, axis=1)), 1.0, atol=1e-12)
+    assert TPGMM(orientation=None).fit(demos).generate(frames).orientations is None
+    plain = [Demonstration(d.positions, d.frames) for d in demos]
+    assert TPGMM().fit(plain).generate(frames).orientations is None
