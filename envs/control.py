@@ -168,9 +168,12 @@ class ArmIK:
             mink.ConfigurationLimit(self.model),
             mink.VelocityLimit(self.model, velocities),
         ]
-        n_rows = 4 * self.model.nv
-        self._lower = np.full(n_rows, -1e30)
-        self._sense = np.zeros(n_rows, dtype=ctypes.c_int)
+        nv = self.model.nv
+        self._limit_dofs = [_box_dofs(limit, self.configuration, nv) for limit in self.limits]
+        self._upper = np.empty(nv)
+        self._lower_box = np.empty(nv)
+        self._no_rows = np.zeros((0, nv))
+        self._sense = np.zeros(nv, dtype=ctypes.c_int)
         self._base_inv: mink.SE3 | None = None
         if base_pose is not None:
             pos, quat = base_pose
@@ -179,6 +182,40 @@ class ArmIK:
             )
             self._base_inv = base.inverse()
         self.qd = np.zeros(7)
+        self._last_target = np.full(7, np.nan)
+        self._last_error = (np.inf, np.inf)
+
+    def _solve(self, dt: float) -> NDArray[np.float64]:
+        """The QP of ``mink.build_ik`` (same tasks, limits and damping), solved with daqp.
+
+        The objective is the sum of the tasks' ``compute_qp_objective`` plus the LM damping on
+        the diagonal, as in ``mink.build_ik``. Both limits are boxes on ``dq`` (their ``G`` is
+        ``[P; -P]`` with ``P`` selecting dofs, checked at construction), so they are handed to
+        daqp as simple bounds, which is what makes a tick cheap; daqp is called directly
+        (qpsolvers' dispatch would cost as much as the solve). A failed solve raises mink's
+        ``NoSolutionFound``, as ``mink.solve_ik`` does.
+        """
+        conf = self.configuration
+        H, c = self.tasks[0].compute_qp_objective(conf)
+        for task in self.tasks[1:]:
+            H_t, c_t = task.compute_qp_objective(conf)
+            H = H + H_t
+            c = c + c_t
+        H.flat[:: H.shape[0] + 1] += self.config.ik_damping
+        upper, lower = self._upper, self._lower_box
+        upper.fill(1e30)
+        lower.fill(-1e30)
+        for limit, dofs in zip(self.limits, self._limit_dofs, strict=True):
+            G, h = limit.compute_qp_inequalities(conf, dt)
+            if G is None or h is None:
+                continue
+            nb = len(dofs)
+            upper[dofs] = np.minimum(upper[dofs], h[:nb])
+            lower[dofs] = np.maximum(lower[dofs], -h[nb:])
+        x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, upper, lower, self._sense)
+        if exitflag <= 0 or not np.all(np.isfinite(x)):
+            raise mink.NoSolutionFound("daqp")
+        return np.asarray(x)
 
     @property
     def q(self) -> NDArray[np.float64]:
@@ -202,39 +239,51 @@ class ArmIK:
         Raises:
             mink.NoSolutionFound: When the QP fails.
         """
+        if (
+            self._last_error[0] < 1e-6
+            and self._last_error[1] < 1e-5
+            and np.array_equal(target_pos, self._last_target[:3])
+            and np.array_equal(target_quat, self._last_target[3:])
+        ):
+            # Converged on an unchanged target (dwells, settling): the QP's answer is v = 0.
+            self.qd[:] = 0.0
+            return self._last_error
+        self._last_target[:3], self._last_target[3:] = target_pos, target_quat
         target = mink.SE3.from_rotation_and_translation(mink.SO3(target_quat), target_pos)
         if self._base_inv is not None:
             target = self._base_inv @ target
         self.frame_task.set_target(target)
-        # mink builds the QP; daqp is called directly (qpsolvers' dispatch would double the
-        # cost of a tick). A failed solve is mink's NoSolutionFound, as in mink.solve_ik.
-        problem = mink.build_ik(
-            self.configuration, self.tasks, dt, damping=self.config.ik_damping, limits=self.limits
-        )
-        x, _, exitflag, _ = daqp.solve(
-            problem.P,
-            problem.q,
-            problem.G,
-            problem.h,
-            self._lower[: len(problem.h)],
-            self._sense[: len(problem.h)],
-        )
-        if exitflag <= 0 or not np.all(np.isfinite(x)):
-            raise mink.NoSolutionFound("daqp")
+        x = self._solve(dt)
         v = x / dt
         self.configuration.integrate_inplace(v, dt)
         self.qd = v[self.arm_dof].copy()
         data = self.configuration.data
         if self._base_inv is None:
-            return _pose_error(
+            error = _pose_error(
                 data.site_xpos[self.tcp_id], data.site_xmat[self.tcp_id], target_pos, target_quat
             )
-        return _pose_error(
-            data.site_xpos[self.tcp_id],
-            data.site_xmat[self.tcp_id],
-            target.translation(),
-            target.rotation().wxyz,
-        )
+        else:
+            error = _pose_error(
+                data.site_xpos[self.tcp_id],
+                data.site_xmat[self.tcp_id],
+                target.translation(),
+                target.rotation().wxyz,
+            )
+        self._last_error = error
+        return error
+
+
+def _box_dofs(limit: mink.Limit, configuration: mink.Configuration, nv: int) -> NDArray[np.intp]:
+    """The dofs a limit bounds, checking that its constraint is the box ``[P; -P] dq <= h``."""
+    G, _ = limit.compute_qp_inequalities(configuration, 1.0)
+    if G is None:
+        return np.zeros(0, dtype=np.intp)
+    nb = G.shape[0] // 2
+    P = G[:nb]
+    dofs = np.argmax(np.abs(P), axis=1)
+    if not (np.array_equal(G[nb:], -P) and np.array_equal(P, np.eye(nv)[dofs])):
+        raise ValueError(f"{type(limit).__name__} is not a box constraint on dq.")
+    return np.asarray(dofs, dtype=np.intp)
 
 
 def _load_robot_model(path: Path) -> mujoco.MjModel:
@@ -259,15 +308,22 @@ def _load_robot_model(path: Path) -> mujoco.MjModel:
 class JointImpedance:
     """``tau = K (q_d - q) + D (qd_d - qd) + qfrc_bias``, clipped, on a set of scene joints.
 
-    Index arrays are precomputed; when the joints' qpos / dof / actuator addresses are
-    contiguous, slices are used (no copies of fancy indexing in the per-step law).
+    For speed the law runs on one contiguous block of ``qpos`` / ``qvel`` covering all the
+    joints (slices, no fancy-index copies); block entries of joints not controlled here have
+    zero gains and a zero clip. This needs the joints' qpos and dof addresses to be laid out
+    alike (hinge and slide joints: true for the arms, which precede the objects' free joints);
+    otherwise index arrays are used.
 
     Args:
         model: Scene model.
         qpos_adr: (n,) qpos addresses of the joints.
         dof_adr: (n,) dof addresses.
-        actuator_ids: (n,) torque actuators driving them (gear 1).
+        actuator_ids: (n,) torque actuators driving them.
         stiffness, damping, torque_limits: (n,) gains and clip.
+
+    Attributes:
+        q_d, qd_d: Targets, block-sized; joint ``i`` of the constructor's lists is at
+            ``slot(i, i + 1)``. They are read in place by ``apply``.
     """
 
     def __init__(
@@ -280,32 +336,56 @@ class JointImpedance:
         damping: ArrayLike,
         torque_limits: ArrayLike,
     ) -> None:
-        self.qpos_idx = _as_index(qpos_adr)
-        self.dof_idx = _as_index(dof_adr)
-        self.act_idx = _as_index(actuator_ids)
-        self.K = np.asarray(stiffness, dtype=np.float64)
-        self.D = np.asarray(damping, dtype=np.float64)
-        self.limit = np.asarray(torque_limits, dtype=np.float64)
-        gear = model.actuator_gear[np.asarray(actuator_ids), 0]
-        self.inv_gear = 1.0 / gear
-        n = len(self.K)
-        self.q_d = np.zeros(n)
-        self.qd_d = np.zeros(n)
-        self.tau = np.zeros(n)
+        qpos = np.asarray(qpos_adr, dtype=np.intp).ravel()
+        dof = np.asarray(dof_adr, dtype=np.intp).ravel()
+        acts = np.asarray(actuator_ids, dtype=np.intp).ravel()
+        K, D, L = (
+            np.asarray(x, dtype=np.float64).ravel() for x in (stiffness, damping, torque_limits)
+        )
+        if not (len(qpos) == len(dof) == len(acts) == len(K) == len(D) == len(L)):
+            raise ValueError("JointImpedance needs the same number of joints, actuators and gains.")
+        q0, d0 = int(qpos.min()), int(dof.min())
+        blocked = np.array_equal(qpos - q0, dof - d0)
+        if blocked:
+            width = int((qpos - q0).max()) + 1
+            self.rel: NDArray[np.intp] = qpos - q0
+            self.qpos_idx: slice | NDArray[np.intp] = slice(q0, q0 + width)
+            self.dof_idx: slice | NDArray[np.intp] = slice(d0, d0 + width)
+        else:
+            width = len(qpos)
+            self.rel = np.arange(width)
+            self.qpos_idx, self.dof_idx = qpos, dof
+        self.K, self.D, self.limit = np.zeros(width), np.zeros(width), np.zeros(width)
+        self.K[self.rel], self.D[self.rel], self.limit[self.rel] = K, D, L
+        self.neg_limit = -self.limit
+        self.inv_gear = 1.0 / model.actuator_gear[acts, 0]
+        self.act_idx = _as_index(acts)
+        self.q_d = np.zeros(width)
+        self.qd_d = np.zeros(width)
+        self.tau = np.zeros(width)
+        self._err = np.zeros(width)
+
+    def slot(self, start: int, stop: int) -> slice | NDArray[np.intp]:
+        """Index into ``q_d`` / ``qd_d`` of the constructor's joints ``start:stop``."""
+        return _as_index(self.rel[start:stop])
 
     def set_target(self, q_d: ArrayLike, qd_d: ArrayLike) -> None:
-        self.q_d[:] = q_d
-        self.qd_d[:] = qd_d
+        """Targets (n,) of all joints, in the constructor's order."""
+        self.q_d[self.rel] = q_d
+        self.qd_d[self.rel] = qd_d
 
     def apply(self, data: mujoco.MjData) -> None:
         """Writes the clipped torques into ``data.ctrl`` (call between mj_step1 and mj_step2)."""
-        tau = self.tau
+        tau, err = self.tau, self._err
         np.subtract(self.q_d, data.qpos[self.qpos_idx], out=tau)
         tau *= self.K
-        tau += self.D * (self.qd_d - data.qvel[self.dof_idx])
+        np.subtract(self.qd_d, data.qvel[self.dof_idx], out=err)
+        err *= self.D
+        tau += err
         tau += data.qfrc_bias[self.dof_idx]
-        np.clip(tau, -self.limit, self.limit, out=tau)
-        data.ctrl[self.act_idx] = tau * self.inv_gear
+        np.minimum(tau, self.limit, out=tau)
+        np.maximum(tau, self.neg_limit, out=tau)
+        data.ctrl[self.act_idx] = tau[self.rel] * self.inv_gear
 
 
 def _as_index(indices: ArrayLike) -> slice | NDArray[np.intp]:

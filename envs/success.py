@@ -419,26 +419,31 @@ def contact_event(model: mujoco.MjModel, data: mujoco.MjData, i: int, reason: st
     )
 
 
+def alarm_matrix(categories: NDArray[np.intp], table: NDArray[np.intp]) -> NDArray[np.int8]:
+    """(ngeom, ngeom) contact kind of each geom pair for the phase's pair ``table``, with the
+    kinds that never offend (``IGNORE``, ``GRIP``) set to 0: one lookup per contact."""
+    kinds = table.reshape(N_CATEGORIES, N_CATEGORIES)[categories[:, None], categories[None, :]]
+    kinds[kinds < ROBOT_SOURCE] = 0
+    return np.asarray(kinds, dtype=np.int8)
+
+
 def offending_contact(
     model: mujoco.MjModel,
     data: mujoco.MjData,
     ids: Any,
     task: str,
     config: Any,
-    categories: NDArray[np.intp],
-    table: NDArray[np.intp],
+    alarms: NDArray[np.int8],
 ) -> ContactEvent | None:
-    """The first offending contact in the current data, given the phase's pair ``table``."""
-    n = data.ncon
-    if n == 0:
+    """The first offending contact in the current data, given the phase's ``alarm_matrix``."""
+    if data.ncon == 0:
         return None
-    g = data.contact.geom[:n]
-    c = categories[g]
-    kinds = table[c[:, 0] * N_CATEGORIES + c[:, 1]]
-    if int(kinds.max()) < ROBOT_SOURCE:
+    g = data.contact.geom
+    kinds = alarms[g[:, 0], g[:, 1]]
+    if not kinds.any():
         return None
     checks = task_checks(task)
-    for i in np.flatnonzero(kinds >= ROBOT_SOURCE):
+    for i in np.flatnonzero(kinds):
         i = int(i)
         kind = int(kinds[i])
         if not is_touching(model, data, i):

@@ -44,6 +44,7 @@ from envs.success import (
     GRASP_TIMEOUT_S,
     ContactEvent,
     ContactHistory,
+    alarm_matrix,
     geom_categories,
     is_held,
     judge,
@@ -303,7 +304,8 @@ class _Trial:
             "target_quat": np.zeros((n_max + 1, 4)),
         }
         history = ContactHistory()
-        table = pair_table(after_lift_off=False, after_release=False)
+        cats = self.categories
+        alarms = alarm_matrix(cats, pair_table(after_lift_off=False, after_release=False))
         err_pos = np.zeros(n_max + 1)
         err_rot = np.zeros(n_max + 1)
         ik_max = [0.0, 0.0]
@@ -315,6 +317,7 @@ class _Trial:
         bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
         imp = self.impedance
         q_target, qd_target = self.q_target, self.qd_target
+        rs = imp.slot(0, 7)
         reason: str | None = None
         detail: str | None = None
         contact: ContactEvent | None = None
@@ -349,7 +352,9 @@ class _Trial:
                     close_time = t
                 elif history.grasp_time is not None and history.release_time is None:
                     history.release_time = t
-                    table = pair_table(history.lift_off_time is not None, after_release=True)
+                    alarms = alarm_matrix(
+                        cats, pair_table(history.lift_off_time is not None, after_release=True)
+                    )
                 prev_cmd = cmd
             if cmd == 1.0 and history.release_time is None:
                 held = is_held(m, d, self.categories)
@@ -373,7 +378,9 @@ class _Trial:
                         m, d, ids, self.task_config
                     ):
                         history.lift_off_time = t
-                        table = pair_table(after_lift_off=True, after_release=False)
+                        alarms = alarm_matrix(
+                            cats, pair_table(after_lift_off=True, after_release=False)
+                        )
             if reason is not None and cfg.stop_on_failure:
                 break
 
@@ -399,24 +406,22 @@ class _Trial:
                     break
             else:
                 ik_bad_since = None
-            q_prev = q_target[:7].copy()
+            q_prev = q_target[rs].copy()
             qd = self.ik.qd
-            qd_target[:7] = qd
+            qd_target[rs] = qd
             d.ctrl[grip_act] = scene.GRIPPER_CLOSED if cmd == 1.0 else scene.GRIPPER_OPEN
 
             # Physics steps: impedance at every step, toward q_d interpolated along the tick.
             for j in range(1, self.n_sub + 1):
-                q_target[:7] = q_prev + qd * (j * self.dt_phys)
+                q_target[rs] = q_prev + qd * (j * self.dt_phys)
                 mujoco.mj_step1(m, d)
                 imp.apply(d)
                 mujoco.mj_step2(m, d)
                 if d.ncon and contact is None:
-                    contact = offending_contact(
-                        m, d, ids, self.task, self.task_config, self.categories, table
-                    )
+                    contact = offending_contact(m, d, ids, self.task, self.task_config, alarms)
                     if contact is not None:
                         history.first_offending = contact
-            q_target[:7] = self.ik.q
+            q_target[rs] = self.ik.q
 
             # Instability.
             if (
