@@ -29,14 +29,14 @@ def _line(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
 
 def pick_place_demo(rng: np.random.Generator) -> Demonstration:
     """Frames [start, source, target]; reach (open), transport (closed), retreat (open)."""
-    start = Frame(np.eye(3), [0.3, -0.3, 0.5, *rng.uniform(-0.05, 0.05, 3)])
+    start = Frame(np.eye(3), np.array([0.3, -0.3, 0.5]) + rng.uniform(-0.05, 0.05, 3))
     source = Frame(
         Rotation.from_euler("z", rng.uniform(-1, 1)).as_matrix(),
-        [0.5, -0.1, 0.1, *rng.uniform(-0.1, 0.1, 3)],
+        np.array([0.5, -0.1, 0.1]) + rng.uniform(-0.1, 0.1, 3),
     )
     target = Frame(
         Rotation.from_euler("xz", rng.uniform(-0.5, 0.5, 2)).as_matrix(),
-        [0.5, 0.3, 0.4, *rng.uniform(-0.1, 0.1, 3)],
+        np.array([0.5, 0.3, 0.4]) + rng.uniform(-0.1, 0.1, 3),
     )
     grasp = source.to_world([0.0, 0.0, 0.02])
     above = source.to_world([0.0, 0.0, 0.2])
