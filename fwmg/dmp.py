@@ -23,21 +23,15 @@ from scipy.spatial.transform import Rotation
 
 from fwmg.errors import FitError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
+from fwmg.generator import DEFAULT_ROTATION_WEIGHT, situation_distance
+from fwmg.methods import check_demonstrations
 from fwmg.trajectory import Demonstration, Trajectory
 
 
 def nearest_situation_index(demos: Sequence[Demonstration], frames: Sequence[Frame]) -> int:
-    """Index of the demo whose frame 2, seen from its frame 1, is nearest to the new one.
-
-    Distance: ``|b2' - b̂2'|`` (metres) plus ``rotation_scale * angle(A2'^T Â2')`` with
-    0.1 m per radian, where primes are frame 2 expressed in frame 1.
-    """
-    new_rel = frames[1].relative_to(frames[0])
-    costs = []
-    for demo in demos:
-        rel = demo.frames[1].relative_to(demo.frames[0])
-        angle = Rotation.from_matrix(rel.A.T @ new_rel.A).magnitude()
-        costs.append(float(np.linalg.norm(rel.b - new_rel.b)) + 0.1 * float(angle))
+    """Index of the demo whose situation is nearest to ``frames``: the generator's rule
+    (:func:`fwmg.situation_distance`, frame 2 seen from frame 1, 0.1 m per radian)."""
+    costs = [situation_distance(d.frames, frames, DEFAULT_ROTATION_WEIGHT) for d in demos]
     return int(np.argmin(costs))
 
 
@@ -127,15 +121,7 @@ class DMPMethod:
             InvalidDemonstrationError: a demo is not a Demonstration or has fewer than 2 frames.
             FitError: no demos, or ``reference`` out of range.
         """
-        demos = list(demos)
-        if not demos:
-            raise FitError("DMP needs at least one demonstration, got none.")
-        for i, demo in enumerate(demos):
-            if not isinstance(demo, Demonstration):
-                raise InvalidDemonstrationError(
-                    f"demos[{i}] is a {type(demo).__name__} without task frames; the DMP "
-                    "baseline needs fwmg.Demonstration objects with frames 1 and 2."
-                )
+        demos = check_demonstrations(demos, "the DMP baseline")
         if self.reference is not None and not -len(demos) <= self.reference < len(demos):
             raise FitError(
                 f"reference={self.reference} is out of range for {len(demos)} demonstrations; "

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from fwmg.errors import FwmgError, UnknownMethodError
+from fwmg.errors import FitError, FwmgError, InvalidDemonstrationError, UnknownMethodError
 from fwmg.frames import Frame
 from fwmg.trajectory import Demonstration, Trajectory
 
@@ -50,6 +50,40 @@ class Method(Protocol):
     ) -> Trajectory:
         """The motion for the situation ``frames`` (frame 1 start, frame 2 end)."""
         ...
+
+
+def check_demonstrations(
+    demos: Sequence[Any], method: str, n_frames: int | None = None
+) -> list[Demonstration]:
+    """``demos`` as a list, after checking they are Demonstrations (with ``n_frames`` frames).
+
+    Args:
+        demos: what was passed to ``fit``.
+        method: the method's name, for the messages.
+        n_frames: the exact number of frames required, or None for any (>= 2).
+
+    Raises:
+        FitError: no demonstrations.
+        InvalidDemonstrationError: an item is not a Demonstration (e.g. a Trajectory, which has
+            no task frames) or has another number of frames.
+    """
+    demos = list(demos)
+    if not demos:
+        raise FitError(f"{method} needs at least one demonstration, got none.")
+    for i, demo in enumerate(demos):
+        if not isinstance(demo, Demonstration):
+            raise InvalidDemonstrationError(
+                f"demos[{i}] is a {type(demo).__name__} without task frames; {method} needs "
+                "fwmg.Demonstration objects (e.g. Trajectory.to_demonstration(frames))."
+            )
+    counts = [d.n_frames for d in demos]
+    if n_frames is not None and any(c != n_frames for c in counts):
+        raise InvalidDemonstrationError(
+            f"{method} was built for n_frames={n_frames} task frames, but the demonstrations "
+            f"have {counts}; pass demos with exactly {n_frames} frames (split multi-frame demos "
+            "into segments, e.g. with fwmg.Segmented) or set n_frames."
+        )
+    return demos
 
 
 MethodFactory = Callable[..., Method]

@@ -21,7 +21,7 @@ from __future__ import annotations
 import time as _time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,6 +30,7 @@ from scipy.cluster.vq import kmeans2
 from fwmg.errors import FitError, InvalidDemonstrationError, InvalidTrajectoryError, NotFittedError
 from fwmg.frames import Frame
 from fwmg.generator import DEFAULT_ROTATION_WEIGHT, situation_distance
+from fwmg.methods import check_demonstrations
 from fwmg.orientation import slerp_orientations
 from fwmg.progress import progress_index
 from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration, Trajectory
@@ -136,26 +137,6 @@ def gaussian_mixture_regression(
     cov = second - np.einsum("ti,tj->tij", mean, mean)
     cov = 0.5 * (cov + np.swapaxes(cov, -1, -2))
     return mean, cov
-
-
-def _validate_demos(demos: Sequence[Any], n_frames: int) -> list[Demonstration]:
-    demos = list(demos)
-    if not demos:
-        raise FitError("TP-GMM needs at least one demonstration, got none.")
-    for i, demo in enumerate(demos):
-        if not isinstance(demo, Demonstration):
-            raise InvalidDemonstrationError(
-                f"demos[{i}] is a {type(demo).__name__} without task frames; TP-GMM needs "
-                "fwmg.Demonstration objects (e.g. Trajectory.to_demonstration(frames))."
-            )
-    counts = [d.n_frames for d in demos]
-    if any(c != n_frames for c in counts):
-        raise InvalidDemonstrationError(
-            f"TP-GMM was built for n_frames={n_frames} task frames, but the demonstrations have "
-            f"{counts}; pass demos with exactly {n_frames} frames (split multi-frame demos into "
-            "segments, e.g. with fwmg.Segmented) or set n_frames."
-        )
-    return demos
 
 
 class TPGMM:
@@ -393,7 +374,7 @@ class TPGMM:
             FitError: no demos, or more components than points in the longest demo.
         """
         t0 = _time.perf_counter()
-        demos = _validate_demos(demos, self.n_frames)
+        demos = check_demonstrations(demos, "TP-GMM", self.n_frames)
         longest = max(len(d) for d in demos)
         if longest < self.n_components:
             raise FitError(

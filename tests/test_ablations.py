@@ -22,23 +22,14 @@ def switch(demos: list[Demonstration]) -> SwitchF2Generator:
     return SwitchF2Generator().fit(demos)
 
 
-def test_f2_zero_is_rigid_with_frame_1(demos: list[Demonstration]) -> None:
-    gen = FixedF2Generator(0.0).fit(demos)
+@pytest.mark.parametrize("value", [0.0, 1.0])
+def test_fixed_f2_is_rigid_with_frame_1_or_2(demos: list[Demonstration], value: float) -> None:
+    gen = FixedF2Generator(value).fit(demos)
     frames = sample_situation(np.random.default_rng(1))
     out = gen.generate(frames, reference=1)
-    ref = demos[1]
+    ref, j = demos[1], int(value)  # f2 = 0: frame 1 carries the reference; f2 = 1: frame 2
     np.testing.assert_allclose(
-        out.positions, frames[0].to_world(ref.frames[0].to_local(ref.positions)), atol=1e-12
-    )
-
-
-def test_f2_one_is_rigid_with_frame_2(demos: list[Demonstration]) -> None:
-    gen = FixedF2Generator(1.0).fit(demos)
-    frames = sample_situation(np.random.default_rng(2))
-    out = gen.generate(frames, reference=0)
-    ref = demos[0]
-    np.testing.assert_allclose(
-        out.positions, frames[1].to_world(ref.frames[1].to_local(ref.positions)), atol=1e-12
+        out.positions, frames[j].to_world(ref.frames[j].to_local(ref.positions)), atol=1e-12
     )
 
 
