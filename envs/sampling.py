@@ -15,7 +15,7 @@ A situation is valid when (:func:`check_situation`):
 :func:`sample_situations` draws uniformly in the ranges, solves ``left_q`` with mink and keeps the
 draws that pass the checks: deterministic given the Generator. The fixed sets ``train`` (2),
 ``validation`` (4) and ``random20`` (20) come from fixed seeds and are stored as JSON in
-``envs/situations/``; ``python -m envs.sampling`` regenerates them.
+``envs/situations/``; ``python -m envs.make_situation_sets`` regenerates them.
 """
 
 from __future__ import annotations
@@ -280,7 +280,7 @@ def situation_set(task: str, name: str) -> list[Situation]:
         data = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as exc:
         raise SituationError(
-            f"Cannot read situation set {path}: {exc}; regenerate with `python -m envs.sampling`."
+            f"Cannot read situation set {path}: {exc}; regenerate with `python -m envs.make_situation_sets`."
         ) from None
     return [Situation.from_dict(d) for d in data["situations"]]
 
@@ -320,8 +320,3 @@ def _write_json(path: Path, payload: dict[str, Any]) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-
-
-if __name__ == "__main__":
-    for p in generate_situation_sets():
-        print(p)

@@ -219,7 +219,9 @@ class TaskEnv:
         situation: The situation.
         model, data: The compiled MuJoCo model and its data, reset to the keyframe ``initial``.
         ids: Cached joint, actuator, site and geom ids (:class:`SceneIds`).
-        frames: [frame 1 (source), frame 2 (target)] as ``fwmg.Frame``, from the situation.
+        frames: [frame 1 (source), frame 2 (target)] as ``fwmg.Frame``: the container sites at
+            reset (frame 2 differs from the situation's nominal numbers by the left IK's
+            residual, well under 1 mm).
     """
 
     def __init__(self, task: TaskSpec, situation: Situation, config: Any = None) -> None:
@@ -240,8 +242,8 @@ class TaskEnv:
         self.model: mujoco.MjModel = spec.compile()
         self.data = mujoco.MjData(self.model)
         self.ids = SceneIds.of(self.model)
-        self.frames: list[Frame] = list(situation_frames(task, situation))
         self.reset()
+        self.frames: list[Frame] = self.current_frames()
 
     def reset(self) -> None:
         """Back to the keyframe ``initial`` (time 0), kinematics computed."""
@@ -271,6 +273,10 @@ class TaskEnv:
             Frame(self.data.site_xmat[s].reshape(3, 3), self.data.site_xpos[s])
             for s in (self.ids.source_site, self.ids.target_site)
         ]
+
+    def gripper_width(self) -> float:
+        """Opening between the right pads (sum of the two finger positions), m."""
+        return float(self.data.qpos[self.ids.right.finger_qpos].sum())
 
     def object_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Carried object (position (3,), quaternion (4,) wxyz) from ``qpos``."""

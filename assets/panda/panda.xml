@@ -35,7 +35,7 @@
         </default>
       </default>
       <default class="finger">
-        <joint type="slide" axis="0 1 0" range="0 0.04" armature="0.05" damping="500"/>
+        <joint type="slide" axis="0 1 0" range="0 0.04" armature="0.5" damping="500"/>
       </default>
     </default>
   </default>
