@@ -15,9 +15,9 @@ from scipy.spatial.transform import Rotation
 
 from fwmg.errors import FitError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
-from fwmg.methods import Method
+from fwmg.methods import Method, check_demonstrations
 from fwmg.tpgmm import TPGMM
-from fwmg.trajectory import Demonstration, Trajectory
+from fwmg.trajectory import Demonstration, Trajectory, check_same_frame_count
 
 SituationSampler = Callable[[np.random.Generator], list[Frame]]
 """Draws a situation, the task frames ``[frame 1, frame 2]``, from the generator passed in."""
@@ -61,6 +61,11 @@ def _default_generator() -> Method:
 class AugmentedTPGMM:
     """TP-GMM fitted on the training demos augmented with generated ones.
 
+    Multi-frame tasks (frames ``[start, source, target]`` with gripper events) are augmented
+    whole, as in the paper: pass ``generator=fwmg.Segmented(fwmg.FrameWeightedGenerator)``,
+    ``model=fwmg.Segmented(fwmg.TPGMM)`` and a sampler returning all the task's frames; the
+    generated demos carry the gripper command, so the model splits them like real ones.
+
     Args:
         situation_sampler: ``sampler(rng) -> [frame 1, frame 2]`` drawing new situations (e.g.
             the simulation's situation sampler). None: :func:`perturbation_sampler` of the
@@ -70,13 +75,16 @@ class AugmentedTPGMM:
         generator: the (unfitted) method that generates the synthetic demos; default a
             ``fwmg.FrameWeightedGenerator()`` with its defaults. It is fitted on the training
             demos in :meth:`fit`.
-        n_components, reg, tol, max_iter, reproduction, orientation: passed to :class:`fwmg.TPGMM`.
+        model: the (unfitted) method fitted on the union; default :class:`fwmg.TPGMM` with
+            the parameters below.
+        n_components, reg, tol, max_iter, reproduction, orientation: passed to
+            :class:`fwmg.TPGMM` when ``model`` is None.
         seed: seeds the situation draws and the generator's ``rng``, and TP-GMM.
 
     Attributes (after fit):
         generator: the fitted generator.
         synthetic_demos: the generated demonstrations (``metadata["synthetic"] = True``).
-        tpgmm: the fitted TP-GMM.
+        model: the model fitted on the union (``tpgmm`` is the same object).
     """
 
     def __init__(
@@ -84,6 +92,7 @@ class AugmentedTPGMM:
         situation_sampler: SituationSampler | None = None,
         n_total: int = 9,
         generator: Method | None = None,
+        model: Method | None = None,
         n_components: int = 6,
         reg: float = 1e-6,
         tol: float = 1e-6,
@@ -98,29 +107,40 @@ class AugmentedTPGMM:
         self.n_total = int(n_total)
         self.seed = int(seed)
         self.generator: Method | None = generator
-        self.tpgmm = TPGMM(
-            n_components=n_components,
-            reg=reg,
-            tol=tol,
-            max_iter=max_iter,
-            reproduction=reproduction,
-            orientation=orientation,
-            seed=seed,
+        self.model: Method = (
+            model
+            if model is not None
+            else TPGMM(
+                n_components=n_components,
+                reg=reg,
+                tol=tol,
+                max_iter=max_iter,
+                reproduction=reproduction,
+                orientation=orientation,
+                seed=seed,
+            )
         )
         self.synthetic_demos: list[Demonstration] = []
         self._fitted = False
 
+    @property
+    def tpgmm(self) -> Method:
+        """The model fitted on the augmented set (a :class:`fwmg.TPGMM` by default)."""
+        return self.model
+
     def __repr__(self) -> str:
-        return f"AugmentedTPGMM(n_total={self.n_total}, tpgmm={self.tpgmm!r}, seed={self.seed})"
+        return f"AugmentedTPGMM(n_total={self.n_total}, model={self.model!r}, seed={self.seed})"
 
     def fit(self, demos: Sequence[Demonstration]) -> AugmentedTPGMM:
         """Fit the generator on ``demos``, generate up to ``n_total``, fit TP-GMM on the union.
 
         Raises:
-            InvalidDemonstrationError: the sampler returned something other than the model's
-                number of ``Frame`` objects; errors of the generator and TP-GMM propagate.
+            InvalidDemonstrationError: the sampler returned something other than as many
+                ``Frame`` objects as the demos have; errors of the generator and the model
+                propagate.
         """
-        demos = list(demos)
+        demos = check_demonstrations(demos, "augmented TP-GMM")
+        n_frames = check_same_frame_count(demos)
         rng = np.random.default_rng(self.seed)
         sampler = self.situation_sampler or perturbation_sampler(demos)
         generator = self.generator if self.generator is not None else _default_generator()
@@ -129,24 +149,24 @@ class AugmentedTPGMM:
         synthetic = []
         for i in range(max(0, self.n_total - len(demos))):
             frames = list(sampler(rng))
-            if len(frames) != self.tpgmm.n_frames or not all(isinstance(f, Frame) for f in frames):
+            if len(frames) != n_frames or not all(isinstance(f, Frame) for f in frames):
                 raise InvalidDemonstrationError(
-                    f"situation_sampler must return {self.tpgmm.n_frames} fwmg.Frame objects "
-                    f"[frame 1, frame 2], got {[type(f).__name__ for f in frames]}."
+                    f"situation_sampler must return {n_frames} fwmg.Frame objects (the demos' "
+                    f"frames), got {[type(f).__name__ for f in frames]}."
                 )
             trajectory = generator.generate(frames, rng=rng)
             synthetic.append(
                 trajectory.to_demonstration(frames, metadata={"synthetic": True, "index": i})
             )
         self.synthetic_demos = synthetic
-        self.tpgmm.fit(demos + synthetic)
+        self.model.fit(demos + synthetic)
         self._fitted = True
         return self
 
     def generate(
         self, frames: Sequence[Frame], rng: np.random.Generator | None = None
     ) -> Trajectory:
-        """TP-GMM's GMR mean path (with covariances) for the situation ``frames``."""
+        """The model's motion for ``frames`` (TP-GMM: GMR mean path with covariances)."""
         if not self._fitted:
             raise NotFittedError("AugmentedTPGMM is not fitted; call fit(demos) before generate.")
-        return self.tpgmm.generate(frames, rng=rng)
+        return self.model.generate(frames, rng=rng)

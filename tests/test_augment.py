@@ -6,15 +6,19 @@ from collections.abc import Sequence
 
 import numpy as np
 import pytest
+from baseline_data import pick_place_demos
 
 from fwmg import (
     TPGMM,
     AugmentedTPGMM,
     Demonstration,
     Frame,
+    FrameWeightedGenerator,
     InvalidDemonstrationError,
     NotFittedError,
+    Segmented,
     Trajectory,
+    gripper_events,
     perturbation_sampler,
 )
 from fwmg.synthetic import make_synthetic_demos, sample_situation
@@ -113,3 +117,20 @@ def test_default_generator_is_frame_weighted(demos: list[Demonstration]) -> None
     model = AugmentedTPGMM(sample_situation, n_total=4).fit(demos)
     assert isinstance(model.generator, FrameWeightedGenerator)
     assert len(model.synthetic_demos) == 2
+
+
+def test_multi_frame_task_is_augmented_whole() -> None:
+    demos, new_frames = pick_place_demos(np.random.default_rng(6), 2)
+    perturb = perturbation_sampler(demos, position_std=0.02, rotation_std=0.05)
+    model = AugmentedTPGMM(
+        perturb,
+        n_total=5,
+        generator=Segmented(FrameWeightedGenerator),
+        model=Segmented(TPGMM),
+    ).fit(demos)
+    assert len(model.synthetic_demos) == 3
+    for demo in model.synthetic_demos:
+        assert demo.n_frames == 3 and demo.gripper is not None
+        assert len(gripper_events(demo.gripper)) == 2  # close and release, like the real demos
+    out = model.generate(new_frames)
+    assert np.all(np.isfinite(out.positions)) and out.gripper is not None

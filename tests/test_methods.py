@@ -6,6 +6,7 @@ from collections.abc import Iterator, Sequence
 
 import numpy as np
 import pytest
+from baseline_data import pick_place_demos
 
 import fwmg
 from fwmg import (
@@ -126,22 +127,9 @@ def test_every_registered_method_fits_and_generates(
             assert np.all(np.isfinite(out.covariances))
 
 
-def _pick_place_demos(rng: np.random.Generator, n: int) -> tuple[list[Demonstration], list[Frame]]:
-    """Frames [start, source, target]: a straight reach (open), a synthetic transport (closed)."""
-    transports = make_synthetic_demos(n + 1, rng, n_points=50)
-    demos = []
-    for transport in transports:
-        start = Frame(np.eye(3), transport.positions[0] + np.r_[rng.uniform(-0.1, 0.1, 2), 0.3])
-        reach = np.linspace(start.b, transport.positions[0], 30)
-        positions = np.concatenate([reach[:-1], transport.positions])
-        gripper = np.r_[np.zeros(len(reach) - 1), np.ones(len(transport) - 1), 0.0]
-        demos.append(Demonstration(positions, [start, *transport.frames], gripper=gripper))
-    return demos[:n], list(demos[n].frames)
-
-
 @pytest.mark.parametrize("name", method_names())
 def test_every_registered_method_works_segmented(name: str) -> None:
-    demos, new_frames = _pick_place_demos(np.random.default_rng(4), 3)
+    demos, new_frames = pick_place_demos(np.random.default_rng(4), 3)
     overrides = {"n_total": 4} if name == "tpgmm-augmented" else {}
     model = fwmg.Segmented(lambda: make_method(name, **overrides)).fit(demos)
     out = model.generate(new_frames)
