@@ -119,8 +119,8 @@ def test_every_registered_method_fits_and_generates(
     for frames in situations:
         out = method.generate(frames, rng=np.random.default_rng(0))
         assert isinstance(out, Trajectory)
-        assert out.positions.ndim == 2 and out.positions.shape[1] == 3
-        assert len(out) >= 2
+        # Every method keeps the demos' common length (references' or mean length).
+        assert out.positions.shape == (len(demos[0]), 3)
         assert np.all(np.isfinite(out.positions))
         if out.covariances is not None:
             assert out.covariances.shape == (len(out), 3, 3)
