@@ -44,6 +44,17 @@ def add_jobs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def add_orientation(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--orientation",
+        default="paced-slerp",
+        choices=("paced-slerp", "slerp", "method"),
+        help="orientation rule of the plans: paced-slerp (default; the paper's slerp paced by "
+        "the reference demo's rotation), slerp (the paper's, linear in progress) or method "
+        "(the method's own where it has one)",
+    )
+
+
 def task_names() -> list[str]:
     import envs
 

@@ -38,6 +38,8 @@ class PaperConfig:
         repeats: sampler seeds per number of augmented demos (Fig. 7b).
         n_augmented: numbers of augmented demos (Fig. 7b).
         video: render one successful and one failed trial per method.
+        orientation: orientation rule of the executed plans (``protocol.ORIENTATION_RULES``).
+        demos_dir: folder of given demos (None: record the protocol's).
     """
 
     tasks: tuple[str, ...]
@@ -49,11 +51,13 @@ class PaperConfig:
     repeats: int = 2
     n_augmented: tuple[int, ...] = N_AUGMENTED
     video: bool = True
+    orientation: str = "paced-slerp"
     demos_dir: str | None = field(default=None)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["situation_set"] = situation_label(self.situations)
+        d["variant"] = "" if self.orientation == "paced-slerp" else self.orientation
         return d
 
 
@@ -143,7 +147,9 @@ def run_paper(
         t0 = time.perf_counter()
         specs = []
         for t in config.tasks:
-            specs += evaluation_specs(t, config.methods, config.situations, demos[t], config.seed)
+            specs += evaluation_specs(
+                t, config.methods, config.situations, demos[t], config.seed, config.orientation
+            )
         report = run_evaluation(
             specs, out, executor=ex, jobs=jobs, max_trials=max_trials, progress=progress
         )

@@ -95,7 +95,12 @@ def situation_label(which: str | int) -> str:
 
 
 def evaluation_specs(
-    task: str, methods: Sequence[str], which: str | int, demos: ProtocolDemos, seed: int
+    task: str,
+    methods: Sequence[str],
+    which: str | int,
+    demos: ProtocolDemos,
+    seed: int,
+    orientation: str = "paced-slerp",
 ) -> list[TrialSpec]:
     """Trials of ``methods`` on the situations ``which`` of ``task`` (validation ones carry their
     ground-truth demo)."""
@@ -105,7 +110,9 @@ def evaluation_specs(
         gt = demos.validation
     elif which == "train":
         gt = demos.train
-    return trial_specs(task, methods, situation_label(which), situations, demos.train, seed, gt)
+    return trial_specs(
+        task, methods, situation_label(which), situations, demos.train, seed, gt, orientation
+    )
 
 
 def run_evaluation(

@@ -321,18 +321,70 @@ def segment_slices(gripper: NDArray[np.float64] | None, n: int) -> list[slice]:
     return [slice(0, first), slice(first, n)]
 
 
+DEFAULT_ORIENTATION = "paced-slerp"
+ORIENTATION_RULES = ("paced-slerp", "slerp", "method")
+"""How plans get orientations: ``paced-slerp`` (default): the paper's slerp between the mapped
+grasp and target-aligned orientations, paced by the reference demo's own rotation profile;
+``slerp``: the paper's rule verbatim, linear in the progress index; ``method``: what the
+method generates (the frame-weighted generator's own), ``paced-slerp`` where it gives none."""
+
+
+def rotation_profile(orientations: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Fraction (T,) of its total rotation a demo has turned at each point, in [0, 1].
+
+    ``angle(R_0^T R_t) / angle(R_0^T R_end)``, made non-decreasing; a demo that does not turn
+    (under 1 mrad) gives zeros.
+    """
+    from fwmg.orientation import rotations_from_wxyz
+
+    R = rotations_from_wxyz(orientations)
+    rel = (R[0].inv() * R).magnitude()
+    total = float((R[0].inv() * R[len(R) - 1]).magnitude())
+    if total < 1e-3:
+        return np.zeros(len(orientations))
+    return np.clip(np.maximum.accumulate(rel / total), 0.0, 1.0)
+
+
+def segment_orientations(
+    ref: Demonstration, frames: Sequence[Frame], positions: NDArray[np.float64], rule: str
+) -> NDArray[np.float64]:
+    """Orientations (T, 4) wxyz for a generated segment from its reference segment demo.
+
+    Both rules slerp from ``Â1 A1^T R_0`` to ``Â2 A2^T R_end`` (``fwmg.slerp_orientations``);
+    ``slerp`` at the generated path's progress index ``d``, ``paced-slerp`` at
+    ``alpha(d)``, the reference's rotation profile at the same progress, so the hand turns
+    when (along the path) the demonstrator turned, e.g. not during a straight insertion.
+    """
+    d = fwmg.progress_index(positions) if len(positions) > 1 else np.zeros(len(positions))
+    if rule == "paced-slerp":
+        assert ref.orientations is not None
+        profile = rotation_profile(ref.orientations)
+        if profile[-1] > 0:
+            d = np.interp(d, fwmg.progress_index(ref.positions), profile)
+    assert ref.orientations is not None
+    return fwmg.slerp_orientations(ref.orientations, list(ref.frames), list(frames), d)
+
+
 def with_orientations(
-    traj: Trajectory, frames: Sequence[Frame], demos: Sequence[Demonstration]
+    traj: Trajectory,
+    frames: Sequence[Frame],
+    demos: Sequence[Demonstration],
+    rule: str = "paced-slerp",
 ) -> Trajectory:
-    """``traj`` with orientations: its own, or per segment the paper's slerp rule from the
-    segment's reference demo (``fwmg.slerp_orientations`` over the generated path's progress).
+    """``traj`` with orientations by ``rule`` (:data:`ORIENTATION_RULES`), per segment from the
+    segment's reference demo (the training demo nearest to the new situation).
 
     Args:
         traj: a full generated motion (both segments, gripper set).
         frames: the situation's [start, source, target] frames.
-        demos: the 3-frame training demos.
+        demos: the 3-frame training demos (with orientations).
+        rule: ``paced-slerp``, ``slerp`` or ``method``.
     """
-    if traj.orientations is not None:
+    if rule not in ORIENTATION_RULES:
+        raise ValueError(
+            f"unknown orientation rule {rule!r}; valid rules: {', '.join(ORIENTATION_RULES)}."
+        )
+    if rule == "method" and traj.orientations is not None:
         return traj
     n = len(traj)
     Q = np.zeros((n, 4))
@@ -343,9 +395,9 @@ def with_orientations(
         seg_frames = [frames[a], frames[b]]
         segs = [segments(d)[k] for d in demos]
         ref = segs[reference_index(segs, seg_frames)]
-        X = traj.positions[part]
-        d = fwmg.progress_index(X) if len(X) > 1 else np.zeros(1)
-        Q[part] = fwmg.slerp_orientations(ref.orientations, list(ref.frames), seg_frames, d)
+        Q[part] = segment_orientations(
+            ref, seg_frames, traj.positions[part], "slerp" if rule == "slerp" else "paced-slerp"
+        )
     return Trajectory(
         positions=traj.positions,
         orientations=Q,
@@ -355,12 +407,53 @@ def with_orientations(
     )
 
 
+def release_dwell(demos: Sequence[Demonstration]) -> tuple[float, float]:
+    """(duration, sample spacing) in seconds of the demos' hold after the gripper opens.
+
+    The segments end at the release; the demos then hold still while the fingers open. That
+    hold is not a motion to learn but the plan needs it, otherwise the trial's retreat starts
+    with the object still between the fingers.
+    """
+    durations, spacings = [], []
+    for d in demos:
+        if d.time is None or d.gripper is None:
+            continue
+        closed = np.asarray(d.gripper) >= 0.5
+        opened = np.flatnonzero(closed[:-1] & ~closed[1:]) + 1
+        if opened.size:
+            durations.append(float(d.time[-1] - d.time[opened[-1]]))
+        spacings.append(float(np.median(np.diff(d.time))))
+    if not durations:
+        return 0.0, 0.01
+    return float(np.mean(durations)), float(np.mean(spacings)) if spacings else 0.01
+
+
+def with_release_dwell(traj: Trajectory, duration: float, spacing: float) -> Trajectory:
+    """``traj`` extended by holding its last pose, gripper open, for ``duration`` seconds."""
+    n = round(duration / spacing) if spacing > 0 else 0
+    if n <= 0 or traj.time is None or traj.orientations is None:
+        return traj
+    hold = np.repeat(traj.positions[-1:], n, axis=0)
+    return Trajectory(
+        positions=np.vstack([traj.positions, hold]),
+        orientations=np.vstack([traj.orientations, np.repeat(traj.orientations[-1:], n, axis=0)]),
+        gripper=np.concatenate([np.asarray(traj.gripper), np.zeros(n)]),
+        time=np.concatenate([traj.time, traj.time[-1] + spacing * np.arange(1, n + 1)]),
+    )
+
+
 def generate_motion(
-    motion: FittedMotion, frames: Sequence[Frame], rng: np.random.Generator
+    motion: FittedMotion,
+    frames: Sequence[Frame],
+    rng: np.random.Generator,
+    orientation: str = "paced-slerp",
 ) -> Trajectory:
-    """The full motion (reach + transport, with gripper and orientations) for ``frames``."""
-    traj = _generate(motion.model, frames, rng, orientation="slerp")
-    return with_orientations(traj, frames, motion.demos)
+    """The full motion for ``frames``: reach + transport positions from the method, gripper
+    from the segments, orientations by the rule ``orientation`` (:data:`ORIENTATION_RULES`),
+    then the demos' hold after the release."""
+    traj = _generate(motion.model, frames, rng)
+    traj = with_orientations(traj, frames, motion.demos, orientation)
+    return with_release_dwell(traj, *release_dwell(motion.demos))
 
 
 def transport_part(traj: Trajectory) -> NDArray[np.float64]:
@@ -402,7 +495,7 @@ class SimPipeline:
 
         situation = situation_from_dict(spec.situation_params)
         frames = situation_frames(spec.task, situation)
-        traj = generate_motion(model, frames, spec.rng())
+        traj = generate_motion(model, frames, spec.rng(), spec.variant or DEFAULT_ORIENTATION)
         plan = Plan.from_trajectory(traj)
         outcome = run_trial(spec.task, situation, plan)
         result = outcome.to_dict(include_log=False)
@@ -425,8 +518,10 @@ def trial_specs(
     train_demos: Sequence[str],
     seed: int,
     ground_truth: Sequence[str] | None = None,
+    orientation: str = "paced-slerp",
 ) -> list[TrialSpec]:
-    """One trial per (method, situation) of a task."""
+    """One trial per (method, situation) of a task; ``orientation`` is the plans' orientation
+    rule (:data:`ORIENTATION_RULES`), recorded as the trials' ``variant`` when not the default."""
     specs = []
     for m in methods:
         fit = FitSpec(task=task, method=m, demos=tuple(str(p) for p in train_demos), seed=seed)
@@ -441,6 +536,7 @@ def trial_specs(
                     fit=fit,
                     situation_params=s.to_dict(),
                     ground_truth=None if ground_truth is None else str(ground_truth[i]),
+                    variant="" if orientation == DEFAULT_ORIENTATION else orientation,
                 )
             )
     return specs

@@ -19,7 +19,7 @@ from typing import Any
 Row = dict[str, Any]
 
 TRIAL_KEY_FIELDS = ("task", "method", "situation_set", "situation", "seed")
-"""Fields that identify a trial row."""
+"""Fields that identify a trial row (with ``variant``, "" when absent)."""
 
 TIMING_FIELDS = frozenset(
     {"wall_time_s", "fit_time_s", "trial_wall_time_s", "build_time_s", "worker", "traceback"}
@@ -28,8 +28,8 @@ TIMING_FIELDS = frozenset(
 
 
 def trial_key(row: Row) -> tuple[Any, ...]:
-    """The identity of a trial row: (task, method, situation_set, situation, seed)."""
-    return tuple(row[f] for f in TRIAL_KEY_FIELDS)
+    """The identity of a trial row: (task, method, situation_set, situation, seed, variant)."""
+    return (*(row[f] for f in TRIAL_KEY_FIELDS), row.get("variant", ""))
 
 
 def sort_rows(rows: Iterable[Row], key: Callable[[Row], Any] = trial_key) -> list[Row]:

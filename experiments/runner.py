@@ -78,6 +78,7 @@ class TrialSpec:
         fit: how to fit the method the trial executes.
         situation_params: the situation as a JSON-safe dict (``Situation.to_dict()``).
         ground_truth: path of the demo recorded in this situation (for J_DTW), or None.
+        variant: how the pipeline runs the trial when it has options ("" for its default).
     """
 
     task: str
@@ -88,10 +89,11 @@ class TrialSpec:
     fit: FitSpec
     situation_params: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
     ground_truth: str | None = None
+    variant: str = ""
 
     @property
     def key(self) -> tuple[Any, ...]:
-        return (self.task, self.method, self.situation_set, self.situation, self.seed)
+        return (self.task, self.method, self.situation_set, self.situation, self.seed, self.variant)
 
     def base_row(self) -> Row:
         return {
@@ -100,11 +102,14 @@ class TrialSpec:
             "situation_set": self.situation_set,
             "situation": self.situation,
             "seed": self.seed,
+            "variant": self.variant,
         }
 
     def rng(self) -> np.random.Generator:
         """The trial's own generator, derived from the seed and the trial's identity."""
-        return np.random.default_rng(spawn_key(self.seed, *self.key[:-1]))
+        return np.random.default_rng(
+            spawn_key(self.seed, self.task, self.method, self.situation_set, self.situation)
+        )
 
 
 def spawn_key(seed: int, *names: Any) -> np.random.SeedSequence:

@@ -10,7 +10,13 @@ from collections.abc import Sequence
 from concurrent.futures import Executor
 from pathlib import Path
 
-from experiments.protocol import SimPipeline, generate_motion, situation_frames, situation_from_dict
+from experiments.protocol import (
+    DEFAULT_ORIENTATION,
+    SimPipeline,
+    generate_motion,
+    situation_frames,
+    situation_from_dict,
+)
 from experiments.results import Row
 from experiments.runner import TrialSpec, fit_model
 
@@ -21,16 +27,20 @@ VIDEO_FPS = 20
 
 def render_spec(spec: TrialSpec, path: str) -> str:
     """Re-run trial ``spec`` with rendering; write the MP4 to ``path``. Runs in a worker."""
-    from envs.render import render_trial
-
     from envs.plan import Plan
+    from envs.render import render_trial
 
     pipeline = SimPipeline()
     motion, error, _ = fit_model(pipeline, spec.fit)
     if error is not None:
         raise RuntimeError(f"fitting {spec.fit.method} failed: {error}")
     situation = situation_from_dict(spec.situation_params)
-    traj = generate_motion(motion, situation_frames(spec.task, situation), spec.rng())
+    traj = generate_motion(
+        motion,
+        situation_frames(spec.task, situation),
+        spec.rng(),
+        spec.variant or DEFAULT_ORIENTATION,
+    )
     plan = Plan.from_trajectory(traj)
     render_trial(
         spec.task, situation, plan, path, width=VIDEO_WIDTH, height=VIDEO_HEIGHT, fps=VIDEO_FPS

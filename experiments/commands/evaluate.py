@@ -33,6 +33,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         default=None,
         help="folder of training demos (index.json + .npz, or <task>/train/ inside it)",
     )
+    cliargs.add_orientation(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/evaluate")
     cliargs.add_jobs(p)
@@ -76,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
                 jobs=jobs,
                 progress=progress,
             )
-            specs += evaluation_specs(task, methods, which, demos, args.seed)
+            specs += evaluation_specs(task, methods, which, demos, args.seed, args.orientation)
         report = run_evaluation(
             specs, out, executor=executor, jobs=jobs, max_trials=args.max_trials, progress=progress
         )
@@ -84,12 +85,12 @@ def run(args: argparse.Namespace) -> int:
         if own and executor is not None:
             executor.shutdown(cancel_futures=True)
     summaries = write_evaluation_tables(out, specs, task_order=tasks, method_order=methods)
-    sys.stdout.write(cliargs_summary_header(report.new, report.skipped, report.remaining, t0))
+    sys.stdout.write(_run_header(report.new, report.skipped, report.remaining, t0))
     sys.stdout.write(success_text(summaries))
     print(f"wrote {out / 'trials.jsonl'}, {out / 'evaluation.csv'}, {out / 'evaluation.md'}")
     return 0
 
 
-def cliargs_summary_header(new: int, skipped: int, remaining: int, t0: float) -> str:
+def _run_header(new: int, skipped: int, remaining: int, t0: float) -> str:
     left = f", {remaining} still to run (rerun to resume)" if remaining else ""
     return f"{new} trials run, {skipped} already done{left} ({time.perf_counter() - t0:.1f} s)\n"

@@ -34,6 +34,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument("--index", type=int, default=0, help="situation index in the set (default 0)")
     p.add_argument("--plot", default=None, help="also write a 3-D plot to this PNG")
+    cliargs.add_orientation(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/trajectory.npz", "output .npz file")
     p.set_defaults(func=run)
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(
         spawn_key(args.seed, spec.task, spec.method, "generate", args.index)
     )
-    traj = generate_motion(motion, frames, rng)
+    traj = generate_motion(motion, frames, rng, args.orientation)
     meta = {
         "task": spec.task,
         "method": spec.method,
@@ -83,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
         "index": args.index,
         "situation": situation.to_dict(),
         "seed": args.seed,
+        "orientation": args.orientation,
         "demos": list(spec.demos),
     }
     arrays = {

@@ -58,6 +58,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         action="store_true",
         help="only rebuild tables and figures from the files in --out",
     )
+    cliargs.add_orientation(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, cliargs.DEFAULT_OUT)
     cliargs.add_jobs(p)
@@ -106,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
         combinations=combinations,
         repeats=repeats,
         video=not args.no_video,
+        orientation=args.orientation,
         demos_dir=args.demos,
     )
     t0 = time.perf_counter()
