@@ -499,7 +499,11 @@ class TPGMM:
         self, frames: Sequence[Frame], positions: NDArray[np.float64], s: NDArray[np.float64]
     ) -> NDArray[np.float64] | None:
         """The slerp orientation rule on the generated path, or None (see ``orientation``)."""
-        if self.orientation is None or any(d.orientations is None for d in self._demos):
+        if (
+            self.orientation is None
+            or self.n_frames < 2  # the rule needs frames 1 and 2
+            or any(d.orientations is None for d in self._demos)
+        ):
             return None
         frames = list(frames)
         reference = min(
