@@ -24,6 +24,8 @@ POSITION_TOLERANCE = 1e-3
 """IK convergence tolerance on the TCP position, m."""
 ORIENTATION_TOLERANCE = 1e-2
 """IK convergence tolerance on the TCP orientation, rad."""
+STALL_WINDOW = 40
+"""Iterations over which the error must shrink by 10 % or the seed is abandoned."""
 JOINT_LIMIT_MARGIN = 0.05
 """A solution must stay this far inside every joint range, rad (room for the controller)."""
 
@@ -82,13 +84,20 @@ class ArmIK:
         )
         tasks = [self.frame_task, self.posture_task]
         iterations = 0
+        checkpoint = np.inf
         while iterations < self.max_iterations:
             err = self.frame_task.compute_error(self.configuration)
+            total = float(np.linalg.norm(err[:3]) + 0.1 * np.linalg.norm(err[3:]))
             if (
                 np.linalg.norm(err[:3]) < POSITION_TOLERANCE * 0.1
                 and np.linalg.norm(err[3:]) < ORIENTATION_TOLERANCE * 0.1
             ):
                 break
+            if iterations % STALL_WINDOW == 0:
+                # Stuck against a joint limit or a singularity: give up on this seed.
+                if total > 0.9 * checkpoint and total > POSITION_TOLERANCE:
+                    break
+                checkpoint = total
             iterations += 1
             try:
                 v = mink.solve_ik(

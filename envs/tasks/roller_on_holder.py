@@ -31,6 +31,13 @@ ROLLER_RGBA = (0.93, 0.91, 0.84, 1.0)
 HOLDER_RGBA = (0.45, 0.3, 0.2, 1.0)
 ROD_RGBA = (0.7, 0.7, 0.72, 1.0)
 
+# The roller stands on the holder base on four small invisible feet instead of its 16 ring boxes
+# (4 contacts instead of 64: the resting scene steps ~3x faster). Bit 16 pairs feet and base
+# only; the base still collides with both arms (bits 2 and 4), the ring with everything else.
+BASE_BITS = {"contype": 16, "conaffinity": 2 | 4 | 16}
+FOOT_BITS = {"contype": 16, "conaffinity": 16}
+FOOT_RADIUS = 0.003
+
 
 def _default_ranges() -> SituationRanges:
     return SituationRanges(
@@ -108,6 +115,7 @@ def container_geoms(config: RollerOnHolderConfig) -> list[GeomDef]:
             pos=(0.0, 0.0, top - config.base_height / 2),
             rgba=HOLDER_RGBA,
             mass=0.8 * config.holder_mass,
+            extra=dict(BASE_BITS),
         ),
         GeomDef(
             name="rod",
@@ -123,7 +131,7 @@ def container_geoms(config: RollerOnHolderConfig) -> list[GeomDef]:
 def object_geoms(config: RollerOnHolderConfig) -> list[GeomDef]:
     """Roller geoms in the object frame (origin at the roller's centre, z along its axis)."""
     half = config.roller_length / 2
-    return ring_of_boxes(
+    ring = ring_of_boxes(
         "ring",
         config.roller_inner_radius,
         config.roller_outer_radius,
@@ -133,6 +141,23 @@ def object_geoms(config: RollerOnHolderConfig) -> list[GeomDef]:
         ROLLER_RGBA,
         config.roller_mass,
     )
+    r_mid = (config.roller_inner_radius + config.roller_outer_radius) / 2
+    feet = [
+        GeomDef(
+            name=f"foot{k}",
+            type="sphere",
+            size=(FOOT_RADIUS,),
+            pos=(
+                r_mid * math.cos(math.pi / 4 + k * math.pi / 2),
+                r_mid * math.sin(math.pi / 4 + k * math.pi / 2),
+                -half + FOOT_RADIUS,
+            ),
+            rgba=(0.0, 0.0, 0.0, 0.0),
+            extra=dict(FOOT_BITS),
+        )
+        for k in range(4)
+    ]
+    return ring + feet
 
 
 def object_in_container(config: RollerOnHolderConfig) -> Frame:
