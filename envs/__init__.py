@@ -1,9 +1,16 @@
 """MuJoCo simulation of the bimanual Panda benchmark: scenes, tasks, control, success checks."""
 
+import os
+
+# Headless rendering by default (GLFW has no display here); read by `import mujoco`.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
 from envs.control import ControlConfig
 from envs.errors import EnvsError, SituationError, UnknownSituationSetError, UnknownTaskError
 from envs.plan import InvalidPlanError, Plan, TimingConfig
 from envs.registry import TASKS, TaskSpec, get_task, task_names
+from envs.render import RenderResult, render_trial
 from envs.sampling import (
     SITUATION_SETS,
     check_situation,
@@ -27,6 +34,7 @@ __all__ = [
     "EnvsError",
     "InvalidPlanError",
     "Plan",
+    "RenderResult",
     "SceneIds",
     "Situation",
     "SituationError",
@@ -43,6 +51,7 @@ __all__ = [
     "get_task",
     "make",
     "make_situation",
+    "render_trial",
     "run_trial",
     "sample_situations",
     "situation_set",
