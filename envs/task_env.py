@@ -64,16 +64,16 @@ def _collides(model: mujoco.MjModel, geom: int) -> bool:
     return bool(model.geom_contype[geom] or model.geom_conaffinity[geom])
 
 
-def _subtree_geoms(model: mujoco.MjModel, root: str) -> NDArray[np.int64]:
-    root_id = model.body(root).id
-    out = []
-    for g in range(model.ngeom):
-        b = int(model.geom_bodyid[g])
-        while b not in (0, root_id):
-            b = int(model.body_parentid[b])
-        if b == root_id and _collides(model, g):
-            out.append(g)
-    return np.array(out, dtype=np.int64)
+def _prefixed_geoms(model: mujoco.MjModel, prefix: str) -> NDArray[np.int64]:
+    """Collision geoms of the bodies named ``prefix...`` (not the target hanging in the hand)."""
+    return np.array(
+        [
+            g
+            for g in range(model.ngeom)
+            if model.body(int(model.geom_bodyid[g])).name.startswith(prefix) and _collides(model, g)
+        ],
+        dtype=np.int64,
+    )
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ class ArmIds:
     hand_geoms: NDArray[np.int64]  # collision geoms of the hand body
     finger_geoms: NDArray[np.int64]  # collision geoms of both fingers (bodies and pads)
     pad_geoms: NDArray[np.int64]  # the two fingertip pads
-    arm_geoms: NDArray[np.int64]  # every collision geom of the arm (links, hand, fingers)
+    arm_geoms: NDArray[np.int64]  # collision geoms of the arm's own bodies (links, hand, fingers)
 
     @classmethod
     def of(cls, model: mujoco.MjModel, prefix: str) -> ArmIds:
@@ -112,7 +112,7 @@ class ArmIds:
             pad_geoms=_ids(
                 model, (prefix + "left_pad", prefix + "right_pad"), mujoco.mjtObj.mjOBJ_GEOM
             ),
-            arm_geoms=_subtree_geoms(model, prefix + "link0"),
+            arm_geoms=_prefixed_geoms(model, prefix),
         )
 
 
