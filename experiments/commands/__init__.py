@@ -4,6 +4,26 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from experiments.commands import evaluate, fit, generate, paper, render, synthetic, view
+from experiments.commands import (
+    evaluate,
+    fit,
+    generate,
+    paper,
+    record,
+    render,
+    synthetic,
+    teleop,
+    view,
+)
 
-COMMANDS: list[ModuleType] = [synthetic, fit, generate, evaluate, paper, view, render]
+COMMANDS: list[ModuleType] = [
+    synthetic,
+    record,
+    teleop,
+    fit,
+    generate,
+    evaluate,
+    paper,
+    view,
+    render,
+]

@@ -1,0 +1,61 @@
+"""``fwmg record``: record the scripted expert's demos of a situation set into a directory."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from experiments.errors import UsageError
+
+SETS = ("train", "validation", "pool")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "record",
+        help="record scripted expert demos (one .npz per demo plus index.json)",
+        description="Record the scripted expert's demonstrations of a task in simulation. "
+        "train and validation use the fixed situation sets (2 and 4 demos); pool records 14 "
+        "demos in situations sampled from --seed. Demo i uses the generator seeded "
+        "[seed, i]; a rerun keeps finished valid demos and records only the missing ones.",
+    )
+    p.add_argument("--task", required=True, help="task name (roller_on_holder, flower_in_vase)")
+    p.add_argument("--set", dest="set_name", required=True, choices=SETS, help="which demo set")
+    p.add_argument("--out", required=True, help="output directory (created if missing)")
+    p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument(
+        "--limit", type=int, default=None, help="record at most this many new demos, then stop"
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import envs
+    from envs.recording import RecordingError, record_dataset
+
+    if args.task not in envs.task_names():
+        raise UsageError(f"unknown task {args.task!r}; valid tasks are {envs.task_names()}.")
+    if args.jobs < 1:
+        raise UsageError(f"--jobs must be at least 1, got {args.jobs}.")
+    if args.limit is not None and args.limit < 0:
+        raise UsageError(f"--limit must be >= 0, got {args.limit}.")
+
+    def progress(done: int, total: int) -> None:
+        print(f"\r{args.task} {args.set_name}: {done}/{total} demos", end="", file=sys.stderr)
+
+    try:
+        entries = record_dataset(
+            args.task,
+            args.set_name,
+            args.out,
+            args.seed,
+            jobs=args.jobs,
+            limit=args.limit,
+            progress=progress,
+        )
+    except RecordingError as exc:
+        raise UsageError(str(exc)) from None
+    print(file=sys.stderr)
+    print(f"{len(entries)} demos in {args.out}")
+    return 0
