@@ -1,0 +1,644 @@
+"""A scripted expert that demonstrates both tasks like a person would, from the task frames.
+
+It plans independently of ``fwmg``'s learning (no frame-weighted transformation, no learned
+weights), so that the benchmark is not circular. The plan, in the world frame:
+
+1. **Approach.** From the start pose, a cubic Bezier curve that comes down onto an approach
+   point behind the pre-grasp pose (the grasp pose backed off along the tool's -z axis by
+   ``approach_distance``); the orientation slerps from the start to the grasp orientation.
+   Then straight in along the tool axis to the pre-grasp pose and, slower, to the grasp pose
+   (``env.grasp_pose()``, shifted along the object axis by ``grasp_offset``).
+2. **Grasp.** The gripper closes; the hand dwells ``grasp_dwell_s``.
+3. **Lift** along the source container's axis ``z_s`` (frame 1's z) until the object's lowest
+   point is ``clearance`` (plus a random extra) beyond the container's opening: the lift is
+   ``exit_depth + clearance``, ``exit_depth`` the depth of the object's lowest point below the
+   opening at rest (from the object's collision geoms, :func:`exit_depth`).
+4. **Carry** along a cubic Bezier curve (bulged outwards to sweep around the robot's shoulder,
+   ``carry_min_radius``) that leaves along ``z_s`` and arrives along the target
+   container's axis ``z_t`` (frame 2's z) at the pre-placement pose, ``exit_depth +
+   clearance`` (plus a random extra) out along ``z_t`` from the placement pose, so the object
+   is clear of the target before it goes in. The orientation slerps from the grasp orientation to the placement
+   orientation ``R_align R_grasp``, where ``R_align`` is the smallest rotation taking ``z_s``
+   onto ``z_t`` (the paper's robot: keep the grasp, align the object with the target).
+5. **Place** straight along ``-z_t`` to the placement pose: the grasp pose carried rigidly
+   from frame 1 to frame 2 by ``R_align``, ``place_height`` above where the object rests in
+   the source (the containers are the same shape in both frames), so it settles on release.
+6. **Release.** The gripper opens; the hand dwells ``release_dwell_s``. (The trial then
+   retreats along the tool's -z axis by itself.)
+
+Every segment follows a minimum-jerk profile in arc length, with a duration that keeps the
+TCP speed below ``speed`` and the rotation rate below ``rotation_rate``; knots every ``dt``.
+
+Human-like variability comes from a seeded ``numpy.random.Generator``: a shift of the grasp
+along the object's axis, Gaussian perturbations of every via-point, random lift, pre-place and
+path heights, and random speed and dwell times. Each ``ExpertNoise`` field gives a range.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from envs.plan import Plan, TimingConfig, min_jerk, quaternion_angle, slerp
+from fwmg.demo_file import DemoRecord
+from fwmg.frames import Frame
+
+Vec = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ExpertNoise:
+    """Ranges of the expert's variability (uniform unless said otherwise).
+
+    Attributes:
+        grasp_shift: Shift of the grasp along the object axis (source z), metres, +- this.
+        via_point_std: Standard deviation of the Gaussian offset of each free via-point, m.
+        lift_extra: Extra lift along the source axis, metres, in [0, this].
+        preplace_extra: Extra pre-placement distance along the target axis, in [0, this].
+        path_height: Extra height of the carry curve's control points, metres, in [0, this].
+        speed_scale: Range (lo, hi) multiplying the nominal speed and rotation rate.
+        dwell_scale: Range (lo, hi) multiplying the dwell times.
+    """
+
+    grasp_shift: float = 0.004
+    via_point_std: float = 0.004
+    lift_extra: float = 0.03
+    preplace_extra: float = 0.03
+    path_height: float = 0.08
+    speed_scale: tuple[float, float] = (0.8, 1.2)
+    dwell_scale: tuple[float, float] = (0.85, 1.25)
+
+
+@dataclass(frozen=True)
+class ExpertConfig:
+    """Nominal geometry and timing of the expert's plan (see the module docstring).
+
+    Attributes:
+        approach_distance: Back-off of the pre-grasp pose along the tool's -z axis, m.
+        grasp_offset: Shift of the grasp from ``env.grasp_pose()`` along the source axis, m
+            (negative: lower, nearer the object's centre of mass, so that gravity twists the
+            object less in the grasp when it is tilted).
+        clearance: Distance of the object's lowest point beyond the container opening at the
+            end of the lift and at the pre-placement pose, m.
+        place_height: Height above the resting placement at which the object is released, m.
+        carry_handle: Length of the carry curve's tangents along the two axes, m.
+        carry_min_radius: Least horizontal distance of the carry's midpoint from the right
+            arm's base (plus up to 5 cm at random), m: the Panda cannot fold closer.
+        speed: Nominal peak TCP speed, m/s.
+        rotation_rate: Nominal peak rotation rate, rad/s.
+        grasp_dwell_s: Hold after closing the gripper, s.
+        release_dwell_s: Hold after opening the gripper, s.
+        dt: Spacing of the plan's knots, s.
+        grasp_rotations: Grasp sides to try, rad about the object axis from ``grasp_pose``
+            (multiples of 22.5 degrees suit both objects: the roller is a ring of 16 faces).
+        ik_tolerance: Largest IK error (:func:`check_plan`, m) of an acceptable plan.
+        noise: Ranges of the variability.
+    """
+
+    approach_distance: float = 0.08
+    grasp_offset: float = 0.0
+    clearance: float = 0.03
+    place_height: float = 0.005
+    carry_handle: float = 0.12
+    carry_min_radius: float = 0.5
+    speed: float = 0.25
+    rotation_rate: float = 1.0
+    grasp_dwell_s: float = 0.6
+    release_dwell_s: float = 0.6
+    dt: float = 0.01
+    grasp_rotations: tuple[float, ...] = tuple(
+        np.radians([0.0, *(sign * 22.5 * k for k in range(1, 8) for sign in (1, -1)), 180.0])
+    )
+    ik_tolerance: float = 0.003
+    noise: ExpertNoise = field(default_factory=ExpertNoise)
+
+
+@dataclass(frozen=True, eq=False)
+class ExpertPlan:
+    """The expert's plan and the via-points it was built from (world frame, ``wxyz``).
+
+    Attributes:
+        plan: The timed plan handed to ``envs.run_trial``.
+        via_points: Named TCP positions: start, approach, pregrasp, grasp, lift, preplace,
+            place.
+        grasp_quat: TCP orientation at the grasp.
+        place_quat: TCP orientation at the placement.
+        events: Times (s) of the gripper closing and opening.
+        grasp_rotation: Rotation (rad) of the grasp about the source axis used.
+    """
+
+    plan: Plan
+    via_points: dict[str, Vec]
+    grasp_quat: Vec
+    place_quat: Vec
+    events: tuple[float, float]
+    grasp_rotation: float = 0.0
+
+    @property
+    def duration(self) -> float:
+        assert self.plan.time is not None
+        return float(self.plan.time[-1])
+
+
+def _unit(v: Vec) -> Vec:
+    return np.asarray(v / np.linalg.norm(v))
+
+
+def _quat_to_matrix(q: Vec) -> Vec:
+    return np.asarray(Rotation.from_quat(np.asarray(q)[[1, 2, 3, 0]]).as_matrix())
+
+
+def _matrix_to_quat(R: Vec) -> Vec:
+    q = Rotation.from_matrix(R).as_quat()[[3, 0, 1, 2]]
+    return np.asarray(q if q[0] >= 0 else -q)
+
+
+def align_rotation(a: Vec, b: Vec) -> Vec:
+    """The smallest rotation (3, 3) taking unit direction ``a`` onto unit direction ``b``."""
+    a, b = _unit(a), _unit(b)
+    axis = np.cross(a, b)
+    s, c = float(np.linalg.norm(axis)), float(np.clip(a @ b, -1.0, 1.0))
+    if s < 1e-12:
+        if c > 0:
+            return np.eye(3)
+        # Opposite directions: half a turn about any axis perpendicular to a.
+        perp = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        return np.asarray(Rotation.from_rotvec(np.pi * _unit(perp)).as_matrix())
+    return np.asarray(Rotation.from_rotvec(axis / s * np.arctan2(s, c)).as_matrix())
+
+
+def _bezier(P: Vec, u: Vec) -> Vec:
+    """Cubic Bezier curve with control points P (4, 3) at parameters u (M,) -> (M, 3)."""
+    u = u[:, None]
+    return np.asarray(
+        (1 - u) ** 3 * P[0] + 3 * (1 - u) ** 2 * u * P[1] + 3 * (1 - u) * u**2 * P[2] + u**3 * P[3]
+    )
+
+
+@dataclass
+class _Builder:
+    """Accumulates timed knots segment by segment."""
+
+    dt: float
+    time: list[float] = field(default_factory=list)
+    pos: list[Vec] = field(default_factory=list)
+    quat: list[Vec] = field(default_factory=list)
+    grip: list[float] = field(default_factory=list)
+
+    @property
+    def t(self) -> float:
+        return self.time[-1] if self.time else 0.0
+
+    def start(self, p: Vec, q: Vec, g: float) -> None:
+        self.time.append(0.0)
+        self.pos.append(p)
+        self.quat.append(q)
+        self.grip.append(g)
+
+    def move(
+        self,
+        curve: Callable[[Vec], Vec],
+        q0: Vec,
+        q1: Vec,
+        speed: float,
+        rotation_rate: float,
+        rotation_end: float = 1.0,
+    ) -> None:
+        """Min-jerk in arc length along ``curve(u)``, u in [0, 1]; slerp q0 -> q1.
+
+        The orientation completes its slerp at fraction ``rotation_end`` of the arc length.
+        """
+        u_dense = np.linspace(0.0, 1.0, 401)
+        pts = curve(u_dense)
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        length = float(arc[-1])
+        angle = float(quaternion_angle(q0, q1))
+        duration = max(1.875 * length / speed, 1.875 * angle / rotation_rate, 0.2)
+        n = max(2, int(np.ceil(duration / self.dt)) + 1)
+        s = min_jerk(np.linspace(0.0, 1.0, n))[1:]
+        u = np.interp(s * length, arc, u_dense) if length > 0 else s
+        s_rot = np.clip(s / rotation_end, 0.0, 1.0)
+        quats = slerp(np.repeat(q0[None], len(s), 0), np.repeat(q1[None], len(s), 0), s_rot)
+        t0 = self.t
+        self.time.extend(t0 + np.linspace(0.0, duration, n)[1:])
+        self.pos.extend(curve(u))
+        self.quat.extend(quats)
+        self.grip.extend([self.grip[-1]] * len(s))
+
+    def dwell(self, duration: float, g: float) -> float:
+        """Hold the current pose for ``duration`` with command ``g``; return the event time."""
+        t_event = self.t + self.dt
+        for t in (t_event, self.t + duration):
+            self.time.append(t)
+            self.pos.append(self.pos[-1])
+            self.quat.append(self.quat[-1])
+            self.grip.append(g)
+        return t_event
+
+    def plan(self) -> Plan:
+        return Plan(
+            positions=np.array(self.pos),
+            orientations=np.array(self.quat),
+            gripper=np.array(self.grip),
+            time=np.array(self.time),
+        )
+
+
+def _line(a: Vec, b: Vec) -> Callable[[Vec], Vec]:
+    return lambda u: np.asarray(a + u[:, None] * (b - a))
+
+
+def _curve(P: Vec) -> Callable[[Vec], Vec]:
+    return lambda u: _bezier(P, u)
+
+
+def _outward_bulge(P: Vec, min_radius: float) -> Vec:
+    """Offset (3,) for the inner control points of the cubic Bezier ``P`` (4, 3) that puts the
+    curve's midpoint at least ``min_radius`` from the right arm's base axis (the world z axis),
+    so the carry sweeps around the robot instead of cutting past its shoulder."""
+    mid = (P[0] + 3 * P[1] + 3 * P[2] + P[3]) / 8
+    radial = np.array([mid[0], mid[1], 0.0])
+    r = float(np.linalg.norm(radial))
+    if r >= min_radius:
+        return np.zeros(3)
+    direction = radial / r if r > 1e-9 else np.array([1.0, 0.0, 0.0])
+    # Both inner points move by delta: the midpoint moves by 6/8 delta.
+    return np.asarray((min_radius - r) / 0.75 * direction)
+
+
+def plan_expert(
+    start_pose: tuple[Vec, Vec],
+    grasp_pose: tuple[Vec, Vec],
+    source: Frame,
+    target: Frame,
+    exit_depth: float,
+    config: ExpertConfig,
+    rng: np.random.Generator,
+    grasp_rotation: float = 0.0,
+) -> ExpertPlan:
+    """Plan a whole demonstration (see the module docstring).
+
+    Args:
+        start_pose: TCP (position (3,), ``wxyz`` quaternion (4,)) at the start.
+        grasp_pose: nominal TCP grasp pose on the object, same convention.
+        source: frame 1, the source container; its z axis is the container axis.
+        target: frame 2, the target container; its z axis is the container axis.
+        exit_depth: depth of the object's lowest point below the container opening (frame
+            origin) at rest, m; the object must travel this far along the axis to be clear.
+        config: nominal geometry, timing and variability ranges.
+        rng: source of the variability.
+        grasp_rotation: rotation (rad) of the grasp about the source axis, relative to
+            ``grasp_pose`` (the objects are symmetric about it): which side the hand takes.
+
+    Returns:
+        The timed plan and its via-points.
+    """
+    nz = config.noise
+    p_start, q_start = np.asarray(start_pose[0], float), np.asarray(start_pose[1], float)
+    z_s, z_t = source.A[:, 2], target.A[:, 2]
+    p_grasp_nominal = np.asarray(grasp_pose[0], float) + config.grasp_offset * z_s
+    R_turn = np.asarray(Rotation.from_rotvec(grasp_rotation * z_s).as_matrix())
+    R_grasp = R_turn @ _quat_to_matrix(np.asarray(grasp_pose[1], float))
+    p_grasp_nominal = source.b + R_turn @ (p_grasp_nominal - source.b)
+    q_grasp = _matrix_to_quat(R_grasp)
+    up = np.array([0.0, 0.0, 1.0])
+
+    def jitter() -> Vec:
+        return rng.normal(0.0, nz.via_point_std, 3)
+
+    speed_scale = rng.uniform(*nz.speed_scale)
+    speed, rot_rate = config.speed * speed_scale, config.rotation_rate * speed_scale
+    p_grasp = p_grasp_nominal + rng.uniform(-nz.grasp_shift, nz.grasp_shift) * z_s
+    tool_z = R_grasp[:, 2]
+    p_pregrasp = p_grasp - config.approach_distance * tool_z + jitter()
+
+    R_align = align_rotation(z_s, z_t)
+    q_place = _matrix_to_quat(R_align @ R_grasp)
+    if q_place @ q_grasp < 0:
+        q_place = -q_place
+    p_place = target.b + R_align @ (p_grasp_nominal - source.b) + config.place_height * z_t
+    lift = exit_depth + config.clearance + rng.uniform(0.0, nz.lift_extra)
+    p_lift = p_grasp + lift * z_s
+    preplace = exit_depth + config.clearance - config.place_height
+    p_preplace = p_place + (preplace + rng.uniform(0.0, nz.preplace_extra)) * z_t
+
+    # Come down behind the pre-grasp pose, then in along the tool axis: the hand stays clear
+    # of the object (the flower's head) on its way to the grasp.
+    p_approach = p_pregrasp - config.approach_distance * rng.uniform(1.0, 1.5) * tool_z + jitter()
+    b = _Builder(config.dt)
+    b.start(p_start, q_start, 0.0)
+    b.move(
+        _curve(
+            np.array(
+                [
+                    p_start,
+                    p_start + 0.5 * (p_approach - p_start) + jitter(),
+                    p_approach + rng.uniform(0.05, 0.1) * up,
+                    p_approach,
+                ]
+            )
+        ),
+        q_start,
+        q_grasp,
+        speed,
+        rot_rate,
+        rotation_end=0.9,
+    )
+    b.move(_line(p_approach, p_pregrasp), q_grasp, q_grasp, speed, rot_rate)
+    b.move(_line(p_pregrasp, p_grasp), q_grasp, q_grasp, 0.5 * speed, rot_rate)
+    t_close = b.dwell(config.grasp_dwell_s * rng.uniform(*nz.dwell_scale), 1.0)
+    b.move(_line(p_grasp, p_lift), q_grasp, q_grasp, 0.6 * speed, rot_rate)
+    height = rng.uniform(0.0, nz.path_height) * up
+    handle = config.carry_handle * rng.uniform(0.8, 1.3)
+    carry = np.array(
+        [
+            p_lift,
+            p_lift + handle * z_s + height + jitter(),
+            p_preplace + handle * z_t + height + jitter(),
+            p_preplace,
+        ]
+    )
+    carry[1:3] += _outward_bulge(carry, config.carry_min_radius + rng.uniform(0.0, 0.05))
+    b.move(_curve(carry), q_grasp, q_place, speed, rot_rate, rotation_end=0.85)
+    b.move(_line(p_preplace, p_place), q_place, q_place, 0.4 * speed, rot_rate)
+    t_open = b.dwell(config.release_dwell_s * rng.uniform(*nz.dwell_scale), 0.0)
+    via = {
+        "start": p_start,
+        "approach": p_approach,
+        "pregrasp": p_pregrasp,
+        "grasp": p_grasp,
+        "lift": p_lift,
+        "preplace": p_preplace,
+        "place": p_place,
+    }
+    return ExpertPlan(b.plan(), via, q_grasp, q_place, (t_close, t_open), grasp_rotation)
+
+
+def exit_depth(env: Any) -> float:
+    """Depth (m) of the object's lowest point below the source opening, along the source axis.
+
+    From the object's collision geoms at rest, each bounded by its bounding sphere (exact along
+    the axis for the flower's stem, a few millimetres conservative for boxes).
+    """
+    source = env.frames[0]
+    geoms = np.asarray(env.ids.object_geoms)
+    heights = (env.data.geom_xpos[geoms] - source.b) @ source.A[:, 2] - env.model.geom_rbound[geoms]
+    return float(-heights.min())
+
+
+def expert_config(task: str) -> ExpertConfig:
+    """The expert's nominal configuration for ``task`` (lift and placement clearances)."""
+    return EXPERT_CONFIGS.get(task, ExpertConfig())
+
+
+EXPERT_CONFIGS: dict[str, ExpertConfig] = {"flower_in_vase": ExpertConfig(grasp_offset=-0.08)}
+"""Per-task overrides of :class:`ExpertConfig` (tasks not listed use the defaults)."""
+
+
+def _log_array(log: Any, *names: str) -> Vec:
+    for name in names:
+        value = log.get(name) if isinstance(log, dict) else getattr(log, name, None)
+        if value is not None:
+            return np.asarray(value, dtype=np.float64)
+    raise KeyError(f"trial log has none of {names}")
+
+
+def demo_from_outcome(
+    outcome: Any, frames: Sequence[Frame], end_time: float, metadata: dict[str, Any]
+) -> DemoRecord:
+    """The demo the robot actually performed: the trial log up to ``end_time`` (the plan's end).
+
+    ``frames`` are the situation's [source, target]; the start frame is the logged TCP pose at
+    ``t = 0``. The trial's own retreat and settling after the plan are not part of the demo.
+    """
+    log = outcome.log
+    time = _log_array(log, "time")
+    keep = time <= end_time + 1e-9
+    arrays = {
+        "time": time,
+        "tcp_positions": _log_array(log, "tcp_pos", "tcp_positions"),
+        "tcp_orientations": _log_array(log, "tcp_quat", "tcp_orientations"),
+        "gripper_command": _log_array(log, "gripper_cmd", "gripper_command"),
+        "gripper_width": _log_array(log, "gripper_width"),
+        "joint_positions": _log_array(log, "q", "right_q", "joint_positions"),
+        "object_poses": _log_array(log, "object_pose", "object_poses"),
+    }
+    arrays = {k: v[keep] for k, v in arrays.items()}
+    q = arrays["tcp_orientations"]
+    start = Frame.from_pose(arrays["tcp_positions"][0], q[0])
+    return DemoRecord(**arrays, frames=[start, *frames], metadata=metadata)
+
+
+class ExpertFailedError(RuntimeError):
+    """The expert did not succeed in a situation within its attempts."""
+
+
+@dataclass(frozen=True, eq=False)
+class ExpertRun:
+    """One attempt of the expert: its plan, the trial outcome, and the demo if it succeeded."""
+
+    plan: ExpertPlan
+    outcome: Any
+    record: DemoRecord | None
+
+
+@dataclass(frozen=True)
+class PlanCheck:
+    """What :func:`check_plan` found.
+
+    Attributes:
+        ik_error: largest IK error up to where the check stopped (m, see :func:`check_plan`).
+        collision: the first near-collision, or None.
+        progress: fraction of the plan's duration checked before the first problem (1.0 if
+            none).
+    """
+
+    ik_error: float
+    collision: str | None
+    progress: float
+
+    @property
+    def ok(self) -> bool:
+        return self.progress >= 1.0
+
+
+ORIENTATION_WEIGHT = 0.1
+"""Metres of IK error per radian in :func:`check_plan` (0.01 rad counts as 1 mm)."""
+
+CLEARANCE_MARGIN = 0.004
+"""Distance (m) under which :func:`check_plan` counts a robot-container pair as colliding."""
+
+CHECK_EVERY = 5
+"""Control ticks between two collision checks of :func:`check_plan`."""
+
+
+def check_plan(env: Any, expert: ExpertPlan, control_dt: float, ik_tolerance: float) -> PlanCheck:
+    """Check ``expert``'s plan kinematically, as the trial's controller would follow it.
+
+    IK: the same differential IK as the trial (``envs.control.ArmIK``, open loop on ``q_d``,
+    so this predicts the trial's IK exactly), from the arm's current configuration; the error
+    is the largest ``position + ORIENTATION_WEIGHT * angle`` (``inf`` if the QP fails).
+    Collisions: every ``CHECK_EVERY`` ticks, the scene at ``q_d`` with the object carried
+    rigidly between grasp and release, on a copy of the model whose robot geoms have a margin
+    of ``CLEARANCE_MARGIN``: the right arm against the source, the target and the left arm,
+    and the object against the left arm. (The object against the containers is left to the
+    plan's geometry: it is inside them on purpose.) The check stops at the first IK error
+    above ``ik_tolerance`` or the first near-collision.
+    """
+    import mink
+
+    from envs.control import ArmIK, ControlConfig
+
+    ids = env.ids
+    model = copy.deepcopy(env.model)
+    model.geom_margin[ids.right.arm_geoms] = CLEARANCE_MARGIN
+    model.geom_margin[ids.object_geoms] = CLEARANCE_MARGIN
+    data = mujoco.MjData(model)
+    data.qpos[:] = env.data.qpos
+    mujoco.mj_forward(model, data)
+    link0 = model.body("right/link0").id
+    ik = ArmIK(
+        data.qpos[ids.right.qpos].copy(),
+        ControlConfig(control_dt=control_dt),
+        base_pose=(data.xpos[link0].copy(), data.xquat[link0].copy()),
+    )
+    robot = set(ids.right.arm_geoms.tolist())
+    obj = set(ids.object_geoms.tolist())
+    others = set(ids.source_geoms.tolist()) | set(ids.target_geoms.tolist())
+    left = set(ids.left.arm_geoms.tolist()) - others  # the target hangs in the left hand
+    # The object in the TCP frame at the grasp (it is carried rigidly from there).
+    grasp = Frame.from_pose(expert.via_points["grasp"], expert.grasp_quat)
+    a = ids.object_qpos
+    rest = Frame.from_pose(data.qpos[a : a + 3], data.qpos[a + 3 : a + 7])
+    object_in_tcp = rest.relative_to(grasp)
+    t_close, t_open = expert.events
+    plan = expert.plan
+    assert plan.time is not None
+    t = np.arange(int(np.floor(plan.time[-1] / control_dt + 1e-9)) + 1) * control_dt
+    P, Q, _ = plan.timed(TimingConfig()).sample(t)
+    worst = 0.0
+    for k, (p, q) in enumerate(zip(P, Q, strict=True)):
+        try:
+            e_pos, e_rot = ik.step(p, q, control_dt)
+        except mink.NoSolutionFound:
+            return PlanCheck(float("inf"), None, k / len(t))
+        worst = max(worst, e_pos + ORIENTATION_WEIGHT * e_rot)
+        if worst > ik_tolerance:
+            return PlanCheck(worst, None, k / len(t))
+        if k % CHECK_EVERY:
+            continue
+        data.qpos[ids.right.qpos] = ik.q
+        if t_close < t[k] < t_open:
+            tcp = Frame.from_pose(*ik_tcp_pose(ik))
+            carried = tcp.compose(object_in_tcp)
+            data.qpos[a : a + 3] = carried.b
+            data.qpos[a + 3 : a + 7] = carried.quat_wxyz
+        mujoco.mj_forward(model, data)
+        for c in data.contact[: data.ncon]:
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            for x, y in ((g1, g2), (g2, g1)):
+                if (x in robot and (y in others or y in left)) or (x in obj and y in left):
+                    names = [
+                        model.geom(g).name or model.body(model.geom_bodyid[g]).name for g in (x, y)
+                    ]
+                    where = f"{names[0]} near {names[1]} at t = {t[k]:.2f} s"
+                    return PlanCheck(worst, where, k / len(t))
+    return PlanCheck(worst, None, 1.0)
+
+
+def ik_tcp_pose(ik: Any) -> tuple[Vec, Vec]:
+    """TCP (position, ``wxyz``) of an ``ArmIK`` at its ``q_d``, in the scene's world."""
+    pos, xmat = ik.tcp_pose()
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, xmat)
+    if ik._base_inv is not None:
+        base = Frame.from_matrix(ik._base_inv.inverse().as_matrix())
+        local = Frame.from_pose(pos, quat)
+        world = base.compose(local)
+        return world.b, world.quat_wxyz
+    return pos, quat
+
+
+def run_expert(
+    task: str,
+    situation: Any,
+    rng: np.random.Generator,
+    config: ExpertConfig | None = None,
+    metadata: dict[str, Any] | None = None,
+) -> ExpertRun:
+    """Plan one demo in ``situation``, execute it with ``envs.run_trial``; never raises on failure.
+
+    Like a person choosing how to take the object, the expert tries the grasp sides of
+    ``config.grasp_rotations`` in order (each with fresh variability) and executes the first
+    plan that the arm can follow without touching the containers or the left arm
+    (:func:`check_plan`), or else the one that gets furthest.
+    """
+    import envs
+    from envs.trial import run_trial
+
+    config = config or expert_config(task)
+    env = envs.make(task, situation)
+    frames = list(env.frames)
+    depth = exit_depth(env)
+    control_dt = float(env.config.control_dt)
+    best: tuple[float, ExpertPlan] | None = None
+    for rotation in config.grasp_rotations:
+        candidate = plan_expert(
+            env.tcp_pose(), env.grasp_pose(), frames[0], frames[1], depth, config, rng, rotation
+        )
+        check = check_plan(env, candidate, control_dt, config.ik_tolerance)
+        if best is None or check.progress > best[0]:
+            best = (check.progress, candidate)
+        if check.ok:
+            break
+    assert best is not None
+    expert = best[1]
+    outcome = run_trial(task, situation, expert.plan, env=env)
+    record = None
+    if outcome.success:
+        meta = {
+            "task": task,
+            "situation": situation.to_dict(),
+            "source": "scripted",
+            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "expert": {
+                "events": list(expert.events),
+                "via_points": {k: v.tolist() for k, v in expert.via_points.items()},
+                "grasp_rotation": expert.grasp_rotation,
+            },
+            **(metadata or {}),
+        }
+        record = demo_from_outcome(outcome, frames, expert.duration, meta)
+    return ExpertRun(expert, outcome, record)
+
+
+def record_expert_demo(
+    task: str,
+    situation: Any,
+    rng: np.random.Generator,
+    config: ExpertConfig | None = None,
+    metadata: dict[str, Any] | None = None,
+    max_attempts: int = 5,
+) -> DemoRecord:
+    """A successful expert demo in ``situation``: retries with fresh variability draws.
+
+    Raises:
+        ExpertFailedError: if ``max_attempts`` attempts all fail (the reasons are listed).
+    """
+    reasons = []
+    for attempt in range(1, max_attempts + 1):
+        run = run_expert(task, situation, rng, config, {**(metadata or {}), "attempts": attempt})
+        if run.record is not None:
+            return run.record
+        reasons.append(run.outcome.reason)
+    raise ExpertFailedError(
+        f"the expert failed {max_attempts} times in {task} situation {situation.to_dict()}: {reasons}"
+    )
