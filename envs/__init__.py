@@ -24,6 +24,7 @@ from envs.situation import Situation
 from envs.success import FAILURE_REASONS, ContactEvent
 from envs.task_env import SceneIds, TaskEnv, make
 from envs.trial import TrialConfig, TrialLog, TrialOutcome, run_trial
+from fwmg.demo_file import load_demos
 
 __all__ = [
     "FAILURE_REASONS",
@@ -49,6 +50,7 @@ __all__ = [
     "check_situation",
     "generate_situation_sets",
     "get_task",
+    "load_demos",
     "make",
     "make_situation",
     "render_trial",

@@ -148,3 +148,54 @@ def test_index_lists_demos_in_order_with_dataset_fields(tmp_path: Path) -> None:
 def test_unknown_set_is_rejected(tmp_path: Path) -> None:
     with pytest.raises(RecordingError, match=r"'tests'.*'train', 'validation', 'pool'"):
         record_dataset("fake_task", "tests", tmp_path, 0, situations=SITUATIONS)
+
+
+# -- with the simulated expert --------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_record_command_resumes_with_the_real_expert(tmp_path: Path) -> None:
+    import envs
+    from envs.recording import record_one
+    from experiments.cli import main
+
+    out = tmp_path / "train"
+    args = [
+        "record",
+        "--task",
+        "flower_in_vase",
+        "--set",
+        "train",
+        "--out",
+        str(out),
+        "--seed",
+        "3",
+    ]
+    assert main([*args, "--limit", "1"]) == 0  # interrupted after one demo
+    first = out / "flower_in_vase_train_000.npz"
+    before = first.read_bytes()
+    assert len(read_index(out)["demos"]) == 1
+    assert main(args) == 0  # the rerun completes it
+    assert first.read_bytes() == before  # the finished demo was not redone
+    demos = envs.load_demos(out)
+    situations = envs.situation_set("flower_in_vase", "train")
+    assert len(demos) == len(situations) == 2
+    for demo, situation in zip(demos, situations):
+        assert demo.metadata["situation"] == json.loads(json.dumps(situation.to_dict()))
+        assert demo.metadata["source"] == "scripted"
+    # Demo 1 is what an uninterrupted run records: it depends on (seed, index) alone.
+    job = DemoJob("flower_in_vase", "train", 1, situations[1], 3)
+    fresh = tmp_path / "fresh"
+    fresh.mkdir()
+    record_one(job, str(fresh))
+    assert load_demo(fresh / job.file_name).arrays_equal(demos[1])
+
+
+def test_pool_situations_are_seeded() -> None:
+    from envs.recording import POOL_SIZE, dataset_situations
+
+    a = dataset_situations("roller_on_holder", "pool", 1)
+    b = dataset_situations("roller_on_holder", "pool", 1)
+    assert len(a) == POOL_SIZE == 14
+    assert [s.to_dict() for s in a] == [s.to_dict() for s in b]
+    assert a[0].to_dict() != dataset_situations("roller_on_holder", "pool", 2)[0].to_dict()
