@@ -107,44 +107,55 @@ def _dtw_distance(X: NDArray[np.float64], Y: NDArray[np.float64], radius: float)
 
 
 @numba.njit(cache=True, nogil=True)
-def _dtw_matrix(
+def _dtw_steps(
     X: NDArray[np.float64], Y: NDArray[np.float64], radius: float
-) -> NDArray[np.float64]:
-    """Accumulated cost ``g``, (N, M), inf outside the band; same arithmetic as above."""
+) -> tuple[float, NDArray[np.uint8]]:
+    """``g(N-1, M-1)`` and the step into every reached cell: 0 diagonal, 1 from ``(i-1, j)``,
+    2 from ``(i, j-1)``; ties prefer that order. Two float rows and one byte per cell."""
     n, m = X.shape[0], Y.shape[0]
     lo, hi = _band_limits(n, m, radius)
-    G = np.full((n + 1, m + 1), np.inf)  # row 0 and column 0 are inf sentinels
+    steps = np.empty((n, m), dtype=np.uint8)
+    prev = np.full(m + 1, np.inf)  # column 0 is an inf sentinel
+    cur = np.full(m + 1, np.inf)
     costs = np.empty(m)
     for i in range(n):
         a, b = lo[i], hi[i]
         for j in range(a, b + 1):
             costs[j] = _cost(X, Y, i, j)
-        prev = G[i]
-        cur = G[i + 1]
         if i == 0:
             cur[1] = costs[0]
+            steps[0, 0] = 0
             for j in range(1, b + 1):
                 cur[j + 1] = cur[j] + costs[j]
-            continue
-        for j in range(a, b + 1):
-            c = costs[j]
-            up = prev[j + 1] + c
-            diag = prev[j] + 2.0 * c
-            cur[j + 1] = diag if diag < up else up
-        run = cur[a + 1]
-        for j in range(a + 1, b + 1):
-            left = run + costs[j]
-            vertical_or_diagonal = cur[j + 1]
-            run = left if left < vertical_or_diagonal else vertical_or_diagonal
-            cur[j + 1] = run
-    return G[1:, 1:]
+                steps[0, j] = 2
+        else:
+            if i >= 2:
+                for j in range(lo[i - 2], hi[i - 2] + 1):
+                    cur[j + 1] = np.inf
+            for j in range(a, b + 1):
+                c = costs[j]
+                diag = prev[j] + 2.0 * c
+                up = prev[j + 1] + c
+                if up < diag:
+                    cur[j + 1] = up
+                    steps[i, j] = 1
+                else:
+                    cur[j + 1] = diag
+                    steps[i, j] = 0
+            run = cur[a + 1]
+            for j in range(a + 1, b + 1):
+                left = run + costs[j]
+                if left < cur[j + 1]:
+                    cur[j + 1] = left
+                    steps[i, j] = 2
+                run = cur[j + 1]
+        prev, cur = cur, prev
+    return float(prev[m]), steps
 
 
 @numba.njit(cache=True, nogil=True)
-def _backtrack(
-    X: NDArray[np.float64], Y: NDArray[np.float64], g: NDArray[np.float64]
-) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-    n, m = g.shape
+def _path_from_steps(steps: NDArray[np.uint8]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    n, m = steps.shape
     path = np.empty((n + m - 1, 2), dtype=np.int64)
     weights = np.empty(n + m - 1)
     i, j = n - 1, m - 1
@@ -152,23 +163,7 @@ def _backtrack(
     while i > 0 or j > 0:
         path[k, 0] = i
         path[k, 1] = j
-        c = _cost(X, Y, i, j)
-        # Same candidate order and arithmetic as the forward pass: the chosen step is the
-        # one that produced g[i, j].
-        best = np.inf
-        step = 2
-        if i > 0:
-            if j > 0:
-                best = g[i - 1, j - 1] + 2.0 * c
-                step = 0
-            up = g[i - 1, j] + c
-            if up < best:
-                best = up
-                step = 1
-        if j > 0:
-            left = g[i, j - 1] + c
-            if left < best:
-                step = 2
+        step = steps[i, j]
         if step == 0:
             weights[k] = 2.0
             i -= 1
@@ -192,8 +187,8 @@ def _dtw_gradient_y(
     X: NDArray[np.float64], Y: NDArray[np.float64], radius: float
 ) -> tuple[float, NDArray[np.float64]]:
     n, m = X.shape[0], Y.shape[0]
-    g = _dtw_matrix(X, Y, radius)
-    path, weights = _backtrack(X, Y, g)
+    total, steps = _dtw_steps(X, Y, radius)
+    path, weights = _path_from_steps(steps)
     grad = np.zeros_like(Y)
     scale = 1.0 / (n + m)
     for k in range(path.shape[0]):
@@ -203,7 +198,7 @@ def _dtw_gradient_y(
             w = weights[k] * scale / c
             for a in range(Y.shape[1]):
                 grad[j, a] += w * (Y[j, a] - X[i, a])
-    return g[n - 1, m - 1] / (n + m), grad
+    return total / (n + m), grad
 
 
 def _as_series(values: ArrayLike, what: str) -> NDArray[np.float64]:
@@ -258,9 +253,9 @@ def dtw_distance(X: ArrayLike, Y: ArrayLike, band: float | None = None) -> float
 def dtw_path(X: ArrayLike, Y: ArrayLike, band: float | None = None) -> DTWResult:
     """DTW distance and one optimal warping path (same arguments as :func:`dtw_distance`)."""
     Xa, Ya, radius = _prepare(X, Y, band)
-    g = _dtw_matrix(Xa, Ya, radius)
-    path, weights = _backtrack(Xa, Ya, g)
-    distance = float(g[-1, -1] / (Xa.shape[0] + Ya.shape[0]))
+    total, steps = _dtw_steps(Xa, Ya, radius)
+    path, weights = _path_from_steps(steps)
+    distance = float(total / (Xa.shape[0] + Ya.shape[0]))
     return DTWResult(distance=distance, path=path, weights=weights)
 
 

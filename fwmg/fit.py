@@ -20,8 +20,9 @@ for ``Q = 10, h = 5``), so SLSQP runs on whitened coordinates ``z = S V^T w`` fr
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -35,6 +36,26 @@ from fwmg.progress import progress_index
 from fwmg.relevance import DEFAULT_N_BASIS, DEFAULT_SPREAD, progress_grid, rbf_basis
 from fwmg.trajectory import Demonstration, check_same_frame_count
 from fwmg.transform import SituationChange, situation_change, transform_local
+
+try:
+    from threadpoolctl import threadpool_limits
+except ImportError:  # optional: without it the fit runs with the BLAS defaults
+    threadpool_limits = None
+
+
+@contextlib.contextmanager
+def single_threaded_blas() -> Iterator[None]:
+    """Limit BLAS to one thread (when ``threadpoolctl`` is installed).
+
+    SLSQP's dense algebra on ~10 variables and ~200 constraints is far too small for a BLAS
+    thread pool; on a busy machine the pool's threads make the fit 5-10 times slower.
+    """
+    if threadpool_limits is None:
+        yield
+        return
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
 
 F2Function = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 """Relevance weight of frame 2 as a function of progress values, (T,) -> (T,)."""
@@ -235,14 +256,15 @@ def fit_relevance_weights(
         "jac": lambda z: constraint_jac,
     }
     initial_value = objective.value(w_init)
-    result = minimize(
-        fun,
-        z_init,
-        jac=True,
-        method="SLSQP",
-        constraints=[constraints],
-        options={"maxiter": max_iter, "ftol": ftol},
-    )
+    with single_threaded_blas():
+        result = minimize(
+            fun,
+            z_init,
+            jac=True,
+            method="SLSQP",
+            constraints=[constraints],
+            options={"maxiter": max_iter, "ftol": ftol},
+        )
     z_best = best["z"] if np.isfinite(best["value"]) else np.asarray(result.x)
     w = to_w @ z_best
     diagnostics = FitDiagnostics(

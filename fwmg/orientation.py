@@ -18,7 +18,7 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 from fwmg.errors import FwmgError, InvalidTrajectoryError
 from fwmg.frames import Frame
@@ -38,19 +38,44 @@ def rotations_from_wxyz(quaternions: ArrayLike) -> Rotation:
     return Rotation.from_quat(q[..., [1, 2, 3, 0]])
 
 
-def rotations_to_wxyz(rotations: Rotation) -> NDArray[np.float64]:
-    """Quaternions (T, 4) ``wxyz`` of a rotation stack, signs made continuous along ``t``.
+def quaternion_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Hamilton product of ``wxyz`` quaternions (..., 4), broadcasting; the rotation ``a b``.
 
-    The first quaternion has ``w >= 0``; each next one is flipped when needed so that
-    consecutive quaternions have a non-negative dot product (no spurious 2 pi jumps).
+    Plain numpy: composing a stack through scipy's ``Rotation.__mul__`` costs ~1 us a point.
     """
-    q = np.atleast_2d(rotations.as_quat())[:, [3, 0, 1, 2]]
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
+
+
+def _continuous_wxyz(q: NDArray[np.float64]) -> NDArray[np.float64]:
     signs = np.ones(q.shape[0])
     if q[0, 0] < 0:
         signs[0] = -1.0
     dots = np.einsum("ta,ta->t", q[1:], q[:-1])
     signs[1:] = np.where(dots < 0, -1.0, 1.0)
     return np.asarray(q * np.cumprod(signs)[:, None])
+
+
+def _wxyz(rotations: Rotation) -> NDArray[np.float64]:
+    return np.asarray(np.atleast_2d(rotations.as_quat())[:, [3, 0, 1, 2]])
+
+
+def rotations_to_wxyz(rotations: Rotation) -> NDArray[np.float64]:
+    """Quaternions (T, 4) ``wxyz`` of a rotation stack, signs made continuous along ``t``.
+
+    The first quaternion has ``w >= 0``; each next one is flipped when needed so that
+    consecutive quaternions have a non-negative dot product (no spurious 2 pi jumps).
+    """
+    return _continuous_wxyz(_wxyz(rotations))
 
 
 def slerp_orientations(
@@ -72,17 +97,30 @@ def slerp_orientations(
         Orientations (T, 4) ``wxyz``: ``Â1 A1^T R_0`` at ``d = 0`` and ``Â2 A2^T R_end`` at
         ``d = 1``.
     """
-    R = rotations_from_wxyz(reference_orientations)
+    q = np.asarray(reference_orientations, dtype=np.float64)
+    if q.ndim != 2 or q.shape[1] != 4 or q.shape[0] < 1:
+        raise InvalidTrajectoryError(
+            f"reference_orientations must have shape (T, 4) (wxyz), got {q.shape}."
+        )
     d = np.asarray(progress, dtype=np.float64)
     if d.ndim != 1 or np.any(d < -1e-12) or np.any(d > 1 + 1e-12) or not np.all(np.isfinite(d)):
         raise InvalidTrajectoryError("progress must be a 1-D array of values in [0, 1].")
-    f1_demo, f2_demo = frames_demo[0], frames_demo[1]
-    f1_new, f2_new = frames_new[0], frames_new[1]
-    start = Rotation.from_matrix(f1_new.A @ f1_demo.A.T) * R[0]
-    end = Rotation.from_matrix(f2_new.A @ f2_demo.A.T) * R[len(R) - 1]
-    key_rotations = Rotation.concatenate([start, end])
-    slerp = Slerp(np.array([0.0, 1.0]), key_rotations)
-    return rotations_to_wxyz(slerp(np.clip(d, 0.0, 1.0)))
+    q_ends = q[[0, -1]] / np.linalg.norm(q[[0, -1]], axis=1, keepdims=True)
+    maps = np.stack([frames_new[0].A @ frames_demo[0].A.T, frames_new[1].A @ frames_demo[1].A.T])
+    keys = quaternion_multiply(
+        _wxyz(Rotation.from_matrix(maps)), q_ends
+    )  # Â1 A1^T R_0, Â2 A2^T R_end
+    # scipy's Slerp formula, R_0 exp(d rotvec(R_0^-1 R_1)), in plain numpy: building a Slerp
+    # object (or composing stacks with scipy) costs more than the whole position transform.
+    relative = quaternion_multiply(keys[0] * np.array([1.0, -1.0, -1.0, -1.0]), keys[1])
+    if relative[0] < 0:  # the shorter way round
+        relative = -relative
+    half_angle = np.arctan2(np.linalg.norm(relative[1:]), relative[0])
+    axis_norm = np.linalg.norm(relative[1:])
+    axis = relative[1:] / axis_norm if axis_norm > 0 else np.zeros(3)
+    half = np.clip(d, 0.0, 1.0) * half_angle
+    steps = np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * axis], axis=1)
+    return _continuous_wxyz(quaternion_multiply(keys[0], steps))
 
 
 def frame_weighted_orientations(
@@ -102,17 +140,20 @@ def frame_weighted_orientations(
     Returns:
         Orientations (T, 4) ``wxyz``.
     """
-    R = rotations_from_wxyz(orientations)
+    q = np.asarray(orientations, dtype=np.float64)
+    if q.ndim != 2 or q.shape[1] != 4:
+        raise InvalidTrajectoryError(f"orientations must have shape (T, 4) (wxyz), got {q.shape}.")
     f2 = np.asarray(f2_values, dtype=np.float64)
-    if f2.shape != (len(R),):
+    if f2.shape != (q.shape[0],):
         raise InvalidTrajectoryError(
-            f"f2_values must have shape ({len(R)},) like the orientations, got {f2.shape}."
+            f"f2_values must have shape ({q.shape[0]},) like the orientations, got {f2.shape}."
         )
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
     change = situation_change(frames_demo, frames_new)
-    T = weighted_rotations(change, f2)
-    world_from_new1 = Rotation.from_matrix(change.A1_new)
-    demo1_from_world = Rotation.from_matrix(change.A1_demo.T)
-    return rotations_to_wxyz(world_from_new1 * T * demo1_from_world * R)
+    T = _wxyz(weighted_rotations(change, f2))  # (T, 4)
+    frame_rotations = _wxyz(Rotation.from_matrix(np.stack([change.A1_new, change.A1_demo.T])))
+    moved = quaternion_multiply(T, quaternion_multiply(frame_rotations[1], q))
+    return _continuous_wxyz(quaternion_multiply(frame_rotations[0], moved))
 
 
 def check_orientation_mode(mode: str | None) -> None:

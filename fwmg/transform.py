@@ -96,6 +96,37 @@ def weighted_rotations(change: SituationChange, f2_values: NDArray[np.float64]) 
     return Rotation.from_rotvec(f2_values[:, None] * change.rotvec[None, :])
 
 
+def _cross(u: NDArray[np.float64], V: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``u x v_t`` for one vector ``u`` (3,) and a stack ``V`` (T, 3)."""
+    return np.stack(
+        [
+            u[1] * V[:, 2] - u[2] * V[:, 1],
+            u[2] * V[:, 0] - u[0] * V[:, 2],
+            u[0] * V[:, 1] - u[1] * V[:, 0],
+        ],
+        axis=1,
+    )
+
+
+def _rotate(
+    rotvec: NDArray[np.float64], f2: NDArray[np.float64], V: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``exp(f2_t rotvec) v_t`` by Rodrigues' formula, (T, 3); ``V`` (T, 3) or (3,).
+
+    Same as ``weighted_rotations(change, f2).apply(V)`` to rounding, without scipy's
+    per-call overhead (this is the fit's inner loop).
+    """
+    theta = float(np.linalg.norm(rotvec))
+    V = np.broadcast_to(V, (f2.shape[0], 3))
+    if theta < 1e-15:
+        return np.array(V)
+    u = rotvec / theta
+    phi = f2 * theta
+    cos, sin = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    along = (V @ u)[:, None] * u[None, :]
+    return np.asarray(V * cos + _cross(u, V) * sin + along * (1.0 - cos))
+
+
 def transform_local(
     X_local: NDArray[np.float64],
     change: SituationChange,
@@ -116,13 +147,12 @@ def transform_local(
         ``d/df exp(f theta u) = [theta u]_x exp(f theta u)``.
     """
     x_tilde = X_local + f2_values[:, None] * change.translation[None, :]  # (T, 3)
-    rotations = weighted_rotations(change, f2_values)
-    rotated = rotations.apply(x_tilde - change.b2_new_local)  # T_t (x~_t - b̂2'), (T, 3)
+    rotated = _rotate(change.rotvec, f2_values, x_tilde - change.b2_new_local)  # T_t (x~ - b̂2')
     x_hat_local = rotated + change.b2_new_local
     world = x_hat_local @ change.A1_new.T + change.b1_new
     if not with_jacobian:
         return world, None
-    d_local = np.cross(change.rotvec[None, :], rotated) + rotations.apply(change.translation)
+    d_local = _cross(change.rotvec, rotated) + _rotate(change.rotvec, f2_values, change.translation)
     return world, d_local @ change.A1_new.T
 
 

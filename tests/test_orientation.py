@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.spatial.transform import Rotation
+from scipy.spatial.transform import Rotation, Slerp
 
 from fwmg import Frame, InvalidTrajectoryError, frame_weighted_orientations, slerp_orientations
 from fwmg.orientation import rotations_from_wxyz, rotations_to_wxyz
@@ -101,3 +101,18 @@ def test_bad_input_raises() -> None:
         slerp_orientations(q, demo, new, np.array([0.0, 1.5]))
     with pytest.raises(InvalidTrajectoryError, match="wxyz"):
         slerp_orientations(q[:, :3], demo, new, np.array([0.0, 1.0]))
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=seeds)
+def test_slerp_equals_scipy_slerp(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    demo, new = random_frames(rng), random_frames(rng)
+    q = random_orientations(rng)
+    d = np.sort(rng.uniform(0, 1, 25))
+    R = rotations_from_wxyz(q)
+    start = matrix(new[0].A) * matrix(demo[0].A).inv() * R[0]
+    end = matrix(new[1].A) * matrix(demo[1].A).inv() * R[len(R) - 1]
+    expected = Slerp(np.array([0.0, 1.0]), Rotation.concatenate([start, end]))(d)
+    out = slerp_orientations(q, demo, new, d)
+    assert np.max((expected.inv() * rotations_from_wxyz(out)).magnitude()) < 1e-9
