@@ -81,6 +81,9 @@ def _configure_options(spec: mujoco.MjSpec, physics_dt: float) -> None:
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
+    # Multi-point convex contacts for the thin walls, pads and stem (on by default in MuJoCo 4;
+    # stated so that a changed default cannot silently turn it off).
+    spec.option.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_MULTICCD)
     spec.compiler.autolimits = True
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960

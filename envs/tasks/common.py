@@ -75,6 +75,25 @@ class SituationRanges:
         }
 
 
+def situation_ranges(target_z: Range) -> SituationRanges:
+    """The ranges both tasks share, with the task's own ``target_z``.
+
+    Source: a 20 x 35 cm region of the table in front of the right arm, yaw +-0.5 rad. Target:
+    the real set-up's vase range (DESIGN.md section 3) x -0.15..0.46, y -0.70..-0.55 m, tilt
+    30..45 deg, and a tilt azimuth of +-20 deg around "leaning towards the right arm".
+    """
+    return SituationRanges(
+        source_x=Range(0.40, 0.60),
+        source_y=Range(-0.20, 0.15),
+        source_yaw=Range(-0.5, 0.5),
+        target_x=Range(-0.15, 0.46),
+        target_y=Range(-0.70, -0.55),
+        target_z=target_z,
+        target_tilt=Range(math.radians(30.0), math.radians(45.0)),
+        target_yaw=Range(-0.35, 0.35),
+    )
+
+
 @dataclass(frozen=True)
 class GeomDef:
     """One primitive geom of an object, in the object's (or container's) frame."""

@@ -23,6 +23,7 @@ from envs.tasks.common import (
     left_hand_mount,
     ring_of_boxes,
     side_grasp,
+    situation_ranges,
 )
 from fwmg.frames import Frame
 
@@ -37,17 +38,7 @@ CENTRE_RGBA = (0.95, 0.8, 0.2, 1.0)
 def _default_ranges() -> SituationRanges:
     # Target: the real set-up's vase range (DESIGN.md section 3), unchanged; about 80 % of the
     # uniform draws pass the reachability and collision checks (the rest: mostly the left arm).
-    # Source: a 20 x 35 cm region on the table in front of the right arm.
-    return SituationRanges(
-        source_x=Range(0.40, 0.60),
-        source_y=Range(-0.20, 0.15),
-        source_yaw=Range(-0.5, 0.5),
-        target_x=Range(-0.15, 0.46),
-        target_y=Range(-0.70, -0.55),
-        target_z=Range(0.07, 0.39),
-        target_tilt=Range(math.radians(30.0), math.radians(45.0)),
-        target_yaw=Range(-0.35, 0.35),
-    )
+    return situation_ranges(target_z=Range(0.07, 0.39))
 
 
 @dataclass(frozen=True)

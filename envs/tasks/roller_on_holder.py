@@ -22,6 +22,7 @@ from envs.tasks.common import (
     left_hand_mount,
     ring_of_boxes,
     side_grasp,
+    situation_ranges,
 )
 from fwmg.frames import Frame
 
@@ -44,17 +45,8 @@ def _default_ranges() -> SituationRanges:
     # which stands 17.5 cm above the left hand's grip on the base (the vase mouth: 7 cm), so the
     # range is shifted up by 10 cm and capped at 0.42 m: below 0.17 m the held holder meets the
     # table or the left arm cannot hold it (measured: 7 % of draws valid at z < 0.15 m). About
-    # 65 % of the uniform draws pass the checks. Source: as for the flower.
-    return SituationRanges(
-        source_x=Range(0.40, 0.60),
-        source_y=Range(-0.20, 0.15),
-        source_yaw=Range(-0.5, 0.5),
-        target_x=Range(-0.15, 0.46),
-        target_y=Range(-0.70, -0.55),
-        target_z=Range(0.17, 0.42),
-        target_tilt=Range(math.radians(30.0), math.radians(45.0)),
-        target_yaw=Range(-0.35, 0.35),
-    )
+    # 65 % of the uniform draws pass the checks.
+    return situation_ranges(target_z=Range(0.17, 0.42))
 
 
 @dataclass(frozen=True)
