@@ -77,6 +77,8 @@ class AnalysisBlock:
         methods: methods of the study (Table 1: the paper's three, plus any extras).
         combinations: combinations per number of demos (Fig. 7a).
         repeats: sampler seeds per number of augmented demos (Fig. 7b).
+        n_values: numbers of demos (Fig. 7a) or of augmented demos (Fig. 7b) this block
+            covers; one block per value lets the studies run in parallel.
     """
 
     study: str
@@ -89,12 +91,13 @@ class AnalysisBlock:
     methods: tuple[str, ...] = TABLE1_METHODS
     combinations: int = 10
     repeats: int = 2
-    n_augmented: tuple[int, ...] = N_AUGMENTED
+    n_values: tuple[int, ...] = ()
     extra: dict[str, Any] = field(default_factory=dict, compare=False)
 
     @property
     def stem(self) -> str:
-        return f"{self.task}_{self.study}"
+        part = "".join(f"_{n}" for n in self.n_values)
+        return f"{self.task}_{self.study}{part}"
 
     @property
     def rows_path(self) -> Path:
@@ -235,7 +238,7 @@ def _n_demos(block: AnalysisBlock) -> list[Row]:
     pool = load_demonstrations(block.pool)
     val_seg = [transport_segment(d) for d in load_demonstrations(block.validation)]
     rows: list[Row] = []
-    for n in (k for k in N_DEMOS_RANGE if k <= len(pool)):
+    for n in (k for k in block.n_values if k <= len(pool)):
         combos = combinations_from_pool(len(pool), n, block.combinations, _rng(block, "combos", n))
         for c, combo in enumerate(combos):
             demos = [pool[i] for i in combo]
@@ -255,7 +258,7 @@ def _augmented(block: AnalysisBlock) -> list[Row]:
     train = load_demonstrations(block.train)
     val_seg = [transport_segment(d) for d in load_demonstrations(block.validation)]
     rows: list[Row] = []
-    for k in block.n_augmented:
+    for k in block.n_values:
         for r in range(block.repeats if k > 0 else 1):
             seed = int(spawn_key(block.seed, block.task, "augmented", k, r).generate_state(1)[0])
             if k == 0:

@@ -10,12 +10,18 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Sequence
-from concurrent.futures import Executor
+from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from experiments.analysis import N_AUGMENTED, N_DEMOS_METHODS, AnalysisBlock, run_block
+from experiments.analysis import (
+    N_AUGMENTED,
+    N_DEMOS_METHODS,
+    N_DEMOS_RANGE,
+    AnalysisBlock,
+    run_block,
+)
 from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation, situation_label
 from experiments.protocol import PAPER_METHODS, ProtocolDemos
 from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
@@ -47,7 +53,7 @@ class PaperConfig:
     situations: str | int = "random20"
     seed: int = 0
     pool_size: int = 14
-    combinations: int = 10
+    combinations: int = 5
     repeats: int = 2
     n_augmented: tuple[int, ...] = N_AUGMENTED
     video: bool = True
@@ -64,7 +70,8 @@ class PaperConfig:
 def analysis_blocks(
     config: PaperConfig, demos: dict[str, ProtocolDemos], out: Path
 ) -> list[AnalysisBlock]:
-    """The J_DTW studies of every task."""
+    """The J_DTW studies of every task, one block per number of demos (Figs. 7a, 7b) so that
+    they spread over the workers."""
     blocks = []
     adir = str(out / "analysis")
     for t in config.tasks:
@@ -78,21 +85,31 @@ def analysis_blocks(
         }
         extra = tuple(m for m in config.methods if m not in TABLE1_METHODS)
         blocks.append(AnalysisBlock("table1", methods=(*TABLE1_METHODS, *extra), **common))
-        blocks.append(
-            AnalysisBlock(
-                "n_demos",
-                pool=d.pool,
-                methods=N_DEMOS_METHODS,
-                combinations=config.combinations,
-                **common,
+        for n in (n for n in N_DEMOS_RANGE if n <= len(d.pool)):
+            blocks.append(
+                AnalysisBlock(
+                    "n_demos",
+                    pool=d.pool,
+                    methods=N_DEMOS_METHODS,
+                    combinations=config.combinations,
+                    n_values=(n,),
+                    **common,
+                )
             )
-        )
-        blocks.append(
-            AnalysisBlock(
-                "augmented", repeats=config.repeats, n_augmented=config.n_augmented, **common
+        for k in config.n_augmented:
+            blocks.append(
+                AnalysisBlock("augmented", repeats=config.repeats, n_values=(k,), **common)
             )
-        )
-    return blocks
+    # Longest first, so that the pool is not left waiting on one big block at the end.
+    return sorted(blocks, key=_block_cost, reverse=True)
+
+
+def _block_cost(block: AnalysisBlock) -> float:
+    if block.study == "table1":
+        return 30.0
+    if block.study == "n_demos":
+        return block.combinations * block.n_values[0] ** 1.5
+    return block.repeats * (2.0 + block.n_values[0])
 
 
 def _log(msg: str, progress: bool) -> None:
@@ -117,8 +134,9 @@ def run_paper(
     ex = make_process_pool(jobs) if own else executor
     try:
         t0 = time.perf_counter()
-        demos = {
-            t: prepare_demos(
+
+        def demos_of(t: str) -> ProtocolDemos:
+            return prepare_demos(
                 t,
                 out,
                 config.seed,
@@ -129,8 +147,12 @@ def run_paper(
                 jobs=jobs,
                 progress=progress,
             )
-            for t in config.tasks
-        }
+
+        if ex is not None:  # record every task's sets at once, each from its own thread
+            with ThreadPoolExecutor(max_workers=len(config.tasks)) as threads:
+                demos = dict(zip(config.tasks, threads.map(demos_of, config.tasks)))
+        else:
+            demos = {t: demos_of(t) for t in config.tasks}
         timing["demos_s"] = time.perf_counter() - t0
 
         t0 = time.perf_counter()

@@ -32,8 +32,8 @@ def _progress_printer(enabled: bool) -> Any:
         return None
 
     def show(label: str, done: int, total: int) -> None:
-        end = "\n" if done >= total else ""
-        print(f"\rrecording {label}: {done}/{total} demos", end=end, file=sys.stderr, flush=True)
+        if done >= total:  # sets record concurrently: one line per finished set
+            print(f"demos {label}: {done}/{total}", file=sys.stderr, flush=True)
 
     return show
 

@@ -38,7 +38,7 @@ def expected_files(tasks: list[str]) -> list[str]:
 
 def _analysis_rows(out: Path, study: str) -> list[dict[str, Any]]:
     rows = []
-    for p in sorted((out / "analysis").glob(f"*_{study}.jsonl")):
+    for p in sorted((out / "analysis").glob(f"*_{study}*.jsonl")):
         rows += read_rows(p)
     return rows
 

@@ -42,10 +42,20 @@ def render_spec(spec: TrialSpec, path: str) -> str:
         spec.variant or DEFAULT_ORIENTATION,
     )
     plan = Plan.from_trajectory(traj)
-    render_trial(
-        spec.task, situation, plan, path, width=VIDEO_WIDTH, height=VIDEO_HEIGHT, fps=VIDEO_FPS
+    target = Path(path)
+    result = render_trial(
+        spec.task,
+        situation,
+        plan,
+        target.parent,
+        name=target.stem,
+        width=VIDEO_WIDTH,
+        height=VIDEO_HEIGHT,
+        fps=VIDEO_FPS,
+        n_key_frames=2,
     )
-    return path
+    video = Path(getattr(result, "video", target))
+    return str(video)
 
 
 def pick_examples(rows: Sequence[Row], task_order: Sequence[str] = ()) -> list[tuple[Row, str]]:

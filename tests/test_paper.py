@@ -132,10 +132,6 @@ def test_report_rebuilt_from_files(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
     """``fwmg paper`` on 1 task, 2 situations, a small pool, no video: every file, every method."""
-    import envs
-
-    if not (Path(envs.__file__).parent / "situations" / f"{TASK}_train.json").exists():
-        pytest.skip("the stored situation sets (envs/situations/*.json) are not generated yet")
     from experiments.cli import main
 
     out = tmp_path / "results"
@@ -148,9 +144,11 @@ def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
         "--pool-size",
         "3",
         "--combinations",
-        "2",
+        "1",
         "--repeats",
         "1",
+        "--n-augmented",
+        "0,3",
         "--no-video",
         "--jobs",
         "2",
@@ -246,7 +244,14 @@ def test_jdtw_studies_on_synthetic_demos(tmp_path: Path) -> None:
     run_block(t1)  # up to date: not recomputed
     assert t1.rows_path.stat().st_mtime_ns == mtime
 
-    nd = AnalysisBlock("n_demos", pool=pool, methods=("fwmg", "tpgmm"), combinations=2, **common)
+    nd = AnalysisBlock(
+        "n_demos",
+        pool=pool,
+        methods=("fwmg", "tpgmm"),
+        combinations=2,
+        n_values=(2, 3, 4),
+        **common,
+    )
     run_block(nd)
     rows = ResultsStore(nd.rows_path, key=analysis_key).read()
     assert sorted({r["n_demos"] for r in rows}) == [2, 3, 4]

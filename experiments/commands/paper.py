@@ -52,6 +52,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         default=2,
         help="seeds per number of augmented demos (Fig. 7b; default 2)",
     )
+    p.add_argument(
+        "--n-augmented",
+        default=None,
+        help="numbers of augmented demos of Fig. 7b, comma list (default 0,1,2,3,5,7,10)",
+    )
     p.add_argument("--no-video", action="store_true", help="do not render the example videos")
     p.add_argument(
         "--report-only",
@@ -97,6 +102,18 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.demos is not None and not Path(args.demos).is_dir():
         raise UsageError(f"demo folder {args.demos!r} does not exist (--demos).")
+    from experiments.analysis import N_AUGMENTED
+
+    n_augmented = N_AUGMENTED
+    if args.n_augmented is not None:
+        try:
+            n_augmented = tuple(int(v) for v in args.n_augmented.split(",") if v.strip())
+        except ValueError:
+            raise UsageError(
+                f"--n-augmented must be a comma list of counts, got {args.n_augmented!r}."
+            ) from None
+        if not n_augmented or min(n_augmented) < 0:
+            raise UsageError(f"--n-augmented counts must be >= 0, got {args.n_augmented!r}.")
     executor, jobs = cliargs.executor_from_args(args)
     config = PaperConfig(
         tasks=tuple(tasks),
@@ -106,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
         pool_size=pool_size,
         combinations=combinations,
         repeats=repeats,
+        n_augmented=n_augmented,
         video=not args.no_video,
         orientation=args.orientation,
         demos_dir=args.demos,
