@@ -16,7 +16,7 @@ test: $(VENV_STAMP)
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest
 
 run: $(VENV_STAMP)
-	MUJOCO_GL=$${MUJOCO_GL:-egl} .venv/bin/fwmg synthetic
+	MUJOCO_GL=$${MUJOCO_GL:-egl} .venv/bin/fwmg paper
 
 bench: $(VENV_STAMP)
 	for f in benchmarks/bench_*.py; do MUJOCO_GL=egl $(PY) $$f || exit 1; done
