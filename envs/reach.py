@@ -144,6 +144,17 @@ class ArmIK:
         return float(np.linalg.norm(pose.b - target.b)) + 0.3 * angle
 
 
+_SHARED: ArmIK | None = None
+
+
+def shared_ik() -> ArmIK:
+    """One process-wide :class:`ArmIK` (building the mink configuration costs ~10 ms)."""
+    global _SHARED
+    if _SHARED is None:
+        _SHARED = ArmIK()
+    return _SHARED
+
+
 def seed_grid(target_in_base: Frame) -> NDArray[np.float64]:
     """Seed configurations (k, 7): joint 1 turned towards the target, a grid over the rest."""
     q1 = float(np.arctan2(target_in_base.b[1], target_in_base.b[0]))

@@ -33,10 +33,11 @@ from numpy.typing import NDArray
 
 from envs import scene
 from envs.errors import SituationError, UnknownSituationSetError
-from envs.reach import ArmIK, IKResult, seed_grid, world_to_base
-from envs.registry import TaskSpec, get_task, task_names
+from envs.reach import IKResult, seed_grid, shared_ik, world_to_base
+from envs.registry import get_task, task_names
 from envs.situation import Situation
-from envs.task_env import TaskEnv, left_tcp_target, situation_frames
+from envs.task_env import TaskEnv
+from envs.validation import left_tcp_target, situation_frames
 from fwmg.frames import Frame
 
 SITUATIONS_DIR = Path(__file__).resolve().parent / "situations"
@@ -47,22 +48,7 @@ SITUATION_SETS: dict[str, tuple[int, int]] = {
 }
 """Set name -> (size, base seed). The seed of a set is ``[base seed, task index]``."""
 
-LEFT_POSITION_TOLERANCE = 2e-3
-LEFT_ORIENTATION_TOLERANCE = 2e-2
 MAX_ATTEMPTS_PER_SITUATION = 100
-
-_IK: ArmIK | None = None
-
-
-def _ik() -> ArmIK:
-    global _IK
-    if _IK is None:
-        _IK = ArmIK()
-    return _IK
-
-
-def _rotation_angle(A: NDArray[np.float64], B: NDArray[np.float64]) -> float:
-    return float(np.arccos(np.clip((np.trace(A.T @ B) - 1.0) / 2.0, -1.0, 1.0)))
 
 
 def solve_left_q(
@@ -78,7 +64,7 @@ def solve_left_q(
                       tuple(scene.HOME_Q))  # fmt: skip
     _, frame2 = situation_frames(spec, probe)
     goal = world_to_base(left_tcp_target(spec, frame2), scene.LEFT_BASE_POS)
-    result = _ik().solve_from_seeds(goal, seed_grid(goal))
+    result = shared_ik().solve_from_seeds(goal, seed_grid(goal))
     if not result.converged:
         raise SituationError(
             f"{task}: the left arm cannot hold the target at {np.round(frame2.b, 3).tolist()} "
@@ -88,51 +74,9 @@ def solve_left_q(
     return result.q
 
 
-def _check_ranges(spec: TaskSpec, s: Situation) -> None:
-    values = {
-        "source_x": s.source_xy_yaw[0],
-        "source_y": s.source_xy_yaw[1],
-        "source_yaw": s.source_xy_yaw[2],
-        "target_x": s.target_position[0],
-        "target_y": s.target_position[1],
-        "target_z": s.target_position[2],
-        "target_tilt": s.target_tilt,
-        "target_yaw": s.target_yaw,
-    }
-    bad = [
-        f"{name} = {values[name]:.4g} not in {r}"
-        for name, r in spec.ranges.named().items()
-        if not r.contains(values[name])
-    ]
-    if bad:
-        raise SituationError(f"{spec.name}: situation outside the task's ranges: {'; '.join(bad)}.")
-
-
-def _check_left(spec: TaskSpec, s: Situation) -> None:
-    ik = _ik()
-    q = np.asarray(s.left_q)
-    lo, hi = ik.model.jnt_range[:7, 0], ik.model.jnt_range[:7, 1]
-    if np.any(q < lo - 1e-6) or np.any(q > hi + 1e-6):
-        raise SituationError(
-            f"{spec.name}: left_q {np.round(q, 3).tolist()} is outside the left arm's joint "
-            f"ranges (with margin) {np.round(np.column_stack([lo, hi]), 3).tolist()}."
-        )
-    _, frame2 = situation_frames(spec, s)
-    goal = world_to_base(left_tcp_target(spec, frame2), scene.LEFT_BASE_POS)
-    reached = ik.fk(q)
-    dp = float(np.linalg.norm(reached.b - goal.b))
-    da = _rotation_angle(reached.A, goal.A)
-    if dp > LEFT_POSITION_TOLERANCE or da > LEFT_ORIENTATION_TOLERANCE:
-        raise SituationError(
-            f"{spec.name}: left_q does not hold the target at frame 2: the left TCP is "
-            f"{dp * 1e3:.1f} mm / {da:.3f} rad off (tolerance {LEFT_POSITION_TOLERANCE * 1e3:g} mm"
-            f" / {LEFT_ORIENTATION_TOLERANCE:g} rad); solve it with envs.solve_left_q."
-        )
-
-
 def right_reach(env: TaskEnv) -> dict[str, IKResult]:
     """Right-arm IK results for the nominal grasp and place poses of ``env``."""
-    ik = _ik()
+    ik = shared_ik()
     out = {}
     for name, pose in (("grasp", env.grasp_frame()), ("place", env.place_frame())):
         goal = world_to_base(pose, scene.RIGHT_BASE_POS)
@@ -177,9 +121,7 @@ def _set_object(env: TaskEnv, pose: Frame) -> None:
 def check_situation(situation: Situation) -> None:
     """Raise :class:`SituationError` unless ``situation`` passes every check (module docstring)."""
     spec = get_task(situation.task)
-    _check_ranges(spec, situation)
-    _check_left(spec, situation)
-    env = TaskEnv(spec, situation)
+    env = TaskEnv(spec, situation)  # checks the ranges and left_q
     rest_contacts = collisions(env, {frozenset(("object", "source"))})
     if rest_contacts:
         raise SituationError(f"{spec.name}: collision at rest: {'; '.join(rest_contacts)}.")

@@ -18,34 +18,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs import scene
+from envs.errors import SituationError
 from envs.registry import TaskSpec, get_task
 from envs.situation import Situation
-from envs.tasks.common import (
-    add_geoms,
-    frame_from,
-    minimal_rotation,
-    source_frame,
-    target_frame,
-)
+from envs.tasks.common import add_geoms, frame_from, minimal_rotation
+from envs.validation import check_left_q, check_ranges, situation_frames
 from fwmg.frames import Frame
 
 TCP_IN_HAND = frame_from(np.eye(3), [0.0, 0.0, 0.1034])
 """The ``tcp`` site in the ``hand`` body (panda.xml)."""
 
 INITIAL_KEY = "initial"
-
-
-def situation_frames(task: TaskSpec, situation: Situation) -> tuple[Frame, Frame]:
-    """(frame 1, frame 2) of ``situation`` in the world, from its numbers alone."""
-    x, y, yaw = situation.source_xy_yaw
-    source = source_frame(x, y, yaw, scene.TABLE_TOP_Z + task.config.opening_height)
-    target = target_frame(situation.target_position, situation.target_tilt, situation.target_yaw)
-    return source, target
-
-
-def left_tcp_target(task: TaskSpec, target: Frame) -> Frame:
-    """The left TCP pose (world) that holds the target container at frame ``target``."""
-    return target.compose(task.left_tcp_in_container())
 
 
 def _ids(model: mujoco.MjModel, names: tuple[str, ...], kind: mujoco.mjtObj) -> NDArray[np.int64]:
@@ -226,11 +209,13 @@ class TaskEnv:
 
     def __init__(self, task: TaskSpec, situation: Situation, config: Any = None) -> None:
         if situation.task != task.name:
-            from envs.errors import SituationError
-
             raise SituationError(
                 f"Situation is for task {situation.task!r}, cannot build task {task.name!r}."
             )
+        # The cheap checks (the full ones, with right-arm IK and collisions, are
+        # envs.check_situation's): numbers in range, left_q holding the target at frame 2.
+        check_ranges(task, situation)
+        check_left_q(task, situation)
         self.task = task
         self.config = config or task.config
         self.situation = situation

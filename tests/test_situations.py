@@ -127,3 +127,11 @@ def test_make_situation_solves_left_q_and_checks():
 def test_unknown_situation_set_lists_the_stored_ones():
     with pytest.raises(envs.UnknownSituationSetError, match="train, validation, random20"):
         envs.situation_set("flower_in_vase", "test")
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_make_rejects_a_bad_situation_early(task):
+    with pytest.raises(envs.SituationError, match="target_z = 2 not in"):
+        envs.make(task, _situation(task, target_position=(0.2, -0.6, 2.0)))
+    with pytest.raises(envs.SituationError, match="left_q does not hold the target"):
+        envs.make(task, _situation(task, left_q=tuple(scene.HOME_Q)))

@@ -1,0 +1,83 @@
+"""A situation's frames and its cheap checks: numbers in range, ``left_q`` holding the target.
+
+``envs.make`` runs these on every situation; ``envs.check_situation`` adds the right arm's
+reachability and the collision checks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from envs import scene
+from envs.errors import SituationError
+from envs.reach import shared_ik, world_to_base
+from envs.registry import TaskSpec
+from envs.situation import Situation
+from envs.tasks.common import source_frame, target_frame
+from fwmg.frames import Frame
+
+LEFT_POSITION_TOLERANCE = 2e-3
+"""How far the left TCP at ``left_q`` may be from where it must hold the target, m."""
+LEFT_ORIENTATION_TOLERANCE = 2e-2
+"""The same for its orientation, rad."""
+
+
+def situation_frames(task: TaskSpec, situation: Situation) -> tuple[Frame, Frame]:
+    """(frame 1, frame 2) of ``situation`` in the world, from its numbers alone."""
+    x, y, yaw = situation.source_xy_yaw
+    source = source_frame(x, y, yaw, scene.TABLE_TOP_Z + task.config.opening_height)
+    target = target_frame(situation.target_position, situation.target_tilt, situation.target_yaw)
+    return source, target
+
+
+def left_tcp_target(task: TaskSpec, target: Frame) -> Frame:
+    """The left TCP pose (world) that holds the target container at frame ``target``."""
+    return target.compose(task.left_tcp_in_container())
+
+
+def _rotation_angle(A: np.ndarray, B: np.ndarray) -> float:
+    return float(np.arccos(np.clip((np.trace(A.T @ B) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+def check_ranges(task: TaskSpec, s: Situation) -> None:
+    """Raise :class:`SituationError` naming every number outside the task's ranges."""
+    values = {
+        "source_x": s.source_xy_yaw[0],
+        "source_y": s.source_xy_yaw[1],
+        "source_yaw": s.source_xy_yaw[2],
+        "target_x": s.target_position[0],
+        "target_y": s.target_position[1],
+        "target_z": s.target_position[2],
+        "target_tilt": s.target_tilt,
+        "target_yaw": s.target_yaw,
+    }
+    bad = [
+        f"{name} = {values[name]:.4g} not in {r}"
+        for name, r in task.ranges.named().items()
+        if not r.contains(values[name])
+    ]
+    if bad:
+        raise SituationError(f"{task.name}: situation outside the task's ranges: {'; '.join(bad)}.")
+
+
+def check_left_q(task: TaskSpec, s: Situation) -> None:
+    """Raise :class:`SituationError` unless ``left_q`` holds the target container at frame 2."""
+    ik = shared_ik()
+    q = np.asarray(s.left_q)
+    lo, hi = ik.model.jnt_range[:7, 0], ik.model.jnt_range[:7, 1]
+    if np.any(q < lo - 1e-6) or np.any(q > hi + 1e-6):
+        raise SituationError(
+            f"{task.name}: left_q {np.round(q, 3).tolist()} is outside the left arm's joint "
+            f"ranges (with margin) {np.round(np.column_stack([lo, hi]), 3).tolist()}."
+        )
+    _, frame2 = situation_frames(task, s)
+    goal = world_to_base(left_tcp_target(task, frame2), scene.LEFT_BASE_POS)
+    reached = ik.fk(q)
+    dp = float(np.linalg.norm(reached.b - goal.b))
+    da = _rotation_angle(reached.A, goal.A)
+    if dp > LEFT_POSITION_TOLERANCE or da > LEFT_ORIENTATION_TOLERANCE:
+        raise SituationError(
+            f"{task.name}: left_q does not hold the target at frame 2: the left TCP is "
+            f"{dp * 1e3:.1f} mm / {da:.3f} rad off (tolerance {LEFT_POSITION_TOLERANCE * 1e3:g} mm"
+            f" / {LEFT_ORIENTATION_TOLERANCE:g} rad); solve it with envs.solve_left_q."
+        )
