@@ -106,24 +106,27 @@ def bench_fit_grid(grid_t: tuple[int, ...]) -> dict[tuple[int, int], str]:
     cells: dict[tuple[int, int], str] = {}
     evaluations: list[int] = []
     spent = 0.0
-    for T in grid_t:
-        for M in GRID_M:
-            demos = fwmg.make_synthetic_demos(M, np.random.default_rng(M * 1000 + T), n_points=T)
-            if spent > GRID_BUDGET_S:
-                objective = fwmg.PairwiseObjective(demos)
-                per_evaluation = median_time(
-                    lambda o=objective: o.value_and_gradient(np.zeros(o.n_basis)), 1
-                )
-                estimate = per_evaluation * statistics.median(evaluations)
-                cells[(M, T)] = f"~{estimate:.0f} s (est.)"
-                continue
-            start = time.perf_counter()
-            model = fwmg.FrameWeightedGenerator().fit(demos)
-            elapsed = time.perf_counter() - start
-            spent += elapsed
-            assert model.diagnostics is not None
-            evaluations.append(model.diagnostics.n_evaluations)
-            cells[(M, T)] = f"{elapsed:.2f} s ({model.diagnostics.iterations} it)"
+    # Cheapest first (cost ~ pairs x cells), so the budget goes to as many cells as possible.
+    order = sorted(
+        ((M, T) for T in grid_t for M in GRID_M), key=lambda c: c[0] * (c[0] - 1) * c[1] ** 2
+    )
+    for M, T in order:
+        demos = fwmg.make_synthetic_demos(M, np.random.default_rng(M * 1000 + T), n_points=T)
+        if spent > GRID_BUDGET_S:
+            objective = fwmg.PairwiseObjective(demos)
+            per_evaluation = median_time(
+                lambda o=objective: o.value_and_gradient(np.zeros(o.n_basis)), 1
+            )
+            estimate = per_evaluation * statistics.median(evaluations)
+            cells[(M, T)] = f"~{estimate:.0f} s (est.)"
+            continue
+        start = time.perf_counter()
+        model = fwmg.FrameWeightedGenerator().fit(demos)
+        elapsed = time.perf_counter() - start
+        spent += elapsed
+        assert model.diagnostics is not None
+        evaluations.append(model.diagnostics.n_evaluations)
+        cells[(M, T)] = f"{elapsed:.2f} s ({model.diagnostics.iterations} it)"
     return cells
 
 

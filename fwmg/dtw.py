@@ -48,7 +48,7 @@ class DTWResult(NamedTuple):
 def _band_limits(n: int, m: int, radius: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     lo = np.zeros(n, dtype=np.int64)
     hi = np.full(n, m - 1, dtype=np.int64)
-    if radius < 0.0:
+    if radius < 0.0 or n == 1:  # no band, or a single row: every cell is on the only path
         return lo, hi
     slope = (m - 1) / (n - 1) if n > 1 else 0.0
     r = max(radius, 1.0, 0.5 * (1.0 + slope))

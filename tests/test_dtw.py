@@ -93,7 +93,7 @@ def test_wide_band_equals_full(n: int, m: int) -> None:
     assert dtw_path(X, Y, band=max(n, m)).distance == dtw_distance(X, Y)
 
 
-@pytest.mark.parametrize(("n", "m"), [(50, 50), (30, 100), (100, 30)])
+@pytest.mark.parametrize(("n", "m"), [(50, 50), (30, 100), (100, 30), (1, 20), (20, 1), (2, 40)])
 def test_narrow_band_is_an_upper_bound_and_finite(n: int, m: int) -> None:
     X, Y = _pair(np.random.default_rng(5), n, m)
     full = dtw_distance(X, Y)
