@@ -220,11 +220,14 @@ class TaskEnv:
         self.config = config or task.config
         self.situation = situation
         spec = build_spec(task, situation, self.config)
+        key = spec.add_key(name=INITIAL_KEY)
         model = spec.compile()
+        # The key's values need the compiled qpos layout: fill them in (spec and model alike).
         qpos, ctrl = _initial_qpos_ctrl(model, task, situation, self.config)
-        spec.add_key(name=INITIAL_KEY, qpos=qpos.tolist(), ctrl=ctrl.tolist())
+        key.qpos, key.ctrl = qpos.tolist(), ctrl.tolist()
+        model.key_qpos[0], model.key_ctrl[0] = qpos, ctrl
         self.spec = spec
-        self.model: mujoco.MjModel = spec.compile()
+        self.model: mujoco.MjModel = model
         self.data = mujoco.MjData(self.model)
         self.ids = SceneIds.of(self.model)
         self.reset()
