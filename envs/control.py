@@ -185,6 +185,13 @@ class ArmIK:
         self._last_target = np.full(7, np.nan)
         self._last_error = (np.inf, np.inf)
 
+    def reset(self, q_full: NDArray[np.float64]) -> None:
+        """Back to the IK model configuration ``q_full`` (nq,), velocity zero."""
+        self.configuration.update(q_full)
+        self.qd[:] = 0.0
+        self._last_target[:] = np.nan
+        self._last_error = (np.inf, np.inf)
+
     def _solve(self, dt: float) -> NDArray[np.float64]:
         """The QP of ``mink.build_ik`` (same tasks, limits and damping), solved with daqp.
 

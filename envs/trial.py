@@ -287,6 +287,37 @@ class _Trial:
         self.n_plan = n_plan
         self.n_ticks = len(self.gripper)
 
+    def ik_dry_run(self) -> tuple[float | None, str | None]:
+        """The trial's IK over the plan without physics: (time of ``ik_failed``, detail) or
+        (None, None). The IK is open loop on ``q_d``, so this is exactly the IK of the trial;
+        it restores the IK to its initial state afterwards."""
+        ik = self.ik
+        q0 = ik.configuration.q.copy()
+        bad_since: float | None = None
+        try:
+            for k in range(self.n_ticks):
+                t = k * self.dt
+                try:
+                    e_pos, e_rot = ik.step(self.target_pos[k], self.target_quat[k], self.dt)
+                except mink.NoSolutionFound:
+                    return t, f"the IK QP has no solution at t = {t:.3f} s"
+                if (
+                    e_pos > self.control.ik_position_tolerance
+                    or e_rot > self.control.ik_orientation_tolerance
+                ):
+                    if bad_since is None:
+                        bad_since = t
+                    elif t - bad_since > self.control.ik_grace_s:
+                        return bad_since, (
+                            f"the IK could not reach the plan from t = {bad_since:.3f} s "
+                            f"(error {e_pos:.3f} m, {e_rot:.3f} rad)"
+                        )
+                else:
+                    bad_since = None
+            return None, None
+        finally:
+            ik.reset(q0)
+
     def run(self, observer: Observer | None = None) -> TrialOutcome:
         wall0 = _time.perf_counter()
         m, d, ids, cfg = self.model, self.data, self.ids, self.config
@@ -495,6 +526,21 @@ class _Trial:
             events=history.to_dict(),
             detail=detail,
         )
+
+
+def check_ik(
+    task: str,
+    situation: Any,
+    plan: Plan | Any,
+    config: TrialConfig | None = None,
+    env: Any = None,
+) -> tuple[float | None, str | None]:
+    """Kinematic check of a plan: the trial's own IK over the plan, no physics (fast).
+
+    Returns:
+        (time, detail) of the first ``ik_failed`` the trial would report, or (None, None).
+    """
+    return _Trial(task, situation, _plan_from(plan), config or TrialConfig(), env=env).ik_dry_run()
 
 
 def run_trial(

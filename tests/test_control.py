@@ -1,0 +1,133 @@
+"""Controller: impedance hold, Cartesian tracking, IK failure and limits (MuJoCo, mink)."""
+
+from __future__ import annotations
+
+import json
+
+import mink
+import mujoco
+import numpy as np
+import pytest
+
+import envs
+from envs.control import PANDA_VELOCITY_LIMITS, ArmIK, ControlConfig, JointImpedance
+from envs.scene import ASSETS_DIR, HOME_Q
+from envs.trial import TrialConfig
+
+
+@pytest.fixture(scope="module")
+def flower() -> tuple[str, envs.Situation]:
+    return "flower_in_vase", envs.situation_set("flower_in_vase", "train")[0]
+
+
+def _timed_plan(t: np.ndarray, positions: np.ndarray, quat: np.ndarray) -> envs.Plan:
+    Q = np.tile(quat, (len(t), 1))
+    return envs.Plan(positions, Q, np.zeros(len(t)), time=t)
+
+
+def test_impedance_holds_home_within_1mm() -> None:
+    model = mujoco.MjModel.from_xml_path(str(ASSETS_DIR / "panda" / "scene.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    cfg = ControlConfig()
+    law = JointImpedance(
+        model, range(7), range(7), range(7), cfg.stiffness, cfg.damping, cfg.torque_limits
+    )
+    law.set_target(HOME_Q, np.zeros(7))
+    tcp = model.site("tcp").id
+    start = data.site_xpos[tcp].copy()
+    drift = 0.0
+    for _ in range(round(2.0 / model.opt.timestep)):
+        mujoco.mj_step1(model, data)
+        law.apply(data)
+        mujoco.mj_step2(model, data)
+        drift = max(drift, float(np.linalg.norm(data.site_xpos[tcp] - start)))
+    assert data.time == pytest.approx(2.0)
+    assert drift < 1e-3
+
+
+def test_torques_are_clipped_to_the_limits() -> None:
+    model = mujoco.MjModel.from_xml_path(str(ASSETS_DIR / "panda" / "scene.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    cfg = ControlConfig()
+    law = JointImpedance(
+        model, range(7), range(7), range(7), cfg.stiffness, cfg.damping, cfg.torque_limits
+    )
+    law.set_target(np.full(7, 3.0), np.full(7, -50.0))
+    mujoco.mj_step1(model, data)
+    law.apply(data)
+    assert np.allclose(np.abs(data.ctrl[:7]), cfg.torque_limits)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("radius", [0.05, 0.1])
+def test_circle_at_0_2_m_per_s_is_tracked_within_5mm(flower, radius: float) -> None:
+    """A circle of 10 cm (and 20 cm) diameter in the y-z plane at the home TCP, 0.2 m/s after a
+    0.5 s minimum-jerk ramp of the speed, one lap."""
+    task, situation = flower
+    env = envs.make(task, situation)
+    p0, q0 = env.tcp_pose()
+    dt, v, ramp = 0.01, 0.2, 0.5
+    t = np.arange(0.0, ramp + 2 * np.pi * radius / v + 0.3, dt)
+    speed = (
+        v
+        * np.clip(t / ramp, 0, 1) ** 3
+        * (10 - 15 * np.clip(t / ramp, 0, 1) + 6 * np.clip(t / ramp, 0, 1) ** 2)
+    )
+    arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * dt)])
+    arc = np.minimum(arc, 2 * np.pi * radius)
+    phi = arc / radius
+    circle = p0 + radius * np.stack([np.zeros_like(phi), np.sin(phi), 1.0 - np.cos(phi)], axis=1)
+    outcome = envs.run_trial(task, situation, _timed_plan(t, circle, q0), env=env)
+    assert outcome.reason == "grasp_failed"  # the plan never grasps; tracking is what counts
+    assert outcome.tracking_error["rms_m"] <= 5e-3
+    assert outcome.tracking_error["max_m"] <= 1e-2
+
+
+def test_unreachable_target_is_ik_failed_without_raising(flower) -> None:
+    task, situation = flower
+    env = envs.make(task, situation)
+    p0, q0 = env.tcp_pose()
+    t = np.array([0.0, 2.0, 4.0])
+    far = np.array([p0, [1.6, 0.0, 0.5], [1.6, 0.0, 0.5]])
+    outcome = envs.run_trial(task, situation, _timed_plan(t, far, q0), env=env)
+    assert outcome.reason == "ik_failed"
+    assert not outcome.success
+    assert "could not reach" in (outcome.detail or "")
+    json.dumps(outcome.to_dict(), allow_nan=False)
+
+
+def test_qp_failure_is_ik_failed(flower, monkeypatch) -> None:
+    task, situation = flower
+
+    def no_solution(self, dt):
+        raise mink.NoSolutionFound("daqp")
+
+    monkeypatch.setattr(ArmIK, "_solve", no_solution)
+    env = envs.make(task, situation)
+    p0, q0 = env.tcp_pose()
+    plan = _timed_plan(np.array([0.0, 1.0]), np.array([p0, p0 + np.array([0.0, 0.0, 0.05])]), q0)
+    outcome = envs.run_trial(task, situation, plan, env=env)
+    assert outcome.reason == "ik_failed"
+    assert "no solution" in (outcome.detail or "")
+
+
+def test_huge_jump_is_clipped_never_nan(flower) -> None:
+    task, situation = flower
+    env = envs.make(task, situation)
+    p0, q0 = env.tcp_pose()
+    t = np.array([0.0, 0.3, 0.31, 2.0])
+    jump = np.array([p0, p0, p0 + np.array([0.0, 0.5, -0.15]), p0 + np.array([0.0, 0.5, -0.15])])
+    config = TrialConfig(settle_s=0.2)
+    outcome = envs.run_trial(task, situation, _timed_plan(t, jump, q0), config=config, env=env)
+    assert outcome.reason in ("ik_failed", "unstable_sim", "grasp_failed")
+    log = outcome.log
+    for name in log.FIELDS:
+        assert np.all(np.isfinite(getattr(log, name))), name
+    json.dumps(outcome.to_dict(), allow_nan=False)
+    # The IK velocity limit clips the step: q_d moves at most at the joint speed limits; the
+    # measured joints overshoot that by the impedance transient only.
+    qdot = np.abs(np.diff(log.q, axis=0)) / np.diff(log.time)[:, None]
+    assert np.all(qdot.max(axis=0) <= 1.6 * PANDA_VELOCITY_LIMITS)
