@@ -1,0 +1,210 @@
+"""Success predicates and contact classification on hand-placed object poses."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+import envs
+from envs import success
+from envs.control import ControlConfig, JointImpedance
+from envs.success import ContactHistory, alarm_matrix, judge, offending_contact, pair_table
+from fwmg.frames import Frame
+
+GRASPED = {"grasp_time": 1.0, "lift_off_time": 2.0}
+
+
+def _env(task: str) -> envs.TaskEnv:
+    return envs.make(task, envs.situation_set(task, "train")[0])
+
+
+def _place(env: envs.TaskEnv, pose_world: Frame) -> None:
+    a = env.ids.object_qpos
+    env.data.qpos[a : a + 3] = pose_world.b
+    env.data.qpos[a + 3 : a + 7] = pose_world.quat_wxyz
+    env.data.qvel[:] = 0.0
+    mujoco.mj_forward(env.model, env.data)
+
+
+def _in_container(env: envs.TaskEnv, which: int, local: Frame) -> Frame:
+    return env.current_frames()[which].compose(local)
+
+
+def _settle(env: envs.TaskEnv, seconds: float) -> None:
+    """Physics with both arms held where they are (gripper open)."""
+    m, d, ids = env.model, env.data, env.ids
+    cfg = ControlConfig()
+    K, D, L = (np.asarray(x) for x in (cfg.stiffness, cfg.damping, cfg.torque_limits))
+    law = JointImpedance(
+        m,
+        np.concatenate([ids.right.qpos, ids.left.qpos]),
+        np.concatenate([ids.right.dof, ids.left.dof]),
+        np.concatenate([ids.right.actuators, ids.left.actuators]),
+        np.tile(K, 2),
+        np.tile(D, 2),
+        np.tile(L, 2),
+    )
+    law.set_target(np.concatenate([d.qpos[ids.right.qpos], d.qpos[ids.left.qpos]]), np.zeros(14))
+    for _ in range(round(seconds / m.opt.timestep)):
+        mujoco.mj_step1(m, d)
+        law.apply(d)
+        mujoco.mj_step2(m, d)
+    mujoco.mj_forward(m, d)
+
+
+def _alarms(env: envs.TaskEnv, lifted: bool, released: bool) -> np.ndarray:
+    cats = success.geom_categories(env.model, env.ids)
+    return alarm_matrix(cats, pair_table(lifted, released))
+
+
+def _offending(task: str, env: envs.TaskEnv, lifted: bool, released: bool):
+    return offending_contact(
+        env.model, env.data, env.ids, task, env.config, _alarms(env, lifted, released)
+    )
+
+
+# Flower in vase -------------------------------------------------------------------------------
+
+
+def test_flower_cavity_predicate_on_points() -> None:
+    cfg = envs.get_task("flower_in_vase").config
+    floor = -cfg.vase_height + cfg.vase_bottom
+    assert success.flower_in_cavity(cfg, np.array([0.0, 0.0, floor]))
+    assert success.flower_in_cavity(cfg, np.array([0.02, 0.0, -0.05]))
+    assert not success.flower_in_cavity(cfg, np.array([0.0, 0.0, 0.002]))  # at the rim
+    assert not success.flower_in_cavity(cfg, np.array([0.033, 0.0, -0.002]))  # on the rim
+    assert not success.flower_in_cavity(cfg, np.array([0.05, 0.0, -0.05]))  # outside the wall
+    assert success.flower_out_of_vase(cfg, np.array([0.0, 0.0, 0.01]))
+    assert not success.flower_out_of_vase(cfg, np.array([0.0, 0.0, -0.01]))
+
+
+def test_flower_placed_in_target_is_success() -> None:
+    task = "flower_in_vase"
+    env = _env(task)
+    rest = envs.get_task(task).object_in_container(env.config)
+    _place(env, _in_container(env, 1, rest.compose(Frame(np.eye(3), [0.0, 0.0, 0.003]))))
+    _settle(env, 1.0)
+    history = ContactHistory(**GRASPED, release_time=3.0)
+    assert judge(task, env.model, env.data, env.ids, history, env.config) == success.Verdict(
+        True, None
+    )
+    assert success.flower_in_vase_success(env.model, env.data, env.ids, history, env.config).success
+    # The same state with an incomplete history fails for the right reason.
+    for kwargs, reason in [
+        ({}, "grasp_failed"),
+        ({"grasp_time": 1.0}, "grasp_failed"),
+        ({**GRASPED}, "not_placed"),
+        ({**GRASPED, "lost_time": 2.5, "release_time": 3.0}, "dropped"),
+    ]:
+        verdict = judge(task, env.model, env.data, env.ids, ContactHistory(**kwargs), env.config)
+        assert verdict == success.Verdict(False, reason), kwargs
+
+
+@pytest.mark.parametrize(
+    "where",
+    [
+        "rim",  # the stem's foot resting on the rim, flower tilted outward
+        "outside",  # standing on the table next to the source vase
+    ],
+)
+def test_flower_not_in_cavity_is_not_placed(where: str) -> None:
+    task = "flower_in_vase"
+    env = _env(task)
+    cfg = env.config
+    if where == "rim":
+        r_mid = cfg.vase_outer_radius - cfg.vase_wall / 2
+        local = Frame(np.eye(3), [r_mid, 0.0, 0.001])
+        pose = _in_container(env, 1, local)
+    else:
+        source = env.current_frames()[0]
+        pose = Frame(np.eye(3), source.b + np.array([0.0, 0.15, -cfg.vase_height + 0.001]))
+    _place(env, pose)
+    history = ContactHistory(**GRASPED, release_time=3.0)
+    assert judge(task, env.model, env.data, env.ids, history, cfg) == success.Verdict(
+        False, "not_placed"
+    )
+
+
+def test_flower_touching_the_target_wall_on_the_way_is_collision_target() -> None:
+    task = "flower_in_vase"
+    env = _env(task)
+    cfg = env.config
+    # Foot pushed into the outer wall from outside, 5 cm below the rim: not inside the cavity.
+    local = Frame(np.eye(3), [cfg.vase_outer_radius + 0.006, 0.0, -0.05])
+    _place(env, _in_container(env, 1, local))
+    contact = _offending(task, env, lifted=True, released=False)
+    assert contact is not None and contact.reason == "collision_target"
+    assert "target/" in contact.geom1 + contact.geom2 and "object/" in contact.geom1 + contact.geom2
+    assert contact.normal_force >= 0.0
+    # After release the same contact is resting contact.
+    assert _offending(task, env, lifted=True, released=True) is None
+
+
+def test_flower_on_the_inner_wall_inside_the_cavity_is_allowed() -> None:
+    task = "flower_in_vase"
+    env = _env(task)
+    cfg = env.config
+    # Stem weight pressed against the inner wall, foot well inside the cavity.
+    x = cfg.vase_inner_radius - cfg.weight_half_size + 0.0008
+    local = Frame(np.eye(3), [x, 0.0, -0.08])
+    _place(env, _in_container(env, 1, local))
+    cats = success.geom_categories(env.model, env.ids)
+    assert success.touching_pairs(env.model, env.data, cats, success.OBJECT, success.TARGET)
+    assert _offending(task, env, lifted=True, released=False) is None
+
+
+def test_flower_touching_the_source_after_lift_off_is_collision_source() -> None:
+    task = "flower_in_vase"
+    env = _env(task)
+    _settle(env, 0.3)
+    # At rest in the source: resting contact before lift-off, collision after it.
+    assert _offending(task, env, lifted=False, released=False) is None
+    contact = _offending(task, env, lifted=True, released=False)
+    assert contact is not None and contact.reason == "collision_source"
+
+
+# Roller on holder -----------------------------------------------------------------------------
+
+
+def test_roller_threaded_on_target_is_success() -> None:
+    task = "roller_on_holder"
+    env = _env(task)
+    rest = envs.get_task(task).object_in_container(env.config)
+    _place(env, _in_container(env, 1, rest.compose(Frame(np.eye(3), [0.0, 0.0, 0.003]))))
+    _settle(env, 1.0)
+    history = ContactHistory(**GRASPED, release_time=3.0)
+    verdict = success.roller_on_holder_success(env.model, env.data, env.ids, history, env.config)
+    assert verdict == success.Verdict(True, None)
+
+
+def test_roller_on_the_rod_tip_is_collision_target_then_not_placed() -> None:
+    task = "roller_on_holder"
+    env = _env(task)
+    cfg = env.config
+    # Roller axis 2 cm off the rod axis, lower end 2 mm into the rod tip: not threaded.
+    local = Frame(np.eye(3), [0.02, 0.0, cfg.roller_length / 2 - 0.002])
+    _place(env, _in_container(env, 1, local))
+    end = success.roller_lower_end(env.data, env.ids, env.ids.target_site, cfg)
+    assert not success.roller_threaded(cfg, end)
+    contact = _offending(task, env, lifted=True, released=False)
+    assert contact is not None and contact.reason == "collision_target"
+    history = ContactHistory(**GRASPED, release_time=3.0)
+    assert judge(task, env.model, env.data, env.ids, history, cfg) == success.Verdict(
+        False, "not_placed"
+    )
+
+
+def test_roller_beside_the_holder_is_not_placed() -> None:
+    task = "roller_on_holder"
+    env = _env(task)
+    source = env.current_frames()[0]
+    cfg = env.config
+    pose = Frame(
+        np.eye(3), source.b + np.array([0.0, 0.2, -cfg.opening_height + cfg.roller_length / 2])
+    )
+    _place(env, pose)
+    history = ContactHistory(**GRASPED, release_time=3.0)
+    assert judge(task, env.model, env.data, env.ids, history, cfg) == success.Verdict(
+        False, "not_placed"
+    )
