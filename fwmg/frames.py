@@ -74,7 +74,9 @@ class Frame:
         """Frame from a position (3,) and a unit quaternion (4,) in ``wxyz`` order."""
         q = np.asarray(quat_wxyz, dtype=np.float64)
         if q.shape != (4,):
-            raise InvalidFrameError(f"Quaternion must have shape (4,) in wxyz order, got {q.shape}.")
+            raise InvalidFrameError(
+                f"Quaternion must have shape (4,) in wxyz order, got {q.shape}."
+            )
         norm = float(np.linalg.norm(q))
         if not np.isfinite(norm) or norm < 1e-9:
             raise InvalidFrameError("Quaternion must be finite and non-zero (wxyz order).")
@@ -86,7 +88,9 @@ class Frame:
         """Frame from a homogeneous transform (4, 4)."""
         T_arr = np.asarray(T, dtype=np.float64)
         if T_arr.shape != (4, 4):
-            raise InvalidFrameError(f"Homogeneous transform must have shape (4, 4), got {T_arr.shape}.")
+            raise InvalidFrameError(
+                f"Homogeneous transform must have shape (4, 4), got {T_arr.shape}."
+            )
         return cls(T_arr[:3, :3], T_arr[:3, 3])
 
     def as_matrix(self) -> NDArray[np.float64]:
@@ -124,7 +128,9 @@ class Frame:
         return np.asarray((x - self.b) @ self.A)
 
     def allclose(self, other: Frame, atol: float = 1e-9) -> bool:
-        return bool(np.allclose(self.A, other.A, atol=atol) and np.allclose(self.b, other.b, atol=atol))
+        return bool(
+            np.allclose(self.A, other.A, atol=atol) and np.allclose(self.b, other.b, atol=atol)
+        )
 
     def to_dict(self) -> dict[str, Any]:
         return {"A": self.A.tolist(), "b": self.b.tolist()}

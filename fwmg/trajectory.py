@@ -54,7 +54,9 @@ def _as_quaternions(values: ArrayLike | None, n: int) -> NDArray[np.float64] | N
         return None
     norms = np.linalg.norm(q, axis=1)
     if np.any(norms < 1e-9):
-        raise InvalidTrajectoryError("orientations contain a zero quaternion; use unit wxyz quaternions.")
+        raise InvalidTrajectoryError(
+            "orientations contain a zero quaternion; use unit wxyz quaternions."
+        )
     return np.asarray(q / norms[:, None])
 
 
@@ -102,10 +104,19 @@ class Trajectory:
         if self.covariances is not None:
             C = np.array(self.covariances, dtype=np.float64)
             if C.shape != (n, 3, 3):
-                raise InvalidTrajectoryError(f"covariances must have shape {(n, 3, 3)}, got {C.shape}.")
+                raise InvalidTrajectoryError(
+                    f"covariances must have shape {(n, 3, 3)}, got {C.shape}."
+                )
             set_(self, "covariances", C)
         set_(self, "progress", _as_per_point(self.progress, n, None, "progress"))
-        _freeze(self.positions, self.orientations, self.gripper, self.time, self.covariances, self.progress)
+        _freeze(
+            self.positions,
+            self.orientations,
+            self.gripper,
+            self.time,
+            self.covariances,
+            self.progress,
+        )
 
     def __len__(self) -> int:
         return int(self.positions.shape[0])
