@@ -1,0 +1,57 @@
+"""Rendering writes a playable MP4 and PNG key frames that are real images (headless EGL)."""
+
+from __future__ import annotations
+
+import imageio.v2 as imageio
+import imageio_ffmpeg
+import numpy as np
+import pytest
+
+import envs
+
+
+@pytest.mark.slow
+def test_render_trial_writes_mp4_and_key_frames(tmp_path) -> None:
+    task = "flower_in_vase"
+    situation = envs.situation_set(task, "train")[0]
+    env = envs.make(task, situation)
+    p0, q0 = env.tcp_pose()
+    pg, qg = env.grasp_pose()
+    plan = envs.Plan(
+        np.array([p0, 0.5 * (p0 + pg)]), np.array([q0, qg]), np.zeros(2), time=np.array([0.0, 1.0])
+    )
+    config = envs.TrialConfig(settle_s=0.2)
+    result = envs.render_trial(
+        task,
+        situation,
+        plan,
+        tmp_path,
+        name="clip",
+        fps=10,
+        width=160,
+        height=120,
+        config=config,
+        n_key_frames=3,
+    )
+    assert result.video.is_file() and result.video.stat().st_size > 1000
+    assert result.n_frames >= 10
+    reader = imageio_ffmpeg.read_frames(str(result.video))
+    meta = next(reader)
+    assert tuple(meta["size"]) == (160, 120)
+    assert sum(1 for _ in reader) == result.n_frames
+    # t = 0, one frame mid-plan, the end; for both default cameras.
+    assert len(result.key_frames) == 3 * len(envs.render.DEFAULT_CAMERAS)
+    for path in result.key_frames:
+        image = imageio.imread(path)
+        assert image.shape == (120, 160, 3)
+        assert image.reshape(-1, 3).std(axis=0).max() > 5.0, path
+    assert not list(tmp_path.glob(".*tmp*"))
+
+
+def test_unknown_camera_is_reported(tmp_path) -> None:
+    task = "flower_in_vase"
+    situation = envs.situation_set(task, "train")[0]
+    p = np.tile([0.3, 0.0, 0.5], (2, 1))
+    plan = envs.Plan(p, np.tile([0.0, 1.0, 0.0, 0.0], (2, 1)), np.zeros(2))
+    with pytest.raises(ValueError, match="the scene has"):
+        envs.render_trial(task, situation, plan, tmp_path, cameras=("nope",))
