@@ -17,8 +17,8 @@ weights), so that the benchmark is not circular. The plan, in the world frame:
    ``carry_min_radius``) that leaves along ``z_s`` and arrives along the target
    container's axis ``z_t`` (frame 2's z) at the pre-placement pose, ``exit_depth +
    clearance`` (plus a random extra) out along ``z_t`` from the placement pose, so the object
-   is clear of the target before it goes in. The orientation slerps from the grasp orientation to the placement
-   orientation ``R_align R_grasp``, where ``R_align`` is the smallest rotation taking ``z_s``
+   is clear of the target before it goes in. The orientation slerps from the grasp
+   orientation to the placement orientation ``R_align R_grasp``, where ``R_align`` is the smallest rotation taking ``z_s``
    onto ``z_t`` (the paper's robot: keep the grasp, align the object with the target).
 5. **Place** straight along ``-z_t`` to the placement pose: the grasp pose carried rigidly
    from frame 1 to frame 2 by ``R_align``, ``place_height`` above where the object rests in
@@ -28,6 +28,15 @@ weights), so that the benchmark is not circular. The plan, in the world frame:
 
 Every segment follows a minimum-jerk profile in arc length, with a duration that keeps the
 TCP speed below ``speed`` and the rotation rate below ``rotation_rate``; knots every ``dt``.
+
+Choosing the grasp side (:func:`run_expert`): the objects are symmetric about their axis, so
+the expert may take them from any side (in steps of 22.5 degrees, the roller's 16 faces). It
+prefers the side whose approach axis is the axis the object is tilted about on the way to the
+target (:func:`preferred_grasp_rotation`: the flower then turns in the plane of the fingers
+instead of creeping in the grasp), tries the others in order of their distance from it, and
+executes the first plan that the arm can follow, checked kinematically with the trial's own
+IK and a clearance check against the containers and the left arm (:func:`check_plan`), as a
+person looks before moving. The trial is then run once; its outcome is the expert's.
 
 Human-like variability comes from a seeded ``numpy.random.Generator``: a shift of the grasp
 along the object's axis, Gaussian perturbations of every via-point, random lift, pre-place and
@@ -97,8 +106,9 @@ class ExpertConfig:
         grasp_dwell_s: Hold after closing the gripper, s.
         release_dwell_s: Hold after opening the gripper, s.
         dt: Spacing of the plan's knots, s.
-        grasp_rotations: Grasp sides to try, rad about the object axis from ``grasp_pose``
-            (multiples of 22.5 degrees suit both objects: the roller is a ring of 16 faces).
+        grasp_rotations: Grasp sides to try, in order: rad about the object axis from the
+            preferred side (:func:`preferred_grasp_rotation`); multiples of 22.5 degrees suit
+            both objects (the roller is a ring of 16 faces).
         ik_tolerance: Largest IK error (:func:`check_plan`, m) of an acceptable plan.
         noise: Ranges of the variability.
     """
@@ -117,7 +127,7 @@ class ExpertConfig:
     grasp_rotations: tuple[float, ...] = tuple(
         np.radians([0.0, *(sign * 22.5 * k for k in range(1, 8) for sign in (1, -1)), 180.0])
     )
-    ik_tolerance: float = 0.003
+    ik_tolerance: float = 0.008
     noise: ExpertNoise = field(default_factory=ExpertNoise)
 
 
@@ -382,6 +392,38 @@ def plan_expert(
     return ExpertPlan(b.plan(), via, q_grasp, q_place, (t_close, t_open), grasp_rotation)
 
 
+GRASP_ROTATION_STEP = np.pi / 8
+"""Grasp rotations are multiples of 22.5 degrees from ``env.grasp_pose()``: the roller is a
+ring of 16 flat faces, and the fingers must close on two opposite faces."""
+
+
+def preferred_grasp_rotation(grasp_pose: tuple[Vec, Vec], source: Frame, target: Frame) -> float:
+    """Rotation (rad, about the source axis, a multiple of ``GRASP_ROTATION_STEP``) of the grasp
+    whose approach axis (tool z) lies along the axis the object is tilted about on the way
+    to the target, ``z_s x z_t``, on the side facing away from the robot's base.
+
+    Tilting the object about the approach axis turns it in the plane of the fingers, where the
+    pads hold it by their normal force; about any other axis gravity twists it against the
+    pads' friction, and a long object (the flower) creeps in the grasp.
+    """
+    z_s, z_t = source.A[:, 2], target.A[:, 2]
+    tilt_axis = np.cross(z_s, z_t)
+    p = np.asarray(grasp_pose[0], float)
+    outward = np.array([p[0], p[1], 0.0])
+    if np.linalg.norm(tilt_axis) < 1e-6:
+        wanted = outward
+    else:
+        wanted = tilt_axis if tilt_axis @ outward >= 0 else -tilt_axis
+    tool_z = _quat_to_matrix(np.asarray(grasp_pose[1], float))[:, 2]
+
+    def in_plane(v: Vec) -> Vec:
+        return np.asarray(v - (v @ z_s) * z_s)
+
+    a, b = in_plane(tool_z), in_plane(wanted)
+    angle = float(np.arctan2(np.cross(a, b) @ z_s, a @ b))
+    return float(np.round(angle / GRASP_ROTATION_STEP) * GRASP_ROTATION_STEP)
+
+
 def exit_depth(env: Any) -> float:
     """Depth (m) of the object's lowest point below the source opening, along the source axis.
 
@@ -399,7 +441,12 @@ def expert_config(task: str) -> ExpertConfig:
     return EXPERT_CONFIGS.get(task, ExpertConfig())
 
 
-EXPERT_CONFIGS: dict[str, ExpertConfig] = {"flower_in_vase": ExpertConfig(grasp_offset=-0.08)}
+EXPERT_CONFIGS: dict[str, ExpertConfig] = {
+    # Lower on the stem, nearer the flower's centre of mass: less twist in the grasp.
+    "flower_in_vase": ExpertConfig(grasp_offset=-0.06),
+    # Higher on the roller: the hand keeps clear of the left hand holding the target's base.
+    "roller_on_holder": ExpertConfig(grasp_offset=0.03),
+}
 """Per-task overrides of :class:`ExpertConfig` (tasks not listed use the defaults)."""
 
 
@@ -483,6 +530,8 @@ CHECK_EVERY = 5
 def check_plan(env: Any, expert: ExpertPlan, control_dt: float, ik_tolerance: float) -> PlanCheck:
     """Check ``expert``'s plan kinematically, as the trial's controller would follow it.
 
+    The plan is followed by the trial's retreat (``envs.trial.TrialConfig``: along the tool's
+    -z axis after the release).
     IK: the same differential IK as the trial (``envs.control.ArmIK``, open loop on ``q_d``,
     so this predicts the trial's IK exactly), from the arm's current configuration; the error
     is the largest ``position + ORIENTATION_WEIGHT * angle`` (``inf`` if the QP fails).
@@ -496,6 +545,7 @@ def check_plan(env: Any, expert: ExpertPlan, control_dt: float, ik_tolerance: fl
     import mink
 
     from envs.control import ArmIK, ControlConfig
+    from envs.trial import TrialConfig
 
     ids = env.ids
     model = copy.deepcopy(env.model)
@@ -524,6 +574,14 @@ def check_plan(env: Any, expert: ExpertPlan, control_dt: float, ik_tolerance: fl
     assert plan.time is not None
     t = np.arange(int(np.floor(plan.time[-1] / control_dt + 1e-9)) + 1) * control_dt
     P, Q, _ = plan.timed(TimingConfig()).sample(t)
+    # The trial's own retreat after the release, along the tool's -z axis.
+    trial = TrialConfig()
+    n_ret = int(np.ceil(trial.retreat_duration_s / control_dt))
+    s_ret = min_jerk(np.arange(1, n_ret + 1) / n_ret)
+    tool_z = _quat_to_matrix(Q[-1])[:, 2]
+    P = np.concatenate([P, P[-1] - trial.retreat_distance * s_ret[:, None] * tool_z])
+    Q = np.concatenate([Q, np.repeat(Q[-1:], n_ret, axis=0)])
+    t = np.concatenate([t, t[-1] + control_dt * np.arange(1, n_ret + 1)])
     worst = 0.0
     for k, (p, q) in enumerate(zip(P, Q, strict=True)):
         try:
@@ -590,7 +648,9 @@ def run_expert(
     depth = exit_depth(env)
     control_dt = float(env.config.control_dt)
     best: tuple[float, ExpertPlan] | None = None
-    for rotation in config.grasp_rotations:
+    preferred = preferred_grasp_rotation(env.grasp_pose(), frames[0], frames[1])
+    for offset in config.grasp_rotations:
+        rotation = preferred + offset
         candidate = plan_expert(
             env.tcp_pose(), env.grasp_pose(), frames[0], frames[1], depth, config, rng, rotation
         )
@@ -642,3 +702,59 @@ def record_expert_demo(
     raise ExpertFailedError(
         f"the expert failed {max_attempts} times in {task} situation {situation.to_dict()}: {reasons}"
     )
+
+
+def measure_success_rate(
+    task: str, n: int, seed: int, progress: Callable[[int, ExpertRun], None] | None = None
+) -> list[dict[str, Any]]:
+    """Run the expert once (no retry) in ``n`` situations of ``sample_situations(task, n,
+    default_rng(seed))``, demo ``i`` seeded ``[seed, i]``; one JSON-safe row per situation."""
+    import envs
+
+    situations = envs.sample_situations(task, n, np.random.default_rng(seed))
+    rows = []
+    for i, situation in enumerate(situations):
+        run = run_expert(task, situation, np.random.default_rng([seed, i]))
+        rows.append(
+            {
+                "task": task,
+                "index": i,
+                "success": run.outcome.success,
+                "reason": run.outcome.reason,
+                "detail": run.outcome.detail,
+                "grasp_rotation_deg": float(np.degrees(run.plan.grasp_rotation)),
+                "plan_duration_s": run.plan.duration,
+                "wall_time_s": run.outcome.wall_time_s,
+            }
+        )
+        if progress is not None:
+            progress(i, run)
+    return rows
+
+
+def _main() -> None:
+    """``python -m envs.expert --task T --n 100 --seed 0``: the expert's success rate."""
+    import argparse
+    import json
+
+    parser = argparse.ArgumentParser(description=_main.__doc__)
+    parser.add_argument("--task", required=True)
+    parser.add_argument("--n", type=int, default=100)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default=None, help="JSONL file for one row per situation")
+    args = parser.parse_args()
+
+    def show(i: int, run: ExpertRun) -> None:
+        o = run.outcome
+        print(i, o.success, o.reason, o.detail or "", flush=True)
+
+    rows = measure_success_rate(args.task, args.n, args.seed, show)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.writelines(json.dumps(r) + "\n" for r in rows)
+    rate = sum(r["success"] for r in rows) / len(rows)
+    print(f"{args.task}: {rate:.1%} success over {len(rows)} situations (seed {args.seed})")
+
+
+if __name__ == "__main__":
+    _main()
