@@ -173,6 +173,7 @@ class ArmIK:
         self._upper = np.empty(nv)
         self._lower_box = np.empty(nv)
         self._no_rows = np.zeros((0, nv))
+        self._velocity_h: dict[float, NDArray[np.float64]] = {}
         self._sense = np.zeros(nv, dtype=ctypes.c_int)
         self._base_inv: mink.SE3 | None = None
         if base_pose is not None:
@@ -213,9 +214,14 @@ class ArmIK:
         upper.fill(1e30)
         lower.fill(-1e30)
         for limit, dofs in zip(self.limits, self._limit_dofs, strict=True):
-            G, h = limit.compute_qp_inequalities(conf, dt)
-            if G is None or h is None:
-                continue
+            h = self._velocity_h.get(dt) if isinstance(limit, mink.VelocityLimit) else None
+            if h is None:
+                _, h = limit.compute_qp_inequalities(conf, dt)
+                if h is None:
+                    continue
+                if isinstance(limit, mink.VelocityLimit):
+                    # Depends on dt only: computed once per dt.
+                    self._velocity_h[dt] = h
             nb = len(dofs)
             upper[dofs] = np.minimum(upper[dofs], h[:nb])
             lower[dofs] = np.maximum(lower[dofs], -h[nb:])

@@ -396,6 +396,34 @@ def is_held(model: mujoco.MjModel, data: mujoco.MjData, categories: NDArray[np.i
     )
 
 
+def grip_matrix(categories: NDArray[np.intp]) -> NDArray[np.int8]:
+    """(ngeom, ngeom): 1 for object-left finger pairs, 2 for object-right finger pairs."""
+    n = len(categories)
+    out = np.zeros((n, n), dtype=np.int8)
+    obj = categories == OBJECT
+    for side, value in ((FINGER_L, 1), (FINGER_R, 2)):
+        finger = categories == side
+        out[np.ix_(obj, finger)] = value
+        out[np.ix_(finger, obj)] = value
+    return out
+
+
+def is_held_fast(model: mujoco.MjModel, data: mujoco.MjData, grip: NDArray[np.int8]) -> bool:
+    """``is_held`` with a precomputed ``grip_matrix`` (one lookup over the contacts)."""
+    if data.ncon == 0:
+        return False
+    g = data.contact.geom
+    kinds = grip[g[:, 0], g[:, 1]]
+    sides = set()
+    for i in np.flatnonzero(kinds):
+        side = int(kinds[i])
+        if side not in sides and is_touching(model, data, int(i)):
+            sides.add(side)
+            if len(sides) == 2:
+                return True
+    return False
+
+
 def object_touches_target(
     model: mujoco.MjModel, data: mujoco.MjData, categories: NDArray[np.intp]
 ) -> bool:

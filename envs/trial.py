@@ -36,17 +36,19 @@ import mink
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from envs import scene
-from envs.control import ArmIK, ControlConfig, JointImpedance, _pose_error
-from envs.plan import Plan, TimingConfig, min_jerk
+from envs.control import ArmIK, ControlConfig, JointImpedance
+from envs.plan import Plan, TimingConfig, _normalise_quaternions, min_jerk, quaternion_angle
 from envs.success import (
     GRASP_TIMEOUT_S,
     ContactEvent,
     ContactHistory,
     alarm_matrix,
     geom_categories,
-    is_held,
+    grip_matrix,
+    is_held_fast,
     judge,
     offending_contact,
     pair_table,
@@ -287,6 +289,33 @@ class _Trial:
         self.n_plan = n_plan
         self.n_ticks = len(self.gripper)
 
+    def _make_log(
+        self,
+        rows: int,
+        time_log: NDArray[np.float64],
+        qpos_log: NDArray[np.float64],
+        tcp_pos_log: NDArray[np.float64],
+        tcp_mat_log: NDArray[np.float64],
+    ) -> TrialLog:
+        """The ``TrialLog`` of the first ``rows`` ticks from the raw per-tick copies."""
+        ids = self.ids
+        qpos = qpos_log[:rows]
+        quat = Rotation.from_matrix(tcp_mat_log[:rows].reshape(-1, 3, 3)).as_quat()
+        quat = _normalise_quaternions(np.roll(quat, 1, axis=1))  # xyzw -> wxyz, continuous
+        idx = np.minimum(np.arange(rows), self.n_ticks - 1)
+        oq = ids.object_qpos
+        return TrialLog(
+            time=time_log[:rows].copy(),
+            tcp_pos=tcp_pos_log[:rows].copy(),
+            tcp_quat=quat,
+            gripper_cmd=self.gripper[idx].copy(),
+            gripper_width=qpos[:, ids.right.finger_qpos].sum(axis=1),
+            q=qpos[:, ids.right.qpos].copy(),
+            object_pose=qpos[:, oq : oq + 7].copy(),
+            target_pos=self.target_pos[idx].copy(),
+            target_quat=self.target_quat[idx].copy(),
+        )
+
     def ik_dry_run(self) -> tuple[float | None, str | None]:
         """The trial's IK over the plan without physics: (time of ``ik_failed``, detail) or
         (None, None). The IK is open loop on ``q_d``, so this is exactly the IK of the trial;
@@ -323,62 +352,45 @@ class _Trial:
         m, d, ids, cfg = self.model, self.data, self.ids, self.config
         n_max = min(self.n_ticks, math.floor(self.horizon / self.dt + 1e-9))
         timed_out = n_max < self.n_ticks
-        log = {
-            "time": np.zeros(n_max + 1),
-            "tcp_pos": np.zeros((n_max + 1, 3)),
-            "tcp_quat": np.zeros((n_max + 1, 4)),
-            "gripper_cmd": np.zeros(n_max + 1),
-            "gripper_width": np.zeros(n_max + 1),
-            "q": np.zeros((n_max + 1, 7)),
-            "object_pose": np.zeros((n_max + 1, 7)),
-            "target_pos": np.zeros((n_max + 1, 3)),
-            "target_quat": np.zeros((n_max + 1, 4)),
-        }
+        # Per tick only raw copies are logged (cheap); the log is derived after the loop.
+        qpos_log = np.zeros((n_max + 1, m.nq))
+        tcp_pos_log = np.zeros((n_max + 1, 3))
+        tcp_mat_log = np.zeros((n_max + 1, 9))
+        time_log = np.zeros(n_max + 1)
         history = ContactHistory()
         cats = self.categories
         alarms = alarm_matrix(cats, pair_table(after_lift_off=False, after_release=False))
-        err_pos = np.zeros(n_max + 1)
-        err_rot = np.zeros(n_max + 1)
+        grip_pairs = grip_matrix(cats)
         ik_max = [0.0, 0.0]
         tcp = ids.right.tcp_site
         grip_act = ids.right.gripper_actuator
-        fq = ids.right.finger_qpos
-        oq = ids.object_qpos
-        rq = ids.right.qpos
-        bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
         imp = self.impedance
         q_target, qd_target = self.q_target, self.qd_target
         rs = imp.slot(0, 7)
+        dt_phys, n_sub = self.dt_phys, self.n_sub
         reason: str | None = None
         detail: str | None = None
         contact: ContactEvent | None = None
         ik_bad_since: float | None = None
         close_time: float | None = None
         not_held_since: float | None = None
-        prev_cmd = 0.0
-        quat = np.empty(4)
+        prev_cmd = -1.0
         k = 0
         rows = 0
         for k in range(n_max):
             t = k * self.dt
             cmd = float(self.gripper[k])
             tp, tq = self.target_pos[k], self.target_quat[k]
-            # Log the state at the start of the tick with this tick's command.
-            mujoco.mju_mat2Quat(quat, d.site_xmat[tcp])
-            log["time"][k] = d.time
-            log["tcp_pos"][k] = d.site_xpos[tcp]
-            log["tcp_quat"][k] = quat
-            log["gripper_cmd"][k] = cmd
-            log["gripper_width"][k] = d.qpos[fq[0]] + d.qpos[fq[1]]
-            log["q"][k] = d.qpos[rq]
-            log["object_pose"][k] = d.qpos[oq : oq + 7]
-            log["target_pos"][k] = tp
-            log["target_quat"][k] = tq
-            err_pos[k], err_rot[k] = _pose_error(d.site_xpos[tcp], d.site_xmat[tcp], tp, tq)
+            # Log the state at the start of the tick (with this tick's command).
+            time_log[k] = d.time
+            qpos_log[k] = d.qpos
+            tcp_pos_log[k] = d.site_xpos[tcp]
+            tcp_mat_log[k] = d.site_xmat[tcp]
             rows = k + 1
 
             # Gripper events and grasp state (control rate).
             if cmd != prev_cmd:
+                d.ctrl[grip_act] = scene.GRIPPER_CLOSED if cmd == 1.0 else scene.GRIPPER_OPEN
                 if cmd == 1.0:
                     close_time = t
                 elif history.grasp_time is not None and history.release_time is None:
@@ -388,7 +400,7 @@ class _Trial:
                     )
                 prev_cmd = cmd
             if cmd == 1.0 and history.release_time is None:
-                held = is_held(m, d, self.categories)
+                held = is_held_fast(m, d, grip_pairs)
                 if history.grasp_time is None:
                     if held:
                         history.grasp_time = t
@@ -421,7 +433,10 @@ class _Trial:
             except mink.NoSolutionFound:
                 reason, detail = "ik_failed", f"the IK QP has no solution at t = {t:.3f} s"
                 break
-            ik_max[0], ik_max[1] = max(ik_max[0], e_pos), max(ik_max[1], e_rot)
+            if e_pos > ik_max[0]:
+                ik_max[0] = e_pos
+            if e_rot > ik_max[1]:
+                ik_max[1] = e_rot
             if (
                 e_pos > self.control.ik_position_tolerance
                 or e_rot > self.control.ik_orientation_tolerance
@@ -437,31 +452,28 @@ class _Trial:
                     break
             else:
                 ik_bad_since = None
-            q_prev = q_target[rs].copy()
             qd = self.ik.qd
             qd_target[rs] = qd
-            d.ctrl[grip_act] = scene.GRIPPER_CLOSED if cmd == 1.0 else scene.GRIPPER_OPEN
+            increment = qd * dt_phys
 
             # Physics steps: impedance at every step, toward q_d interpolated along the tick.
-            for j in range(1, self.n_sub + 1):
-                q_target[rs] = q_prev + qd * (j * self.dt_phys)
+            for _ in range(n_sub):
+                q_target[rs] += increment
                 mujoco.mj_step1(m, d)
                 imp.apply(d)
                 mujoco.mj_step2(m, d)
                 if d.ncon and contact is None:
-                    contact = offending_contact(m, d, ids, self.task, self.task_config, alarms)
-                    if contact is not None:
-                        history.first_offending = contact
+                    g = d.contact.geom
+                    if alarms[g[:, 0], g[:, 1]].any():
+                        contact = offending_contact(m, d, ids, self.task, self.task_config, alarms)
+                        if contact is not None:
+                            history.first_offending = contact
             q_target[rs] = self.ik.q
 
-            # Instability.
-            if (
-                d.warning[bad_qacc].number > 0
-                or not np.isfinite(d.qpos).all()
-                or not np.isfinite(d.qvel).all()
-                or float(np.abs(d.qvel).max()) > cfg.max_joint_speed
-            ):
-                reason, detail = "unstable_sim", f"the simulation diverged at t = {d.time:.3f} s"
+            # Instability: MuJoCo resets the data on a bad acceleration (time jumps back), or
+            # the state is not finite / too fast (a NaN fails the comparison).
+            if not d.time > t or not float(np.abs(d.qvel).max()) <= cfg.max_joint_speed:
+                reason, detail = "unstable_sim", f"the simulation diverged at t = {t:.3f} s"
                 break
             if contact is not None and reason is None:
                 reason = contact.reason
@@ -473,17 +485,11 @@ class _Trial:
         else:
             # Final row: the state the verdict is taken on.
             mujoco.mj_forward(m, d)
-            mujoco.mju_mat2Quat(quat, d.site_xmat[tcp])
             k = n_max
-            log["time"][k] = d.time
-            log["tcp_pos"][k] = d.site_xpos[tcp]
-            log["tcp_quat"][k] = quat
-            log["gripper_cmd"][k] = self.gripper[min(k, self.n_ticks - 1)]
-            log["gripper_width"][k] = d.qpos[fq[0]] + d.qpos[fq[1]]
-            log["q"][k] = d.qpos[rq]
-            log["object_pose"][k] = d.qpos[oq : oq + 7]
-            log["target_pos"][k] = self.target_pos[min(k, self.n_ticks - 1)]
-            log["target_quat"][k] = self.target_quat[min(k, self.n_ticks - 1)]
+            time_log[k] = d.time
+            qpos_log[k] = d.qpos
+            tcp_pos_log[k] = d.site_xpos[tcp]
+            tcp_mat_log[k] = d.site_xmat[tcp]
             rows = n_max + 1
             if reason is None:
                 if timed_out:
@@ -500,10 +506,11 @@ class _Trial:
                     if reason is not None:
                         detail = f"final check: {reason}"
 
+        trial_log = self._make_log(rows, time_log, qpos_log, tcp_pos_log, tcp_mat_log)
         wall = _time.perf_counter() - wall0
-        trial_log = TrialLog(**{name: arr[:rows].copy() for name, arr in log.items()})
         n_eval = min(rows, self.n_plan)
-        ep, er = err_pos[:n_eval], err_rot[:n_eval]
+        ep = np.linalg.norm(trial_log.tcp_pos[:n_eval] - trial_log.target_pos[:n_eval], axis=1)
+        er = quaternion_angle(trial_log.tcp_quat[:n_eval], trial_log.target_quat[:n_eval])
         tracking = {
             "rms_m": float(np.sqrt(np.mean(ep**2))) if n_eval else 0.0,
             "max_m": float(ep.max()) if n_eval else 0.0,
