@@ -169,7 +169,9 @@ class ArmIK:
             mink.VelocityLimit(self.model, velocities),
         ]
         nv = self.model.nv
-        self._limit_dofs = [_box_dofs(limit, self.configuration, nv) for limit in self.limits]
+        self._limit_dofs = [
+            _as_index(_box_dofs(limit, self.configuration, nv)) for limit in self.limits
+        ]
         self._upper = np.empty(nv)
         self._lower_box = np.empty(nv)
         self._no_rows = np.zeros((0, nv))
@@ -181,7 +183,8 @@ class ArmIK:
             base = mink.SE3.from_rotation_and_translation(
                 mink.SO3(np.asarray(quat, dtype=np.float64)), np.asarray(pos, dtype=np.float64)
             )
-            self._base_inv = base.inverse()
+            if not np.allclose(base.as_matrix(), np.eye(4), atol=1e-12):
+                self._base_inv = base.inverse()
         self.qd = np.zeros(7)
         self._last_target = np.full(7, np.nan)
         self._last_error = (np.inf, np.inf)
@@ -205,10 +208,11 @@ class ArmIK:
         """
         conf = self.configuration
         H, c = self.tasks[0].compute_qp_objective(conf)
+        H, c = H.copy(), c.copy()
         for task in self.tasks[1:]:
             H_t, c_t = task.compute_qp_objective(conf)
-            H = H + H_t
-            c = c + c_t
+            H += H_t
+            c += c_t
         H.flat[:: H.shape[0] + 1] += self.config.ik_damping
         upper, lower = self._upper, self._lower_box
         upper.fill(1e30)
@@ -222,9 +226,14 @@ class ArmIK:
                 if isinstance(limit, mink.VelocityLimit):
                     # Depends on dt only: computed once per dt.
                     self._velocity_h[dt] = h
-            nb = len(dofs)
-            upper[dofs] = np.minimum(upper[dofs], h[:nb])
-            lower[dofs] = np.maximum(lower[dofs], -h[nb:])
+            nb = len(h) // 2
+            if isinstance(dofs, slice):
+                u, lo = upper[dofs], lower[dofs]  # views
+                np.minimum(u, h[:nb], out=u)
+                np.maximum(lo, -h[nb:], out=lo)
+            else:
+                upper[dofs] = np.minimum(upper[dofs], h[:nb])
+                lower[dofs] = np.maximum(lower[dofs], -h[nb:])
         x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, upper, lower, self._sense)
         if exitflag <= 0 or not np.all(np.isfinite(x)):
             raise mink.NoSolutionFound("daqp")
@@ -241,9 +250,18 @@ class ArmIK:
         return data.site_xpos[self.tcp_id].copy(), data.site_xmat[self.tcp_id].copy()
 
     def step(
-        self, target_pos: NDArray[np.float64], target_quat: NDArray[np.float64], dt: float
+        self,
+        target_pos: NDArray[np.float64],
+        target_quat: NDArray[np.float64],
+        dt: float,
+        changed: bool | None = None,
     ) -> tuple[float, float]:
         """One IK tick toward the TCP target (scene world, wxyz); integrates q_d.
+
+        Args:
+            target_pos, target_quat: TCP target.
+            dt: Tick, s.
+            changed: Whether the target differs from the previous tick's (None: compare).
 
         Returns:
             (position error m, orientation error rad) between target and the IK TCP after the
@@ -252,12 +270,12 @@ class ArmIK:
         Raises:
             mink.NoSolutionFound: When the QP fails.
         """
-        if (
-            self._last_error[0] < 1e-6
-            and self._last_error[1] < 1e-5
-            and np.array_equal(target_pos, self._last_target[:3])
-            and np.array_equal(target_quat, self._last_target[3:])
-        ):
+        if changed is None:
+            changed = not (
+                np.array_equal(target_pos, self._last_target[:3])
+                and np.array_equal(target_quat, self._last_target[3:])
+            )
+        if not changed and self._last_error[0] < 1e-6 and self._last_error[1] < 1e-5:
             # Converged on an unchanged target (dwells, settling): the QP's answer is v = 0.
             self.qd[:] = 0.0
             return self._last_error

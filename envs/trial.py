@@ -288,6 +288,11 @@ class _Trial:
         self.gripper = np.concatenate([G, np.full(n_ret + n_settle, G[-1])])
         self.n_plan = n_plan
         self.n_ticks = len(self.gripper)
+        changed = np.ones(self.n_ticks, dtype=bool)
+        changed[1:] = np.any(self.target_pos[1:] != self.target_pos[:-1], axis=1) | np.any(
+            self.target_quat[1:] != self.target_quat[:-1], axis=1
+        )
+        self.target_changed = changed
 
     def _make_log(
         self,
@@ -429,7 +434,7 @@ class _Trial:
 
             # IK tick.
             try:
-                e_pos, e_rot = self.ik.step(tp, tq, self.dt)
+                e_pos, e_rot = self.ik.step(tp, tq, self.dt, bool(self.target_changed[k]))
             except mink.NoSolutionFound:
                 reason, detail = "ik_failed", f"the IK QP has no solution at t = {t:.3f} s"
                 break
