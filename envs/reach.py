@@ -67,8 +67,11 @@ class ArmIK:
         T = self.configuration.get_transform_frame_to_world("tcp", "site")
         return Frame(T.rotation().as_matrix(), T.translation())
 
-    def solve(self, target_in_base: Frame, q_seed: ArrayLike) -> IKResult:
-        """Solve for the TCP at ``target_in_base`` (a pose in the arm's base frame)."""
+    def solve(
+        self, target_in_base: Frame, q_seed: ArrayLike, posture: ArrayLike | None = None
+    ) -> IKResult:
+        """Solve for the TCP at ``target_in_base`` (a pose in the arm's base frame), starting at
+        ``q_seed`` (7,); the posture task pulls towards ``posture`` (7,), default the seed."""
         q_full = np.concatenate(
             [
                 np.clip(q_seed, self.joint_range[:, 0], self.joint_range[:, 1]),
@@ -76,7 +79,12 @@ class ArmIK:
             ]
         )
         self.configuration.update(q_full)
-        self.posture_task.set_target(q_full)
+        if posture is None:
+            self.posture_task.set_target(q_full)
+        else:
+            self.posture_task.set_target(
+                np.concatenate([np.asarray(posture, float), self.finger_q])
+            )
         self.frame_task.set_target(
             mink.SE3.from_rotation_and_translation(
                 mink.SO3(target_in_base.quat_wxyz), target_in_base.b

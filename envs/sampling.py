@@ -6,7 +6,8 @@ A situation is valid when (:func:`check_situation`):
 2. ``left_q`` is inside the left arm's joint ranges and puts the left TCP where it must be to
    hold the target container at frame 2 (within 2 mm / 0.02 rad);
 3. the right arm reaches the nominal grasp pose and the nominal place pose (mink IK on the
-   robot-only model converges within 1 mm / 0.01 rad, 0.05 rad inside the joint ranges);
+   robot-only model, started at home with the posture pulled towards home as the trial's IK
+   does, converges within 1 mm / 0.01 rad, 0.05 rad inside the joint ranges);
 4. nothing collides at rest (the object's resting contact with the source excepted), with the
    right arm at its grasp configuration (gripper open), nor at its place configuration (object in
    the target, fingers on the object: those contacts and the object's resting contact with the
@@ -75,12 +76,17 @@ def solve_left_q(
 
 
 def right_reach(env: TaskEnv) -> dict[str, IKResult]:
-    """Right-arm IK results for the nominal grasp and place poses of ``env``."""
+    """Right-arm IK results for the nominal grasp and place poses of ``env``.
+
+    Each is solved from the home configuration with the posture pulled towards home, the way
+    the trial's differential IK (``envs.control``) settles: a pose that is reachable only on
+    another branch of the arm (e.g. with joint 1 turned half a revolution) does not count.
+    """
     ik = shared_ik()
     out = {}
     for name, pose in (("grasp", env.grasp_frame()), ("place", env.place_frame())):
         goal = world_to_base(pose, scene.RIGHT_BASE_POS)
-        out[name] = ik.solve_from_seeds(goal, seed_grid(goal))
+        out[name] = ik.solve(goal, scene.HOME_Q, posture=scene.HOME_Q)
     return out
 
 

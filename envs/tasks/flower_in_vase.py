@@ -78,6 +78,11 @@ class FlowerInVaseConfig:
         return self.vase_height
 
     @property
+    def exit_depth(self) -> float:
+        """How far below the mouth the stem's foot rests, m (it must rise this much to leave)."""
+        return self.vase_height - self.vase_bottom
+
+    @property
     def left_grip_depth(self) -> float:
         """Distance from the vase mouth down to the left TCP (middle of the vase), m."""
         return self.vase_height / 2

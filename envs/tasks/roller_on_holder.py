@@ -83,6 +83,12 @@ class RollerOnHolderConfig:
         return self.base_height + self.rod_length
 
     @property
+    def exit_depth(self) -> float:
+        """How far below the rod tip the roller's lower end rests, m (it must rise this much to
+        come off the rod)."""
+        return self.rod_length
+
+    @property
     def left_grip_depth(self) -> float:
         """Distance from the rod tip down to the left TCP at the base block's centre, m."""
         return self.rod_length + self.base_height / 2
