@@ -36,6 +36,7 @@ import ctypes
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import daqp
 import mink
@@ -417,6 +418,54 @@ class JointImpedance:
         np.minimum(tau, self.limit, out=tau)
         np.maximum(tau, self.neg_limit, out=tau)
         data.ctrl[self.act_idx] = tau[self.rel] * self.inv_gear
+
+
+def arms_impedance(model: mujoco.MjModel, ids: Any, config: ControlConfig) -> JointImpedance:
+    """The joint impedance of both arms of a task scene: the right arm's 7 joints, then the
+    left arm's; the caller sets the targets (``set_target``, 14 values).
+
+    Args:
+        model: Task scene model.
+        ids: ``envs.task_env.SceneIds`` (``right`` / ``left`` with ``qpos``, ``dof``,
+            ``actuators``).
+        config: Gains and torque limits (the same for both arms).
+    """
+    K, D, L = (
+        np.asarray(x, dtype=np.float64)
+        for x in (config.stiffness, config.damping, config.torque_limits)
+    )
+    return JointImpedance(
+        model,
+        np.concatenate([ids.right.qpos, ids.left.qpos]),
+        np.concatenate([ids.right.dof, ids.left.dof]),
+        np.concatenate([ids.right.actuators, ids.left.actuators]),
+        np.tile(K, 2),
+        np.tile(D, 2),
+        np.tile(L, 2),
+    )
+
+
+class ReachMonitor:
+    """``ik_failed`` when the IK error stays above the tolerances for longer than the grace."""
+
+    def __init__(self, config: ControlConfig) -> None:
+        self.config = config
+        self.bad_since: float | None = None
+
+    def update(self, t: float, e_pos: float, e_rot: float) -> str | None:
+        """The failure detail at time ``t`` given the IK errors, or None."""
+        cfg = self.config
+        if e_pos <= cfg.ik_position_tolerance and e_rot <= cfg.ik_orientation_tolerance:
+            self.bad_since = None
+            return None
+        if self.bad_since is None:
+            self.bad_since = t
+        elif t - self.bad_since > cfg.ik_grace_s:
+            return (
+                f"the IK could not reach the plan from t = {self.bad_since:.3f} s "
+                f"(error {e_pos:.3f} m, {e_rot:.3f} rad)"
+            )
+        return None
 
 
 def _as_index(indices: ArrayLike) -> slice | NDArray[np.intp]:

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from envs import scene
-from envs.control import ArmIK, ControlConfig, JointImpedance
+from envs.control import ArmIK, ControlConfig, ReachMonitor, arms_impedance
 from envs.plan import Plan, TimingConfig, _normalise_quaternions, min_jerk, quaternion_angle
 from envs.success import (
     GRASP_TIMEOUT_S,
@@ -248,19 +248,7 @@ class _Trial:
         link0 = m.body("right/link0").id
         self.ik = ArmIK(q_right, control, base_pose=(d.xpos[link0].copy(), d.xquat[link0].copy()))
         self.q_left = d.qpos[ids.left.qpos].copy()
-        K, D, L = (
-            np.asarray(x, dtype=np.float64)
-            for x in (control.stiffness, control.damping, control.torque_limits)
-        )
-        self.impedance = JointImpedance(
-            m,
-            np.concatenate([ids.right.qpos, ids.left.qpos]),
-            np.concatenate([ids.right.dof, ids.left.dof]),
-            np.concatenate([ids.right.actuators, ids.left.actuators]),
-            np.concatenate([K, K]),
-            np.concatenate([D, D]),
-            np.concatenate([L, L]),
-        )
+        self.impedance = arms_impedance(m, ids, control)
         self.impedance.set_target(np.concatenate([q_right, self.q_left]), np.zeros(14))
         # The law reads these arrays in place: writing them retargets it.
         self.q_target, self.qd_target = self.impedance.q_d, self.impedance.qd_d
@@ -327,7 +315,7 @@ class _Trial:
         it restores the IK to its initial state afterwards."""
         ik = self.ik
         q0 = ik.configuration.q.copy()
-        bad_since: float | None = None
+        monitor = ReachMonitor(self.control)
         try:
             for k in range(self.n_ticks):
                 t = k * self.dt
@@ -335,19 +323,10 @@ class _Trial:
                     e_pos, e_rot = ik.step(self.target_pos[k], self.target_quat[k], self.dt)
                 except mink.NoSolutionFound:
                     return t, f"the IK QP has no solution at t = {t:.3f} s"
-                if (
-                    e_pos > self.control.ik_position_tolerance
-                    or e_rot > self.control.ik_orientation_tolerance
-                ):
-                    if bad_since is None:
-                        bad_since = t
-                    elif t - bad_since > self.control.ik_grace_s:
-                        return bad_since, (
-                            f"the IK could not reach the plan from t = {bad_since:.3f} s "
-                            f"(error {e_pos:.3f} m, {e_rot:.3f} rad)"
-                        )
-                else:
-                    bad_since = None
+                failed = monitor.update(t, e_pos, e_rot)
+                if failed is not None:
+                    assert monitor.bad_since is not None
+                    return monitor.bad_since, failed
             return None, None
         finally:
             ik.reset(q0)
@@ -376,7 +355,7 @@ class _Trial:
         reason: str | None = None
         detail: str | None = None
         contact: ContactEvent | None = None
-        ik_bad_since: float | None = None
+        reach = ReachMonitor(self.control)
         close_time: float | None = None
         not_held_since: float | None = None
         prev_cmd = -1.0
@@ -442,21 +421,10 @@ class _Trial:
                 ik_max[0] = e_pos
             if e_rot > ik_max[1]:
                 ik_max[1] = e_rot
-            if (
-                e_pos > self.control.ik_position_tolerance
-                or e_rot > self.control.ik_orientation_tolerance
-            ):
-                if ik_bad_since is None:
-                    ik_bad_since = t
-                elif t - ik_bad_since > self.control.ik_grace_s:
-                    reason = "ik_failed"
-                    detail = (
-                        f"the IK could not reach the plan from t = {ik_bad_since:.3f} s "
-                        f"(error {e_pos:.3f} m, {e_rot:.3f} rad)"
-                    )
-                    break
-            else:
-                ik_bad_since = None
+            failed = reach.update(t, e_pos, e_rot)
+            if failed is not None:
+                reason, detail = "ik_failed", failed
+                break
             qd = self.ik.qd
             qd_target[rs] = qd
             increment = qd * dt_phys

@@ -8,7 +8,7 @@ import pytest
 
 import envs
 from envs import success
-from envs.control import ControlConfig, JointImpedance
+from envs.control import ControlConfig, arms_impedance
 from envs.success import ContactHistory, alarm_matrix, judge, offending_contact, pair_table
 from fwmg.frames import Frame
 
@@ -34,17 +34,7 @@ def _in_container(env: envs.TaskEnv, which: int, local: Frame) -> Frame:
 def _settle(env: envs.TaskEnv, seconds: float) -> None:
     """Physics with both arms held where they are (gripper open)."""
     m, d, ids = env.model, env.data, env.ids
-    cfg = ControlConfig()
-    K, D, L = (np.asarray(x) for x in (cfg.stiffness, cfg.damping, cfg.torque_limits))
-    law = JointImpedance(
-        m,
-        np.concatenate([ids.right.qpos, ids.left.qpos]),
-        np.concatenate([ids.right.dof, ids.left.dof]),
-        np.concatenate([ids.right.actuators, ids.left.actuators]),
-        np.tile(K, 2),
-        np.tile(D, 2),
-        np.tile(L, 2),
-    )
+    law = arms_impedance(m, ids, ControlConfig())
     law.set_target(np.concatenate([d.qpos[ids.right.qpos], d.qpos[ids.left.qpos]]), np.zeros(14))
     for _ in range(round(seconds / m.opt.timestep)):
         mujoco.mj_step1(m, d)
