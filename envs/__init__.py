@@ -23,7 +23,7 @@ from envs.sampling import (
 from envs.situation import Situation
 from envs.success import FAILURE_REASONS, ContactEvent
 from envs.task_env import SceneIds, TaskEnv, make
-from envs.trial import TrialConfig, TrialLog, TrialOutcome, run_trial
+from envs.trial import TrialConfig, TrialLog, TrialOutcome, check_ik, run_trial
 from fwmg.demo_file import load_demos
 
 __all__ = [
@@ -47,6 +47,7 @@ __all__ = [
     "TrialOutcome",
     "UnknownSituationSetError",
     "UnknownTaskError",
+    "check_ik",
     "check_situation",
     "generate_situation_sets",
     "get_task",
