@@ -36,7 +36,7 @@ CENTRE_RGBA = (0.95, 0.8, 0.2, 1.0)
 
 
 def _default_ranges() -> SituationRanges:
-    # Target: the real set-up's vase range (DESIGN.md section 3), unchanged; about 80 % of the
+    # Target: the real set-up's vase range (DESIGN.md section 3), unchanged; about 78 % of the
     # uniform draws pass the reachability and collision checks (the rest: mostly the left arm).
     return situation_ranges(target_z=Range(0.07, 0.39))
 
@@ -69,7 +69,12 @@ class FlowerInVaseConfig:
     grasp_height: float = 0.25
     """Height of the grasp point above the stem's foot (6 cm below the head's centre), m."""
     grasp_approach_yaw: float = -math.pi / 2
+    """Azimuth of the right hand's approach in the source frame, rad. -pi/2: the hand comes from
+    the container's +y side moving towards -y, so that at the target (whose left hand grips
+    from the -y side) the two hands are on opposite sides of the container; +x or -x approaches
+    put the right hand's wide body into the left wrist at the target."""
     grasp_axis_sign: float = -1.0
+    """TCP x axis = sign * object axis (the fingers close across the object either way)."""
     ranges: SituationRanges = field(default_factory=_default_ranges)
 
     @property

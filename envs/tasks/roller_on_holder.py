@@ -45,7 +45,7 @@ def _default_ranges() -> SituationRanges:
     # which stands 17.5 cm above the left hand's grip on the base (the vase mouth: 7 cm), so the
     # range is shifted up by 10 cm and capped at 0.42 m: below 0.17 m the held holder meets the
     # table or the left arm cannot hold it (measured: 7 % of draws valid at z < 0.15 m). About
-    # 65 % of the uniform draws pass the checks.
+    # 58 % of the uniform draws pass the checks (most rejections: the left arm cannot hold it).
     return situation_ranges(target_z=Range(0.17, 0.42))
 
 
@@ -72,9 +72,12 @@ class RollerOnHolderConfig:
     base_height: float = 0.03
     holder_mass: float = 0.35
     grasp_approach_yaw: float = -math.pi / 2
-    """Azimuth of the right hand's approach in the source frame, rad (0: along +x_C)."""
+    """Azimuth of the right hand's approach in the source frame, rad. -pi/2: the hand comes from
+    the container's +y side moving towards -y, so that at the target (whose left hand grips
+    from the -y side) the two hands are on opposite sides of the container; +x or -x approaches
+    put the right hand's wide body into the left wrist at the target."""
     grasp_axis_sign: float = -1.0
-    """TCP x axis = sign * roller axis."""
+    """TCP x axis = sign * object axis (the fingers close across the object either way)."""
     ranges: SituationRanges = field(default_factory=_default_ranges)
 
     @property
