@@ -23,8 +23,9 @@ weights), so that the benchmark is not circular. The plan, in the world frame:
 5. **Place** straight along ``-z_t`` to the placement pose: the grasp pose carried rigidly
    from frame 1 to frame 2 by ``R_align``, ``place_height`` above where the object rests in
    the source (the containers are the same shape in both frames), so it settles on release.
-6. **Release.** The gripper opens; the hand dwells ``release_dwell_s``. (The trial then
-   retreats along the tool's -z axis by itself.)
+6. **Release.** The gripper opens; the hand dwells ``release_dwell_s``, then slides out along
+   ``z_t`` by ``withdraw_distance``, clear of the object and of the left hand below it. (The
+   trial then retreats along the tool's -z axis by itself.)
 
 Every segment follows a minimum-jerk profile in arc length, with a duration that keeps the
 TCP speed below ``speed`` and the rotation rate below ``rotation_rate``; knots every ``dt``.
@@ -105,6 +106,8 @@ class ExpertConfig:
         rotation_rate: Nominal peak rotation rate, rad/s.
         grasp_dwell_s: Hold after closing the gripper, s.
         release_dwell_s: Hold after opening the gripper, s.
+        withdraw_distance: After the release, the open hand slides out along the target axis
+            by this much (times 1 to 1.3 at random), m, before the trial's own retreat.
         dt: Spacing of the plan's knots, s.
         grasp_rotations: Grasp sides to try, in order: rad about the object axis from the
             preferred side (:func:`preferred_grasp_rotation`); multiples of 22.5 degrees suit
@@ -119,10 +122,11 @@ class ExpertConfig:
     place_height: float = 0.005
     carry_handle: float = 0.12
     carry_min_radius: float = 0.5
-    speed: float = 0.25
+    speed: float = 0.3
     rotation_rate: float = 1.0
     grasp_dwell_s: float = 0.6
     release_dwell_s: float = 0.6
+    withdraw_distance: float = 0.0
     dt: float = 0.01
     grasp_rotations: tuple[float, ...] = tuple(
         np.radians([0.0, *(sign * 22.5 * k for k in range(1, 8) for sign in (1, -1)), 180.0])
@@ -253,12 +257,12 @@ class _Builder:
             self.grip.append(g)
         return t_event
 
-    def plan(self) -> Plan:
+    def plan(self, time_scale: float = 1.0) -> Plan:
         return Plan(
             positions=np.array(self.pos),
             orientations=np.array(self.quat),
             gripper=np.array(self.grip),
-            time=np.array(self.time),
+            time=np.array(self.time) * time_scale,
         )
 
 
@@ -293,6 +297,7 @@ def plan_expert(
     config: ExpertConfig,
     rng: np.random.Generator,
     grasp_rotation: float = 0.0,
+    max_duration: float | None = None,
 ) -> ExpertPlan:
     """Plan a whole demonstration (see the module docstring).
 
@@ -307,6 +312,7 @@ def plan_expert(
         rng: source of the variability.
         grasp_rotation: rotation (rad) of the grasp about the source axis, relative to
             ``grasp_pose`` (the objects are symmetric about it): which side the hand takes.
+        max_duration: longest plan, s (a longer one is uniformly sped up); None for no limit.
 
     Returns:
         The timed plan and its via-points.
@@ -380,6 +386,10 @@ def plan_expert(
     b.move(_curve(carry), q_grasp, q_place, speed, rot_rate, rotation_end=0.85)
     b.move(_line(p_preplace, p_place), q_place, q_place, 0.4 * speed, rot_rate)
     t_open = b.dwell(config.release_dwell_s * rng.uniform(*nz.dwell_scale), 0.0)
+    if config.withdraw_distance > 0:
+        withdraw = config.withdraw_distance * rng.uniform(1.0, 1.3)
+        p_end = p_place + withdraw * z_t
+        b.move(_line(p_place, p_end), q_place, q_place, 0.5 * speed, rot_rate)
     via = {
         "start": p_start,
         "approach": p_approach,
@@ -389,7 +399,10 @@ def plan_expert(
         "preplace": p_preplace,
         "place": p_place,
     }
-    return ExpertPlan(b.plan(), via, q_grasp, q_place, (t_close, t_open), grasp_rotation)
+    # A person in a hurry: a plan longer than max_duration is played faster.
+    scale = 1.0 if max_duration is None else min(1.0, max_duration / b.t)
+    events = (t_close * scale, t_open * scale)
+    return ExpertPlan(b.plan(scale), via, q_grasp, q_place, events, grasp_rotation)
 
 
 GRASP_ROTATION_STEP = np.pi / 8
@@ -443,9 +456,9 @@ def expert_config(task: str) -> ExpertConfig:
 
 EXPERT_CONFIGS: dict[str, ExpertConfig] = {
     # Lower on the stem, nearer the flower's centre of mass: less twist in the grasp.
-    "flower_in_vase": ExpertConfig(grasp_offset=-0.06),
+    "flower_in_vase": ExpertConfig(grasp_offset=-0.06, withdraw_distance=0.04),
     # Higher on the roller: the hand keeps clear of the left hand holding the target's base.
-    "roller_on_holder": ExpertConfig(grasp_offset=0.03),
+    "roller_on_holder": ExpertConfig(grasp_offset=0.03, withdraw_distance=0.06),
 }
 """Per-task overrides of :class:`ExpertConfig` (tasks not listed use the defaults)."""
 
@@ -516,6 +529,9 @@ class PlanCheck:
     def ok(self) -> bool:
         return self.progress >= 1.0
 
+
+HORIZON_MARGIN_S = 1.0
+"""Seconds of the task's horizon left unused by the expert's plan (after retreat and settle)."""
 
 ORIENTATION_WEIGHT = 0.1
 """Metres of IK error per radian in :func:`check_plan` (0.01 rad counts as 1 mm)."""
@@ -640,19 +656,32 @@ def run_expert(
     (:func:`check_plan`), or else the one that gets furthest.
     """
     import envs
-    from envs.trial import run_trial
+    from envs.trial import TrialConfig, run_trial
 
     config = config or expert_config(task)
     env = envs.make(task, situation)
     frames = list(env.frames)
     depth = exit_depth(env)
     control_dt = float(env.config.control_dt)
+    trial = TrialConfig()
+    # Room in the task's horizon for the trial's retreat and settling, plus a margin.
+    max_duration = (
+        float(env.config.horizon_s) - trial.retreat_duration_s - trial.settle_s - HORIZON_MARGIN_S
+    )
     best: tuple[float, ExpertPlan] | None = None
     preferred = preferred_grasp_rotation(env.grasp_pose(), frames[0], frames[1])
     for offset in config.grasp_rotations:
         rotation = preferred + offset
         candidate = plan_expert(
-            env.tcp_pose(), env.grasp_pose(), frames[0], frames[1], depth, config, rng, rotation
+            env.tcp_pose(),
+            env.grasp_pose(),
+            frames[0],
+            frames[1],
+            depth,
+            config,
+            rng,
+            rotation,
+            max_duration=max_duration,
         )
         check = check_plan(env, candidate, control_dt, config.ik_tolerance)
         if best is None or check.progress > best[0]:
