@@ -41,8 +41,8 @@ class TaskSpec:
     def object_in_container(self, config: Any = None) -> Frame:
         return self.module.object_in_container(config or self.config)  # type: ignore[no-any-return]
 
-    def grasp_in_object(self, config: Any = None) -> Frame:
-        return self.module.grasp_in_object(config or self.config)  # type: ignore[no-any-return]
+    def grasp_in_object(self, approach_yaw: float, config: Any = None) -> Frame:
+        return self.module.grasp_in_object(config or self.config, approach_yaw)  # type: ignore[no-any-return]
 
     def left_tcp_in_container(self, config: Any = None) -> Frame:
         return self.module.left_tcp_in_container(config or self.config)  # type: ignore[no-any-return]

@@ -21,7 +21,7 @@ from envs import scene
 from envs.errors import SituationError
 from envs.registry import TaskSpec, get_task
 from envs.situation import Situation
-from envs.tasks.common import add_geoms, frame_from, minimal_rotation
+from envs.tasks.common import add_geoms, frame_from, grasp_approach_yaw, minimal_rotation
 from envs.validation import check_left_q, check_ranges, situation_frames
 from fwmg.frames import Frame
 
@@ -272,12 +272,17 @@ class TaskEnv:
         return self.data.qpos[a : a + 3].copy(), self.data.qpos[a + 3 : a + 7].copy()
 
     def grasp_frame(self) -> Frame:
-        """Nominal TCP grasp pose on the object resting in the source, as a Frame (world)."""
-        return (
-            self.frames[0]
-            .compose(self.task.object_in_container(self.config))
-            .compose(self.task.grasp_in_object(self.config))
-        )
+        """Nominal TCP grasp pose on the object resting in the source, as a Frame (world).
+
+        A side grasp (fingers closing across the object, TCP x along its axis) approaching along
+        the axis the object is tilted about on its way to the target, from outside
+        (``envs.tasks.common.grasp_approach_yaw``).
+        """
+        source, target = self.frames
+        rest = source.compose(self.task.object_in_container(self.config))
+        centre = rest.compose(self.task.grasp_in_object(0.0, self.config)).b
+        yaw = grasp_approach_yaw(source, target, centre)
+        return rest.compose(self.task.grasp_in_object(yaw, self.config))
 
     def place_frame(self) -> Frame:
         """Nominal TCP pose with the object resting in the target, aligned to its axis.

@@ -10,6 +10,7 @@ import envs
 from envs import scene
 from envs.sampling import right_reach
 from envs.task_env import SceneIds, _initial_qpos_ctrl, build_spec
+from fwmg.frames import Frame
 
 K = np.array([600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0])
 D = np.array([50.0, 50.0, 50.0, 50.0, 20.0, 15.0, 8.0])
@@ -193,3 +194,29 @@ def test_gripper_holds_the_object_while_the_hand_accelerates(task):
     rest_z = env.object_pose()[0][2]
     assert d.xpos[ids.object_body][2] > rest_z + 0.15, "object was not lifted"
     assert [w.number for w in d.warning] == [0] * len(d.warning)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_grasp_and_place_poses_are_side_grasps_aligned_with_the_containers(task):
+    for situation in envs.situation_set(task, "validation"):
+        env = envs.make(task, situation)
+        source, target = env.frames
+        grasp, place = env.grasp_frame(), env.place_frame()
+        # TCP x along the object's axis, approach (TCP z) horizontal and across it.
+        assert abs(abs(grasp.A[:, 0] @ source.A[:, 2]) - 1) < 1e-9
+        assert abs(grasp.A[2, 2]) < 1e-9
+        assert abs(abs(place.A[:, 0] @ target.A[:, 2]) - 1) < 1e-9
+        # The approach lies along the tilt axis within half a 22.5 deg step, facing outwards.
+        tilt_axis = np.cross(source.A[:, 2], target.A[:, 2])
+        cos = abs(grasp.A[:, 2] @ tilt_axis) / np.linalg.norm(tilt_axis)
+        assert cos > np.cos(np.radians(11.25)) - 1e-9
+        assert grasp.A[:2, 2] @ grasp.b[:2] > 0
+        # The grasp point is where the object rests; place = grasp carried by the alignment.
+        pos, quat = env.grasp_pose()
+        np.testing.assert_allclose(pos, grasp.b)
+        np.testing.assert_allclose(quat, grasp.quat_wxyz)
+        obj_in_tcp = Frame.from_pose(*env.object_pose()).relative_to(grasp)
+        placed = place.compose(obj_in_tcp)
+        np.testing.assert_allclose(placed.A[:, 2], target.A[:, 2], atol=1e-9)
+        rest_in_source = Frame.from_pose(*env.object_pose()).relative_to(source)
+        np.testing.assert_allclose(placed.relative_to(target).b, rest_in_source.b, atol=1e-9)

@@ -232,6 +232,34 @@ def side_grasp(approach_yaw: float, axis_sign: float) -> NDArray[np.float64]:
     return np.column_stack([x_tcp, y_tcp, z_tcp])
 
 
+GRASP_YAW_STEP = math.pi / 8
+"""Grasp approach azimuths are multiples of 22.5 deg: the roller's 16 ring faces."""
+
+
+def grasp_approach_yaw(source: Frame, target: Frame, grasp_point: ArrayLike) -> float:
+    """Approach azimuth (rad, in the source frame, a multiple of :data:`GRASP_YAW_STEP`) of the
+    side grasp for carrying the object from ``source`` to ``target``.
+
+    The approach (TCP z) lies along the axis the object is tilted about on the way,
+    ``z_s x z_t``, on the side facing away from the right arm's base. The object then turns in
+    the plane of the fingers, where the pads hold it by their normal force; about any other axis
+    gravity twists a long object against the pads' friction. It also keeps the right hand on
+    the far side of the container from the left hand, which grips the target from the side the
+    container leans away from.
+    """
+    z_s, z_t = source.A[:, 2], target.A[:, 2]
+    tilt_axis = np.cross(z_s, z_t)
+    p = np.asarray(grasp_point, dtype=np.float64)
+    outward = np.array([p[0], p[1], 0.0])
+    if np.linalg.norm(tilt_axis) < 1e-9:
+        wanted = outward
+    else:
+        wanted = tilt_axis if tilt_axis @ outward >= 0 else -tilt_axis
+    local = source.A.T @ wanted
+    yaw = math.atan2(local[1], local[0])
+    return float(round(yaw / GRASP_YAW_STEP) * GRASP_YAW_STEP)
+
+
 def left_hand_mount(grip_depth: float) -> Frame:
     """The left TCP in the target container frame: on the axis ``grip_depth`` below the opening,
     approaching along the container's +y (from the left arm's side at yaw 0), fingers closing

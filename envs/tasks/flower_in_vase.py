@@ -10,7 +10,6 @@ the stem from the side a few centimetres below the head; the left hand grips the
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -68,11 +67,6 @@ class FlowerInVaseConfig:
     head_mass: float = 0.01
     grasp_height: float = 0.25
     """Height of the grasp point above the stem's foot (6 cm below the head's centre), m."""
-    grasp_approach_yaw: float = -math.pi / 2
-    """Azimuth of the right hand's approach in the source frame, rad. -pi/2: the hand comes from
-    the container's +y side moving towards -y, so that at the target (whose left hand grips
-    from the -y side) the two hands are on opposite sides of the container; +x or -x approaches
-    put the right hand's wide body into the left wrist at the target."""
     grasp_axis_sign: float = -1.0
     """TCP x axis = sign * object axis (the fingers close across the object either way)."""
     ranges: SituationRanges = field(default_factory=_default_ranges)
@@ -191,9 +185,13 @@ def object_in_container(config: FlowerInVaseConfig) -> Frame:
     return frame_from(np.eye(3), [0.0, 0.0, z])
 
 
-def grasp_in_object(config: FlowerInVaseConfig) -> Frame:
-    """Nominal TCP pose in the flower frame: side grasp on the stem below the head."""
-    R = side_grasp(config.grasp_approach_yaw, config.grasp_axis_sign)
+def grasp_in_object(config: FlowerInVaseConfig, approach_yaw: float) -> Frame:
+    """Nominal TCP pose in the flower frame: side grasp on the stem below the head.
+
+    ``approach_yaw``: azimuth of the approach in the object frame (see
+    ``envs.tasks.common.grasp_approach_yaw``).
+    """
+    R = side_grasp(approach_yaw, config.grasp_axis_sign)
     return frame_from(R, [0.0, 0.0, config.grasp_height])
 
 

@@ -71,11 +71,6 @@ class RollerOnHolderConfig:
     base_half_size: float = 0.035
     base_height: float = 0.03
     holder_mass: float = 0.35
-    grasp_approach_yaw: float = -math.pi / 2
-    """Azimuth of the right hand's approach in the source frame, rad. -pi/2: the hand comes from
-    the container's +y side moving towards -y, so that at the target (whose left hand grips
-    from the -y side) the two hands are on opposite sides of the container; +x or -x approaches
-    put the right hand's wide body into the left wrist at the target."""
     grasp_axis_sign: float = -1.0
     """TCP x axis = sign * object axis (the fingers close across the object either way)."""
     ranges: SituationRanges = field(default_factory=_default_ranges)
@@ -172,9 +167,13 @@ def object_in_container(config: RollerOnHolderConfig) -> Frame:
     return frame_from(np.eye(3), [0.0, 0.0, z])
 
 
-def grasp_in_object(config: RollerOnHolderConfig) -> Frame:
-    """Nominal TCP pose in the roller frame: side grasp at mid-height across the diameter."""
-    R = side_grasp(config.grasp_approach_yaw, config.grasp_axis_sign)
+def grasp_in_object(config: RollerOnHolderConfig, approach_yaw: float) -> Frame:
+    """Nominal TCP pose in the roller frame: side grasp at mid-height across the diameter.
+
+    ``approach_yaw``: azimuth of the approach in the object frame (see
+    ``envs.tasks.common.grasp_approach_yaw``).
+    """
+    R = side_grasp(approach_yaw, config.grasp_axis_sign)
     return frame_from(R, [0.0, 0.0, 0.0])
 
 
