@@ -8,44 +8,54 @@ current data, since the target moves with the left hand):
 * **Robot**: every collision geom of the right arm (links, hand, both fingers).
 * **Target side**: the target container's geoms and every other geom of the left arm.
 * **Touching**: a MuJoCo contact between two geoms with penetration ``dist < 0`` or a normal
-  force of at least ``CONTACT_FORCE_MIN`` (``mj_contactForce``); contacts only within the
-  contact margin and carrying no force are ignored. Contacts are examined at every physics step.
-* **Held**: the object touches a geom of the right left-finger and one of the right
-  right-finger (pads or finger bodies).
-* **Grasp**: the object is held at some control tick in the ``GRASP_TIMEOUT_S`` after a close
-  command.
+  force of at least 0.01 N (``CONTACT_FORCE_MIN``, from ``mj_contactForce``); contacts only
+  within the contact margin and carrying no force are ignored. Collisions are looked for at
+  every physics step; grasp, lift-off, release and loss are evaluated at every control tick.
+* **Held**: the object touches a geom of the right hand's left finger and one of its right
+  finger (pads or finger bodies).
+* **Grasp**: the object is held at some control tick within 0.5 s (``GRASP_TIMEOUT_S``) of a
+  close command.
+* **Lost**: after a grasp and before release, the object is not held for more than 0.1 s
+  (``TrialConfig.lost_grace_s``) in a row while the gripper is commanded closed.
 * **Lift-off**: the first control tick after a grasp at which the object is out of the source:
-  flower: the stem's lower end (the flower frame's origin) is more than ``LIFT_CLEARANCE`` above
-  the source rim (``z_C > 0.005 m``); roller: the centre of the roller's lower end face (the end
-  with the smaller ``z_C``) is more than ``LIFT_CLEARANCE`` above the rod tip.
+  flower: the stem's lower end (the flower frame's origin) is more than 5 mm
+  (``LIFT_CLEARANCE``) above the source rim, ``z_C > 0.005`` m; roller: the centre of the
+  roller's lower end face (the end face with the smaller ``z_C``) is more than 5 mm above the rod
+  tip.
 * **Release**: the first open command after a grasp.
+* **Flower in cavity** (``flower_in_cavity``): the stem's lower end has
+  ``-vase_height - 0.01 < z_C < -0.01`` m (at least 1 cm below the rim, not below the vase) and
+  a distance ``r_C`` from the vase axis below the inner radius (3.1 cm).
+* **Roller threaded** (``roller_threaded``): the centre of the roller's lower end face is more
+  than 5 mm below the rod tip (``ROLLER_THREAD_DEPTH``) and less than the hole radius (1.5 cm)
+  from the rod axis, so the rod axis passes through the hole.
 
-Collisions (the first one ends the trial, its contact is kept):
+Collisions (the first one ends the trial; its geoms, bodies, time, normal force and position
+are kept):
 
 * ``collision_source``: the robot touches the source container at any time; or the object
-  touches the source container after lift-off.
+  touches the source container after lift-off (before lift-off that is its resting contact).
 * ``collision_target``: the robot touches the target side at any time; the object touches the
-  left arm at any time; or the object touches the target container before release, except while
-  it is *inside* the target, which is the object's resting contact during placement:
-  flower: the stem's lower end is inside the cavity (``FLOWER_IN_CAVITY``: ``z_C < -0.01`` m,
-  at least 1 cm below the rim, ``z_C`` above the vase floor minus 1 cm, radial distance
-  ``r_C`` below the inner radius) and the contact point is inside the cavity too (its
-  ``r_C <= inner radius + wall / 2`` and ``z_C < -0.003`` m: inner wall or floor, not the rim
-  top or the outer wall); roller: the rod is threaded through the hole (``ROLLER_THREADED``:
-  the centre of the roller's lower end face is more than 5 mm below the rod tip and within the
-  hole radius of the rod axis).
-  After release every object-target contact is resting contact.
+  left arm at any time; or the object touches the target container before release, except when
+  it is inside the target, which is its resting contact during placement: flower: the flower is
+  in the cavity and the contact point is inside the cavity too (``r_C <= inner radius +
+  wall / 2`` and ``z_C < -0.003`` m: inner wall or floor, not the rim top or the outer wall);
+  roller: the roller is threaded. After release every object-target contact is resting contact.
 
-Outcome at the end of the trial (``flower_in_vase_success``, ``roller_on_holder_success``):
+Outcome at the end of the trial (``judge``; ``flower_in_vase_success``,
+``roller_on_holder_success``):
 
-* success: a grasp happened, then lift-off, then release, no collision, and at the final check
-  (after the retreat and 1 s of settling, so at least 1 s after release) the object is placed:
-  flower: the stem's lower end is inside the target cavity (``FLOWER_IN_CAVITY``); roller: the rod
-  is threaded through the hole (``ROLLER_THREADED``) with the lower end face below the rod tip by
-  at least ``ROLLER_MIN_DEPTH``; in both, the object touches the target container (it rests on
-  it), is not held, and moves slower than ``REST_SPEED``.
-* otherwise, in order: the collision's reason; ``grasp_failed`` (no grasp, or the object lost
-  before lift-off); ``dropped`` (the object lost between lift-off and release); ``not_placed``.
+* success: a grasp, then lift-off, then release happened, with no collision and no loss, and at
+  the final check (after the retreat and 1 s of settling, so at least 1 s after release) the
+  object is placed: flower: in the target cavity; roller: threaded on the target rod with its
+  lower end face at least 2 cm (``ROLLER_MIN_DEPTH``) below the rod tip; in both, the object
+  touches the target container (it rests on it), is not held, and its speed is below 0.05 m/s
+  (``REST_SPEED``).
+* otherwise, in this order: the collision's reason; ``grasp_failed`` (no grasp, or no lift-off);
+  ``dropped`` (lost after lift-off); ``not_placed`` (no release, or not placed at the check).
+  The trial itself reports ``ik_failed``, ``unstable_sim`` and ``timeout`` (``envs.trial``), and
+  stops early with ``grasp_failed`` / ``dropped`` at the tick the grasp fails or the object is
+  lost.
 """
 
 from __future__ import annotations
