@@ -12,7 +12,11 @@ physics step, e.g. 500 Hz):
   ``ConfigurationLimit`` and ``VelocityLimit`` (Franka's published joint speed limits times
   ``velocity_scale``); solver daqp. The IK velocity ``v`` is integrated into the desired
   configuration ``q_d <- q_d + v dt`` (open loop on ``q_d``: the IK never sees the measured
-  state, so contacts do not feed back into the plan) and ``qd_d = v``.
+  state, so contacts do not feed back into the plan) and ``qd_d = v``. The QP is mink's (the
+  tasks' ``compute_qp_objective`` plus Levenberg-Marquardt damping; both limits are boxes on
+  ``dq``, handed to daqp as bounds, see ``ArmIK._solve``). A tick whose target equals the
+  previous one and whose IK has converged (dwells, settling) is skipped: its solution is
+  ``v = 0``. Between two ticks the impedance target moves linearly, ``q_d + v (t - t_k)``.
 * Physics step: the joint impedance law ``tau = K (q_d - q) + D (qd_d - qd) + qfrc_bias``,
   clipped to the torque limits (87 N m joints 1-4, 12 N m joints 5-7), for the right arm towards
   ``(q_d, qd_d)`` and for the left arm towards its situation configuration with zero velocity.

@@ -10,18 +10,22 @@ Timeline of a trial (simulation time from 0):
 3. The arm then holds for ``settle_s`` (1 s) and the success predicate is evaluated
    (``envs.success.judge``).
 
-Monitoring: contacts every physics step (``envs.success.offending_contact``; the first
+Monitoring: contacts at every physics step (``envs.success.offending_contact``; the first
 offending contact ends the trial), grasp / lift-off / release / loss of the object at every
-control tick, instability (non-finite state, a joint speed above ``max_joint_speed``, or
-MuJoCo's bad-acceleration warning) at every control tick. A trial that would run past
-``horizon_s`` (the task's, by default) stops there with ``timeout``. The run never raises on a
-bad plan: IK failures, collisions and blow-ups are outcomes. Failures are reported in this
-order of precedence when several apply at the same tick: ``unstable_sim``, ``ik_failed``,
-collisions, ``grasp_failed`` / ``dropped``.
+control tick, and instability at every control tick: the data was reset by MuJoCo after a bad
+acceleration (its time went back), or a joint speed is not finite or above
+``max_joint_speed``; the trial then stops cleanly with ``unstable_sim``. A trial that would run
+past ``horizon_s`` (the task's, 30 s, by default) stops there with ``timeout``. The run never
+raises on a bad plan: IK failures, collisions and blow-ups are outcomes. Within one tick the
+checks run in this order, the first failure wins: grasp / loss (on the state at the start of
+the tick), the IK (``ik_failed``), the physics steps, instability (``unstable_sim``), then a
+collision found during those steps.
 
 Log (``TrialLog``), one row per control tick from t = 0 (the state at the start of the tick,
-with that tick's command) plus a last row with the final state: everything a
-``fwmg.DemoRecord`` needs. Rows are only written from finite states.
+with that tick's command) plus, when the trial ran to its end, a row with the final state that
+was judged: everything a ``fwmg.DemoRecord`` needs. A tick whose physics diverged is not
+logged, so the log is always finite. ``check_ik`` runs the trial's IK alone (no physics): the
+IK is open loop on ``q_d``, so it predicts the trial's ``ik_failed`` exactly, cheaply.
 """
 
 from __future__ import annotations
