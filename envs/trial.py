@@ -360,6 +360,7 @@ class _Trial:
         detail: str | None = None
         contact: ContactEvent | None = None
         reach = ReachMonitor(self.control)
+        diverged_at: float | None = None
         close_time: float | None = None
         not_held_since: float | None = None
         prev_cmd = -1.0
@@ -451,6 +452,7 @@ class _Trial:
             # the state is not finite / too fast (a NaN fails the comparison).
             if not d.time > t or not float(np.abs(d.qvel).max()) <= cfg.max_joint_speed:
                 reason, detail = "unstable_sim", f"the simulation diverged at t = {t:.3f} s"
+                diverged_at = t + self.dt
                 break
             if contact is not None and reason is None:
                 reason = contact.reason
@@ -496,7 +498,7 @@ class _Trial:
             "ik_max_m": float(ik_max[0]),
             "ik_max_rad": float(ik_max[1]),
         }
-        sim_time = float(d.time) if np.isfinite(d.time) else rows * self.dt
+        sim_time = float(d.time) if diverged_at is None else diverged_at
         return TrialOutcome(
             task=self.task,
             success=reason is None,

@@ -131,3 +131,22 @@ def test_huge_jump_is_clipped_never_nan(flower) -> None:
     # measured joints overshoot that by the impedance transient only.
     qdot = np.abs(np.diff(log.q, axis=0)) / np.diff(log.time)[:, None]
     assert np.all(qdot.max(axis=0) <= 1.6 * PANDA_VELOCITY_LIMITS)
+
+
+@pytest.mark.parametrize("kick", [1e5, np.nan])
+def test_diverging_simulation_is_unstable_sim_and_stops_cleanly(flower, kick: float) -> None:
+    task, situation = flower
+    env = envs.make(task, situation)
+    p0, q0 = env.tcp_pose()
+    plan = _timed_plan(np.array([0.0, 1.0]), np.array([p0, p0 + np.array([0.0, 0.1, 0.0])]), q0)
+
+    def blow_up(model, data, t):  # an exploding (or NaN) joint velocity half-way
+        if 0.5 <= t < 0.51:
+            data.qvel[env.ids.right.dof[1]] = kick
+
+    outcome = envs.run_trial(task, situation, plan, observer=blow_up, env=env)
+    assert outcome.reason == "unstable_sim"
+    assert 0.5 <= outcome.sim_time_s < 0.6
+    for name in outcome.log.FIELDS:
+        assert np.all(np.isfinite(getattr(outcome.log, name))), name
+    json.dumps(outcome.to_dict(), allow_nan=False)
