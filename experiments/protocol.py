@@ -159,8 +159,15 @@ def record_demo_set(
             else functools.partial(progress, f"{task} {set_name}"),
         )
     except Exception as exc:
-        if set_name != "pool" or type(exc).__name__ != "ExpertFailedError":
+        if type(exc).__name__ != "ExpertFailedError":
             raise
+        if set_name != "pool":
+            from experiments.errors import UsageError
+
+            raise UsageError(
+                f"cannot record the {task} {set_name} demos: {exc}. Record or teleoperate them "
+                f"(`fwmg record` / `fwmg teleop`) and pass the folder with --demos."
+            ) from None
         # The pool only feeds Fig. 7a: go on with the demos the expert managed to record.
         print(f"warning: {task} pool: {exc}; using the demos recorded so far", file=sys.stderr)
     paths = dataset_files(out)
@@ -422,8 +429,8 @@ def with_orientations(
     demos: Sequence[Demonstration],
     rule: str = "paced-slerp",
 ) -> Trajectory:
-    """``traj`` with orientations by ``rule`` (:data:`ORIENTATION_RULES`), per segment from the
-    segment's reference demo (the training demo nearest to the new situation).
+    """``traj`` with orientations by ``rule`` (:data:`ORIENTATION_RULES`), per segment from one
+    reference demo (the training demo nearest to the new situation in the transport frames).
 
     Args:
         traj: a full generated motion (both segments, gripper set).
@@ -439,15 +446,20 @@ def with_orientations(
         return traj
     n = len(traj)
     Q = np.zeros((n, 4))
+    split = [segments(d) for d in demos]
+    # One reference for both segments: the grasp orientation relative to a symmetric container
+    # differs between demos, so mixing references would make the hand turn at the grasp.
+    a, b = SEGMENT_FRAMES[TRANSPORT]
+    ref = reference_index([s[TRANSPORT] for s in split], [frames[a], frames[b]])
     for k, part in enumerate(segment_slices(traj.gripper, n)):
         if part.stop - part.start == 0:
             continue
         a, b = SEGMENT_FRAMES[k]
-        seg_frames = [frames[a], frames[b]]
-        segs = [segments(d)[k] for d in demos]
-        ref = segs[reference_index(segs, seg_frames)]
         Q[part] = segment_orientations(
-            ref, seg_frames, traj.positions[part], "slerp" if rule == "slerp" else "paced-slerp"
+            split[ref][k],
+            [frames[a], frames[b]],
+            traj.positions[part],
+            "slerp" if rule == "slerp" else "paced-slerp",
         )
     return Trajectory(
         positions=traj.positions,

@@ -6,6 +6,7 @@ so that this stays a small part of the run.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from concurrent.futures import Executor
 from pathlib import Path
@@ -17,7 +18,7 @@ from experiments.protocol import (
     situation_frames,
     situation_from_dict,
 )
-from experiments.results import Row
+from experiments.results import Row, trial_key
 from experiments.runner import TrialSpec, fit_model
 
 VIDEO_WIDTH = 320
@@ -85,31 +86,23 @@ def render_examples(
     by_key = {s.key: s for s in specs}
     jobs = []
     for row, kind in pick_examples(rows, task_order):
-        spec = by_key.get(
-            (row["task"], row["method"], row["situation_set"], row["situation"], row["seed"])
-        )
+        spec = by_key.get(trial_key(row))
         if spec is None:
             continue
-        path = (
-            out
-            / "videos"
-            / f"{spec.task}_{spec.method}_{kind}_{spec.situation_set}{spec.situation:03d}.mp4"
-        )
+        name = f"{spec.task}_{spec.method}_{kind}_{spec.situation_set}{spec.situation:03d}.mp4"
+        path = out / "videos" / name
         path.parent.mkdir(parents=True, exist_ok=True)
         jobs.append((spec, path))
-    done: list[Path] = []
     if executor is None:
-        results = []
-        for spec, path in jobs:
-            try:
-                results.append(Path(render_spec(spec, str(path))))
-            except Exception as exc:
-                print(f"video {path.name} failed: {type(exc).__name__}: {exc}")
-        return results
-    futures = [(executor.submit(render_spec, spec, str(path)), path) for spec, path in jobs]
-    for fut, path in futures:
+        futures = [(None, spec, path) for spec, path in jobs]
+    else:
+        futures = [
+            (executor.submit(render_spec, spec, str(path)), spec, path) for spec, path in jobs
+        ]
+    done: list[Path] = []
+    for fut, spec, path in futures:
         try:
-            done.append(Path(fut.result()))
+            done.append(Path(fut.result() if fut is not None else render_spec(spec, str(path))))
         except Exception as exc:
-            print(f"video {path.name} failed: {type(exc).__name__}: {exc}")
+            print(f"video {path.name} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
     return done

@@ -257,3 +257,35 @@ def test_jdtw_studies_on_synthetic_demos(tmp_path: Path) -> None:
     assert sorted({r["n_demos"] for r in rows}) == [2, 3, 4]
     assert all(np.isfinite(r["dtw"]) for r in rows)
     assert len([r for r in rows if r["n_demos"] == 4]) == 2  # C(4, 4) = 1 combination per method
+
+
+def test_example_videos_one_success_and_one_failure_per_method(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from experiments import videos
+    from experiments.runner import FitSpec, TrialSpec
+
+    fit = FitSpec(TASK, "fwmg", ("a.npz", "b.npz"), 0)
+    specs, rows = [], []
+    for m in ("fwmg", "tpgmm"):
+        for i in range(4):
+            specs.append(TrialSpec(TASK, m, "random20", i, 0, fit))
+            ok = m == "fwmg" and i in (1, 2)
+            reason = None if ok else ("exception" if i == 0 else "grasp_failed")
+            rows.append({**specs[-1].base_row(), "success": ok, "reason": reason})
+    rendered: list[str] = []
+
+    def fake_render(spec: TrialSpec, path: str) -> str:
+        rendered.append(f"{spec.method}:{spec.situation}")
+        Path(path).write_bytes(b"mp4")
+        return path
+
+    monkeypatch.setattr(videos, "render_spec", fake_render)
+    files = videos.render_examples(tmp_path, rows, specs)
+    # First success and first watchable failure (an exception row has nothing to show).
+    assert sorted(rendered) == ["fwmg:1", "fwmg:3", "tpgmm:1"]
+    assert sorted(p.name for p in files) == [
+        f"{TASK}_fwmg_failure_random20003.mp4",
+        f"{TASK}_fwmg_success_random20001.mp4",
+        f"{TASK}_tpgmm_failure_random20001.mp4",
+    ]
