@@ -180,3 +180,60 @@ def test_evaluate_resume_and_determinism(
     ]
     md_full = (tmp_path / "full" / "evaluation.md").read_text()
     assert (tmp_path / "resumed" / "evaluation.md").read_text() == md_full
+
+
+def test_view_without_display_is_a_clear_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    err = run_bad(["view", "--task", TASK, "--method", "fwmg"], capsys)
+    assert "needs a display" in err and "fwmg render" in err
+
+
+@pytest.mark.slow
+def test_fit_then_generate_from_the_saved_model(
+    train_demos: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from test_plots import assert_nontrivial_png
+
+    model_dir = tmp_path / "model"
+    argv = [
+        "fit",
+        "--task",
+        TASK,
+        "--method",
+        "fwmg",
+        "--demos",
+        str(train_demos),
+        "--out",
+        str(model_dir),
+    ]
+    assert main(argv) == 0
+    description = json.loads((model_dir / "model.json").read_text())
+    assert description["method"] == "fwmg" and len(description["demo_sha256"]) == 2
+    assert (model_dir / description["files"]["transport"]).is_file()  # the generator's own file
+    out = tmp_path / "traj.npz"
+    argv = [
+        "generate",
+        "--model",
+        str(model_dir / "model.json"),
+        "--situations",
+        "random20",
+        "--index",
+        "3",
+    ]
+    assert main([*argv, "--out", str(out), "--plot", str(tmp_path / "traj.png")]) == 0
+    with np.load(out) as z:
+        X, Q, g = z["positions"], z["orientations"], z["gripper"]
+        assert X.shape[1] == 3 and Q.shape == (len(X), 4) and g.shape == (len(X),)
+        assert np.allclose(np.linalg.norm(Q, axis=1), 1.0)
+        assert set(np.unique(g)) == {0.0, 1.0}
+        assert z["frames"].shape == (3, 4, 4)
+        assert json.loads(str(z["metadata"][0]))["index"] == 3
+    assert_nontrivial_png(tmp_path / "traj.png")
+    # The model file refits to the same model: generating again gives the same trajectory.
+    out2 = tmp_path / "traj2.npz"
+    assert main([*argv, "--out", str(out2)]) == 0
+    with np.load(out) as a, np.load(out2) as b:
+        assert np.array_equal(a["positions"], b["positions"])
