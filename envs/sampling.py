@@ -7,7 +7,8 @@ A situation is valid when (:func:`check_situation`):
    hold the target container at frame 2 (within 2 mm / 0.02 rad);
 3. the right arm reaches the nominal grasp pose and the nominal place pose (mink IK on the
    robot-only model, started at home with the posture pulled towards home as the trial's IK
-   does, converges within 1 mm / 0.01 rad, 0.05 rad inside the joint ranges);
+   does, converges within 1 mm / 0.01 rad, 0.05 rad inside the joint ranges), also with the
+   pose moved 3 cm further from the shoulder (room for the controller's tracking error);
 4. nothing collides at rest (the object's resting contact with the source excepted), with the
    right arm at its grasp configuration (gripper open), nor at its place configuration (object in
    the target, fingers on the object: those contacts and the object's resting contact with the
@@ -21,6 +22,7 @@ draws that pass the checks: deterministic given the Generator. The fixed sets ``
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import tempfile
@@ -75,18 +77,38 @@ def solve_left_q(
     return result.q
 
 
+REACH_MARGIN = 0.03
+"""The grasp and place poses must stay reachable when moved this far further out, m."""
+SHOULDER = np.array([0.0, 0.0, 0.333])
+"""The right arm's shoulder (joint 2 axis) in the world, m."""
+
+
 def right_reach(env: TaskEnv) -> dict[str, IKResult]:
     """Right-arm IK results for the nominal grasp and place poses of ``env``.
 
     Each is solved from the home configuration with the posture pulled towards home, the way
     the trial's differential IK (``envs.control``) settles: a pose that is reachable only on
-    another branch of the arm (e.g. with joint 1 turned half a revolution) does not count.
+    another branch of the arm (e.g. with joint 1 turned half a revolution) does not count. The
+    pose moved :data:`REACH_MARGIN` further away from the shoulder must be reachable too (from
+    the first solution): a tracking controller with centimetre errors needs that room. A result
+    counts as converged only if both are.
     """
     ik = shared_ik()
     out = {}
     for name, pose in (("grasp", env.grasp_frame()), ("place", env.place_frame())):
         goal = world_to_base(pose, scene.RIGHT_BASE_POS)
-        out[name] = ik.solve(goal, scene.HOME_Q, posture=scene.HOME_Q)
+        result = ik.solve(goal, scene.HOME_Q, posture=scene.HOME_Q)
+        outward = (pose.b - SHOULDER) / np.linalg.norm(pose.b - SHOULDER)
+        further = Frame(pose.A, pose.b + REACH_MARGIN * outward)
+        spare = ik.solve(world_to_base(further, scene.RIGHT_BASE_POS), result.q, scene.HOME_Q)
+        if result.converged and not spare.converged:
+            result = dataclasses.replace(
+                result,
+                converged=False,
+                position_error=spare.position_error,
+                orientation_error=spare.orientation_error,
+            )
+        out[name] = result
     return out
 
 
@@ -135,7 +157,8 @@ def check_situation(situation: Situation) -> None:
     for name, result in reach.items():
         if not result.converged:
             raise SituationError(
-                f"{spec.name}: the right arm cannot reach the {name} pose: IK error "
+                f"{spec.name}: the right arm cannot reach the {name} pose with "
+                f"{REACH_MARGIN * 1e2:g} cm to spare: IK error "
                 f"{result.position_error * 1e3:.1f} mm / {result.orientation_error:.3f} rad."
             )
     r = env.ids.right
