@@ -35,8 +35,9 @@ CENTRE_RGBA = (0.95, 0.8, 0.2, 1.0)
 
 
 def _default_ranges() -> SituationRanges:
-    # Target: the real set-up's vase range (DESIGN.md section 3), unchanged; about 78 % of the
-    # uniform draws pass the reachability and collision checks (the rest: mostly the left arm).
+    # Target: the real set-up's vase range (DESIGN.md section 3), unchanged; about 62 % of the
+    # uniform draws pass the reachability and collision checks (the rest: the left arm cannot
+    # hold the vase, or the right arm cannot place with 3 cm to spare, about equally often).
     return situation_ranges(target_z=Range(0.07, 0.39))
 
 

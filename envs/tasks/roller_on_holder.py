@@ -45,7 +45,8 @@ def _default_ranges() -> SituationRanges:
     # which stands 17.5 cm above the left hand's grip on the base (the vase mouth: 7 cm), so the
     # range is shifted up by 10 cm and capped at 0.42 m: below 0.17 m the held holder meets the
     # table or the left arm cannot hold it (measured: 7 % of draws valid at z < 0.15 m). About
-    # 58 % of the uniform draws pass the checks (most rejections: the left arm cannot hold it).
+    # 41 % of the uniform draws pass the checks (the rest: the left arm cannot hold the holder,
+    # or the right arm cannot place with 3 cm to spare, about equally often).
     return situation_ranges(target_z=Range(0.17, 0.42))
 
 
