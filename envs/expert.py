@@ -34,10 +34,11 @@ Choosing the grasp side (:func:`run_expert`): the objects are symmetric about th
 the expert may take them from any side (in steps of 22.5 degrees, the roller's 16 faces). It
 prefers the side whose approach axis is the axis the object is tilted about on the way to the
 target (:func:`preferred_grasp_rotation`: the flower then turns in the plane of the fingers
-instead of creeping in the grasp), tries the others in order of their distance from it, and
-executes the first plan that the arm can follow, checked kinematically with the trial's own
-IK and a clearance check against the containers and the left arm (:func:`check_plan`), as a
-person looks before moving. The trial is then run once; its outcome is the expert's.
+instead of creeping in the grasp), tries the others in order of their distance from it (then
+all of them again, slower, if none works), and executes the first plan that the arm can
+follow, checked kinematically with the trial's own IK and a clearance check against the
+containers and the left arm (:func:`check_plan`), as a person looks before moving. The trial
+is then run once; its outcome is the expert's.
 
 Human-like variability comes from a seeded ``numpy.random.Generator``: a shift of the grasp
 along the object's axis, Gaussian perturbations of every via-point, random lift, pre-place and
@@ -48,7 +49,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from typing import Any
 
@@ -530,6 +531,9 @@ class PlanCheck:
         return self.progress >= 1.0
 
 
+SECOND_ROUND_SLOWDOWN = 0.6
+"""Speed and rotation-rate factor of :func:`run_expert`'s second round of grasp sides."""
+
 HORIZON_MARGIN_S = 1.0
 """Seconds of the task's horizon left unused by the expert's plan (after retreat and settle)."""
 
@@ -670,17 +674,23 @@ def run_expert(
     )
     best: tuple[float, ExpertPlan] | None = None
     preferred = preferred_grasp_rotation(env.grasp_pose(), frames[0], frames[1])
-    for offset in config.grasp_rotations:
-        rotation = preferred + offset
+    # A second round, slower (more time for the wrist near the joint limits), if no side works.
+    slow = replace(
+        config,
+        speed=config.speed * SECOND_ROUND_SLOWDOWN,
+        rotation_rate=config.rotation_rate * SECOND_ROUND_SLOWDOWN,
+    )
+    candidates = [(c, offset) for c in (config, slow) for offset in config.grasp_rotations]
+    for cfg, offset in candidates:
         candidate = plan_expert(
             env.tcp_pose(),
             env.grasp_pose(),
             frames[0],
             frames[1],
             depth,
-            config,
+            cfg,
             rng,
-            rotation,
+            preferred + offset,
             max_duration=max_duration,
         )
         check = check_plan(env, candidate, control_dt, config.ik_tolerance)
