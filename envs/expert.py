@@ -580,6 +580,7 @@ def check_plan(env: Any, expert: ExpertPlan, control_dt: float, ik_tolerance: fl
         ControlConfig(control_dt=control_dt),
         base_pose=(data.xpos[link0].copy(), data.xquat[link0].copy()),
     )
+    tcp_site = ids.right.tcp_site
     robot = set(ids.right.arm_geoms.tolist())
     obj = set(ids.object_geoms.tolist())
     others = set(ids.source_geoms.tolist()) | set(ids.target_geoms.tolist())
@@ -615,7 +616,8 @@ def check_plan(env: Any, expert: ExpertPlan, control_dt: float, ik_tolerance: fl
             continue
         data.qpos[ids.right.qpos] = ik.q
         if t_close < t[k] < t_open:
-            tcp = Frame.from_pose(*ik_tcp_pose(ik))
+            mujoco.mj_kinematics(model, data)
+            tcp = Frame(data.site_xmat[tcp_site].reshape(3, 3), data.site_xpos[tcp_site])
             carried = tcp.compose(object_in_tcp)
             data.qpos[a : a + 3] = carried.b
             data.qpos[a + 3 : a + 7] = carried.quat_wxyz
@@ -630,19 +632,6 @@ def check_plan(env: Any, expert: ExpertPlan, control_dt: float, ik_tolerance: fl
                     where = f"{names[0]} near {names[1]} at t = {t[k]:.2f} s"
                     return PlanCheck(worst, where, k / len(t))
     return PlanCheck(worst, None, 1.0)
-
-
-def ik_tcp_pose(ik: Any) -> tuple[Vec, Vec]:
-    """TCP (position, ``wxyz``) of an ``ArmIK`` at its ``q_d``, in the scene's world."""
-    pos, xmat = ik.tcp_pose()
-    quat = np.empty(4)
-    mujoco.mju_mat2Quat(quat, xmat)
-    if ik._base_inv is not None:
-        base = Frame.from_matrix(ik._base_inv.inverse().as_matrix())
-        local = Frame.from_pose(pos, quat)
-        world = base.compose(local)
-        return world.b, world.quat_wxyz
-    return pos, quat
 
 
 def run_expert(
