@@ -85,6 +85,9 @@ def test_scene_layout_names_and_ids(task):
         assert m.camera(cam).id >= 0
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     assert m.opt.timestep == env.config.physics_dt
+    # One combined keyframe (attach's per-arm copies removed): the reset state.
+    assert m.nkey == 1 and m.key(0).name == "initial"
+    np.testing.assert_allclose(m.key_qpos[0], d.qpos)
     np.testing.assert_allclose(d.qpos[ids.right.qpos], scene.HOME_Q)
     np.testing.assert_allclose(d.qpos[ids.left.qpos], env.situation.left_q)
     names = {m.joint(j).name for j in range(m.njnt)}

@@ -68,7 +68,9 @@ def test_sampling_is_deterministic_and_seed_dependent(task):
     c = envs.sample_situations(task, 2, np.random.default_rng(8))
     assert a == b
     assert a != c
-    assert all(s.task == task for s in a)
+    for s in a + c:
+        assert s.task == task
+        envs.check_situation(s)
 
 
 @pytest.mark.slow
@@ -79,8 +81,9 @@ def test_stored_sets_have_their_sizes_and_pass_their_own_checks(task):
         assert len(situations) == size
         assert all(s.task == task for s in situations)
         assert len(set(situations)) == size
-    for s in envs.situation_set(task, "train") + envs.situation_set(task, "validation"):
-        envs.check_situation(s)
+    for name in SITUATION_SETS:
+        for s in envs.situation_set(task, name):
+            envs.check_situation(s)
 
 
 @pytest.mark.parametrize("task", TASKS)
