@@ -733,15 +733,21 @@ def record_expert_demo(
 
 
 def measure_success_rate(
-    task: str, n: int, seed: int, progress: Callable[[int, ExpertRun], None] | None = None
+    task: str,
+    n: int,
+    seed: int,
+    progress: Callable[[int, ExpertRun], None] | None = None,
+    indices: Sequence[int] | None = None,
 ) -> list[dict[str, Any]]:
     """Run the expert once (no retry) in ``n`` situations of ``sample_situations(task, n,
-    default_rng(seed))``, demo ``i`` seeded ``[seed, i]``; one JSON-safe row per situation."""
+    default_rng(seed))``, demo ``i`` seeded ``[seed, i]``; one JSON-safe row per situation.
+    ``indices`` selects some of the ``n`` (to split the measurement across processes)."""
     import envs
 
     situations = envs.sample_situations(task, n, np.random.default_rng(seed))
     rows = []
-    for i, situation in enumerate(situations):
+    for i in range(n) if indices is None else indices:
+        situation = situations[i]
         run = run_expert(task, situation, np.random.default_rng([seed, i]))
         rows.append(
             {
@@ -770,13 +776,16 @@ def _main() -> None:
     parser.add_argument("--n", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=None, help="JSONL file for one row per situation")
+    parser.add_argument("--first", type=int, default=0, help="first situation index to run")
+    parser.add_argument("--stop", type=int, default=None, help="stop before this index")
     args = parser.parse_args()
 
     def show(i: int, run: ExpertRun) -> None:
         o = run.outcome
         print(i, o.success, o.reason, o.detail or "", flush=True)
 
-    rows = measure_success_rate(args.task, args.n, args.seed, show)
+    indices = range(args.first, args.n if args.stop is None else args.stop)
+    rows = measure_success_rate(args.task, args.n, args.seed, show, indices)
     if args.out:
         with open(args.out, "w") as f:
             f.writelines(json.dumps(r) + "\n" for r in rows)
