@@ -440,14 +440,20 @@ def object_touches_target(
     return bool(touching_pairs(model, data, categories, OBJECT, TARGET))
 
 
+def geom_label(model: mujoco.MjModel, g: int) -> str:
+    """The geom's name, or ``<body>/geom<id>`` for an unnamed geom."""
+    name = model.geom(g).name
+    return name if name else f"{model.body(int(model.geom_bodyid[g])).name}/geom{g}"
+
+
 def contact_event(model: mujoco.MjModel, data: mujoco.MjData, i: int, reason: str) -> ContactEvent:
     """The ``ContactEvent`` of contact ``i`` in the current data."""
     g1, g2 = (int(x) for x in data.contact.geom[i])
     b1, b2 = int(model.geom_bodyid[g1]), int(model.geom_bodyid[g2])
     pos = data.contact.pos[i]
     return ContactEvent(
-        geom1=model.geom(g1).name,
-        geom2=model.geom(g2).name,
+        geom1=geom_label(model, g1),
+        geom2=geom_label(model, g2),
         body1=model.body(b1).name,
         body2=model.body(b2).name,
         time=float(data.time),
