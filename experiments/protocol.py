@@ -159,7 +159,7 @@ def record_demo_set(
             else functools.partial(progress, f"{task} {set_name}"),
         )
     except Exception as exc:
-        if type(exc).__name__ != "ExpertFailedError":
+        if set_name != "pool" and type(exc).__name__ != "ExpertFailedError":
             raise
         if set_name != "pool":
             from experiments.errors import UsageError
@@ -169,7 +169,10 @@ def record_demo_set(
                 f"(`fwmg record` / `fwmg teleop`) and pass the folder with --demos."
             ) from None
         # The pool only feeds Fig. 7a: go on with the demos the expert managed to record.
-        print(f"warning: {task} pool: {exc}; using the demos recorded so far", file=sys.stderr)
+        print(
+            f"warning: {task} pool: {type(exc).__name__}: {exc}; using the demos recorded so far",
+            file=sys.stderr,
+        )
     paths = dataset_files(out)
     if set_name == "pool" and pool_size is not None:
         paths = paths[:pool_size]

@@ -23,13 +23,13 @@ from experiments.runner import TrialSpec, fit_model
 
 VIDEO_WIDTH = 320
 VIDEO_HEIGHT = 240
-VIDEO_FPS = 20
+VIDEO_FPS = 10
 
 
 def render_spec(spec: TrialSpec, path: str) -> str:
     """Re-run trial ``spec`` with rendering; write the MP4 to ``path``. Runs in a worker."""
     from envs.plan import Plan
-    from envs.render import render_trial
+    from envs.render import DEFAULT_CAMERAS, render_trial
 
     pipeline = SimPipeline()
     motion, error, _ = fit_model(pipeline, spec.fit)
@@ -53,6 +53,7 @@ def render_spec(spec: TrialSpec, path: str) -> str:
         width=VIDEO_WIDTH,
         height=VIDEO_HEIGHT,
         fps=VIDEO_FPS,
+        cameras=tuple(DEFAULT_CAMERAS)[:1],
         n_key_frames=2,
     )
     video = Path(getattr(result, "video", target))
