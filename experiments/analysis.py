@@ -162,7 +162,7 @@ def _table1(block: AnalysisBlock) -> list[Row]:
     rows: list[Row] = []
     fig6: dict[str, Any] = {
         "task": np.array(block.task),
-        "methods": np.array(list(block.methods)),
+        "methods": np.array([m for m in block.methods if m in TABLE1_METHODS]),
         "situations": np.array([i for i in FIG6_SITUATIONS if i < len(val_seg)]),
     }
     for j in fig6["situations"]:
@@ -179,7 +179,7 @@ def _table1(block: AnalysisBlock) -> list[Row]:
         for j, d in enumerate(val_seg):
             traj = _generate(model, d.frames, _rng(block, m, "validation", j))
             rows.append(_row(block, m, "validation", j, jdtw(traj.positions, d.positions)))
-            if j in FIG6_SITUATIONS:
+            if j in FIG6_SITUATIONS and m in TABLE1_METHODS:
                 fig6[f"{m}_{j}"] = traj.positions
         if m == "fwmg":
             _save_relevance(block, model)

@@ -62,7 +62,7 @@ def plot_success_bars(
     tasks = _order({s.task for s in summaries}, ())
     methods = _order({s.method for s in summaries}, METHOD_ORDER)
     by = {(s.task, s.method): s for s in summaries}
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.2 * len(methods) * len(tasks)), 4.0))
+    fig, ax = plt.subplots(figsize=(min(12.0, max(6.0, 0.7 * len(methods) * len(tasks))), 4.0))
     width = 0.8 / max(1, len(methods))
     cmap = plt.get_cmap("tab10")
     x = np.arange(len(tasks))
@@ -91,7 +91,8 @@ def plot_success_bars(
 def plot_relevance(
     npz_paths: Sequence[str | os.PathLike[str]], path: str | os.PathLike[str]
 ) -> Path:
-    """Fitted relevance weight f2(d) with its weighted RBFs, one panel per task (paper Fig. 5).
+    """Fitted relevance weight f2(d) with the RBFs it is built from, one panel per task
+    (paper Fig. 5).
 
     Each ``.npz`` holds ``task`` (str), ``d`` (K,), ``f2`` (K,), ``phi`` (K, Q), ``w`` (Q,).
     """
@@ -100,18 +101,19 @@ def plot_relevance(
         data = np.load(p, allow_pickle=False)
         d, f2, phi, w = data["d"], data["f2"], data["phi"], data["w"]
         for q in range(phi.shape[1]):
-            ax.plot(
-                d, phi[:, q] * w[q], color="0.6", lw=0.8, label="w_q Φ_q(d)" if q == 0 else None
-            )
-        ax.plot(d, f2, "C0", lw=2.2, label="f2(d) (frame 2)")
+            ax.plot(d, phi[:, q], color="0.7", lw=0.8, label="RBFs Φ_q(d)" if q == 0 else None)
+        ax.plot(d, f2, "C0", lw=2.2, label="f2(d) = Φ(d)ᵀw (frame 2)")
         ax.plot(d, 1 - f2, "C1", lw=1.2, ls="--", label="1 - f2(d) (frame 1)")
-        ref = np.array(RELEASED_CODE_F2)
-        ax.plot(ref[:, 0], ref[:, 1], "kx", label="authors' code, real flower data")
+        if "flower" in str(data["task"]):
+            ref = np.array(RELEASED_CODE_F2)
+            ax.plot(ref[:, 0], ref[:, 1], "kx", ms=8, label="authors' code, real flower data")
+        ax.text(0.02, 1.05, f"max |w_q| = {np.max(np.abs(w)):.3g}", fontsize=7)
+        ax.set_ylim(-0.1, 1.12)
         ax.set_xlabel("progress index d")
         ax.set_ylabel("relevance weight")
         ax.set_title(f"{data['task']!s}: {phi.shape[1]} RBFs")
         ax.set_xlim(0, 1)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="center right")
     fig.tight_layout()
     return save_figure(fig, path)
 
