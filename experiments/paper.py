@@ -53,7 +53,7 @@ class PaperConfig:
     situations: str | int = "random20"
     seed: int = 0
     pool_size: int = 14
-    combinations: int = 5
+    combinations: int = 10
     repeats: int = 2
     n_augmented: tuple[int, ...] = N_AUGMENTED
     video: bool = True

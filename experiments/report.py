@@ -92,9 +92,9 @@ def build_report(out: str | Path) -> list[Path]:
     ]
     if timing:
         parts = ", ".join(
-            f"{k} {v:.0f} s" for k, v in timing.items() if isinstance(v, (int, float))
+            f"{k.removesuffix('_s')} {v:.0f} s" for k, v in timing.items() if k.endswith("_s")
         )
-        lines.append(f"Wall time: {parts}.")
+        lines.append(f"Wall time of the last `fwmg paper` run: {parts}.")
     lines += [
         "",
         "## Table 1: J_DTW on the transport-and-place segment (percentage of TP-GMM)",
