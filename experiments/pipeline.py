@@ -14,6 +14,7 @@ from typing import Any
 
 from experiments.cliargs import resolve_demo_folder
 from experiments.protocol import (
+    DEFAULT_ORIENTATION,
     ProtocolDemos,
     SimPipeline,
     record_protocol_demos,
@@ -100,7 +101,7 @@ def evaluation_specs(
     which: str | int,
     demos: ProtocolDemos,
     seed: int,
-    orientation: str = "paced-slerp",
+    orientation: str = DEFAULT_ORIENTATION,
 ) -> list[TrialSpec]:
     """Trials of ``methods`` on the situations ``which`` of ``task`` (validation ones carry their
     ground-truth demo)."""
