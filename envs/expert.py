@@ -3,8 +3,7 @@
 It plans independently of ``fwmg``'s learning (no frame-weighted transformation, no learned
 weights), so that the benchmark is not circular. The plan, in the world frame:
 
-1. **Approach.** From the start pose, a cubic Bezier curve (bulged outwards like the carry,
-   ``approach_min_radius``) that comes down onto an approach
+1. **Approach.** From the start pose, a cubic Bezier curve that comes down onto an approach
    point behind the pre-grasp pose (the grasp pose backed off along the tool's -z axis by
    ``approach_distance``); the orientation slerps from the start to the grasp orientation.
    Then straight in along the tool axis to the pre-grasp pose and, slower, to the grasp pose
@@ -30,9 +29,6 @@ weights), so that the benchmark is not circular. The plan, in the world frame:
 
 Every segment follows a minimum-jerk profile in arc length, with a duration that keeps the
 TCP speed below ``speed`` and the rotation rate below ``rotation_rate``; knots every ``dt``.
-
-The hand is symmetric under half a turn about its tool axis (two identical fingers): of the
-two equivalent grasp orientations the expert takes the one nearer its start orientation.
 
 Choosing the grasp side (:func:`run_expert`): the objects are symmetric about their axis, so
 the expert may take them from any side (in steps of 22.5 degrees, the roller's 16 faces). It
@@ -107,7 +103,6 @@ class ExpertConfig:
         carry_handle: Length of the carry curve's tangents along the two axes, m.
         carry_min_radius: Least horizontal distance of the carry's midpoint from the right
             arm's base (plus up to 5 cm at random), m: the Panda cannot fold closer.
-        approach_min_radius: The same for the approach curve, m.
         speed: Nominal peak TCP speed, m/s.
         rotation_rate: Nominal peak rotation rate, rad/s.
         grasp_dwell_s: Hold after closing the gripper, s.
@@ -128,7 +123,6 @@ class ExpertConfig:
     place_height: float = 0.005
     carry_handle: float = 0.12
     carry_min_radius: float = 0.5
-    approach_min_radius: float = 0.45
     speed: float = 0.3
     rotation_rate: float = 1.0
     grasp_dwell_s: float = 0.6
@@ -330,12 +324,6 @@ def plan_expert(
     p_grasp_nominal = np.asarray(grasp_pose[0], float) + config.grasp_offset * z_s
     R_turn = np.asarray(Rotation.from_rotvec(grasp_rotation * z_s).as_matrix())
     R_grasp = R_turn @ _quat_to_matrix(np.asarray(grasp_pose[1], float))
-    # The two fingers are alike: the hand turned half a turn about the tool axis makes the same
-    # grasp. Take the one nearer the start orientation (less wrist roll on the way).
-    R_start = _quat_to_matrix(q_start)
-    R_flipped = R_grasp @ np.diag([-1.0, -1.0, 1.0])
-    if np.trace(R_start.T @ R_flipped) > np.trace(R_start.T @ R_grasp):
-        R_grasp = R_flipped
     p_grasp_nominal = source.b + R_turn @ (p_grasp_nominal - source.b)
     q_grasp = _matrix_to_quat(R_grasp)
     up = np.array([0.0, 0.0, 1.0])
@@ -361,19 +349,26 @@ def plan_expert(
 
     # Come down behind the pre-grasp pose, then in along the tool axis: the hand stays clear
     # of the object (the flower's head) on its way to the grasp.
-    p_approach = p_pregrasp - config.approach_distance * rng.uniform(0.6, 1.0) * tool_z + jitter()
-    approach = np.array(
-        [
-            p_start,
-            p_start + 0.5 * (p_approach - p_start) + jitter(),
-            p_approach + rng.uniform(0.05, 0.1) * up,
-            p_approach,
-        ]
-    )
-    approach[1:3] += _outward_bulge(approach, config.approach_min_radius + rng.uniform(0.0, 0.05))
+    p_approach = p_pregrasp - config.approach_distance * rng.uniform(1.0, 1.5) * tool_z + jitter()
     b = _Builder(config.dt)
     b.start(p_start, q_start, 0.0)
-    b.move(_curve(approach), q_start, q_grasp, speed, rot_rate, rotation_end=0.9)
+    b.move(
+        _curve(
+            np.array(
+                [
+                    p_start,
+                    p_start + 0.5 * (p_approach - p_start) + jitter(),
+                    p_approach + rng.uniform(0.05, 0.1) * up,
+                    p_approach,
+                ]
+            )
+        ),
+        q_start,
+        q_grasp,
+        speed,
+        rot_rate,
+        rotation_end=0.9,
+    )
     b.move(_line(p_approach, p_pregrasp), q_grasp, q_grasp, speed, rot_rate)
     b.move(_line(p_pregrasp, p_grasp), q_grasp, q_grasp, 0.5 * speed, rot_rate)
     t_close = b.dwell(config.grasp_dwell_s * rng.uniform(*nz.dwell_scale), 1.0)
