@@ -16,6 +16,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -108,9 +109,12 @@ class AnalysisBlock:
         return Path(self.out_dir) / f"{self.stem}.config.json"
 
     def config(self) -> dict[str, Any]:
+        """What the block's results depend on, including the demo files' size and mtime (a
+        re-recorded demo makes the block stale)."""
         c = asdict(self)
         c.pop("extra")
         c.pop("out_dir")
+        c["files"] = [_stamp(p) for p in (*self.train, *self.validation, *self.pool)]
         return c
 
     def is_done(self) -> bool:
@@ -122,6 +126,14 @@ class AnalysisBlock:
             )
         except json.JSONDecodeError:
             return False
+
+
+def _stamp(path: str) -> list[Any]:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return [path, None, None]
+    return [path, st.st_size, st.st_mtime_ns]
 
 
 def run_block(block: AnalysisBlock) -> int:
@@ -207,8 +219,6 @@ def _save_relevance(block: AnalysisBlock, model: Any) -> None:
 
 
 def _save_npz(path: Path, arrays: dict[str, Any]) -> None:
-    import os
-
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
     np.savez(tmp, **arrays)

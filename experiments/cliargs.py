@@ -47,11 +47,11 @@ def add_jobs(p: argparse.ArgumentParser) -> None:
 def add_orientation(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--orientation",
-        default="slerp",
-        choices=("slerp", "paced-slerp", "method"),
-        help="orientation rule of the plans: slerp (default; the paper's, linear in the "
-        "progress index), paced-slerp (the same slerp paced by the reference demo's rotation) "
-        "or method (the method's own where it has one)",
+        default="paced-slerp",
+        choices=("paced-slerp", "slerp", "method"),
+        help="orientation rule of the plans: paced-slerp (default; the paper's slerp paced by "
+        "the reference demo's rotation), slerp (the paper's, linear in progress) or method "
+        "(the method's own where it has one)",
     )
 
 

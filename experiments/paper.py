@@ -23,7 +23,7 @@ from experiments.analysis import (
     run_block,
 )
 from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation, situation_label
-from experiments.protocol import DEFAULT_ORIENTATION, PAPER_METHODS, ProtocolDemos
+from experiments.protocol import PAPER_METHODS, ProtocolDemos
 from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
 from experiments.results import write_json_atomic
 from experiments.runner import make_process_pool
@@ -57,13 +57,13 @@ class PaperConfig:
     repeats: int = 2
     n_augmented: tuple[int, ...] = N_AUGMENTED
     video: bool = True
-    orientation: str = "slerp"
+    orientation: str = "paced-slerp"
     demos_dir: str | None = field(default=None)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["situation_set"] = situation_label(self.situations)
-        d["variant"] = "" if self.orientation == DEFAULT_ORIENTATION else self.orientation
+        d["variant"] = "" if self.orientation == "paced-slerp" else self.orientation
         return d
 
 

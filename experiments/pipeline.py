@@ -14,7 +14,6 @@ from typing import Any
 
 from experiments.cliargs import resolve_demo_folder
 from experiments.protocol import (
-    DEFAULT_ORIENTATION,
     ProtocolDemos,
     SimPipeline,
     record_protocol_demos,
@@ -101,7 +100,7 @@ def evaluation_specs(
     which: str | int,
     demos: ProtocolDemos,
     seed: int,
-    orientation: str = DEFAULT_ORIENTATION,
+    orientation: str = "paced-slerp",
 ) -> list[TrialSpec]:
     """Trials of ``methods`` on the situations ``which`` of ``task`` (validation ones carry their
     ground-truth demo)."""

@@ -382,13 +382,12 @@ def segment_slices(gripper: NDArray[np.float64] | None, n: int) -> list[slice]:
     return [slice(0, first), slice(first, n)]
 
 
-DEFAULT_ORIENTATION = "slerp"
-ORIENTATION_RULES = ("slerp", "paced-slerp", "method")
-"""How plans get orientations: ``slerp`` (default): the paper's rule, slerp from the mapped
-grasp orientation to the target-aligned one, linear in the progress index; ``paced-slerp``:
-the same slerp paced by the reference demo's own rotation profile (the hand turns where the
-demonstrator turned); ``method``: what the method generates (the frame-weighted generator's
-own), ``paced-slerp`` where it gives none. Every method gets the same rule."""
+DEFAULT_ORIENTATION = "paced-slerp"
+ORIENTATION_RULES = ("paced-slerp", "slerp", "method")
+"""How plans get orientations: ``paced-slerp`` (default): the paper's slerp between the mapped
+grasp and target-aligned orientations, paced by the reference demo's own rotation profile;
+``slerp``: the paper's rule verbatim, linear in the progress index; ``method``: what the
+method generates (the frame-weighted generator's own), ``paced-slerp`` where it gives none."""
 
 
 def rotation_profile(orientations: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -431,7 +430,7 @@ def with_orientations(
     traj: Trajectory,
     frames: Sequence[Frame],
     demos: Sequence[Demonstration],
-    rule: str = DEFAULT_ORIENTATION,
+    rule: str = "paced-slerp",
 ) -> Trajectory:
     """``traj`` with orientations by ``rule`` (:data:`ORIENTATION_RULES`), per segment from one
     reference demo (the training demo nearest to the new situation in the transport frames).
@@ -513,7 +512,7 @@ def generate_motion(
     motion: FittedMotion,
     frames: Sequence[Frame],
     rng: np.random.Generator,
-    orientation: str = DEFAULT_ORIENTATION,
+    orientation: str = "paced-slerp",
 ) -> Trajectory:
     """The full motion for ``frames``: reach + transport positions from the method, gripper
     from the segments, orientations by the rule ``orientation`` (:data:`ORIENTATION_RULES`),
@@ -585,7 +584,7 @@ def trial_specs(
     train_demos: Sequence[str],
     seed: int,
     ground_truth: Sequence[str] | None = None,
-    orientation: str = DEFAULT_ORIENTATION,
+    orientation: str = "paced-slerp",
 ) -> list[TrialSpec]:
     """One trial per (method, situation) of a task; ``orientation`` is the plans' orientation
     rule (:data:`ORIENTATION_RULES`), recorded as the trials' ``variant`` when not the default."""
