@@ -15,7 +15,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "evaluate",
         help="run trials headless and report success rates (Wilson 95%%) and J_DTW",
         description="Fit each method on the training demos and execute its plans in simulation, "
-        "headless. Prints, per task and method, the success rate with a Wilson 95%% interval, "
+        "headless. Prints, per task and method, the success rate with a Wilson 95% interval, "
         "the failure reasons and J_DTW where ground truth exists (validation situations). "
         "Writes <out>/trials.jsonl (one row per trial; a rerun skips finished trials), "
         "<out>/evaluation.csv and <out>/evaluation.md. Without --demos, the protocol's training "
