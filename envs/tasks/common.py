@@ -95,6 +95,16 @@ def situation_ranges(target_z: Range) -> SituationRanges:
 
 
 @dataclass(frozen=True)
+class TaskConfig:
+    """Timesteps and horizon (s) every task shares; each task's config dataclass extends it with
+    its geometry and situation ranges."""
+
+    physics_dt: float = 0.002
+    control_dt: float = 0.01
+    horizon_s: float = 30.0
+
+
+@dataclass(frozen=True)
 class GeomDef:
     """One primitive geom of an object, in the object's (or container's) frame."""
 

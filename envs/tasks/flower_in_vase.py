@@ -18,6 +18,7 @@ from envs.tasks.common import (
     GeomDef,
     Range,
     SituationRanges,
+    TaskConfig,
     frame_from,
     left_hand_mount,
     ring_of_boxes,
@@ -42,16 +43,13 @@ def _default_ranges() -> SituationRanges:
 
 
 @dataclass(frozen=True)
-class FlowerInVaseConfig:
+class FlowerInVaseConfig(TaskConfig):
     """Timesteps, geometry (m, kg) and situation ranges of the flower-in-vase task.
 
     The vase: 7 cm outer diameter (the left hand opens 8 cm), 4 mm wall, 14 cm tall, 0.3 kg.
     The flower: a 6 mm stem, 30 cm long, a 5 cm head, 35 g in all including a 15 g stem weight.
     """
 
-    physics_dt: float = 0.002
-    control_dt: float = 0.01
-    horizon_s: float = 30.0
     vase_outer_radius: float = 0.035
     vase_wall: float = 0.004
     vase_height: float = 0.14

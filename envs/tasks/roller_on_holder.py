@@ -18,6 +18,7 @@ from envs.tasks.common import (
     GeomDef,
     Range,
     SituationRanges,
+    TaskConfig,
     frame_from,
     left_hand_mount,
     ring_of_boxes,
@@ -51,7 +52,7 @@ def _default_ranges() -> SituationRanges:
 
 
 @dataclass(frozen=True)
-class RollerOnHolderConfig:
+class RollerOnHolderConfig(TaskConfig):
     """Timesteps, geometry (m, kg) and situation ranges of the roller-on-holder task.
 
     The roller: outer diameter 6 cm (the Franka Hand opens 8 cm), hole 3 cm, 10 cm long,
@@ -59,9 +60,6 @@ class RollerOnHolderConfig:
     clearance; it is 16 cm long, 6 cm longer than the roller.
     """
 
-    physics_dt: float = 0.002
-    control_dt: float = 0.01
-    horizon_s: float = 30.0
     roller_outer_radius: float = 0.03
     roller_inner_radius: float = 0.015
     roller_length: float = 0.10
