@@ -32,6 +32,11 @@ def run_bad(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
     return capsys.readouterr().err
 
 
+def fit_argv(demos: Path, out: Path) -> list[str]:
+    """``fwmg fit`` of the fwmg method on ``TASK``."""
+    return ["fit", "--task", TASK, "--method", "fwmg", "--demos", str(demos), "--out", str(out)]
+
+
 def test_unknown_task_lists_valid_ones(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import envs
 
@@ -103,20 +108,7 @@ def test_corrupt_demo_file_is_named(tmp_path: Path, capsys: pytest.CaptureFixtur
     (demos / "index.json").write_text(
         json.dumps({"schema_version": 1, "demos": [{"file": bad.name}, {"file": good.name}]})
     )
-    err = run_bad(
-        [
-            "fit",
-            "--task",
-            TASK,
-            "--method",
-            "fwmg",
-            "--demos",
-            str(demos),
-            "--out",
-            str(tmp_path / "m"),
-        ],
-        capsys,
-    )
+    err = run_bad(fit_argv(demos, tmp_path / "m"), capsys)
     assert str(bad) in err
 
 
@@ -198,18 +190,7 @@ def test_fit_then_generate_from_the_saved_model(
     from test_plots import assert_nontrivial_png
 
     model_dir = tmp_path / "model"
-    argv = [
-        "fit",
-        "--task",
-        TASK,
-        "--method",
-        "fwmg",
-        "--demos",
-        str(train_demos),
-        "--out",
-        str(model_dir),
-    ]
-    assert main(argv) == 0
+    assert main(fit_argv(train_demos, model_dir)) == 0
     description = json.loads((model_dir / "model.json").read_text())
     assert description["method"] == "fwmg" and len(description["demo_sha256"]) == 2
     assert (model_dir / description["files"]["transport"]).is_file()  # the generator's own file
