@@ -71,34 +71,31 @@ def _split(value: str) -> list[str]:
     return [v.strip() for v in value.split(",") if v.strip()]
 
 
-def resolve_tasks(value: str | None, default: Sequence[str] | None = None) -> list[str]:
-    """Task names from ``T``, ``T1,T2`` or ``all``; unknown names list the valid ones."""
-    valid = task_names()
+def _resolve_names(
+    value: str | None, default: Sequence[str] | None, valid: list[str], what: str
+) -> list[str]:
+    """Names from ``N``, ``N1,N2`` or ``all`` among ``valid``; ``what`` names them in errors."""
     if value is None:
         return list(default) if default is not None else valid
     names = valid if value == "all" else _split(value)
     if not names:
-        raise UsageError(f"no task given; valid tasks are {', '.join(valid)} (or all).")
+        raise UsageError(f"no {what} given; valid {what}s are {', '.join(valid)} (or all).")
     for n in names:
         if n not in valid:
-            raise UsageError(f"unknown task {n!r}; valid tasks are {', '.join(valid)} (or all).")
+            raise UsageError(
+                f"unknown {what} {n!r}; valid {what}s are {', '.join(valid)} (or all)."
+            )
     return names
+
+
+def resolve_tasks(value: str | None, default: Sequence[str] | None = None) -> list[str]:
+    """Task names from ``T``, ``T1,T2`` or ``all``; unknown names list the valid ones."""
+    return _resolve_names(value, default, task_names(), "task")
 
 
 def resolve_methods(value: str | None, default: Sequence[str] | None = None) -> list[str]:
     """Method names from ``M``, ``M1,M2`` or ``all``; unknown names list the valid ones."""
-    valid = method_names()
-    if value is None:
-        return list(default) if default is not None else valid
-    names = valid if value == "all" else _split(value)
-    if not names:
-        raise UsageError(f"no method given; valid methods are {', '.join(valid)} (or all).")
-    for n in names:
-        if n not in valid:
-            raise UsageError(
-                f"unknown method {n!r}; valid methods are {', '.join(valid)} (or all)."
-            )
-    return names
+    return _resolve_names(value, default, method_names(), "method")
 
 
 def parse_situations(value: str) -> str | int:
