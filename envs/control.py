@@ -169,19 +169,42 @@ class ArmIK:
         velocities = dict(
             zip(joint_names, PANDA_VELOCITY_LIMITS * config.velocity_scale, strict=True)
         )
-        self.limits = [
-            mink.ConfigurationLimit(self.model),
-            mink.VelocityLimit(self.model, velocities),
-        ]
+        position_limit = mink.ConfigurationLimit(self.model)
+        velocity_limit = mink.VelocityLimit(self.model, velocities)
+        self.limits: list[mink.Limit] = [position_limit, velocity_limit]
+        scalar = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+        if not np.all(np.isin(self.model.jnt_type, scalar)):
+            raise ValueError(
+                f"{model_path} must have hinge and slide joints only (its finger joints are "
+                f"removed), found joint types {sorted(set(self.model.jnt_type.tolist()))}."
+            )
+        # Scalar joints only: qpos and dof addresses coincide and q1 ⊖ q2 is q1 - q2, so the
+        # QP terms below are mink's own, computed without its generic per-call machinery.
         nv = self.model.nv
-        self._limit_dofs = [
-            _as_index(_box_dofs(limit, self.configuration, nv)) for limit in self.limits
-        ]
+        position_dofs = _box_dofs(position_limit, self.configuration, nv)
+        self._position_dofs = _as_index(position_dofs)
+        self._position_upper = position_limit.upper[position_dofs].copy()
+        self._position_lower = position_limit.lower[position_dofs].copy()
+        self._position_gain = float(position_limit.gain)
+        self._velocity_dofs = _as_index(_box_dofs(velocity_limit, self.configuration, nv))
+        self._velocity_max = np.array(velocity_limit.limit, dtype=np.float64)
+        self._velocity_bounds: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+        if self.posture_task.lm_damping != 0.0:
+            raise ValueError("The posture task must have no LM damping.")
+        self._posture_cost = np.array(self.posture_task.cost[:nv], dtype=np.float64)
+        self._posture_h = self._posture_cost * self._posture_cost
+        self._posture_gain = float(self.posture_task.gain)
+        self._H = np.empty((nv, nv))
+        self._H_diag = self._H.reshape(-1)[:: nv + 1]  # a view
+        self._c = np.empty(nv)
         self._upper = np.empty(nv)
         self._lower_box = np.empty(nv)
+        self._bound = np.empty(len(position_dofs))
         self._no_rows = np.zeros((0, nv))
-        self._velocity_h: dict[float, NDArray[np.float64]] = {}
         self._sense = np.zeros(nv, dtype=ctypes.c_int)
+        self._arm_qpos_index = _as_index(self.arm_qpos)
+        self._arm_dof_index = _as_index(self.arm_dof)
+        self._target = np.empty(7)  # wxyz_xyz
         self._base_inv: mink.SE3 | None = None
         if base_pose is not None:
             pos, quat = base_pose
@@ -201,44 +224,66 @@ class ArmIK:
         self._last_target[:] = np.nan
         self._last_error = (np.inf, np.inf)
 
-    def _solve(self, dt: float) -> NDArray[np.float64]:
-        """The QP of ``mink.build_ik`` (same tasks, limits and damping), solved with daqp.
+    def _velocity_box(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(upper (nv,), lower (nv,)) of the ``VelocityLimit`` box for ``dt`` (cached per dt),
+        1e30 on dofs it does not bound."""
+        box = self._velocity_bounds.get(dt)
+        if box is None:
+            nv = self.model.nv
+            upper, lower = np.full(nv, 1e30), np.full(nv, -1e30)
+            h = dt * self._velocity_max
+            upper[self._velocity_dofs] = np.minimum(upper[self._velocity_dofs], h)
+            lower[self._velocity_dofs] = np.maximum(lower[self._velocity_dofs], -h)
+            box = self._velocity_bounds[dt] = (upper, lower)
+        return box
+
+    def _qp(
+        self, dt: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The IK QP ``min 1/2 dq' H dq + c' dq, lower <= dq <= upper``: (H (nv, nv), c (nv,),
+        upper (nv,), lower (nv,)), buffers overwritten by the next call.
 
         The objective is the sum of the tasks' ``compute_qp_objective`` plus the LM damping on
-        the diagonal, as in ``mink.build_ik``. Both limits are boxes on ``dq`` (their ``G`` is
-        ``[P; -P]`` with ``P`` selecting dofs, checked at construction), so they are handed to
-        daqp as simple bounds, which is what makes a tick cheap; daqp is called directly
-        (qpsolvers' dispatch would cost as much as the solve). A failed solve raises mink's
-        ``NoSolutionFound``, as ``mink.solve_ik`` does.
+        the diagonal, as in ``mink.build_ik``; both limits are boxes on ``dq`` (their ``G`` is
+        ``[P; -P]`` with ``P`` selecting dofs, checked at construction). The posture task
+        (``J = I``) and the limits are evaluated here from their own data, bit for bit what
+        their ``compute_qp_objective`` / ``compute_qp_inequalities`` give (``tests``): the
+        posture task adds ``diag(w^2)`` to ``H`` and ``w^2 gain (q - q*)`` to ``c``, the
+        configuration limit bounds ``dq`` by ``gain (q_max - q)`` and ``gain (q_min - q)``.
         """
-        conf = self.configuration
-        H, c = self.tasks[0].compute_qp_objective(conf)
-        H, c = H.copy(), c.copy()
-        for task in self.tasks[1:]:
-            H_t, c_t = task.compute_qp_objective(conf)
-            H += H_t
-            c += c_t
-        H.flat[:: H.shape[0] + 1] += self.config.ik_damping
+        q = self.configuration.data.qpos
+        H_frame, c_frame = self.frame_task.compute_qp_objective(self.configuration)
+        H, c = self._H, self._c
+        np.copyto(H, H_frame)
+        w = self._posture_cost
+        np.multiply(w, -self._posture_gain * (q - self.posture_task.target_q), out=c)
+        np.negative(c, out=c)
+        c *= w
+        c += c_frame
+        self._H_diag += self._posture_h
+        self._H_diag += self.config.ik_damping
+        upper_v, lower_v = self._velocity_box(dt)
         upper, lower = self._upper, self._lower_box
-        upper.fill(1e30)
-        lower.fill(-1e30)
-        for limit, dofs in zip(self.limits, self._limit_dofs, strict=True):
-            h = self._velocity_h.get(dt) if isinstance(limit, mink.VelocityLimit) else None
-            if h is None:
-                _, h = limit.compute_qp_inequalities(conf, dt)
-                if h is None:
-                    continue
-                if isinstance(limit, mink.VelocityLimit):
-                    # Depends on dt only: computed once per dt.
-                    self._velocity_h[dt] = h
-            nb = len(h) // 2
-            if isinstance(dofs, slice):
-                u, lo = upper[dofs], lower[dofs]  # views
-                np.minimum(u, h[:nb], out=u)
-                np.maximum(lo, -h[nb:], out=lo)
-            else:
-                upper[dofs] = np.minimum(upper[dofs], h[:nb])
-                lower[dofs] = np.maximum(lower[dofs], -h[nb:])
+        np.copyto(upper, upper_v)
+        np.copyto(lower, lower_v)
+        dofs, bound, gain = self._position_dofs, self._bound, self._position_gain
+        q_dofs = q[dofs]
+        np.subtract(self._position_upper, q_dofs, out=bound)
+        bound *= gain
+        upper[dofs] = np.minimum(upper[dofs], bound)
+        np.subtract(self._position_lower, q_dofs, out=bound)
+        bound *= gain
+        lower[dofs] = np.maximum(lower[dofs], bound)
+        return H, c, upper, lower
+
+    def _solve(self, dt: float) -> NDArray[np.float64]:
+        """The QP of ``mink.build_ik`` (``_qp``), solved with daqp: ``dq`` (nv,).
+
+        The box limits are handed to daqp as simple bounds, which is what makes a tick cheap;
+        daqp is called directly (qpsolvers' dispatch would cost as much as the solve). A failed
+        solve raises mink's ``NoSolutionFound``, as ``mink.solve_ik`` does.
+        """
+        H, c, upper, lower = self._qp(dt)
         x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, upper, lower, self._sense)
         if exitflag <= 0 or not np.all(np.isfinite(x)):
             raise mink.NoSolutionFound("daqp")
@@ -247,7 +292,7 @@ class ArmIK:
     @property
     def q(self) -> NDArray[np.float64]:
         """(7,) desired arm configuration q_d."""
-        return np.asarray(self.configuration.q[self.arm_qpos])
+        return self.configuration.data.qpos[self._arm_qpos_index].copy()
 
     def tcp_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """TCP position (3,) and xmat (9,) of the IK model at q_d, in the IK model's world."""
@@ -285,14 +330,15 @@ class ArmIK:
             self.qd[:] = 0.0
             return self._last_error
         self._last_target[:3], self._last_target[3:] = target_pos, target_quat
-        target = mink.SE3.from_rotation_and_translation(mink.SO3(target_quat), target_pos)
+        self._target[:4], self._target[4:] = target_quat, target_pos
+        target = mink.SE3(wxyz_xyz=self._target)  # set_target copies it
         if self._base_inv is not None:
             target = self._base_inv @ target
         self.frame_task.set_target(target)
         x = self._solve(dt)
         v = x / dt
         self.configuration.integrate_inplace(v, dt)
-        self.qd = v[self.arm_dof].copy()
+        self.qd[:] = v[self._arm_dof_index]
         data = self.configuration.data
         if self._base_inv is None:
             error = _pose_error(

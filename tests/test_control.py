@@ -150,3 +150,43 @@ def test_diverging_simulation_is_unstable_sim_and_stops_cleanly(flower, kick: fl
     for name in outcome.log.FIELDS:
         assert np.all(np.isfinite(getattr(outcome.log, name))), name
     json.dumps(outcome.to_dict(), allow_nan=False)
+
+
+def test_ik_qp_equals_minks_task_and_limit_terms_bit_for_bit() -> None:
+    """``ArmIK._qp`` evaluates the posture task and both limits from their own data: the very
+    numbers of mink's ``compute_qp_objective`` / ``compute_qp_inequalities``, to the last bit,
+    near and beyond the joint limits too."""
+    rng = np.random.default_rng(0)
+    ik = ArmIK(HOME_Q, ControlConfig())
+    conf, nv = ik.configuration, ik.model.nv
+    low, high = ik.model.jnt_range[: ik.model.njnt].T
+    for dt in (0.01, 0.002):
+        for _ in range(20):
+            q = rng.uniform(low - 0.05, high + 0.05)
+            conf.update(q)
+            pos, xmat = ik.tcp_pose()
+            quat = np.empty(4)
+            mujoco.mju_mat2Quat(quat, xmat)
+            quat = quat + rng.normal(scale=0.2, size=4)
+            quat /= np.linalg.norm(quat)
+            target = pos + rng.normal(scale=0.05, size=3)
+            ik.frame_task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3(quat), target))
+            H_ref = np.zeros((nv, nv))
+            c_ref = np.zeros(nv)
+            for task in ik.tasks:
+                H_t, c_t = task.compute_qp_objective(conf)
+                H_ref += H_t
+                c_ref += c_t
+            H_ref.flat[:: nv + 1] += ik.config.ik_damping
+            upper_ref, lower_ref = np.full(nv, 1e30), np.full(nv, -1e30)
+            for limit in ik.limits:
+                G, h = limit.compute_qp_inequalities(conf, dt)
+                nb = len(h) // 2
+                dofs = np.argmax(np.abs(G[:nb]), axis=1)
+                upper_ref[dofs] = np.minimum(upper_ref[dofs], h[:nb])
+                lower_ref[dofs] = np.maximum(lower_ref[dofs], -h[nb:])
+            H, c, upper, lower = ik._qp(dt)
+            assert np.array_equal(H, H_ref)
+            assert np.array_equal(c, c_ref)
+            assert np.array_equal(upper, upper_ref)
+            assert np.array_equal(lower, lower_ref)
