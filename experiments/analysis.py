@@ -31,7 +31,7 @@ from experiments.protocol import (
     load_demonstrations,
     transport_segment,
 )
-from experiments.results import ResultsStore, Row, write_json_atomic
+from experiments.results import ResultsStore, Row, save_npz_atomic, write_json_atomic
 from experiments.runner import spawn_key
 from experiments.tables import TABLE1_METHODS
 
@@ -195,7 +195,7 @@ def _table1(block: AnalysisBlock) -> list[Row]:
                 fig6[f"{m}_{j}"] = traj.positions
         if m == "fwmg":
             _save_relevance(block, model)
-    _save_npz(Path(block.out_dir) / f"{block.task}_trajectories.npz", fig6)
+    save_npz_atomic(Path(block.out_dir) / f"{block.task}_trajectories.npz", fig6)
     return rows
 
 
@@ -206,7 +206,7 @@ def _save_relevance(block: AnalysisBlock, model: Any) -> None:
     n_basis = int(getattr(model, "n_basis", 10))
     spread = float(getattr(model, "spread", 5.0))
     phi = fwmg.rbf_basis(d, n_basis=n_basis, spread=spread)
-    _save_npz(
+    save_npz_atomic(
         Path(block.out_dir) / f"{block.task}_relevance.npz",
         {
             "task": np.array(block.task),
@@ -216,13 +216,6 @@ def _save_relevance(block: AnalysisBlock, model: Any) -> None:
             "w": np.asarray(model.w, dtype=np.float64),
         },
     )
-
-
-def _save_npz(path: Path, arrays: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
 
 
 def combinations_from_pool(

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 
 from experiments import cliargs
 from experiments.errors import UsageError
+from experiments.results import save_npz_atomic
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -96,9 +96,7 @@ def run(args: argparse.Namespace) -> int:
     }
     if traj.time is not None:
         arrays["time"] = traj.time
-    tmp = out.with_name(f".{out.stem}.{os.getpid()}.tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, out)
+    save_npz_atomic(out, arrays)
     print(f"{len(traj)} points -> {out}")
     if args.plot:
         _plot(traj.positions, frames, meta, Path(args.plot))
