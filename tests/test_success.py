@@ -54,6 +54,13 @@ def _offending(task: str, env: envs.TaskEnv, lifted: bool, released: bool):
     )
 
 
+def _verdict_after_release(task: str, env: envs.TaskEnv) -> success.Verdict:
+    """The task's verdict on the current state after a grasp, a lift-off and a release at 3 s."""
+    return judge(
+        task, env.model, env.data, env.ids, ContactHistory(**GRASPED, release_time=3.0), env.config
+    )
+
+
 # Flower in vase -------------------------------------------------------------------------------
 
 
@@ -110,10 +117,7 @@ def test_flower_not_in_cavity_is_not_placed(where: str) -> None:
         source = env.current_frames()[0]
         pose = Frame(np.eye(3), source.b + np.array([0.0, 0.15, -cfg.vase_height + 0.001]))
     _place(env, pose)
-    history = ContactHistory(**GRASPED, release_time=3.0)
-    assert judge(task, env.model, env.data, env.ids, history, cfg) == success.Verdict(
-        False, "not_placed"
-    )
+    assert _verdict_after_release(task, env) == success.Verdict(False, "not_placed")
 
 
 def test_flower_touching_the_target_wall_on_the_way_is_collision_target() -> None:
@@ -179,10 +183,7 @@ def test_roller_on_the_rod_tip_is_collision_target_then_not_placed() -> None:
     assert not success.roller_threaded(cfg, end)
     contact = _offending(task, env, lifted=True, released=False)
     assert contact is not None and contact.reason == "collision_target"
-    history = ContactHistory(**GRASPED, release_time=3.0)
-    assert judge(task, env.model, env.data, env.ids, history, cfg) == success.Verdict(
-        False, "not_placed"
-    )
+    assert _verdict_after_release(task, env) == success.Verdict(False, "not_placed")
 
 
 def test_roller_beside_the_holder_is_not_placed() -> None:
@@ -194,7 +195,4 @@ def test_roller_beside_the_holder_is_not_placed() -> None:
         np.eye(3), source.b + np.array([0.0, 0.2, -cfg.opening_height + cfg.roller_length / 2])
     )
     _place(env, pose)
-    history = ContactHistory(**GRASPED, release_time=3.0)
-    assert judge(task, env.model, env.data, env.ids, history, cfg) == success.Verdict(
-        False, "not_placed"
-    )
+    assert _verdict_after_release(task, env) == success.Verdict(False, "not_placed")
