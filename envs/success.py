@@ -471,6 +471,43 @@ def alarm_matrix(categories: NDArray[np.intp], table: NDArray[np.intp]) -> NDArr
     return np.asarray(kinds, dtype=np.int8)
 
 
+class AlarmScreen:
+    """Whether any contact in the data is between a geom pair of an ``alarm_matrix``: the
+    per-physics-step test that decides whether ``offending_contact`` has to look closer.
+
+    The answer depends on the contacts' geom pairs only, and these rarely change from one step
+    to the next, so it is memoised on them (the memo is cleared with a new matrix and when it
+    holds ``max_memo`` contact sets).
+
+    Args:
+        alarms: (ngeom, ngeom) the phase's ``alarm_matrix``.
+        max_memo: Largest number of contact sets remembered.
+    """
+
+    def __init__(self, alarms: NDArray[np.int8], max_memo: int = 4096) -> None:
+        self.max_memo = max_memo
+        self.alarms = alarms
+        self._memo: dict[bytes, bool] = {}
+
+    def set_alarms(self, alarms: NDArray[np.int8]) -> None:
+        """A new phase's ``alarm_matrix``."""
+        self.alarms = alarms
+        self._memo = {}
+
+    def any_alarm(self, data: mujoco.MjData) -> bool:
+        """Some contact of ``data`` is between an alarm pair (touching or not)."""
+        if data.ncon == 0:
+            return False
+        g = data.contact.geom
+        key = g.tobytes()
+        hit = self._memo.get(key)
+        if hit is None:
+            if len(self._memo) >= self.max_memo:
+                self._memo.clear()
+            hit = self._memo[key] = bool(self.alarms[g[:, 0], g[:, 1]].any())
+        return hit
+
+
 def offending_contact(
     model: mujoco.MjModel,
     data: mujoco.MjData,

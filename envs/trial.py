@@ -47,6 +47,7 @@ from envs.control import ArmIK, ControlConfig, ReachMonitor, arms_impedance
 from envs.plan import Plan, TimingConfig, _normalise_quaternions, min_jerk, quaternion_angle
 from envs.success import (
     GRASP_TIMEOUT_S,
+    AlarmScreen,
     ContactEvent,
     ContactHistory,
     alarm_matrix,
@@ -348,11 +349,14 @@ class _Trial:
         history = ContactHistory()
         cats = self.categories
         alarms = alarm_matrix(cats, pair_table(after_lift_off=False, after_release=False))
+        screen = AlarmScreen(alarms)
+        any_alarm = screen.any_alarm
         grip_pairs = grip_matrix(cats)
         ik_max = [0.0, 0.0]
         tcp = ids.right.tcp_site
         grip_act = ids.right.gripper_actuator
         imp = self.impedance
+        apply, step1, step2 = imp.apply, mujoco.mj_step1, mujoco.mj_step2
         q_target, qd_target = self.q_target, self.qd_target
         rs = imp.slot(0, 7)
         dt_phys, n_sub = self.dt_phys, self.n_sub
@@ -387,6 +391,7 @@ class _Trial:
                     alarms = alarm_matrix(
                         cats, pair_table(history.lift_off_time is not None, after_release=True)
                     )
+                    screen.set_alarms(alarms)
                 prev_cmd = cmd
             if cmd == 1.0 and history.release_time is None:
                 held = is_held_fast(m, d, grip_pairs)
@@ -413,6 +418,7 @@ class _Trial:
                         alarms = alarm_matrix(
                             cats, pair_table(after_lift_off=True, after_release=False)
                         )
+                        screen.set_alarms(alarms)
             if reason is not None and cfg.stop_on_failure:
                 break
 
@@ -437,15 +443,13 @@ class _Trial:
             # Physics steps: impedance at every step, toward q_d interpolated along the tick.
             for _ in range(n_sub):
                 q_target[rs] += increment
-                mujoco.mj_step1(m, d)
-                imp.apply(d)
-                mujoco.mj_step2(m, d)
-                if d.ncon and contact is None:
-                    g = d.contact.geom
-                    if alarms[g[:, 0], g[:, 1]].any():
-                        contact = offending_contact(m, d, ids, self.task, self.task_config, alarms)
-                        if contact is not None:
-                            history.first_offending = contact
+                step1(m, d)
+                apply(d)
+                step2(m, d)
+                if contact is None and any_alarm(d):
+                    contact = offending_contact(m, d, ids, self.task, self.task_config, alarms)
+                    if contact is not None:
+                        history.first_offending = contact
             q_target[rs] = self.ik.q
 
             # Instability: MuJoCo resets the data on a bad acceleration (time jumps back), or

@@ -196,3 +196,30 @@ def test_roller_beside_the_holder_is_not_placed() -> None:
     )
     _place(env, pose)
     assert _verdict_after_release(task, env) == success.Verdict(False, "not_placed")
+
+
+def test_alarm_screen_agrees_with_the_alarm_matrix_on_every_contact_set() -> None:
+    """The memoised screen gives the direct lookup's answer on each contact set, for each
+    phase's matrix, and forgets a replaced matrix."""
+    task = "flower_in_vase"
+    env = _env(task)
+    cfg = env.config
+    local = Frame(np.eye(3), [cfg.vase_outer_radius + 0.006, 0.0, -0.05])
+    _place(env, _in_container(env, 1, local))  # the object pushed into the target's outer wall
+    m, d = env.model, env.data
+    phases = [
+        _alarms(env, lifted, released) for lifted in (False, True) for released in (False, True)
+    ]
+    screen = success.AlarmScreen(phases[0], max_memo=3)
+    answers = set()
+    for step in range(400):
+        alarms = phases[(step // 50) % len(phases)]
+        if alarms is not screen.alarms:
+            screen.set_alarms(alarms)
+        mujoco.mj_step(m, d)
+        g = d.contact.geom
+        expected = d.ncon > 0 and bool(alarms[g[:, 0], g[:, 1]].any())
+        assert screen.any_alarm(d) == expected
+        assert screen.any_alarm(d) == expected  # the memoised answer
+        answers.add(expected)
+    assert answers == {False, True}
