@@ -182,10 +182,16 @@ class ArmIK:
         # QP terms below are mink's own, computed without its generic per-call machinery.
         nv = self.model.nv
         position_dofs = _box_dofs(position_limit, self.configuration, nv)
-        self._position_dofs = _as_index(position_dofs)
-        self._position_upper = position_limit.upper[position_dofs].copy()
-        self._position_lower = position_limit.lower[position_dofs].copy()
+        # +-inf off the limited dofs: gain (q_max - q) = inf there, which no bound is above.
+        self._position_upper = np.full(nv, np.inf)
+        self._position_lower = np.full(nv, -np.inf)
+        self._position_upper[position_dofs] = position_limit.upper[position_dofs]
+        self._position_lower[position_dofs] = position_limit.lower[position_dofs]
         self._position_gain = float(position_limit.gain)
+        if not 0.0 < self._position_gain <= 1.0:
+            raise ValueError(
+                f"The configuration limit's gain must be in (0, 1], got {self._position_gain}."
+            )
         self._velocity_dofs = _as_index(_box_dofs(velocity_limit, self.configuration, nv))
         self._velocity_max = np.array(velocity_limit.limit, dtype=np.float64)
         self._velocity_bounds: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
@@ -199,7 +205,6 @@ class ArmIK:
         self._c = np.empty(nv)
         self._upper = np.empty(nv)
         self._lower_box = np.empty(nv)
-        self._bound = np.empty(len(position_dofs))
         self._no_rows = np.zeros((0, nv))
         self._sense = np.zeros(nv, dtype=ctypes.c_int)
         self._arm_qpos_index = _as_index(self.arm_qpos)
@@ -256,24 +261,21 @@ class ArmIK:
         H, c = self._H, self._c
         np.copyto(H, H_frame)
         w = self._posture_cost
-        np.multiply(w, -self._posture_gain * (q - self.posture_task.target_q), out=c)
-        np.negative(c, out=c)
+        np.subtract(q, self.posture_task.target_q, out=c)  # the posture error q ⊖ q*
+        c *= self._posture_gain
+        c *= w
         c *= w
         c += c_frame
         self._H_diag += self._posture_h
         self._H_diag += self.config.ik_damping
         upper_v, lower_v = self._velocity_box(dt)
-        upper, lower = self._upper, self._lower_box
-        np.copyto(upper, upper_v)
-        np.copyto(lower, lower_v)
-        dofs, bound, gain = self._position_dofs, self._bound, self._position_gain
-        q_dofs = q[dofs]
-        np.subtract(self._position_upper, q_dofs, out=bound)
-        bound *= gain
-        upper[dofs] = np.minimum(upper[dofs], bound)
-        np.subtract(self._position_lower, q_dofs, out=bound)
-        bound *= gain
-        lower[dofs] = np.maximum(lower[dofs], bound)
+        upper, lower, gain = self._upper, self._lower_box, self._position_gain
+        np.subtract(self._position_upper, q, out=upper)
+        upper *= gain
+        np.minimum(upper, upper_v, out=upper)
+        np.subtract(self._position_lower, q, out=lower)
+        lower *= gain
+        np.maximum(lower, lower_v, out=lower)
         return H, c, upper, lower
 
     def _solve(self, dt: float) -> NDArray[np.float64]:
