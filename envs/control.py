@@ -261,7 +261,9 @@ class ArmIK:
         H, c = self._H, self._c
         np.copyto(H, H_frame)
         w = self._posture_cost
-        np.subtract(q, self.posture_task.target_q, out=c)  # the posture error q ⊖ q*
+        q_posture = self.posture_task.target_q
+        assert q_posture is not None  # set at construction
+        np.subtract(q, q_posture, out=c)  # the posture error q ⊖ q*
         c *= self._posture_gain
         c *= w
         c *= w
@@ -442,7 +444,9 @@ class JointImpedance:
         self.K, self.D, self.limit = np.zeros(width), np.zeros(width), np.zeros(width)
         self.K[self.rel], self.D[self.rel], self.limit[self.rel] = K, D, L
         self.neg_limit = -self.limit
-        self.inv_gear = 1.0 / model.actuator_gear[acts, 0]
+        gear = model.actuator_gear[acts, 0]
+        # Unit gears (torque motors) need no division: the product by 1 is exact, and skipped.
+        self.inv_gear: NDArray[np.float64] | None = None if np.all(gear == 1.0) else 1.0 / gear
         self.act_idx = _as_index(acts)
         self.q_d = np.zeros(width)
         self.qd_d = np.zeros(width)
@@ -469,7 +473,10 @@ class JointImpedance:
         tau += data.qfrc_bias[self.dof_idx]
         np.minimum(tau, self.limit, out=tau)
         np.maximum(tau, self.neg_limit, out=tau)
-        data.ctrl[self.act_idx] = tau[self.rel] * self.inv_gear
+        if self.inv_gear is None:
+            data.ctrl[self.act_idx] = tau[self.rel]
+        else:
+            data.ctrl[self.act_idx] = tau[self.rel] * self.inv_gear
 
 
 def arms_impedance(model: mujoco.MjModel, ids: Any, config: ControlConfig) -> JointImpedance:
