@@ -289,7 +289,7 @@ class ArmIK:
         """
         H, c, upper, lower = self._qp(dt)
         x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, upper, lower, self._sense)
-        if exitflag <= 0 or not np.all(np.isfinite(x)):
+        if exitflag <= 0 or not np.isfinite(x).all():
             raise mink.NoSolutionFound("daqp")
         return np.asarray(x)
 

@@ -422,12 +422,19 @@ def is_held_fast(model: mujoco.MjModel, data: mujoco.MjData, grip: NDArray[np.in
     """``is_held`` with a precomputed ``grip_matrix`` (one lookup over the contacts)."""
     if data.ncon == 0:
         return False
-    g = data.contact.geom
+    contacts = data.contact
+    g = contacts.geom
     kinds = grip[g[:, 0], g[:, 1]]
+    hits = np.flatnonzero(kinds)
+    if len(hits) == 0:
+        return False
+    dist = contacts.dist
     sides = set()
-    for i in np.flatnonzero(kinds):
+    for i in hits.tolist():
         side = int(kinds[i])
-        if side not in sides and is_touching(model, data, int(i)):
+        if side not in sides and (
+            dist[i] < 0.0 or contact_normal_force(model, data, i) >= CONTACT_FORCE_MIN
+        ):
             sides.add(side)
             if len(sides) == 2:
                 return True

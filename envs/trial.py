@@ -360,6 +360,7 @@ class _Trial:
         q_target, qd_target = self.q_target, self.qd_target
         rs = imp.slot(0, 7)
         dt_phys, n_sub = self.dt_phys, self.n_sub
+        slow_squared = 0.99 * cfg.max_joint_speed**2
         reason: str | None = None
         detail: str | None = None
         contact: ContactEvent | None = None
@@ -453,8 +454,13 @@ class _Trial:
             q_target[rs] = self.ik.q
 
             # Instability: MuJoCo resets the data on a bad acceleration (time jumps back), or
-            # the state is not finite / too fast (a NaN fails the comparison).
-            if not d.time > t or not float(np.abs(d.qvel).max()) <= cfg.max_joint_speed:
+            # the state is not finite / too fast (a NaN fails the comparisons). |qvel|^2 well
+            # below the squared limit bounds every joint speed: the max is then not needed.
+            qvel = d.qvel
+            if not d.time > t or (
+                not float(qvel @ qvel) < slow_squared
+                and not float(np.abs(qvel).max()) <= cfg.max_joint_speed
+            ):
                 reason, detail = "unstable_sim", f"the simulation diverged at t = {t:.3f} s"
                 diverged_at = t + self.dt
                 break
