@@ -452,6 +452,8 @@ class JointImpedance:
         self.qd_d = np.zeros(width)
         self.tau = np.zeros(width)
         self._err = np.zeros(width)
+        self._blocked = blocked
+        self._views: tuple[Any, ...] | None = None
 
     def slot(self, start: int, stop: int) -> slice | NDArray[np.intp]:
         """Index into ``q_d`` / ``qd_d`` of the constructor's joints ``start:stop``."""
@@ -462,21 +464,40 @@ class JointImpedance:
         self.q_d[self.rel] = q_d
         self.qd_d[self.rel] = qd_d
 
+    def _bind(self, data: mujoco.MjData) -> tuple[Any, ...]:
+        """(data, qpos, qvel, qfrc_bias, ctrl) of the law's joints in ``data``; with the block
+        layout these are views, kept for the next calls on the same data (fewer binding calls
+        per physics step)."""
+        views = (
+            data,
+            data.qpos[self.qpos_idx],
+            data.qvel[self.dof_idx],
+            data.qfrc_bias[self.dof_idx],
+            data.ctrl,
+        )
+        if self._blocked:
+            self._views = views
+        return views
+
     def apply(self, data: mujoco.MjData) -> None:
         """Writes the clipped torques into ``data.ctrl`` (call between mj_step1 and mj_step2)."""
+        views = self._views
+        if views is None or views[0] is not data:
+            views = self._bind(data)
+        _, qpos, qvel, qfrc_bias, ctrl = views
         tau, err = self.tau, self._err
-        np.subtract(self.q_d, data.qpos[self.qpos_idx], out=tau)
+        np.subtract(self.q_d, qpos, out=tau)
         tau *= self.K
-        np.subtract(self.qd_d, data.qvel[self.dof_idx], out=err)
+        np.subtract(self.qd_d, qvel, out=err)
         err *= self.D
         tau += err
-        tau += data.qfrc_bias[self.dof_idx]
+        tau += qfrc_bias
         np.minimum(tau, self.limit, out=tau)
         np.maximum(tau, self.neg_limit, out=tau)
         if self.inv_gear is None:
-            data.ctrl[self.act_idx] = tau[self.rel]
+            ctrl[self.act_idx] = tau[self.rel]
         else:
-            data.ctrl[self.act_idx] = tau[self.rel] * self.inv_gear
+            ctrl[self.act_idx] = tau[self.rel] * self.inv_gear
 
 
 def arms_impedance(model: mujoco.MjModel, ids: Any, config: ControlConfig) -> JointImpedance:

@@ -61,6 +61,36 @@ def test_torques_are_clipped_to_the_limits() -> None:
     assert np.allclose(np.abs(data.ctrl[:7]), cfg.torque_limits)
 
 
+def test_impedance_follows_the_data_it_is_applied_to() -> None:
+    """The law keeps views of the last data's arrays: alternating two datas (and a reset one)
+    gives each the torques of a law that never saw the other."""
+    model = mujoco.MjModel.from_xml_path(str(ASSETS_DIR / "panda" / "scene.xml"))
+    cfg = ControlConfig()
+
+    def law() -> JointImpedance:
+        out = JointImpedance(
+            model, range(7), range(7), range(7), cfg.stiffness, cfg.damping, cfg.torque_limits
+        )
+        out.set_target(HOME_Q, np.zeros(7))
+        return out
+
+    shared = law()
+    rng = np.random.default_rng(0)
+    datas = [mujoco.MjData(model) for _ in range(2)]
+    for data in datas:
+        data.qpos[:7] = HOME_Q + rng.normal(scale=0.05, size=7)
+    for step in range(6):
+        data = datas[step % 2]
+        if step == 4:
+            mujoco.mj_resetData(model, data)
+        mujoco.mj_step1(model, data)
+        shared.apply(data)
+        got = data.ctrl[:7].copy()
+        law().apply(data)
+        assert np.array_equal(got, data.ctrl[:7])
+        mujoco.mj_step2(model, data)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("radius", [0.05, 0.1])
 def test_circle_at_0_2_m_per_s_is_tracked_within_5mm(flower, radius: float) -> None:
