@@ -221,6 +221,10 @@ class ArmIK:
         self.qd = np.zeros(7)
         self._last_target = np.full(7, np.nan)
         self._last_error = (np.inf, np.inf)
+        # Views into the IK data (its buffers never move): fewer binding calls per tick.
+        data = self.configuration.data
+        self._qpos = data.qpos
+        self._tcp_pos, self._tcp_xmat = data.site_xpos[self.tcp_id], data.site_xmat[self.tcp_id]
 
     def reset(self, q_full: NDArray[np.float64]) -> None:
         """Back to the IK model configuration ``q_full`` (nq,), velocity zero."""
@@ -256,7 +260,7 @@ class ArmIK:
         posture task adds ``diag(w^2)`` to ``H`` and ``w^2 gain (q - q*)`` to ``c``, the
         configuration limit bounds ``dq`` by ``gain (q_max - q)`` and ``gain (q_min - q)``.
         """
-        q = self.configuration.data.qpos
+        q = self._qpos
         H_frame, c_frame = self.frame_task.compute_qp_objective(self.configuration)
         H, c = self._H, self._c
         np.copyto(H, H_frame)
@@ -296,7 +300,7 @@ class ArmIK:
     @property
     def q(self) -> NDArray[np.float64]:
         """(7,) desired arm configuration q_d."""
-        return self.configuration.data.qpos[self._arm_qpos_index].copy()
+        return self._qpos[self._arm_qpos_index].copy()
 
     def tcp_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """TCP position (3,) and xmat (9,) of the IK model at q_d, in the IK model's world."""
@@ -343,17 +347,11 @@ class ArmIK:
         v = x / dt
         self.configuration.integrate_inplace(v, dt)
         self.qd[:] = v[self._arm_dof_index]
-        data = self.configuration.data
         if self._base_inv is None:
-            error = _pose_error(
-                data.site_xpos[self.tcp_id], data.site_xmat[self.tcp_id], target_pos, target_quat
-            )
+            error = _pose_error(self._tcp_pos, self._tcp_xmat, target_pos, target_quat)
         else:
             error = _pose_error(
-                data.site_xpos[self.tcp_id],
-                data.site_xmat[self.tcp_id],
-                target.translation(),
-                target.rotation().wxyz,
+                self._tcp_pos, self._tcp_xmat, target.translation(), target.rotation().wxyz
             )
         self._last_error = error
         return error

@@ -371,15 +371,18 @@ class _Trial:
         prev_cmd = -1.0
         k = 0
         rows = 0
+        # Views into the data (its buffers never move): fewer binding calls per tick.
+        qpos, qvel, tcp_pos, tcp_mat = d.qpos, d.qvel, d.site_xpos[tcp], d.site_xmat[tcp]
+        ik = self.ik
         for k in range(n_max):
             t = k * self.dt
             cmd = float(self.gripper[k])
             tp, tq = self.target_pos[k], self.target_quat[k]
             # Log the state at the start of the tick (with this tick's command).
             time_log[k] = d.time
-            qpos_log[k] = d.qpos
-            tcp_pos_log[k] = d.site_xpos[tcp]
-            tcp_mat_log[k] = d.site_xmat[tcp]
+            qpos_log[k] = qpos
+            tcp_pos_log[k] = tcp_pos
+            tcp_mat_log[k] = tcp_mat
             rows = k + 1
 
             # Gripper events and grasp state (control rate).
@@ -425,7 +428,7 @@ class _Trial:
 
             # IK tick.
             try:
-                e_pos, e_rot = self.ik.step(tp, tq, self.dt, bool(self.target_changed[k]))
+                e_pos, e_rot = ik.step(tp, tq, self.dt, bool(self.target_changed[k]))
             except mink.NoSolutionFound:
                 reason, detail = "ik_failed", f"the IK QP has no solution at t = {t:.3f} s"
                 break
@@ -437,7 +440,7 @@ class _Trial:
             if failed is not None:
                 reason, detail = "ik_failed", failed
                 break
-            qd = self.ik.qd
+            qd = ik.qd
             qd_target[rs] = qd
             increment = qd * dt_phys
 
@@ -451,12 +454,11 @@ class _Trial:
                     contact = offending_contact(m, d, ids, self.task, self.task_config, alarms)
                     if contact is not None:
                         history.first_offending = contact
-            q_target[rs] = self.ik.q
+            q_target[rs] = ik.q
 
             # Instability: MuJoCo resets the data on a bad acceleration (time jumps back), or
             # the state is not finite / too fast (a NaN fails the comparisons). |qvel|^2 well
             # below the squared limit bounds every joint speed: the max is then not needed.
-            qvel = d.qvel
             if not d.time > t or (
                 not float(qvel @ qvel) < slow_squared
                 and not float(np.abs(qvel).max()) <= cfg.max_joint_speed
