@@ -44,9 +44,13 @@ from typing import Any
 
 import daqp
 import mink
+import mink.tasks.frame_task
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+_LIE = mink.tasks.frame_task._native
+"""mink's compiled Lie-group kernels as its ``FrameTask`` uses them (None: mink's Python path)."""
 
 PANDA_XML = Path(__file__).resolve().parents[1] / "assets" / "panda" / "panda.xml"
 """The robot-only Panda model the IK runs on."""
@@ -225,6 +229,10 @@ class ArmIK:
         data = self.configuration.data
         self._qpos = data.qpos
         self._tcp_pos, self._tcp_xmat = data.site_xpos[self.tcp_id], data.site_xmat[self.tcp_id]
+        self._jac = np.empty((6, nv))
+        self._eye = np.eye(nv)
+        self._frame_cost = np.array(self.frame_task.cost, dtype=np.float64)
+        self._frame_cost_col = self._frame_cost[:, None].copy()
 
     def reset(self, q_full: NDArray[np.float64]) -> None:
         """Back to the IK model configuration ``q_full`` (nq,), velocity zero."""
@@ -246,6 +254,29 @@ class ArmIK:
             box = self._velocity_bounds[dt] = (upper, lower)
         return box
 
+    def _frame_objective(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The frame task's ``compute_qp_objective`` (H (nv, nv), c (nv,)): the same kernels
+        and operations in the same order, without its generic per-call look-ups."""
+        task = self.frame_task
+        if _LIE is None or task.transform_target_to_world is None:
+            return task.compute_qp_objective(self.configuration)
+        target = task.transform_target_to_world.wxyz_xyz
+        xmat = self._tcp_xmat
+        frame = _LIE.xmat_xpos_to_wxyz_xyz(xmat, self._tcp_pos)
+        jac = self._jac
+        conf = self.configuration
+        mujoco.mj_jacSite(conf.model, conf.data, jac[:3], jac[3:], self.tcp_id)
+        jac_body = _LIE.se3_rotation_adjoint_from_xmat(xmat) @ jac  # (6, nv), TCP frame
+        error = _LIE.se3_rminus(target, frame)
+        jacobian = -_LIE.se3_jlog(_LIE.se3_inverse_multiply(target, frame)) @ jac_body
+        weighted_error = self._frame_cost * (-task.gain * error)
+        weighted_jacobian = self._frame_cost_col * jacobian
+        mu = task.lm_damping * float(weighted_error @ weighted_error)
+        H = weighted_jacobian.T @ weighted_jacobian
+        if mu > 0.0:
+            H = H + mu * self._eye
+        return H, -weighted_error @ weighted_jacobian
+
     def _qp(
         self, dt: float
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -261,7 +292,7 @@ class ArmIK:
         configuration limit bounds ``dq`` by ``gain (q_max - q)`` and ``gain (q_min - q)``.
         """
         q = self._qpos
-        H_frame, c_frame = self.frame_task.compute_qp_objective(self.configuration)
+        H_frame, c_frame = self._frame_objective()
         H, c = self._H, self._c
         np.copyto(H, H_frame)
         w = self._posture_cost
