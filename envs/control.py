@@ -213,7 +213,6 @@ class ArmIK:
         self._sense = np.zeros(nv, dtype=ctypes.c_int)
         self._arm_qpos_index = _as_index(self.arm_qpos)
         self._arm_dof_index = _as_index(self.arm_dof)
-        self._target = np.empty(7)  # wxyz_xyz
         self._base_inv: mink.SE3 | None = None
         if base_pose is not None:
             pos, quat = base_pose
@@ -369,11 +368,13 @@ class ArmIK:
             self.qd[:] = 0.0
             return self._last_error
         self._last_target[:3], self._last_target[3:] = target_pos, target_quat
-        self._target[:4], self._target[4:] = target_quat, target_pos
-        target = mink.SE3(wxyz_xyz=self._target)  # set_target copies it
+        wxyz_xyz = np.empty(7)
+        wxyz_xyz[:4], wxyz_xyz[4:] = target_quat, target_pos
+        target = mink.SE3(wxyz_xyz=wxyz_xyz)
         if self._base_inv is not None:
             target = self._base_inv @ target
-        self.frame_task.set_target(target)
+        # What ``set_target`` does, without its defensive copy: ``target`` is a new value.
+        self.frame_task.transform_target_to_world = target
         x = self._solve(dt)
         v = x / dt
         self.configuration.integrate_inplace(v, dt)
