@@ -359,6 +359,10 @@ class _Trial:
         apply, step1, step2 = imp.apply, mujoco.mj_step1, mujoco.mj_step2
         q_target, qd_target = self.q_target, self.qd_target
         rs = imp.slot(0, 7)
+        # The right arm's targets as views (its joints are consecutive: ``rs`` is a slice).
+        q_right, qd_right = q_target[rs], qd_target[rs]
+        if not (np.shares_memory(q_right, q_target) and np.shares_memory(qd_right, qd_target)):
+            raise RuntimeError("The right arm's joints must be consecutive in the scene.")
         dt_phys, n_sub = self.dt_phys, self.n_sub
         slow_squared = 0.99 * cfg.max_joint_speed**2
         reason: str | None = None
@@ -374,9 +378,10 @@ class _Trial:
         # Views into the data (its buffers never move): fewer binding calls per tick.
         qpos, qvel, tcp_pos, tcp_mat = d.qpos, d.qvel, d.site_xpos[tcp], d.site_xmat[tcp]
         ik = self.ik
+        gripper, changed = self.gripper.tolist(), self.target_changed.tolist()
         for k in range(n_max):
             t = k * self.dt
-            cmd = float(self.gripper[k])
+            cmd = gripper[k]
             tp, tq = self.target_pos[k], self.target_quat[k]
             # Log the state at the start of the tick (with this tick's command).
             time_log[k] = d.time
@@ -428,7 +433,7 @@ class _Trial:
 
             # IK tick.
             try:
-                e_pos, e_rot = ik.step(tp, tq, self.dt, bool(self.target_changed[k]))
+                e_pos, e_rot = ik.step(tp, tq, self.dt, changed[k])
             except mink.NoSolutionFound:
                 reason, detail = "ik_failed", f"the IK QP has no solution at t = {t:.3f} s"
                 break
@@ -441,12 +446,12 @@ class _Trial:
                 reason, detail = "ik_failed", failed
                 break
             qd = ik.qd
-            qd_target[rs] = qd
+            qd_right[:] = qd
             increment = qd * dt_phys
 
             # Physics steps: impedance at every step, toward q_d interpolated along the tick.
             for _ in range(n_sub):
-                q_target[rs] += increment
+                q_right += increment
                 step1(m, d)
                 apply(d)
                 step2(m, d)
@@ -454,7 +459,7 @@ class _Trial:
                     contact = offending_contact(m, d, ids, self.task, self.task_config, alarms)
                     if contact is not None:
                         history.first_offending = contact
-            q_target[rs] = ik.q
+            q_right[:] = ik.q
 
             # Instability: MuJoCo resets the data on a bad acceleration (time jumps back), or
             # the state is not finite / too fast (a NaN fails the comparisons). |qvel|^2 well
