@@ -323,7 +323,7 @@ class ArmIK:
         """
         H, c, upper, lower = self._qp(dt)
         x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, upper, lower, self._sense)
-        if exitflag <= 0 or not np.isfinite(x).all():
+        if exitflag <= 0 or np.count_nonzero(np.isfinite(x)) < len(x):
             raise mink.NoSolutionFound("daqp")
         return np.asarray(x)
 
