@@ -10,6 +10,7 @@ plus a light ``PostureTask`` (it resolves the redundancy towards the seed), join
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import mink
@@ -152,15 +153,20 @@ class ArmIK:
         return float(np.linalg.norm(pose.b - target.b)) + 0.3 * angle
 
 
-_SHARED: ArmIK | None = None
+_SHARED = threading.local()
 
 
 def shared_ik() -> ArmIK:
-    """One process-wide :class:`ArmIK` (building the mink configuration costs ~10 ms)."""
-    global _SHARED
-    if _SHARED is None:
-        _SHARED = ArmIK()
-    return _SHARED
+    """One :class:`ArmIK` per thread (building the mink configuration costs ~10 ms).
+
+    Per thread, not per process: its MjData must never be used by two threads at once (the
+    experiment pipeline samples situations of several tasks from concurrent threads, and a
+    shared MjData there corrupts MuJoCo's constraint allocation).
+    """
+    ik: ArmIK | None = getattr(_SHARED, "ik", None)
+    if ik is None:
+        ik = _SHARED.ik = ArmIK()
+    return ik
 
 
 def seed_grid(target_in_base: Frame) -> NDArray[np.float64]:

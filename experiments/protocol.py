@@ -173,6 +173,8 @@ def record_demo_set(
             f"warning: {task} pool: {type(exc).__name__}: {exc}; using the demos recorded so far",
             file=sys.stderr,
         )
+    if set_name == "pool" and not (out / "index.json").exists():
+        return ()  # the expert recorded no pool demo at all; Fig. 7a goes without
     paths = dataset_files(out)
     if set_name == "pool" and pool_size is not None:
         paths = paths[:pool_size]
