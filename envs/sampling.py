@@ -24,8 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -41,6 +39,7 @@ from envs.registry import get_task, task_names
 from envs.situation import Situation
 from envs.task_env import TaskEnv
 from envs.validation import left_tcp_target, situation_frames
+from fwmg.atomic_file import write_text_atomic
 from fwmg.frames import Frame
 
 SITUATIONS_DIR = Path(__file__).resolve().parent / "situations"
@@ -281,13 +280,4 @@ def generate_situation_sets(tasks: Iterable[str] | None = None) -> list[Path]:
 
 
 def _write_json(path: Path, payload: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(payload, f, indent=1)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, json.dumps(payload, indent=1) + "\n")

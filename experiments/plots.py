@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 
 from experiments.results import Row
 from experiments.tables import PAPER_SUCCESS, SuccessSummary, _order
+from fwmg.atomic_file import write_atomic
 
 RELEASED_CODE_F2 = ((0.2, 0.00), (0.4, 0.19), (0.6, 0.62), (0.8, 0.95), (1.0, 0.97))
 """(d, f2) of the authors' released code fitted on their real flower data (DESIGN section 4)."""
@@ -46,13 +47,10 @@ def label(method: str) -> str:
 
 def save_figure(fig: Figure, path: str | os.PathLike[str]) -> Path:
     """Save ``fig`` as PNG atomically and close it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.png")
-    fig.savefig(tmp, dpi=DPI, format="png")
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
+    try:
+        return write_atomic(path, lambda f: fig.savefig(f, dpi=DPI, format="png"))
+    finally:
+        plt.close(fig)
 
 
 def plot_success_bars(

@@ -12,8 +12,9 @@ from pathlib import Path
 from typing import Any
 
 from experiments import plots
-from experiments.results import ResultsStore, write_text_atomic
+from experiments.results import ResultsStore
 from experiments.tables import read_rows, write_success_tables, write_table1
+from fwmg.atomic_file import write_text_atomic
 
 CONFIG_FILE = "paper_config.json"
 TIMING_FILE = "paper_timing.json"

@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from fwmg.atomic_file import write_atomic, write_text_atomic
+
 Row = dict[str, Any]
 
 TRIAL_KEY_FIELDS = ("task", "method", "situation_set", "situation", "seed")
@@ -132,24 +134,9 @@ class ResultsStore:
             os.fsync(fh.fileno())
 
 
-def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file in the same folder + ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return path
-
-
 def save_npz_atomic(path: str | os.PathLike[str], arrays: dict[str, Any]) -> Path:
-    """Save ``arrays`` with ``numpy.savez`` through a temporary file + ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
-    return path
+    """Save ``arrays`` with ``numpy.savez`` atomically (:func:`fwmg.atomic_file.write_atomic`)."""
+    return write_atomic(path, lambda f: np.savez(f, **arrays))
 
 
 def write_json_atomic(path: str | os.PathLike[str], obj: Any) -> Path:

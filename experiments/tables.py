@@ -15,8 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from experiments.results import ResultsStore, Row, sort_rows, write_text_atomic
+from experiments.results import ResultsStore, Row, sort_rows
 from experiments.stats import wilson_interval
+from fwmg.atomic_file import write_text_atomic
 
 PAPER_TABLE1: dict[tuple[str, str, str], float] = {
     ("roller_on_holder", "training", "fwmg"): 0.0151,

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -36,6 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fwmg.atomic_file import write_atomic, write_text_atomic
 from fwmg.errors import DemoFileError, FwmgError
 from fwmg.frames import Frame
 from fwmg.trajectory import Demonstration
@@ -218,21 +218,6 @@ class DemoRecord:
         )
 
 
-def _atomic_write(path: Path, write: Any, suffix: str) -> None:
-    """Write through ``write(fileobj)`` into a temp file beside ``path``, then rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp_name, path)
-    except BaseException:
-        Path(tmp_name).unlink(missing_ok=True)
-        raise
-
-
 def save_demo(path: str | os.PathLike[str], record: DemoRecord) -> Path:
     """Write ``record`` to ``path`` (``.npz``, no pickles) atomically; return the path.
 
@@ -248,7 +233,7 @@ def save_demo(path: str | os.PathLike[str], record: DemoRecord) -> Path:
         "frames": np.stack([f.as_matrix() for f in record.frames]),
         "metadata": np.array([json.dumps(record.metadata, sort_keys=True)]),
     }
-    _atomic_write(path, lambda f: np.savez(f, **payload), ".tmp")
+    write_atomic(path, lambda f: np.savez(f, **payload))
     return path
 
 
@@ -348,7 +333,7 @@ def write_index(
     index = {"schema_version": SCHEMA_VERSION, **info, "demos": [dict(e) for e in entries]}
     text = json.dumps(index, indent=2, sort_keys=True) + "\n"
     path = Path(directory) / INDEX_FILE
-    _atomic_write(path, lambda f: f.write(text.encode()), ".tmp")
+    write_text_atomic(path, text)
     return path
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from fwmg.atomic_file import write_atomic, write_text_atomic
 from fwmg.errors import ModelFileError
 from fwmg.frames import Frame
 from fwmg.trajectory import Demonstration
@@ -33,19 +33,6 @@ def _suffix(path: Path) -> str:
     return suffix
 
 
-def _atomic_write(path: Path, write: Any, binary: bool) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb" if binary else "w") as fh:
-            write(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def save_state(
     path: str | os.PathLike[str], arrays: Mapping[str, NDArray[Any]], meta: Mapping[str, Any]
 ) -> None:
@@ -58,13 +45,13 @@ def save_state(
     if suffix == ".npz":
         payload = {k: np.asarray(v) for k, v in arrays.items()}
         payload[META_KEY] = np.array(header)
-        _atomic_write(target, lambda fh: np.savez(fh, **payload), binary=True)  # type: ignore[arg-type]
+        write_atomic(target, lambda fh: np.savez(fh, **payload))  # type: ignore[arg-type]
     else:
         document = {
             "meta": json.loads(header),
             "arrays": {k: np.asarray(v).tolist() for k, v in arrays.items()},
         }
-        _atomic_write(target, lambda fh: json.dump(document, fh), binary=False)
+        write_text_atomic(target, json.dumps(document))
 
 
 def load_state(path: str | os.PathLike[str]) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
