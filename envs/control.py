@@ -31,7 +31,11 @@ poses; chosen by the tests in ``tests/test_control.py`` (hold and circle trackin
 IK reachability: the error between the plan's pose and the IK model's TCP at ``q_d`` is tracked;
 if it stays above ``ik_position_tolerance`` (or ``ik_orientation_tolerance``) for longer than
 ``ik_grace_s`` the IK is declared unable to follow the plan (``ik_failed``), as it is when the
-QP has no solution (``mink.NoSolutionFound``).
+QP has no solution (``mink.NoSolutionFound``). The tolerances (5 cm, 0.5 rad) mark a plan the
+arm cannot follow at all, not a tracking error: where a joint limit holds the hand a few
+centimetres off the plan, the arm goes on as close as it can get, as the paper's
+impedance-controlled arms do, and the physical outcome (grasp, collisions, placement) judges
+the trial. The IK error is reported either way (``tracking_error['ik_max_m']``).
 """
 
 from __future__ import annotations
@@ -76,8 +80,8 @@ class ControlConfig:
         posture_cost: PostureTask cost (small: it only resolves redundancy).
         ik_damping: Levenberg-Marquardt damping of the IK QP.
         velocity_scale: Fraction of the published joint speed limits used by the IK.
-        ik_position_tolerance: IK error (m) above which the IK is "not reaching" the plan.
-        ik_orientation_tolerance: IK error (rad) above which the IK is "not reaching".
+        ik_position_tolerance: IK error (m) above which the arm "cannot follow" the plan.
+        ik_orientation_tolerance: IK error (rad) above which the arm "cannot follow" it.
         ik_grace_s: How long the IK may not reach before the trial counts ``ik_failed``, s.
     """
 
@@ -90,8 +94,8 @@ class ControlConfig:
     posture_cost: float = 1e-3
     ik_damping: float = 1e-6
     velocity_scale: float = 1.0
-    ik_position_tolerance: float = 0.01
-    ik_orientation_tolerance: float = 0.05
+    ik_position_tolerance: float = 0.05
+    ik_orientation_tolerance: float = 0.5
     ik_grace_s: float = 0.5
 
     def __post_init__(self) -> None:

@@ -129,6 +129,39 @@ def test_unreachable_target_is_ik_failed_without_raising(flower) -> None:
     json.dumps(outcome.to_dict(), allow_nan=False)
 
 
+def test_reach_monitor_fails_only_a_plan_the_arm_cannot_follow() -> None:
+    """Errors under 5 cm / 0.5 rad are tracking errors; above them for over 0.5 s, ``ik_failed``."""
+    from envs.control import ReachMonitor
+
+    config = ControlConfig()
+    small = ReachMonitor(config)
+    assert all(small.update(0.01 * k, 0.045, 0.45) is None for k in range(500))
+    large = ReachMonitor(config)
+    details = [large.update(0.01 * k, 0.06, 0.0) for k in range(60)]
+    assert details[50] is None and details[-1] is not None
+    assert "from t = 0.000 s" in details[-1]
+    turned = ReachMonitor(config)
+    assert [turned.update(0.01 * k, 0.0, 0.6) for k in range(60)][-1] is not None
+    recovered = ReachMonitor(config)
+    for k in range(100):  # 0.4 s off, 0.1 s on, repeatedly: never 0.5 s off in a row
+        assert recovered.update(0.01 * k, 0.08 if k % 50 < 40 else 0.0, 0.0) is None
+
+
+def test_target_just_out_of_reach_is_tracked_not_failed(flower) -> None:
+    """A plan point a few centimetres beyond the arm's reach (with the hand pointing down) for
+    1.5 s: the arm stretches out as far as it can, the IK error (over 1 cm) is reported, and the
+    trial is judged on its outcome."""
+    task, situation = flower
+    env = envs.make(task, situation)
+    p0, q0 = env.tcp_pose()
+    edge = np.array([0.85, 0.0, 0.333 - 0.15])  # 0.86 m from the shoulder, hand down
+    t = np.array([0.0, 3.0, 4.5, 7.5])
+    path = np.array([p0, edge, edge, p0])
+    outcome = envs.run_trial(task, situation, _timed_plan(t, path, q0), env=env)
+    assert outcome.reason == "grasp_failed"  # the plan never grasps: not ik_failed
+    assert 0.01 < outcome.tracking_error["ik_max_m"] < 0.05
+
+
 def test_qp_failure_is_ik_failed(flower, monkeypatch) -> None:
     task, situation = flower
 
