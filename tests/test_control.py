@@ -154,7 +154,8 @@ def test_target_just_out_of_reach_is_tracked_not_failed(flower) -> None:
     task, situation = flower
     env = envs.make(task, situation)
     p0, q0 = env.tcp_pose()
-    edge = np.array([0.85, 0.0, 0.333 - 0.15])  # 0.86 m from the shoulder, hand down
+    # 0.85 m out from the shoulder, hand down, on the side away from the vases and the left arm.
+    edge = np.array([0.85 * np.cos(0.44), 0.85 * np.sin(0.44), 0.333 - 0.15])
     t = np.array([0.0, 3.0, 4.5, 7.5])
     path = np.array([p0, edge, edge, p0])
     outcome = envs.run_trial(task, situation, _timed_plan(t, path, q0), env=env)
