@@ -11,6 +11,7 @@ import pytest
 
 import envs
 from envs.control import PANDA_VELOCITY_LIMITS, ArmIK, ControlConfig, JointImpedance
+from envs.sampling import SHOULDER
 from envs.scene import ASSETS_DIR, HOME_Q
 from envs.trial import TrialConfig
 
@@ -134,6 +135,7 @@ def test_reach_monitor_fails_only_a_plan_the_arm_cannot_follow() -> None:
     from envs.control import ReachMonitor
 
     config = ControlConfig()
+    assert (config.ik_position_tolerance, config.ik_orientation_tolerance) == (0.05, 0.5)
     small = ReachMonitor(config)
     assert all(small.update(0.01 * k, 0.045, 0.45) is None for k in range(500))
     large = ReachMonitor(config)
@@ -155,7 +157,7 @@ def test_target_just_out_of_reach_is_tracked_not_failed(flower) -> None:
     env = envs.make(task, situation)
     p0, q0 = env.tcp_pose()
     # 0.85 m out from the shoulder, hand down, on the side away from the vases and the left arm.
-    edge = np.array([0.85 * np.cos(0.44), 0.85 * np.sin(0.44), 0.333 - 0.15])
+    edge = SHOULDER + np.array([0.85 * np.cos(0.44), 0.85 * np.sin(0.44), -0.15])
     t = np.array([0.0, 3.0, 4.5, 7.5])
     path = np.array([p0, edge, edge, p0])
     outcome = envs.run_trial(task, situation, _timed_plan(t, path, q0), env=env)
