@@ -14,6 +14,7 @@ from concurrent.futures import Executor
 from pathlib import Path
 
 from experiments.errors import UsageError
+from experiments.plan_options import ORIENTATION_RULES, REFERENCE_RULES, PlanOptions
 
 DEFAULT_OUT = "results"
 
@@ -44,15 +45,29 @@ def add_jobs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def add_orientation(p: argparse.ArgumentParser) -> None:
+def add_plan_options(p: argparse.ArgumentParser) -> None:
+    """``--orientation`` and ``--reference``: the rules of ``experiments.plan_options``."""
     p.add_argument(
         "--orientation",
-        default="paced-slerp",
-        choices=("paced-slerp", "slerp", "method"),
+        default=ORIENTATION_RULES[0],
+        choices=ORIENTATION_RULES,
         help="orientation rule of the plans: paced-slerp (default; the paper's slerp paced by "
         "the reference demo's rotation), slerp (the paper's, linear in progress) or method "
         "(the method's own where it has one)",
     )
+    p.add_argument(
+        "--reference",
+        default=REFERENCE_RULES[0],
+        choices=REFERENCE_RULES,
+        help="reference demos of the frame-weighted methods: feasible (default; the nearest "
+        "whose plan the robot's IK can follow, checked before the trial) or nearest "
+        "(the nearest, unchecked)",
+    )
+
+
+def plan_options(args: argparse.Namespace) -> PlanOptions:
+    """The :class:`PlanOptions` of ``--orientation`` and ``--reference``."""
+    return PlanOptions(orientation=args.orientation, reference=args.reference)
 
 
 def task_names() -> list[str]:

@@ -23,6 +23,7 @@ from experiments.analysis import (
     run_block,
 )
 from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation, situation_label
+from experiments.plan_options import PlanOptions
 from experiments.protocol import PAPER_METHODS, ProtocolDemos
 from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
 from experiments.results import write_json_atomic
@@ -44,7 +45,7 @@ class PaperConfig:
         repeats: sampler seeds per number of augmented demos (Fig. 7b).
         n_augmented: numbers of augmented demos (Fig. 7b).
         video: render one successful and one failed trial per method.
-        orientation: orientation rule of the executed plans (``protocol.ORIENTATION_RULES``).
+        plan: the rules that make the executed plans (orientation, reference demos).
         demos_dir: folder of given demos (None: record the protocol's).
     """
 
@@ -57,13 +58,13 @@ class PaperConfig:
     repeats: int = 2
     n_augmented: tuple[int, ...] = N_AUGMENTED
     video: bool = True
-    orientation: str = "paced-slerp"
+    plan: PlanOptions = field(default_factory=PlanOptions)
     demos_dir: str | None = field(default=None)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["situation_set"] = situation_label(self.situations)
-        d["variant"] = "" if self.orientation == "paced-slerp" else self.orientation
+        d["variant"] = self.plan.variant
         return d
 
 
@@ -170,7 +171,7 @@ def run_paper(
         specs = []
         for t in config.tasks:
             specs += evaluation_specs(
-                t, config.methods, config.situations, demos[t], config.seed, config.orientation
+                t, config.methods, config.situations, demos[t], config.seed, config.plan
             )
         report = run_evaluation(
             specs, out, executor=ex, jobs=jobs, max_trials=max_trials, progress=progress

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.cliargs import resolve_demo_folder
+from experiments.plan_options import PlanOptions
 from experiments.protocol import (
     ProtocolDemos,
     SimPipeline,
@@ -100,7 +101,7 @@ def evaluation_specs(
     which: str | int,
     demos: ProtocolDemos,
     seed: int,
-    orientation: str = "paced-slerp",
+    options: PlanOptions | None = None,
 ) -> list[TrialSpec]:
     """Trials of ``methods`` on the situations ``which`` of ``task`` (validation ones carry their
     ground-truth demo)."""
@@ -111,7 +112,7 @@ def evaluation_specs(
     elif which == "train":
         gt = demos.train
     return trial_specs(
-        task, methods, situation_label(which), situations, demos.train, seed, gt, orientation
+        task, methods, situation_label(which), situations, demos.train, seed, gt, options
     )
 
 

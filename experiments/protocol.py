@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import fwmg
+from experiments.plan_options import DEFAULT_ORIENTATION, ORIENTATION_RULES, PlanOptions
 from experiments.results import Row
 from experiments.runner import FitSpec, TrialSpec, spawn_key
 from fwmg import Demonstration, Frame, Trajectory
@@ -384,14 +385,6 @@ def segment_slices(gripper: NDArray[np.float64] | None, n: int) -> list[slice]:
     return [slice(0, first), slice(first, n)]
 
 
-DEFAULT_ORIENTATION = "paced-slerp"
-ORIENTATION_RULES = ("paced-slerp", "slerp", "method")
-"""How plans get orientations: ``paced-slerp`` (default): the paper's slerp between the mapped
-grasp and target-aligned orientations, paced by the reference demo's own rotation profile;
-``slerp``: the paper's rule verbatim, linear in the progress index; ``method``: what the
-method generates (the frame-weighted generator's own), ``paced-slerp`` where it gives none."""
-
-
 def rotation_profile(orientations: NDArray[np.float64]) -> NDArray[np.float64]:
     """Fraction (T,) of its total rotation a demo has turned at each point, in [0, 1].
 
@@ -432,16 +425,20 @@ def with_orientations(
     traj: Trajectory,
     frames: Sequence[Frame],
     demos: Sequence[Demonstration],
-    rule: str = "paced-slerp",
+    rule: str = DEFAULT_ORIENTATION,
+    reference: int | None = None,
 ) -> Trajectory:
     """``traj`` with orientations by ``rule`` (:data:`ORIENTATION_RULES`), per segment from one
-    reference demo (the training demo nearest to the new situation in the transport frames).
+    reference demo: ``reference``, or by default the training demo nearest to the new
+    situation in the transport frames (:func:`reference_index`).
 
     Args:
         traj: a full generated motion (both segments, gripper set).
         frames: the situation's [start, source, target] frames.
         demos: the 3-frame training demos (with orientations).
         rule: ``paced-slerp``, ``slerp`` or ``method``.
+        reference: index of the demo to take the orientations from (the transport segment's
+            reference), or None.
     """
     if rule not in ORIENTATION_RULES:
         raise ValueError(
@@ -455,7 +452,9 @@ def with_orientations(
     # One reference for both segments: the grasp orientation relative to a symmetric container
     # differs between demos, so mixing references would make the hand turn at the grasp.
     a, b = SEGMENT_FRAMES[TRANSPORT]
-    ref = reference_index([s[TRANSPORT] for s in split], [frames[a], frames[b]])
+    ref = reference
+    if ref is None:
+        ref = reference_index([s[TRANSPORT] for s in split], [frames[a], frames[b]])
     for k, part in enumerate(segment_slices(traj.gripper, n)):
         if part.stop - part.start == 0:
             continue
@@ -514,14 +513,107 @@ def generate_motion(
     motion: FittedMotion,
     frames: Sequence[Frame],
     rng: np.random.Generator,
-    orientation: str = "paced-slerp",
+    orientation: str = DEFAULT_ORIENTATION,
+    references: Sequence[int] | None = None,
 ) -> Trajectory:
     """The full motion for ``frames``: reach + transport positions from the method, gripper
     from the segments, orientations by the rule ``orientation`` (:data:`ORIENTATION_RULES`),
-    then the demos' hold after the release."""
-    traj = _generate(motion.model, frames, rng)
-    traj = with_orientations(traj, frames, motion.demos, orientation)
+    then the demos' hold after the release.
+
+    ``references`` (one demo index per segment, see :func:`reference_candidates`) fixes the
+    reference demos of a method that has them; the orientations then come from the transport
+    segment's reference. None: the method's own choice.
+    """
+    if references is None:
+        traj = _generate(motion.model, frames, rng)
+        traj = with_orientations(traj, frames, motion.demos, orientation)
+    else:
+        traj = motion.model.generate(list(frames), rng=rng, references=list(references))
+        traj = with_orientations(traj, frames, motion.demos, orientation, references[TRANSPORT])
     return with_release_dwell(traj, *release_dwell(motion.demos))
+
+
+def reference_candidates(motion: FittedMotion, frames: Sequence[Frame]) -> list[tuple[int, ...]]:
+    """The choices of one reference demo per segment, nearest first (``[]`` for methods
+    without reference demos, e.g. TP-GMM): ``fwmg.Segmented.reference_candidates``."""
+    candidates = getattr(motion.model, "reference_candidates", None)
+    return [] if candidates is None else list(candidates(list(frames)))
+
+
+PlanCheck = Callable[[Trajectory], bool]
+"""Whether the robot can follow a generated motion (True: execute it)."""
+
+
+@dataclass(frozen=True)
+class ChosenPlan:
+    """The motion a trial executes, and how it was chosen.
+
+    Attributes:
+        trajectory: the generated motion.
+        references: its reference demo per segment; None for methods without references.
+        checked: plans checked before it (0: not checked, the ``nearest`` rule or one plan).
+        feasible: what the check said of it; None when unchecked (False: no candidate passed,
+            so the nearest is executed and fails as the check predicts).
+    """
+
+    trajectory: Trajectory
+    references: tuple[int, ...] | None
+    checked: int = 0
+    feasible: bool | None = None
+
+    def row_fields(self) -> dict[str, Any]:
+        return {
+            "reference": None if self.references is None else list(self.references),
+            "plans_checked": self.checked,
+            "plan_feasible": self.feasible,
+        }
+
+
+def ik_check(task: str, situation: Any) -> PlanCheck:
+    """The robot's own look before it moves: the trial's IK over the plan, without physics
+    or contacts (``envs.check_ik``); feasible when the trial would not report ``ik_failed``."""
+    import envs
+    from envs.plan import Plan
+
+    env = envs.make(task, situation)
+
+    def feasible(traj: Trajectory) -> bool:
+        env.reset()
+        failed_at, _ = envs.check_ik(task, situation, Plan.from_trajectory(traj), env=env)
+        return failed_at is None
+
+    return feasible
+
+
+def choose_plan(
+    motion: FittedMotion,
+    frames: Sequence[Frame],
+    rng: np.random.Generator,
+    options: PlanOptions,
+    check: Callable[[], PlanCheck] | None = None,
+) -> ChosenPlan:
+    """The plan to execute for ``frames`` under ``options`` (:mod:`experiments.plan_options`).
+
+    ``nearest``, or a method with at most one candidate: the method's own plan. ``feasible``:
+    the candidates of :func:`reference_candidates` in order, the first that ``check()``'s
+    predicate accepts, else the first. ``check`` makes the predicate (lazily: only when there
+    is a choice to make); it is required for ``feasible``.
+    """
+    candidates = reference_candidates(motion, frames)
+    if options.reference == "nearest" or len(candidates) <= 1:
+        traj = generate_motion(motion, frames, rng, options.orientation)
+        return ChosenPlan(traj, candidates[0] if candidates else None)
+    if check is None:
+        raise ValueError("the 'feasible' reference rule needs a plan check.")
+    feasible = check()
+    first: Trajectory | None = None
+    for n, refs in enumerate(candidates, start=1):
+        traj = generate_motion(motion, frames, rng, options.orientation, refs)
+        first = traj if first is None else first
+        if feasible(traj):
+            return ChosenPlan(traj, refs, n, True)
+    assert first is not None
+    return ChosenPlan(first, candidates[0], len(candidates), False)
 
 
 def transport_part(traj: Trajectory) -> NDArray[np.float64]:
@@ -550,6 +642,18 @@ TRIAL_FIELDS = (
 """Fields of ``TrialOutcome.to_dict()`` copied into a trial row."""
 
 
+def choose_spec_plan(model: FittedMotion, spec: TrialSpec) -> ChosenPlan:
+    """:func:`choose_plan` for trial ``spec`` (its situation, seed and ``variant``)."""
+    situation = situation_from_dict(spec.situation_params)
+    return choose_plan(
+        model,
+        situation_frames(spec.task, situation),
+        spec.rng(),
+        PlanOptions.from_variant(spec.variant),
+        functools.partial(ik_check, spec.task, situation),
+    )
+
+
 @dataclass(frozen=True)
 class SimPipeline:
     """The runner's pipeline for simulated trials: fit per segment, generate, execute."""
@@ -562,12 +666,13 @@ class SimPipeline:
         from envs.trial import run_trial
 
         situation = situation_from_dict(spec.situation_params)
-        frames = situation_frames(spec.task, situation)
-        traj = generate_motion(model, frames, spec.rng(), spec.variant or DEFAULT_ORIENTATION)
+        chosen = choose_spec_plan(model, spec)
+        traj = chosen.trajectory
         plan = Plan.from_trajectory(traj)
         outcome = run_trial(spec.task, situation, plan)
         result = outcome.to_dict(include_log=False)
         row: Row = {k: result.get(k) for k in TRIAL_FIELDS}
+        row.update(chosen.row_fields())
         row["success"] = bool(outcome.success)
         row["trial_wall_time_s"] = result.get("wall_time_s")
         row["plan_points"] = len(plan)
@@ -586,10 +691,11 @@ def trial_specs(
     train_demos: Sequence[str],
     seed: int,
     ground_truth: Sequence[str] | None = None,
-    orientation: str = "paced-slerp",
+    options: PlanOptions | None = None,
 ) -> list[TrialSpec]:
-    """One trial per (method, situation) of a task; ``orientation`` is the plans' orientation
-    rule (:data:`ORIENTATION_RULES`), recorded as the trials' ``variant`` when not the default."""
+    """One trial per (method, situation) of a task; ``options`` are the plans' rules
+    (:class:`~experiments.plan_options.PlanOptions`), recorded as the trials' ``variant``."""
+    variant = (options or PlanOptions()).variant
     specs = []
     for m in methods:
         fit = FitSpec(task=task, method=m, demos=tuple(str(p) for p in train_demos), seed=seed)
@@ -604,7 +710,7 @@ def trial_specs(
                     fit=fit,
                     situation_params=s.to_dict(),
                     ground_truth=None if ground_truth is None else str(ground_truth[i]),
-                    variant="" if orientation == DEFAULT_ORIENTATION else orientation,
+                    variant=variant,
                 )
             )
     return specs

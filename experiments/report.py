@@ -60,6 +60,7 @@ def build_report(out: str | Path) -> list[Path]:
         and r["task"] in tasks
         and r["method"] in methods
         and r["seed"] == config["seed"]
+        and r.get("variant", "") == config.get("variant", "")
     ]
     summaries = write_success_tables(trials, out, "success", tasks, methods)
     written += [out / "success.csv", out / "success.md"]

@@ -11,13 +11,7 @@ from collections.abc import Sequence
 from concurrent.futures import Executor
 from pathlib import Path
 
-from experiments.protocol import (
-    DEFAULT_ORIENTATION,
-    SimPipeline,
-    generate_motion,
-    situation_frames,
-    situation_from_dict,
-)
+from experiments.protocol import SimPipeline, choose_spec_plan, situation_from_dict
 from experiments.results import Row, trial_key
 from experiments.runner import TrialSpec, fit_model
 
@@ -36,13 +30,7 @@ def render_spec(spec: TrialSpec, path: str) -> str:
     if error is not None:
         raise RuntimeError(f"fitting {spec.fit.method} failed: {error}")
     situation = situation_from_dict(spec.situation_params)
-    traj = generate_motion(
-        motion,
-        situation_frames(spec.task, situation),
-        spec.rng(),
-        spec.variant or DEFAULT_ORIENTATION,
-    )
-    plan = Plan.from_trajectory(traj)
+    plan = Plan.from_trajectory(choose_spec_plan(motion, spec).trajectory)
     target = Path(path)
     result = render_trial(
         spec.task,

@@ -202,19 +202,30 @@ class FrameWeightedGenerator:
         if not self.demos:
             raise NotFittedError(f"{type(self).__name__}.generate needs fit(demos) first.")
 
+    def reference_distances(self, frames: Sequence[Frame]) -> NDArray[np.float64]:
+        """:func:`situation_distance` from ``frames`` to each training demo's situation, (M,).
+
+        The candidate references in order of preference: :meth:`select_reference` takes the
+        nearest, and a caller that can check a plan before it runs (a robot's IK) can fall back
+        on the next ones.
+        """
+        self._check_fitted()
+        frames = check_situation(frames)
+        A_new, b_new = _frame2_in_frame1(frames)
+        return np.array(
+            [
+                _pose_distance(A, b, A_new, b_new, self.rotation_weight)
+                for A, b in self._frame2_local
+            ]
+        )
+
     def select_reference(self, frames: Sequence[Frame]) -> int:
         """Index of the training demo whose situation is nearest to ``frames``.
 
         Nearest by :func:`situation_distance` (frame-2 pose in frame 1: position distance
         plus ``rotation_weight`` times rotation angle); ties go to the lowest index.
         """
-        self._check_fitted()
-        frames = check_situation(frames)
-        A_new, b_new = _frame2_in_frame1(frames)
-        distances = [
-            _pose_distance(A, b, A_new, b_new, self.rotation_weight) for A, b in self._frame2_local
-        ]
-        return int(np.argmin(distances))
+        return int(np.argmin(self.reference_distances(frames)))
 
     def generate(
         self,

@@ -15,6 +15,8 @@ gripper command per point. It works with any method with ``fit(demos) -> self`` 
 
 from __future__ import annotations
 
+import inspect
+import itertools
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
@@ -193,10 +195,29 @@ class Segmented:
         self.n_frames = n_frames
         return self
 
-    def generate_segments(
-        self, frames: Sequence[Frame], rng: np.random.Generator | None = None
-    ) -> list[Trajectory]:
-        """Each segment's motion in the new situation, not joined."""
+    def reference_candidates(self, frames: Sequence[Frame]) -> list[tuple[int, ...]]:
+        """Every choice of one reference demo per segment, best first.
+
+        Ordered by the sum of the segments' reference distances (each segment method's
+        ``reference_distances``, e.g. :meth:`fwmg.FrameWeightedGenerator.reference_distances`),
+        ties by index; the first is what :meth:`generate` picks by itself (each segment's
+        nearest demo). Empty when a segment's method has no references (e.g. TP-GMM).
+        """
+        frames = self._check_frames(frames)
+        distances = []
+        for method, (a, b) in zip(self.methods, self.segment_frames):
+            rank = getattr(method, "reference_distances", None)
+            if rank is None:
+                return []
+            distances.append(np.asarray(rank([frames[a], frames[b]]), dtype=np.float64))
+        nearest = tuple(int(np.argmin(d)) for d in distances)
+        others = sorted(
+            (c for c in itertools.product(*(range(len(d)) for d in distances)) if c != nearest),
+            key=lambda c: (sum(float(d[r]) for d, r in zip(distances, c)), c),
+        )
+        return [nearest, *others]
+
+    def _check_frames(self, frames: Sequence[Frame]) -> list[Frame]:
         if not self.methods or self.n_frames is None:
             raise NotFittedError("Segmented.generate needs fit(demos) first.")
         frames = list(frames)
@@ -204,16 +225,61 @@ class Segmented:
             raise InvalidDemonstrationError(
                 f"this model was fitted on demos with {self.n_frames} frames; got {len(frames)}."
             )
+        return frames
+
+    def _check_references(self, references: Sequence[int | None] | None) -> list[dict[str, int]]:
+        n = len(self.methods)
+        if references is None:
+            return [{} for _ in range(n)]
+        references = list(references)
+        if len(references) != n:
+            raise FwmgError(
+                f"references must give one demo index (or None) per segment: {n} segments, "
+                f"got {len(references)}."
+            )
+        kwargs: list[dict[str, int]] = []
+        for k, (method, r) in enumerate(zip(self.methods, references)):
+            if r is None:
+                kwargs.append({})
+                continue
+            if "reference" not in inspect.signature(method.generate).parameters:
+                raise FwmgError(
+                    f"segment {k}'s method ({type(method).__name__}) has no reference demos; "
+                    "give None for it."
+                )
+            kwargs.append({"reference": r})
+        return kwargs
+
+    def generate_segments(
+        self,
+        frames: Sequence[Frame],
+        rng: np.random.Generator | None = None,
+        references: Sequence[int | None] | None = None,
+    ) -> list[Trajectory]:
+        """Each segment's motion in the new situation, not joined (see :meth:`generate`)."""
+        frames = self._check_frames(frames)
+        kwargs = self._check_references(references)
         return [
-            method.generate([frames[a], frames[b]], rng=rng)
-            for method, (a, b) in zip(self.methods, self.segment_frames)
+            method.generate([frames[a], frames[b]], rng=rng, **kw)
+            for method, (a, b), kw in zip(self.methods, self.segment_frames, kwargs)
         ]
 
     def generate(
-        self, frames: Sequence[Frame], rng: np.random.Generator | None = None
+        self,
+        frames: Sequence[Frame],
+        rng: np.random.Generator | None = None,
+        references: Sequence[int | None] | None = None,
     ) -> Trajectory:
-        """The joined motion for the situation ``frames`` (all the task's frames)."""
-        parts = self.generate_segments(frames, rng)
+        """The joined motion for the situation ``frames`` (all the task's frames).
+
+        Args:
+            frames: The new situation, all the task's frames.
+            rng: Passed to each segment's method.
+            references: Optional reference demo index per segment (None entries: the method
+                chooses), e.g. one of :meth:`reference_candidates`; only for methods whose
+                ``generate`` takes ``reference``.
+        """
+        parts = self.generate_segments(frames, rng, references)
         assert self.gripper_states is not None
         positions = [parts[0].positions]
         gripper = [np.full(len(parts[0]), self.gripper_states[0])]

@@ -79,6 +79,21 @@ def test_zero_or_negative_counts(
     assert message in err
 
 
+@pytest.mark.parametrize("option", ["--reference", "--orientation"])
+def test_unknown_plan_rule_lists_valid_ones(
+    option: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from experiments.plan_options import ORIENTATION_RULES, REFERENCE_RULES
+
+    valid = REFERENCE_RULES if option == "--reference" else ORIENTATION_RULES
+    for command in ("evaluate", "paper", "generate", "render"):
+        with pytest.raises(SystemExit) as exc:  # argparse's usage error, exit code 2
+            main([command, option, "best", "--out", str(tmp_path)])
+        assert exc.value.code == EXIT_USAGE
+        err = capsys.readouterr().err
+        assert option in err and "'best'" in err and all(v in err for v in valid)
+
+
 def test_missing_demo_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     missing = tmp_path / "no_such_demos"
     for argv in (
@@ -218,3 +233,26 @@ def test_fit_then_generate_from_the_saved_model(
     assert main([*argv, "--out", str(out2)]) == 0
     with np.load(out) as a, np.load(out2) as b:
         assert np.array_equal(a["positions"], b["positions"])
+
+
+@pytest.mark.slow
+def test_feasible_reference_executes_a_plan_the_arm_can_follow(train_demos: Path) -> None:
+    """Flower random20 #6: the nearest references' plan runs the arm into a joint limit (the
+    robot's IK check says so before the trial); the next candidate is followed and succeeds."""
+    import envs
+    from experiments.plan_options import PlanOptions
+    from experiments.protocol import SimPipeline, dataset_files, trial_specs
+
+    situations = envs.situation_set(TASK, "random20")
+    files = dataset_files(train_demos / TASK / "train")
+    rows = {}
+    for rule in ("nearest", "feasible"):
+        spec = trial_specs(
+            TASK, ["fwmg"], "random20", situations, files, 0, options=PlanOptions(reference=rule)
+        )[6]
+        pipeline = SimPipeline()
+        rows[rule] = pipeline.trial(pipeline.fit(spec.fit), spec)
+    nearest, feasible = rows["nearest"], rows["feasible"]
+    assert nearest["reason"] == "ik_failed" and nearest["plans_checked"] == 0
+    assert feasible["success"] and feasible["plan_feasible"] is True
+    assert feasible["plans_checked"] >= 2 and feasible["reference"] != nearest["reference"]

@@ -62,6 +62,7 @@ def test_reference_selection_is_nearest_and_selectable(
 ) -> None:
     frames = demos[4].frames
     distances = [situation_distance(d.frames, frames, model.rotation_weight) for d in demos[:2]]
+    np.testing.assert_allclose(model.reference_distances(frames), distances, atol=1e-15)
     assert model.select_reference(frames) == int(np.argmin(distances))
     other = 1 - int(np.argmin(distances))
     X = demos[other].positions

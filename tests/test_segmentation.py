@@ -19,6 +19,7 @@ from fwmg import (
     Segmented,
     Trajectory,
     gripper_events,
+    situation_distance,
     split_at_gripper_events,
 )
 
@@ -162,3 +163,58 @@ def test_segmented_bad_use_raises(demos: list[Demonstration]) -> None:
         model.generate(demos[0].frames[:2])
     with pytest.raises(InvalidDemonstrationError, match="out of range"):
         Segmented(FrameWeightedGenerator, segment_frames=[(0, 5)]).fit(demos)
+
+
+def test_reference_candidates_cover_every_choice_nearest_first(
+    demos: list[Demonstration],
+) -> None:
+    model = Segmented(FrameWeightedGenerator).fit(demos)
+    new = pick_place_demo(np.random.default_rng(21)).frames
+    pairs = [[new[a], new[b]] for a, b in model.segment_frames]
+    candidates = model.reference_candidates(new)
+    # Brute force: every (reach, transport) choice, by the summed situation distances.
+    distance = {
+        (i, j): situation_distance(demos[i].frames[:2], pairs[0], 0.1)
+        + situation_distance(demos[j].frames[1:], pairs[1], 0.1)
+        for i in range(3)
+        for j in range(3)
+    }
+    assert sorted(candidates) == sorted(distance) and len(set(candidates)) == 9
+    totals = [distance[c] for c in candidates]
+    assert totals == pytest.approx(sorted(totals), abs=1e-12)
+    nearest = tuple(m.select_reference(p) for m, p in zip(model.methods, pairs))
+    assert candidates[0] == nearest
+
+
+def test_generate_with_references_uses_them_per_segment(demos: list[Demonstration]) -> None:
+    model = Segmented(FrameWeightedGenerator).fit(demos)
+    new = pick_place_demo(np.random.default_rng(22)).frames
+    np.testing.assert_array_equal(
+        model.generate(new, references=model.reference_candidates(new)[0]).positions,
+        model.generate(new).positions,
+    )
+    for refs in [(0, 2), (2, 1), (None, 0)]:
+        parts = model.generate_segments(new, references=refs)
+        for k, (method, (a, b)) in enumerate(zip(model.methods, model.segment_frames)):
+            ref = refs[k]
+            expected = method.generate([new[a], new[b]], reference=ref)
+            np.testing.assert_array_equal(parts[k].positions, expected.positions)
+    # Reference 2's transport segment, mapped into demo 2's own situation, is demo 2's.
+    release = gripper_events(demos[2].gripper)[1]
+    traj = model.generate(demos[2].frames, references=(2, 2))
+    np.testing.assert_allclose(traj.positions, demos[2].positions[: release + 1], atol=1e-12)
+
+
+def test_references_bad_use_raises(demos: list[Demonstration]) -> None:
+    model = Segmented(FrameWeightedGenerator).fit(demos)
+    frames = demos[0].frames
+    with pytest.raises(FwmgError, match=r"one demo index .* per segment: 2 segments, got 1"):
+        model.generate(frames, references=[0])
+    with pytest.raises(FwmgError, match=r"valid demo indices: 0\.\.2"):
+        model.generate(frames, references=[0, 3])
+    tpgmm = Segmented(lambda: TPGMM(n_components=3)).fit(demos)
+    assert tpgmm.reference_candidates(frames) == []
+    with pytest.raises(FwmgError, match="segment 0's method \\(TPGMM\\) has no reference demos"):
+        tpgmm.generate(frames, references=[0, None])
+    with pytest.raises(NotFittedError, match="fit"):
+        Segmented(FrameWeightedGenerator).reference_candidates(frames)

@@ -33,7 +33,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         default=None,
         help="folder of training demos (index.json + .npz, or <task>/train/ inside it)",
     )
-    cliargs.add_orientation(p)
+    cliargs.add_plan_options(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/evaluate")
     cliargs.add_jobs(p)
@@ -77,7 +77,9 @@ def run(args: argparse.Namespace) -> int:
                 jobs=jobs,
                 progress=progress,
             )
-            specs += evaluation_specs(task, methods, which, demos, args.seed, args.orientation)
+            specs += evaluation_specs(
+                task, methods, which, demos, args.seed, cliargs.plan_options(args)
+            )
         report = run_evaluation(
             specs, out, executor=executor, jobs=jobs, max_trials=args.max_trials, progress=progress
         )

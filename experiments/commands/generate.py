@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 from pathlib import Path
 
@@ -19,7 +20,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="generate a trajectory for a situation of a set (npz, optional PNG plot)",
         description="Fit METHOD on the demos (or load a model written by `fwmg fit`) and "
         "generate the full motion (reach + transport, orientations, gripper) for situation "
-        "--index of --situations. Writes positions (T,3), orientations (T,4) wxyz, gripper (T,), "
+        "--index of --situations (the plan that `evaluate` would execute). Writes positions (T,3), orientations (T,4) wxyz, gripper (T,), "
         "frames (3,4,4: start, source, target) and JSON metadata to --out.",
     )
     p.add_argument("--task", default=None, help="task name (default: the model's)")
@@ -34,7 +35,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument("--index", type=int, default=0, help="situation index in the set (default 0)")
     p.add_argument("--plot", default=None, help="also write a 3-D plot to this PNG")
-    cliargs.add_orientation(p)
+    cliargs.add_plan_options(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/trajectory.npz", "output .npz file")
     p.set_defaults(func=run)
@@ -43,8 +44,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 def run(args: argparse.Namespace) -> int:
     from experiments.models import load_fitted
     from experiments.protocol import (
+        choose_plan,
         fit_segmented,
-        generate_motion,
+        ik_check,
         situation_frames,
         situations_of,
     )
@@ -76,7 +78,11 @@ def run(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(
         spawn_key(args.seed, spec.task, spec.method, "generate", args.index)
     )
-    traj = generate_motion(motion, frames, rng, args.orientation)
+    options = cliargs.plan_options(args)
+    chosen = choose_plan(
+        motion, frames, rng, options, functools.partial(ik_check, spec.task, situation)
+    )
+    traj = chosen.trajectory
     meta = {
         "task": spec.task,
         "method": spec.method,
@@ -84,7 +90,9 @@ def run(args: argparse.Namespace) -> int:
         "index": args.index,
         "situation": situation.to_dict(),
         "seed": args.seed,
-        "orientation": args.orientation,
+        "orientation": options.orientation,
+        "reference_rule": options.reference,
+        **chosen.row_fields(),
         "demos": list(spec.demos),
     }
     arrays = {

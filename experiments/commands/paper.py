@@ -63,7 +63,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         action="store_true",
         help="only rebuild tables and figures from the files in --out",
     )
-    cliargs.add_orientation(p)
+    cliargs.add_plan_options(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, cliargs.DEFAULT_OUT)
     cliargs.add_jobs(p)
@@ -125,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
         repeats=repeats,
         n_augmented=n_augmented,
         video=not args.no_video,
-        orientation=args.orientation,
+        plan=cliargs.plan_options(args),
         demos_dir=args.demos,
     )
     t0 = time.perf_counter()

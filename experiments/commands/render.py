@@ -24,7 +24,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument(
         "--demos-cache", default="results", help="where protocol demos are cached (default results)"
     )
-    cliargs.add_orientation(p)
+    cliargs.add_plan_options(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/videos/trial.mp4", "output .mp4 file")
     p.set_defaults(func=run)
@@ -41,7 +41,7 @@ def trial_spec_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-d
     cache = cliargs.writable_dir(args.demos_cache, "--demos-cache")
     sets = ("train", "validation") if which == "validation" else ("train",)
     demos = prepare_demos(task, cache, args.seed, demos_dir=args.demos, sets=sets)
-    specs = evaluation_specs(task, [method], which, demos, args.seed, args.orientation)
+    specs = evaluation_specs(task, [method], which, demos, args.seed, cliargs.plan_options(args))
     if not 0 <= args.index < len(specs):
         raise UsageError(f"--index must be in 0..{len(specs) - 1} for {which}, got {args.index}.")
     return specs[args.index]

@@ -27,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--demos", default=None, help="folder of training demos (trial replay)")
     p.add_argument("--demos-cache", default="results", help="protocol demo cache (default results)")
     p.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1)")
-    cliargs.add_orientation(p)
+    cliargs.add_plan_options(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, None, "unused (for a uniform interface)")
     p.set_defaults(func=run)
@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
         from envs.plan import Plan
         from envs.trial import run_trial
         from experiments.commands.render import trial_spec_from_args
-        from experiments.protocol import DEFAULT_ORIENTATION, generate_motion, situation_frames
+        from experiments.protocol import choose_spec_plan
         from experiments.runner import fit_model
 
         spec = trial_spec_from_args(args)
@@ -74,12 +74,7 @@ def run(args: argparse.Namespace) -> int:
         motion, error, _ = fit_model(SimPipeline(), spec.fit)
         if error is not None:
             raise UsageError(f"fitting {spec.fit.method} failed: {error}")
-        traj = generate_motion(
-            motion,
-            situation_frames(task, situation),
-            spec.rng(),
-            spec.variant or DEFAULT_ORIENTATION,
-        )
+        traj = choose_spec_plan(motion, spec).trajectory
         outcome = run_trial(task, situation, Plan.from_trajectory(traj))
         t, q, obj = outcome.log.time, outcome.log.q, outcome.log.object_pose
         print(f"trial: success={outcome.success} reason={outcome.reason}")

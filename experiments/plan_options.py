@@ -1,0 +1,73 @@
+"""How a fitted method's output becomes the plan a trial executes: the two rules and their names.
+
+- **Orientation** (:data:`ORIENTATION_RULES`): ``paced-slerp`` (default), the paper's slerp
+  between the mapped grasp orientation and the target-aligned one, paced by the reference
+  demo's own rotation profile; ``slerp``, the paper's rule verbatim, linear in the progress
+  index; ``method``, what the method itself generates (``paced-slerp`` where it gives none).
+- **Reference** (:data:`REFERENCE_RULES`), for methods that transform a reference demo (the
+  frame-weighted generator and its ablations): ``feasible`` (default) executes the first plan,
+  in order of situation distance over the choices of one reference demo per segment, that the
+  robot's own IK can follow (``envs.check_ik``: the trial's IK over the plan, no physics, no
+  contacts), and the nearest when none can; ``nearest`` executes the nearest references'
+  plan unchecked. Methods without references (TP-GMM) have one plan either way.
+
+A trial records the non-default rules as its ``variant``: ``"+"``-joined, ``""`` for the
+defaults (e.g. ``"slerp"``, ``"nearest"``, ``"slerp+nearest"``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+ORIENTATION_RULES = ("paced-slerp", "slerp", "method")
+"""Orientation rules of plans, the default first."""
+
+REFERENCE_RULES = ("feasible", "nearest")
+"""Reference-demo rules of plans, the default first."""
+
+DEFAULT_ORIENTATION = ORIENTATION_RULES[0]
+DEFAULT_REFERENCE = REFERENCE_RULES[0]
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """The rules that turn a method's output into an executed plan (see the module docstring).
+
+    Raises:
+        ValueError: an unknown rule (the message lists the valid ones).
+    """
+
+    orientation: str = DEFAULT_ORIENTATION
+    reference: str = DEFAULT_REFERENCE
+
+    def __post_init__(self) -> None:
+        for kind, value, valid in (
+            ("orientation", self.orientation, ORIENTATION_RULES),
+            ("reference", self.reference, REFERENCE_RULES),
+        ):
+            if value not in valid:
+                raise ValueError(f"unknown {kind} rule {value!r}; valid rules: {', '.join(valid)}.")
+
+    @property
+    def variant(self) -> str:
+        """The trial ``variant``: the non-default rules, ``"+"``-joined (``""`` for defaults)."""
+        parts = [self.orientation] if self.orientation != DEFAULT_ORIENTATION else []
+        if self.reference != DEFAULT_REFERENCE:
+            parts.append(self.reference)
+        return "+".join(parts)
+
+    @classmethod
+    def from_variant(cls, variant: str) -> PlanOptions:
+        """The options a trial ``variant`` names (the inverse of :attr:`variant`)."""
+        fields = {}
+        for part in filter(None, variant.split("+")):
+            if part in ORIENTATION_RULES:
+                fields["orientation"] = part
+            elif part in REFERENCE_RULES:
+                fields["reference"] = part
+            else:
+                valid = ", ".join((*ORIENTATION_RULES, *REFERENCE_RULES))
+                raise ValueError(
+                    f"unknown plan rule {part!r} in variant {variant!r}; valid rules: {valid}."
+                )
+        return cls(**fields)

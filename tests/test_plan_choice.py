@@ -1,0 +1,161 @@
+"""How a fitted method's output becomes the executed plan: the rules, their names, and the
+feasible-reference choice (with a stand-in check here; the robot's IK check in test_cli)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from test_segmentation import pick_place_demo
+
+from experiments.plan_options import ORIENTATION_RULES, REFERENCE_RULES, PlanOptions
+from experiments.protocol import (
+    FittedMotion,
+    PlanCheck,
+    choose_plan,
+    generate_motion,
+    reference_candidates,
+)
+from experiments.runner import FitSpec
+from fwmg import Demonstration, FrameWeightedGenerator, Segmented, Trajectory
+from fwmg.tpgmm import TPGMM
+
+
+def test_variant_names_the_non_default_rules_and_round_trips() -> None:
+    assert PlanOptions().variant == ""
+    assert PlanOptions(orientation="slerp").variant == "slerp"
+    assert PlanOptions(reference="nearest").variant == "nearest"
+    assert PlanOptions("method", "nearest").variant == "method+nearest"
+    for o, r in itertools.product(ORIENTATION_RULES, REFERENCE_RULES):
+        options = PlanOptions(o, r)
+        assert PlanOptions.from_variant(options.variant) == options
+
+
+def test_unknown_rules_list_the_valid_ones() -> None:
+    with pytest.raises(ValueError, match="unknown reference rule 'best'; valid rules: feasible"):
+        PlanOptions(reference="best")
+    with pytest.raises(ValueError, match=r"unknown orientation rule 'euler'.*paced-slerp"):
+        PlanOptions(orientation="euler")
+    with pytest.raises(ValueError, match=r"'fast' in variant 'slerp\+fast'.*nearest"):
+        PlanOptions.from_variant("slerp+fast")
+
+
+def with_orientations(demo: Demonstration, rng: np.random.Generator) -> Demonstration:
+    """``demo`` with a hand that turns steadily by a random rotation (wxyz)."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    ends = Rotation.from_rotvec(rng.normal(0, 0.5, (2, 3)))
+    R = Slerp([0, 1], ends)(np.linspace(0, 1, len(demo)))
+    quat = np.roll(R.as_quat(), 1, axis=1)
+    return Demonstration(
+        positions=demo.positions,
+        frames=demo.frames,
+        orientations=quat,
+        gripper=demo.gripper,
+        time=demo.time,
+        metadata=demo.metadata,
+    )
+
+
+@pytest.fixture(scope="module")
+def demos() -> list[Demonstration]:
+    rng = np.random.default_rng(5)
+    return [with_orientations(pick_place_demo(rng), rng) for _ in range(2)]
+
+
+def fitted(demos: list[Demonstration], method=FrameWeightedGenerator) -> FittedMotion:  # type: ignore[no-untyped-def]
+    spec = FitSpec(task="flower_in_vase", method="fwmg", demos=(), seed=0)
+    return FittedMotion(spec=spec, model=Segmented(method).fit(demos), demos=demos)
+
+
+class CountingCheck:
+    """A stand-in for the robot's IK check: accepts the plans of ``accept`` only."""
+
+    def __init__(self, motion: FittedMotion, frames, accept: set[tuple[int, ...]]) -> None:  # type: ignore[no-untyped-def]
+        rng = np.random.default_rng(0)
+        self.plans = {
+            refs: generate_motion(motion, frames, rng, references=refs).positions.tobytes()
+            for refs in reference_candidates(motion, frames)
+        }
+        self.accept = {self.plans[r] for r in accept}
+        self.made = 0
+        self.calls = 0
+
+    def __call__(self) -> PlanCheck:
+        self.made += 1
+
+        def feasible(traj: Trajectory) -> bool:
+            self.calls += 1
+            return traj.positions.tobytes() in self.accept
+
+        return feasible
+
+
+def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
+    demos: list[Demonstration],
+) -> None:
+    motion = fitted(demos)
+    frames = pick_place_demo(np.random.default_rng(9)).frames
+    candidates = reference_candidates(motion, frames)
+    assert len(candidates) == 4
+    rng = np.random.default_rng(0)
+    nearest = choose_plan(motion, frames, rng, PlanOptions(reference="nearest"))
+    assert nearest.references == candidates[0] and nearest.checked == 0
+    assert nearest.feasible is None
+    np.testing.assert_array_equal(
+        nearest.trajectory.positions, generate_motion(motion, frames, rng).positions
+    )
+
+    check = CountingCheck(motion, frames, accept={candidates[2], candidates[3]})
+    chosen = choose_plan(motion, frames, rng, PlanOptions(), check)
+    assert chosen.references == candidates[2] and chosen.checked == 3 and chosen.feasible
+    assert check.made == 1 and check.calls == 3
+    expected = generate_motion(motion, frames, rng, references=candidates[2])
+    np.testing.assert_array_equal(chosen.trajectory.positions, expected.positions)
+    np.testing.assert_array_equal(chosen.trajectory.orientations, expected.orientations)
+    assert chosen.row_fields() == {
+        "reference": list(candidates[2]),
+        "plans_checked": 3,
+        "plan_feasible": True,
+    }
+
+    # Nothing passes: the nearest plan is executed, marked infeasible.
+    none = choose_plan(motion, frames, rng, PlanOptions(), CountingCheck(motion, frames, set()))
+    assert none.references == candidates[0] and none.checked == 4 and none.feasible is False
+    np.testing.assert_array_equal(none.trajectory.positions, nearest.trajectory.positions)
+
+
+def test_orientations_follow_the_transport_reference(demos: list[Demonstration]) -> None:
+    motion = fitted(demos)
+    frames = pick_place_demo(np.random.default_rng(10)).frames
+    rng = np.random.default_rng(0)
+    a = generate_motion(motion, frames, rng, references=(0, 1))
+    b = generate_motion(motion, frames, rng, references=(1, 1))
+    c = generate_motion(motion, frames, rng, references=(1, 0))
+    assert a.orientations is not None and b.orientations is not None
+    assert c.orientations is not None
+    # Same transport reference: the same orientation targets, so the same final orientation.
+    np.testing.assert_allclose(a.orientations[-1], b.orientations[-1], atol=1e-12)
+    assert not np.allclose(b.orientations[-1], c.orientations[-1], atol=1e-6)
+
+
+def test_methods_without_references_have_one_plan_and_are_not_checked(
+    demos: list[Demonstration],
+) -> None:
+    motion = fitted(demos, lambda: TPGMM(n_components=3))
+    frames = pick_place_demo(np.random.default_rng(11)).frames
+    assert reference_candidates(motion, frames) == []
+
+    def never() -> PlanCheck:
+        raise AssertionError("a single plan needs no check")
+
+    chosen = choose_plan(motion, frames, np.random.default_rng(0), PlanOptions(), never)
+    assert chosen.references is None and chosen.checked == 0 and chosen.feasible is None
+
+
+def test_feasible_rule_needs_a_check(demos: list[Demonstration]) -> None:
+    motion = fitted(demos)
+    frames = pick_place_demo(np.random.default_rng(12)).frames
+    with pytest.raises(ValueError, match="needs a plan check"):
+        choose_plan(motion, frames, np.random.default_rng(0), PlanOptions())
