@@ -520,10 +520,14 @@ def generate_motion(
     from the segments, orientations by the rule ``orientation`` (:data:`ORIENTATION_RULES`),
     then the demos' hold after the release.
 
-    ``references`` (one demo index per segment, see :func:`reference_candidates`) fixes the
-    reference demos of a method that has them; the orientations then come from the transport
-    segment's reference. None: the method's own choice.
+    ``references`` (one demo index per segment, see :func:`reference_candidates`) are the
+    reference demos of a method that has them; None: the nearest (the first candidate). The
+    orientations come from the transport segment's reference. Methods without references
+    take theirs from the demo nearest in the transport frames (:func:`reference_index`).
     """
+    if references is None:
+        candidates = reference_candidates(motion, frames)
+        references = candidates[0] if candidates else None
     if references is None:
         traj = _generate(motion.model, frames, rng)
         traj = with_orientations(traj, frames, motion.demos, orientation)

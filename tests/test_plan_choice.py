@@ -120,6 +120,16 @@ def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
         "plan_feasible": True,
     }
 
+    # The first candidate is the nearest plan itself, orientations included.
+    first = choose_plan(
+        motion, frames, rng, PlanOptions(), CountingCheck(motion, frames, {candidates[0]})
+    )
+    assert first.checked == 1 and first.references == candidates[0]
+    for field in ("positions", "orientations", "gripper", "time"):
+        np.testing.assert_array_equal(
+            getattr(first.trajectory, field), getattr(nearest.trajectory, field)
+        )
+
     # Nothing passes: the nearest plan is executed, marked infeasible.
     none = choose_plan(motion, frames, rng, PlanOptions(), CountingCheck(motion, frames, set()))
     assert none.references == candidates[0] and none.checked == 4 and none.feasible is False
