@@ -129,6 +129,27 @@ def test_report_rebuilt_from_files(tmp_path: Path) -> None:
     assert len(read_rows(tmp_path / "trials.jsonl")) == 4 * len(METHODS)
 
 
+def test_report_counts_only_its_own_variant(tmp_path: Path) -> None:
+    """Rows of another plan rule in the same trials file (e.g. ``--reference nearest``) are
+    not mixed into the paper's success table."""
+    write_fake_run(tmp_path)
+    build_report(tmp_path)
+    before = (tmp_path / "success.csv").read_text()
+    trials = ResultsStore(tmp_path / "trials.jsonl")
+    for i in range(4):
+        row = {"task": TASK, "method": METHODS[0], "situation_set": "random20", "seed": 0}
+        trials.append(
+            {**row, "situation": i, "variant": "nearest", "success": False, "reason": "ik_failed"}
+        )
+    build_report(tmp_path)
+    assert (tmp_path / "success.csv").read_text() == before
+    config = json.loads((tmp_path / CONFIG_FILE).read_text())
+    (tmp_path / CONFIG_FILE).write_text(json.dumps({**config, "variant": "nearest"}))
+    build_report(tmp_path)
+    nearest = (tmp_path / "success.md").read_text()
+    assert f"| {TASK} | {METHODS[0]} | 0/4 |" in nearest and "ik_failed 4" in nearest
+
+
 @pytest.mark.slow
 def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
     """``fwmg paper`` on 1 task, 2 situations, a small pool, no video: every file, every method."""
