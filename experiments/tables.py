@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import io
+import itertools
 import math
 from collections import Counter
 from collections.abc import Iterable, Sequence
@@ -48,10 +49,11 @@ TABLE1_METHODS = ("fwmg", "tpgmm-augmented", "tpgmm")
 
 @dataclass(frozen=True)
 class SuccessSummary:
-    """Success statistics of one task x method.
+    """Success statistics of one task x method (x plan variant).
 
     Attributes:
         task, method: what was run.
+        variant: the trials' plan variant (``experiments.plan_options``; "" for the defaults).
         trials: number of trials; successes: how many succeeded.
         rate, low, high: success rate and its Wilson 95% interval.
         reasons: failure reason -> count, most frequent first.
@@ -69,6 +71,12 @@ class SuccessSummary:
     reasons: tuple[tuple[str, int], ...]
     dtw_mean: float | None
     dtw_n: int
+    variant: str = ""
+
+    @property
+    def label(self) -> str:
+        """The method, with its plan variant in brackets when it is not the default."""
+        return f"{self.method} [{self.variant}]" if self.variant else self.method
 
     def reasons_text(self) -> str:
         return ", ".join(f"{r} {n}" for r, n in self.reasons) or "-"
@@ -85,36 +93,37 @@ def summarise_trials(
     task_order: Sequence[str] = (),
     method_order: Sequence[str] = (),
 ) -> list[SuccessSummary]:
-    """Success rate, interval, failure reasons and mean J_DTW per (task, method)."""
-    groups: dict[tuple[str, str], list[Row]] = {}
+    """Success rate, interval, failure reasons and mean J_DTW per (task, method, variant)."""
+    groups: dict[tuple[str, str, str], list[Row]] = {}
     for r in sort_rows(rows):
-        groups.setdefault((r["task"], r["method"]), []).append(r)
-    tasks = _order({t for t, _ in groups}, task_order)
-    methods = _order({m for _, m in groups}, method_order)
+        groups.setdefault((r["task"], r["method"], r.get("variant", "")), []).append(r)
+    tasks = _order({t for t, _, _ in groups}, task_order)
+    methods = _order({m for _, m, _ in groups}, method_order)
+    variants = sorted({v for _, _, v in groups})
     out = []
-    for t in tasks:
-        for m in methods:
-            rs = groups.get((t, m))
-            if not rs:
-                continue
-            k = sum(bool(r.get("success")) for r in rs)
-            ci = wilson_interval(k, len(rs))
-            reasons = Counter(str(r.get("reason")) for r in rs if not r.get("success"))
-            dtws = [float(r["dtw"]) for r in rs if r.get("dtw") is not None]
-            out.append(
-                SuccessSummary(
-                    task=t,
-                    method=m,
-                    trials=len(rs),
-                    successes=k,
-                    rate=ci.rate,
-                    low=ci.low,
-                    high=ci.high,
-                    reasons=tuple(sorted(reasons.items(), key=lambda kv: (-kv[1], kv[0]))),
-                    dtw_mean=sum(dtws) / len(dtws) if dtws else None,
-                    dtw_n=len(dtws),
-                )
+    for t, m, v in itertools.product(tasks, methods, variants):
+        rs = groups.get((t, m, v))
+        if not rs:
+            continue
+        k = sum(bool(r.get("success")) for r in rs)
+        ci = wilson_interval(k, len(rs))
+        reasons = Counter(str(r.get("reason")) for r in rs if not r.get("success"))
+        dtws = [float(r["dtw"]) for r in rs if r.get("dtw") is not None]
+        out.append(
+            SuccessSummary(
+                task=t,
+                method=m,
+                trials=len(rs),
+                successes=k,
+                rate=ci.rate,
+                low=ci.low,
+                high=ci.high,
+                reasons=tuple(sorted(reasons.items(), key=lambda kv: (-kv[1], kv[0]))),
+                dtw_mean=sum(dtws) / len(dtws) if dtws else None,
+                dtw_n=len(dtws),
+                variant=v,
             )
+        )
     return out
 
 
@@ -129,6 +138,7 @@ def _pct(x: float | None) -> str:
 SUCCESS_COLUMNS = (
     "task",
     "method",
+    "variant",
     "trials",
     "successes",
     "success_rate",
@@ -147,6 +157,7 @@ def success_records(summaries: Sequence[SuccessSummary]) -> list[dict[str, Any]]
         {
             "task": s.task,
             "method": s.method,
+            "variant": s.variant,
             "trials": s.trials,
             "successes": s.successes,
             "success_rate": round(s.rate, 6),
@@ -181,7 +192,7 @@ def success_markdown(summaries: Sequence[SuccessSummary]) -> str:
     body = [
         [
             s.task,
-            s.method,
+            s.label,
             f"{s.successes}/{s.trials}",
             _pct(s.rate),
             f"[{_pct(s.low)}, {_pct(s.high)}]",
@@ -201,7 +212,7 @@ def success_text(summaries: Sequence[SuccessSummary]) -> str:
     for s in summaries:
         dtw = "" if s.dtw_mean is None else f"  J_DTW {s.dtw_mean:.4f} (n={s.dtw_n})"
         lines.append(
-            f"{s.task:18s} {s.method:16s} {s.successes:3d}/{s.trials:<3d} "
+            f"{s.task:18s} {s.label:16s} {s.successes:3d}/{s.trials:<3d} "
             f"{100 * s.rate:5.1f}%  95% CI [{100 * s.low:5.1f}%, {100 * s.high:5.1f}%]{dtw}"
         )
         if s.reasons:

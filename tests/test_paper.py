@@ -147,7 +147,7 @@ def test_report_counts_only_its_own_variant(tmp_path: Path) -> None:
     (tmp_path / CONFIG_FILE).write_text(json.dumps({**config, "variant": "nearest"}))
     build_report(tmp_path)
     nearest = (tmp_path / "success.md").read_text()
-    assert f"| {TASK} | {METHODS[0]} | 0/4 |" in nearest and "ik_failed 4" in nearest
+    assert f"| {TASK} | {METHODS[0]} [nearest] | 0/4 |" in nearest and "ik_failed 4" in nearest
 
 
 @pytest.mark.slow

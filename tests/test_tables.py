@@ -69,6 +69,25 @@ def test_success_csv_and_markdown(tmp_path: Path) -> None:
     assert "| flower_in_vase | fwmg | 14/20 | 70% | [48%, 85%] | 70% |" in md
 
 
+def test_plan_variants_are_summarised_apart_and_labelled(tmp_path: Path) -> None:
+    rows = trial_rows()
+    nearest = [
+        {**r, "variant": "nearest", "success": r["situation"] < 9, "reason": None}
+        for r in rows
+        if r["method"] == "fwmg"
+    ]
+    summaries = write_success_tables(rows + nearest, tmp_path)
+    fw = {s.variant: s for s in summaries if s.method == "fwmg"}
+    assert (fw[""].successes, fw["nearest"].successes) == (14, 9)
+    assert (fw[""].label, fw["nearest"].label) == ("fwmg", "fwmg [nearest]")
+    md = (tmp_path / "success.md").read_text()
+    assert "| flower_in_vase | fwmg | 14/20 |" in md
+    assert "| flower_in_vase | fwmg [nearest] | 9/20 |" in md
+    with (tmp_path / "success.csv").open() as fh:
+        recs = list(csv.DictReader(fh))
+    assert sorted(r["variant"] for r in recs if r["method"] == "fwmg") == ["", "nearest"]
+
+
 def test_table1_percentages_and_paper_numbers(tmp_path: Path) -> None:
     rows = []
     for split, vals in (("training", (0.01, 0.02, 0.04)), ("validation", (0.1, 0.2, 0.8))):
