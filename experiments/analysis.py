@@ -32,6 +32,7 @@ from experiments.protocol import (
     transport_segment,
 )
 from experiments.results import ResultsStore, Row, save_npz_atomic, write_json_atomic
+from experiments.revision import code_revision
 from experiments.runner import spawn_key
 from experiments.tables import TABLE1_METHODS
 
@@ -110,11 +111,12 @@ class AnalysisBlock:
 
     def config(self) -> dict[str, Any]:
         """What the block's results depend on, including the demo files' size and mtime (a
-        re-recorded demo makes the block stale)."""
+        re-recorded demo makes the block stale) and the code revision (so does a code change)."""
         c = asdict(self)
         c.pop("extra")
         c.pop("out_dir")
         c["files"] = [_stamp(p) for p in (*self.train, *self.validation, *self.pool)]
+        c["code_revision"] = code_revision()
         return c
 
     def is_done(self) -> bool:

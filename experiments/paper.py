@@ -27,6 +27,7 @@ from experiments.plan_options import PlanOptions
 from experiments.protocol import PAPER_METHODS, ProtocolDemos
 from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
 from experiments.results import write_json_atomic
+from experiments.revision import code_revision
 from experiments.runner import make_process_pool
 from experiments.tables import TABLE1_METHODS
 
@@ -65,6 +66,7 @@ class PaperConfig:
         d = asdict(self)
         d["situation_set"] = situation_label(self.situations)
         d["variant"] = self.plan.variant
+        d["code_revision"] = code_revision()
         return d
 
 

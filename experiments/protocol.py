@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 import fwmg
 from experiments.plan_options import DEFAULT_ORIENTATION, ORIENTATION_RULES, PlanOptions
 from experiments.results import Row
+from experiments.revision import code_revision
 from experiments.runner import FitSpec, TrialSpec, spawn_key
 from fwmg import Demonstration, Frame, Trajectory
 
@@ -715,6 +716,7 @@ def trial_specs(
                     situation_params=s.to_dict(),
                     ground_truth=None if ground_truth is None else str(ground_truth[i]),
                     variant=variant,
+                    revision=code_revision(),
                 )
             )
     return specs

@@ -61,6 +61,7 @@ def build_report(out: str | Path) -> list[Path]:
         and r["method"] in methods
         and r["seed"] == config["seed"]
         and r.get("variant", "") == config.get("variant", "")
+        and r.get("code_revision", "") == config.get("code_revision", "")
     ]
     summaries = write_success_tables(trials, out, "success", tasks, methods)
     written += [out / "success.csv", out / "success.md"]

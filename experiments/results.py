@@ -3,8 +3,8 @@
 Writers only append rows; tables and figures read the files back. A row is flushed and
 fsynced as soon as it is written, so a crash loses at most the rows in flight; a torn last
 line (a crash mid-write) is ignored when reading and cut off before the next append. Rows are
-identified by a key (for trials: task, method, situation set, situation index, seed), which is
-how a rerun skips the work already done.
+identified by a key (for trials: task, method, situation set, situation index, seed, plan
+variant and code revision), which is how a rerun skips the work already done.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from fwmg.atomic_file import write_atomic, write_text_atomic
 Row = dict[str, Any]
 
 TRIAL_KEY_FIELDS = ("task", "method", "situation_set", "situation", "seed")
-"""Fields that identify a trial row (with ``variant``, "" when absent)."""
+"""Fields that identify a trial row (with ``variant`` and ``code_revision``, "" when absent)."""
 
 TIMING_FIELDS = frozenset(
     {"wall_time_s", "fit_time_s", "trial_wall_time_s", "build_time_s", "worker", "traceback"}
@@ -32,8 +32,10 @@ TIMING_FIELDS = frozenset(
 
 
 def trial_key(row: Row) -> tuple[Any, ...]:
-    """The identity of a trial row: (task, method, situation_set, situation, seed, variant)."""
-    return (*(row[f] for f in TRIAL_KEY_FIELDS), row.get("variant", ""))
+    """The identity of a trial row: (task, method, situation_set, situation, seed, variant,
+    code_revision)."""
+    fields = (*(row[f] for f in TRIAL_KEY_FIELDS), row.get("variant", ""))
+    return (*fields, row.get("code_revision", ""))
 
 
 def sort_rows(rows: Iterable[Row], key: Callable[[Row], Any] = trial_key) -> list[Row]:

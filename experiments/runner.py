@@ -79,6 +79,9 @@ class TrialSpec:
         situation_params: the situation as a JSON-safe dict (``Situation.to_dict()``).
         ground_truth: path of the demo recorded in this situation (for J_DTW), or None.
         variant: how the pipeline runs the trial when it has options ("" for its default).
+        revision: the code revision the trial runs under (``experiments.revision``; "" when
+            the pipeline does not track one), part of its identity: rows of other code are
+            not reused.
     """
 
     task: str
@@ -90,10 +93,19 @@ class TrialSpec:
     situation_params: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
     ground_truth: str | None = None
     variant: str = ""
+    revision: str = ""
 
     @property
     def key(self) -> tuple[Any, ...]:
-        return (self.task, self.method, self.situation_set, self.situation, self.seed, self.variant)
+        return (
+            self.task,
+            self.method,
+            self.situation_set,
+            self.situation,
+            self.seed,
+            self.variant,
+            self.revision,
+        )
 
     def base_row(self) -> Row:
         return {
@@ -103,6 +115,7 @@ class TrialSpec:
             "situation": self.situation,
             "seed": self.seed,
             "variant": self.variant,
+            "code_revision": self.revision,
         }
 
     def rng(self) -> np.random.Generator:

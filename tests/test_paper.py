@@ -131,7 +131,7 @@ def test_report_rebuilt_from_files(tmp_path: Path) -> None:
 
 def test_report_counts_only_its_own_variant(tmp_path: Path) -> None:
     """Rows of another plan rule in the same trials file (e.g. ``--reference nearest``) are
-    not mixed into the paper's success table."""
+    not mixed into the paper's success table, nor rows of another code revision."""
     write_fake_run(tmp_path)
     build_report(tmp_path)
     before = (tmp_path / "success.csv").read_text()
@@ -141,6 +141,8 @@ def test_report_counts_only_its_own_variant(tmp_path: Path) -> None:
         trials.append(
             {**row, "situation": i, "variant": "nearest", "success": False, "reason": "ik_failed"}
         )
+        # ... nor rows computed by other code (another code revision).
+        trials.append({**row, "situation": i, "code_revision": "0ther", "success": True})
     build_report(tmp_path)
     assert (tmp_path / "success.csv").read_text() == before
     config = json.loads((tmp_path / CONFIG_FILE).read_text())

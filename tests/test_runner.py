@@ -103,6 +103,22 @@ def test_rerun_skips_finished_trials(tmp_path: Path) -> None:
     assert len(store.path.read_text().splitlines()) == len(specs)
 
 
+def test_rows_of_other_code_are_not_reused(tmp_path: Path) -> None:
+    """A trial's identity includes the code revision: after a code change a rerun redoes the
+    trials (the old rows stay in the file, unused); with the code unchanged it resumes."""
+    from dataclasses import replace
+
+    store = ResultsStore(tmp_path / "trials.jsonl")
+    old = [replace(s, revision="aaaa") for s in make_specs(n=2)]
+    new = [replace(s, revision="bbbb") for s in make_specs(n=2)]
+    assert run_trials(old, FakePipeline(), store, progress=False).new == len(old)
+    report = run_trials(new, FakePipeline(), store, progress=False)
+    assert report.new == len(new) and report.skipped == 0
+    assert {r["code_revision"] for r in report.rows} == {"bbbb"}
+    assert run_trials(new, FakePipeline(), store, progress=False).skipped == len(new)
+    assert len(store.read()) == len(old) + len(new)
+
+
 def test_interrupted_then_resumed_equals_uninterrupted(tmp_path: Path) -> None:
     specs = make_specs()
     full = run_trials(specs, FakePipeline(), ResultsStore(tmp_path / "a.jsonl"), progress=False)

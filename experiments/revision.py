@@ -1,0 +1,44 @@
+"""The code revision that results depend on, so that a rerun never reuses stale results.
+
+:func:`code_revision` hashes every file of the library (``fwmg``), the simulation (``envs``,
+with its situation sets), the pipeline (``experiments``) and the robot model (``assets/``).
+Trial rows carry it (``code_revision``, part of their identity) and so do the J_DTW studies'
+block configs, so after any change of the code a rerun with the same ``--out`` redoes the work
+instead of reusing rows computed by other code; with the code unchanged it resumes. Code
+outside these (e.g. a method registered from your own package) is not hashed.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SOURCES = ("fwmg", "envs", "experiments", "assets")
+"""Folders under the project root whose files the results depend on."""
+
+LENGTH = 12
+"""Hex digits of the revision kept."""
+
+
+def _files(folder: Path) -> list[Path]:
+    return sorted(
+        p
+        for p in folder.rglob("*")
+        if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc"
+    )
+
+
+@functools.cache
+def code_revision() -> str:
+    """SHA-256 (first :data:`LENGTH` hex digits) of the paths and bytes of every file under
+    :data:`SOURCES`; the same in every process of a run."""
+    h = hashlib.sha256()
+    for name in SOURCES:
+        for path in _files(ROOT / name):
+            h.update(path.relative_to(ROOT).as_posix().encode())
+            h.update(b"\0")
+            h.update(path.read_bytes())
+            h.update(b"\0")
+    return h.hexdigest()[:LENGTH]

@@ -1,0 +1,67 @@
+"""The code revision that trial rows and J_DTW blocks carry (``experiments.revision``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from experiments import revision
+
+
+@pytest.fixture
+def tree(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    for name, text in {
+        "fwmg/core.py": "x = 1\n",
+        "envs/situations/set.json": "[]\n",
+        "experiments/cli.py": "y = 2\n",
+        "assets/panda/panda.xml": "<mujoco/>\n",
+        "fwmg/__pycache__/core.cpython-311.pyc": "bytecode",
+        "README.md": "not code\n",
+    }.items():
+        path = tmp_path / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    monkeypatch.setattr(revision, "ROOT", tmp_path)
+    return tmp_path
+
+
+def hash_now() -> str:
+    return revision.code_revision.__wrapped__()  # type: ignore[attr-defined]
+
+
+def test_revision_changes_with_the_code_only(tree: Path) -> None:
+    first = hash_now()
+    assert len(first) == revision.LENGTH and first == hash_now()
+    (tree / "README.md").write_text("edited\n")
+    (tree / "fwmg/__pycache__/core.cpython-311.pyc").write_text("other bytecode")
+    assert hash_now() == first
+    for name in ("fwmg/core.py", "envs/situations/set.json", "assets/panda/panda.xml"):
+        path = tree / name
+        before = path.read_text()
+        path.write_text(before + " ")
+        assert hash_now() != first, name
+        path.write_text(before)
+        assert hash_now() == first
+    (tree / "fwmg/core.py").rename(tree / "fwmg/moved.py")  # a rename is a change too
+    assert hash_now() != first
+
+
+def test_protocol_trials_and_paper_config_carry_the_revision() -> None:
+    from experiments.paper import PaperConfig
+    from experiments.protocol import trial_specs
+    from experiments.runner import TrialSpec
+
+    code = revision.code_revision()
+    assert code == hash_now()  # cached per process, equal to a fresh hash of the tree
+
+    class Situation:
+        def to_dict(self) -> dict[str, float]:
+            return {"x": 0.5}
+
+    specs: list[TrialSpec] = trial_specs(
+        "flower_in_vase", ["fwmg"], "random20", [Situation()], ["d0.npz"], 0
+    )
+    assert [s.revision for s in specs] == [code] and specs[0].key[-1] == code
+    assert specs[0].base_row()["code_revision"] == code
+    assert PaperConfig(tasks=("flower_in_vase",)).to_dict()["code_revision"] == code
