@@ -14,7 +14,13 @@ from concurrent.futures import Executor
 from pathlib import Path
 
 from experiments.errors import UsageError
-from experiments.plan_options import ORIENTATION_RULES, REFERENCE_RULES, PlanOptions
+from experiments.plan_options import (
+    DEFAULT_ORIENTATION,
+    DEFAULT_REFERENCE,
+    ORIENTATION_RULES,
+    REFERENCE_RULES,
+    PlanOptions,
+)
 
 DEFAULT_OUT = "results"
 
@@ -49,7 +55,7 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     """``--orientation`` and ``--reference``: the rules of ``experiments.plan_options``."""
     p.add_argument(
         "--orientation",
-        default=ORIENTATION_RULES[0],
+        default=DEFAULT_ORIENTATION,
         choices=ORIENTATION_RULES,
         help="orientation rule of the plans: paced-slerp (default; the paper's slerp paced by "
         "the reference demo's rotation), slerp (the paper's, linear in progress) or method "
@@ -57,7 +63,7 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--reference",
-        default=REFERENCE_RULES[0],
+        default=DEFAULT_REFERENCE,
         choices=REFERENCE_RULES,
         help="reference demos of the frame-weighted methods: feasible (default; the nearest "
         "whose plan the robot's IK can follow, checked before the trial) or nearest "

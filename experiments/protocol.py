@@ -574,13 +574,14 @@ class ChosenPlan:
         }
 
 
-def ik_check(task: str, situation: Any) -> PlanCheck:
+def ik_check(task: str, situation: Any, env: Any = None) -> PlanCheck:
     """The robot's own look before it moves: the trial's IK over the plan, without physics
-    or contacts (``envs.check_ik``); feasible when the trial would not report ``ik_failed``."""
+    or contacts (``envs.check_ik``); feasible when the trial would not report ``ik_failed``.
+    ``env``: an ``envs.make(task, situation)`` to use (reset before each check), or None."""
     import envs
     from envs.plan import Plan
 
-    env = envs.make(task, situation)
+    env = envs.make(task, situation) if env is None else env
 
     def feasible(traj: Trajectory) -> bool:
         env.reset()
@@ -606,8 +607,10 @@ def choose_plan(
     """
     candidates = reference_candidates(motion, frames)
     if options.reference == "nearest" or len(candidates) <= 1:
-        traj = generate_motion(motion, frames, rng, options.orientation)
-        return ChosenPlan(traj, candidates[0] if candidates else None)
+        nearest = candidates[0] if candidates else None
+        return ChosenPlan(
+            generate_motion(motion, frames, rng, options.orientation, nearest), nearest
+        )
     if check is None:
         raise ValueError("the 'feasible' reference rule needs a plan check.")
     feasible = check()
@@ -647,15 +650,16 @@ TRIAL_FIELDS = (
 """Fields of ``TrialOutcome.to_dict()`` copied into a trial row."""
 
 
-def choose_spec_plan(model: FittedMotion, spec: TrialSpec) -> ChosenPlan:
-    """:func:`choose_plan` for trial ``spec`` (its situation, seed and ``variant``)."""
+def choose_spec_plan(model: FittedMotion, spec: TrialSpec, env: Any = None) -> ChosenPlan:
+    """:func:`choose_plan` for trial ``spec`` (its situation, seed and ``variant``); ``env``
+    (the trial's scene, optional) is the one the IK check uses."""
     situation = situation_from_dict(spec.situation_params)
     return choose_plan(
         model,
         situation_frames(spec.task, situation),
         spec.rng(),
         PlanOptions.from_variant(spec.variant),
-        functools.partial(ik_check, spec.task, situation),
+        functools.partial(ik_check, spec.task, situation, env),
     )
 
 
@@ -667,14 +671,17 @@ class SimPipeline:
         return fit_segmented(spec)
 
     def trial(self, model: FittedMotion, spec: TrialSpec) -> Row:
+        import envs
         from envs.plan import Plan
         from envs.trial import run_trial
 
         situation = situation_from_dict(spec.situation_params)
-        chosen = choose_spec_plan(model, spec)
+        env = envs.make(spec.task, situation)  # one scene for the plan check and the trial
+        chosen = choose_spec_plan(model, spec, env)
         traj = chosen.trajectory
         plan = Plan.from_trajectory(traj)
-        outcome = run_trial(spec.task, situation, plan)
+        env.reset()
+        outcome = run_trial(spec.task, situation, plan, env=env)
         result = outcome.to_dict(include_log=False)
         row: Row = {k: result.get(k) for k in TRIAL_FIELDS}
         row.update(chosen.row_fields())
@@ -701,6 +708,7 @@ def trial_specs(
     """One trial per (method, situation) of a task; ``options`` are the plans' rules
     (:class:`~experiments.plan_options.PlanOptions`), recorded as the trials' ``variant``."""
     variant = (options or PlanOptions()).variant
+    revision = code_revision()
     specs = []
     for m in methods:
         fit = FitSpec(task=task, method=m, demos=tuple(str(p) for p in train_demos), seed=seed)
@@ -716,7 +724,7 @@ def trial_specs(
                     situation_params=s.to_dict(),
                     ground_truth=None if ground_truth is None else str(ground_truth[i]),
                     variant=variant,
-                    revision=code_revision(),
+                    revision=revision,
                 )
             )
     return specs

@@ -34,8 +34,11 @@ TIMING_FIELDS = frozenset(
 def trial_key(row: Row) -> tuple[Any, ...]:
     """The identity of a trial row: (task, method, situation_set, situation, seed, variant,
     code_revision)."""
-    fields = (*(row[f] for f in TRIAL_KEY_FIELDS), row.get("variant", ""))
-    return (*fields, row.get("code_revision", ""))
+    return (
+        *(row[f] for f in TRIAL_KEY_FIELDS),
+        row.get("variant", ""),
+        row.get("code_revision", ""),
+    )
 
 
 def sort_rows(rows: Iterable[Row], key: Callable[[Row], Any] = trial_key) -> list[Row]:

@@ -97,15 +97,8 @@ class TrialSpec:
 
     @property
     def key(self) -> tuple[Any, ...]:
-        return (
-            self.task,
-            self.method,
-            self.situation_set,
-            self.situation,
-            self.seed,
-            self.variant,
-            self.revision,
-        )
+        """The identity of this trial's row (:func:`experiments.results.trial_key`)."""
+        return trial_key(self.base_row())
 
     def base_row(self) -> Row:
         return {

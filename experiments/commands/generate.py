@@ -20,8 +20,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="generate a trajectory for a situation of a set (npz, optional PNG plot)",
         description="Fit METHOD on the demos (or load a model written by `fwmg fit`) and "
         "generate the full motion (reach + transport, orientations, gripper) for situation "
-        "--index of --situations (the plan that `evaluate` would execute). Writes positions (T,3), orientations (T,4) wxyz, gripper (T,), "
-        "frames (3,4,4: start, source, target) and JSON metadata to --out.",
+        "--index of --situations (the plan that `evaluate` would execute). Writes positions "
+        "(T,3), orientations (T,4) wxyz, gripper (T,), frames (3,4,4: start, source, target) "
+        "and JSON metadata to --out.",
     )
     p.add_argument("--task", default=None, help="task name (default: the model's)")
     p.add_argument("--method", default=None, help="method name (with --demos)")
