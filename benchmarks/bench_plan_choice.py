@@ -7,7 +7,7 @@ folder), measures in one run:
 
 * generating the nearest references' plan (``generate_motion``);
 * one IK check of a plan (``envs.check_ik`` through ``protocol.ik_check``: the trial's IK over
-  the plan, no physics);
+  the plan, no physics), on the trial's own scene (built once, as in the pipeline);
 * choosing the plan under ``feasible`` (every candidate generated and checked until one
   passes), and how many plans that took;
 * the trial itself (``envs.run_trial`` of the chosen plan).
@@ -70,19 +70,20 @@ def main() -> None:
         t0 = time.perf_counter()
         nearest = generate_motion(motion, frames, rng)
         times["generate"].append(time.perf_counter() - t0)
-        feasible = ik_check(args.task, situation)
+        # One scene for the checks and the trial, as in the pipeline (SimPipeline.trial).
+        env = envs.make(args.task, situation)
+        feasible = ik_check(args.task, situation, env)
         t0 = time.perf_counter()
         feasible(nearest)
         times["check"].append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        chosen = choose_plan(
-            motion, frames, rng, PlanOptions(), lambda s=situation: ik_check(args.task, s)
-        )
+        chosen = choose_plan(motion, frames, rng, PlanOptions(), lambda f=feasible: f)
         times["choose"].append(time.perf_counter() - t0)
         plans.append(chosen.checked)
         passed += bool(chosen.feasible)
+        env.reset()
         t0 = time.perf_counter()
-        envs.run_trial(args.task, situation, Plan.from_trajectory(chosen.trajectory))
+        envs.run_trial(args.task, situation, Plan.from_trajectory(chosen.trajectory), env=env)
         times["trial"].append(time.perf_counter() - t0)
 
     med = {k: statistics.median(v) for k, v in times.items()}
