@@ -558,7 +558,7 @@ def check_plan(env: Any, expert: ExpertPlan, control_dt: float, ik_tolerance: fl
     Collisions: every ``CHECK_EVERY`` ticks, the scene at ``q_d`` with the object carried
     rigidly between grasp and release, on a copy of the model whose robot geoms have a margin
     of ``CLEARANCE_MARGIN``: the right arm against the source, the target and the left arm,
-    and the object against the left arm. (The object against the containers is left to the
+    the object against the left arm, and the right arm against itself (overlap only). (The object against the containers is left to the
     plan's geometry: it is inside them on purpose.) The check stops at the first IK error
     above ``ik_tolerance`` or the first near-collision.
     """
@@ -624,8 +624,10 @@ def check_plan(env: Any, expert: ExpertPlan, control_dt: float, ik_tolerance: fl
         mujoco.mj_forward(model, data)
         for c in data.contact[: data.ncon]:
             g1, g2 = int(c.geom[0]), int(c.geom[1])
+            # Own links: only a real overlap (the margin would flag the wrist's close links).
+            own = g1 in robot and g2 in robot and c.dist < 0
             for x, y in ((g1, g2), (g2, g1)):
-                if (x in robot and (y in others or y in left)) or (x in obj and y in left):
+                if own or (x in robot and (y in others or y in left)) or (x in obj and y in left):
                     names = [
                         model.geom(g).name or model.body(model.geom_bodyid[g]).name for g in (x, y)
                     ]

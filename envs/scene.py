@@ -6,9 +6,9 @@ World frame = the right arm's base frame. The right Panda stands at the origin, 
 a second table 5 cm higher, so that the space in between (y -1.0 .. -0.31 m), where the left
 hand holds the target container, is free down to the floor.
 
-Collision bits: world and object geoms 1 / 1; right arm ``contype`` 2, ``conaffinity`` 5; left
-arm ``contype`` 4, ``conaffinity`` 3. Each arm collides with the world, the objects and the
-other arm, never with itself (its primitive links overlap at the joints).
+Collision bits: world and object geoms 1 / 1; right arm ``contype`` 2, ``conaffinity`` 7; left
+arm ``contype`` 4, ``conaffinity`` 7. Each arm collides with the world, the objects, the other
+arm and itself, except links joined directly by a joint (``assets/panda/panda.xml``).
 """
 
 from __future__ import annotations
@@ -49,8 +49,8 @@ WORLD_RGBA = {
     "leg": (0.3, 0.3, 0.3, 1.0),
 }
 
-RIGHT_ARM_BITS = (2, 5)
-LEFT_ARM_BITS = (4, 3)
+RIGHT_ARM_BITS = (2, 7)
+LEFT_ARM_BITS = (4, 7)
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,9 @@ are kept):
   in the cavity and the contact point is inside the cavity too (``r_C <= inner radius +
   wall / 2`` and ``z_C < -0.003`` m: inner wall or floor, not the rim top or the outer wall);
   roller: the roller is threaded. After release every object-target contact is resting contact.
+* ``self_collision``: two links of one arm touch (right or left arm; links joined directly by a
+  joint never collide, see ``assets/panda/panda.xml``), as on the real robot, whose links would
+  hit each other.
 
 Outcome at the end of the trial (``judge``; ``flower_in_vase_success``,
 ``roller_on_holder_success``):
@@ -74,6 +77,7 @@ FAILURE_REASONS = (
     "grasp_failed",
     "collision_source",
     "collision_target",
+    "self_collision",
     "not_placed",
     "dropped",
     "unstable_sim",
@@ -117,7 +121,16 @@ CATEGORY_NAMES = (
 )
 
 # Contact kinds (values of the pair table).
-IGNORE, GRIP, ROBOT_SOURCE, ROBOT_TARGET, OBJECT_SOURCE, OBJECT_TARGET = range(6)
+IGNORE, GRIP, ROBOT_SOURCE, ROBOT_TARGET, OBJECT_SOURCE, OBJECT_TARGET, SELF = range(7)
+
+KIND_REASONS = {
+    ROBOT_SOURCE: "collision_source",
+    OBJECT_SOURCE: "collision_source",
+    ROBOT_TARGET: "collision_target",
+    OBJECT_TARGET: "collision_target",
+    SELF: "self_collision",
+}
+"""The failure reason of each offending contact kind."""
 
 
 @dataclass(frozen=True)
@@ -130,7 +143,7 @@ class ContactEvent:
         time: Simulation time, s.
         normal_force: Normal force from ``mj_contactForce``, N.
         position: (3,) contact point, world frame.
-        reason: ``collision_source`` or ``collision_target``.
+        reason: ``collision_source``, ``collision_target`` or ``self_collision``.
     """
 
     geom1: str
@@ -225,6 +238,8 @@ def pair_table(after_lift_off: bool, after_release: bool) -> NDArray[np.intp]:
     put(OBJECT, FINGER_L, GRIP)
     put(OBJECT, FINGER_R, GRIP)
     put(OBJECT, LEFT_ARM, ROBOT_TARGET)
+    for a, b in ((ROBOT, ROBOT), (ROBOT, FINGER_L), (ROBOT, FINGER_R), (LEFT_ARM, LEFT_ARM)):
+        put(a, b, SELF)
     if after_lift_off:
         put(OBJECT, SOURCE, OBJECT_SOURCE)
     if not after_release:
@@ -540,8 +555,7 @@ def offending_contact(
             model, data, ids, config, data.contact.pos[i]
         ):
             continue
-        reason = "collision_source" if kind in (ROBOT_SOURCE, OBJECT_SOURCE) else "collision_target"
-        return contact_event(model, data, i, reason)
+        return contact_event(model, data, i, KIND_REASONS[kind])
     return None
 
 

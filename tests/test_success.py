@@ -223,3 +223,55 @@ def test_alarm_screen_agrees_with_the_alarm_matrix_on_every_contact_set() -> Non
         assert screen.any_alarm(d) == expected  # the memoised answer
         answers.add(expected)
     assert answers == {False, True}
+
+
+# Self-collision -------------------------------------------------------------------------------
+
+FOLDED_INTO_BASE = np.array([0.0, 0.1, 0.0, -3.0, 0.0, 1.586, 0.785])
+"""Right-arm joint angles (rad, within the limits) that fold the hand into the link0 column."""
+
+
+def test_wrist_folded_into_the_base_is_self_collision() -> None:
+    env = _env("flower_in_vase")
+    env.data.qpos[env.ids.right.qpos] = FOLDED_INTO_BASE
+    mujoco.mj_forward(env.model, env.data)
+    event = _offending("flower_in_vase", env, lifted=False, released=False)
+    assert event is not None and event.reason == "self_collision"
+    assert {event.body1, event.body2} == {"right/link0", "right/hand"}
+
+
+@pytest.mark.parametrize("task", envs.task_names())
+def test_no_arm_touches_itself_at_rest_in_any_stored_situation(task: str) -> None:
+    """Links joined by a joint never collide (parent filter, link0-link1 exclude) and the
+    wrist's primitives clear each other: no self-contact at the start of any stored trial."""
+    for name in ("train", "validation", "random20"):
+        for situation in envs.situation_set(task, name):
+            env = envs.make(task, situation)
+            mujoco.mj_forward(env.model, env.data)
+            own = [
+                (
+                    env.model.body(env.model.geom_bodyid[g1]).name,
+                    env.model.body(env.model.geom_bodyid[g2]).name,
+                )
+                for g1, g2 in env.data.contact.geom[: env.data.ncon]
+            ]
+            own = [p for p in own if p[0].split("/")[0] == p[1].split("/")[0] != "world"]
+            assert own == [], (name, own)
+
+
+def test_link5_and_link7_clear_each_other_at_every_joint6_angle_of_the_working_range() -> None:
+    """Link5's joint-6 housing is round about joint 6, so link7's flange clears it at every
+    angle; below 0.7 rad the flange folds onto link5's back, a real self-collision."""
+    env = _env("flower_in_vase")
+    m, d = env.model, env.data
+    link5, link7 = m.body("right/link5").id, m.body("right/link7").id
+    g5 = [g for g in env.ids.right.arm_geoms if m.geom_bodyid[g] == link5]
+    g7 = [g for g in env.ids.right.arm_geoms if m.geom_bodyid[g] == link7]
+    home = d.qpos[env.ids.right.qpos].copy()
+    for q6 in np.linspace(0.8, 3.75, 12):
+        d.qpos[env.ids.right.qpos] = [*home[:5], q6, home[6]]
+        mujoco.mj_forward(m, d)
+        assert min(mujoco.mj_geomDistance(m, d, a, b, 0.1, None) for a in g5 for b in g7) > 0
+    d.qpos[env.ids.right.qpos] = [*home[:5], 0.0, home[6]]
+    mujoco.mj_forward(m, d)
+    assert min(mujoco.mj_geomDistance(m, d, a, b, 0.1, None) for a in g5 for b in g7) < 0

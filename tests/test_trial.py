@@ -130,3 +130,19 @@ def test_driving_the_hand_into_the_source_vase_is_collision_source() -> None:
     assert contact.body1.startswith("right/") or contact.body2.startswith("right/")
     assert 0.0 < contact.time <= outcome.sim_time_s
     assert outcome.to_dict()["contact"]["reason"] == "collision_source"
+
+
+def test_reaching_into_the_base_column_is_self_collision() -> None:
+    """A plan that takes the hand down beside the robot's own base: the arm folds and link5
+    runs into link1 (no obstacle avoidance; the trial reports what the plan did)."""
+    task = "flower_in_vase"
+    situation = envs.situation_set(task, "train")[0]
+    env = envs.make(task, situation)
+    p0, q0 = env.tcp_pose()
+    plan = envs.Plan(np.array([p0, [0.12, 0.0, 0.15]]), np.array([q0, q0]), np.zeros(2))
+    outcome = envs.run_trial(task, situation, plan, env=env)
+    assert outcome.reason == "self_collision"
+    contact = outcome.contact
+    assert contact is not None
+    assert contact.body1.startswith("right/link") and contact.body2.startswith("right/link")
+    assert outcome.to_dict()["contact"]["reason"] == "self_collision"

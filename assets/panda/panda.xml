@@ -8,8 +8,13 @@
   Site `tcp`: between the fingertip pads, 0.1034 m from the flange; its z axis is the approach
   direction (out of the hand), its y axis the finger closing direction.
 
-  Collision: primitive geoms (class `collision`, group 3); self-collision is off inside one arm
-  (contype 2, conaffinity 5) and on against the world, objects and another arm re-bitted to 4.
+  Collision: primitive geoms (class `collision`, group 3), contype 2 and conaffinity 7: the arm
+  collides with the world, objects, another arm (re-bitted to 4 by the scene) and itself. As on
+  the real robot, links joined directly by a joint do not collide: MuJoCo's parent-child filter
+  does that for links 1..7, hand and fingers, and an explicit exclude for link0-link1 (link0 is
+  welded to the world, which the filter leaves out); the two fingers may touch each other.
+  Link7's flange cylinder starts 5 cm above joint 7 so that it clears link5's joint-6 housing at
+  every joint-6 angle (the housing is round about joint 6's axis).
   Visual: primitive geoms (class `visual`, group 2), coloured like the real arm.
   Actuators: 7 torque motors (ctrlrange = forcerange = torque limit), one position actuator on
   the finger tendon `gripper_width` (ctrl = commanded opening between the pads in metres).
@@ -28,7 +33,7 @@
         <geom group="2" contype="0" conaffinity="0" density="0" material="white"/>
       </default>
       <default class="collision">
-        <geom group="3" contype="2" conaffinity="5" density="0" rgba="0.5 0.6 0.7 0.3"/>
+        <geom group="3" contype="2" conaffinity="7" density="0" rgba="0.5 0.6 0.7 0.3"/>
         <default class="pad">
           <geom type="box" condim="4" friction="1.5 0.005 0.0001" solref="0.004 1"
             solimp="0.95 0.99 0.001" priority="1" rgba="0.2 0.2 0.2 1"/>
@@ -131,7 +136,7 @@
                       material="off_white"/>
                     <geom class="visual" type="cylinder" fromto="0 0 0.1 0 0 0.107" size="0.032"
                       material="black"/>
-                    <geom class="collision" type="cylinder" fromto="0 0 0.045 0 0 0.107"
+                    <geom class="collision" type="cylinder" fromto="0 0 0.05 0 0 0.107"
                       size="0.047"/>
                     <site name="flange" pos="0 0 0.107" size="0.005" group="4"/>
 
@@ -181,6 +186,11 @@
       </body>
     </body>
   </worldbody>
+
+  <contact>
+    <exclude body1="link0" body2="link1"/>
+    <exclude body1="left_finger" body2="right_finger"/>
+  </contact>
 
   <tendon>
     <fixed name="gripper_width">
