@@ -4,7 +4,7 @@ Two loops (rates in ``ControlConfig``; the defaults are a 100 Hz control tick ov
 physics step, e.g. 500 Hz):
 
 * Control tick (``control_dt``): mink solves the differential IK of the right arm's seven joints
-  toward the plan's TCP pose. The IK runs on a robot-only model (``assets/panda/panda.xml``: the
+  toward the plan's TCP pose. The IK runs on a robot-only model (``envs/assets/panda/panda.xml``: the
   arm, the hand and its two finger joints, nothing else), so the objects' free joints and the left
   arm are not part of the problem at all. Tasks: a ``FrameTask`` on the ``tcp`` site
   (position cost 1, orientation cost ``orientation_cost``) and a ``PostureTask`` toward the
@@ -53,11 +53,10 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from envs.package_data import PANDA_XML
+
 _LIE = mink.tasks.frame_task._native
 """mink's compiled Lie-group kernels as its ``FrameTask`` uses them (None: mink's Python path)."""
-
-PANDA_XML = Path(__file__).resolve().parents[1] / "assets" / "panda" / "panda.xml"
-"""The robot-only Panda model the IK runs on."""
 
 PANDA_VELOCITY_LIMITS = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
 """Franka's published joint speed limits, rad/s."""

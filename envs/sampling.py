@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from envs import scene
 from envs.errors import SituationError, UnknownSituationSetError
+from envs.package_data import SITUATIONS_DIR
 from envs.reach import IKResult, seed_grid, shared_ik, world_to_base
 from envs.registry import get_task, task_names
 from envs.situation import Situation
@@ -42,7 +43,6 @@ from envs.validation import left_tcp_target, situation_frames
 from fwmg.atomic_file import write_text_atomic
 from fwmg.frames import Frame
 
-SITUATIONS_DIR = Path(__file__).resolve().parent / "situations"
 SITUATION_SETS: dict[str, tuple[int, int]] = {
     "train": (2, 1000),
     "validation": (4, 2000),

@@ -14,14 +14,12 @@ other arm, never with itself (its primitive links overlap at the joints).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-ASSETS_DIR = Path(__file__).resolve().parents[1] / "assets"
-PANDA_XML = ASSETS_DIR / "panda" / "panda.xml"
+from envs.package_data import PANDA_XML
 
 ARM_PREFIXES = ("right/", "left/")
 RIGHT_BASE_POS = np.array([0.0, 0.0, 0.0])

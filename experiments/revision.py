@@ -1,7 +1,8 @@
 """The code revision that results depend on, so that a rerun never reuses stale results.
 
 :func:`code_revision` hashes every file of the library (``fwmg``), the simulation (``envs``,
-with its situation sets), the pipeline (``experiments``) and the robot model (``assets/``).
+with its situation sets and the robot models in ``envs/assets/``) and the pipeline
+(``experiments``).
 Trial rows carry it (``code_revision``, part of their identity) and so do the J_DTW studies'
 block configs, so after any change of the code a rerun with the same ``--out`` redoes the work
 instead of reusing rows computed by other code; with the code unchanged it resumes. Code
@@ -15,8 +16,8 @@ import hashlib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SOURCES = ("fwmg", "envs", "experiments", "assets")
-"""Folders under the project root whose files the results depend on."""
+SOURCES = ("fwmg", "envs", "experiments")
+"""Packages under the project root (or site-packages) whose files the results depend on."""
 
 LENGTH = 12
 """Hex digits of the revision kept."""

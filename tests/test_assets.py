@@ -1,4 +1,4 @@
-"""Layout of assets/ and the published numbers of our Panda model."""
+"""Layout of envs/assets/ (package data) and the published numbers of our Panda model."""
 
 from __future__ import annotations
 
@@ -8,9 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from envs import scene
+from envs import package_data, scene
+from envs.errors import EnvsError
 
-ASSETS = scene.ASSETS_DIR
+ASSETS = package_data.ASSETS_DIR
 MODEL_DIRS = sorted(p for p in ASSETS.iterdir() if p.is_dir())
 XML_FILES = sorted(ASSETS.rglob("*.xml"))
 
@@ -20,6 +21,18 @@ GAZ_MASSES = [4.970684, 0.646926, 3.228604, 3.587895, 1.225946, 1.666555, 0.7355
 
 def test_there_is_a_model_folder():
     assert MODEL_DIRS, f"no model folder under {ASSETS}"
+
+
+def test_package_data_lies_inside_the_envs_package():
+    envs_dir = Path(scene.__file__).resolve().parent
+    assert ASSETS.resolve() == envs_dir / "assets"
+    assert package_data.SITUATIONS_DIR.resolve() == envs_dir / "situations"
+    assert package_data.PANDA_XML.is_file() and package_data.PANDA_SCENE_XML.is_file()
+
+
+def test_missing_package_folder_is_a_clear_error():
+    with pytest.raises(EnvsError, match="not found as a folder"):
+        package_data.package_dir("no_such_folder")
 
 
 @pytest.mark.parametrize("folder", MODEL_DIRS, ids=lambda p: p.name)
@@ -41,7 +54,7 @@ def test_every_xml_compiles_and_steps_without_warnings(path: Path):
 
 @pytest.fixture(scope="module")
 def panda() -> mujoco.MjModel:
-    return mujoco.MjModel.from_xml_path(str(scene.PANDA_XML))
+    return mujoco.MjModel.from_xml_path(str(package_data.PANDA_XML))
 
 
 def test_solver_options(panda):
@@ -89,7 +102,7 @@ def test_home_keyframe(panda):
 
 
 def test_gripper_closes_and_opens_in_free_space():
-    model = mujoco.MjModel.from_xml_path(str(ASSETS / "panda" / "scene.xml"))
+    model = mujoco.MjModel.from_xml_path(str(package_data.PANDA_SCENE_XML))
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     fingers = [model.joint(j).qposadr[0] for j in ("finger_joint1", "finger_joint2")]

@@ -11,8 +11,9 @@ import pytest
 
 import envs
 from envs.control import PANDA_VELOCITY_LIMITS, ArmIK, ControlConfig, JointImpedance
+from envs.package_data import PANDA_SCENE_XML
 from envs.sampling import SHOULDER
-from envs.scene import ASSETS_DIR, HOME_Q
+from envs.scene import HOME_Q
 from envs.trial import TrialConfig
 
 
@@ -27,7 +28,7 @@ def _timed_plan(t: np.ndarray, positions: np.ndarray, quat: np.ndarray) -> envs.
 
 
 def test_impedance_holds_home_within_1mm() -> None:
-    model = mujoco.MjModel.from_xml_path(str(ASSETS_DIR / "panda" / "scene.xml"))
+    model = mujoco.MjModel.from_xml_path(str(PANDA_SCENE_XML))
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     mujoco.mj_forward(model, data)
@@ -49,7 +50,7 @@ def test_impedance_holds_home_within_1mm() -> None:
 
 
 def test_torques_are_clipped_to_the_limits() -> None:
-    model = mujoco.MjModel.from_xml_path(str(ASSETS_DIR / "panda" / "scene.xml"))
+    model = mujoco.MjModel.from_xml_path(str(PANDA_SCENE_XML))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     cfg = ControlConfig()
@@ -65,7 +66,7 @@ def test_torques_are_clipped_to_the_limits() -> None:
 def test_impedance_follows_the_data_it_is_applied_to() -> None:
     """The law keeps views of the last data's arrays: alternating two datas (and a reset one)
     gives each the torques of a law that never saw the other."""
-    model = mujoco.MjModel.from_xml_path(str(ASSETS_DIR / "panda" / "scene.xml"))
+    model = mujoco.MjModel.from_xml_path(str(PANDA_SCENE_XML))
     cfg = ControlConfig()
 
     def law() -> JointImpedance:
