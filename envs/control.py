@@ -4,9 +4,9 @@ Two loops (rates in ``ControlConfig``; the defaults are a 100 Hz control tick ov
 physics step, e.g. 500 Hz):
 
 * Control tick (``control_dt``): mink solves the differential IK of the right arm's seven joints
-  toward the plan's TCP pose. The IK runs on a robot-only model (``envs/assets/panda/panda.xml``: the
-  arm, the hand and its two finger joints, nothing else), so the objects' free joints and the left
-  arm are not part of the problem at all. Tasks: a ``FrameTask`` on the ``tcp`` site
+  toward the plan's TCP pose. The IK runs on a robot-only model
+  (``envs/assets/panda/panda.xml``: the arm, the hand and its two finger joints, nothing else), so
+  the objects' free joints and the left arm are not part of the problem at all. Tasks: a ``FrameTask`` on the ``tcp`` site
   (position cost 1, orientation cost ``orientation_cost``) and a ``PostureTask`` toward the
   initial configuration with a small cost (it only resolves the arm's redundancy); limits:
   ``ConfigurationLimit`` and ``VelocityLimit`` (Franka's published joint speed limits times

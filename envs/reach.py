@@ -1,7 +1,7 @@
 """Reachability: mink IK of one Panda (robot-only model) to a TCP pose in the world.
 
-The IK runs on ``envs/assets/panda/panda.xml`` alone (arm, hand, two finger joints), so no object or
-other arm is part of the problem; a world pose is first expressed in the arm's base frame (both
+The IK runs on ``envs/assets/panda/panda.xml`` alone (arm, hand, two finger joints), so no object
+or other arm is part of the problem; a world pose is first expressed in the arm's base frame (both
 bases have the world's orientation). Iterated differential IK: ``FrameTask`` on the ``tcp`` site
 plus a light ``PostureTask`` (it resolves the redundancy towards the seed), joint limits from
 ``ConfigurationLimit``, solver daqp. Converged when the TCP is within ``position_tolerance`` and

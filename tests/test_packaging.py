@@ -96,6 +96,7 @@ def test_wheel_and_sdist_hold_the_models_situation_sets_and_py_typed(dist: Path)
     assert expected | {"pyproject.toml", "README.md"} <= in_sdist, sorted(expected - in_sdist)
 
 
+@pytest.mark.slow  # about 15-20 s: build, venv, record and one trial
 def test_installed_wheel_records_and_evaluates_outside_the_repository(
     dist: Path, tmp_path: Path
 ) -> None:
