@@ -13,9 +13,15 @@ Gradient: for the fixed optimal warping path ``L`` is a weighted sum of point di
 :func:`fwmg.transform.transform_local`. The value reported is always the exact DTW mean.
 
 Conditioning: the unnormalised basis is nearly collinear (condition number ~1e8 on the grid
-for ``Q = 10, h = 5``), so SLSQP runs on whitened coordinates ``z = S V^T w`` from the SVD
-``Phi_grid = U S V^T``: ``Phi_grid w = U z``. This is an exact linear change of variables
-(same problem, same optimum) that spares the quasi-Newton method the ill-conditioning.
+for ``Q = 10, h = 5``, ~1e17 for ``Q = 20``), so SLSQP runs on whitened coordinates ``z`` of a
+truncated SVD of the basis on the grid, ``Phi_grid = U S V^T``: only the ``r`` singular values
+``s_j >= rcond * s_1`` are kept, ``w = V_r S_r^{-1} z`` and ``Phi_grid w = U_r z``. Without the
+truncation the directions with ``s_j`` near machine precision multiply rounding errors by
+``1 / s_j``: the gradient in ``z`` is noise and SLSQP stops early at a poor point that it reports
+as a success. The dropped directions change ``f2`` on the grid by at most ``s_{r+1} |z|``, below
+rounding (``rcond = 1e-10``); every ``w`` the fit returns is the minimum-norm one for its ``f2``.
+At ``Q = 10, h = 5`` nothing is truncated (``s_10 / s_1 = 1.5e-8``): the change of variables is
+exact, as before.
 """
 
 from __future__ import annotations
@@ -57,6 +63,10 @@ def single_threaded_blas() -> Iterator[None]:
         yield
 
 
+DEFAULT_RCOND = 1e-10
+"""Singular values of the grid basis below ``DEFAULT_RCOND`` times the largest are truncated."""
+
+
 F2Function = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 """Relevance weight of frame 2 as a function of progress values, (T,) -> (T,)."""
 
@@ -75,6 +85,8 @@ class FitDiagnostics:
         message: SLSQP's exit message.
         n_pairs: Number of ordered pairs ``M (M-1)``.
         max_constraint_violation: Largest violation of ``0 <= f2 <= 1`` on the grid.
+        basis_rank: Number of singular values of the grid basis kept (see the module
+            docstring); None for fits without a basis (the fixed ablations).
     """
 
     objective: float
@@ -86,13 +98,14 @@ class FitDiagnostics:
     message: str
     n_pairs: int
     max_constraint_violation: float
+    basis_rank: int | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> FitDiagnostics:
-        return cls(**{k: data[k] for k in cls.__dataclass_fields__})
+        return cls(**{k: data[k] for k in cls.__dataclass_fields__ if k in data})
 
 
 @dataclass(frozen=True)
@@ -203,6 +216,7 @@ def fit_relevance_weights(
     ftol: float = 1e-10,
     band: float | None = None,
     w0: NDArray[np.float64] | None = None,
+    rcond: float = DEFAULT_RCOND,
 ) -> tuple[NDArray[np.float64], FitDiagnostics]:
     """Fit ``w`` by SLSQP over all ordered pairs of ``demos``.
 
@@ -214,25 +228,33 @@ def fit_relevance_weights(
         max_iter: SLSQP iteration limit.
         ftol: SLSQP's tolerance on the objective.
         band: Optional Sakoe-Chiba radius for the DTW (None: exact, the paper's).
-        w0: Initial weights (Q,); default zeros (``f2 = 0``, feasible).
+        w0: Initial weights (Q,); default zeros (``f2 = 0``, feasible). Its component
+            outside the kept singular directions is dropped.
+        rcond: Relative tolerance below which singular values of the grid basis are
+            truncated, in [0, 1) (0 keeps every non-zero one).
 
     Returns:
         ``w`` (Q,) and the :class:`FitDiagnostics`. ``w`` is the best feasible point SLSQP
         evaluated (its last iterate unless a line search overshot).
 
     Raises:
-        FitError: fewer than 2 demos, or a non-finite objective.
+        FitError: fewer than 2 demos, a non-finite objective, a bad ``w0`` or ``rcond``.
         InvalidDemonstrationError: demos that are not two-frame Demonstrations.
     """
     start = time.perf_counter()
     objective = PairwiseObjective(demos, n_basis, spread, band)
+    if not (np.isfinite(rcond) and 0.0 <= rcond < 1.0):
+        raise FitError(f"rcond must be in [0, 1), got {rcond!r}.")
     grid_basis = rbf_basis(progress_grid(n_grid), n_basis, spread)  # (G, Q)
     U, S, Vt = np.linalg.svd(grid_basis, full_matrices=False)
-    to_w = Vt.T / S  # w = to_w @ z
+    rank = max(1, int(np.sum(S > rcond * S[0])))
+    U, S, Vt = U[:, :rank], S[:rank], Vt[:rank]  # (G, r), (r,), (r, Q)
+    to_w = Vt.T / S  # (Q, r): w = to_w @ z
     w_init = np.zeros(n_basis) if w0 is None else np.asarray(w0, dtype=np.float64)
     if w_init.shape != (n_basis,) or not np.all(np.isfinite(w_init)):
         raise FitError(f"w0 must be a finite array of shape ({n_basis},), got {w_init.shape}.")
     z_init = S * (Vt @ w_init)
+    w_init = to_w @ z_init
 
     best: dict[str, Any] = {"value": np.inf, "z": z_init, "count": 0}
 
@@ -277,5 +299,6 @@ def fit_relevance_weights(
         message=str(result.message),
         n_pairs=objective.n_pairs,
         max_constraint_violation=violation(z_best),
+        basis_rank=rank,
     )
     return w, diagnostics
