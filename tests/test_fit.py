@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 
 import numpy as np
 import pytest
+from numpy.polynomial import legendre
+from scipy.optimize import minimize
 
 from fwmg import (
     Demonstration,
@@ -88,6 +91,81 @@ def test_band_fit_agrees_with_the_exact_fit(demos: list[Demonstration]) -> None:
     assert d_band.objective < 1e-3
 
 
+def _bumped(demos: list[Demonstration], seed: int) -> list[Demonstration]:
+    """The demos with a seeded 2 cm bump each, so that no f2 reproduces them (optimum > 0)."""
+    bumped = []
+    for i, demo in enumerate(demos):
+        s = np.linspace(0.0, 1.0, len(demo.positions))
+        direction = np.random.default_rng([seed, i]).normal(size=3)
+        bump = 0.02 * np.sin(np.pi * s)[:, None] * direction
+        bumped.append(Demonstration(positions=demo.positions + bump, frames=demo.frames))
+    return bumped
+
+
+def _legendre_reference(demos: list[Demonstration], degree: int = 11) -> float:
+    """Best objective over ``f2 = sum_j a_j P_j(2d - 1)`` (Legendre basis: condition number
+    4.6 on the grid), SLSQP with finite-difference gradients, same constraints on the grid."""
+    objective = PairwiseObjective(demos)
+    vander = legendre.legvander(2 * progress_grid(100) - 1, degree)
+
+    def f2_of(a: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+        return lambda d: legendre.legvander(2 * d - 1, degree) @ a
+
+    constraints = {
+        "type": "ineq",
+        "fun": lambda a: np.concatenate([vander @ a, 1 - vander @ a]),
+        "jac": lambda a: np.vstack([vander, -vander]),
+    }
+    result = minimize(
+        lambda a: objective.value_for(f2_of(a)),
+        np.zeros(degree + 1),
+        method="SLSQP",
+        constraints=[constraints],
+        options={"maxiter": 500, "ftol": 1e-12},
+    )
+    return objective.value_for(f2_of(result.x))
+
+
+def test_q20_fit_reaches_the_well_conditioned_optimum() -> None:
+    # At Q = 20, h = 5 the grid basis has condition number ~8e16; without truncating its
+    # singular values SLSQP stopped after ~10 iterations at 3x the optimum (0.034 here).
+    demos = _bumped(make_synthetic_demos(3, np.random.default_rng(0)), seed=0)
+    w, diagnostics = fit_relevance_weights(demos, n_basis=20, spread=5.0)
+    reference = _legendre_reference(demos)
+    assert reference > 0.01  # the bumps make the optimum positive
+    assert diagnostics.objective == pytest.approx(reference, rel=2e-3)
+    assert diagnostics.basis_rank == 12 and diagnostics.success
+    assert diagnostics.max_constraint_violation <= 1e-9
+    fitted = rbf_basis(progress_grid(100), 20, 5.0) @ w
+    assert fitted.min() >= -1e-9 and fitted.max() <= 1 + 1e-9
+
+
+def test_q20_fit_recovers_the_known_sigmoid(demos: list[Demonstration]) -> None:
+    w, diagnostics = fit_relevance_weights(demos, n_basis=20, spread=5.0)
+    grid = progress_grid(100)
+    assert np.max(np.abs(rbf_basis(grid, 20, 5.0) @ w - synthetic_f2(grid))) < 0.05
+    assert diagnostics.objective < 1e-4
+
+
+def test_truncation_leaves_the_paper_basis_unchanged(demos: list[Demonstration]) -> None:
+    # Q = 10, h = 5: s_10 / s_1 = 1.5e-8 > rcond, so the whitening is the exact change of
+    # variables it always was, to the last bit.
+    w, diagnostics = fit_relevance_weights(demos[:2])
+    w_full, diagnostics_full = fit_relevance_weights(demos[:2], rcond=0.0)
+    np.testing.assert_array_equal(w, w_full)
+    assert diagnostics.basis_rank == diagnostics_full.basis_rank == 10
+    assert diagnostics.objective == diagnostics_full.objective
+
+
+def test_truncated_w_is_the_minimum_norm_one(demos: list[Demonstration]) -> None:
+    w, diagnostics = fit_relevance_weights(demos[:2], n_basis=20, spread=5.0)
+    grid_basis = rbf_basis(progress_grid(100), 20, 5.0)
+    Vt = np.linalg.svd(grid_basis)[2]
+    assert diagnostics.basis_rank is not None and diagnostics.basis_rank < 20
+    # w has no component along the dropped right singular vectors
+    assert np.max(np.abs(Vt[diagnostics.basis_rank :] @ w)) < 1e-9 * np.linalg.norm(w)
+
+
 def test_bad_input_raises(demos: list[Demonstration]) -> None:
     with pytest.raises(FitError, match="at least 2 demonstrations"):
         fit_relevance_weights(demos[:1])
@@ -104,3 +182,6 @@ def test_bad_input_raises(demos: list[Demonstration]) -> None:
         fit_relevance_weights([demos[0], demos[1].positions])  # type: ignore[list-item]
     with pytest.raises(FitError, match="w0"):
         fit_relevance_weights(demos[:2], w0=np.zeros(3))
+    for rcond in (-1e-3, 1.0, np.nan):
+        with pytest.raises(FitError, match=r"rcond must be in \[0, 1\)"):
+            fit_relevance_weights(demos[:2], rcond=rcond)
