@@ -27,6 +27,7 @@ from fwmg.errors import (
 )
 from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_relevance_weights
 from fwmg.frames import Frame
+from fwmg.framogen import FramogenDemos, load_framogen_demo, load_framogen_flower
 from fwmg.generator import FrameWeightedGenerator, situation_distance
 from fwmg.methods import (
     METHODS,
@@ -69,6 +70,7 @@ __all__ = [
     "FixedF2Generator",
     "Frame",
     "FrameWeightedGenerator",
+    "FramogenDemos",
     "FwmgError",
     "InvalidDemonstrationError",
     "InvalidFrameError",
@@ -97,6 +99,8 @@ __all__ = [
     "gripper_events",
     "load_demo",
     "load_demos",
+    "load_framogen_demo",
+    "load_framogen_flower",
     "make_method",
     "make_synthetic_demos",
     "method_names",

@@ -9,6 +9,7 @@ from experiments.commands import (
     fit,
     generate,
     paper,
+    realdata,
     record,
     render,
     synthetic,
@@ -24,6 +25,7 @@ COMMANDS: list[ModuleType] = [
     generate,
     evaluate,
     paper,
+    realdata,
     view,
     render,
 ]
