@@ -71,7 +71,7 @@ def test_json_has_every_figure(result: dict[str, Any]) -> None:
 
 def test_table_prints_the_rows_and_anchors(
     clone: Path,
-    result: dict,
+    result: dict[str, Any],
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     assert main(["realdata", "--framogen", str(clone)]) == 0
