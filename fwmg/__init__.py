@@ -35,6 +35,7 @@ from fwmg.methods import (
     get_method_spec,
     make_method,
     method_names,
+    method_settings,
     register_method,
 )
 from fwmg.orientation import (
@@ -47,8 +48,9 @@ from fwmg.preprocess import drop_close_points, resample_arc_length
 from fwmg.progress import progress_index
 from fwmg.relevance import basis_centres, progress_grid, rbf_basis
 from fwmg.segmentation import Segmented, gripper_events, split_at_gripper_events
+from fwmg.selection import Selection, cross_validation_scores, select_parameters
 from fwmg.synthetic import make_synthetic_demos, synthetic_f2
-from fwmg.tpgmm import TPGMM, EMDiagnostics
+from fwmg.tpgmm import TPGMM, EMDiagnostics, TPGMMTuning
 from fwmg.trajectory import Demonstration, Trajectory
 from fwmg.transform import SituationChange, situation_change, transform_trajectory
 
@@ -81,12 +83,15 @@ __all__ = [
     "OrientationMode",
     "PairwiseObjective",
     "Segmented",
+    "Selection",
     "SituationChange",
     "SituationSampler",
     "SwitchF2Generator",
+    "TPGMMTuning",
     "Trajectory",
     "UnknownMethodError",
     "basis_centres",
+    "cross_validation_scores",
     "drop_close_points",
     "dtw_distance",
     "dtw_distance_and_gradient",
@@ -100,6 +105,7 @@ __all__ = [
     "make_method",
     "make_synthetic_demos",
     "method_names",
+    "method_settings",
     "perturbation_sampler",
     "progress_grid",
     "progress_index",
@@ -107,6 +113,7 @@ __all__ = [
     "register_method",
     "resample_arc_length",
     "save_demo",
+    "select_parameters",
     "situation_change",
     "situation_distance",
     "slerp_orientations",

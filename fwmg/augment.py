@@ -8,7 +8,7 @@ paper) and TP-GMM is fitted on the union.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -16,7 +16,8 @@ from scipy.spatial.transform import Rotation
 from fwmg.errors import FitError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
 from fwmg.methods import Method, check_demonstrations
-from fwmg.tpgmm import TPGMM
+from fwmg.selection import Selection
+from fwmg.tpgmm import DEFAULT_TUNING, TPGMM, TPGMMTuning
 from fwmg.trajectory import Demonstration, Trajectory, check_same_frame_count
 
 SituationSampler = Callable[[np.random.Generator], list[Frame]]
@@ -77,8 +78,10 @@ class AugmentedTPGMM:
             demos in :meth:`fit`.
         model: the (unfitted) method fitted on the union; default :class:`fwmg.TPGMM` with
             the parameters below.
-        n_components, reg, tol, max_iter, reproduction, orientation: passed to
-            :class:`fwmg.TPGMM` when ``model`` is None.
+        n_components, reg, tol, max_iter, reproduction, orientation, tuning: passed to
+            :class:`fwmg.TPGMM` when ``model`` is None. With ``"auto"`` TP-GMM chooses them
+            on its own training set, the demos plus the generated ones (all made from the
+            demos), by cross-validation (``selection``).
         seed: seeds the situation draws and the generator's ``rng``, and TP-GMM.
 
     Attributes (after fit):
@@ -93,13 +96,14 @@ class AugmentedTPGMM:
         n_total: int = 9,
         generator: Method | None = None,
         model: Method | None = None,
-        n_components: int = 6,
-        reg: float = 1e-6,
+        n_components: int | Literal["auto"] = 6,
+        reg: float | Literal["auto"] = 1e-6,
         tol: float = 1e-6,
         max_iter: int = 200,
         reproduction: Literal["joint", "per-frame"] = "joint",
         orientation: Literal["slerp"] | None = "slerp",
         seed: int = 0,
+        tuning: TPGMMTuning = DEFAULT_TUNING,
     ) -> None:
         if int(n_total) < 1:
             raise FitError(f"n_total must be >= 1, got {n_total}.")
@@ -118,6 +122,7 @@ class AugmentedTPGMM:
                 reproduction=reproduction,
                 orientation=orientation,
                 seed=seed,
+                tuning=tuning,
             )
         )
         self.synthetic_demos: list[Demonstration] = []
@@ -127,6 +132,19 @@ class AugmentedTPGMM:
     def tpgmm(self) -> Method:
         """The model fitted on the augmented set (a :class:`fwmg.TPGMM` by default)."""
         return self.model
+
+    @property
+    def selection(self) -> Selection | None:
+        """The model's choice of its ``"auto"`` parameters on the augmented set, if any."""
+        return getattr(self.model, "selection", None)
+
+    def settings(self) -> dict[str, Any]:
+        """JSON-safe fitted settings for result rows: the model's and ``n_total``."""
+        if not self._fitted:
+            raise NotFittedError("AugmentedTPGMM is not fitted; call fit(demos) first.")
+        model_settings = getattr(self.model, "settings", None)
+        own = model_settings() if callable(model_settings) else {}
+        return {**own, "n_total": self.n_total}
 
     def __repr__(self) -> str:
         return f"AugmentedTPGMM(n_total={self.n_total}, model={self.model!r}, seed={self.seed})"

@@ -183,6 +183,16 @@ def make_method(name: str, **overrides: Any) -> Method:
     return get_method_spec(name)(**overrides)
 
 
+def method_settings(model: Any) -> dict[str, Any]:
+    """JSON-safe settings a fitted method chose or was given, for result rows.
+
+    ``model.settings()`` when the method has it (TP-GMM: the chosen ``n_components``, ``reg``
+    and how they were set), else ``{}``.
+    """
+    settings = getattr(model, "settings", None)
+    return dict(settings()) if callable(settings) else {}
+
+
 register_method(
     "fwmg",
     _lazy("fwmg.generator", "FrameWeightedGenerator"),
@@ -190,14 +200,18 @@ register_method(
     "frame-weighted motion generation (the paper's method)",
 )
 register_method(
-    "tpgmm", _lazy("fwmg.tpgmm", "TPGMM"), {"n_components": 6}, "TP-GMM with GMR (Calinon 2016)"
+    "tpgmm",
+    _lazy("fwmg.tpgmm", "TPGMM"),
+    {"n_components": "auto", "reg": "auto"},
+    "TP-GMM with GMR (Calinon 2016); K and reg chosen on the training demos "
+    "(the paper's: n_components=6, reg=1e-6)",
 )
 register_method(
     "tpgmm-augmented",
     _lazy("fwmg.augment", "AugmentedTPGMM"),
-    {"n_total": 9, "n_components": 6},
-    "TP-GMM on the demos augmented to n_total by frame-weighted generation; "
-    "pass situation_sampler(rng) -> [Frame, Frame]",
+    {"n_total": 9, "n_components": "auto", "reg": "auto"},
+    "TP-GMM on the demos augmented to n_total by frame-weighted generation, K and reg "
+    "chosen on the augmented set; pass situation_sampler(rng) -> [Frame, Frame]",
 )
 register_method(
     "fixed-f2-0",

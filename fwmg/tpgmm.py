@@ -18,24 +18,86 @@ GMR conditions the fused mixture on ``s`` to give the mean path and its covarian
 
 from __future__ import annotations
 
+import os
 import time as _time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.cluster.vq import kmeans2
 
-from fwmg.errors import FitError, InvalidDemonstrationError, InvalidTrajectoryError, NotFittedError
+from fwmg.errors import (
+    FitError,
+    InvalidDemonstrationError,
+    InvalidTrajectoryError,
+    ModelFileError,
+    NotFittedError,
+)
 from fwmg.frames import Frame
 from fwmg.generator import DEFAULT_ROTATION_WEIGHT, situation_distance
 from fwmg.methods import check_demonstrations
+from fwmg.model_io import demonstration_from_state, demonstration_state, load_state, save_state
 from fwmg.orientation import slerp_orientations
 from fwmg.progress import progress_index
+from fwmg.selection import DEFAULT_MAX_FOLDS, Selection, select_parameters
 from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration, Trajectory
 
+if TYPE_CHECKING:
+    from typing_extensions import Self
+
 _LOG_2PI = float(np.log(2.0 * np.pi))
+
+AUTO = "auto"
+"""Value of ``n_components`` / ``reg`` meaning: choose it from the training demos."""
+
+MODEL_KIND = "fwmg-tpgmm"
+MODEL_VERSION = 1
+
+
+@dataclass(frozen=True)
+class TPGMMTuning:
+    """The grid and the cross-validation that choose TP-GMM's ``"auto"`` parameters.
+
+    The criterion is :func:`fwmg.selection.select_parameters` (mean held-out J_DTW, leave-one-
+    out for up to ``max_folds`` demos); see ``docs/baseline_tuning.md`` for why.
+
+    Attributes:
+        reg: candidate regularisations, (units of s and metres)^2, tried largest first (so a
+            tie goes to the smoother model).
+        n_components: candidate numbers of components, tried smallest first.
+        max_folds: at most this many folds (:func:`fwmg.selection.fold_indices`).
+        tol: EM tolerance of the candidate fits (per point; looser than the final fit's: an
+            early stop that changes the reproduced path by far less than the differences
+            between candidates, and keeps tuning near a second on 9 demos).
+    """
+
+    reg: tuple[float, ...] = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
+    n_components: tuple[int, ...] = (3, 4, 5, 6, 7, 8, 9, 10)
+    max_folds: int = DEFAULT_MAX_FOLDS
+    tol: float = 1e-4
+
+    def __post_init__(self) -> None:
+        if not self.reg or not all(np.isfinite(r) and r > 0 for r in self.reg):
+            raise FitError(f"tuning reg grid must be finite positive numbers, got {self.reg}.")
+        if not self.n_components or not all(int(k) >= 1 for k in self.n_components):
+            raise FitError(
+                f"tuning n_components grid must be positive integers, got {self.n_components}."
+            )
+        if int(self.max_folds) < 2:
+            raise FitError(f"tuning max_folds must be >= 2, got {self.max_folds}.")
+        if not (np.isfinite(self.tol) and self.tol >= 0):
+            raise FitError(f"tuning tol must be finite and >= 0, got {self.tol}.")
+
+    def candidates(self, n_components: int | str, reg: float | str) -> list[dict[str, int | float]]:
+        """Grid points, ``n_components`` outer, ``reg`` inner; a fixed value is kept fixed."""
+        ks = self.n_components if n_components == AUTO else (int(n_components),)
+        regs = self.reg if reg == AUTO else (float(reg),)
+        return [{"n_components": int(k), "reg": float(r)} for k in ks for r in regs]
+
+
+DEFAULT_TUNING = TPGMMTuning()
 
 
 @dataclass(frozen=True)
@@ -160,8 +222,10 @@ class TPGMM:
     decreases; for ``reg -> 0`` it is the plain log-likelihood.
 
     Args:
-        n_components: number of Gaussian components K (the paper uses 6).
-        reg: covariance regularisation added to the diagonal, (units of s and metres)^2; > 0.
+        n_components: number of Gaussian components K (the paper uses 6), or ``"auto"``:
+            chosen at fit time from the training demos by ``tuning``.
+        reg: covariance regularisation added to the diagonal, (units of s and metres)^2; > 0;
+            or ``"auto"`` (chosen like ``n_components``; the paper leaves it at 1e-6).
         tol: stop when the log-likelihood improves by less than ``tol`` per data point.
         max_iter: cap on EM iterations.
         n_frames: number of task frames every demo must carry (frame 1 start, frame 2 end).
@@ -180,12 +244,17 @@ class TPGMM:
             demo nearest to the new situation, carried with frame 1, slerped over the
             generated path's progress index to its final orientation carried with frame 2), so
             the baseline can be executed like the other methods; None: no orientations.
+        tuning: grid and folds used for the ``"auto"`` parameters (unused without them).
+
+    Attributes (after fit):
+        selection: the :class:`fwmg.Selection` made on the training demos, or None when
+            ``n_components`` and ``reg`` were both given.
     """
 
     def __init__(
         self,
-        n_components: int = 6,
-        reg: float = 1e-6,
+        n_components: int | Literal["auto"] = 6,
+        reg: float | Literal["auto"] = 1e-6,
         tol: float = 1e-6,
         max_iter: int = 200,
         n_frames: int = 2,
@@ -193,11 +262,16 @@ class TPGMM:
         seed: int = 0,
         reproduction: Literal["joint", "per-frame"] = "joint",
         orientation: Literal["slerp"] | None = "slerp",
+        tuning: TPGMMTuning = DEFAULT_TUNING,
     ) -> None:
-        if int(n_components) < 1:
-            raise FitError(f"n_components must be a positive integer, got {n_components}.")
-        if not (np.isfinite(reg) and reg > 0):
-            raise FitError(f"reg must be a finite positive number, got {reg}.")
+        if n_components != AUTO and (isinstance(n_components, str) or int(n_components) < 1):
+            raise FitError(
+                f"n_components must be a positive integer or 'auto', got {n_components!r}."
+            )
+        if reg != AUTO and (isinstance(reg, str) or not (np.isfinite(reg) and float(reg) > 0)):
+            raise FitError(f"reg must be a finite positive number or 'auto', got {reg!r}.")
+        if not isinstance(tuning, TPGMMTuning):
+            raise FitError(f"tuning must be a fwmg.TPGMMTuning, got {type(tuning).__name__}.")
         if not (np.isfinite(tol) and tol >= 0):
             raise FitError(f"tol must be finite and >= 0, got {tol}.")
         if int(max_iter) < 0:
@@ -210,8 +284,11 @@ class TPGMM:
             raise FitError(f"reproduction must be 'joint' or 'per-frame', got {reproduction!r}.")
         if orientation not in ("slerp", None):
             raise FitError(f"orientation must be 'slerp' or None, got {orientation!r}.")
-        self.n_components = int(n_components)
-        self.reg = float(reg)
+        self.n_components: int | Literal["auto"] = (
+            AUTO if n_components == AUTO else int(n_components)
+        )
+        self.reg: float | Literal["auto"] = AUTO if reg == AUTO else float(reg)
+        self.tuning = tuning
         self.tol = float(tol)
         self.max_iter = int(max_iter)
         self.n_frames = int(n_frames)
@@ -226,10 +303,13 @@ class TPGMM:
         self._diagnostics: EMDiagnostics | None = None
         self._mean_length = 0
         self._mean_duration: float | None = None
+        self._fitted_n_components = 0
+        self._fitted_reg = 0.0
+        self._selection: Selection | None = None
 
     def __repr__(self) -> str:
         return (
-            f"TPGMM(n_components={self.n_components}, reg={self.reg:g}, tol={self.tol:g}, "
+            f"TPGMM(n_components={self.n_components!r}, reg={self.reg!r}, tol={self.tol:g}, "
             f"max_iter={self.max_iter}, n_frames={self.n_frames}, init={self.init!r}, "
             f"seed={self.seed}, reproduction={self.reproduction!r}, orientation={self.orientation!r})"
         )
@@ -268,6 +348,32 @@ class TPGMM:
         return self._diagnostics
 
     @property
+    def selection(self) -> Selection | None:
+        """The choice of the ``"auto"`` parameters on the training demos (None if none)."""
+        self._require_fitted()
+        return self._selection
+
+    @property
+    def fitted_n_components(self) -> int:
+        """Number of components of the fitted mixture (the chosen one for ``"auto"``)."""
+        self._require_fitted()
+        return self._fitted_n_components
+
+    @property
+    def fitted_reg(self) -> float:
+        """Regularisation of the fitted mixture (the chosen one for ``"auto"``)."""
+        self._require_fitted()
+        return self._fitted_reg
+
+    def settings(self) -> dict[str, Any]:
+        """JSON-safe fitted settings for result rows: K, reg and how they were set."""
+        return {
+            "n_components": self.fitted_n_components,
+            "reg": self.fitted_reg,
+            "tuning": "fixed" if self.selection is None else self.selection.criterion,
+        }
+
+    @property
     def loglik_history(self) -> NDArray[np.float64]:
         """(n_iter + 1,) regularised log-likelihood after initialisation and each iteration."""
         return self.diagnostics.loglik_history
@@ -299,6 +405,7 @@ class TPGMM:
         means: NDArray[np.float64],
         covariances: NDArray[np.float64],
         log_priors: NDArray[np.float64],
+        reg: float,
     ) -> NDArray[np.float64]:
         """(K, N) ``log pi_k + sum_j [log N(X_j | mu_kj, Sigma_kj) - reg/2 tr Sigma_kj^{-1}]``."""
         D = X.shape[-1]
@@ -309,7 +416,7 @@ class TPGMM:
         maha = (z * z).sum(axis=-1)  # (K, F, N)
         log_det = 2.0 * np.log(np.diagonal(chol, axis1=-2, axis2=-1)).sum(axis=-1)  # (K, F)
         trace_precision = (chol_inv * chol_inv).sum(axis=(-2, -1))
-        per_frame = -0.5 * (maha + (D * _LOG_2PI + log_det + self.reg * trace_precision)[..., None])
+        per_frame = -0.5 * (maha + (D * _LOG_2PI + log_det + reg * trace_precision)[..., None])
         return np.asarray(log_priors[:, None] + per_frame.sum(axis=1))
 
     def _m_step(
@@ -317,6 +424,7 @@ class TPGMM:
         X: NDArray[np.float64],
         resp: NDArray[np.float64],
         previous: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
+        reg: float,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Priors (K,), means (K, F, D), covariances (K, F, D, D) from responsibilities (K, N)."""
         _, N, D = X.shape
@@ -327,13 +435,13 @@ class TPGMM:
         diff = X[None] - means[:, :, None, :]  # (K, F, N, D)
         weighted = diff * resp[:, None, :, None]
         covs = (np.swapaxes(weighted, -1, -2) @ diff) / safe_Nk[:, None, None, None]
-        covs = 0.5 * (covs + np.swapaxes(covs, -1, -2)) + self.reg * np.eye(D)
+        covs = 0.5 * (covs + np.swapaxes(covs, -1, -2)) + reg * np.eye(D)
         if not np.all(alive):
             # A component nobody is responsible for keeps its old Gaussians with prior 0: it no
             # longer contributes to the likelihood, so the objective is unchanged by it.
             if previous is None:
                 raise FitError(
-                    f"initialisation left {int(np.sum(~alive))} of {self.n_components} "
+                    f"initialisation left {int(np.sum(~alive))} of {len(alive)} "
                     "components without data; use fewer components or init='kbins'."
                 )
             means[~alive] = previous[0][~alive]
@@ -341,9 +449,8 @@ class TPGMM:
         return Nk / N, means, covs
 
     def _initial_responsibilities(
-        self, demos: Sequence[Demonstration], X: NDArray[np.float64]
+        self, demos: Sequence[Demonstration], X: NDArray[np.float64], K: int
     ) -> NDArray[np.float64]:
-        K = self.n_components
         N = X.shape[1]
         if self.init == "kbins":
             labels = np.concatenate(
@@ -362,6 +469,10 @@ class TPGMM:
     def fit(self, demos: Sequence[Demonstration]) -> TPGMM:
         """Fit the mixture by EM jointly over the frames.
 
+        ``"auto"`` parameters are first chosen on ``demos`` by cross-validated J_DTW over
+        ``tuning``'s grid (:func:`fwmg.selection.select_parameters`; recorded in
+        ``selection``), then the mixture is fitted on all of ``demos`` with the choice.
+
         Args:
             demos: demonstrations with exactly ``n_frames`` task frames each; their lengths may
                 differ (each is mapped to ``s`` in [0, 1]).
@@ -371,31 +482,83 @@ class TPGMM:
 
         Raises:
             InvalidDemonstrationError: a demo is not a Demonstration or has the wrong frames.
-            FitError: no demos, or more components than points in the longest demo.
+            FitError: no demos, more components than points in the longest demo, or
+                ``"auto"`` with fewer than 2 demos.
         """
         t0 = _time.perf_counter()
         demos = check_demonstrations(demos, "TP-GMM", self.n_frames)
+        selection = None
+        n_components, reg = self.n_components, self.reg
+        if AUTO in (n_components, reg):
+            selection = self.select(demos)
+            n_components = int(selection.chosen["n_components"])
+            reg = float(selection.chosen["reg"])
+        assert not isinstance(n_components, str) and not isinstance(reg, str)
+        self._fit_em(demos, n_components, reg)
+        self._selection = selection
+        assert self._diagnostics is not None
+        self._diagnostics = EMDiagnostics(
+            loglik_history=self._diagnostics.loglik_history,
+            n_iter=self._diagnostics.n_iter,
+            converged=self._diagnostics.converged,
+            time_s=_time.perf_counter() - t0,
+        )
+        return self
+
+    def select(self, demos: Sequence[Demonstration]) -> Selection:
+        """Choose the ``"auto"`` parameters on ``demos`` alone (does not fit this model).
+
+        Each candidate is this model with the candidate's ``n_components`` and ``reg``,
+        ``tuning.tol`` and no orientations (they do not enter J_DTW).
+        """
+        demos = check_demonstrations(demos, "TP-GMM", self.n_frames)
+        tuning = self.tuning
+
+        def build(params: dict[str, Any]) -> TPGMM:
+            return TPGMM(
+                n_components=int(params["n_components"]),
+                reg=float(params["reg"]),
+                tol=tuning.tol,
+                max_iter=self.max_iter,
+                n_frames=self.n_frames,
+                init=self.init,
+                seed=self.seed,
+                reproduction=self.reproduction,
+                orientation=None,
+            )
+
+        return select_parameters(
+            build,  # type: ignore[arg-type]
+            demos,
+            tuning.candidates(self.n_components, self.reg),
+            tuning.max_folds,
+        )
+
+    def _fit_em(self, demos: list[Demonstration], n_components: int, reg: float) -> None:
+        """EM with ``n_components`` and ``reg`` on ``demos``; sets the fitted state."""
+        t0 = _time.perf_counter()
         longest = max(len(d) for d in demos)
-        if longest < self.n_components:
+        if longest < n_components:
             raise FitError(
-                f"n_components={self.n_components} exceeds the number of points of the longest "
+                f"n_components={n_components} exceeds the number of points of the longest "
                 f"demonstration ({longest}); k-bins needs at least one point per component, so "
                 f"use n_components <= {longest}."
             )
         X = self._local_data(demos)  # (F, N, D)
         N = X.shape[1]
-        priors, means, covs = self._m_step(X, self._initial_responsibilities(demos, X), None)
+        initial = self._initial_responsibilities(demos, X, n_components)
+        priors, means, covs = self._m_step(X, initial, None, reg)
         with np.errstate(divide="ignore"):
-            log_lik = self._log_likelihoods(X, means, covs, np.log(priors))
+            log_lik = self._log_likelihoods(X, means, covs, np.log(priors), reg)
         history = [float(_logsumexp(log_lik, axis=0).sum())]
         converged = False
         n_iter = 0
         while n_iter < self.max_iter:
             resp = np.exp(log_lik - _logsumexp(log_lik, axis=0, keepdims=True))
-            priors, means, covs = self._m_step(X, resp, (means, covs))
+            priors, means, covs = self._m_step(X, resp, (means, covs), reg)
             n_iter += 1
             with np.errstate(divide="ignore"):
-                log_lik = self._log_likelihoods(X, means, covs, np.log(priors))
+                log_lik = self._log_likelihoods(X, means, covs, np.log(priors), reg)
             history.append(float(_logsumexp(log_lik, axis=0).sum()))
             if history[-1] - history[-2] < self.tol * N:
                 converged = True
@@ -404,18 +567,135 @@ class TPGMM:
             raise FitError(
                 "EM produced non-finite parameters; the demonstrations may be degenerate."
             )
-        self._priors, self._means, self._covariances = priors, means, covs
-        self._demos = demos
-        self._mean_length = round(float(np.mean([len(d) for d in demos])))
-        durations = [float(d.time[-1] - d.time[0]) for d in demos if d.time is not None]
-        self._mean_duration = float(np.mean(durations)) if len(durations) == len(demos) else None
+        self._set_fitted(demos, priors, means, covs, n_components, reg)
         self._diagnostics = EMDiagnostics(
             loglik_history=np.asarray(history),
             n_iter=n_iter,
             converged=converged,
             time_s=_time.perf_counter() - t0,
         )
-        return self
+
+    def _set_fitted(
+        self,
+        demos: list[Demonstration],
+        priors: NDArray[np.float64],
+        means: NDArray[np.float64],
+        covs: NDArray[np.float64],
+        n_components: int,
+        reg: float,
+    ) -> None:
+        self._priors, self._means, self._covariances = priors, means, covs
+        self._fitted_n_components, self._fitted_reg = int(n_components), float(reg)
+        self._demos = demos
+        self._mean_length = round(float(np.mean([len(d) for d in demos])))
+        durations = [float(d.time[-1] - d.time[0]) for d in demos if d.time is not None]
+        self._mean_duration = float(np.mean(durations)) if len(durations) == len(demos) else None
+
+    # -- persistence -------------------------------------------------------------------------
+
+    def _params(self) -> dict[str, Any]:
+        """Constructor arguments, JSON-serialisable."""
+        t = self.tuning
+        return {
+            "n_components": self.n_components,
+            "reg": self.reg,
+            "tol": self.tol,
+            "max_iter": self.max_iter,
+            "n_frames": self.n_frames,
+            "init": self.init,
+            "seed": self.seed,
+            "reproduction": self.reproduction,
+            "orientation": self.orientation,
+            "tuning": {
+                "reg": list(t.reg),
+                "n_components": list(t.n_components),
+                "max_folds": t.max_folds,
+                "tol": t.tol,
+            },
+        }
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Save the fitted model (parameters, mixture, selection, training demos) to a ``.npz``
+        or ``.json`` file, atomically and without pickle."""
+        self._require_fitted()
+        arrays: dict[str, NDArray[Any]] = {
+            "priors": self.priors,
+            "means": self.means,
+            "covariances": self.covariances,
+            "loglik_history": self.diagnostics.loglik_history,
+        }
+        demo_meta = []
+        for i, demo in enumerate(self._demos):
+            demo_arrays, meta = demonstration_state(demo, f"demo{i}_")
+            arrays.update(demo_arrays)
+            demo_meta.append(meta)
+        header = {
+            "kind": MODEL_KIND,
+            "version": MODEL_VERSION,
+            "params": self._params(),
+            "settings": self.settings(),
+            "selection": None if self._selection is None else self._selection.to_dict(),
+            "n_demos": len(self._demos),
+            "demo_metadata": demo_meta,
+            "diagnostics": {
+                "n_iter": self.diagnostics.n_iter,
+                "converged": self.diagnostics.converged,
+                "time_s": self.diagnostics.time_s,
+            },
+        }
+        save_state(path, arrays, header)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Self:
+        """Load a model written by :meth:`save` (no refit, no re-tuning).
+
+        Raises:
+            ModelFileError: missing, corrupt, or not a TP-GMM file of this version.
+        """
+        arrays, meta = load_state(path)
+        if meta.get("kind") != MODEL_KIND or meta.get("version") != MODEL_VERSION:
+            raise ModelFileError(
+                f"{path} is not a {MODEL_KIND} file of version {MODEL_VERSION} "
+                f"(kind={meta.get('kind')!r}, version={meta.get('version')!r})."
+            )
+        try:
+            params = dict(meta["params"])
+            tuning = params.pop("tuning")
+            model = cls(
+                **params,
+                tuning=TPGMMTuning(
+                    reg=tuple(tuning["reg"]),
+                    n_components=tuple(tuning["n_components"]),
+                    max_folds=int(tuning["max_folds"]),
+                    tol=float(tuning["tol"]),
+                ),
+            )
+            demos = [
+                demonstration_from_state(arrays, f"demo{i}_", meta["demo_metadata"][i])
+                for i in range(int(meta["n_demos"]))
+            ]
+            settings = meta["settings"]
+            model._set_fitted(
+                demos,
+                np.asarray(arrays["priors"], dtype=np.float64),
+                np.asarray(arrays["means"], dtype=np.float64),
+                np.asarray(arrays["covariances"], dtype=np.float64),
+                int(settings["n_components"]),
+                float(settings["reg"]),
+            )
+            model._selection = (
+                None if meta["selection"] is None else Selection.from_dict(meta["selection"])
+            )
+            diag = meta["diagnostics"]
+            model._diagnostics = EMDiagnostics(
+                loglik_history=np.asarray(arrays["loglik_history"], dtype=np.float64),
+                n_iter=int(diag["n_iter"]),
+                converged=bool(diag["converged"]),
+                time_s=float(diag["time_s"]),
+            )
+        except (KeyError, TypeError, IndexError, ValueError) as exc:
+            raise ModelFileError(f"{path} has an incomplete header: {exc}") from None
+        return model
 
     # -- reproduction ------------------------------------------------------------------------
 

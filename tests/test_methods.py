@@ -82,9 +82,9 @@ def test_unknown_name_lists_valid_names() -> None:
 
 def test_defaults_and_overrides() -> None:
     model = make_method("tpgmm")
-    assert isinstance(model, fwmg.TPGMM) and model.n_components == 6
+    assert isinstance(model, fwmg.TPGMM) and model.n_components == "auto"
     assert make_method("tpgmm", n_components=3).n_components == 3  # type: ignore[attr-defined]
-    assert METHODS["tpgmm"].defaults == {"n_components": 6}
+    assert METHODS["tpgmm"].defaults == {"n_components": "auto", "reg": "auto"}
     assert METHODS["tpgmm-augmented"](n_total=4).n_total == 4  # type: ignore[attr-defined]
 
 
