@@ -23,6 +23,7 @@ from experiments.protocol import (
 )
 from experiments.results import write_json_atomic
 from experiments.runner import FitSpec
+from fwmg import method_settings
 
 MODEL_FORMAT = "fwmg-fitted-model"
 MODEL_VERSION = 1
@@ -61,6 +62,7 @@ def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]
         value = getattr(transport, attr, None)
         if value is not None:
             description.setdefault("transport_model", {})[attr] = _jsonable(value)
+    description.setdefault("transport_model", {})["settings"] = method_settings(transport)
     path = write_json_atomic(out / "model.json", description)
     return path, motion
 

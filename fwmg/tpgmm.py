@@ -399,42 +399,61 @@ class TPGMM:
             blocks.append(np.einsum("ftj,fji->fti", xi[None] - b[:, None, :], A))
         return np.concatenate(blocks, axis=1)
 
+    @staticmethod
+    def _outer(X: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(F, N, D * D) ``vec(x x^T)`` of every point: EM's sufficient statistics, computed
+        once per fit so that both steps are matrix products over the points."""
+        return np.einsum("fni,fnj->fnij", X, X).reshape(*X.shape[:2], -1)
+
     def _log_likelihoods(
         self,
         X: NDArray[np.float64],
+        XX: NDArray[np.float64],
         means: NDArray[np.float64],
         covariances: NDArray[np.float64],
         log_priors: NDArray[np.float64],
         reg: float,
     ) -> NDArray[np.float64]:
-        """(K, N) ``log pi_k + sum_j [log N(X_j | mu_kj, Sigma_kj) - reg/2 tr Sigma_kj^{-1}]``."""
-        D = X.shape[-1]
+        """(K, N) ``log pi_k + sum_j [log N(X_j | mu_kj, Sigma_kj) - reg/2 tr Sigma_kj^{-1}]``.
+
+        ``X`` (F, N, D) centred frame-local data, ``XX`` its :meth:`_outer`. The Mahalanobis
+        term is ``vec(P) . vec(x x^T) - 2 (P mu) . x + mu^T P mu`` with ``P = Sigma^{-1}``.
+        """
+        K, F, D = means.shape
         chol = np.linalg.cholesky(covariances)  # (K, F, D, D)
-        chol_inv = np.linalg.inv(chol)
-        diff = X[None] - means[:, :, None, :]  # (K, F, N, D)
-        z = diff @ np.swapaxes(chol_inv, -1, -2)  # rows L^{-1} (x - mu)
-        maha = (z * z).sum(axis=-1)  # (K, F, N)
+        precision = np.linalg.inv(covariances)
+        precision = 0.5 * (precision + np.swapaxes(precision, -1, -2))
+        p_mu = np.einsum("kfij,kfj->kfi", precision, means)  # (K, F, D)
+        quad = XX @ precision.reshape(K, F, D * D).transpose(1, 2, 0)  # (F, N, K)
+        cross = X @ p_mu.transpose(1, 2, 0)  # (F, N, K)
+        const = np.einsum("kfi,kfi->kf", p_mu, means)  # (K, F)
+        maha = quad - 2.0 * cross + const.T[:, None, :]  # (F, N, K)
         log_det = 2.0 * np.log(np.diagonal(chol, axis1=-2, axis2=-1)).sum(axis=-1)  # (K, F)
-        trace_precision = (chol_inv * chol_inv).sum(axis=(-2, -1))
-        per_frame = -0.5 * (maha + (D * _LOG_2PI + log_det + reg * trace_precision)[..., None])
-        return np.asarray(log_priors[:, None] + per_frame.sum(axis=1))
+        trace_precision = np.trace(precision, axis1=-2, axis2=-1)  # (K, F)
+        per_component = (D * _LOG_2PI + log_det + reg * trace_precision).sum(axis=1)  # (K,)
+        return np.asarray(log_priors[:, None] - 0.5 * (maha.sum(axis=0).T + per_component[:, None]))
 
     def _m_step(
         self,
         X: NDArray[np.float64],
+        XX: NDArray[np.float64],
         resp: NDArray[np.float64],
         previous: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
         reg: float,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Priors (K,), means (K, F, D), covariances (K, F, D, D) from responsibilities (K, N)."""
-        _, N, D = X.shape
+        """Priors (K,), means (K, F, D), covariances (K, F, D, D) from responsibilities (K, N).
+
+        ``Sigma = E_r[x x^T] - mu mu^T + reg I`` from the sufficient statistics (``X`` is
+        centred per frame, so the subtraction loses no meaningful precision).
+        """
+        F, N, D = X.shape
+        K = resp.shape[0]
         Nk = resp.sum(axis=1)  # (K,)
         alive = Nk > 1e-12 * N
         safe_Nk = np.where(alive, Nk, 1.0)
-        means = np.tensordot(resp, X, axes=([1], [1])) / safe_Nk[:, None, None]  # (K, F, D)
-        diff = X[None] - means[:, :, None, :]  # (K, F, N, D)
-        weighted = diff * resp[:, None, :, None]
-        covs = (np.swapaxes(weighted, -1, -2) @ diff) / safe_Nk[:, None, None, None]
+        means = np.swapaxes(resp @ X, 0, 1) / safe_Nk[:, None, None]  # (K, F, D)
+        second = np.swapaxes(resp @ XX, 0, 1).reshape(K, F, D, D) / safe_Nk[:, None, None, None]
+        covs = second - np.einsum("kfi,kfj->kfij", means, means)
         covs = 0.5 * (covs + np.swapaxes(covs, -1, -2)) + reg * np.eye(D)
         if not np.all(alive):
             # A component nobody is responsible for keeps its old Gaussians with prior 0: it no
@@ -545,24 +564,28 @@ class TPGMM:
                 f"use n_components <= {longest}."
             )
         X = self._local_data(demos)  # (F, N, D)
-        N = X.shape[1]
         initial = self._initial_responsibilities(demos, X, n_components)
-        priors, means, covs = self._m_step(X, initial, None, reg)
+        centre = X.mean(axis=1, keepdims=True)  # (F, 1, D); the objective is shift-invariant
+        X = X - centre
+        XX = self._outer(X)
+        N = X.shape[1]
+        priors, means, covs = self._m_step(X, XX, initial, None, reg)
         with np.errstate(divide="ignore"):
-            log_lik = self._log_likelihoods(X, means, covs, np.log(priors), reg)
+            log_lik = self._log_likelihoods(X, XX, means, covs, np.log(priors), reg)
         history = [float(_logsumexp(log_lik, axis=0).sum())]
         converged = False
         n_iter = 0
         while n_iter < self.max_iter:
             resp = np.exp(log_lik - _logsumexp(log_lik, axis=0, keepdims=True))
-            priors, means, covs = self._m_step(X, resp, (means, covs), reg)
+            priors, means, covs = self._m_step(X, XX, resp, (means, covs), reg)
             n_iter += 1
             with np.errstate(divide="ignore"):
-                log_lik = self._log_likelihoods(X, means, covs, np.log(priors), reg)
+                log_lik = self._log_likelihoods(X, XX, means, covs, np.log(priors), reg)
             history.append(float(_logsumexp(log_lik, axis=0).sum()))
             if history[-1] - history[-2] < self.tol * N:
                 converged = True
                 break
+        means = means + np.swapaxes(centre, 0, 1)
         if not np.all(np.isfinite(means)) or not np.all(np.isfinite(covs)):
             raise FitError(
                 "EM produced non-finite parameters; the demonstrations may be degenerate."
