@@ -13,8 +13,7 @@ weights), so that the benchmark is not circular. The plan, in the world frame:
    point is ``clearance`` (plus a random extra) beyond the container's opening: the lift is
    ``exit_depth + clearance``, ``exit_depth`` the depth of the object's lowest point below the
    opening at rest (from the object's collision geoms, :func:`exit_depth`).
-4. **Carry** along a cubic Bezier curve (bulged outwards to sweep around the robot's shoulder,
-   ``carry_min_radius``) that leaves along ``z_s`` and arrives along the target
+4. **Carry** along a cubic Bezier curve that leaves along ``z_s`` and arrives along the target
    container's axis ``z_t`` (frame 2's z) at the pre-placement pose, ``exit_depth +
    clearance`` (plus a random extra) out along ``z_t`` from the placement pose, so the object
    is clear of the target before it goes in. The orientation slerps from the grasp
@@ -26,6 +25,14 @@ weights), so that the benchmark is not circular. The plan, in the world frame:
 6. **Release.** The gripper opens; the hand dwells ``release_dwell_s``, then slides out along
    ``z_t`` by ``withdraw_distance``, clear of the object and of the left hand below it. (The
    trial then retreats along the tool's -z axis by itself.)
+
+Styles (:data:`EXPERT_STYLES`): every via-point above is placed in frame 1 or frame 2 (offsets
+along their axes, and frame 1's z is the world's vertical), so the two task frames explain the
+demo's shape, as the paper's method assumes. ``direct`` (default) is exactly that.
+``base-avoiding`` adds a world-fixed rule: the carry's inner control points are pushed outwards
+until the curve's midpoint is at least ``carry_min_radius`` from the right arm's base axis, a
+person sweeping the object around the robot's shoulder. That is a natural task with the robot
+base as a third frame, which neither two-frame method can see (for later work on K > 2 frames).
 
 Every segment follows a minimum-jerk profile in arc length, with a duration that keeps the
 TCP speed below ``speed`` and the rotation rate below ``rotation_rate``; knots every ``dt``.
@@ -102,7 +109,8 @@ class ExpertConfig:
         place_height: Height above the resting placement at which the object is released, m.
         carry_handle: Length of the carry curve's tangents along the two axes, m.
         carry_min_radius: Least horizontal distance of the carry's midpoint from the right
-            arm's base (plus up to 5 cm at random), m: the Panda cannot fold closer.
+            arm's base (plus up to 5 cm at random), m, or None (no such rule): the
+            ``base-avoiding`` style's world-fixed detour.
         speed: Nominal peak TCP speed, m/s.
         rotation_rate: Nominal peak rotation rate, rad/s.
         grasp_dwell_s: Hold after closing the gripper, s.
@@ -122,7 +130,7 @@ class ExpertConfig:
     clearance: float = 0.03
     place_height: float = 0.005
     carry_handle: float = 0.12
-    carry_min_radius: float = 0.5
+    carry_min_radius: float | None = None
     speed: float = 0.3
     rotation_rate: float = 1.0
     grasp_dwell_s: float = 0.6
@@ -383,7 +391,8 @@ def plan_expert(
             p_preplace,
         ]
     )
-    carry[1:3] += _outward_bulge(carry, config.carry_min_radius + rng.uniform(0.0, 0.05))
+    if config.carry_min_radius is not None:
+        carry[1:3] += _outward_bulge(carry, config.carry_min_radius + rng.uniform(0.0, 0.05))
     b.move(_curve(carry), q_grasp, q_place, speed, rot_rate, rotation_end=0.85)
     b.move(_line(p_preplace, p_place), q_place, q_place, 0.4 * speed, rot_rate)
     t_open = b.dwell(config.release_dwell_s * rng.uniform(*nz.dwell_scale), 0.0)
@@ -450,9 +459,39 @@ def exit_depth(env: Any) -> float:
     return float(-heights.min())
 
 
-def expert_config(task: str) -> ExpertConfig:
-    """The expert's nominal configuration for ``task`` (lift and placement clearances)."""
-    return EXPERT_CONFIGS.get(task, ExpertConfig())
+EXPERT_STYLES = ("direct", "base-avoiding")
+"""The expert's styles (module docstring), the default first."""
+
+DEFAULT_STYLE = EXPERT_STYLES[0]
+
+BASE_AVOIDING_RADIUS = 0.5
+"""``carry_min_radius`` of the ``base-avoiding`` style, m."""
+
+
+class UnknownStyleError(ValueError):
+    """An expert style that does not exist (the message lists the valid ones)."""
+
+
+def check_style(style: str) -> str:
+    """``style`` if it is one of :data:`EXPERT_STYLES`.
+
+    Raises:
+        UnknownStyleError: otherwise.
+    """
+    if style not in EXPERT_STYLES:
+        raise UnknownStyleError(
+            f"unknown expert style {style!r}; valid styles: {', '.join(EXPERT_STYLES)}."
+        )
+    return style
+
+
+def expert_config(task: str, style: str = DEFAULT_STYLE) -> ExpertConfig:
+    """The expert's nominal configuration for ``task`` (lift and placement clearances) in
+    ``style`` (:data:`EXPERT_STYLES`)."""
+    config = EXPERT_CONFIGS.get(task, ExpertConfig())
+    if check_style(style) == "base-avoiding":
+        config = replace(config, carry_min_radius=BASE_AVOIDING_RADIUS)
+    return config
 
 
 EXPERT_CONFIGS: dict[str, ExpertConfig] = {
@@ -642,18 +681,20 @@ def run_expert(
     rng: np.random.Generator,
     config: ExpertConfig | None = None,
     metadata: dict[str, Any] | None = None,
+    style: str = DEFAULT_STYLE,
 ) -> ExpertRun:
     """Plan one demo in ``situation``, execute it with ``envs.run_trial``; never raises on failure.
 
     Like a person choosing how to take the object, the expert tries the grasp sides of
     ``config.grasp_rotations`` in order (each with fresh variability) and executes the first
     plan that the arm can follow without touching the containers or the left arm
-    (:func:`check_plan`), or else the one that gets furthest.
+    (:func:`check_plan`), or else the one that gets furthest. ``style``
+    (:data:`EXPERT_STYLES`) picks the default ``config`` and is recorded in the demo.
     """
     import envs
     from envs.trial import TrialConfig, run_trial
 
-    config = config or expert_config(task)
+    config = config or expert_config(task, style)
     env = envs.make(task, situation)
     frames = list(env.frames)
     depth = exit_depth(env)
@@ -698,6 +739,7 @@ def run_expert(
             "task": task,
             "situation": situation.to_dict(),
             "source": "scripted",
+            "style": check_style(style),
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "expert": {
                 "events": list(expert.events),
@@ -717,6 +759,7 @@ def record_expert_demo(
     config: ExpertConfig | None = None,
     metadata: dict[str, Any] | None = None,
     max_attempts: int = 5,
+    style: str = DEFAULT_STYLE,
 ) -> DemoRecord:
     """A successful expert demo in ``situation``: retries with fresh variability draws.
 
@@ -725,7 +768,8 @@ def record_expert_demo(
     """
     reasons = []
     for attempt in range(1, max_attempts + 1):
-        run = run_expert(task, situation, rng, config, {**(metadata or {}), "attempts": attempt})
+        meta = {**(metadata or {}), "attempts": attempt}
+        run = run_expert(task, situation, rng, config, meta, style)
         if run.record is not None:
             return run.record
         reasons.append(run.outcome.reason)
@@ -740,6 +784,7 @@ def measure_success_rate(
     seed: int,
     progress: Callable[[int, ExpertRun], None] | None = None,
     indices: Sequence[int] | None = None,
+    style: str = DEFAULT_STYLE,
 ) -> list[dict[str, Any]]:
     """Run the expert once (no retry) in ``n`` situations of ``sample_situations(task, n,
     default_rng(seed))``, demo ``i`` seeded ``[seed, i]``; one JSON-safe row per situation.
@@ -750,10 +795,11 @@ def measure_success_rate(
     rows = []
     for i in range(n) if indices is None else indices:
         situation = situations[i]
-        run = run_expert(task, situation, np.random.default_rng([seed, i]))
+        run = run_expert(task, situation, np.random.default_rng([seed, i]), style=style)
         rows.append(
             {
                 "task": task,
+                "style": style,
                 "index": i,
                 "success": run.outcome.success,
                 "reason": run.outcome.reason,
@@ -769,7 +815,8 @@ def measure_success_rate(
 
 
 def _main() -> None:
-    """``python -m envs.expert --task T --n 100 --seed 0``: the expert's success rate."""
+    """``python -m envs.expert --task T --n 100 --seed 0 [--style S]``: the expert's success
+    rate."""
     import argparse
     import json
 
@@ -777,6 +824,7 @@ def _main() -> None:
     parser.add_argument("--task", required=True)
     parser.add_argument("--n", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--style", choices=EXPERT_STYLES, default=DEFAULT_STYLE)
     parser.add_argument("--out", default=None, help="JSONL file for one row per situation")
     parser.add_argument("--first", type=int, default=0, help="first situation index to run")
     parser.add_argument("--stop", type=int, default=None, help="stop before this index")
@@ -787,7 +835,7 @@ def _main() -> None:
         print(i, o.success, o.reason, o.detail or "", flush=True)
 
     indices = range(args.first, args.n if args.stop is None else args.stop)
-    rows = measure_success_rate(args.task, args.n, args.seed, show, indices)
+    rows = measure_success_rate(args.task, args.n, args.seed, show, indices, args.style)
     if args.out:
         with open(args.out, "w") as f:
             f.writelines(json.dumps(r) + "\n" for r in rows)

@@ -1,9 +1,12 @@
-"""Regenerate the stored situation sets: ``python -m envs.make_situation_sets``."""
+"""Regenerate the stored situation sets: ``python -m envs.make_situation_sets [SET ...]``
+(default: every set)."""
 
 from __future__ import annotations
+
+import sys
 
 from envs.sampling import generate_situation_sets
 
 if __name__ == "__main__":
-    for path in generate_situation_sets():
+    for path in generate_situation_sets(names=sys.argv[1:] or None):
         print(path)

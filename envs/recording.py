@@ -9,6 +9,7 @@ atomically, so an interruption never leaves a half-written file under its final 
 
 Sets: ``train`` (2) and ``validation`` (4) are the fixed situation sets of ``envs.situations``;
 ``pool`` is :data:`POOL_SIZE` demos in situations sampled with ``default_rng([seed, POOL_SALT])``.
+A dataset holds demos of one expert style (``envs.expert.EXPERT_STYLES``), named in its index.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ class DemoJob:
     index: int
     situation: Any
     seed: int
+    style: str = "direct"
 
     @property
     def file_name(self) -> str:
@@ -78,6 +80,7 @@ def _matches(record: DemoRecord, job: DemoJob) -> bool:
         and meta.get("situation") == _json_value(job.situation.to_dict())
         and meta.get("seed") == job.seed_words
         and meta.get("source") == "scripted"
+        and meta.get("style") == job.style
     )
 
 
@@ -118,6 +121,7 @@ def record_one(job: DemoJob, out_dir: str) -> Path:
         job.situation,
         np.random.default_rng(job.seed_words),
         metadata={"set": job.set_name, "index": job.index, "seed": job.seed_words},
+        style=job.style,
     )
     return save_demo(Path(out_dir) / job.file_name, record)
 
@@ -134,6 +138,7 @@ def record_dataset(
     progress: Callable[[int, int], None] | None = None,
     situations: Sequence[Any] | None = None,
     recorder: Callable[[DemoJob, str], object] | None = None,
+    style: str = "direct",
 ) -> list[dict[str, Any]]:
     """Record the expert's demos of ``set_name`` for ``task`` into ``out_dir``.
 
@@ -152,18 +157,26 @@ def record_dataset(
         situations: the set's situations (default: :func:`dataset_situations`).
         recorder: records and saves one demo as ``out_dir/job.file_name`` (default
             :func:`record_one`; must be picklable to run in worker processes).
+        style: the expert's style (``envs.expert.EXPERT_STYLES``).
 
     Returns:
         The index entries of the finished demos, in set order.
     """
+    from envs.expert import EXPERT_STYLES
+
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     if set_name not in DEMO_SETS:
         raise RecordingError(f"unknown demo set {set_name!r}; valid sets are {list(DEMO_SETS)}.")
+    if style not in EXPERT_STYLES:
+        raise RecordingError(
+            f"unknown expert style {style!r}; valid styles: {', '.join(EXPERT_STYLES)}."
+        )
+    _check_same_style(out, style)
+    out.mkdir(parents=True, exist_ok=True)
     if situations is None:
         situations = dataset_situations(task, set_name, seed)
     record = recorder or record_one
-    all_jobs = [DemoJob(task, set_name, i, s, seed) for i, s in enumerate(situations)]
+    all_jobs = [DemoJob(task, set_name, i, s, seed, style) for i, s in enumerate(situations)]
     entries: dict[int, dict[str, Any]] = {}
     todo: list[DemoJob] = []
     for job in all_jobs:
@@ -174,7 +187,7 @@ def record_dataset(
             entries[job.index] = _index_entry(job, existing)
     if limit is not None:
         todo = todo[: max(0, limit)]
-    info = {"task": task, "set": set_name, "seed": seed, "n_demos": len(all_jobs)}
+    info = {"task": task, "set": set_name, "seed": seed, "style": style, "n_demos": len(all_jobs)}
 
     def finish(job: DemoJob) -> None:
         entries[job.index] = _index_entry(job, load_demo(out / job.file_name))
@@ -199,6 +212,21 @@ def record_dataset(
             if own:
                 pool.shutdown(cancel_futures=True)
     return [entries[i] for i in sorted(entries)]
+
+
+def _check_same_style(out: Path, style: str) -> None:
+    """Refuse to mix expert styles in one dataset (an index from before styles is replaced)."""
+    if not (out / "index.json").is_file():
+        return
+    try:
+        existing = read_index(out).get("style")
+    except DemoFileError:
+        return
+    if existing is not None and existing != style:
+        raise RecordingError(
+            f"{out} holds demos of the expert style {existing!r}; record the style {style!r} "
+            "into another folder (--out)."
+        )
 
 
 def load_dataset(out_dir: str | os.PathLike[str]) -> list[DemoRecord]:

@@ -17,7 +17,10 @@ A situation is valid when (:func:`check_situation`):
 :func:`sample_situations` draws uniformly in the ranges, solves ``left_q`` with mink and keeps the
 draws that pass the checks: deterministic given the Generator. The fixed sets ``train`` (2),
 ``validation`` (4) and ``random20`` (20) come from fixed seeds and are stored as JSON in
-``envs/situations/``; ``python -m envs.make_situation_sets`` regenerates them.
+``envs/situations/``; ``python -m envs.make_situation_sets`` regenerates them. The ``train``
+pair is drawn like two demonstrations by one person (:func:`sample_training_pair`): its frame-2
+origins seen from frame 1 lie :data:`TRAIN_PAIR_DISTANCE` apart, as in the paper's real pair
+(0.18 m), not anywhere in the ranges.
 """
 
 from __future__ import annotations
@@ -51,6 +54,10 @@ SITUATION_SETS: dict[str, tuple[int, int]] = {
 """Set name -> (size, base seed). The seed of a set is ``[base seed, task index]``."""
 
 MAX_ATTEMPTS_PER_SITUATION = 100
+
+TRAIN_PAIR_DISTANCE = (0.15, 0.21)
+"""Range (m) of the distance between the two training situations' frame-2 origins seen from
+frame 1 (the paper's real flower pair: 0.18 m)."""
 
 
 def solve_left_q(
@@ -234,6 +241,40 @@ def sample_situations(task: str, n: int, rng: np.random.Generator) -> list[Situa
     return out
 
 
+def frame2_in_frame1(task: str, situation: Situation) -> NDArray[np.float64]:
+    """(3,) origin of frame 2 (target) in frame 1 (source) of ``situation``, m."""
+    source, target = situation_frames(get_task(task), situation)
+    return np.asarray(source.to_local(target.b[None])[0])
+
+
+def sample_training_pair(
+    task: str,
+    rng: np.random.Generator,
+    distance: tuple[float, float] = TRAIN_PAIR_DISTANCE,
+    max_draws: int = MAX_ATTEMPTS_PER_SITUATION,
+) -> list[Situation]:
+    """Two valid situations whose frame-2 origins, seen from frame 1, lie ``distance`` apart.
+
+    The first is drawn as by :func:`sample_situations`; then draws go on until one lands in the
+    distance range from it (the paper's two training demos differ like two demonstrations by
+    one person, not like two random situations).
+
+    Raises:
+        SituationError: no such partner within ``max_draws`` valid draws.
+    """
+    first = sample_situations(task, 1, rng)[0]
+    anchor = frame2_in_frame1(task, first)
+    lo, hi = distance
+    for _ in range(max_draws):
+        candidate = sample_situations(task, 1, rng)[0]
+        if lo <= float(np.linalg.norm(frame2_in_frame1(task, candidate) - anchor)) <= hi:
+            return [first, candidate]
+    raise SituationError(
+        f"{task}: no second training situation {lo}-{hi} m from the first in "
+        f"{max_draws} valid draws."
+    )
+
+
 def _set_path(task: str, name: str) -> Path:
     return SITUATIONS_DIR / f"{task}_{name}.json"
 
@@ -260,13 +301,21 @@ def set_seed(task: str, name: str) -> list[int]:
     return [SITUATION_SETS[name][1], task_names().index(task)]
 
 
-def generate_situation_sets(tasks: Iterable[str] | None = None) -> list[Path]:
-    """Sample every fixed set from its seed and write it atomically as JSON; returns paths."""
+def generate_situation_sets(
+    tasks: Iterable[str] | None = None, names: Iterable[str] | None = None
+) -> list[Path]:
+    """Sample the fixed sets ``names`` (default all) from their seeds and write them
+    atomically as JSON; returns paths. ``train`` is :func:`sample_training_pair`."""
     paths = []
     for task in tasks or task_names():
-        for name, (size, _) in SITUATION_SETS.items():
+        for name in names or SITUATION_SETS:
+            size = SITUATION_SETS[name][0]
             seed = set_seed(task, name)
-            situations = sample_situations(task, size, np.random.default_rng(seed))
+            rng = np.random.default_rng(seed)
+            if name == "train":
+                situations = sample_training_pair(task, rng)
+            else:
+                situations = sample_situations(task, size, rng)
             payload: dict[str, Any] = {
                 "task": task,
                 "set": name,

@@ -53,6 +53,7 @@ def fake_recorder(job: DemoJob, out_dir: str) -> None:
             "source": "scripted",
             "situation": job.situation.to_dict(),
             "seed": job.seed_words,
+            "style": job.style,
             "created": f"call {len(CALLS)}",
         },
     )
@@ -199,3 +200,24 @@ def test_pool_situations_are_seeded() -> None:
     assert len(a) == POOL_SIZE == 14
     assert [s.to_dict() for s in a] == [s.to_dict() for s in b]
     assert a[0].to_dict() != dataset_situations("roller_on_holder", "pool", 2)[0].to_dict()
+
+
+def test_a_folder_holds_one_expert_style(tmp_path: Path) -> None:
+    _record(tmp_path)
+    assert read_index(tmp_path)["style"] == "direct"
+    with pytest.raises(RecordingError, match=r"style 'direct'.*another folder"):
+        _record(tmp_path, style="base-avoiding")
+    with pytest.raises(RecordingError, match="valid styles: direct, base-avoiding"):
+        _record(tmp_path / "x", style="sideways")
+
+
+def test_demos_of_another_style_are_not_reused(tmp_path: Path) -> None:
+    """A demo whose metadata names another style (or none, from before styles) is redone."""
+    _record(tmp_path, style="base-avoiding")
+    index = json.loads((tmp_path / INDEX_FILE).read_text())
+    del index["style"]  # an index written before styles existed
+    (tmp_path / INDEX_FILE).write_text(json.dumps(index))
+    CALLS.clear()
+    _record(tmp_path)
+    assert CALLS == [0, 1, 2, 3, 4]
+    assert {d.metadata["style"] for d in load_demos(tmp_path)} == {"direct"}

@@ -10,7 +10,13 @@ import pytest
 
 import envs
 from envs import scene
-from envs.sampling import SITUATION_SETS, set_seed
+from envs.sampling import (
+    SITUATION_SETS,
+    TRAIN_PAIR_DISTANCE,
+    frame2_in_frame1,
+    sample_training_pair,
+    set_seed,
+)
 
 TASKS = envs.task_names()
 
@@ -88,14 +94,27 @@ def test_stored_sets_have_their_sizes_and_pass_their_own_checks(task):
 
 @pytest.mark.parametrize("task", TASKS)
 def test_stored_train_set_is_what_its_seed_generates(task):
-    regenerated = envs.sample_situations(
-        task, SITUATION_SETS["train"][0], np.random.default_rng(set_seed(task, "train"))
-    )
+    regenerated = sample_training_pair(task, np.random.default_rng(set_seed(task, "train")))
     stored = envs.situation_set(task, "train")
     for s, t in zip(regenerated, stored, strict=True):
         np.testing.assert_allclose(s.source_xy_yaw, t.source_xy_yaw, atol=1e-12)
         np.testing.assert_allclose(s.target_position, t.target_position, atol=1e-12)
         np.testing.assert_allclose(s.left_q, t.left_q, atol=1e-9)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_training_pair_differs_like_two_demos_by_one_person(task):
+    """The paper's real pair: frame 2 seen from frame 1 differs by 0.18 m."""
+    pair = envs.situation_set(task, "train")
+    gap = np.linalg.norm(frame2_in_frame1(task, pair[0]) - frame2_in_frame1(task, pair[1]))
+    assert TRAIN_PAIR_DISTANCE[0] <= gap <= TRAIN_PAIR_DISTANCE[1]
+
+
+def test_training_pair_without_a_partner_in_range_raises():
+    with pytest.raises(envs.SituationError, match="no second training situation"):
+        sample_training_pair(
+            "flower_in_vase", np.random.default_rng(0), distance=(5.0, 6.0), max_draws=2
+        )
 
 
 @pytest.mark.parametrize("task", TASKS)

@@ -17,13 +17,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         description="Record the scripted expert's demonstrations of a task in simulation. "
         "train and validation use the fixed situation sets (2 and 4 demos); pool records 14 "
         "demos in situations sampled from --seed. Demo i uses the generator seeded "
-        "[seed, i]; a rerun keeps finished valid demos and records only the missing ones.",
+        "[seed, i]; a rerun keeps finished valid demos and records only the missing ones. "
+        "--style direct (default) places every via-point in the task frames; base-avoiding "
+        "adds a world-fixed detour around the robot's base (a third, hidden frame).",
     )
     p.add_argument("--task", required=True, help="task name (roller_on_holder, flower_in_vase)")
     p.add_argument("--set", dest="set_name", required=True, choices=SETS, help="which demo set")
     p.add_argument("--out", required=True, help="output directory (created if missing)")
     p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument(
+        "--style",
+        default="direct",
+        help="expert style: direct (default) or base-avoiding (see the description)",
+    )
     p.add_argument(
         "--limit", type=int, default=None, help="record at most this many new demos, then stop"
     )
@@ -53,6 +60,7 @@ def run(args: argparse.Namespace) -> int:
             jobs=args.jobs,
             limit=args.limit,
             progress=progress,
+            style=args.style,
         )
     except RecordingError as exc:
         raise UsageError(str(exc)) from None
