@@ -159,8 +159,9 @@ class TrialOutcome:
         contact: The first offending contact (or None).
         log: The executed trajectory at the control rate.
         tracking_error: Summary of the TCP error against the commanded pose over the plan
-            (``rms_m``, ``max_m``, ``rms_rad``, ``max_rad``) and of the IK's own error
-            (``ik_max_m``, ``ik_max_rad``).
+            (``rms_m``, ``max_m``, ``rms_rad``, ``max_rad``) and of the IK's own error, the
+            distance between the plan's pose and the IK solution's, over the control ticks
+            (``ik_max_m``, ``ik_max_rad``, 95th percentiles ``ik_p95_m``, ``ik_p95_rad``).
         wall_time_s: Wall-clock duration of the trial (simulation only, the scene build
             excluded: ``build_time_s``).
         sim_time_s: Simulated duration.
@@ -353,6 +354,8 @@ class _Trial:
         any_alarm = screen.any_alarm
         grip_pairs = grip_matrix(cats)
         ik_max = [0.0, 0.0]
+        ik_errors = np.zeros((n_max, 2))  # (ticks, [m, rad]) the IK's own error per tick
+        ik_ticks = 0
         tcp = ids.right.tcp_site
         grip_act = ids.right.gripper_actuator
         imp = self.impedance
@@ -437,6 +440,8 @@ class _Trial:
             except mink.NoSolutionFound:
                 reason, detail = "ik_failed", f"the IK QP has no solution at t = {t:.3f} s"
                 break
+            ik_errors[ik_ticks] = e_pos, e_rot
+            ik_ticks += 1
             if e_pos > ik_max[0]:
                 ik_max[0] = e_pos
             if e_rot > ik_max[1]:
@@ -514,6 +519,8 @@ class _Trial:
             "max_rad": float(er.max()) if n_eval else 0.0,
             "ik_max_m": float(ik_max[0]),
             "ik_max_rad": float(ik_max[1]),
+            "ik_p95_m": float(np.percentile(ik_errors[:ik_ticks, 0], 95)) if ik_ticks else 0.0,
+            "ik_p95_rad": float(np.percentile(ik_errors[:ik_ticks, 1], 95)) if ik_ticks else 0.0,
         }
         sim_time = float(d.time) if diverged_at is None else diverged_at
         return TrialOutcome(

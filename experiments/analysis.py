@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from experiments.protocol import (
-    _generate,
     fit_transport,
+    generate_transport,
     jdtw,
     load_demonstrations,
     transport_segment,
@@ -186,12 +186,12 @@ def _table1(block: AnalysisBlock) -> list[Row]:
         model = fit_transport(m, block.task, train, block.seed)
         for i, d in enumerate(train_seg):
             others = [k for k in range(len(train_seg)) if k != i]
-            traj = _generate(
+            traj = generate_transport(
                 model, d.frames, _rng(block, m, "train", i), reference=others[0] if others else None
             )
             rows.append(_row(block, m, "training", i, jdtw(traj.positions, d.positions)))
         for j, d in enumerate(val_seg):
-            traj = _generate(model, d.frames, _rng(block, m, "validation", j))
+            traj = generate_transport(model, d.frames, _rng(block, m, "validation", j))
             rows.append(_row(block, m, "validation", j, jdtw(traj.positions, d.positions)))
             if j in FIG6_SITUATIONS and m in TABLE1_METHODS:
                 fig6[f"{m}_{j}"] = traj.positions
@@ -234,7 +234,7 @@ def combinations_from_pool(
 
 
 def _validation_error(model: Any, val_seg: Sequence[Any], rng: np.random.Generator) -> float:
-    errs = [jdtw(_generate(model, d.frames, rng).positions, d.positions) for d in val_seg]
+    errs = [jdtw(generate_transport(model, d.frames, rng).positions, d.positions) for d in val_seg]
     return float(np.mean(errs))
 
 

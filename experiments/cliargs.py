@@ -58,16 +58,18 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         default=DEFAULT_ORIENTATION,
         choices=ORIENTATION_RULES,
         help="orientation rule of the plans: paced-slerp (default; the paper's slerp paced by "
-        "the reference demo's rotation), slerp (the paper's, linear in progress) or method "
-        "(the method's own where it has one)",
+        "the reference demo's rotation), slerp (the paper's, linear in progress), authors (the "
+        "authors' code: hold, slerp over 40-60%% of the samples, hold) or method (the method's "
+        "own where it has one)",
     )
     p.add_argument(
         "--reference",
         default=DEFAULT_REFERENCE,
         choices=REFERENCE_RULES,
-        help="reference demos of the frame-weighted methods: feasible (default; the nearest "
-        "whose plan the robot's IK can follow, checked before the trial) or nearest "
-        "(the nearest, unchecked)",
+        help="reference demos of every method's plans (per segment for the frame-weighted "
+        "family, of the orientations for the others): feasible (default; the nearest whose "
+        "plan the robot's IK can follow, checked before the trial), nearest (unchecked) or "
+        "first (demo 0, unchecked: the authors' rule)",
     )
 
 

@@ -3,13 +3,17 @@
 - **Orientation** (:data:`ORIENTATION_RULES`): ``paced-slerp`` (default), the paper's slerp
   between the mapped grasp orientation and the target-aligned one, paced by the reference
   demo's own rotation profile; ``slerp``, the paper's rule verbatim, linear in the progress
-  index; ``method``, what the method itself generates (``paced-slerp`` where it gives none).
-- **Reference** (:data:`REFERENCE_RULES`), for methods that transform a reference demo (the
-  frame-weighted generator and its ablations): ``feasible`` (default) executes the first plan,
-  in order of situation distance over the choices of one reference demo per segment, that the
-  robot's own IK can follow (``envs.check_ik``: the trial's IK over the plan, no physics, no
-  contacts), and the nearest when none can; ``nearest`` executes the nearest references'
-  plan unchecked. Methods without references (TP-GMM) have one plan either way.
+  index; ``authors``, the authors' released code (hold the start orientation over the first
+  40 % of the samples, slerp over 40-60 %, hold the end one); ``method``, what the method itself generates (``paced-slerp`` where it gives none).
+- **Reference** (:data:`REFERENCE_RULES`), the same for every method: a method's candidate
+  plans (``experiments.protocol.plan_candidates``) are what may vary in its executed plan
+  without changing its positions: the reference demo per segment for the frame-weighted family
+  (which transforms one), the demo the orientations come from for every other method (TP-GMM,
+  augmented TP-GMM, DMP, plugged-in methods), nearest first. ``feasible`` (default) executes
+  the first candidate that the robot's own IK can follow (``envs.check_ik``: the trial's IK
+  over the plan, no physics, no contacts), and the nearest when none can; ``nearest`` executes
+  the nearest candidate unchecked; ``first`` the one whose references are all demo 0, unchecked
+  (what the authors' code does).
 
 A trial records the non-default rules as its ``variant``: ``"+"``-joined, ``""`` for the
 defaults (e.g. ``"slerp"``, ``"nearest"``, ``"slerp+nearest"``).
@@ -19,10 +23,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-ORIENTATION_RULES = ("paced-slerp", "slerp", "method")
+ORIENTATION_RULES = ("paced-slerp", "slerp", "authors", "method")
 """Orientation rules of plans, the default first."""
 
-REFERENCE_RULES = ("feasible", "nearest")
+REFERENCE_RULES = ("feasible", "nearest", "first")
 """Reference-demo rules of plans, the default first."""
 
 DEFAULT_ORIENTATION = ORIENTATION_RULES[0]

@@ -20,7 +20,6 @@ Every function here that touches MuJoCo imports ``envs`` lazily, so that the pip
 from __future__ import annotations
 
 import functools
-import inspect
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -289,14 +288,6 @@ class SimSituationSampler:
 # --------------------------------------------------------------------------- methods
 
 
-def _accepts(fn: Callable[..., Any], name: str) -> bool:
-    try:
-        params = inspect.signature(fn).parameters
-    except (TypeError, ValueError):
-        return False
-    return name in params
-
-
 SEEDED_METHODS = ("tpgmm-augmented",)
 """Methods whose fit draws random numbers; they get a seed derived from the run's seed."""
 
@@ -357,24 +348,30 @@ def fit_transport(
     return method.fit([transport_segment(d) for d in demos])
 
 
-def _generate(
-    model: Any, frames: Sequence[Frame], rng: np.random.Generator, **kwargs: Any
+def generate_transport(
+    model: Any, frames: Sequence[Frame], rng: np.random.Generator, reference: int | None = None
 ) -> Trajectory:
-    accepted = {k: v for k, v in kwargs.items() if _accepts(model.generate, k)}
-    return model.generate(list(frames), rng=rng, **accepted)
+    """A transport-segment model's trajectory for ``frames``; ``reference`` (a demo index) for
+    methods that transform a reference demo (they have ``select_reference``), ignored by the
+    others, whose output does not depend on one."""
+    if reference is not None and hasattr(model, "select_reference"):
+        return model.generate(list(frames), rng=rng, reference=reference)  # type: ignore[no-any-return]
+    return model.generate(list(frames), rng=rng)  # type: ignore[no-any-return]
 
 
-def reference_index(demos: Sequence[Demonstration], frames: Sequence[Frame]) -> int:
-    """The demo whose frame 2, seen from its frame 1, is nearest to the new situation's.
-
-    ``frames`` and each demo's frames are the two frames of one segment.
-    """
+def orientation_reference_order(
+    demos: Sequence[Demonstration], frames: Sequence[Frame]
+) -> list[int]:
+    """Demo indices by how near their frame 2, seen from their frame 1, is to the new
+    situation's (nearest first, ties by index). ``frames`` and each demo's frames are the two
+    frames of one segment."""
 
     def rel(fs: Sequence[Frame]) -> NDArray[np.float64]:
         return fs[0].A.T @ (fs[1].b - fs[0].b)
 
     target = rel(frames)
-    return int(np.argmin([np.linalg.norm(rel(d.frames) - target) for d in demos]))
+    distances = [float(np.linalg.norm(rel(d.frames) - target)) for d in demos]
+    return [int(i) for i in np.argsort(distances, kind="stable")]
 
 
 def segment_slices(gripper: NDArray[np.float64] | None, n: int) -> list[slice]:
@@ -386,39 +383,28 @@ def segment_slices(gripper: NDArray[np.float64] | None, n: int) -> list[slice]:
     return [slice(0, first), slice(first, n)]
 
 
-def rotation_profile(orientations: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Fraction (T,) of its total rotation a demo has turned at each point, in [0, 1].
-
-    ``angle(R_0^T R_t) / angle(R_0^T R_end)``, made non-decreasing; a demo that does not turn
-    (under 1 mrad) gives zeros.
-    """
-    from fwmg.orientation import rotations_from_wxyz
-
-    R = rotations_from_wxyz(orientations)
-    rel = (R[0].inv() * R).magnitude()
-    total = float((R[0].inv() * R[len(R) - 1]).magnitude())
-    if total < 1e-3:
-        return np.zeros(len(orientations))
-    return np.clip(np.maximum.accumulate(rel / total), 0.0, 1.0)
-
-
 def segment_orientations(
     ref: Demonstration, frames: Sequence[Frame], positions: NDArray[np.float64], rule: str
 ) -> NDArray[np.float64]:
     """Orientations (T, 4) wxyz for a generated segment from its reference segment demo.
 
-    Both rules slerp from ``Â1 A1^T R_0`` to ``Â2 A2^T R_end`` (``fwmg.slerp_orientations``);
-    ``slerp`` at the generated path's progress index ``d``, ``paced-slerp`` at
-    ``alpha(d)``, the reference's rotation profile at the same progress, so the hand turns
-    when (along the path) the demonstrator turned, e.g. not during a straight insertion.
+    Every rule slerps from ``Â1 A1^T R_0`` to ``Â2 A2^T R_end`` (``fwmg.slerp_orientations``);
+    they differ in the schedule: ``slerp`` at the generated path's progress index ``d``,
+    ``paced-slerp`` at ``alpha(d)``, the reference's rotation profile at the same progress (the
+    hand turns when, along the path, the demonstrator turned, e.g. not during a straight
+    insertion), ``authors`` by sample index (``fwmg.authors_schedule``: hold, turn over 40-60 %
+    of the samples, hold).
     """
+    from fwmg.orientation import authors_schedule, rotation_profile
+
+    assert ref.orientations is not None
     d = fwmg.progress_index(positions) if len(positions) > 1 else np.zeros(len(positions))
     if rule == "paced-slerp":
-        assert ref.orientations is not None
         profile = rotation_profile(ref.orientations)
         if profile[-1] > 0:
             d = np.interp(d, fwmg.progress_index(ref.positions), profile)
-    assert ref.orientations is not None
+    elif rule == "authors":
+        d = authors_schedule(len(positions))
     return fwmg.slerp_orientations(ref.orientations, list(ref.frames), list(frames), d)
 
 
@@ -431,7 +417,7 @@ def with_orientations(
 ) -> Trajectory:
     """``traj`` with orientations by ``rule`` (:data:`ORIENTATION_RULES`), per segment from one
     reference demo: ``reference``, or by default the training demo nearest to the new
-    situation in the transport frames (:func:`reference_index`).
+    situation in the transport frames (:func:`orientation_reference_order`).
 
     Args:
         traj: a full generated motion (both segments, gripper set).
@@ -455,7 +441,7 @@ def with_orientations(
     a, b = SEGMENT_FRAMES[TRANSPORT]
     ref = reference
     if ref is None:
-        ref = reference_index([s[TRANSPORT] for s in split], [frames[a], frames[b]])
+        ref = orientation_reference_order([s[TRANSPORT] for s in split], [frames[a], frames[b]])[0]
     for k, part in enumerate(segment_slices(traj.gripper, n)):
         if part.stop - part.start == 0:
             continue
@@ -464,7 +450,7 @@ def with_orientations(
             split[ref][k],
             [frames[a], frames[b]],
             traj.positions[part],
-            "slerp" if rule == "slerp" else "paced-slerp",
+            rule,
         )
     return Trajectory(
         positions=traj.positions,
@@ -510,39 +496,69 @@ def with_release_dwell(traj: Trajectory, duration: float, spacing: float) -> Tra
     )
 
 
+@dataclass(frozen=True)
+class PlanCandidate:
+    """One way to execute a fitted method's output: what may vary in the executed plan.
+
+    Attributes:
+        segments: the reference demo of each segment, for methods that transform one (the
+            frame-weighted family); None for the others (TP-GMM, DMP, plugged-in methods),
+            whose positions do not depend on a reference.
+        orientation: the demo the plan's orientations come from (the transport segment's
+            reference where there is one).
+    """
+
+    segments: tuple[int, ...] | None
+    orientation: int
+
+    @property
+    def is_first(self) -> bool:
+        """Every reference is demo 0 (the authors' rule)."""
+        return self.orientation == 0 and all(r == 0 for r in self.segments or ())
+
+    def row_fields(self) -> dict[str, Any]:
+        return {
+            "reference": None if self.segments is None else list(self.segments),
+            "orientation_reference": self.orientation,
+        }
+
+
+def plan_candidates(motion: FittedMotion, frames: Sequence[Frame]) -> list[PlanCandidate]:
+    """Every method's candidate plans, nearest first: for the frame-weighted family the choices
+    of one reference demo per segment (``fwmg.Segmented.reference_candidates``), orientations
+    from the transport reference; for every other method the demo its orientations come from
+    (:func:`orientation_reference_order` in the transport frames)."""
+    per_segment = getattr(motion.model, "reference_candidates", None)
+    choices = [] if per_segment is None else list(per_segment(list(frames)))
+    if choices:
+        return [PlanCandidate(tuple(c), int(c[TRANSPORT])) for c in choices]
+    a, b = SEGMENT_FRAMES[TRANSPORT]
+    transports = [transport_segment(d) for d in motion.demos]
+    order = orientation_reference_order(transports, [frames[a], frames[b]])
+    return [PlanCandidate(None, i) for i in order]
+
+
 def generate_motion(
     motion: FittedMotion,
     frames: Sequence[Frame],
     rng: np.random.Generator,
     orientation: str = DEFAULT_ORIENTATION,
-    references: Sequence[int] | None = None,
+    candidate: PlanCandidate | None = None,
 ) -> Trajectory:
     """The full motion for ``frames``: reach + transport positions from the method, gripper
-    from the segments, orientations by the rule ``orientation`` (:data:`ORIENTATION_RULES`),
-    then the demos' hold after the release.
+    from the segments, orientations by the rule ``orientation`` (:data:`ORIENTATION_RULES`)
+    from the candidate's orientation reference, then the demos' hold after the release.
 
-    ``references`` (one demo index per segment, see :func:`reference_candidates`) are the
-    reference demos of a method that has them; None: the nearest (the first candidate). The
-    orientations come from the transport segment's reference. Methods without references
-    take theirs from the demo nearest in the transport frames (:func:`reference_index`).
+    ``candidate``: one of :func:`plan_candidates` (None: the first, the nearest).
     """
-    if references is None:
-        candidates = reference_candidates(motion, frames)
-        references = candidates[0] if candidates else None
-    if references is None:
-        traj = _generate(motion.model, frames, rng)
-        traj = with_orientations(traj, frames, motion.demos, orientation)
+    if candidate is None:
+        candidate = plan_candidates(motion, frames)[0]
+    if candidate.segments is None:
+        traj = motion.model.generate(list(frames), rng=rng)
     else:
-        traj = motion.model.generate(list(frames), rng=rng, references=list(references))
-        traj = with_orientations(traj, frames, motion.demos, orientation, references[TRANSPORT])
+        traj = motion.model.generate(list(frames), rng=rng, references=list(candidate.segments))
+    traj = with_orientations(traj, frames, motion.demos, orientation, candidate.orientation)
     return with_release_dwell(traj, *release_dwell(motion.demos))
-
-
-def reference_candidates(motion: FittedMotion, frames: Sequence[Frame]) -> list[tuple[int, ...]]:
-    """The choices of one reference demo per segment, nearest first (``[]`` for methods
-    without reference demos, e.g. TP-GMM): ``fwmg.Segmented.reference_candidates``."""
-    candidates = getattr(motion.model, "reference_candidates", None)
-    return [] if candidates is None else list(candidates(list(frames)))
 
 
 PlanCheck = Callable[[Trajectory], bool]
@@ -555,20 +571,24 @@ class ChosenPlan:
 
     Attributes:
         trajectory: the generated motion.
-        references: its reference demo per segment; None for methods without references.
-        checked: plans checked before it (0: not checked, the ``nearest`` rule or one plan).
+        candidate: the plan candidate it is (:func:`plan_candidates`).
+        checked: plans checked before it (0: not checked, the ``nearest`` and ``first`` rules).
         feasible: what the check said of it; None when unchecked (False: no candidate passed,
             so the nearest is executed and fails as the check predicts).
     """
 
     trajectory: Trajectory
-    references: tuple[int, ...] | None
+    candidate: PlanCandidate
     checked: int = 0
     feasible: bool | None = None
 
+    @property
+    def references(self) -> tuple[int, ...] | None:
+        return self.candidate.segments
+
     def row_fields(self) -> dict[str, Any]:
         return {
-            "reference": None if self.references is None else list(self.references),
+            **self.candidate.row_fields(),
             "plans_checked": self.checked,
             "plan_feasible": self.feasible,
         }
@@ -598,30 +618,53 @@ def choose_plan(
     options: PlanOptions,
     check: Callable[[], PlanCheck] | None = None,
 ) -> ChosenPlan:
-    """The plan to execute for ``frames`` under ``options`` (:mod:`experiments.plan_options`).
+    """The plan to execute for ``frames`` under ``options`` (:mod:`experiments.plan_options`),
+    the same rule for every method.
 
-    ``nearest``, or a method with at most one candidate: the method's own plan. ``feasible``:
-    the candidates of :func:`reference_candidates` in order, the first that ``check()``'s
-    predicate accepts, else the first. ``check`` makes the predicate (lazily: only when there
-    is a choice to make); it is required for ``feasible``.
+    ``nearest``: the first of :func:`plan_candidates`, unchecked; ``first``: the candidate
+    whose references are all demo 0, unchecked; ``feasible``: the candidates in order, the
+    first that ``check()``'s predicate accepts, else the first. ``check`` makes the predicate
+    (lazily: only when there is a choice to make); it is required for ``feasible``. A
+    candidate whose plan equals one already checked (e.g. orientations the method makes
+    itself) is not checked again.
     """
-    candidates = reference_candidates(motion, frames)
-    if options.reference == "nearest" or len(candidates) <= 1:
-        nearest = candidates[0] if candidates else None
+    candidates = plan_candidates(motion, frames)
+    if options.reference == "nearest" or len(candidates) == 1:
         return ChosenPlan(
-            generate_motion(motion, frames, rng, options.orientation, nearest), nearest
+            generate_motion(motion, frames, rng, options.orientation, candidates[0]), candidates[0]
+        )
+    if options.reference == "first":
+        first_demo = next(c for c in candidates if c.is_first)
+        return ChosenPlan(
+            generate_motion(motion, frames, rng, options.orientation, first_demo), first_demo
         )
     if check is None:
         raise ValueError("the 'feasible' reference rule needs a plan check.")
     feasible = check()
     first: Trajectory | None = None
-    for n, refs in enumerate(candidates, start=1):
-        traj = generate_motion(motion, frames, rng, options.orientation, refs)
+    seen: list[Trajectory] = []
+    for n, candidate in enumerate(candidates, start=1):
+        traj = generate_motion(motion, frames, rng, options.orientation, candidate)
         first = traj if first is None else first
+        if any(_same_plan(traj, other) for other in seen):
+            continue
+        seen.append(traj)
         if feasible(traj):
-            return ChosenPlan(traj, refs, n, True)
+            return ChosenPlan(traj, candidate, n, True)
     assert first is not None
     return ChosenPlan(first, candidates[0], len(candidates), False)
+
+
+def _same_plan(a: Trajectory, b: Trajectory) -> bool:
+    return all(
+        np.array_equal(x, y)  # type: ignore[arg-type]
+        for x, y in (
+            (a.positions, b.positions),
+            (a.orientations, b.orientations),
+            (a.gripper, b.gripper),
+            (a.time, b.time),
+        )
+    )
 
 
 def transport_part(traj: Trajectory) -> NDArray[np.float64]:

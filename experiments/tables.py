@@ -44,6 +44,19 @@ PAPER_SUCCESS: dict[tuple[str, str], float] = {
 """Success rates over 20 random situations reported by the paper, keyed by (task, method)."""
 
 TABLE1_METHODS = ("fwmg", "tpgmm-augmented", "tpgmm")
+
+STRICT_IK_ERROR = 0.01
+"""Largest IK error (m) over a whole trial for its success to count as strict: the arm followed
+the plan within 1 cm throughout (the default rule lets the outcome judge smaller and
+short-lived errors)."""
+
+
+def strict_success(row: Row) -> bool:
+    """Success with the IK error under :data:`STRICT_IK_ERROR` throughout the trial."""
+    ik_max = (row.get("tracking_error") or {}).get("ik_max_m")
+    return bool(row.get("success")) and ik_max is not None and float(ik_max) < STRICT_IK_ERROR
+
+
 """The three methods of the paper's Table 1, in its column order."""
 
 
@@ -59,6 +72,7 @@ class SuccessSummary:
         reasons: failure reason -> count, most frequent first.
         dtw_mean: mean J_DTW over the trials with ground truth, or None.
         dtw_n: number of those trials.
+        strict: successes with the IK error under 1 cm throughout (:func:`strict_success`).
     """
 
     task: str
@@ -72,6 +86,7 @@ class SuccessSummary:
     dtw_mean: float | None
     dtw_n: int
     variant: str = ""
+    strict: int = 0
 
     @property
     def label(self) -> str:
@@ -122,6 +137,7 @@ def summarise_trials(
                 dtw_mean=sum(dtws) / len(dtws) if dtws else None,
                 dtw_n=len(dtws),
                 variant=v,
+                strict=sum(strict_success(r) for r in rs),
             )
         )
     return out
@@ -142,6 +158,7 @@ SUCCESS_COLUMNS = (
     "trials",
     "successes",
     "success_rate",
+    "strict_successes",
     "ci95_low",
     "ci95_high",
     "paper_success_rate",
@@ -161,6 +178,7 @@ def success_records(summaries: Sequence[SuccessSummary]) -> list[dict[str, Any]]
             "trials": s.trials,
             "successes": s.successes,
             "success_rate": round(s.rate, 6),
+            "strict_successes": s.strict,
             "ci95_low": round(s.low, 6),
             "ci95_high": round(s.high, 6),
             "paper_success_rate": PAPER_SUCCESS.get((s.task, s.method)),
@@ -196,13 +214,24 @@ def success_markdown(summaries: Sequence[SuccessSummary]) -> str:
             f"{s.successes}/{s.trials}",
             _pct(s.rate),
             f"[{_pct(s.low)}, {_pct(s.high)}]",
+            f"{s.strict}/{s.trials}",
             _pct(PAPER_SUCCESS.get((s.task, s.method))),
             _fmt(s.dtw_mean),
             s.reasons_text(),
         ]
         for s in summaries
     ]
-    header = ["task", "method", "success", "rate", "Wilson 95%", "paper", "J_DTW", "failures"]
+    header = [
+        "task",
+        "method",
+        "success",
+        "rate",
+        "Wilson 95%",
+        "strict (IK < 1 cm)",
+        "paper",
+        "J_DTW",
+        "failures",
+    ]
     return to_markdown(header, body)
 
 
@@ -213,7 +242,8 @@ def success_text(summaries: Sequence[SuccessSummary]) -> str:
         dtw = "" if s.dtw_mean is None else f"  J_DTW {s.dtw_mean:.4f} (n={s.dtw_n})"
         lines.append(
             f"{s.task:18s} {s.label:16s} {s.successes:3d}/{s.trials:<3d} "
-            f"{100 * s.rate:5.1f}%  95% CI [{100 * s.low:5.1f}%, {100 * s.high:5.1f}%]{dtw}"
+            f"{100 * s.rate:5.1f}%  95% CI [{100 * s.low:5.1f}%, {100 * s.high:5.1f}%]"
+            f"  strict {s.strict}/{s.trials}{dtw}"
         )
         if s.reasons:
             lines.append(f"{'':35s}failures: {s.reasons_text()}")

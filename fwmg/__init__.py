@@ -28,7 +28,12 @@ from fwmg.errors import (
 from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_relevance_weights
 from fwmg.frames import Frame
 from fwmg.framogen import FramogenDemos, load_framogen_demo, load_framogen_flower
-from fwmg.generator import FrameWeightedGenerator, situation_distance
+from fwmg.generator import (
+    REFERENCE_RULES,
+    FrameWeightedGenerator,
+    check_reference_rule,
+    situation_distance,
+)
 from fwmg.methods import (
     METHODS,
     Method,
@@ -58,6 +63,7 @@ from fwmg.transform import SituationChange, situation_change, transform_trajecto
 __all__ = [
     "METHODS",
     "ORIENTATION_MODES",
+    "REFERENCE_RULES",
     "SCHEMA_VERSION",
     "TPGMM",
     "AugmentedTPGMM",
@@ -93,6 +99,7 @@ __all__ = [
     "Trajectory",
     "UnknownMethodError",
     "basis_centres",
+    "check_reference_rule",
     "cross_validation_scores",
     "drop_close_points",
     "dtw_distance",

@@ -38,6 +38,30 @@ except ImportError:  # Python 3.10
 DEFAULT_ROTATION_WEIGHT = 0.1
 """Metres per radian when comparing frame-2 poses for reference selection (10 deg ~ 1.7 cm)."""
 
+REFERENCE_RULES = ("nearest", "first")
+"""Named rules choosing the reference demo (an int index is a rule too): ``nearest``, the
+training demo whose situation is nearest (:func:`situation_distance`); ``first``, demo 0 (what
+the authors' released code does)."""
+
+ReferenceRule = str | int
+
+
+def check_reference_rule(rule: object, n_demos: int | None = None) -> ReferenceRule:
+    """``rule`` if it is a name of :data:`REFERENCE_RULES` or a demo index (< ``n_demos``).
+
+    Raises:
+        FwmgError: anything else (the message lists the valid rules).
+    """
+    if isinstance(rule, str) and rule in REFERENCE_RULES:
+        return rule
+    if isinstance(rule, (int, np.integer)) and not isinstance(rule, bool) and rule >= 0:
+        if n_demos is None or rule < n_demos:
+            return int(rule)
+    valid = ", ".join(REFERENCE_RULES)
+    upto = "" if n_demos is None else f" below {n_demos}"
+    raise FwmgError(f"unknown reference rule {rule!r}; valid: {valid} or a demo index{upto}.")
+
+
 MODEL_KIND = "fwmg.FrameWeightedGenerator"
 MODEL_VERSION = 1
 
@@ -98,6 +122,9 @@ class FrameWeightedGenerator:
             ``"frame-weighted"`` or None (positions only).
         rotation_weight: Metres per radian in the reference-selection metric
             (:func:`situation_distance`).
+        reference: Which training demo :meth:`generate` transforms when it is not told:
+            ``"nearest"`` (default), ``"first"`` (the authors' code) or a demo index
+            (:data:`REFERENCE_RULES`).
         n_grid: Progress values where ``0 <= f2 <= 1`` is imposed during the fit.
         max_iter: SLSQP iteration limit.
         band: Optional Sakoe-Chiba radius of the fit's DTW (None: exact, the paper's).
@@ -127,8 +154,10 @@ class FrameWeightedGenerator:
         n_grid: int = 100,
         max_iter: int = 200,
         band: float | None = None,
+        reference: ReferenceRule = "nearest",
     ) -> None:
         _check_basis_parameters(n_basis, spread)
+        self.reference = check_reference_rule(reference)
         check_orientation_mode(orientation)
         if not np.isfinite(rotation_weight) or rotation_weight < 0:
             raise FwmgError(f"rotation_weight must be >= 0 (m/rad), got {rotation_weight!r}.")
@@ -220,12 +249,22 @@ class FrameWeightedGenerator:
         )
 
     def select_reference(self, frames: Sequence[Frame]) -> int:
-        """Index of the training demo whose situation is nearest to ``frames``.
+        """Index of the training demo that the :attr:`reference` rule picks for ``frames``.
 
-        Nearest by :func:`situation_distance` (frame-2 pose in frame 1: position distance
-        plus ``rotation_weight`` times rotation angle); ties go to the lowest index.
+        ``nearest``: by :func:`situation_distance` (frame-2 pose in frame 1: position distance
+        plus ``rotation_weight`` times rotation angle), ties to the lowest index; ``first``:
+        0; an index: itself.
         """
-        return int(np.argmin(self.reference_distances(frames)))
+        return self.reference_order(frames)[0]
+
+    def reference_order(self, frames: Sequence[Frame]) -> list[int]:
+        """Every training demo index, the :attr:`reference` rule's choice first, then the
+        others nearest first (:meth:`reference_distances`; ties by index)."""
+        distances = self.reference_distances(frames)
+        order = [int(i) for i in np.argsort(distances, kind="stable")]
+        rule = check_reference_rule(self.reference, len(self.demos))
+        preferred = order[0] if rule == "nearest" else 0 if rule == "first" else int(rule)
+        return [preferred, *(i for i in order if i != preferred)]
 
     def generate(
         self,
@@ -240,8 +279,8 @@ class FrameWeightedGenerator:
         Args:
             frames: The new situation ``[frame 1, frame 2]``.
             rng: Unused (the method is deterministic); accepted for the Method protocol.
-            reference: Index of the training demo to transform; None selects it with
-                :meth:`select_reference`.
+            reference: Index of the training demo to transform; None: the :attr:`reference`
+                rule's choice (:meth:`select_reference`).
             orientation: ``"slerp"``, ``"frame-weighted"``, None (no orientations), or
                 ``"default"`` for the constructor's choice. Orientations are produced only
                 when the reference has them.
@@ -301,6 +340,7 @@ class FrameWeightedGenerator:
             "n_grid": self.n_grid,
             "max_iter": self.max_iter,
             "band": self.band,
+            "reference": self.reference,
         }
 
     def save(self, path: str | os.PathLike[str]) -> None:

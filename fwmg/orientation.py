@@ -9,6 +9,11 @@ Two ways to orient a generated path:
 * ``"frame-weighted"``: apply the same rotations as the positions, ``R̂_t = Â1 T_t A1^T R_t``
   with ``T_t = exp(f2_t theta u)`` of step 3; ``f2 = 0`` keeps the orientations rigid with
   frame 1 and ``f2 = 1`` rigid with frame 2.
+
+The slerp's schedule (the fraction of the turn done at each point) is the progress index in the
+paper; :func:`authors_schedule` is the authors' released code's (hold, turn over 40-60 % of the
+samples, hold), :func:`rotation_profile` a demo's own (the hand turns where the demonstrator's
+did).
 """
 
 from __future__ import annotations
@@ -154,6 +159,36 @@ def frame_weighted_orientations(
     frame_rotations = _wxyz(Rotation.from_matrix(np.stack([change.A1_new, change.A1_demo.T])))
     moved = quaternion_multiply(T, quaternion_multiply(frame_rotations[1], q))
     return _continuous_wxyz(quaternion_multiply(frame_rotations[0], moved))
+
+
+AUTHORS_TURN = (0.4, 0.6)
+"""Fractions of the samples between which the authors' code slerps (holding before and after)."""
+
+
+def authors_schedule(n: int, turn: tuple[float, float] = AUTHORS_TURN) -> NDArray[np.float64]:
+    """The authors' slerp schedule (n,): 0 over the first ``turn[0]`` of the samples, linear
+    to 1 at ``turn[1]`` of them, then 1 (by sample index ``i / (n - 1)``, not by progress)."""
+    if n < 1:
+        raise FwmgError(f"authors_schedule needs n >= 1 samples, got {n}.")
+    lo, hi = turn
+    if not 0.0 <= lo < hi <= 1.0:
+        raise FwmgError(f"turn must satisfy 0 <= start < end <= 1, got {turn!r}.")
+    u = np.linspace(0.0, 1.0, n) if n > 1 else np.ones(1)
+    return np.clip((u - lo) / (hi - lo), 0.0, 1.0)
+
+
+def rotation_profile(orientations: ArrayLike) -> NDArray[np.float64]:
+    """Fraction (T,) of its total rotation a demo has turned at each point, in [0, 1].
+
+    ``angle(R_0^T R_t) / angle(R_0^T R_end)``, made non-decreasing; a demo that does not turn
+    (under 1 mrad) gives zeros.
+    """
+    R = rotations_from_wxyz(orientations)
+    rel = (R[0].inv() * R).magnitude()
+    total = float((R[0].inv() * R[len(R) - 1]).magnitude())
+    if total < 1e-3:
+        return np.zeros(len(R))
+    return np.clip(np.maximum.accumulate(rel / total), 0.0, 1.0)
 
 
 def check_orientation_mode(mode: str | None) -> None:

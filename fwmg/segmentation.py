@@ -198,19 +198,22 @@ class Segmented:
     def reference_candidates(self, frames: Sequence[Frame]) -> list[tuple[int, ...]]:
         """Every choice of one reference demo per segment, best first.
 
-        Ordered by the sum of the segments' reference distances (each segment method's
-        ``reference_distances``, e.g. :meth:`fwmg.FrameWeightedGenerator.reference_distances`),
-        ties by index; the first is what :meth:`generate` picks by itself (each segment's
-        nearest demo). Empty when a segment's method has no references (e.g. TP-GMM).
+        The first is what :meth:`generate` picks by itself (each segment method's
+        ``select_reference``, e.g. the nearest demo under
+        :attr:`fwmg.FrameWeightedGenerator.reference` ``"nearest"``); the others follow by the
+        sum of the segments' reference distances (``reference_distances``), ties by index.
+        Empty when a segment's method has no references (e.g. TP-GMM).
         """
         frames = self._check_frames(frames)
-        distances = []
+        distances, chosen = [], []
         for method, (a, b) in zip(self.methods, self.segment_frames):
             rank = getattr(method, "reference_distances", None)
-            if rank is None:
+            select = getattr(method, "select_reference", None)
+            if rank is None or select is None:
                 return []
             distances.append(np.asarray(rank([frames[a], frames[b]]), dtype=np.float64))
-        nearest = tuple(int(np.argmin(d)) for d in distances)
+            chosen.append(int(select([frames[a], frames[b]])))
+        nearest = tuple(chosen)
         others = sorted(
             (c for c in itertools.product(*(range(len(d)) for d in distances)) if c != nearest),
             key=lambda c: (sum(float(d[r]) for d, r in zip(distances, c)), c),

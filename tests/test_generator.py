@@ -198,3 +198,52 @@ def test_subclass_changes_only_the_relevance(demos: list[Demonstration]) -> None
     traj = rigid.generate(frames)
     expected = frames[0].to_world(demos[reference].frames[0].to_local(demos[reference].positions))
     np.testing.assert_allclose(traj.positions, expected, atol=1e-12)
+
+
+# Reference rules -------------------------------------------------------------------------------
+
+
+def test_reference_rule_first_and_index_transform_that_demo(demos: list[Demonstration]) -> None:
+    train = demos[:3]
+    nearest = FrameWeightedGenerator().fit(train)
+    new = demos[4].frames
+    for rule, expected in (("first", 0), (2, 2), ("nearest", nearest.select_reference(new))):
+        model = FrameWeightedGenerator(reference=rule).fit(train)
+        assert model.select_reference(new) == expected
+        np.testing.assert_array_equal(
+            model.generate(new).positions, nearest.generate(new, reference=expected).positions
+        )
+        order = model.reference_order(new)
+        assert order[0] == expected and sorted(order) == [0, 1, 2]
+
+
+def test_reference_order_after_the_rule_is_by_distance(demos: list[Demonstration]) -> None:
+    model = FrameWeightedGenerator(reference="first").fit(demos[:4])
+    new = demos[5].frames
+    distances = model.reference_distances(new)
+    rest = model.reference_order(new)[1:]
+    assert list(distances[rest]) == sorted(distances[rest])
+
+
+@pytest.mark.parametrize("rule", ["farthest", -1, 1.5, True])
+def test_unknown_reference_rule_lists_the_valid_ones(rule: object) -> None:
+    with pytest.raises(FwmgError, match="valid: nearest, first or a demo index"):
+        FrameWeightedGenerator(reference=rule)  # type: ignore[arg-type]
+
+
+def test_reference_index_beyond_the_demos_fails_at_generation(
+    demos: list[Demonstration],
+) -> None:
+    model = FrameWeightedGenerator(reference=5).fit(demos[:2])
+    with pytest.raises(FwmgError, match="below 2"):
+        model.generate(demos[3].frames)
+
+
+def test_reference_rule_is_saved_with_the_model(demos: list[Demonstration], tmp_path: Path) -> None:
+    model = FrameWeightedGenerator(reference="first").fit(demos[:2])
+    model.save(tmp_path / "m.npz")
+    loaded = FrameWeightedGenerator.load(tmp_path / "m.npz")
+    assert loaded.reference == "first"
+    np.testing.assert_array_equal(
+        loaded.generate(demos[3].frames).positions, model.generate(demos[3].frames).positions
+    )

@@ -12,10 +12,11 @@ from test_segmentation import pick_place_demo
 from experiments.plan_options import ORIENTATION_RULES, REFERENCE_RULES, PlanOptions
 from experiments.protocol import (
     FittedMotion,
+    PlanCandidate,
     PlanCheck,
     choose_plan,
     generate_motion,
-    reference_candidates,
+    plan_candidates,
 )
 from experiments.runner import FitSpec
 from fwmg import Demonstration, FrameWeightedGenerator, Segmented, Trajectory
@@ -72,11 +73,11 @@ def fitted(demos: list[Demonstration], method=FrameWeightedGenerator) -> FittedM
 class CountingCheck:
     """A stand-in for the robot's IK check: accepts the plans of ``accept`` only."""
 
-    def __init__(self, motion: FittedMotion, frames, accept: set[tuple[int, ...]]) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, motion: FittedMotion, frames, accept: set[PlanCandidate]) -> None:  # type: ignore[no-untyped-def]
         rng = np.random.default_rng(0)
         self.plans = {
-            refs: generate_motion(motion, frames, rng, references=refs).positions.tobytes()
-            for refs in reference_candidates(motion, frames)
+            c: _key(generate_motion(motion, frames, rng, candidate=c))
+            for c in plan_candidates(motion, frames)
         }
         self.accept = {self.plans[r] for r in accept}
         self.made = 0
@@ -87,9 +88,14 @@ class CountingCheck:
 
         def feasible(traj: Trajectory) -> bool:
             self.calls += 1
-            return traj.positions.tobytes() in self.accept
+            return _key(traj) in self.accept
 
         return feasible
+
+
+def _key(traj: Trajectory) -> bytes:
+    assert traj.orientations is not None
+    return traj.positions.tobytes() + traj.orientations.tobytes()
 
 
 def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
@@ -97,11 +103,12 @@ def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
 ) -> None:
     motion = fitted(demos)
     frames = pick_place_demo(np.random.default_rng(9)).frames
-    candidates = reference_candidates(motion, frames)
+    candidates = plan_candidates(motion, frames)
     assert len(candidates) == 4
+    assert all(c.orientation == c.segments[1] for c in candidates if c.segments)
     rng = np.random.default_rng(0)
     nearest = choose_plan(motion, frames, rng, PlanOptions(reference="nearest"))
-    assert nearest.references == candidates[0] and nearest.checked == 0
+    assert nearest.candidate == candidates[0] and nearest.checked == 0
     assert nearest.feasible is None
     np.testing.assert_array_equal(
         nearest.trajectory.positions, generate_motion(motion, frames, rng).positions
@@ -109,13 +116,14 @@ def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
 
     check = CountingCheck(motion, frames, accept={candidates[2], candidates[3]})
     chosen = choose_plan(motion, frames, rng, PlanOptions(), check)
-    assert chosen.references == candidates[2] and chosen.checked == 3 and chosen.feasible
+    assert chosen.candidate == candidates[2] and chosen.checked == 3 and chosen.feasible
     assert check.made == 1 and check.calls == 3
-    expected = generate_motion(motion, frames, rng, references=candidates[2])
+    expected = generate_motion(motion, frames, rng, candidate=candidates[2])
     np.testing.assert_array_equal(chosen.trajectory.positions, expected.positions)
     np.testing.assert_array_equal(chosen.trajectory.orientations, expected.orientations)
     assert chosen.row_fields() == {
-        "reference": list(candidates[2]),
+        "reference": list(candidates[2].segments),
+        "orientation_reference": candidates[2].orientation,
         "plans_checked": 3,
         "plan_feasible": True,
     }
@@ -124,7 +132,7 @@ def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
     first = choose_plan(
         motion, frames, rng, PlanOptions(), CountingCheck(motion, frames, {candidates[0]})
     )
-    assert first.checked == 1 and first.references == candidates[0]
+    assert first.checked == 1 and first.candidate == candidates[0]
     for field in ("positions", "orientations", "gripper", "time"):
         np.testing.assert_array_equal(
             getattr(first.trajectory, field), getattr(nearest.trajectory, field)
@@ -132,7 +140,7 @@ def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
 
     # Nothing passes: the nearest plan is executed, marked infeasible.
     none = choose_plan(motion, frames, rng, PlanOptions(), CountingCheck(motion, frames, set()))
-    assert none.references == candidates[0] and none.checked == 4 and none.feasible is False
+    assert none.candidate == candidates[0] and none.checked == 4 and none.feasible is False
     np.testing.assert_array_equal(none.trajectory.positions, nearest.trajectory.positions)
 
 
@@ -140,9 +148,9 @@ def test_orientations_follow_the_transport_reference(demos: list[Demonstration])
     motion = fitted(demos)
     frames = pick_place_demo(np.random.default_rng(10)).frames
     rng = np.random.default_rng(0)
-    a = generate_motion(motion, frames, rng, references=(0, 1))
-    b = generate_motion(motion, frames, rng, references=(1, 1))
-    c = generate_motion(motion, frames, rng, references=(1, 0))
+    a = generate_motion(motion, frames, rng, candidate=PlanCandidate((0, 1), 1))
+    b = generate_motion(motion, frames, rng, candidate=PlanCandidate((1, 1), 1))
+    c = generate_motion(motion, frames, rng, candidate=PlanCandidate((1, 0), 0))
     assert a.orientations is not None and b.orientations is not None
     assert c.orientations is not None
     # Same transport reference: the same orientation targets, so the same final orientation.
@@ -150,18 +158,54 @@ def test_orientations_follow_the_transport_reference(demos: list[Demonstration])
     assert not np.allclose(b.orientations[-1], c.orientations[-1], atol=1e-6)
 
 
-def test_methods_without_references_have_one_plan_and_are_not_checked(
+def test_methods_without_references_choose_the_demo_their_orientations_come_from(
     demos: list[Demonstration],
 ) -> None:
+    """TP-GMM's positions do not depend on a reference; its executed orientations do. Its
+    candidates are the orientation references, nearest first, checked like any method's."""
     motion = fitted(demos, lambda: TPGMM(n_components=3))
     frames = pick_place_demo(np.random.default_rng(11)).frames
-    assert reference_candidates(motion, frames) == []
+    candidates = plan_candidates(motion, frames)
+    assert [c.segments for c in candidates] == [None, None]
+    assert sorted(c.orientation for c in candidates) == [0, 1]
+    rng = np.random.default_rng(0)
+    plans = [generate_motion(motion, frames, rng, candidate=c) for c in candidates]
+    np.testing.assert_array_equal(plans[0].positions, plans[1].positions)
+    assert not np.allclose(plans[0].orientations, plans[1].orientations)
 
-    def never() -> PlanCheck:
-        raise AssertionError("a single plan needs no check")
+    nearest = choose_plan(motion, frames, rng, PlanOptions(reference="nearest"))
+    assert nearest.candidate == candidates[0] and nearest.checked == 0
+    check = CountingCheck(motion, frames, accept={candidates[1]})
+    chosen = choose_plan(motion, frames, rng, PlanOptions(), check)
+    assert chosen.candidate == candidates[1] and chosen.checked == 2 and chosen.feasible
+    assert chosen.row_fields()["reference"] is None
+    assert chosen.row_fields()["orientation_reference"] == candidates[1].orientation
+    first = choose_plan(motion, frames, rng, PlanOptions(reference="first"))
+    assert first.candidate.orientation == 0 and first.checked == 0
 
-    chosen = choose_plan(motion, frames, np.random.default_rng(0), PlanOptions(), never)
-    assert chosen.references is None and chosen.checked == 0 and chosen.feasible is None
+
+def test_first_rule_takes_demo_0_for_every_segment(demos: list[Demonstration]) -> None:
+    motion = fitted(demos)
+    frames = pick_place_demo(np.random.default_rng(13)).frames
+    first = choose_plan(motion, frames, np.random.default_rng(0), PlanOptions(reference="first"))
+    assert first.candidate == PlanCandidate((0, 0), 0) and first.feasible is None
+
+
+def test_identical_plans_are_checked_once(demos: list[Demonstration]) -> None:
+    """With the method's own orientations (``method``) a TP-GMM without orientations falls
+    back to paced-slerp; a fake method that makes its own gives one plan for every reference."""
+
+    class Own(TPGMM):
+        def generate(self, frames, rng=None, **kw):  # type: ignore[no-untyped-def]
+            traj = super().generate(frames, rng=rng, **kw)
+            quat = np.tile([1.0, 0.0, 0.0, 0.0], (len(traj), 1))
+            return Trajectory(traj.positions, quat, traj.gripper, traj.time)
+
+    motion = fitted(demos, lambda: Own(n_components=3))
+    frames = pick_place_demo(np.random.default_rng(14)).frames
+    check = CountingCheck(motion, frames, accept=set())
+    chosen = choose_plan(motion, frames, np.random.default_rng(0), PlanOptions("method"), check)
+    assert check.calls == 1 and chosen.feasible is False and chosen.checked == 2
 
 
 def test_feasible_rule_needs_a_check(demos: list[Demonstration]) -> None:

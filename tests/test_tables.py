@@ -66,7 +66,7 @@ def test_success_csv_and_markdown(tmp_path: Path) -> None:
     fw = next(r for r in recs if r["method"] == "fwmg")
     assert float(fw["success_rate"]) == 0.7 and float(fw["paper_success_rate"]) == 0.7
     md = (tmp_path / "success.md").read_text()
-    assert "| flower_in_vase | fwmg | 14/20 | 70% | [48%, 85%] | 70% |" in md
+    assert "| flower_in_vase | fwmg | 14/20 | 70% | [48%, 85%] | 0/20 | 70% |" in md
 
 
 def test_plan_variants_are_summarised_apart_and_labelled(tmp_path: Path) -> None:
