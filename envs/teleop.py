@@ -15,11 +15,14 @@ expert's demos hold (``fwmg.demo_file``), with ``metadata["source"] = "teleop"``
 
 from __future__ import annotations
 
+import json
 import os
 import queue
 import sys
+import threading
 import time
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -52,6 +55,10 @@ class NoDisplayError(RuntimeError):
     """The viewer cannot open a window on this machine."""
 
 
+class KeyScriptError(ValueError):
+    """A key script line is not ``KEY SECONDS`` with a key of the key map."""
+
+
 @dataclass(frozen=True)
 class KeyBinding:
     """A key of the teleop key map: GLFW key code, label, action name and what it does."""
@@ -72,14 +79,32 @@ KEY_BINDINGS: tuple[KeyBinding, ...] = (
     KeyBinding(267, "PageDown", "z-", "target -z (down)"),
     KeyBinding(44, ",", "roll+", "rotate the target about the tool axis, counter-clockwise"),
     KeyBinding(46, ".", "roll-", "rotate the target about the tool axis, clockwise"),
+    KeyBinding(268, "Home", "pitch+", "tilt the target about its own x axis"),
+    KeyBinding(269, "End", "pitch-", "tilt the target about its own x axis, the other way"),
+    KeyBinding(260, "Insert", "yaw+", "tilt the target about its own y axis"),
+    KeyBinding(261, "Delete", "yaw-", "tilt the target about its own y axis, the other way"),
     KeyBinding(61, "=", "faster", "larger steps (5 levels)"),
     KeyBinding(45, "-", "slower", "smaller steps"),
     KeyBinding(257, "Enter", "gripper", "close / open the gripper"),
     KeyBinding(82, "R", "record", "start / stop recording"),
     KeyBinding(83, "S", "save", "save the recording as a demo file"),
     KeyBinding(78, "N", "reset", "reset to a new random situation (discards the recording)"),
+    KeyBinding(81, "Q", "quit", "quit (closing the window quits too; unsaved recordings are lost)"),
 )
 KEYS: dict[int, KeyBinding] = {b.code: b for b in KEY_BINDINGS}
+KEYS_BY_LABEL: dict[str, KeyBinding] = {b.label.lower(): b for b in KEY_BINDINGS}
+
+WAIT = "wait"
+"""Key-script name of "no key": only the hold time passes."""
+
+_ROTATIONS: dict[str, tuple[int, float]] = {
+    "roll+": (2, 1.0),
+    "roll-": (2, -1.0),
+    "pitch+": (0, 1.0),
+    "pitch-": (0, -1.0),
+    "yaw+": (1, 1.0),
+    "yaw-": (1, -1.0),
+}
 
 _MOVES: dict[str, tuple[int, float]] = {
     "x+": (0, 1.0),
@@ -100,6 +125,100 @@ def key_map_text() -> str:
         "Ctrl + left-drag rotates it"
     )
     return "\n".join(lines)
+
+
+KEY_SCRIPT_FORMAT = """\
+key script (--keys FILE): one key press per line, `KEY SECONDS`: KEY is a key name of the
+key map above (case-insensitive) or `wait` (no key); SECONDS (>= 0) is how long the key is
+held, in simulated time, before the next line: the key acts once when pressed, then the
+simulation runs SECONDS (rounded to whole control ticks) with no other key. Blank lines and
+text after `#` are ignored. Example:
+  R 0.5        # start recording
+  PageDown 0.2
+  Enter 1.0    # close the gripper, wait a second
+  R 0
+  S 0          # save
+  Q 0          # quit"""
+
+
+@dataclass(frozen=True)
+class KeyPress:
+    """One line of a key script: a key (None for ``wait``) and its hold time, s."""
+
+    key: KeyBinding | None
+    hold_s: float
+
+
+def parse_key_script(text: str, source: str = "key script") -> tuple[KeyPress, ...]:
+    """Parse a key script (see ``KEY_SCRIPT_FORMAT``).
+
+    Raises:
+        KeyScriptError: naming the line, what is wrong and the valid key names.
+    """
+    presses = []
+    for n, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = line.split()
+        where = f"{source} line {n} ({raw.strip()!r})"
+        if len(parts) != 2:
+            raise KeyScriptError(f"{where}: expected `KEY SECONDS`, e.g. `Up 0.1`.")
+        name, hold = parts
+        try:
+            hold_s = float(hold)
+        except ValueError:
+            hold_s = float("nan")
+        if not (np.isfinite(hold_s) and hold_s >= 0):
+            raise KeyScriptError(f"{where}: the hold time must be a number of seconds >= 0.")
+        if name.lower() == WAIT:
+            presses.append(KeyPress(None, hold_s))
+        elif name.lower() in KEYS_BY_LABEL:
+            presses.append(KeyPress(KEYS_BY_LABEL[name.lower()], hold_s))
+        else:
+            valid = [b.label for b in KEY_BINDINGS] + [WAIT]
+            raise KeyScriptError(f"{where}: unknown key {name!r}; valid keys: {valid}.")
+    return tuple(presses)
+
+
+def load_key_script(path: str | os.PathLike[str]) -> tuple[KeyPress, ...]:
+    """Read and parse a key-script file.
+
+    Raises:
+        KeyScriptError: if the file cannot be read or a line is invalid.
+    """
+    try:
+        text = Path(path).read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise KeyScriptError(f"cannot read key script {str(path)!r}: {exc}") from None
+    return parse_key_script(text, str(path))
+
+
+def format_key_script(presses: Sequence[KeyPress]) -> str:
+    """The text of a key script (the inverse of :func:`parse_key_script`)."""
+    return "".join(f"{WAIT if k.key is None else k.key.label} {k.hold_s:.6g}\n" for k in presses)
+
+
+class EventLog:
+    """A JSON-lines trace of a teleop session: one object per handled key (and start / end).
+
+    Each line is written and flushed as it happens (so a test or a person can follow a live
+    session); it is a log, not a result file, hence not written atomically.
+    """
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = self.path.open("w", encoding="utf-8")
+        self._wall0 = time.perf_counter()
+
+    def __call__(self, event: dict[str, Any]) -> None:
+        event = {"wall_s": round(time.perf_counter() - self._wall0, 4), **event}
+        self._file.write(json.dumps(event) + "\n")
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
 
 
 def add_mocap_target(spec: mujoco.MjSpec, pos: Vec, quat: Vec) -> None:
@@ -161,6 +280,8 @@ class TeleopController:
         out_dir: where demos are saved (``{task}_teleop_{k:03d}.npz`` plus ``index.json``).
         seed: seed of the situation sampler used by ``reset`` (and at start).
         situation: the first situation (default: sampled from ``seed``).
+        on_event: called with a JSON-safe dict after every handled key (and at each new
+            situation): the key, the target pose, gripper, step size, recording state.
     """
 
     def __init__(
@@ -169,6 +290,7 @@ class TeleopController:
         out_dir: str | os.PathLike[str],
         seed: int = 0,
         situation: Any = None,
+        on_event: Callable[[dict[str, Any]], None] | None = None,
     ) -> None:
         self.task = task
         self.out_dir = Path(out_dir)
@@ -179,7 +301,14 @@ class TeleopController:
         self.message = ""
         self.saved: list[Path] = []
         self.model_changed = False
+        self.quit_requested = False
+        self.on_event = on_event
+        self.ticks = 0
+        """Control ticks since the session started (not reset by a new situation)."""
+        self._script: deque[tuple[int, int | None]] = deque()
+        self._script_end = 0
         self.reset(situation)
+        self.model_changed = False
 
     # -- scene ---------------------------------------------------------------------------
 
@@ -237,12 +366,27 @@ class TeleopController:
         self.start_frame: Frame | None = None
         self.ik_error = (0.0, 0.0)
         self.model_changed = True
+        self._emit("situation", None)
 
     # -- input ---------------------------------------------------------------------------
 
     def key(self, code: int) -> None:
-        """Queue a key press (GLFW key code); it takes effect at the next :meth:`step`."""
+        """Queue a key press (GLFW key code); it takes effect at the next control tick."""
         self.events.put(code)
+
+    def play(self, presses: Sequence[KeyPress]) -> None:
+        """Schedule a key script from the current tick: each key is pressed at its tick, then
+        ``hold_s`` (rounded to whole control ticks) passes before the next one."""
+        tick = max(self.ticks, self._script_end)
+        for press in presses:
+            self._script.append((tick, None if press.key is None else press.key.code))
+            tick += round(press.hold_s / self.control_dt)
+        self._script_end = tick
+
+    @property
+    def script_finished(self) -> bool:
+        """Whether every scheduled key was pressed and the last hold time has passed."""
+        return not self._script and self.ticks >= self._script_end
 
     def act(self, action: str) -> None:
         """Apply one key-map action now (see ``KEY_BINDINGS``)."""
@@ -251,14 +395,12 @@ class TeleopController:
         if action in _MOVES:
             axis, sign = _MOVES[action]
             d.mocap_pos[m, axis] += sign * step
-        elif action in ("roll+", "roll-"):
-            angle = np.radians(ROTATION_STEPS_DEG[self.speed_level]) * (
-                1 if action == "roll+" else -1
-            )
-            # Rotation about the target's own z axis (the tool axis): q <- q * Rz(angle).
-            q = Rotation.from_quat(d.mocap_quat[m][[1, 2, 3, 0]]) * Rotation.from_rotvec(
-                [0, 0, angle]
-            )
+        elif action in _ROTATIONS:
+            axis, sign = _ROTATIONS[action]
+            rotvec = np.zeros(3)
+            rotvec[axis] = sign * np.radians(ROTATION_STEPS_DEG[self.speed_level])
+            # Rotation about one of the target's own axes (z is the tool axis): q <- q * R.
+            q = Rotation.from_quat(d.mocap_quat[m][[1, 2, 3, 0]]) * Rotation.from_rotvec(rotvec)
             d.mocap_quat[m] = q.as_quat()[[3, 0, 1, 2]]
         elif action == "faster":
             self.speed_level = min(self.speed_level + 1, len(TRANSLATION_STEPS) - 1)
@@ -273,6 +415,8 @@ class TeleopController:
         elif action == "reset":
             self.reset()
             self.message = "new situation"
+        elif action == "quit":
+            self.quit_requested = True
         else:
             raise ValueError(
                 f"unknown teleop action {action!r}; actions: {[b.action for b in KEY_BINDINGS]}"
@@ -292,17 +436,51 @@ class TeleopController:
     # -- simulation ----------------------------------------------------------------------
 
     def step(self, n_ticks: int = 1) -> None:
-        """Handle queued keys, then advance ``n_ticks`` control ticks."""
-        while True:
-            try:
-                code = self.events.get_nowait()
-            except queue.Empty:
-                break
-            binding = KEYS.get(code)
-            if binding is not None:
-                self.act(binding.action)
+        """Advance ``n_ticks`` control ticks; before each, press the script's keys due at it
+        and handle the queued keys (in order). Stops early on ``quit``."""
         for _ in range(n_ticks):
+            while self._script and self._script[0][0] <= self.ticks:
+                code = self._script.popleft()[1]
+                if code is not None:
+                    self.events.put(code)
+            while True:
+                try:
+                    code = self.events.get_nowait()
+                except queue.Empty:
+                    break
+                binding = KEYS.get(code)
+                if binding is not None:
+                    self.act(binding.action)
+                    self._emit("key", binding)
+            if self.quit_requested:
+                return
             self._tick()
+            self.ticks += 1
+
+    def _emit(self, kind: str, binding: KeyBinding | None) -> None:
+        if self.on_event is None:
+            return
+        d, m = self.data, self.mocap
+        event: dict[str, Any] = {"event": kind, "tick": self.ticks}
+        if binding is not None:
+            event.update(key=binding.label, action=binding.action)
+        event.update(
+            sim_time_s=float(d.time),
+            target_pos=d.mocap_pos[m].tolist(),
+            target_quat=d.mocap_quat[m].tolist(),
+            tcp_pos=self.env.tcp_pose()[0].tolist(),
+            gripper="closed" if self.gripper else "open",
+            speed_level=self.speed_level + 1,
+            step_m=TRANSLATION_STEPS[self.speed_level],
+            step_deg=ROTATION_STEPS_DEG[self.speed_level],
+            recording=self.recording,
+            n_samples=len(self.samples),
+            saved=[str(p) for p in self.saved],
+            message=self.message,
+        )
+        if kind == "situation":
+            event["situation"] = self.situation.to_dict()
+        self.on_event(event)
 
     def _tick(self) -> None:
         import mink
@@ -433,8 +611,46 @@ def check_display() -> None:
         )
 
 
-def run_viewer(make_controller: Callable[[], TeleopController]) -> None:
-    """Run teleoperation in ``mujoco.viewer.launch_passive`` until the window is closed.
+MAX_TICKS_PER_FRAME = 100
+"""Most control ticks simulated between two frames: when rendering is slower than this (1 s
+of simulated time per frame), the simulation slows down instead of jumping."""
+
+
+_HELP = (
+    "Up Down: x+ x-    Left Right: y+ y-    PageUp PageDown: z+ z-\n"
+    ", . : roll    Home End: tilt x    Insert Delete: tilt y    = - : step size\n"
+    "Enter: gripper    R: record    S: save    N: new situation    Q: quit"
+)
+
+
+def _overlay(controller: TeleopController) -> list[Any]:
+    labels, values = controller.status()
+    small = mujoco.mjtFontScale.mjFONTSCALE_100
+    return [
+        (small, mujoco.mjtGridPos.mjGRID_TOPLEFT, labels, values),
+        (small, mujoco.mjtGridPos.mjGRID_BOTTOMLEFT, _HELP, None),
+    ]
+
+
+def set_camera(cam: Any, frames: Sequence[Frame]) -> None:
+    """Point the viewer's free camera at the workspace: both containers, from the front."""
+    cam.lookat[:] = 0.5 * (frames[0].b + frames[1].b) + np.array([0.0, 0.0, 0.05])
+    cam.distance = 1.9
+    cam.azimuth = 200.0
+    cam.elevation = -25.0
+
+
+def run_viewer(make_controller: Callable[[], TeleopController]) -> TeleopController:
+    """Run teleoperation in ``mujoco.viewer.launch_passive`` until quit or the window closes.
+
+    Simulated time follows wall time: each frame runs as many control ticks as the wall clock
+    has advanced (at most ``MAX_TICKS_PER_FRAME``), so a recording samples at the control rate
+    however fast the window renders. The controller is stepped under ``viewer.lock()``; the
+    overlay is set and the frame synced outside it, since ``set_texts`` waits for the render
+    thread, which needs that lock (holding it there deadlocks).
+
+    Returns:
+        The controller, after the session.
 
     Raises:
         NoDisplayError: without a display, or when the viewer cannot open a window.
@@ -443,33 +659,56 @@ def run_viewer(make_controller: Callable[[], TeleopController]) -> None:
     import mujoco.viewer
 
     controller = make_controller()
-    help_text = "\n".join(f"{b.label}: {b.description}" for b in KEY_BINDINGS)
+    dt = controller.control_dt
     while True:
         controller.model_changed = False
+        before = set(threading.enumerate())
         try:
             viewer = mujoco.viewer.launch_passive(
-                controller.model, controller.data, key_callback=controller.key
+                controller.model,
+                controller.data,
+                key_callback=controller.key,
+                show_left_ui=False,
+                show_right_ui=False,
             )
         except Exception as exc:  # the viewer raises plain RuntimeErrors from GLFW
             raise NoDisplayError(f"the MuJoCo viewer could not open a window: {exc}") from exc
         with viewer:
-            while viewer.is_running() and not controller.model_changed:
-                t0 = time.perf_counter()
-                with viewer.lock():
-                    controller.step()
-                    labels, values = controller.status()
-                    viewer.set_texts(
-                        [
-                            (None, mujoco.mjtGridPos.mjGRID_TOPLEFT, labels, values),
-                            (
-                                mujoco.mjtFontScale.mjFONTSCALE_100,
-                                mujoco.mjtGridPos.mjGRID_BOTTOMLEFT,
-                                help_text,
-                                None,
-                            ),
-                        ]
-                    )
+            with viewer.lock():
+                set_camera(viewer.cam, controller.env.frames)
+            start, done = time.perf_counter(), 0
+            while (
+                viewer.is_running()
+                and not controller.model_changed
+                and not controller.quit_requested
+            ):
+                due = int((time.perf_counter() - start) / dt) - done
+                if due > MAX_TICKS_PER_FRAME:
+                    start += (due - MAX_TICKS_PER_FRAME) * dt
+                    due = MAX_TICKS_PER_FRAME
+                if due > 0:
+                    with viewer.lock():
+                        controller.step(due)
+                    done += due
+                viewer.set_texts(_overlay(controller))
                 viewer.sync()
-                time.sleep(max(0.0, controller.control_dt - (time.perf_counter() - t0)))
-            if not controller.model_changed:
-                return
+                time.sleep(max(0.0, start + (done + 1) * dt - time.perf_counter()))
+        # Let the closed viewer's render thread finish tearing its window down before a new
+        # viewer opens or the interpreter exits (either, racing it, can crash GLFW).
+        for thread in set(threading.enumerate()) - before:
+            thread.join(timeout=5.0)
+        if not controller.model_changed or controller.quit_requested:
+            return controller
+
+
+def run_headless(controller: TeleopController, presses: Sequence[KeyPress]) -> TeleopController:
+    """Play a key script without a window, through the same key handling as the viewer, until
+    it has finished or pressed ``Q``.
+
+    Returns:
+        The controller, after the script.
+    """
+    controller.play(presses)
+    while not controller.script_finished and not controller.quit_requested:
+        controller.step()
+    return controller

@@ -27,6 +27,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--demos", default=None, help="folder of training demos (trial replay)")
     p.add_argument("--demos-cache", default="results", help="protocol demo cache (default results)")
     p.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default 1)")
+    p.add_argument(
+        "--exit-at-end",
+        action="store_true",
+        help="close the window when the replay ends (default: keep it open until closed)",
+    )
     cliargs.add_plan_options(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, None, "unused (for a uniform interface)")
@@ -78,11 +83,11 @@ def run(args: argparse.Namespace) -> int:
         outcome = run_trial(task, situation, Plan.from_trajectory(traj))
         t, q, obj = outcome.log.time, outcome.log.q, outcome.log.object_pose
         print(f"trial: success={outcome.success} reason={outcome.reason}")
-    _replay(envs.make(task, situation), t, q, obj, args.speed)
+    _replay(envs.make(task, situation), t, q, obj, args.speed, args.exit_at_end)
     return 0
 
 
-def _replay(env, t, q, obj, speed: float) -> None:  # type: ignore[no-untyped-def]
+def _replay(env, t, q, obj, speed: float, exit_at_end: bool) -> None:  # type: ignore[no-untyped-def]
     import mujoco
     import mujoco.viewer
 
@@ -99,5 +104,5 @@ def _replay(env, t, q, obj, speed: float) -> None:  # type: ignore[no-untyped-de
             wait = (t[k] - t[0]) / speed - (time.perf_counter() - start)
             if wait > 0:
                 time.sleep(wait)
-        while viewer.is_running():
+        while viewer.is_running() and not exit_at_end:
             time.sleep(0.05)
