@@ -19,7 +19,6 @@ import json
 import os
 import queue
 import sys
-import threading
 import time
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -33,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from envs.viewer import NoDisplayError, passive_viewer
 from fwmg.demo_file import DemoRecord, read_index, save_demo, write_index
 from fwmg.errors import DemoFileError
 from fwmg.frames import Frame
@@ -49,10 +49,6 @@ ROTATION_STEPS_DEG = (1.0, 2.5, 5.0, 10.0, 20.0)
 """Target rotation about the tool axis per key press at each speed level, degrees."""
 
 DEFAULT_SPEED_LEVEL = 2
-
-
-class NoDisplayError(RuntimeError):
-    """The viewer cannot open a window on this machine."""
 
 
 class KeyScriptError(ValueError):
@@ -640,6 +636,28 @@ def set_camera(cam: Any, frames: Sequence[Frame]) -> None:
     cam.elevation = -25.0
 
 
+def _drive(controller: TeleopController, viewer: Any) -> None:
+    """Step ``controller`` in real time in ``viewer`` until quit, a new situation or the window
+    closes (see :func:`run_viewer`)."""
+    dt = controller.control_dt
+    with viewer.lock():
+        set_camera(viewer.cam, controller.env.frames)
+    start, done = time.perf_counter(), 0
+    while viewer.is_running() and not controller.model_changed and not controller.quit_requested:
+        due = int((time.perf_counter() - start) / dt) - done
+        if due > MAX_TICKS_PER_FRAME:
+            start += (due - MAX_TICKS_PER_FRAME) * dt
+            due = MAX_TICKS_PER_FRAME
+        if due > 0:
+            with viewer.lock():
+                controller.step(due)
+            done += due
+        # Outside the lock: set_texts and sync wait for the render thread (envs.viewer).
+        viewer.set_texts(_overlay(controller))
+        viewer.sync()
+        time.sleep(max(0.0, start + (done + 1) * dt - time.perf_counter()))
+
+
 def run_viewer(make_controller: Callable[[], TeleopController]) -> TeleopController:
     """Run teleoperation in ``mujoco.viewer.launch_passive`` until quit or the window closes.
 
@@ -656,47 +674,13 @@ def run_viewer(make_controller: Callable[[], TeleopController]) -> TeleopControl
         NoDisplayError: without a display, or when the viewer cannot open a window.
     """
     check_display()
-    import mujoco.viewer
-
     controller = make_controller()
-    dt = controller.control_dt
     while True:
         controller.model_changed = False
-        before = set(threading.enumerate())
-        try:
-            viewer = mujoco.viewer.launch_passive(
-                controller.model,
-                controller.data,
-                key_callback=controller.key,
-                show_left_ui=False,
-                show_right_ui=False,
-            )
-        except Exception as exc:  # the viewer raises plain RuntimeErrors from GLFW
-            raise NoDisplayError(f"the MuJoCo viewer could not open a window: {exc}") from exc
-        with viewer:
-            with viewer.lock():
-                set_camera(viewer.cam, controller.env.frames)
-            start, done = time.perf_counter(), 0
-            while (
-                viewer.is_running()
-                and not controller.model_changed
-                and not controller.quit_requested
-            ):
-                due = int((time.perf_counter() - start) / dt) - done
-                if due > MAX_TICKS_PER_FRAME:
-                    start += (due - MAX_TICKS_PER_FRAME) * dt
-                    due = MAX_TICKS_PER_FRAME
-                if due > 0:
-                    with viewer.lock():
-                        controller.step(due)
-                    done += due
-                viewer.set_texts(_overlay(controller))
-                viewer.sync()
-                time.sleep(max(0.0, start + (done + 1) * dt - time.perf_counter()))
-        # Let the closed viewer's render thread finish tearing its window down before a new
-        # viewer opens or the interpreter exits (either, racing it, can crash GLFW).
-        for thread in set(threading.enumerate()) - before:
-            thread.join(timeout=5.0)
+        with passive_viewer(
+            controller.model, controller.data, key_callback=controller.key, show_ui=False
+        ) as viewer:
+            _drive(controller, viewer)
         if not controller.model_changed or controller.quit_requested:
             return controller
 

@@ -89,10 +89,11 @@ def run(args: argparse.Namespace) -> int:
 
 def _replay(env, t, q, obj, speed: float, exit_at_end: bool) -> None:  # type: ignore[no-untyped-def]
     import mujoco
-    import mujoco.viewer
+
+    from envs.viewer import passive_viewer
 
     ids = env.ids
-    with mujoco.viewer.launch_passive(env.model, env.data) as viewer:
+    with passive_viewer(env.model, env.data) as viewer:
         start = time.perf_counter()
         for k in range(len(t)):
             if not viewer.is_running():
