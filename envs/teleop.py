@@ -473,6 +473,7 @@ class TeleopController:
             n_samples=len(self.samples),
             saved=[str(p) for p in self.saved],
             message=self.message,
+            placed=self.placed(),
         )
         if kind == "situation":
             event["situation"] = self.situation.to_dict()
@@ -520,6 +521,12 @@ class TeleopController:
         s.joint_positions.append(d.qpos[ids.right.qpos].copy())
         s.object_poses.append(np.concatenate([obj_pos, obj_quat]))
 
+    def placed(self) -> bool:
+        """The task's own placement predicate (``envs.success``) in the current state."""
+        from envs.success import task_checks
+
+        return bool(task_checks(self.task).placed(self.model, self.data, self.ids, self.env.config))
+
     # -- output --------------------------------------------------------------------------
 
     def record(self) -> DemoRecord:
@@ -560,9 +567,11 @@ class TeleopController:
             entries = read_index(self.out_dir)["demos"]
         except DemoFileError:
             entries = []
-        name = f"{self.task}_teleop_{len(entries):03d}.npz"
-        while (self.out_dir / name).exists():
-            name = f"{self.task}_teleop_{len(entries) + len(self.saved) + 1:03d}.npz"
+        prefix = f"{self.task}_teleop_"
+        k = sum(str(e["file"]).startswith(prefix) for e in entries)
+        while (self.out_dir / f"{prefix}{k:03d}.npz").exists():
+            k += 1
+        name = f"{prefix}{k:03d}.npz"
         path = save_demo(self.out_dir / name, record)
         entries.append(
             {
