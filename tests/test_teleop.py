@@ -146,3 +146,4 @@ def test_teleop_help_shows_the_key_map(capsys) -> None:
     assert exc.value.code == 0
     out = capsys.readouterr().out
     assert "PageUp" in out and "start / stop recording" in out
+    assert "KEY SECONDS" in out and "Home" in out  # the key-script format, the tilt keys

@@ -124,3 +124,25 @@ def test_teleop_session_in_a_real_window(tmp_path: Path) -> None:
                     pytest.fail(f"key {binding.label} ({binding.action}) is not covered here")
         finally:
             cmd.kill()
+
+
+def test_window_tests_skip_without_x_tools(monkeypatch) -> None:
+    monkeypatch.setattr("tests.xwindow.shutil.which", lambda tool: None)
+    with pytest.raises(pytest.skip.Exception, match="Xvfb and xdotool not installed"):
+        with xvfb():
+            pass
+
+
+def test_watchdog_fails_a_hung_command_and_kills_it(tmp_path: Path) -> None:
+    """A viewer that does not exit (no Q pressed) fails the test within the timeout."""
+    with xvfb() as display:
+        cmd = Command(
+            display, ["teleop", "--situation", "train:0", "--out", str(tmp_path)], tmp_path / "log"
+        )
+        try:
+            cmd.window()
+            with pytest.raises(pytest.fail.Exception, match="did not exit within 1"):
+                cmd.wait(1)
+            assert cmd.proc.returncode is not None  # killed
+        finally:
+            cmd.kill()

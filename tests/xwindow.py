@@ -120,7 +120,8 @@ class Command:
         self.display = display
 
     def output(self) -> str:
-        self.out.flush()
+        if not self.out.closed:
+            self.out.flush()
         return self.log.read_text()
 
     def window(self, timeout: float = 20.0, exclude: tuple[str, ...] = ()) -> str:
@@ -153,7 +154,8 @@ class Command:
         if self.proc.poll() is None:
             self.proc.kill()
             self.proc.wait(timeout=10)
-        self.out.close()
+        if not self.out.closed:
+            self.out.close()
 
 
 def screenshot(display: str) -> np.ndarray:
