@@ -9,8 +9,11 @@ arm holds the target container. A recording samples, at the control rate, exactl
 expert's demos hold (``fwmg.demo_file``), with ``metadata["source"] = "teleop"``.
 
 :class:`TeleopController` is the whole logic without a window: feed it key codes
-(:meth:`TeleopController.key`), step it, save. :func:`run_viewer` wraps it in
-``mujoco.viewer.launch_passive``; it needs a display.
+(:meth:`TeleopController.key`) or a key script (:meth:`TeleopController.play`, see
+``KEY_SCRIPT_FORMAT``), step it, save. :func:`run_viewer` runs it in real time in the viewer
+(``envs.viewer``; it needs a display); :func:`run_headless` plays a key script through the same
+key handling without a window. ``on_event`` (``EventLog``: ``--log-events``) traces every
+handled key with the target pose, so a session can be checked from outside.
 """
 
 from __future__ import annotations

@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+from xwindow import Command, EventTrace, xvfb
 
 import envs
 from envs.teleop import KEY_BINDINGS, ROTATION_STEPS_DEG, TRANSLATION_STEPS
 from fwmg import load_demo
-from tests.xwindow import Command, EventTrace, xvfb
 
 TASK = "flower_in_vase"
 AXES = {"x": 0, "y": 1, "z": 2}
@@ -127,7 +127,7 @@ def test_teleop_session_in_a_real_window(tmp_path: Path) -> None:
 
 
 def test_window_tests_skip_without_x_tools(monkeypatch) -> None:
-    monkeypatch.setattr("tests.xwindow.shutil.which", lambda tool: None)
+    monkeypatch.setattr("xwindow.shutil.which", lambda tool: None)
     with pytest.raises(pytest.skip.Exception, match="Xvfb and xdotool not installed"):
         with xvfb():
             pass

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from xwindow import Command, screenshot, xvfb
 
 from experiments.cli import main
-from tests.xwindow import Command, screenshot, xvfb
 
 TASK = "flower_in_vase"
 
