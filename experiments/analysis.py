@@ -23,8 +23,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from experiments.protocol import (
+    fit_segment_model,
     fit_transport,
     generate_transport,
     jdtw,
@@ -35,9 +37,26 @@ from experiments.results import ResultsStore, Row, save_npz_atomic, write_json_a
 from experiments.revision import code_revision
 from experiments.runner import spawn_key
 from experiments.tables import TABLE1_METHODS
+from fwmg import method_settings
 
-STUDIES = ("table1", "n_demos", "augmented")
-"""Study names: Table 1 (+ Figs. 5 and 6), error vs demos (7a), error vs augmented (7b)."""
+STUDIES = ("table1", "table1pairs", "n_demos", "augmented")
+"""Study names: Table 1 on the protocol's pair (+ Figs. 5 and 6), Table 1 over training pairs
+from the pool, error vs demos (7a), error vs augmented (7b)."""
+
+REFERENCE_RULES = ("nearest", "first")
+"""Reference rules of the frame-weighted family reported in Table 1 (plus every demo index,
+whose mean is the "mean over references")."""
+
+N_PAIRS = 10
+"""Training pairs drawn from the pool for Table 1's intervals."""
+
+N_AUGMENTATION_SEEDS = 5
+"""Augmentation seeds per training pair for augmented TP-GMM in Table 1's intervals."""
+
+PAIR_DISTANCE = 0.18
+"""The paper's real training pair: frame 2 seen from frame 1 differs by 0.18 m. Table 1's
+training pairs are the pool pairs nearest this distance (``envs.sampling``'s protocol pair is
+drawn 0.15-0.21 m apart)."""
 
 N_DEMOS_METHODS = ("fwmg", "tpgmm")
 """Methods of Fig. 7a."""
@@ -63,6 +82,8 @@ def analysis_key(row: Row) -> tuple[Any, ...]:
         row.get("n_demos", 2),
         row.get("n_augmented", 0),
         row.get("combination", 0),
+        str(row.get("reference")),
+        row.get("repeat", 0),
     )
 
 
@@ -142,7 +163,13 @@ def run_block(block: AnalysisBlock) -> int:
     """Run ``block`` unless its files are up to date; return the number of rows it holds."""
     if block.is_done():
         return len(ResultsStore(block.rows_path, key=analysis_key).read())
-    rows = {"table1": _table1, "n_demos": _n_demos, "augmented": _augmented}[block.study](block)
+    studies = {
+        "table1": _table1,
+        "table1pairs": _table1_pairs,
+        "n_demos": _n_demos,
+        "augmented": _augmented,
+    }
+    rows = studies[block.study](block)
     block.rows_path.unlink(missing_ok=True)
     ResultsStore(block.rows_path, key=analysis_key).append_many(rows)
     write_json_atomic(block.config_path, block.config())
@@ -167,8 +194,79 @@ def _row(
     }
 
 
+def _has_references(model: Any) -> bool:
+    return hasattr(model, "select_reference")
+
+
+def _reference(model: Any, rule: str | int, frames: Any) -> int:
+    """The demo index that reference ``rule`` picks (``nearest``, ``first`` or an index)."""
+    if rule == "nearest":
+        return int(np.argmin(model.reference_distances(frames)))
+    return 0 if rule == "first" else int(rule)
+
+
+def _errors(
+    block: AnalysisBlock,
+    method: str,
+    model: Any,
+    train_seg: Sequence[Any],
+    val_seg: Sequence[Any],
+    rng_names: tuple[Any, ...] = (),
+    **extra: Any,
+) -> tuple[list[Row], dict[int, Any]]:
+    """Training and validation J_DTW rows of one fitted transport model, and its validation
+    trajectories by index.
+
+    Training: a method with reference demos transforms the other demo (leave-one-out; from
+    itself it would be exact by construction); others reproduce the demo in its own frames.
+    Validation: methods with references get one row set per rule of :data:`REFERENCE_RULES`
+    and per demo index (``reference`` field); the others one set (``reference`` None).
+    """
+    rows: list[Row] = []
+    refs = _has_references(model)
+    for i, d in enumerate(train_seg):
+        others = [k for k in range(len(train_seg)) if k != i]
+        ref = others[0] if refs and others else None
+        traj = generate_transport(model, d.frames, _rng(block, method, *rng_names, "train", i), ref)
+        rows.append(
+            _row(
+                block,
+                method,
+                "training",
+                i,
+                jdtw(traj.positions, d.positions),
+                reference="loo" if refs else None,
+                **extra,
+            )
+        )
+    rules: list[Any] = [*REFERENCE_RULES, *range(len(train_seg))] if refs else [None]
+    trajectories: dict[int, Any] = {}
+    for rule in rules:
+        for j, d in enumerate(val_seg):
+            rng = _rng(block, method, *rng_names, "validation", j)
+            if rule is None:
+                traj = generate_transport(model, d.frames, rng)
+            else:
+                traj = generate_transport(model, d.frames, rng, _reference(model, rule, d.frames))
+            rows.append(
+                _row(
+                    block,
+                    method,
+                    "validation",
+                    j,
+                    jdtw(traj.positions, d.positions),
+                    reference=rule,
+                    **extra,
+                )
+            )
+            if rule in (None, "nearest"):
+                trajectories[j] = traj
+    return rows, trajectories
+
+
 def _table1(block: AnalysisBlock) -> list[Row]:
-    """Training/validation J_DTW per method; saves Fig. 5 weights and Fig. 6 trajectories."""
+    """Training/validation J_DTW per method on the protocol's pair; saves Fig. 5 weights and
+    Fig. 6 trajectories."""
     train = load_demonstrations(block.train)
     val = load_demonstrations(block.validation)
     train_seg = [transport_segment(d) for d in train]
@@ -184,20 +282,67 @@ def _table1(block: AnalysisBlock) -> list[Row]:
         fig6[f"frames_{j}"] = np.stack([f.as_matrix() for f in val_seg[j].frames])
     for m in block.methods:
         model = fit_transport(m, block.task, train, block.seed)
-        for i, d in enumerate(train_seg):
-            others = [k for k in range(len(train_seg)) if k != i]
-            traj = generate_transport(
-                model, d.frames, _rng(block, m, "train", i), reference=others[0] if others else None
-            )
-            rows.append(_row(block, m, "training", i, jdtw(traj.positions, d.positions)))
-        for j, d in enumerate(val_seg):
-            traj = generate_transport(model, d.frames, _rng(block, m, "validation", j))
-            rows.append(_row(block, m, "validation", j, jdtw(traj.positions, d.positions)))
-            if j in FIG6_SITUATIONS and m in TABLE1_METHODS:
-                fig6[f"{m}_{j}"] = traj.positions
+        new, trajectories = _errors(
+            block, m, model, train_seg, val_seg, settings=method_settings(model)
+        )
+        rows += new
+        for j in FIG6_SITUATIONS:
+            if j in trajectories and m in TABLE1_METHODS:
+                fig6[f"{m}_{j}"] = trajectories[j].positions
         if m == "fwmg":
             _save_relevance(block, model)
     save_npz_atomic(Path(block.out_dir) / f"{block.task}_trajectories.npz", fig6)
+    return rows
+
+
+def frame2_offset(demo: Any) -> NDArray[np.float64]:
+    """(3,) frame 2's origin seen from frame 1 in a two-frame (transport) demo, m."""
+    f1, f2 = demo.frames
+    return np.asarray(f1.A.T @ (f2.b - f1.b))
+
+
+def training_pairs(
+    demos: Sequence[Any], count: int, distance: float = PAIR_DISTANCE
+) -> list[tuple[int, int]]:
+    """The ``count`` pairs of ``demos`` (transport segments) whose frame-2 offsets
+    (:func:`frame2_offset`) differ by nearest ``distance``, nearest first (ties by index): pairs
+    like the protocol's, two demonstrations by one person."""
+    offsets = [frame2_offset(d) for d in demos]
+    pairs = list(itertools.combinations(range(len(demos)), 2))
+    gap = {p: abs(float(np.linalg.norm(offsets[p[0]] - offsets[p[1]])) - distance) for p in pairs}
+    return sorted(pairs, key=lambda p: (gap[p], p))[:count]
+
+
+def _table1_pairs(block: AnalysisBlock) -> list[Row]:
+    """Table 1 over training pairs from the pool (one block per pair index in ``n_values``):
+    each pair validated on the protocol's validation demos; augmented TP-GMM with
+    ``block.repeats`` augmentation seeds."""
+    pool_seg = [transport_segment(d) for d in load_demonstrations(block.pool)]
+    val_seg = [transport_segment(d) for d in load_demonstrations(block.validation)]
+    pairs = training_pairs(pool_seg, block.combinations)
+    rows: list[Row] = []
+    for c in (c for c in block.n_values if c < len(pairs)):
+        pair = pairs[c]
+        train = [pool_seg[i] for i in pair]
+        gap = float(np.linalg.norm(frame2_offset(train[0]) - frame2_offset(train[1])))
+        extra: dict[str, Any] = {"combination": c, "demos": list(pair), "pair_distance": gap}
+        for m in block.methods:
+            repeats = range(block.repeats) if m == "tpgmm-augmented" else range(1)
+            for r in repeats:
+                seed = int(spawn_key(block.seed, block.task, "pairs", c, r).generate_state(1)[0])
+                model = fit_segment_model(m, block.task, train, seed)
+                new, _ = _errors(
+                    block,
+                    m,
+                    model,
+                    train,
+                    val_seg,
+                    ("pair", c, r),
+                    repeat=r,
+                    settings=method_settings(model),
+                    **extra,
+                )
+                rows += new
     return rows
 
 

@@ -16,9 +16,11 @@ from pathlib import Path
 from typing import Any
 
 from experiments.analysis import (
+    N_AUGMENTATION_SEEDS,
     N_AUGMENTED,
     N_DEMOS_METHODS,
     N_DEMOS_RANGE,
+    N_PAIRS,
     AnalysisBlock,
     run_block,
 )
@@ -44,6 +46,8 @@ class PaperConfig:
         pool_size: pool demos per task (Fig. 7a; numbers of demos go up to min(6, pool_size)).
         combinations: combinations of pool demos per number of demos (Fig. 7a).
         repeats: sampler seeds per number of augmented demos (Fig. 7b).
+        pairs: training pairs from the pool for Table 1's intervals.
+        augmentation_seeds: augmented TP-GMM seeds per training pair in Table 1.
         n_augmented: numbers of augmented demos (Fig. 7b).
         video: render one successful and one failed trial per method.
         plan: the rules that make the executed plans (orientation, reference demos).
@@ -57,6 +61,8 @@ class PaperConfig:
     pool_size: int = 14
     combinations: int = 10
     repeats: int = 2
+    pairs: int = N_PAIRS
+    augmentation_seeds: int = N_AUGMENTATION_SEEDS
     n_augmented: tuple[int, ...] = N_AUGMENTED
     video: bool = True
     plan: PlanOptions = field(default_factory=PlanOptions)
@@ -88,6 +94,18 @@ def analysis_blocks(
         }
         extra = tuple(m for m in config.methods if m not in TABLE1_METHODS)
         blocks.append(AnalysisBlock("table1", methods=(*TABLE1_METHODS, *extra), **common))
+        if len(d.pool) >= 2:
+            for c in range(config.pairs):
+                blocks.append(
+                    AnalysisBlock(
+                        "table1pairs",
+                        pool=d.pool,
+                        combinations=config.pairs,
+                        repeats=config.augmentation_seeds,
+                        n_values=(c,),
+                        **common,
+                    )
+                )
         for n in (n for n in N_DEMOS_RANGE if n <= len(d.pool)):
             blocks.append(
                 AnalysisBlock(
@@ -110,6 +128,8 @@ def analysis_blocks(
 def _block_cost(block: AnalysisBlock) -> float:
     if block.study == "table1":
         return 30.0
+    if block.study == "table1pairs":
+        return 5.0 * block.repeats
     if block.study == "n_demos":
         return block.combinations * block.n_values[0] ** 1.5
     return block.repeats * (2.0 + block.n_values[0])

@@ -331,6 +331,11 @@ class FittedMotion:
     model: Any
     demos: list[Demonstration]
 
+    def settings(self) -> list[dict[str, Any]]:
+        """Each segment method's chosen settings (``fwmg.method_settings``, e.g. TP-GMM's
+        tuned regularisation and components), reach first; recorded in every trial row."""
+        return [fwmg.method_settings(m) for m in getattr(self.model, "methods", [self.model])]
+
 
 def fit_segmented(spec: FitSpec) -> FittedMotion:
     """Fit ``spec.method`` per segment on the demo files of ``spec`` (deterministic)."""
@@ -344,8 +349,14 @@ def fit_transport(
     name: str, task: str, demos: Sequence[Demonstration], seed: int, **overrides: Any
 ) -> Any:
     """``name`` fitted on the transport segments of ``demos`` (the J_DTW protocol)."""
-    method = make_method(name, task, seed, (1, 2), **overrides)
-    return method.fit([transport_segment(d) for d in demos])
+    return fit_segment_model(name, task, [transport_segment(d) for d in demos], seed, **overrides)
+
+
+def fit_segment_model(
+    name: str, task: str, segments: Sequence[Demonstration], seed: int, **overrides: Any
+) -> Any:
+    """``name`` fitted on transport segments (two frames: source, target) already split."""
+    return make_method(name, task, seed, (1, 2), **overrides).fit(list(segments))
 
 
 def generate_transport(
@@ -728,6 +739,7 @@ class SimPipeline:
         result = outcome.to_dict(include_log=False)
         row: Row = {k: result.get(k) for k in TRIAL_FIELDS}
         row.update(chosen.row_fields())
+        row["settings"] = model.settings()
         row["success"] = bool(outcome.success)
         row["trial_wall_time_s"] = result.get("wall_time_s")
         row["plan_points"] = len(plan)

@@ -343,6 +343,11 @@ class FrameWeightedGenerator:
             "reference": self.reference,
         }
 
+    def settings(self) -> dict[str, Any]:
+        """The constructor settings (JSON-safe), the reference rule among them; result rows
+        record them (``fwmg.method_settings``)."""
+        return self._params()
+
     def save(self, path: str | os.PathLike[str]) -> None:
         """Save the fitted model (parameters, ``w``, diagnostics, training demos) to a
         ``.npz`` or ``.json`` file, atomically and without pickle."""

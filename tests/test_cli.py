@@ -236,23 +236,39 @@ def test_fit_then_generate_from_the_saved_model(
 
 
 @pytest.mark.slow
-def test_feasible_reference_executes_a_plan_the_arm_can_follow(train_demos: Path) -> None:
-    """Flower random20 #6: the nearest references' plan runs the arm into a joint limit (the
-    robot's IK check says so before the trial); the next candidate is followed and succeeds."""
+@pytest.mark.parametrize("method", ["fwmg", "tpgmm-augmented"])
+def test_feasible_reference_executes_a_plan_the_arm_can_follow(
+    train_demos: Path, method: str
+) -> None:
+    """Every method gets the same plan choice. In the first random20 situation whose nearest
+    candidate the robot's IK check rejects and a later one passes, the nearest plan fails and the feasible rule
+    executes a later candidate that the check accepts (fwmg: other reference demos; augmented
+    TP-GMM: the demo its orientations come from)."""
     import envs
     from experiments.plan_options import PlanOptions
-    from experiments.protocol import SimPipeline, dataset_files, trial_specs
+    from experiments.protocol import SimPipeline, choose_spec_plan, dataset_files, trial_specs
 
     situations = envs.situation_set(TASK, "random20")
     files = dataset_files(train_demos / TASK / "train")
-    rows = {}
-    for rule in ("nearest", "feasible"):
-        spec = trial_specs(
-            TASK, ["fwmg"], "random20", situations, files, 0, options=PlanOptions(reference=rule)
-        )[6]
-        pipeline = SimPipeline()
-        rows[rule] = pipeline.trial(pipeline.fit(spec.fit), spec)
-    nearest, feasible = rows["nearest"], rows["feasible"]
-    assert nearest["reason"] == "ik_failed" and nearest["plans_checked"] == 0
-    assert feasible["success"] and feasible["plan_feasible"] is True
-    assert feasible["plans_checked"] >= 2 and feasible["reference"] != nearest["reference"]
+    pipeline = SimPipeline()
+    specs = {
+        rule: trial_specs(
+            TASK, [method], "random20", situations, files, 0, options=PlanOptions(reference=rule)
+        )
+        for rule in ("nearest", "feasible")
+    }
+    motion = pipeline.fit(specs["feasible"][0].fit)
+    chosen = [choose_spec_plan(motion, spec) for spec in specs["feasible"]]
+    index = next(i for i, c in enumerate(chosen) if c.checked > 1 and c.feasible)
+    nearest = pipeline.trial(motion, specs["nearest"][index])
+    feasible = pipeline.trial(motion, specs["feasible"][index])
+    assert not nearest["success"] and nearest["plans_checked"] == 0
+    assert feasible["plan_feasible"] is True and feasible["plans_checked"] >= 2
+    assert (feasible["reference"], feasible["orientation_reference"]) != (
+        nearest["reference"],
+        nearest["orientation_reference"],
+    )
+    assert feasible["reason"] != "ik_failed"
+    if method == "tpgmm-augmented":
+        assert feasible["reference"] is None and nearest["reference"] is None
+        assert feasible["settings"][1]["tuning"] == "cv-jdtw"

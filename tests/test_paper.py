@@ -247,10 +247,12 @@ def test_jdtw_studies_on_synthetic_demos(tmp_path: Path) -> None:
         "out_dir": str(tmp_path / "a"),
     }
     t1 = AnalysisBlock("table1", methods=("fwmg", "tpgmm", "fixed-f2-0"), **common)
-    assert run_block(t1) == 3 * (2 + 3)
+    # Methods with reference demos: validation under nearest, first and each of the 2 demos.
+    assert run_block(t1) == 2 * (2 + 4 * 3) + (2 + 3)
     rows = ResultsStore(t1.rows_path, key=analysis_key).read()
+    main = [r for r in rows if r.get("reference") in (None, "loo", "nearest")]
     mean = {
-        (m, s): np.mean([r["dtw"] for r in rows if r["method"] == m and r["split"] == s])
+        (m, s): np.mean([r["dtw"] for r in main if r["method"] == m and r["split"] == s])
         for m in ("fwmg", "tpgmm", "fixed-f2-0")
         for s in ("training", "validation")
     }
@@ -266,6 +268,21 @@ def test_jdtw_studies_on_synthetic_demos(tmp_path: Path) -> None:
     mtime = t1.rows_path.stat().st_mtime_ns
     run_block(t1)  # up to date: not recomputed
     assert t1.rows_path.stat().st_mtime_ns == mtime
+
+    pairs = AnalysisBlock(
+        "table1pairs",
+        pool=pool,
+        methods=("fwmg", "tpgmm"),
+        combinations=2,
+        repeats=1,
+        n_values=(0, 1),
+        **common,
+    )
+    run_block(pairs)
+    rows = ResultsStore(pairs.rows_path, key=analysis_key).read()
+    assert sorted({r["combination"] for r in rows}) == [0, 1]
+    assert len(rows) == 2 * ((2 + 4 * 3) + (2 + 3))
+    assert all(len(r["demos"]) == 2 and r["pair_distance"] > 0 for r in rows)
 
     nd = AnalysisBlock(
         "n_demos",
@@ -312,3 +329,17 @@ def test_example_videos_one_success_and_one_failure_per_method(
         f"{TASK}_fwmg_success_random20001.mp4",
         f"{TASK}_tpgmm_failure_random20001.mp4",
     ]
+
+
+def test_training_pairs_are_the_pool_pairs_nearest_the_papers_distance() -> None:
+    from experiments.analysis import frame2_offset, training_pairs
+    from fwmg.synthetic import make_synthetic_demos
+
+    demos = make_synthetic_demos(6, np.random.default_rng(4))
+    gaps = {
+        (i, j): abs(np.linalg.norm(frame2_offset(demos[i]) - frame2_offset(demos[j])) - 0.18)
+        for i in range(6)
+        for j in range(i + 1, 6)
+    }
+    brute = sorted(gaps, key=lambda p: (gaps[p], p))[:4]
+    assert training_pairs(demos, 4) == brute

@@ -6,6 +6,7 @@ import csv
 import random
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from experiments.tables import (
@@ -107,3 +108,45 @@ def test_table1_percentages_and_paper_numbers(tmp_path: Path) -> None:
     md = (tmp_path / "table1.md").read_text()
     assert "0.1000 (12%)" in md and "0.0786 (11%)" in md
     assert len((tmp_path / "table1.csv").read_text().splitlines()) == 7
+
+
+def _jdtw_row(method: str, split: str, index: int, dtw: float, **extra: object) -> dict:
+    return {"task": "roller_on_holder", "method": method, "split": split, "index": index,
+            "dtw": dtw, **extra}  # fmt: skip
+
+
+def test_table1_reference_rules_and_the_mean_over_references() -> None:
+    rows = [
+        _jdtw_row("tpgmm", "validation", 0, 0.4),
+        *(_jdtw_row("fwmg", "validation", 0, v, reference=r)
+          for r, v in (("nearest", 0.02), ("first", 0.05), (0, 0.05), (1, 0.03))),
+    ]  # fmt: skip
+    t1 = {r.method: r for r in table1(rows)}
+    assert t1["fwmg"].jdtw == pytest.approx(0.02)
+    assert t1["fwmg [first]"].jdtw == pytest.approx(0.05)
+    assert t1["fwmg [mean over references]"].jdtw == pytest.approx(0.04)
+    assert t1["fwmg [first]"].paper is None and t1["fwmg"].paper is not None
+
+
+def test_table1_over_pairs_averages_each_pair_then_bootstraps_over_pairs(tmp_path: Path) -> None:
+    rows = []
+    for c, (fw, tp) in enumerate(((0.02, 0.2), (0.04, 0.4), (0.03, 0.3), (0.05, 0.1))):
+        for i in range(2):
+            rows.append(_jdtw_row("fwmg", "validation", i, fw + 0.01 * i, reference="nearest",
+                                  experiment="table1pairs", combination=c))  # fmt: skip
+            for r in range(3):  # augmentation seeds average within the pair
+                rows.append(_jdtw_row("tpgmm-augmented", "validation", i, 0.1 * (r + 1),
+                                      experiment="table1pairs", combination=c, repeat=r))  # fmt: skip
+            rows.append(_jdtw_row("tpgmm", "validation", i, tp, experiment="table1pairs",
+                                  combination=c))  # fmt: skip
+    t1 = {r.method: r for r in table1(rows)}
+    fw = t1["fwmg"]
+    assert fw.jdtw is None and fw.n_pairs == 4
+    pair_means = [0.025, 0.045, 0.035, 0.055]
+    assert fw.pairs is not None and fw.pairs.rate == pytest.approx(np.mean(pair_means))
+    assert min(pair_means) <= fw.pairs.low < fw.pairs.rate < fw.pairs.high <= max(pair_means)
+    assert t1["tpgmm-augmented"].pairs.rate == pytest.approx(0.2)
+    assert fw.pairs_percent_of_tpgmm == pytest.approx(0.04 / 0.25)
+    assert table1(rows) == table1(list(reversed(rows)))  # order-free, seeded bootstrap
+    write_table1(rows, tmp_path)
+    assert "4 pairs: mean [95% bootstrap]" in (tmp_path / "table1.md").read_text()
