@@ -51,12 +51,13 @@ def add_jobs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def add_plan_options(p: argparse.ArgumentParser) -> None:
-    """``--orientation`` and ``--reference``: the rules of ``experiments.plan_options``."""
+def add_plan_options(p: argparse.ArgumentParser, several: bool = False) -> None:
+    """``--orientation`` and ``--reference``: the rules of ``experiments.plan_options``;
+    ``several``: each takes a comma list (every combination runs)."""
     p.add_argument(
         "--orientation",
         default=DEFAULT_ORIENTATION,
-        choices=ORIENTATION_RULES,
+        choices=None if several else ORIENTATION_RULES,
         help="orientation rule of the plans: paced-slerp (default; the paper's slerp paced by "
         "the reference demo's rotation), slerp (the paper's, linear in progress), authors (the "
         "authors' code: hold, slerp over 40-60%% of the samples, hold) or method (the method's "
@@ -65,7 +66,7 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--reference",
         default=DEFAULT_REFERENCE,
-        choices=REFERENCE_RULES,
+        choices=None if several else REFERENCE_RULES,
         help="reference demos of every method's plans (per segment for the frame-weighted "
         "family, of the orientations for the others): feasible (default; the nearest whose "
         "plan the robot's IK can follow, checked before the trial), nearest (unchecked) or "
@@ -76,6 +77,25 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
 def plan_options(args: argparse.Namespace) -> PlanOptions:
     """The :class:`PlanOptions` of ``--orientation`` and ``--reference``."""
     return PlanOptions(orientation=args.orientation, reference=args.reference)
+
+
+def plan_options_list(args: argparse.Namespace) -> list[PlanOptions]:
+    """Every combination of the comma lists ``--orientation`` and ``--reference``."""
+    out = []
+    for flag, values, valid in (
+        ("--orientation", args.orientation, ORIENTATION_RULES),
+        ("--reference", args.reference, REFERENCE_RULES),
+    ):
+        unknown = [v for v in values.split(",") if v not in valid]
+        if unknown or not values:
+            raise UsageError(
+                f"{flag} {values!r}: unknown rule {unknown[0] if unknown else ''!r}; valid: "
+                f"{', '.join(valid)} (or a comma list of them)."
+            )
+    for o in dict.fromkeys(args.orientation.split(",")):
+        for r in dict.fromkeys(args.reference.split(",")):
+            out.append(PlanOptions(orientation=o, reference=r))
+    return out
 
 
 def task_names() -> list[str]:

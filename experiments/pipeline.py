@@ -23,7 +23,7 @@ from experiments.protocol import (
 )
 from experiments.results import ResultsStore, trial_key
 from experiments.runner import Pipeline, RunReport, TrialSpec, run_trials
-from experiments.tables import SuccessSummary, write_success_tables
+from experiments.tables import SuccessSummary, write_paired_table, write_success_tables
 
 TRIALS_FILE = "trials.jsonl"
 
@@ -147,6 +147,20 @@ def write_evaluation_tables(
     method_order: Sequence[str] = (),
 ) -> list[SuccessSummary]:
     """Tables of the trials ``specs`` read back from ``out/trials.jsonl``."""
+    return write_success_tables(_rows_of(out, specs), out, stem, task_order, method_order)
+
+
+def write_paired_tables(
+    out: Path,
+    specs: Sequence[TrialSpec],
+    stem: str = "paired",
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> Path:
+    """``<stem>.md``/``.csv``: exact McNemar tests of fwmg against the other methods."""
+    return write_paired_table(_rows_of(out, specs), out, stem, task_order, method_order)
+
+
+def _rows_of(out: Path, specs: Sequence[TrialSpec]) -> list[dict[str, Any]]:
     wanted = {s.key for s in specs}
-    rows = [r for r in ResultsStore(out / TRIALS_FILE).read() if trial_key(r) in wanted]
-    return write_success_tables(rows, out, stem, task_order, method_order)
+    return [r for r in ResultsStore(out / TRIALS_FILE).read() if trial_key(r) in wanted]

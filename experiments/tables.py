@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from experiments.results import ResultsStore, Row, sort_rows
-from experiments.stats import Interval, bootstrap_mean_interval, wilson_interval
+from experiments.stats import Interval, bootstrap_mean_interval, mcnemar_exact, wilson_interval
 from fwmg.atomic_file import write_text_atomic
 
 PAPER_TABLE1: dict[tuple[str, str, str], float] = {
@@ -266,6 +266,88 @@ def write_success_tables(
     write_text_atomic(out / f"{stem}.csv", to_csv(success_records(summaries), SUCCESS_COLUMNS))
     write_text_atomic(out / f"{stem}.md", success_markdown(summaries))
     return summaries
+
+
+PAIRED_COLUMNS = (
+    "task",
+    "variant",
+    "method_a",
+    "method_b",
+    "situations",
+    "a_successes",
+    "b_successes",
+    "a_only",
+    "b_only",
+    "mcnemar_p",
+)
+
+
+def paired_tests(
+    rows: Iterable[Row],
+    baseline: str = "fwmg",
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> list[dict[str, Any]]:
+    """Exact McNemar tests of ``baseline`` against every other method, per (task, variant),
+    on the situations both ran (paired by situation set and index)."""
+    outcome: dict[tuple[str, str, str], dict[tuple[str, int], bool]] = {}
+    for r in sort_rows(rows):
+        key = (r["task"], r.get("variant", ""), r["method"])
+        outcome.setdefault(key, {})[(r["situation_set"], int(r["situation"]))] = bool(r["success"])
+    tasks = _order({t for t, _, _ in outcome}, task_order)
+    methods = _order({m for _, _, m in outcome}, method_order)
+    records = []
+    for t, v in itertools.product(tasks, sorted({v for _, v, _ in outcome})):
+        a = outcome.get((t, v, baseline))
+        if not a:
+            continue
+        for m in methods:
+            b = outcome.get((t, v, m))
+            if m == baseline or not b:
+                continue
+            common = sorted(set(a) & set(b))
+            test = mcnemar_exact([a[k] for k in common], [b[k] for k in common])
+            records.append(
+                {
+                    "task": t,
+                    "variant": v,
+                    "method_a": baseline,
+                    "method_b": m,
+                    "situations": len(common),
+                    "a_successes": test.a_only + test.both,
+                    "b_successes": test.b_only + test.both,
+                    "a_only": test.a_only,
+                    "b_only": test.b_only,
+                    "mcnemar_p": test.p_value,
+                }
+            )
+    return records
+
+
+def write_paired_table(
+    rows: Iterable[Row],
+    out_dir: str | Path,
+    stem: str = "paired",
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> Path:
+    """Write ``<stem>.csv`` and ``<stem>.md`` of :func:`paired_tests`; return the .md path."""
+    records = paired_tests(rows, task_order=task_order, method_order=method_order)
+    out = Path(out_dir)
+    write_text_atomic(out / f"{stem}.csv", to_csv(records, PAIRED_COLUMNS))
+    body = [
+        [
+            r["task"],
+            r["variant"] or "defaults (feasible, paced-slerp)",
+            f"{r['method_a']} vs {r['method_b']}",
+            f"{r['a_successes']}/{r['situations']} vs {r['b_successes']}/{r['situations']}",
+            f"{r['a_only']} / {r['b_only']}",
+            f"{r['mcnemar_p']:.2g}",
+        ]
+        for r in records
+    ]
+    header = ["task", "plan rules", "methods", "successes", "only A / only B", "McNemar p"]
+    return write_text_atomic(out / f"{stem}.md", to_markdown(header, body))
 
 
 def jdtw_key(row: Row) -> tuple[Any, ...]:

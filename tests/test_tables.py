@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import random
 from pathlib import Path
 
@@ -150,3 +151,27 @@ def test_table1_over_pairs_averages_each_pair_then_bootstraps_over_pairs(tmp_pat
     assert table1(rows) == table1(list(reversed(rows)))  # order-free, seeded bootstrap
     write_table1(rows, tmp_path)
     assert "4 pairs: mean [95% bootstrap]" in (tmp_path / "table1.md").read_text()
+
+
+def test_paired_tests_pair_trials_by_situation_and_keep_variants_apart(tmp_path: Path) -> None:
+    from experiments.tables import paired_tests, write_paired_table
+
+    a = [True] * 12 + [False] * 8
+    b = [True] * 5 + [False] * 7 + [True] * 2 + [False] * 6
+    rows = []
+    for variant in ("", "nearest"):
+        for m, outcomes in (("fwmg", a), ("tpgmm-augmented", b)):
+            for i, ok in enumerate(outcomes):
+                rows.append({"task": "flower_in_vase", "method": m, "variant": variant,
+                             "situation_set": "sampled20", "situation": i, "seed": 0,
+                             "success": ok})  # fmt: skip
+    rows.append({**rows[-1], "method": "tpgmm", "situation": 0})  # one situation only
+    random.Random(0).shuffle(rows)
+    tests = {(t["variant"], t["method_b"]): t for t in paired_tests(rows)}
+    t = tests[("", "tpgmm-augmented")]
+    assert (t["a_only"], t["b_only"], t["situations"]) == (7, 2, 20)
+    assert (t["a_successes"], t["b_successes"]) == (12, 7)
+    assert t["mcnemar_p"] == pytest.approx(2 * sum(math.comb(9, k) for k in range(3)) / 2**9)
+    assert tests[("nearest", "tpgmm")]["situations"] == 1
+    md = write_paired_table(rows, tmp_path).read_text()
+    assert "fwmg vs tpgmm-augmented" in md and "7 / 2" in md

@@ -18,8 +18,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "headless. Prints, per task and method, the success rate with a Wilson 95% interval, "
         "the failure reasons and J_DTW where ground truth exists (validation situations). "
         "Writes <out>/trials.jsonl (one row per trial; a rerun skips finished trials), "
-        "<out>/evaluation.csv and <out>/evaluation.md. Without --demos, the protocol's training "
-        "and validation demos are recorded by the scripted expert and cached in <out>/demos.",
+        "<out>/evaluation.csv and <out>/evaluation.md, and <out>/paired.md: an exact McNemar "
+        "test of fwmg against every other method on the same situations. --orientation and "
+        "--reference take comma lists (every combination runs). Without --demos, the "
+        "protocol's training and validation demos are recorded by the scripted expert and "
+        "cached in <out>/demos.",
     )
     p.add_argument("--task", default="all", help="task name, comma list, or all (default all)")
     p.add_argument("--method", default="all", help="method name, comma list, or all (default all)")
@@ -33,7 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         default=None,
         help="folder of training demos (index.json + .npz, or <task>/train/ inside it)",
     )
-    cliargs.add_plan_options(p)
+    cliargs.add_plan_options(p, several=True)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/evaluate")
     cliargs.add_jobs(p)
@@ -47,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
         prepare_demos,
         run_evaluation,
         write_evaluation_tables,
+        write_paired_tables,
     )
     from experiments.runner import make_process_pool
     from experiments.tables import success_text
@@ -77,9 +81,8 @@ def run(args: argparse.Namespace) -> int:
                 jobs=jobs,
                 progress=progress,
             )
-            specs += evaluation_specs(
-                task, methods, which, demos, args.seed, cliargs.plan_options(args)
-            )
+            for options in cliargs.plan_options_list(args):
+                specs += evaluation_specs(task, methods, which, demos, args.seed, options)
         report = run_evaluation(
             specs, out, executor=executor, jobs=jobs, max_trials=args.max_trials, progress=progress
         )
@@ -87,9 +90,11 @@ def run(args: argparse.Namespace) -> int:
         if own and executor is not None:
             executor.shutdown(cancel_futures=True)
     summaries = write_evaluation_tables(out, specs, task_order=tasks, method_order=methods)
+    write_paired_tables(out, specs, task_order=tasks, method_order=methods)
     sys.stdout.write(_run_header(report.new, report.skipped, report.remaining, t0))
     sys.stdout.write(success_text(summaries))
-    print(f"wrote {out / 'trials.jsonl'}, {out / 'evaluation.csv'}, {out / 'evaluation.md'}")
+    written = ", ".join(str(out / f) for f in ("trials.jsonl", "evaluation.csv", "evaluation.md"))
+    print(f"wrote {written}, {out / 'paired.md'}")
     return 0
 
 
