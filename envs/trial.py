@@ -42,23 +42,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from envs import scene
-from envs.control import ArmIK, ControlConfig, ReachMonitor, arms_impedance
+from envs.control import ControlConfig, ReachMonitor
+from envs.episode import Episode, EpisodeRows
 from envs.plan import Plan, TimingConfig, _normalise_quaternions, min_jerk, quaternion_angle
-from envs.success import (
-    GRASP_TIMEOUT_S,
-    AlarmScreen,
-    ContactEvent,
-    ContactHistory,
-    alarm_matrix,
-    geom_categories,
-    grip_matrix,
-    is_held_fast,
-    judge,
-    offending_contact,
-    pair_table,
-    task_checks,
-)
+from envs.success import ContactEvent
 
 Observer = Callable[[mujoco.MjModel, mujoco.MjData, float], None]
 """Called after every control tick with (model, data, time); used by ``render_trial``."""
@@ -226,8 +213,79 @@ def _retreat_poses(
     return np.asarray(pos[None, :] - (distance * min_jerk(s))[:, None] * tool_z[None, :])
 
 
+@dataclass(frozen=True, eq=False)
+class Schedule:
+    """The commands of a trial per control tick: the plan, the retreat, the settling.
+
+    Attributes:
+        target_pos: (N, 3) commanded TCP position, world.
+        target_quat: (N, 4) commanded TCP orientation, wxyz.
+        gripper: (N,) gripper command, 0 open / 1 closed.
+        changed: (N,) whether the pose differs from the previous tick's.
+        n_plan: Ticks of the plan itself (the first ``n_plan`` rows).
+        dt: Control period, s.
+    """
+
+    target_pos: NDArray[np.float64]
+    target_quat: NDArray[np.float64]
+    gripper: NDArray[np.float64]
+    changed: NDArray[np.bool_]
+    n_plan: int
+    dt: float
+
+    def __len__(self) -> int:
+        return int(self.gripper.shape[0])
+
+
+def schedule_plan(timed: Any, dt: float, config: TrialConfig) -> Schedule:
+    """Sample a timed plan at every control tick, then add the retreat and the settling."""
+    n_plan = math.floor(timed.duration / dt + 1e-9) + 1
+    t_plan = np.arange(n_plan) * dt
+    P, Q, G = timed.sample(t_plan)
+    released = bool(G[-1] == 0.0 and np.any(G == 1.0))
+    n_ret = math.ceil(config.retreat_duration_s / dt) if released else 0
+    n_settle = math.ceil(config.settle_s / dt)
+    s = np.arange(1, n_ret + 1) / max(n_ret, 1)
+    P_ret = _retreat_poses(P[-1], Q[-1], config.retreat_distance, s)
+    P_end = P_ret[-1:] if n_ret else P[-1:]
+    target_pos = np.concatenate([P, P_ret, np.repeat(P_end, n_settle, axis=0)])
+    target_quat = np.concatenate([Q, np.repeat(Q[-1:], n_ret + n_settle, axis=0)])
+    gripper = np.concatenate([G, np.full(n_ret + n_settle, G[-1])])
+    changed = np.ones(len(gripper), dtype=bool)
+    changed[1:] = np.any(target_pos[1:] != target_pos[:-1], axis=1) | np.any(
+        target_quat[1:] != target_quat[:-1], axis=1
+    )
+    return Schedule(target_pos, target_quat, gripper, changed, n_plan, dt)
+
+
+def trial_control(config: TrialConfig, task_config: Any) -> ControlConfig:
+    """The controller settings of a trial: the task's control rate when ``use_task_rates``."""
+    if config.use_task_rates:
+        return replace(config.control, control_dt=float(task_config.control_dt))
+    return config.control
+
+
+def log_from_rows(rows: EpisodeRows, ids: Any) -> TrialLog:
+    """The ``TrialLog`` of an episode's raw rows."""
+    quat = Rotation.from_matrix(rows.tcp_mat.reshape(-1, 3, 3)).as_quat()
+    quat = _normalise_quaternions(np.roll(quat, 1, axis=1))  # xyzw -> wxyz, continuous
+    qpos = rows.qpos
+    oq = ids.object_qpos
+    return TrialLog(
+        time=rows.time.copy(),
+        tcp_pos=rows.tcp_pos.copy(),
+        tcp_quat=quat,
+        gripper_cmd=rows.gripper_cmd.copy(),
+        gripper_width=qpos[:, ids.right.finger_qpos].sum(axis=1),
+        q=qpos[:, ids.right.qpos].copy(),
+        object_pose=qpos[:, oq : oq + 7].copy(),
+        target_pos=rows.target_pos.copy(),
+        target_quat=rows.target_quat.copy(),
+    )
+
+
 class _Trial:
-    """One trial's state; ``run`` executes it (see the module docstring)."""
+    """One trial: an ``Episode`` driven by a timed plan; ``run`` executes it (module docstring)."""
 
     def __init__(self, task: str, situation: Any, plan: Plan, config: TrialConfig, env: Any = None):
         import envs  # the package API (make); imported late as envs/__init__ imports this module
@@ -235,98 +293,34 @@ class _Trial:
         self.task = task
         self.config = config
         self.env = env if env is not None else envs.make(task, situation)
-        self.model, self.data = self.env.model, self.env.data
-        self.ids = self.env.ids
         self.task_config = self.env.config
-        m, ids = self.model, self.ids
-        control = config.control
-        if config.use_task_rates:
-            control = replace(control, control_dt=float(self.task_config.control_dt))
+        control = trial_control(config, self.task_config)
         self.control = control
-        self.n_sub = max(1, round(control.control_dt / m.opt.timestep))
-        self.dt_phys = float(m.opt.timestep)
-        self.dt = self.n_sub * self.dt_phys
+        n_sub = max(1, round(control.control_dt / self.env.model.opt.timestep))
+        self.dt = n_sub * float(self.env.model.opt.timestep)
         horizon = config.horizon_s if config.horizon_s is not None else self.task_config.horizon_s
         self.horizon = float(horizon)
-
-        d = self.data
-        q_right = d.qpos[ids.right.qpos].copy()
-        link0 = m.body("right/link0").id
-        self.ik = ArmIK(q_right, control, base_pose=(d.xpos[link0].copy(), d.xquat[link0].copy()))
-        self.q_left = d.qpos[ids.left.qpos].copy()
-        self.impedance = arms_impedance(m, ids, control)
-        self.impedance.set_target(np.concatenate([q_right, self.q_left]), np.zeros(14))
-        # The law reads these arrays in place: writing them retargets it.
-        self.q_target, self.qd_target = self.impedance.q_d, self.impedance.qd_d
-        self.categories = geom_categories(m, ids)
-        self.checks = task_checks(task)
         self.plan = plan
         self.timed = plan.timed(config.timing)
-        self._schedule()
-
-    def _schedule(self) -> None:
-        """Commanded TCP pose and gripper per control tick: plan, retreat, settle."""
-        cfg, timed = self.config, self.timed
-        self.plan_duration = timed.duration
-        n_plan = math.floor(self.plan_duration / self.dt + 1e-9) + 1
-        t_plan = np.arange(n_plan) * self.dt
-        P, Q, G = timed.sample(t_plan)
-        released = bool(G[-1] == 0.0 and np.any(G == 1.0))
-        n_ret = math.ceil(cfg.retreat_duration_s / self.dt) if released else 0
-        n_settle = math.ceil(cfg.settle_s / self.dt)
-        s = np.arange(1, n_ret + 1) / max(n_ret, 1)
-        P_ret = _retreat_poses(P[-1], Q[-1], cfg.retreat_distance, s)
-        P_end = P_ret[-1:] if n_ret else P[-1:]
-        self.target_pos = np.concatenate([P, P_ret, np.repeat(P_end, n_settle, axis=0)])
-        self.target_quat = np.concatenate([Q, np.repeat(Q[-1:], n_ret + n_settle, axis=0)])
-        self.gripper = np.concatenate([G, np.full(n_ret + n_settle, G[-1])])
-        self.n_plan = n_plan
-        self.n_ticks = len(self.gripper)
-        changed = np.ones(self.n_ticks, dtype=bool)
-        changed[1:] = np.any(self.target_pos[1:] != self.target_pos[:-1], axis=1) | np.any(
-            self.target_quat[1:] != self.target_quat[:-1], axis=1
-        )
-        self.target_changed = changed
-
-    def _make_log(
-        self,
-        rows: int,
-        time_log: NDArray[np.float64],
-        qpos_log: NDArray[np.float64],
-        tcp_pos_log: NDArray[np.float64],
-        tcp_mat_log: NDArray[np.float64],
-    ) -> TrialLog:
-        """The ``TrialLog`` of the first ``rows`` ticks from the raw per-tick copies."""
-        ids = self.ids
-        qpos = qpos_log[:rows]
-        quat = Rotation.from_matrix(tcp_mat_log[:rows].reshape(-1, 3, 3)).as_quat()
-        quat = _normalise_quaternions(np.roll(quat, 1, axis=1))  # xyzw -> wxyz, continuous
-        idx = np.minimum(np.arange(rows), self.n_ticks - 1)
-        oq = ids.object_qpos
-        return TrialLog(
-            time=time_log[:rows].copy(),
-            tcp_pos=tcp_pos_log[:rows].copy(),
-            tcp_quat=quat,
-            gripper_cmd=self.gripper[idx].copy(),
-            gripper_width=qpos[:, ids.right.finger_qpos].sum(axis=1),
-            q=qpos[:, ids.right.qpos].copy(),
-            object_pose=qpos[:, oq : oq + 7].copy(),
-            target_pos=self.target_pos[idx].copy(),
-            target_quat=self.target_quat[idx].copy(),
-        )
+        self.plan_duration = self.timed.duration
+        self.schedule = schedule_plan(self.timed, self.dt, config)
+        self.n_ticks = len(self.schedule)
+        self.n_max = min(self.n_ticks, math.floor(self.horizon / self.dt + 1e-9))
+        self.episode = Episode(task, self.env, config, control, capacity=self.n_max)
+        self.ik = self.episode.ik
 
     def ik_dry_run(self) -> tuple[float | None, str | None]:
         """The trial's IK over the plan without physics: (time of ``ik_failed``, detail) or
         (None, None). The IK is open loop on ``q_d``, so this is exactly the IK of the trial;
         it restores the IK to its initial state afterwards."""
-        ik = self.ik
+        ik, sched = self.ik, self.schedule
         q0 = ik.configuration.q.copy()
         monitor = ReachMonitor(self.control)
         try:
             for k in range(self.n_ticks):
                 t = k * self.dt
                 try:
-                    e_pos, e_rot = ik.step(self.target_pos[k], self.target_quat[k], self.dt)
+                    e_pos, e_rot = ik.step(sched.target_pos[k], sched.target_quat[k], self.dt)
                 except mink.NoSolutionFound:
                     return t, f"the IK QP has no solution at t = {t:.3f} s"
                 failed = monitor.update(t, e_pos, e_rot)
@@ -339,202 +333,58 @@ class _Trial:
 
     def run(self, observer: Observer | None = None) -> TrialOutcome:
         wall0 = _time.perf_counter()
-        m, d, ids, cfg = self.model, self.data, self.ids, self.config
-        n_max = min(self.n_ticks, math.floor(self.horizon / self.dt + 1e-9))
+        ep, sched, n_max = self.episode, self.schedule, self.n_max
+        m, d = ep.model, ep.data
         timed_out = n_max < self.n_ticks
-        # Per tick only raw copies are logged (cheap); the log is derived after the loop.
-        qpos_log = np.zeros((n_max + 1, m.nq))
-        tcp_pos_log = np.zeros((n_max + 1, 3))
-        tcp_mat_log = np.zeros((n_max + 1, 9))
-        time_log = np.zeros(n_max + 1)
-        history = ContactHistory()
-        cats = self.categories
-        alarms = alarm_matrix(cats, pair_table(after_lift_off=False, after_release=False))
-        screen = AlarmScreen(alarms)
-        any_alarm = screen.any_alarm
-        grip_pairs = grip_matrix(cats)
-        ik_max = [0.0, 0.0]
-        ik_errors = np.zeros((n_max, 2))  # (ticks, [m, rad]) the IK's own error per tick
-        ik_ticks = 0
-        tcp = ids.right.tcp_site
-        grip_act = ids.right.gripper_actuator
-        imp = self.impedance
-        apply, step1, step2 = imp.apply, mujoco.mj_step1, mujoco.mj_step2
-        q_target, qd_target = self.q_target, self.qd_target
-        rs = imp.slot(0, 7)
-        # The right arm's targets as views (its joints are consecutive: ``rs`` is a slice).
-        q_right, qd_right = q_target[rs], qd_target[rs]
-        if not (np.shares_memory(q_right, q_target) and np.shares_memory(qd_right, qd_target)):
-            raise RuntimeError("The right arm's joints must be consecutive in the scene.")
-        dt_phys, n_sub = self.dt_phys, self.n_sub
-        slow_squared = 0.99 * cfg.max_joint_speed**2
-        reason: str | None = None
-        detail: str | None = None
-        contact: ContactEvent | None = None
-        reach = ReachMonitor(self.control)
-        diverged_at: float | None = None
-        close_time: float | None = None
-        not_held_since: float | None = None
-        prev_cmd = -1.0
-        k = 0
-        rows = 0
-        # Views into the data (its buffers never move): fewer binding calls per tick.
-        qpos, qvel, tcp_pos, tcp_mat = d.qpos, d.qvel, d.site_xpos[tcp], d.site_xmat[tcp]
-        ik = self.ik
-        gripper, changed = self.gripper.tolist(), self.target_changed.tolist()
+        gripper, changed = sched.gripper.tolist(), sched.changed.tolist()
+        target_pos, target_quat = sched.target_pos, sched.target_quat
+        tick = ep.tick
         for k in range(n_max):
-            t = k * self.dt
-            cmd = gripper[k]
-            tp, tq = self.target_pos[k], self.target_quat[k]
-            # Log the state at the start of the tick (with this tick's command).
-            time_log[k] = d.time
-            qpos_log[k] = qpos
-            tcp_pos_log[k] = tcp_pos
-            tcp_mat_log[k] = tcp_mat
-            rows = k + 1
-
-            # Gripper events and grasp state (control rate).
-            if cmd != prev_cmd:
-                d.ctrl[grip_act] = scene.GRIPPER_CLOSED if cmd == 1.0 else scene.GRIPPER_OPEN
-                if cmd == 1.0:
-                    close_time = t
-                elif history.grasp_time is not None and history.release_time is None:
-                    history.release_time = t
-                    alarms = alarm_matrix(
-                        cats, pair_table(history.lift_off_time is not None, after_release=True)
-                    )
-                    screen.set_alarms(alarms)
-                prev_cmd = cmd
-            if cmd == 1.0 and history.release_time is None:
-                held = is_held_fast(m, d, grip_pairs)
-                if history.grasp_time is None:
-                    if held:
-                        history.grasp_time = t
-                    elif close_time is not None and t - close_time > GRASP_TIMEOUT_S:
-                        reason, detail = "grasp_failed", "the object was not held after closing"
-                else:
-                    if held:
-                        not_held_since = None
-                    elif not_held_since is None:
-                        not_held_since = t
-                    elif t - not_held_since > cfg.lost_grace_s and history.lost_time is None:
-                        history.lost_time = not_held_since
-                        if history.lift_off_time is None:
-                            reason, detail = "grasp_failed", "the object slipped before lift-off"
-                        else:
-                            reason, detail = "dropped", "the object was lost during transport"
-                    if history.lift_off_time is None and self.checks.out_of_source(
-                        m, d, ids, self.task_config
-                    ):
-                        history.lift_off_time = t
-                        alarms = alarm_matrix(
-                            cats, pair_table(after_lift_off=True, after_release=False)
-                        )
-                        screen.set_alarms(alarms)
-            if reason is not None and cfg.stop_on_failure:
+            if not tick(gripper[k], (target_pos[k], target_quat[k]), changed[k]):
                 break
-
-            # IK tick.
-            try:
-                e_pos, e_rot = ik.step(tp, tq, self.dt, changed[k])
-            except mink.NoSolutionFound:
-                reason, detail = "ik_failed", f"the IK QP has no solution at t = {t:.3f} s"
-                break
-            ik_errors[ik_ticks] = e_pos, e_rot
-            ik_ticks += 1
-            if e_pos > ik_max[0]:
-                ik_max[0] = e_pos
-            if e_rot > ik_max[1]:
-                ik_max[1] = e_rot
-            failed = reach.update(t, e_pos, e_rot)
-            if failed is not None:
-                reason, detail = "ik_failed", failed
-                break
-            qd = ik.qd
-            qd_right[:] = qd
-            increment = qd * dt_phys
-
-            # Physics steps: impedance at every step, toward q_d interpolated along the tick.
-            for _ in range(n_sub):
-                q_right += increment
-                step1(m, d)
-                apply(d)
-                step2(m, d)
-                if contact is None and any_alarm(d):
-                    contact = offending_contact(m, d, ids, self.task, self.task_config, alarms)
-                    if contact is not None:
-                        history.first_offending = contact
-            q_right[:] = ik.q
-
-            # Instability: MuJoCo resets the data on a bad acceleration (time jumps back), or
-            # the state is not finite / too fast (a NaN fails the comparisons). |qvel|^2 well
-            # below the squared limit bounds every joint speed: the max is then not needed.
-            if not d.time > t or (
-                not float(qvel @ qvel) < slow_squared
-                and not float(np.abs(qvel).max()) <= cfg.max_joint_speed
-            ):
-                reason, detail = "unstable_sim", f"the simulation diverged at t = {t:.3f} s"
-                diverged_at = t + self.dt
-                break
-            if contact is not None and reason is None:
-                reason = contact.reason
-                detail = f"{contact.geom1} touched {contact.geom2} at t = {contact.time:.3f} s"
-                if cfg.stop_on_failure:
-                    break
             if observer is not None:
                 observer(m, d, float(d.time))
         else:
             # Final row: the state the verdict is taken on.
-            mujoco.mj_forward(m, d)
-            k = n_max
-            time_log[k] = d.time
-            qpos_log[k] = d.qpos
-            tcp_pos_log[k] = d.site_xpos[tcp]
-            tcp_mat_log[k] = d.site_xmat[tcp]
-            rows = n_max + 1
-            if reason is None:
+            last = min(n_max, self.n_ticks - 1)
+            ep.final_row(gripper[last], (target_pos[last], target_quat[last]))
+            if ep.reason is None:
                 if timed_out:
-                    reason = "timeout"
-                    detail = (
+                    ep.reason = "timeout"
+                    ep.detail = (
                         f"the plan, retreat and settling need {self.n_ticks * self.dt:.2f} s, "
                         f"more than the horizon of {self.horizon:.2f} s"
                     )
                 else:
-                    verdict = judge(
-                        self.task, m, d, ids, history, self.task_config, self.categories
-                    )
-                    reason = verdict.reason
-                    if reason is not None:
-                        detail = f"final check: {reason}"
+                    ep.reason = ep.judge().reason
+                    if ep.reason is not None:
+                        ep.detail = f"final check: {ep.reason}"
 
-        trial_log = self._make_log(rows, time_log, qpos_log, tcp_pos_log, tcp_mat_log)
+        trial_log = log_from_rows(ep.logged(), ep.ids)
         wall = _time.perf_counter() - wall0
-        n_eval = min(rows, self.n_plan)
-        ep = np.linalg.norm(trial_log.tcp_pos[:n_eval] - trial_log.target_pos[:n_eval], axis=1)
-        er = quaternion_angle(trial_log.tcp_quat[:n_eval], trial_log.target_quat[:n_eval])
+        n_eval = min(len(trial_log), sched.n_plan)
+        e_p = np.linalg.norm(trial_log.tcp_pos[:n_eval] - trial_log.target_pos[:n_eval], axis=1)
+        e_r = quaternion_angle(trial_log.tcp_quat[:n_eval], trial_log.target_quat[:n_eval])
         tracking = {
-            "rms_m": float(np.sqrt(np.mean(ep**2))) if n_eval else 0.0,
-            "max_m": float(ep.max()) if n_eval else 0.0,
-            "rms_rad": float(np.sqrt(np.mean(er**2))) if n_eval else 0.0,
-            "max_rad": float(er.max()) if n_eval else 0.0,
-            "ik_max_m": float(ik_max[0]),
-            "ik_max_rad": float(ik_max[1]),
-            "ik_p95_m": float(np.percentile(ik_errors[:ik_ticks, 0], 95)) if ik_ticks else 0.0,
-            "ik_p95_rad": float(np.percentile(ik_errors[:ik_ticks, 1], 95)) if ik_ticks else 0.0,
+            "rms_m": float(np.sqrt(np.mean(e_p**2))) if n_eval else 0.0,
+            "max_m": float(e_p.max()) if n_eval else 0.0,
+            "rms_rad": float(np.sqrt(np.mean(e_r**2))) if n_eval else 0.0,
+            "max_rad": float(e_r.max()) if n_eval else 0.0,
+            **ep.ik_summary(),
         }
-        sim_time = float(d.time) if diverged_at is None else diverged_at
+        sim_time = float(d.time) if ep.diverged_at is None else ep.diverged_at
         return TrialOutcome(
             task=self.task,
-            success=reason is None,
-            reason=reason,
-            contact=contact,
+            success=ep.reason is None,
+            reason=ep.reason,
+            contact=ep.contact,
             log=trial_log,
             tracking_error=tracking,
             wall_time_s=wall,
             sim_time_s=sim_time,
             plan_duration_s=self.plan_duration,
-            events=history.to_dict(),
-            detail=detail,
+            events=ep.history.to_dict(),
+            detail=ep.detail,
         )
 
 
