@@ -6,7 +6,7 @@ VENV_STAMP := .venv/.installed
 $(VENV_STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv .venv
 	$(PY) -m pip install --upgrade pip
-	$(PY) -m pip install -e '.[test,dev,dmp,dask]'
+	$(PY) -m pip install -e '.[test,dev,dmp,dask,datasets]'
 	touch $(VENV_STAMP)
 
 test: $(VENV_STAMP)

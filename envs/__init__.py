@@ -7,7 +7,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 from envs.control import ControlConfig
+from envs.episode import Episode
 from envs.errors import EnvsError, SituationError, UnknownSituationSetError, UnknownTaskError
+from envs.gym_env import TaskGymEnv, gym_id, register_envs
 from envs.plan import InvalidPlanError, Plan, TimingConfig
 from envs.registry import TASKS, TaskSpec, get_task, task_names
 from envs.render import RenderResult, render_trial
@@ -26,13 +28,18 @@ from envs.task_env import SceneIds, TaskEnv, make
 from envs.trial import TrialConfig, TrialLog, TrialOutcome, check_ik, run_trial
 from fwmg.demo_file import load_demos
 
+GYM_IDS = register_envs()
+"""The Gymnasium ids, one per task: ``gymnasium.make("fwmg/FlowerInVase-v0")``."""
+
 __all__ = [
     "FAILURE_REASONS",
+    "GYM_IDS",
     "SITUATION_SETS",
     "TASKS",
     "ContactEvent",
     "ControlConfig",
     "EnvsError",
+    "Episode",
     "InvalidPlanError",
     "Plan",
     "RenderResult",
@@ -40,6 +47,7 @@ __all__ = [
     "Situation",
     "SituationError",
     "TaskEnv",
+    "TaskGymEnv",
     "TaskSpec",
     "TimingConfig",
     "TrialConfig",
@@ -51,9 +59,11 @@ __all__ = [
     "check_situation",
     "generate_situation_sets",
     "get_task",
+    "gym_id",
     "load_demos",
     "make",
     "make_situation",
+    "register_envs",
     "render_trial",
     "run_trial",
     "sample_situations",

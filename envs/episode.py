@@ -228,6 +228,8 @@ class Episode:
         Returns:
             True while the episode goes on, False once this tick ended it (then ``reason`` is set).
         """
+        if pose is None and joints is None:
+            raise ValueError("A tick needs a TCP pose target or a joint target.")
         if self.ended:
             return False
         if self.ticks >= self.capacity:
@@ -263,11 +265,9 @@ class Episode:
                 return False
             qd = self.ik.qd
             q_end = self.ik.q
-        elif joints is not None:
+        else:
             q_end = np.asarray(joints, dtype=np.float64)
             qd = (q_end - self.q_right) / self.dt
-        else:
-            raise ValueError("A tick needs a TCP pose target or a joint target.")
         q_right, qd_right = self.q_right, self.qd_right
         qd_right[:] = qd
         increment = qd * self.dt_phys

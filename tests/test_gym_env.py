@@ -1,0 +1,89 @@
+"""The Gymnasium environments: the env checker, seeded resets, plans replayed through step."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from scripted_plans import find_scripted_plan
+
+import envs
+from envs.errors import EnvsError
+
+
+@pytest.mark.parametrize("env_id", ["fwmg/FlowerInVase-v0", "fwmg/RollerOnHolder-v0"])
+def test_env_checker_passes(env_id: str) -> None:
+    env = gymnasium.make(env_id)
+    with warnings.catch_warnings():
+        # Absolute TCP targets in metres: not the normalised box the checker recommends.
+        warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
+        check_env(env.unwrapped)
+    env.close()
+
+
+def test_every_task_has_an_id() -> None:
+    assert envs.GYM_IDS == [envs.gym_id(t) for t in envs.task_names()]
+    assert envs.gym_id("flower_in_vase") == "fwmg/FlowerInVase-v0"
+
+
+def test_seeded_reset_draws_the_same_situation_and_seeds_differ() -> None:
+    env = gymnasium.make("fwmg/FlowerInVase-v0").unwrapped
+    _, a = env.reset(seed=3)
+    _, b = env.reset(seed=3)
+    _, c = env.reset(seed=4)
+    assert a["situation"] == b["situation"] != c["situation"]
+
+
+def test_situation_option_and_joint_control_with_images() -> None:
+    situation = envs.situation_set("roller_on_holder", "train")[1]
+    env = gymnasium.make(
+        "fwmg/RollerOnHolder-v0",
+        control="joint",
+        render_mode="rgb_array",
+        obs_cameras=("front",),
+        image_size=(32, 48),
+    )
+    obs, info = env.reset(options={"situation": situation.to_dict()})
+    assert info["situation"] == situation.to_dict()
+    assert obs["image_front"].shape == (32, 48, 3) and obs["image_front"].dtype == np.uint8
+    assert np.allclose(obs["frame2_pos"], env.unwrapped.task_env.frames[1].b)
+    hold = np.concatenate([obs["robot_q"], [0.0]])
+    for _ in range(5):
+        obs, reward, terminated, truncated, info = env.step(hold)
+    assert not (terminated or truncated) and reward == 0.0 and info["reason"] is None
+    assert np.abs(obs["robot_q"] - hold[:7]).max() < 0.02
+    assert env.render().shape == (480, 640, 3)
+    with pytest.raises(EnvsError, match="valid: pose, joint"):
+        gymnasium.make("fwmg/RollerOnHolder-v0", control="torque")
+
+
+def test_unreachable_target_fails_with_a_trial_reason() -> None:
+    env = gymnasium.make("fwmg/FlowerInVase-v0").unwrapped
+    obs, _ = env.reset(seed=0)
+    far = np.concatenate([[1.2, 1.0, 1.5], obs["tcp_quat"], [0.0]])
+    for _ in range(20):
+        _, reward, terminated, truncated, info = env.step(far)
+        if terminated:
+            break
+    assert terminated and not truncated and reward == 0.0
+    assert info["reason"] in envs.FAILURE_REASONS
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["flower_in_vase", "roller_on_holder"])
+def test_scripted_plan_replayed_through_step_succeeds_as_in_run_trial(task: str) -> None:
+    situation = envs.situation_set(task, "train")[0]
+    plan = find_scripted_plan(task, situation)
+    assert envs.run_trial(task, situation, plan).success
+    env = gymnasium.make(envs.gym_id(task)).unwrapped
+    env.reset(options={"situation": situation})
+    total = 0.0
+    for action in env.plan_actions(plan):
+        _, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        if terminated or truncated:
+            break
+    assert terminated and info["success"] and info["reason"] is None and total == 1.0
