@@ -5,7 +5,9 @@ from __future__ import annotations
 from types import ModuleType
 
 from experiments.commands import (
+    dataset,
     evaluate,
+    export,
     fit,
     generate,
     paper,
@@ -24,6 +26,8 @@ COMMANDS: list[ModuleType] = [
     fit,
     generate,
     evaluate,
+    dataset,
+    export,
     paper,
     realdata,
     view,

@@ -1,0 +1,396 @@
+"""Datasets for policy learners: robomimic HDF5 of generated or recorded demos.
+
+Generation (``fwmg dataset``): fit a method on the training demos once, then per demo draw a
+situation in the task's ranges, choose the plan with the protocol's rule
+(:func:`experiments.protocol.choose_plan` with the default :class:`PlanOptions`: the feasible
+rule, the same for every method) and replay it through the Gymnasium env
+(:class:`envs.gym_env.TaskGymEnv`, 10 Hz) so that the observations and actions are exactly
+those a policy sees and sends in ``gymnasium.make("fwmg/...-v0")``.
+
+robomimic layout (robomimic.readthedocs.io, "Dataset Structure"), N samples per demo:
+
+* ``data`` attrs ``total`` (samples over the successful demos) and ``env_args`` (JSON:
+  ``env_name`` the Gymnasium id, ``type`` 2 = robomimic's gym env type, ``env_kwargs``).
+* ``data/demo_<i>``: attrs ``num_samples`` = N, plus ``situation``, ``reason``, ``method``
+  (JSON / strings); datasets ``obs/<key>`` (N, ...) and ``next_obs/<key>`` (the env's
+  observation keys, images ``image_<camera>`` (N, H, W, 3) uint8 on request), ``actions``
+  (N, 8): TCP target position, wxyz quaternion, gripper command, ``rewards`` (N,) 1 at the
+  success step, ``dones`` (N,) 1 at the last step, ``states`` (N, nq + nv) MuJoCo
+  ``qpos`` and ``qvel`` before the action.
+* Failed generations: the same per-demo layout under ``failed/demo_<i>`` (robomimic reads only
+  ``data``); ``mask/successful`` lists the ``data`` demos (a robomimic filter key).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from experiments.errors import UsageError
+
+FORMATS = ("robomimic",)
+"""Dataset formats written. LeRobot is left out: see docs/datasets.md."""
+
+ROBOMIMIC_GYM_TYPE = 2
+"""robomimic's ``EnvType.GYM_TYPE``."""
+
+
+def _h5py() -> Any:
+    try:
+        import h5py
+    except ImportError:
+        raise UsageError(
+            "writing HDF5 datasets needs h5py: pip install 'fwmg[datasets]'."
+        ) from None
+    return h5py
+
+
+@dataclass
+class EpisodeData:
+    """One demo at the env's step rate: N observations (before each action) and N actions.
+
+    Attributes:
+        obs: key -> (N + 1, ...) observations; row N is the one after the last action.
+        actions: (N, 8) actions.
+        rewards: (N,) rewards.
+        states: (N + 1, S) simulator states.
+        success: Whether the demo succeeded.
+        attrs: Extra per-demo attributes (JSON-safe values).
+    """
+
+    obs: dict[str, list[NDArray[Any]]] = field(default_factory=dict)
+    actions: list[NDArray[np.float64]] = field(default_factory=list)
+    rewards: list[float] = field(default_factory=list)
+    states: list[NDArray[np.float64]] = field(default_factory=list)
+    success: bool = False
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+    def add_obs(self, obs: dict[str, NDArray[Any]], state: NDArray[np.float64]) -> None:
+        for key, value in obs.items():
+            self.obs.setdefault(key, []).append(np.asarray(value))
+        self.states.append(np.asarray(state, dtype=np.float64))
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+
+class RobomimicWriter:
+    """Writes demos one by one into a robomimic HDF5 file (see the module docstring).
+
+    Args:
+        path: The ``.hdf5`` file (its folder is created; an existing file is replaced).
+        env_args: ``data.attrs["env_args"]`` (``env_name``, ``type``, ``env_kwargs``).
+    """
+
+    def __init__(self, path: str | Path, env_args: dict[str, Any]) -> None:
+        h5py = _h5py()
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._tmp = self.path.with_name(self.path.name + ".tmp")
+        self.file = h5py.File(self._tmp, "w")
+        self.data = self.file.create_group("data")
+        self.data.attrs["env_args"] = json.dumps(env_args)
+        self.failed = self.file.create_group("failed")
+        self.counts = {"data": 0, "failed": 0}
+        self.total = 0
+
+    def add(self, episode: EpisodeData) -> str:
+        """Write one demo into ``data`` (success) or ``failed``; returns its path."""
+        group_name = "data" if episode.success else "failed"
+        parent = self.data if episode.success else self.failed
+        name = f"demo_{self.counts[group_name]}"
+        self.counts[group_name] += 1
+        n = len(episode)
+        g = parent.create_group(name)
+        g.attrs["num_samples"] = n
+        for key, value in episode.attrs.items():
+            g.attrs[key] = (
+                value if isinstance(value, str | int | float | bool) else json.dumps(value)
+            )
+        obs, next_obs = g.create_group("obs"), g.create_group("next_obs")
+        for key, rows in episode.obs.items():
+            stacked = np.stack(rows)
+            images = stacked.dtype == np.uint8
+            opts = {"compression": "gzip"} if images else {}
+            obs.create_dataset(key, data=stacked[:n], **opts)
+            next_obs.create_dataset(key, data=stacked[1 : n + 1], **opts)
+        g.create_dataset("actions", data=np.asarray(episode.actions, dtype=np.float64))
+        g.create_dataset("rewards", data=np.asarray(episode.rewards, dtype=np.float64))
+        dones = np.zeros(n, dtype=np.int64)
+        dones[-1:] = 1
+        g.create_dataset("dones", data=dones)
+        g.create_dataset("states", data=np.stack(episode.states[:n]))
+        if episode.success:
+            self.total += n
+        return f"{group_name}/{name}"
+
+    def close(self) -> Path:
+        """Finish the file (``total``, ``mask/successful``) and move it into place."""
+        self.data.attrs["total"] = self.total
+        names = [f"demo_{i}" for i in range(self.counts["data"])]
+        self.file.create_group("mask").create_dataset("successful", data=np.array(names, dtype="S"))
+        self.file.close()
+        self._tmp.replace(self.path)
+        return self.path
+
+
+def env_args(task: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """robomimic's ``env_args`` for the Gymnasium env of ``task``."""
+    import envs
+
+    return {"env_name": envs.gym_id(task), "type": ROBOMIMIC_GYM_TYPE, "env_kwargs": env_kwargs}
+
+
+def _state(env: Any) -> NDArray[np.float64]:
+    d = env.task_env.data
+    return np.concatenate([d.qpos, d.qvel])
+
+
+def replay_plan(env: Any, plan: Any, situation: Any) -> tuple[EpisodeData, dict[str, Any]]:
+    """Replay ``plan`` through the Gymnasium env (unwrapped) from ``situation``."""
+    episode = EpisodeData()
+    obs, info = env.reset(options={"situation": situation})
+    episode.add_obs(obs, _state(env))
+    for action in env.plan_actions(plan):
+        obs, reward, terminated, truncated, info = env.step(action)
+        episode.actions.append(np.asarray(action, dtype=np.float64))
+        episode.rewards.append(float(reward))
+        episode.add_obs(obs, _state(env))
+        if terminated or truncated:
+            break
+    episode.success = bool(info["success"])
+    return episode, info
+
+
+def training_demos(
+    task: str, demos: str | Path | None = None, seed: int = 0, cache: str | Path | None = None
+) -> tuple[str, ...]:
+    """The training demo files of ``task``: from a ``--demos`` folder, else the protocol's
+    expert demos (recorded once into ``cache``, default ``results/demos``)."""
+    from experiments import cliargs
+    from experiments.protocol import record_protocol_demos
+
+    if demos is not None:
+        return tuple(cliargs.resolve_demo_folder(demos, task))
+    root = Path(cache) if cache is not None else Path(cliargs.DEFAULT_OUT) / "demos"
+    return record_protocol_demos(task, root, seed, sets=("train",)).train
+
+
+@dataclass(frozen=True)
+class GenerationReport:
+    """What a generation run did."""
+
+    task: str
+    method: str
+    attempted: int
+    succeeded: int
+    wall_time_s: float
+    fit_time_s: float
+    reasons: dict[str, int]
+
+    @property
+    def success_rate(self) -> float:
+        return self.succeeded / self.attempted if self.attempted else 0.0
+
+    @property
+    def seconds_per_100(self) -> float:
+        """Wall time per 100 attempted demos (the fit excluded), s."""
+        return 100.0 * (self.wall_time_s - self.fit_time_s) / max(self.attempted, 1)
+
+
+def choose_dataset_plan(motion: Any, task: str, situation: Any, rng: np.random.Generator) -> Any:
+    """The ``envs.Plan`` the protocol would execute in ``situation`` (default ``PlanOptions``:
+    the feasible rule, the trial's IK as the check) and the ``ChosenPlan`` it comes from."""
+    import envs
+    from envs.plan import Plan
+    from experiments.plan_options import PlanOptions
+    from experiments.protocol import choose_plan, ik_check, situation_frames
+
+    scene = envs.make(task, situation)
+    chosen = choose_plan(
+        motion,
+        situation_frames(task, situation),
+        rng,
+        PlanOptions(),
+        lambda: ik_check(task, situation, scene),
+    )
+    return Plan.from_trajectory(chosen.trajectory), chosen
+
+
+def generate_dataset(
+    task: str,
+    method: str,
+    demo_files: Sequence[str],
+    n: int,
+    out: str | Path,
+    seed: int = 0,
+    cameras: Sequence[str] = (),
+    image_size: tuple[int, int] = (84, 84),
+    progress: Callable[[int, int, int], None] | None = None,
+) -> GenerationReport:
+    """Generate ``n`` demos of ``task`` with ``method`` into the robomimic file ``out``.
+
+    Demo ``i`` draws its situation and plan from the generator seeded ``spawn_key(seed, task,
+    method, "dataset", i)``: a rerun writes the same file.
+    """
+    import envs
+    from envs.gym_env import TaskGymEnv
+    from experiments.protocol import fit_segmented
+    from experiments.runner import FitSpec, spawn_key
+
+    t0 = time.perf_counter()
+    motion = fit_segmented(FitSpec(task=task, method=method, demos=tuple(demo_files), seed=seed))
+    fit_time = time.perf_counter() - t0
+    kwargs: dict[str, Any] = {"obs_cameras": list(cameras), "image_size": list(image_size)}
+    env = TaskGymEnv(task, obs_cameras=tuple(cameras), image_size=image_size)
+    writer = RobomimicWriter(out, env_args(task, kwargs))
+    reasons: dict[str, int] = {}
+    succeeded = 0
+    try:
+        for i in range(n):
+            rng = np.random.default_rng(spawn_key(seed, task, method, "dataset", i))
+            situation = envs.sample_situations(task, 1, rng)[0]
+            plan, chosen = choose_dataset_plan(motion, task, situation, rng)
+            episode, info = replay_plan(env, plan, situation)
+            reason = info["reason"] or "success"
+            reasons[reason] = reasons.get(reason, 0) + 1
+            succeeded += int(episode.success)
+            episode.attrs = {
+                "situation": situation.to_dict(),
+                "reason": reason,
+                "detail": info["detail"] or "",
+                "method": method,
+                "index": i,
+                "seed": seed,
+                **{k: v for k, v in chosen.row_fields().items() if v is not None},
+            }
+            writer.add(episode)
+            if progress is not None:
+                progress(i + 1, n, succeeded)
+    finally:
+        writer.close()
+        env.close()
+    return GenerationReport(
+        task,
+        method,
+        n,
+        succeeded,
+        time.perf_counter() - t0,
+        fit_time,
+        dict(sorted(reasons.items())),
+    )
+
+
+def demo_episode(record: Any, step_dt: float) -> EpisodeData:
+    """A recorded demo (``fwmg.DemoRecord``) resampled at the env's step rate.
+
+    Observations as the env's (``robot_qd`` by finite differences of the joint positions);
+    action ``k`` is the TCP pose of sample ``k + 1`` and the gripper command of sample ``k``;
+    ``states`` hold what a demo file records (right-arm q (7), gripper width (1), object pose
+    (7)), not the full MuJoCo state.
+    """
+    t = record.time - record.time[0]
+    times = np.arange(0.0, t[-1] + 1e-9, step_dt)
+    idx = np.minimum(np.searchsorted(t, times - 1e-9), len(t) - 1)
+    q = record.joint_positions
+    qd = np.gradient(q, record.time, axis=0) if len(np.unique(record.time)) == len(t) else q * 0
+    source, target = record.frames[1], record.frames[2]
+    episode = EpisodeData(success=True)
+    for k in idx:
+        obs = {
+            "robot_q": q[k],
+            "robot_qd": qd[k],
+            "tcp_pos": record.tcp_positions[k],
+            "tcp_quat": record.tcp_orientations[k],
+            "gripper_width": np.array([record.gripper_width[k]]),
+            "object_pos": record.object_poses[k, :3],
+            "object_quat": record.object_poses[k, 3:],
+            "frame1_pos": source.b,
+            "frame1_quat": np.asarray(source.quat_wxyz),
+            "frame2_pos": target.b,
+            "frame2_quat": np.asarray(target.quat_wxyz),
+        }
+        state = np.concatenate([q[k], [record.gripper_width[k]], record.object_poses[k]])
+        episode.add_obs(obs, state)
+    for a, b in itertools.pairwise(idx):
+        episode.actions.append(
+            np.concatenate(
+                [record.tcp_positions[b], record.tcp_orientations[b], [record.gripper_command[a]]]
+            )
+        )
+        episode.rewards.append(0.0)
+    if episode.rewards:
+        episode.rewards[-1] = 1.0
+    return episode
+
+
+def export_demos(
+    files: Sequence[str], task: str, out: str | Path, step_dt: float
+) -> tuple[Path, int]:
+    """Write recorded demo files of ``task`` as one robomimic file; returns (path, demos)."""
+    import fwmg
+
+    writer = RobomimicWriter(
+        out, env_args(task, {"states": "q(7), gripper_width(1), object pose(7): recorded demos"})
+    )
+    try:
+        for path in files:
+            record = fwmg.load_demo(path)
+            episode = demo_episode(record, step_dt)
+            if len(episode) == 0:
+                continue
+            episode.attrs = {
+                "source_file": Path(path).name,
+                "source": str(record.metadata.get("source", "")),
+                "situation": record.metadata.get("situation", {}),
+                "reason": "success",
+            }
+            writer.add(episode)
+    finally:
+        path_out = writer.close()
+    return path_out, writer.counts["data"]
+
+
+def step_dt_of(task: str) -> float:
+    """The Gymnasium env's step period for ``task``, s."""
+    import envs
+    from envs.gym_env import ACTION_RATE_HZ
+
+    control_dt = float(envs.get_task(task).config.control_dt)
+    return max(1, round(1.0 / (ACTION_RATE_HZ * control_dt))) * control_dt
+
+
+def check_format(value: str) -> str:
+    if value == "lerobot":
+        raise UsageError(
+            "the LeRobot format is not written: the lerobot library does not install in this "
+            "project's CI (see docs/datasets.md); valid formats: " + ", ".join(FORMATS) + "."
+        )
+    if value not in FORMATS:
+        raise UsageError(f"unknown format {value!r}; valid formats: {', '.join(FORMATS)}.")
+    return value
+
+
+__all__ = [
+    "FORMATS",
+    "EpisodeData",
+    "GenerationReport",
+    "RobomimicWriter",
+    "check_format",
+    "choose_dataset_plan",
+    "demo_episode",
+    "env_args",
+    "export_demos",
+    "generate_dataset",
+    "replay_plan",
+    "step_dt_of",
+    "training_demos",
+]
