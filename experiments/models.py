@@ -1,15 +1,23 @@
-"""Saved fitted models: a JSON description that refits deterministically, plus the method's own
-file where it has one (``save(path)``, e.g. the frame-weighted generator's ``.npz``).
+"""Saved fitted models: one portable ``model.json`` (format version 2), no pickles.
 
-No pickles. Loading checks the demo files' SHA-256 against the saved ones, so a model file
-never silently refits on different data.
+The file holds everything generation needs: the method, its parameters and settings, the seed,
+the segment layout (``SEGMENT_FRAMES``), the reference demos themselves (each demo file's bytes,
+base64, with its SHA-256), the transport model's weights, the package versions, and a SHA-256
+of all of it (``content_sha256``). Loading needs no demo files: it checks the checksum (a
+corrupted or edited file is refused), rebuilds the demos from the file and refits them
+deterministically, then checks that the refit's weights equal the saved ones (a different
+numpy / scipy giving a different fit is an error, not a silent change). Version-1 files (a
+recipe naming demo files by absolute path) are refused with a message to refit.
 """
 
 from __future__ import annotations
 
+import base64
 import hashlib
 import json
+import tempfile
 import time
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +34,23 @@ from experiments.runner import FitSpec
 from fwmg import method_settings
 
 MODEL_FORMAT = "fwmg-fitted-model"
-MODEL_VERSION = 1
+MODEL_VERSION = 2
+VERSIONED_PACKAGES = ("fwmg", "numpy", "scipy", "mujoco", "mink")
+
+
+def package_versions() -> dict[str, str]:
+    out = {}
+    for name in VERSIONED_PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def _content_digest(description: dict[str, Any]) -> str:
+    body = {k: v for k, v in description.items() if k != "content_sha256"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
 
 def sha256(path: str | Path) -> str:
@@ -34,8 +58,8 @@ def sha256(path: str | Path) -> str:
 
 
 def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]:
-    """Fit ``spec`` and write ``model.json`` (and the transport model's own file if the method
-    can save itself) into ``out_dir``."""
+    """Fit ``spec`` and write the portable ``model.json`` (module docstring) into ``out_dir``;
+    the transport model's own file too where the method can save itself."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -45,9 +69,11 @@ def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]
         "format": MODEL_FORMAT,
         "version": MODEL_VERSION,
         **spec.to_dict(),
-        "demos": [str(Path(p).resolve()) for p in spec.demos],
+        "demos": [Path(p).name for p in spec.demos],
         "demo_sha256": [sha256(p) for p in spec.demos],
+        "demo_files": [base64.b64encode(Path(p).read_bytes()).decode() for p in spec.demos],
         "segment_frames": [list(f) for f in SEGMENT_FRAMES],
+        "packages": package_versions(),
         "fit_time_s": fit_time,
         "files": {},
     }
@@ -62,7 +88,10 @@ def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]
         value = getattr(transport, attr, None)
         if value is not None:
             description.setdefault("transport_model", {})[attr] = _jsonable(value)
-    description.setdefault("transport_model", {})["settings"] = method_settings(transport)
+    description.setdefault("transport_model", {})["settings"] = _jsonable(
+        method_settings(transport)
+    )
+    description["content_sha256"] = _content_digest(description)
     path = write_json_atomic(out / "model.json", description)
     return path, motion
 
@@ -82,7 +111,12 @@ def _jsonable(value: Any) -> Any:
 
 
 def load_fitted(path: str | Path) -> tuple[FitSpec, FittedMotion]:
-    """Refit the model a ``model.json`` describes, after checking its demo files."""
+    """Load a portable ``model.json`` (module docstring): checks, then the fitted motion.
+
+    Raises:
+        UsageError: missing, corrupted or edited file, an old recipe file, or a refit that
+            differs from the saved weights.
+    """
     p = Path(path)
     if p.is_dir():
         p = p / "model.json"
@@ -93,21 +127,46 @@ def load_fitted(path: str | Path) -> tuple[FitSpec, FittedMotion]:
             f"model file {str(p)!r} does not exist; write one with `fwmg fit`."
         ) from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise UsageError(f"{p}: not a valid model file ({exc}).") from None
+        raise UsageError(f"{p}: not a valid model file, truncated or corrupted ({exc}).") from None
     if not isinstance(d, dict) or d.get("format") != MODEL_FORMAT:
         raise UsageError(f"{p}: not an fwmg model file (format {MODEL_FORMAT!r} expected).")
-    for demo, digest in zip(d["demos"], d["demo_sha256"]):
-        if not Path(demo).is_file():
-            raise UsageError(f"{p}: its demo file {demo} is missing.")
-        if sha256(demo) != digest:
-            raise UsageError(
-                f"{p}: its demo file {demo} changed since the fit; refit with `fwmg fit`."
-            )
+    if d.get("version") == 1:
+        raise UsageError(
+            f"{p}: a version-1 model recipe (it names demo files by path and refits from them); "
+            "this fwmg reads portable version-2 models: rerun `fwmg fit` on the demos."
+        )
+    if d.get("version") != MODEL_VERSION:
+        raise UsageError(
+            f"{p}: model format version {d.get('version')!r}; this fwmg reads version "
+            f"{MODEL_VERSION}."
+        )
+    if d.get("content_sha256") != _content_digest(d):
+        raise UsageError(f"{p}: corrupted or edited (its content checksum does not match).")
+    folder = Path(tempfile.mkdtemp(prefix="fwmg_model_"))
+    files = []
+    for name, digest, blob in zip(d["demos"], d["demo_sha256"], d["demo_files"]):
+        raw = base64.b64decode(blob)
+        if hashlib.sha256(raw).hexdigest() != digest:
+            raise UsageError(f"{p}: its embedded demo {name} is corrupted.")
+        target = folder / name
+        target.write_bytes(raw)
+        files.append(str(target))
     spec = FitSpec(
         task=d["task"],
         method=d["method"],
-        demos=tuple(d["demos"]),
+        demos=tuple(files),
         seed=int(d["seed"]),
         params=tuple(sorted(d.get("params", {}).items())),
     )
-    return spec, fit_segmented(spec)
+    motion = fit_segmented(spec)
+    saved_w = d.get("transport_model", {}).get("w")
+    if saved_w is not None:
+        transport = fit_transport(
+            spec.method, spec.task, motion.demos, spec.seed, **dict(spec.params)
+        )
+        if _jsonable(getattr(transport, "w", None)) != saved_w:
+            raise UsageError(
+                f"{p}: the refit's weights differ from the saved ones (packages then: "
+                f"{d.get('packages')}, now: {package_versions()})."
+            )
+    return spec, motion

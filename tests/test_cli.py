@@ -233,6 +233,15 @@ def test_fit_then_generate_from_the_saved_model(
     assert main([*argv, "--out", str(out2)]) == 0
     with np.load(out) as a, np.load(out2) as b:
         assert np.array_equal(a["positions"], b["positions"])
+    # Portable: moved to another folder, it never reads the demo folder and generates the same.
+    moved = tmp_path / "elsewhere" / "model.json"
+    moved.parent.mkdir()
+    (model_dir / "model.json").rename(moved)
+    out3 = tmp_path / "traj3.npz"
+    argv[2] = str(moved)
+    assert main([*argv, "--out", str(out3)]) == 0
+    with np.load(out) as a, np.load(out3) as b:
+        assert np.array_equal(a["positions"], b["positions"])
 
 
 @pytest.mark.slow

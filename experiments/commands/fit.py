@@ -13,9 +13,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "fit",
         help="fit a method on training demos and save the model (JSON + npz, no pickle)",
         description="Fit METHOD per segment (reach: start->source, transport: source->target) on "
-        "the demos in --demos and save <out>/model.json: method, parameters, seed and the demo "
-        "files with their SHA-256, from which the model is refitted deterministically, plus the "
-        "method's own saved file where it has one.",
+        "the demos in --demos and save <out>/model.json, a portable model: method, parameters, "
+        "settings, seed, segment layout, the demos themselves, the transport weights and the "
+        "package versions, with a checksum. `fwmg generate --model` needs only this file.",
     )
     p.add_argument("--task", required=True, help="task name")
     p.add_argument("--method", required=True, help="method name (see the fwmg.METHODS registry)")
