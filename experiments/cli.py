@@ -12,12 +12,22 @@ from experiments.errors import UsageError
 EXIT_USAGE = 2
 
 
+def _version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("fwmg")
+    except metadata.PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="fwmg",
         description="Frame-weighted motion generation: learn bimanual Panda skills from two "
         "demonstrations and evaluate them headless in MuJoCo.",
     )
+    parser.add_argument("--version", action="version", version=f"fwmg {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         command.add_parser(sub)

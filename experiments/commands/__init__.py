@@ -18,8 +18,10 @@ from experiments.commands import (
     teleop,
     view,
 )
+from experiments.commands import list as list_command
 
 COMMANDS: list[ModuleType] = [
+    list_command,
     synthetic,
     record,
     teleop,

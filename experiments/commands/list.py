@@ -1,0 +1,48 @@
+"""``fwmg list``: what there is to choose from: tasks, methods, situation sets, rules, envs."""
+
+from __future__ import annotations
+
+import argparse
+
+METHOD_EXTRAS = {"dmp": "dmp"}
+"""Methods whose implementation needs an optional extra: ``pip install 'fwmg[<extra>]'``."""
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser(
+        "list",
+        help="list tasks, methods (and the extra each needs), situation sets, rules, Gym ids",
+        description="Print the registered tasks (with their Gymnasium ids), the methods with "
+        "what each needs, the stored situation sets, the orientation and reference rules of "
+        "the plans, and the dataset formats.",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import envs
+    import fwmg
+    from experiments.datasets import FORMATS
+    from experiments.plan_options import (
+        DEFAULT_ORIENTATION,
+        DEFAULT_REFERENCE,
+        ORIENTATION_RULES,
+        REFERENCE_RULES,
+    )
+
+    print("tasks:")
+    for task in envs.task_names():
+        print(f"  {task:<20} gymnasium.make({envs.gym_id(task)!r})")
+    print("methods:")
+    available = set(fwmg.method_names())
+    for name in [*fwmg.method_names(), *(m for m in METHOD_EXTRAS if m not in available)]:
+        extra = METHOD_EXTRAS.get(name)
+        needs = f" [needs pip install 'fwmg[{extra}]']" if extra else ""
+        missing = " (not installed)" if name not in available else ""
+        description = fwmg.get_method_spec(name).description if not missing else ""
+        print(f"  {name:<16} {description}{needs}{missing}")
+    print(f"situation sets: {', '.join(envs.SITUATION_SETS)} (or N sampled situations)")
+    print(f"orientation rules: {', '.join(ORIENTATION_RULES)} (default {DEFAULT_ORIENTATION})")
+    print(f"reference rules: {', '.join(REFERENCE_RULES)} (default {DEFAULT_REFERENCE})")
+    print(f"dataset formats: {', '.join(FORMATS)}")
+    return 0
