@@ -5,7 +5,9 @@ from __future__ import annotations
 from types import ModuleType
 
 from experiments.commands import (
+    dataset,
     evaluate,
+    export,
     fit,
     generate,
     paper,
@@ -16,14 +18,18 @@ from experiments.commands import (
     teleop,
     view,
 )
+from experiments.commands import list as list_command
 
 COMMANDS: list[ModuleType] = [
+    list_command,
     synthetic,
     record,
     teleop,
     fit,
     generate,
     evaluate,
+    dataset,
+    export,
     paper,
     realdata,
     view,
