@@ -1,7 +1,7 @@
 PY := .venv/bin/python
 VENV_STAMP := .venv/.installed
 
-.PHONY: test run lint typecheck bench clean
+.PHONY: test test-fast run lint typecheck bench clean
 
 $(VENV_STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv .venv
@@ -14,6 +14,10 @@ test: $(VENV_STAMP)
 	$(PY) -m ruff format --check .
 	$(PY) -m mypy
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest
+
+test-fast: $(VENV_STAMP)
+	$(PY) -m ruff check .
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest -m "not slow"
 
 run: $(VENV_STAMP)
 	MUJOCO_GL=$${MUJOCO_GL:-egl} .venv/bin/fwmg paper
