@@ -1,29 +1,42 @@
 """The results store: one JSON object per line (JSONL), appended as each row finishes.
 
 Writers only append rows; tables and figures read the files back. A row is flushed and
-fsynced as soon as it is written, so a crash loses at most the rows in flight; a torn last
-line (a crash mid-write) is ignored when reading and cut off before the next append. Rows are
-identified by a key (for trials: task, method, situation set, situation index, seed, plan
-variant and code revision), which is how a rerun skips the work already done.
+fsynced as soon as it is written, under an exclusive ``flock`` of the file, so concurrent
+writers never interleave lines and a crash loses at most the rows in flight. A write that fails
+half-way (disk full) is cut back to the last complete row. Rows are identified by a key (for
+trials: task, method, situation set, situation index, seed, plan variant, code revision and the
+digest of the trial's inputs: training demo contents, method parameters and the situation's
+content), which is how a rerun skips exactly the work already done.
+
+A line that is not a valid row (a torn last line after a crash, or a corrupted one) is never
+deleted: :meth:`ResultsStore.repair` moves it to ``<name>.corrupt`` with its line number, warns
+(:class:`CorruptRowWarning`) and the trial it held is rerun. One run at a time writes a store:
+:meth:`ResultsStore.lock` refuses a second one (:class:`ResultsLockedError`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import json
 import math
 import os
-from collections.abc import Callable, Hashable, Iterable, Sequence
+import warnings
+from collections.abc import Callable, Hashable, Iterable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from experiments.errors import UsageError
 from fwmg.atomic_file import write_atomic, write_text_atomic
 
 Row = dict[str, Any]
 
 TRIAL_KEY_FIELDS = ("task", "method", "situation_set", "situation", "seed")
-"""Fields that identify a trial row (with ``variant`` and ``code_revision``, "" when absent)."""
+"""Fields that identify a trial row (with ``variant``, ``code_revision`` and ``inputs_sha256``,
+"" when absent)."""
 
 TIMING_FIELDS = frozenset(
     {"wall_time_s", "fit_time_s", "trial_wall_time_s", "build_time_s", "worker", "traceback"}
@@ -31,13 +44,33 @@ TIMING_FIELDS = frozenset(
 """Fields that vary between otherwise identical runs (timings, which process ran it)."""
 
 
+class CorruptRowWarning(UserWarning):
+    """A line of a results file is not a valid row; it was kept aside and its trial is rerun."""
+
+
+class ResultsLockedError(UsageError):
+    """Another process is writing the same results file."""
+
+
+class CorruptLine(NamedTuple):
+    """A line of a results file that is not a valid row."""
+
+    number: int
+    """1-based line number in the file."""
+    text: str
+    """The line as it was (without its newline)."""
+    reason: str
+    """Why it is not a row."""
+
+
 def trial_key(row: Row) -> tuple[Any, ...]:
     """The identity of a trial row: (task, method, situation_set, situation, seed, variant,
-    code_revision)."""
+    code_revision, inputs_sha256)."""
     return (
         *(row[f] for f in TRIAL_KEY_FIELDS),
         row.get("variant", ""),
         row.get("code_revision", ""),
+        row.get("inputs_sha256", ""),
     )
 
 
@@ -83,60 +116,219 @@ class ResultsStore:
         self.path = Path(path)
         self.key = key
 
-    def read(self) -> list[Row]:
-        """Every complete row, in file order, duplicates (same key) after the first dropped."""
-        if not self.path.exists():
-            return []
+    @property
+    def corrupt_path(self) -> Path:
+        """Where lines that are not valid rows are kept (``<name>.corrupt``)."""
+        return self.path.with_name(self.path.name + ".corrupt")
+
+    @property
+    def lock_path(self) -> Path:
+        return self.path.with_name(f".{self.path.name}.lock")
+
+    def _parse(self, data: bytes | None = None) -> tuple[list[Row], list[CorruptLine], bool]:
+        """(rows, corrupt complete lines, whether the last line is torn) of ``data`` (default:
+        the file's bytes)."""
+        if data is None:
+            if not self.path.exists():
+                return [], [], False
+            data = self.path.read_bytes()
         rows: list[Row] = []
+        bad: list[CorruptLine] = []
+        *lines, tail = data.split(b"\n")
+        for number, raw in enumerate(lines, start=1):
+            if not raw.strip():
+                continue
+            try:
+                row = json.loads(raw)
+                if not isinstance(row, dict):
+                    raise ValueError("not a JSON object")
+                if self.key is not None:
+                    self.key(row)
+            except (ValueError, KeyError, TypeError) as exc:
+                reason = f"missing field {exc}" if isinstance(exc, KeyError) else str(exc)
+                bad.append(CorruptLine(number, raw.decode("utf-8", "replace"), reason[:200]))
+                continue
+            rows.append(row)
+        return rows, bad, bool(tail)
+
+    def _unique(self, rows: list[Row]) -> list[Row]:
+        if self.key is None:
+            return rows
+        out: list[Row] = []
         seen: set[Hashable] = set()
-        with self.path.open("r", encoding="utf-8") as fh:
-            for line in fh:
-                if not line.endswith("\n"):
-                    break  # torn last line: the write was interrupted
-                line = line.strip()
-                if not line:
-                    continue
-                try:
-                    row = json.loads(line)
-                except json.JSONDecodeError:
-                    continue  # a torn line followed by later appends from an older version
-                if self.key is None:
-                    rows.append(row)
-                    continue
-                k = self.key(row)
-                if k not in seen:
-                    seen.add(k)
-                    rows.append(row)
-        return rows
+        for row in rows:
+            k = self.key(row)
+            if k not in seen:
+                seen.add(k)
+                out.append(row)
+        return out
+
+    def read(self) -> list[Row]:
+        """Every complete row, in file order, duplicates (same key) after the first dropped.
+
+        Lines that are not valid rows are skipped with a :class:`CorruptRowWarning` naming
+        their line numbers (a torn last line, a write in flight, silently).
+        """
+        rows, bad, _ = self._parse()
+        for line in bad:
+            warnings.warn(
+                f"{self.path} line {line.number} is not a valid row ({line.reason}); skipped.",
+                CorruptRowWarning,
+                stacklevel=2,
+            )
+        return self._unique(rows)
 
     def done_keys(self) -> set[Hashable]:
         """Keys of the rows already stored."""
         key = self.key or trial_key
         return {key(r) for r in self.read()}
 
-    def _cut_torn_tail(self) -> None:
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the store for one run; a second run on the same file is refused.
+
+        Raises:
+            ResultsLockedError: another process holds the lock.
+        """
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip() or "?"
+                raise ResultsLockedError(
+                    f"{self.path} is being written by another fwmg run (pid {holder}); wait "
+                    "for it to finish (then rerun this command to add what is missing) or "
+                    "give another --out."
+                ) from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+            yield
+        finally:
+            os.close(fd)  # closing releases the flock
+
+    def repair(self) -> list[CorruptLine]:
+        """Move the lines that are not valid rows (and a torn last line) to
+        :attr:`corrupt_path`, with their line numbers, and drop them from the file.
+
+        Nothing is deleted: the lines are appended (and fsynced) to the side file before the
+        results file is rewritten atomically without them. Each one gets a
+        :class:`CorruptRowWarning`; the trials they held are no longer done, so a run redoes them.
+
+        Returns:
+            The lines moved aside.
+        """
         if not self.path.exists():
-            return
-        with self.path.open("rb+") as fh:
-            data = fh.read()
-            if data and not data.endswith(b"\n"):
-                fh.truncate(data.rfind(b"\n") + 1)
+            return []
+        with self._exclusive() as fd:
+            data = _read_all(fd)
+            _, bad, torn = self._parse(data)
+            if torn:
+                last = data.rfind(b"\n") + 1
+                tail = data[last:].decode("utf-8", "replace")
+                bad.append(
+                    CorruptLine(data.count(b"\n") + 1, tail, "torn line (interrupted write)")
+                )
+            if not bad:
+                return []
+            self._keep_aside(bad)
+            lines = data.split(b"\n")
+            dropped = {c.number for c in bad}
+            kept = [ln for i, ln in enumerate(lines, start=1) if i not in dropped and ln.strip()]
+            write_atomic(self.path, lambda f: f.write(b"".join(ln + b"\n" for ln in kept)))
+        for line in bad:
+            warnings.warn(
+                f"{self.path} line {line.number} is not a valid row ({line.reason}); kept it "
+                f"aside in {self.corrupt_path}; its trial will be rerun.",
+                CorruptRowWarning,
+                stacklevel=2,
+            )
+        return bad
+
+    def _keep_aside(self, lines: Sequence[CorruptLine]) -> None:
+        text = "".join(
+            json.dumps(
+                {"file": str(self.path), "line": c.number, "reason": c.reason, "text": c.text}
+            )
+            + "\n"
+            for c in lines
+        )
+        with self.corrupt_path.open("a", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+    @contextlib.contextmanager
+    def _exclusive(self) -> Iterator[int]:
+        """The results file opened for appending, under an exclusive ``flock``."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        while True:
+            fd = os.open(self.path, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o666)
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            try:
+                same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)  # repaired (replaced) while we waited: lock the new file
+        try:
+            yield fd
+        finally:
+            os.close(fd)
 
     def append(self, row: Row) -> None:
         """Append one row and make it durable (flush + fsync) before returning."""
         self.append_many([row])
 
     def append_many(self, rows: Sequence[Row]) -> None:
-        """Append rows, durable before returning."""
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._cut_torn_tail()
+        """Append rows, durable before returning.
+
+        A torn last line left by a crash is first moved aside (:meth:`repair`). If the write
+        fails half-way (e.g. the disk is full), the file is cut back to its previous end and
+        the error raised: the rows already there stay intact.
+        """
         text = "".join(
             json.dumps(json_safe(r), sort_keys=True, allow_nan=False) + "\n" for r in rows
         )
-        with self.path.open("a", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
+        if self.path.exists() and self._has_torn_tail():
+            self.repair()
+        with self._exclusive() as fd:
+            size = os.fstat(fd).st_size
+            try:
+                _write_all(fd, text.encode("utf-8"))
+                os.fsync(fd)
+            except BaseException:
+                with contextlib.suppress(OSError):
+                    os.ftruncate(fd, size)
+                raise
+
+    def _has_torn_tail(self) -> bool:
+        with self.path.open("rb") as fh:
+            fh.seek(0, os.SEEK_END)
+            if fh.tell() == 0:
+                return False
+            fh.seek(-1, os.SEEK_END)
+            return fh.read(1) != b"\n"
+
+
+def _read_all(fd: int) -> bytes:
+    chunks = []
+    offset = 0
+    while chunk := os.pread(fd, 1 << 20, offset):
+        chunks.append(chunk)
+        offset += len(chunk)
+    return b"".join(chunks)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view)
+        if n <= 0:
+            raise OSError(errno.EIO, "write made no progress")
+        view = view[n:]
 
 
 def save_npz_atomic(path: str | os.PathLike[str], arrays: dict[str, Any]) -> Path:

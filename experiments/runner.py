@@ -7,6 +7,10 @@ passed in (e.g. Dask's ``Client.get_executor()``). Each worker process fits each
 and caches it. The parent appends each row to the results store as soon as its trial finishes,
 so an interrupted run loses only the trials in flight and a rerun skips the finished ones.
 Exceptions and NaN inside a trial become a row with a failure reason; they never stop the run.
+A worker process that dies (killed, out of memory) takes its trials with it: the pool of
+:func:`make_process_pool` restarts and they are run again, up to :data:`WORKER_RETRIES` times.
+Workers ignore SIGINT: on Ctrl-C the parent stops them (:func:`stop_executor`) and the rows
+already stored stay, so the same command resumes the run.
 """
 
 from __future__ import annotations
@@ -14,18 +18,27 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import signal
+import threading
 import time
 import traceback
 import zlib
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
 from tqdm import tqdm
 
+from experiments.errors import UsageError
+from experiments.identity import inputs_digest
 from experiments.results import ResultsStore, Row, json_safe, sort_rows, trial_key
+
+WORKER_RETRIES = 2
+"""How many times a trial whose worker process died is run again before it gets a
+:data:`FAILURE_WORKER` row."""
 
 FAILURE_FIT = "fit_failed"
 """Reason of a trial whose method could not be fitted."""
@@ -82,6 +95,10 @@ class TrialSpec:
         revision: the code revision the trial runs under (``experiments.revision``; "" when
             the pipeline does not track one), part of its identity: rows of other code are
             not reused.
+
+    Its identity (:attr:`key`) adds :attr:`inputs_sha256`, the digest of the training demos'
+    contents, the fit's settings, the situation's content and the ground truth
+    (:func:`experiments.identity.inputs_digest`): rows of other inputs are not reused either.
     """
 
     task: str
@@ -100,6 +117,13 @@ class TrialSpec:
         """The identity of this trial's row (:func:`experiments.results.trial_key`)."""
         return trial_key(self.base_row())
 
+    @property
+    def inputs_sha256(self) -> str:
+        """Digest of the inputs that decide the outcome besides the key's names."""
+        fit = self.fit.to_dict()
+        del fit["demos"]  # their contents are digested, not their paths
+        return inputs_digest(self.fit.demos, fit, self.situation_params, self.ground_truth)
+
     def base_row(self) -> Row:
         return {
             "task": self.task,
@@ -109,6 +133,7 @@ class TrialSpec:
             "seed": self.seed,
             "variant": self.variant,
             "code_revision": self.revision,
+            "inputs_sha256": self.inputs_sha256,
         }
 
     def rng(self) -> np.random.Generator:
@@ -213,9 +238,63 @@ def default_jobs() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def make_process_pool(jobs: int) -> ProcessPoolExecutor:
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+
+
+class RestartingProcessPool(Executor):
+    """A ``ProcessPoolExecutor`` of clean (spawned) interpreters that starts a new pool when a
+    worker died and broke the old one, so that the trials it took with it can be resubmitted.
+
+    Workers ignore SIGINT; :meth:`stop` ends them at once (after Ctrl-C).
+    """
+
+    def __init__(self, jobs: int):
+        self.jobs = jobs
+        self._lock = threading.Lock()
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            max_workers=self.jobs,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_ignore_sigint,
+        )
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        with self._lock:
+            try:
+                return self._pool.submit(fn, *args, **kwargs)
+            except BrokenProcessPool:
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                self._pool = self._new_pool()
+                return self._pool.submit(fn, *args, **kwargs)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._pool.shutdown(wait=wait, cancel_futures=cancel_futures)
+
+    def stop(self) -> None:
+        """Cancel what has not started and kill the workers (what they ran is lost)."""
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        # ProcessPoolExecutor has no public way to end running work before Python 3.14.
+        for process in list(getattr(self._pool, "_processes", {}).values()):
+            process.kill()
+        for process in list(getattr(self._pool, "_processes", {}).values()):
+            process.join(timeout=5)
+
+
+def make_process_pool(jobs: int) -> RestartingProcessPool:
     """A process pool that starts clean interpreters (no forked MuJoCo/EGL state)."""
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
+    return RestartingProcessPool(jobs)
+
+
+def stop_executor(executor: Executor | None) -> None:
+    """Stop ``executor`` now (after Ctrl-C): kill a :class:`RestartingProcessPool`'s workers,
+    cancel the pending work of any other executor."""
+    if isinstance(executor, RestartingProcessPool):
+        executor.stop()
+    elif executor is not None:
+        executor.shutdown(wait=False, cancel_futures=True)
 
 
 def dask_executor(address: str) -> Executor:
@@ -223,12 +302,30 @@ def dask_executor(address: str) -> Executor:
     try:
         import distributed
     except ImportError as exc:  # the optional extra is not installed
-        from experiments.errors import UsageError
-
         raise UsageError(
             "--scheduler needs the optional Dask extra: pip install 'fwmg[dask]'."
         ) from exc
-    return distributed.Client(address).get_executor()  # type: ignore[no-any-return]
+    if "://" in address and address.split("://", 1)[0] not in DASK_PROTOCOLS:
+        raise UsageError(
+            f"--scheduler {address!r}: unknown protocol; give a Dask scheduler address such "
+            f"as tcp://HOST:8786 (protocols: {', '.join(DASK_PROTOCOLS)})."
+        )
+    try:
+        client = distributed.Client(address, timeout=DASK_CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise UsageError(
+            f"--scheduler {address!r}: cannot reach a Dask scheduler there within "
+            f"{DASK_CONNECT_TIMEOUT_S:g} s ({exc}); start one with `dask scheduler` or check "
+            "the address (e.g. tcp://HOST:8786)."
+        ) from None
+    return client.get_executor()  # type: ignore[no-any-return]
+
+
+DASK_PROTOCOLS = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
+"""Address protocols a Dask scheduler can listen on."""
+
+DASK_CONNECT_TIMEOUT_S = 10.0
+"""How long ``--scheduler`` waits for the scheduler to answer."""
 
 
 @dataclass
@@ -276,44 +373,53 @@ def run_trials(
     keys = [s.key for s in specs]
     if len(set(keys)) != len(keys):
         raise ValueError("trial specs must have unique (task, method, situation set, index, seed).")
-    done = store.done_keys()
-    todo = sorted((s for s in specs if s.key not in done), key=lambda s: s.key)
-    skipped = len(specs) - len(todo)
-    if max_trials is not None:
-        todo_now = todo[: max(0, max_trials)]
-    else:
-        todo_now = todo
-    bar = tqdm(
-        total=len(todo_now),
-        desc=description,
-        unit="trial",
-        disable=not progress,
-        dynamic_ncols=True,
-    )
-    n_success = 0
-
-    def record(row: Row) -> None:
-        nonlocal n_success
-        store.append(row)
-        n_success += bool(row.get("success"))
-        bar.update(1)
-        bar.set_postfix(success=f"{n_success}/{bar.n}")
-        if on_row is not None:
-            on_row(row)
-
-    try:
-        if executor is None and jobs <= 1:
-            for spec in todo_now:
-                record(execute_trial(pipeline, spec))
+    with store.lock():
+        store.repair()
+        done = store.done_keys()
+        todo = sorted((s for s in specs if s.key not in done), key=lambda s: s.key)
+        skipped = len(specs) - len(todo)
+        if max_trials is not None:
+            todo_now = todo[: max(0, max_trials)]
         else:
-            _run_in_executor(todo_now, pipeline, record, executor, jobs)
-    finally:
-        bar.close()
-    wanted = set(keys)
-    rows = sort_rows(r for r in store.read() if trial_key(r) in wanted)
+            todo_now = todo
+        bar = tqdm(
+            total=len(todo_now),
+            desc=description,
+            unit="trial",
+            disable=not progress,
+            dynamic_ncols=True,
+        )
+        n_success = 0
+
+        def record(row: Row) -> None:
+            nonlocal n_success
+            store.append(row)
+            n_success += bool(row.get("success"))
+            bar.update(1)
+            bar.set_postfix(success=f"{n_success}/{bar.n}")
+            if on_row is not None:
+                on_row(row)
+
+        try:
+            if executor is None and jobs <= 1:
+                for spec in todo_now:
+                    record(execute_trial(pipeline, spec))
+            else:
+                _run_in_executor(todo_now, pipeline, record, executor, jobs)
+        finally:
+            bar.close()
+        wanted = set(keys)
+        rows = sort_rows(r for r in store.read() if trial_key(r) in wanted)
     return RunReport(
         rows=rows, new=len(todo_now), skipped=skipped, remaining=len(specs) - len(rows)
     )
+
+
+def _worker_failure_row(spec: TrialSpec, exc: BaseException) -> Row:
+    row = spec.base_row()
+    row.update(success=False, reason=FAILURE_WORKER, error=_error_text(exc), dtw=None)
+    row.update(sim_time_s=0.0, wall_time_s=0.0)
+    return row
 
 
 def _run_in_executor(
@@ -337,18 +443,28 @@ def _run_in_executor(
                 fitted[f] = fut.result()
             except Exception:  # e.g. a model that cannot travel back: each worker fits it
                 fitted[f] = None
-        futures: dict[Future[Row], TrialSpec] = {
-            ex.submit(execute_trial, pipeline, s, fitted[s.fit]): s for s in specs
+        futures: dict[Future[Row], tuple[TrialSpec, int]] = {
+            ex.submit(execute_trial, pipeline, s, fitted[s.fit]): (s, 0) for s in specs
         }
-        for fut in as_completed(futures):
-            spec = futures[fut]
-            try:
-                row = fut.result()
-            except Exception as exc:  # the worker died or could not unpickle the trial
-                row = spec.base_row()
-                row.update(success=False, reason=FAILURE_WORKER, error=_error_text(exc), dtw=None)
-                row.update(sim_time_s=0.0, wall_time_s=0.0)
-            record(row)
+        while futures:
+            finished, _ = wait(futures, return_when=FIRST_COMPLETED)
+            for fut in sorted(finished, key=lambda f: futures[f][0].key):
+                spec, attempt = futures.pop(fut)
+                try:
+                    row = fut.result()
+                except BrokenProcessPool as exc:  # a worker died and took its trials with it
+                    if attempt < WORKER_RETRIES and isinstance(ex, RestartingProcessPool):
+                        again = ex.submit(execute_trial, pipeline, spec, fitted[spec.fit])
+                        futures[again] = (spec, attempt + 1)
+                        continue
+                    row = _worker_failure_row(spec, exc)
+                except Exception as exc:  # the worker could not unpickle or run the trial
+                    row = _worker_failure_row(spec, exc)
+                record(row)
+    except BaseException:
+        if own:
+            stop_executor(ex)
+        raise
     finally:
         if own:
             ex.shutdown(wait=True, cancel_futures=True)

@@ -62,7 +62,7 @@ def test_append_read_roundtrip_and_durable_lines(tmp_path: Path) -> None:
     store.append(row(0))
     store.append_many([row(1), row(2)])
     assert [r["situation"] for r in store.read()] == [0, 1, 2]
-    assert store.done_keys() == {("t", "fwmg", "random20", i, 0, "", "") for i in range(3)}
+    assert store.done_keys() == {("t", "fwmg", "random20", i, 0, "", "", "") for i in range(3)}
     for line in store.path.read_text().splitlines():
         json.loads(line)
 

@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         run_evaluation,
         write_evaluation_tables,
     )
-    from experiments.runner import make_process_pool
+    from experiments.runner import make_process_pool, stop_executor
     from experiments.tables import success_text
 
     tasks = cliargs.resolve_tasks(args.task)
@@ -83,6 +83,10 @@ def run(args: argparse.Namespace) -> int:
         report = run_evaluation(
             specs, out, executor=executor, jobs=jobs, max_trials=args.max_trials, progress=progress
         )
+    except KeyboardInterrupt:
+        if own:
+            stop_executor(executor)  # do not wait for the trials in flight
+        raise
     finally:
         if own and executor is not None:
             executor.shutdown(cancel_futures=True)
