@@ -9,14 +9,23 @@ atomically, so an interruption never leaves a half-written file under its final 
 
 Sets: ``train`` (2) and ``validation`` (4) are the fixed situation sets of ``envs.situations``;
 ``pool`` is :data:`POOL_SIZE` demos in situations sampled with ``default_rng([seed, POOL_SALT])``.
-A dataset holds demos of one expert style (``envs.expert.EXPERT_STYLES``), named in its index.
+
+A directory can hold several datasets, one per (task, set): recording merges into its index, and
+the other tasks' and sets' entries stay. Each dataset has one seed, and a directory holds demos of
+one expert style (``envs.expert.EXPERT_STYLES``): recording a (task, set) already there with
+another seed or style is refused (:class:`RecordingError` naming ``--overwrite``) unless
+``overwrite`` replaces that dataset; nothing is replaced silently. The index names each dataset
+(``datasets``), its entries their ``task`` and ``set``; a directory holding a single dataset also
+keeps its ``task``, ``set``, ``seed`` and ``n_demos`` at the top as before.
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -103,6 +112,8 @@ def _existing(path: Path, job: DemoJob) -> DemoRecord | None:
 def _index_entry(job: DemoJob, record: DemoRecord) -> dict[str, Any]:
     return {
         "file": job.file_name,
+        "task": job.task,
+        "set": job.set_name,
         "index": job.index,
         "seed": job.seed_words,
         "situation": _json_value(job.situation.to_dict()),
@@ -139,11 +150,13 @@ def record_dataset(
     situations: Sequence[Any] | None = None,
     recorder: Callable[[DemoJob, str], object] | None = None,
     style: str = "direct",
+    overwrite: bool = False,
 ) -> list[dict[str, Any]]:
     """Record the expert's demos of ``set_name`` for ``task`` into ``out_dir``.
 
     Finished valid demos already in ``out_dir`` are kept; the index is rewritten atomically
-    after each new demo, listing the demos finished so far in set order.
+    after each new demo, listing the demos finished so far in set order after the entries of
+    the directory's other datasets (kept as they are).
 
     Args:
         task: a registered task name.
@@ -158,9 +171,15 @@ def record_dataset(
         recorder: records and saves one demo as ``out_dir/job.file_name`` (default
             :func:`record_one`; must be picklable to run in worker processes).
         style: the expert's style (``envs.expert.EXPERT_STYLES``).
+        overwrite: replace this (task, set)'s demos if they were recorded with another seed
+            or style (the directory's other datasets stay).
 
     Returns:
         The index entries of the finished demos, in set order.
+
+    Raises:
+        RecordingError: unknown set or style; or the directory holds this (task, set) with
+            another seed or style, or other datasets of another style.
     """
     from envs.expert import EXPERT_STYLES
 
@@ -171,8 +190,9 @@ def record_dataset(
         raise RecordingError(
             f"unknown expert style {style!r}; valid styles: {', '.join(EXPERT_STYLES)}."
         )
-    _check_same_style(out, style)
     out.mkdir(parents=True, exist_ok=True)
+    with _index_lock(out):
+        _check_compatible(_read_datasets(out)[0], task, set_name, seed, style, overwrite, out)
     if situations is None:
         situations = dataset_situations(task, set_name, seed)
     record = recorder or record_one
@@ -191,11 +211,11 @@ def record_dataset(
 
     def finish(job: DemoJob) -> None:
         entries[job.index] = _index_entry(job, load_demo(out / job.file_name))
-        write_index(out, [entries[i] for i in sorted(entries)], **info)
+        _merge_index(out, info, [entries[i] for i in sorted(entries)])
         if progress is not None:
             progress(len(entries), len(all_jobs))
 
-    write_index(out, [entries[i] for i in sorted(entries)], **info)
+    _merge_index(out, info, [entries[i] for i in sorted(entries)])
     if executor is None and jobs <= 1:
         for job in todo:
             record(job, str(out))
@@ -214,19 +234,96 @@ def record_dataset(
     return [entries[i] for i in sorted(entries)]
 
 
-def _check_same_style(out: Path, style: str) -> None:
-    """Refuse to mix expert styles in one dataset (an index from before styles is replaced)."""
+def dataset_name(task: str, set_name: str) -> str:
+    """The key of a (task, set) in an index's ``datasets``."""
+    return f"{task}/{set_name}"
+
+
+def _read_datasets(out: Path) -> tuple[dict[str, dict[str, Any]], list[dict[str, Any]]]:
+    """(datasets by :func:`dataset_name`, entries with their task and set) of ``out``'s index;
+    an index from before merging (one dataset, named at its top) is read as that dataset."""
     if not (out / "index.json").is_file():
-        return
+        return {}, []
     try:
-        existing = read_index(out).get("style")
-    except DemoFileError:
-        return
-    if existing is not None and existing != style:
+        index = read_index(out)
+    except DemoFileError as exc:
         raise RecordingError(
-            f"{out} holds demos of the expert style {existing!r}; record the style {style!r} "
+            f"{exc} Move it away (it is not overwritten) or record into another folder (--out)."
+        ) from None
+    entries = [dict(e) for e in index["demos"]]
+    datasets = {k: dict(v) for k, v in index.get("datasets", {}).items()}
+    if not datasets and "task" in index and "set" in index:
+        info = {k: index.get(k) for k in ("task", "set", "seed", "style", "n_demos")}
+        datasets[dataset_name(index["task"], index["set"])] = info
+        for e in entries:
+            e.setdefault("task", index["task"])
+            e.setdefault("set", index["set"])
+    return datasets, entries
+
+
+def _check_compatible(
+    datasets: dict[str, dict[str, Any]],
+    task: str,
+    set_name: str,
+    seed: int,
+    style: str,
+    overwrite: bool,
+    out: Path,
+) -> None:
+    """Refuse to replace a dataset silently or to mix expert styles in one directory."""
+    name = dataset_name(task, set_name)
+    mine = datasets.get(name)
+    if mine is not None and not overwrite:
+        if mine.get("seed") is not None and mine["seed"] != seed:
+            raise RecordingError(
+                f"{out} already holds the {set_name} demos of {task} recorded with seed "
+                f"{mine['seed']}; record seed {seed} into another folder (--out), or pass "
+                "--overwrite to replace them (the folder's other demos stay)."
+            )
+        if mine.get("style") is not None and mine["style"] != style:
+            raise RecordingError(
+                f"{out} already holds the {set_name} demos of {task} of the expert style "
+                f"{mine['style']!r}; record the style {style!r} into another folder (--out), "
+                "or pass --overwrite to replace them (the folder's other demos stay)."
+            )
+    others = sorted(
+        k
+        for k, d in datasets.items()
+        if k != name and d.get("style") is not None and d["style"] != style
+    )
+    if others:
+        raise RecordingError(
+            f"{out} holds demos of the expert style {datasets[others[0]]['style']!r} "
+            f"({', '.join(others)}); a folder holds one style: record the style {style!r} "
             "into another folder (--out)."
         )
+
+
+@contextlib.contextmanager
+def _index_lock(out: Path) -> Iterator[None]:
+    """Serialise read-merge-write of ``out``'s index between processes recording into it."""
+    fd = os.open(out, os.O_RDONLY)  # a lock on the folder itself: no lock file left behind
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _merge_index(out: Path, info: dict[str, Any], mine: list[dict[str, Any]]) -> None:
+    """Write ``out``'s index with ``mine`` as the entries of ``info``'s (task, set), the other
+    datasets' entries kept as they are."""
+    name = dataset_name(info["task"], info["set"])
+    with _index_lock(out):
+        datasets, entries = _read_datasets(out)
+        datasets[name] = dict(info)
+        kept = [e for e in entries if dataset_name(e.get("task", ""), e.get("set", "")) != name]
+        mine_files = {e["file"] for e in mine}
+        kept = [e for e in kept if e["file"] not in mine_files]
+        top: dict[str, Any] = {"datasets": datasets, "style": info["style"]}
+        if len(datasets) == 1:
+            top.update({k: info[k] for k in ("task", "set", "seed", "n_demos")})
+        write_index(out, kept + mine, **top)
 
 
 def load_dataset(out_dir: str | os.PathLike[str]) -> list[DemoRecord]:
@@ -235,14 +332,25 @@ def load_dataset(out_dir: str | os.PathLike[str]) -> list[DemoRecord]:
 
 
 def dataset_info(out_dir: str | os.PathLike[str]) -> dict[str, Any]:
-    """The dataset-level fields of ``out_dir/index.json`` (task, set, seed, n_demos)."""
+    """The dataset-level fields of ``out_dir/index.json`` (task, set, seed, n_demos, style and
+    ``datasets``, each (task, set)'s)."""
     return {k: v for k, v in read_index(out_dir).items() if k != "demos"}
 
 
-def is_complete(out_dir: str | os.PathLike[str]) -> bool:
-    """True if the index lists every demo of its set."""
+def is_complete(
+    out_dir: str | os.PathLike[str], task: str | None = None, set_name: str | None = None
+) -> bool:
+    """True if the index lists every demo of the (task, set) (default: of every dataset)."""
     try:
-        index = read_index(out_dir)
-    except DemoFileError:
+        datasets, entries = _read_datasets(Path(out_dir))
+    except RecordingError:
         return False
-    return len(index["demos"]) == index.get("n_demos", -1)
+    if task is not None and set_name is not None:
+        datasets = {k: v for k, v in datasets.items() if k == dataset_name(task, set_name)}
+    if not datasets:
+        return False
+    for name, info in datasets.items():
+        n = sum(dataset_name(e.get("task", ""), e.get("set", "")) == name for e in entries)
+        if n != info.get("n_demos", -1):
+            return False
+    return True

@@ -151,6 +151,8 @@ def positive(value: int | None, option: str, allow_none: bool = True) -> int | N
 def writable_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
     """Create ``path`` if needed and check that files can be written in it."""
     p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise UsageError(f"{option} {str(p)!r} is a file, not a folder; give a folder.")
     try:
         p.mkdir(parents=True, exist_ok=True)
         probe = p / f".write-test-{uuid.uuid4().hex}"
@@ -172,17 +174,32 @@ def writable_file(path: str | os.PathLike[str], option: str = "--out") -> Path:
     return p
 
 
-def demo_files(folder: Path) -> list[str]:
-    """Demo files of a folder: those its ``index.json`` lists, else its ``*.npz`` sorted."""
-    from experiments.protocol import dataset_files
+def demo_files(folder: Path, task: str | None = None, set_name: str | None = None) -> list[str]:
+    """Demo files of a folder: those its ``index.json`` lists (of ``task`` when given, and of
+    ``set_name`` when the task has demos of several sets), else its ``*.npz`` sorted."""
     from fwmg import DemoFileError
+    from fwmg.demo_file import read_index
 
-    if (folder / "index.json").exists():
-        try:
-            return dataset_files(folder)
-        except DemoFileError as exc:
-            raise UsageError(str(exc)) from None
-    return [str(p) for p in sorted(folder.glob("*.npz"))]
+    if not (folder / "index.json").exists():
+        return [str(p) for p in sorted(folder.glob("*.npz"))]
+    try:
+        index = read_index(folder)
+    except DemoFileError as exc:
+        raise UsageError(str(exc)) from None
+    entries = [
+        e
+        for e in index["demos"]
+        if task is None or e.get("task", index.get("task")) in (None, task)
+    ]
+    sets = sorted({str(e.get("set", index.get("set"))) for e in entries})
+    if len(sets) > 1:
+        if set_name not in sets:
+            raise UsageError(
+                f"{folder} holds demos of {task or 'its task'} from the sets {', '.join(sets)}; "
+                f"give the folder of one set (record them into separate --out folders)."
+            )
+        entries = [e for e in entries if e.get("set", index.get("set")) == set_name]
+    return [str(folder / e["file"]) for e in entries]
 
 
 def resolve_demo_folder(
@@ -200,7 +217,7 @@ def resolve_demo_folder(
     if not base.is_dir():
         raise UsageError(f"demo folder {str(base)!r} does not exist (--demos).")
     for folder in (base / task / set_name, base / task, base):
-        files = demo_files(folder) if folder.is_dir() else []
+        files = demo_files(folder, task, set_name) if folder.is_dir() else []
         if files:
             break
     else:

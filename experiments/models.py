@@ -96,18 +96,62 @@ def load_fitted(path: str | Path) -> tuple[FitSpec, FittedMotion]:
         raise UsageError(f"{p}: not a valid model file ({exc}).") from None
     if not isinstance(d, dict) or d.get("format") != MODEL_FORMAT:
         raise UsageError(f"{p}: not an fwmg model file (format {MODEL_FORMAT!r} expected).")
-    for demo, digest in zip(d["demos"], d["demo_sha256"]):
+    spec = _fit_spec(p, d)
+    for demo, digest in zip(spec.demos, d["demo_sha256"]):
         if not Path(demo).is_file():
             raise UsageError(f"{p}: its demo file {demo} is missing.")
         if sha256(demo) != digest:
             raise UsageError(
                 f"{p}: its demo file {demo} changed since the fit; refit with `fwmg fit`."
             )
-    spec = FitSpec(
+    return spec, fit_segmented(spec)
+
+
+REQUIRED_FIELDS = ("task", "method", "demos", "demo_sha256", "seed")
+"""Fields every ``model.json`` holds."""
+
+
+def _fit_spec(p: Path, d: dict[str, Any]) -> FitSpec:
+    """The FitSpec a model description gives, after checking each field."""
+    import envs
+    from fwmg import method_names
+
+    missing = [k for k in REQUIRED_FIELDS if k not in d]
+    if missing:
+        raise UsageError(
+            f"{p}: not a complete model file: missing {', '.join(missing)} (a model file holds "
+            f"{', '.join(REQUIRED_FIELDS)}); write it again with `fwmg fit`."
+        )
+    if d["task"] not in envs.task_names():
+        raise UsageError(
+            f"{p}: unknown task {d['task']!r}; valid tasks are {', '.join(envs.task_names())}."
+        )
+    if d["method"] not in method_names():
+        raise UsageError(
+            f"{p}: unknown method {d['method']!r}; valid methods are {', '.join(method_names())}."
+        )
+    seed = d["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise UsageError(f"{p}: 'seed' must be an integer, got {seed!r}.")
+    demos, digests = d["demos"], d["demo_sha256"]
+    if (
+        not isinstance(demos, list)
+        or not isinstance(digests, list)
+        or not all(isinstance(x, str) for x in demos + digests)
+        or len(demos) != len(digests)
+        or not demos
+    ):
+        raise UsageError(
+            f"{p}: 'demos' and 'demo_sha256' must be lists of the same, non-zero length of "
+            "file names and SHA-256 digests."
+        )
+    params = d.get("params", {})
+    if not isinstance(params, dict):
+        raise UsageError(f"{p}: 'params' must be an object of method parameters, got {params!r}.")
+    return FitSpec(
         task=d["task"],
         method=d["method"],
-        demos=tuple(d["demos"]),
-        seed=int(d["seed"]),
-        params=tuple(sorted(d.get("params", {}).items())),
+        demos=tuple(demos),
+        seed=seed,
+        params=tuple(sorted(params.items())),
     )
-    return spec, fit_segmented(spec)

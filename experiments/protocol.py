@@ -140,7 +140,7 @@ def record_demo_set(
     """Record (or reuse) one demo set of ``task``; return its files in set order."""
     from envs.recording import record_dataset
 
-    out = Path(demo_root) / task / set_name
+    out = Path(demo_root) / task / (set_name if seed == 0 else f"{set_name}-seed{seed}")
     limit = pool_size if set_name == "pool" else None
     if limit is not None:
         # The pool is recorded in set order; only the missing head is recorded.

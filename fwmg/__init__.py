@@ -23,6 +23,7 @@ from fwmg.errors import (
     InvalidTrajectoryError,
     ModelFileError,
     NotFittedError,
+    SingleDemoWarning,
     UnknownMethodError,
 )
 from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_relevance_weights
@@ -92,6 +93,7 @@ __all__ = [
     "PairwiseObjective",
     "Segmented",
     "Selection",
+    "SingleDemoWarning",
     "SituationChange",
     "SituationSampler",
     "SwitchF2Generator",

@@ -40,3 +40,7 @@ class UnknownMethodError(FwmgError, KeyError):
 
 class ModelFileError(FwmgError):
     """A saved model file is missing, corrupt or not a model of the expected kind."""
+
+
+class SingleDemoWarning(UserWarning):
+    """A model was fitted on one demonstration: it can only replay that demo's shape."""

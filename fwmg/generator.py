@@ -35,6 +35,9 @@ try:
 except ImportError:  # Python 3.10
     from typing_extensions import Self
 
+PROGRESS_TOLERANCE = 1e-9
+"""How far outside [0, 1] a progress value may be (rounding) before it is refused."""
+
 DEFAULT_ROTATION_WEIGHT = 0.1
 """Metres per radian when comparing frame-2 poses for reference selection (10 deg ~ 1.7 cm)."""
 
@@ -216,12 +219,24 @@ class FrameWeightedGenerator:
     def weights(self, d: ArrayLike) -> NDArray[np.float64]:
         """Relevance of frame 2, ``f2(d) = Phi(d)^T w``, shaped like ``d``.
 
+        ``d`` is progress, in [0, 1]: the basis is fitted there and extrapolates wildly outside
+        (``f2(-1)`` ~ -0.37), so values further than :data:`PROGRESS_TOLERANCE` outside are
+        refused and those within it (rounding) are clipped.
+
         Raises:
             NotFittedError: before :meth:`fit`.
+            FwmgError: ``d`` is outside [0, 1] or not finite.
         """
         if self.w is None:
             raise NotFittedError("FrameWeightedGenerator.weights needs fit(demos) first.")
         d_arr = np.asarray(d, dtype=np.float64)
+        outside = ~((d_arr >= -PROGRESS_TOLERANCE) & (d_arr <= 1.0 + PROGRESS_TOLERANCE))
+        if np.any(outside):
+            bad = d_arr[outside].ravel()[0]
+            raise FwmgError(
+                f"FrameWeightedGenerator.weights: progress must be in [0, 1], got {bad!r}."
+            )
+        d_arr = np.clip(d_arr, 0.0, 1.0)
         values = rbf_basis(d_arr.ravel(), self.n_basis, self.spread) @ self.w
         return np.asarray(values.reshape(d_arr.shape))
 

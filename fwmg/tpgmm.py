@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import time as _time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
@@ -34,6 +35,7 @@ from fwmg.errors import (
     InvalidTrajectoryError,
     ModelFileError,
     NotFittedError,
+    SingleDemoWarning,
 )
 from fwmg.frames import Frame
 from fwmg.generator import DEFAULT_ROTATION_WEIGHT, situation_distance
@@ -503,9 +505,21 @@ class TPGMM:
             InvalidDemonstrationError: a demo is not a Demonstration or has the wrong frames.
             FitError: no demos, more components than points in the longest demo, or
                 ``"auto"`` with fewer than 2 demos.
+
+        Warns:
+            SingleDemoWarning: ``demos`` holds one demonstration (allowed: a leave-one-out fold
+                of two demos trains on one).
         """
         t0 = _time.perf_counter()
         demos = check_demonstrations(demos, "TP-GMM", self.n_frames)
+        if len(demos) == 1:
+            warnings.warn(
+                "TP-GMM fitted on a single demonstration: the mixture only encodes that demo, "
+                "and its spread (what the product of frames weighs) is the regularisation alone. "
+                "Give at least 2 demos to learn which frame matters when.",
+                SingleDemoWarning,
+                stacklevel=2,
+            )
         selection = None
         n_components, reg = self.n_components, self.reg
         if AUTO in (n_components, reg):
@@ -546,12 +560,14 @@ class TPGMM:
                 orientation=None,
             )
 
-        return select_parameters(
-            build,  # type: ignore[arg-type]
-            demos,
-            tuning.candidates(self.n_components, self.reg),
-            tuning.max_folds,
-        )
+        with warnings.catch_warnings():  # folds of two demos train on one, by design
+            warnings.simplefilter("ignore", SingleDemoWarning)
+            return select_parameters(
+                build,  # type: ignore[arg-type]
+                demos,
+                tuning.candidates(self.n_components, self.reg),
+                tuning.max_folds,
+            )
 
     def _fit_em(self, demos: list[Demonstration], n_components: int, reg: float) -> None:
         """EM with ``n_components`` and ``reg`` on ``demos``; sets the fitted state."""

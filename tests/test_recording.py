@@ -215,7 +215,7 @@ def test_demos_of_another_style_are_not_reused(tmp_path: Path) -> None:
     """A demo whose metadata names another style (or none, from before styles) is redone."""
     _record(tmp_path, style="base-avoiding")
     index = json.loads((tmp_path / INDEX_FILE).read_text())
-    del index["style"]  # an index written before styles existed
+    del index["style"], index["datasets"]  # an index written before styles existed
     (tmp_path / INDEX_FILE).write_text(json.dumps(index))
     CALLS.clear()
     _record(tmp_path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from experiments import cliargs
 from experiments.errors import UsageError
 
 SETS = ("train", "validation", "pool")
@@ -19,7 +20,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "demos in situations sampled from --seed. Demo i uses the generator seeded "
         "[seed, i]; a rerun keeps finished valid demos and records only the missing ones. "
         "--style direct (default) places every via-point in the task frames; base-avoiding "
-        "adds a world-fixed detour around the robot's base (a third, hidden frame).",
+        "adds a world-fixed detour around the robot's base (a third, hidden frame). Recording "
+        "into a folder that holds other tasks or sets adds to its index.json (they stay); the "
+        "same task and set with another --seed or --style is refused unless --overwrite.",
     )
     p.add_argument("--task", required=True, help="task name (roller_on_holder, flower_in_vase)")
     p.add_argument("--set", dest="set_name", required=True, choices=SETS, help="which demo set")
@@ -34,6 +37,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument(
         "--limit", type=int, default=None, help="record at most this many new demos, then stop"
     )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace this task and set's demos if the folder holds them with another seed or "
+        "style (the folder's other demos stay)",
+    )
     p.set_defaults(func=run)
 
 
@@ -47,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--jobs must be at least 1, got {args.jobs}.")
     if args.limit is not None and args.limit < 0:
         raise UsageError(f"--limit must be >= 0, got {args.limit}.")
+    cliargs.writable_dir(args.out)
 
     def progress(done: int, total: int) -> None:
         print(f"\r{args.task} {args.set_name}: {done}/{total} demos", end="", file=sys.stderr)
@@ -61,9 +71,12 @@ def run(args: argparse.Namespace) -> int:
             limit=args.limit,
             progress=progress,
             style=args.style,
+            overwrite=args.overwrite,
         )
     except RecordingError as exc:
         raise UsageError(str(exc)) from None
+    except PermissionError as exc:
+        raise UsageError(f"--out {args.out!r} is not writable: {exc.strerror}.") from None
     print(file=sys.stderr)
     print(f"{len(entries)} demos in {args.out}")
     return 0

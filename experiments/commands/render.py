@@ -38,8 +38,12 @@ def trial_spec_from_args(args: argparse.Namespace):  # type: ignore[no-untyped-d
     task = cliargs.resolve_task(args.task)
     method = cliargs.resolve_method(args.method)
     which = cliargs.parse_situations(args.situations)
-    cache = cliargs.writable_dir(args.demos_cache, "--demos-cache")
     sets = ("train", "validation") if which == "validation" else ("train",)
+    given = Path(args.demos) if args.demos is not None else None
+    if given is None or any(s != "train" and not (given / task / s).is_dir() for s in sets):
+        cache = cliargs.writable_dir(args.demos_cache, "--demos-cache")
+    else:  # every set comes from --demos: the cache is not used, so not created
+        cache = Path(args.demos_cache)
     demos = prepare_demos(task, cache, args.seed, demos_dir=args.demos, sets=sets)
     specs = evaluation_specs(task, [method], which, demos, args.seed, cliargs.plan_options(args))
     if not 0 <= args.index < len(specs):
