@@ -275,11 +275,12 @@ class RestartingProcessPool(Executor):
 
     def stop(self) -> None:
         """Cancel what has not started and kill the workers (what they ran is lost)."""
-        self._pool.shutdown(wait=False, cancel_futures=True)
         # ProcessPoolExecutor has no public way to end running work before Python 3.14.
-        for process in list(getattr(self._pool, "_processes", {}).values()):
+        processes = list((getattr(self._pool, "_processes", None) or {}).values())
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
             process.kill()
-        for process in list(getattr(self._pool, "_processes", {}).values()):
+        for process in processes:
             process.join(timeout=5)
 
 
