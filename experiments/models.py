@@ -142,6 +142,9 @@ def load_fitted(path: str | Path) -> tuple[FitSpec, FittedMotion]:
         )
     if d.get("content_sha256") != _content_digest(d):
         raise UsageError(f"{p}: corrupted or edited (its content checksum does not match).")
+    checked = _fit_spec(p, d)
+    if not isinstance(d.get("demo_files"), list) or len(d["demo_files"]) != len(checked.demos):
+        raise UsageError(f"{p}: not a complete model file: its embedded demos are missing.")
     folder = Path(tempfile.mkdtemp(prefix="fwmg_model_"))
     files = []
     for name, digest, blob in zip(d["demos"], d["demo_sha256"], d["demo_files"]):
@@ -152,11 +155,11 @@ def load_fitted(path: str | Path) -> tuple[FitSpec, FittedMotion]:
         target.write_bytes(raw)
         files.append(str(target))
     spec = FitSpec(
-        task=d["task"],
-        method=d["method"],
+        task=checked.task,
+        method=checked.method,
         demos=tuple(files),
-        seed=int(d["seed"]),
-        params=tuple(sorted(d.get("params", {}).items())),
+        seed=checked.seed,
+        params=checked.params,
     )
     motion = fit_segmented(spec)
     saved_w = d.get("transport_model", {}).get("w")
@@ -170,3 +173,53 @@ def load_fitted(path: str | Path) -> tuple[FitSpec, FittedMotion]:
                 f"{d.get('packages')}, now: {package_versions()})."
             )
     return spec, motion
+
+
+REQUIRED_FIELDS = ("task", "method", "demos", "demo_sha256", "seed")
+"""Fields every ``model.json`` holds."""
+
+
+def _fit_spec(p: Path, d: dict[str, Any]) -> FitSpec:
+    """The FitSpec a model description gives, after checking each field."""
+    import envs
+    from fwmg import method_names
+
+    missing = [k for k in REQUIRED_FIELDS if k not in d]
+    if missing:
+        raise UsageError(
+            f"{p}: not a complete model file: missing {', '.join(missing)} (a model file holds "
+            f"{', '.join(REQUIRED_FIELDS)}); write it again with `fwmg fit`."
+        )
+    if d["task"] not in envs.task_names():
+        raise UsageError(
+            f"{p}: unknown task {d['task']!r}; valid tasks are {', '.join(envs.task_names())}."
+        )
+    if d["method"] not in method_names():
+        raise UsageError(
+            f"{p}: unknown method {d['method']!r}; valid methods are {', '.join(method_names())}."
+        )
+    seed = d["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise UsageError(f"{p}: 'seed' must be an integer, got {seed!r}.")
+    demos, digests = d["demos"], d["demo_sha256"]
+    if (
+        not isinstance(demos, list)
+        or not isinstance(digests, list)
+        or not all(isinstance(x, str) for x in demos + digests)
+        or len(demos) != len(digests)
+        or not demos
+    ):
+        raise UsageError(
+            f"{p}: 'demos' and 'demo_sha256' must be lists of the same, non-zero length of "
+            "file names and SHA-256 digests."
+        )
+    params = d.get("params", {})
+    if not isinstance(params, dict):
+        raise UsageError(f"{p}: 'params' must be an object of method parameters, got {params!r}.")
+    return FitSpec(
+        task=d["task"],
+        method=d["method"],
+        demos=tuple(demos),
+        seed=seed,
+        params=tuple(sorted(params.items())),
+    )
