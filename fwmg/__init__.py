@@ -25,7 +25,7 @@ from fwmg.errors import (
     NotFittedError,
     UnknownMethodError,
 )
-from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_relevance_weights
+from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_on_grid, fit_relevance_weights
 from fwmg.frames import Frame
 from fwmg.framogen import FramogenDemos, load_framogen_demo, load_framogen_flower
 from fwmg.generator import (
@@ -47,18 +47,26 @@ from fwmg.methods import (
 from fwmg.orientation import (
     ORIENTATION_MODES,
     OrientationMode,
+    blended_orientations,
     frame_weighted_orientations,
     slerp_orientations,
 )
+from fwmg.orientation_fit import LearnedOrientation, aligned_orientation_error
 from fwmg.preprocess import drop_close_points, resample_arc_length
 from fwmg.progress import progress_index
-from fwmg.relevance import basis_centres, progress_grid, rbf_basis
+from fwmg.relevance import basis_centres, frame_relevances, progress_grid, rbf_basis
 from fwmg.segmentation import Segmented, gripper_events, split_at_gripper_events
 from fwmg.selection import Selection, cross_validation_scores, select_parameters
-from fwmg.synthetic import make_synthetic_demos, synthetic_f2
+from fwmg.synthetic import make_synthetic_demos, make_synthetic_frame_demos, synthetic_f2
 from fwmg.tpgmm import TPGMM, EMDiagnostics, TPGMMTuning
 from fwmg.trajectory import Demonstration, Trajectory
-from fwmg.transform import SituationChange, situation_change, transform_trajectory
+from fwmg.transform import (
+    SituationChange,
+    situation_change,
+    situation_changes,
+    transform_trajectory,
+    transform_trajectory_frames,
+)
 
 __all__ = [
     "METHODS",
@@ -83,6 +91,7 @@ __all__ = [
     "InvalidDemonstrationError",
     "InvalidFrameError",
     "InvalidTrajectoryError",
+    "LearnedOrientation",
     "LinearF2Generator",
     "Method",
     "MethodSpec",
@@ -98,14 +107,18 @@ __all__ = [
     "TPGMMTuning",
     "Trajectory",
     "UnknownMethodError",
+    "aligned_orientation_error",
     "basis_centres",
+    "blended_orientations",
     "check_reference_rule",
     "cross_validation_scores",
     "drop_close_points",
     "dtw_distance",
     "dtw_distance_and_gradient",
     "dtw_path",
+    "fit_on_grid",
     "fit_relevance_weights",
+    "frame_relevances",
     "frame_weighted_orientations",
     "get_method_spec",
     "gripper_events",
@@ -115,6 +128,7 @@ __all__ = [
     "load_framogen_flower",
     "make_method",
     "make_synthetic_demos",
+    "make_synthetic_frame_demos",
     "method_names",
     "method_settings",
     "perturbation_sampler",
@@ -126,9 +140,11 @@ __all__ = [
     "save_demo",
     "select_parameters",
     "situation_change",
+    "situation_changes",
     "situation_distance",
     "slerp_orientations",
     "split_at_gripper_events",
     "synthetic_f2",
     "transform_trajectory",
+    "transform_trajectory_frames",
 ]

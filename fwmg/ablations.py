@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fwmg.errors import FitError, NotFittedError
+from fwmg.errors import FitError, InvalidDemonstrationError, NotFittedError
 from fwmg.fit import F2Function, FitDiagnostics, PairwiseObjective
 from fwmg.generator import FrameWeightedGenerator
 from fwmg.trajectory import Demonstration
@@ -53,7 +53,18 @@ def _step_at(switch: float) -> F2Function:
     return f2
 
 
-class FixedF2Generator(FrameWeightedGenerator):
+class _TwoFrameGenerator(FrameWeightedGenerator):
+    """A generator whose relevance is a frame-2 ``f2`` (:meth:`weights`): two frames only."""
+
+    def _check_frame_count(self, n_frames: int) -> None:
+        if n_frames != 2:
+            raise InvalidDemonstrationError(
+                f"{type(self).__name__} needs demonstrations with exactly 2 frames, got "
+                f"{n_frames}; split multi-frame demos into segments first."
+            )
+
+
+class FixedF2Generator(_TwoFrameGenerator):
     """Frame-weighted transformation with a constant relevance ``f2 = value``.
 
     Args:
@@ -81,7 +92,7 @@ class FixedF2Generator(FrameWeightedGenerator):
         return {**super()._params(), "value": self.value}
 
 
-class LinearF2Generator(FrameWeightedGenerator):
+class LinearF2Generator(_TwoFrameGenerator):
     """Frame-weighted transformation with the linear ramp ``f2(d) = d``."""
 
     def weights(self, d: ArrayLike) -> NDArray[np.float64]:
@@ -95,7 +106,7 @@ class LinearF2Generator(FrameWeightedGenerator):
         )
 
 
-class SwitchF2Generator(FrameWeightedGenerator):
+class SwitchF2Generator(_TwoFrameGenerator):
     """Hard switch from frame 1 to frame 2 at the progress ``d*`` that fits the demos best.
 
     ``f2(d) = 1 if d >= d* else 0``. ``d*`` minimises the pairwise DTW objective over the

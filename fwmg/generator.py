@@ -1,34 +1,52 @@
-"""The frame-weighted motion generator (the paper's method, sect. 2).
+"""The frame-weighted motion generator (the paper's method, sect. 2, and its K-frame extension).
 
 Fit: the frame-2 relevance ``f2(d) = Phi(d)^T w`` is fitted on two-frame demonstrations
-(:mod:`fwmg.fit`). Generate: a reference demonstration is transformed into the new
-situation with ``f2`` at its progress index (:mod:`fwmg.transform`), its orientations
-following :mod:`fwmg.orientation`.
+(:mod:`fwmg.fit`); with ``K > 2`` frames every frame ``k >= 2`` has its own ``f_k`` and frame 1
+the rest (:mod:`fwmg.relevance`). Generate: a reference demonstration is transformed into the
+new situation with the relevances at its progress index (:mod:`fwmg.transform`), its
+orientations following :mod:`fwmg.orientation` (or a fitted
+:class:`fwmg.LearnedOrientation`).
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fwmg.errors import FwmgError, InvalidDemonstrationError, ModelFileError, NotFittedError
-from fwmg.fit import FitDiagnostics, PairwiseObjective, check_two_frame_demos, fit_relevance_weights
+from fwmg.fit import (
+    FitDiagnostics,
+    PairwiseObjective,
+    _as_rows,
+    check_frame_weighted_demos,
+    fit_relevance_weights,
+)
 from fwmg.frames import Frame
 from fwmg.model_io import demonstration_from_state, demonstration_state, load_state, save_state
 from fwmg.orientation import (
     OrientationMode,
+    blended_orientations,
     check_orientation_mode,
     frame_weighted_orientations,
     slerp_orientations,
 )
 from fwmg.progress import progress_index
-from fwmg.relevance import DEFAULT_N_BASIS, DEFAULT_SPREAD, _check_basis_parameters, rbf_basis
+from fwmg.relevance import (
+    DEFAULT_N_BASIS,
+    DEFAULT_SPREAD,
+    _check_basis_parameters,
+    frame_relevances,
+    rbf_basis,
+)
 from fwmg.trajectory import Demonstration, Trajectory
-from fwmg.transform import situation_change, transform_local
+from fwmg.transform import situation_changes, transform_local_frames
+
+if TYPE_CHECKING:
+    from fwmg.orientation_fit import LearnedOrientation
 
 try:
     from typing import Self
@@ -70,8 +88,9 @@ def check_situation(frames: Sequence[Frame], n_frames: int = 2) -> list[Frame]:
     """Return ``frames`` as a list after checking it holds ``n_frames`` ``Frame`` objects."""
     frames = list(frames)
     if len(frames) != n_frames:
+        names = ", ".join(f"frame {k + 1}" for k in range(n_frames))
         raise InvalidDemonstrationError(
-            f"a situation for this model needs {n_frames} frames [frame 1, frame 2], got {len(frames)}."
+            f"a situation for this model needs {n_frames} frames [{names}], got {len(frames)}."
         )
     for i, frame in enumerate(frames):
         if not isinstance(frame, Frame):
@@ -84,20 +103,25 @@ def check_situation(frames: Sequence[Frame], n_frames: int = 2) -> list[Frame]:
 def situation_distance(
     frames_a: Sequence[Frame], frames_b: Sequence[Frame], rotation_weight: float
 ) -> float:
-    """Distance between two situations: their frame-2 poses seen from frame 1.
+    """Distance between two situations: their frame-k poses seen from frame 1, k >= 2.
 
-    ``|b2'_a - b2'_b| + rotation_weight * angle(A2'_a^T A2'_b)`` with ``X' = frame 1^-1 X``
-    (metres + metres-per-radian times radians). Frame 1's own pose does not matter: the
-    method is exactly equivariant to it.
+    ``sum_k |bk'_a - bk'_b| + rotation_weight * angle(Ak'_a^T Ak'_b)`` with
+    ``X' = frame 1^-1 X`` (metres + metres-per-radian times radians); with two frames, frame
+    2's term alone. Frame 1's own pose does not matter: the method is exactly equivariant to it.
     """
-    A_a, b_a = _frame2_in_frame1(frames_a)
-    A_b, b_b = _frame2_in_frame1(frames_b)
-    return _pose_distance(A_a, b_a, A_b, b_b, rotation_weight)
+    return sum(
+        _pose_distance(A_a, b_a, A_b, b_b, rotation_weight)
+        for (A_a, b_a), (A_b, b_b) in zip(_frames_in_frame1(frames_a), _frames_in_frame1(frames_b))
+    )
 
 
-def _frame2_in_frame1(frames: Sequence[Frame]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+Pose = tuple[NDArray[np.float64], NDArray[np.float64]]
+
+
+def _frames_in_frame1(frames: Sequence[Frame]) -> list[Pose]:
+    """``(Ak', bk')`` of every frame ``k >= 2`` in frame-1 coordinates."""
     A1, b1 = frames[0].A, frames[0].b
-    return A1.T @ frames[1].A, A1.T @ (frames[1].b - b1)
+    return [(A1.T @ f.A, A1.T @ (f.b - b1)) for f in frames[1:]]
 
 
 def _pose_distance(
@@ -113,13 +137,20 @@ def _pose_distance(
 
 
 class FrameWeightedGenerator:
-    """Frame-weighted motion generation: learn ``f2`` from few demos, transform a reference.
+    """Frame-weighted motion generation: learn relevances from few demos, transform a reference.
+
+    With two frames this is the paper's method (``f2``, frame 1 taking ``1 - f2``); with
+    ``K > 2`` frames (the demos' number, frame 1 the base) every frame ``k >= 2`` has its own
+    relevance ``f_k``, frame 1 the rest, and the transform adds up each frame's partial motion
+    (:mod:`fwmg.transform`).
 
     Args:
         n_basis: Number of RBFs ``Q`` (paper: 10).
         spread: RBF spread ``h`` (paper: 5), ``Phi_q(d) = exp(-h (d - c_q)^2)``, not normalised.
-        orientation: Default orientation rule of :meth:`generate`: ``"slerp"`` (the paper's),
-            ``"frame-weighted"`` or None (positions only).
+        orientation: Default orientation rule of :meth:`generate`: ``"slerp"`` (the paper's,
+            from frame 1 to the last frame), ``"frame-weighted"``, ``"learned"`` (a
+            :class:`fwmg.LearnedOrientation` fitted with the positions) or None (positions
+            only).
         rotation_weight: Metres per radian in the reference-selection metric
             (:func:`situation_distance`).
         reference: Which training demo :meth:`generate` transforms when it is not told:
@@ -130,12 +161,16 @@ class FrameWeightedGenerator:
         band: Optional Sakoe-Chiba radius of the fit's DTW (None: exact, the paper's).
 
     Attributes:
-        w: Fitted basis weights, (Q,), after :meth:`fit`.
+        w: Fitted basis weights after :meth:`fit`: (Q,) with two frames (``f2``), (K - 1, Q)
+            with K (row ``k - 2`` for frame k).
+        n_frames: ``K``, the number of frames of the demos and situations (2 before a fit).
+        orientation_model: The :class:`fwmg.LearnedOrientation` fitted when ``orientation``
+            is ``"learned"`` and the demos have orientations, else None.
         demos: The training demonstrations (the candidate references).
         diagnostics: :class:`fwmg.FitDiagnostics` of the fit (objective = exact mean DTW
             over ordered pairs, iterations, time, success, message).
 
-    Subclassing (ablations): override :meth:`weights` to change ``f2(d)`` and
+    Subclassing (ablations, two frames): override :meth:`weights` to change ``f2(d)`` and
     :meth:`_fit_relevance` to change how it is fitted (or not, e.g. a fixed ``f2``:
     set ``self.w`` to anything or leave it None and set ``self.diagnostics`` with
     :meth:`_evaluate`). :meth:`fit` validates and stores the demos, then calls
@@ -173,27 +208,45 @@ class FrameWeightedGenerator:
         self.diagnostics: FitDiagnostics | None = None
         self._progress: list[NDArray[np.float64]] = []
         self._local: list[NDArray[np.float64]] = []
-        self._frame2_local: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+        self._frames_local: list[list[Pose]] = []
+        self.n_frames = 2
+        self.orientation_model: LearnedOrientation | None = None
 
     # -- fitting -------------------------------------------------------------------------
 
     def fit(self, demos: Sequence[Demonstration]) -> Self:
-        """Fit ``f2`` on at least 2 demonstrations with exactly 2 frames each.
+        """Fit the relevances on at least 2 demonstrations with the same ``K >= 2`` frames.
+
+        With ``orientation="learned"`` and demos with orientations, also fits
+        :attr:`orientation_model` (aligned by the fitted positions).
 
         Raises:
             FitError: fewer than 2 demos.
-            InvalidDemonstrationError: not Demonstrations, or not exactly 2 frames each.
+            InvalidDemonstrationError: not Demonstrations, or frame counts that differ or are
+                below 2.
         """
-        check_two_frame_demos(demos)
+        n_frames = check_frame_weighted_demos(demos)
+        self._check_frame_count(n_frames)
         self._set_demos(demos)
         self._fit_relevance(self.demos)
+        self.orientation_model = None
+        if self.orientation == "learned" and all(d.orientations is not None for d in demos):
+            from fwmg.orientation_fit import LearnedOrientation
+
+            self.orientation_model = LearnedOrientation(self.n_basis, self.spread).fit(
+                self.demos, self.relevance
+            )
         return self
+
+    def _check_frame_count(self, n_frames: int) -> None:
+        """Hook for subclasses limited to some frame counts (the ablations: 2)."""
 
     def _set_demos(self, demos: Sequence[Demonstration]) -> None:
         self.demos = list(demos)
+        self.n_frames = self.demos[0].n_frames
         self._progress = [progress_index(d.positions) for d in self.demos]
         self._local = [d.frames[0].to_local(d.positions) for d in self.demos]
-        self._frame2_local = [_frame2_in_frame1(d.frames) for d in self.demos]
+        self._frames_local = [_frames_in_frame1(d.frames) for d in self.demos]
 
     def _fit_relevance(self, demos: Sequence[Demonstration]) -> None:
         """Set ``self.w`` and ``self.diagnostics`` (override for other fits)."""
@@ -222,8 +275,26 @@ class FrameWeightedGenerator:
         if self.w is None:
             raise NotFittedError("FrameWeightedGenerator.weights needs fit(demos) first.")
         d_arr = np.asarray(d, dtype=np.float64)
-        values = rbf_basis(d_arr.ravel(), self.n_basis, self.spread) @ self.w
+        values = rbf_basis(d_arr.ravel(), self.n_basis, self.spread) @ _as_rows(self.w)[0]
         return np.asarray(values.reshape(d_arr.shape))
+
+    def relevance(self, d: ArrayLike) -> NDArray[np.float64]:
+        """Relevances of all frames at progress values ``d``, (len(d), K), rows summing to 1.
+
+        Column ``k - 1`` is frame k's ``f_k(d)``; column 0, frame 1's, is
+        ``1 - sum_{k>=2} f_k(d)``. With two frames: ``[1 - f2(d), f2(d)]`` from
+        :meth:`weights` (so an ablation's ``f2`` carries over).
+
+        Raises:
+            NotFittedError: before :meth:`fit`.
+        """
+        d_arr = np.atleast_1d(np.asarray(d, dtype=np.float64)).ravel()
+        if self.n_frames == 2:
+            f2 = np.asarray(self.weights(d_arr), dtype=np.float64)
+            return np.stack([1.0 - f2, f2], axis=1)
+        if self.w is None:
+            raise NotFittedError("FrameWeightedGenerator.relevance needs fit(demos) first.")
+        return frame_relevances(rbf_basis(d_arr, self.n_basis, self.spread), _as_rows(self.w))
 
     # -- generation ----------------------------------------------------------------------
 
@@ -239,12 +310,14 @@ class FrameWeightedGenerator:
         on the next ones.
         """
         self._check_fitted()
-        frames = check_situation(frames)
-        A_new, b_new = _frame2_in_frame1(frames)
+        new = _frames_in_frame1(check_situation(frames, self.n_frames))
         return np.array(
             [
-                _pose_distance(A, b, A_new, b_new, self.rotation_weight)
-                for A, b in self._frame2_local
+                sum(
+                    _pose_distance(A, b, A_new, b_new, self.rotation_weight)
+                    for (A, b), (A_new, b_new) in zip(local, new)
+                )
+                for local in self._frames_local
             ]
         )
 
@@ -277,11 +350,13 @@ class FrameWeightedGenerator:
         """Generate the motion for a new situation.
 
         Args:
-            frames: The new situation ``[frame 1, frame 2]``.
+            frames: The new situation's ``K`` frames ``[frame 1, frame 2, ...]``.
             rng: Unused (the method is deterministic); accepted for the Method protocol.
             reference: Index of the training demo to transform; None: the :attr:`reference`
                 rule's choice (:meth:`select_reference`).
-            orientation: ``"slerp"``, ``"frame-weighted"``, None (no orientations), or
+            orientation: ``"slerp"`` (from frame 1 to the last frame), ``"frame-weighted"``
+                (the positions' relevances), ``"learned"`` (:attr:`orientation_model`; needs
+                the model fitted with ``orientation="learned"``), None (no orientations), or
                 ``"default"`` for the constructor's choice. Orientations are produced only
                 when the reference has them.
 
@@ -291,23 +366,37 @@ class FrameWeightedGenerator:
         """
         del rng
         self._check_fitted()
-        frames = check_situation(frames)
+        frames = check_situation(frames, self.n_frames)
         mode = self.orientation if orientation == "default" else orientation
         check_orientation_mode(mode)
+        if mode == "learned" and self.orientation_model is None:
+            raise NotFittedError(
+                "orientation 'learned' needs a model fitted with orientation='learned' on "
+                "demos with orientations."
+            )
         index = (
             self.select_reference(frames) if reference is None else self._check_reference(reference)
         )
         demo = self.demos[index]
         d = self._progress[index]
-        f2 = np.asarray(self.weights(d), dtype=np.float64)
-        positions, _ = transform_local(
-            self._local[index], situation_change(demo.frames, frames), f2
+        F = self.relevance(d)  # (T, K)
+        positions, _ = transform_local_frames(
+            self._local[index], situation_changes(demo.frames, frames), F[:, 1:]
         )
         orientations = None
+        ends = [0, self.n_frames - 1]
         if demo.orientations is not None and mode == "slerp":
-            orientations = slerp_orientations(demo.orientations, demo.frames, frames, d)
+            orientations = slerp_orientations(
+                demo.orientations, [demo.frames[k] for k in ends], [frames[k] for k in ends], d
+            )
         elif demo.orientations is not None and mode == "frame-weighted":
-            orientations = frame_weighted_orientations(demo.orientations, demo.frames, frames, f2)
+            orientations = (
+                frame_weighted_orientations(demo.orientations, demo.frames, frames, F[:, 1])
+                if self.n_frames == 2
+                else blended_orientations(demo.orientations, demo.frames, frames, F)
+            )
+        elif demo.orientations is not None and mode == "learned" and self.orientation_model:
+            orientations = self.orientation_model.orientations(demo, frames, d)  # "learned"
         return Trajectory(
             positions=positions,
             orientations=orientations,
@@ -363,6 +452,9 @@ class FrameWeightedGenerator:
             "n_demos": len(self.demos),
             "demo_metadata": demo_meta,
             "diagnostics": None if self.diagnostics is None else self.diagnostics.to_dict(),
+            "orientation_model": (
+                None if self.orientation_model is None else self.orientation_model.to_dict()
+            ),
         }
         save_state(path, arrays, header)
 
@@ -392,4 +484,8 @@ class FrameWeightedGenerator:
             model.w = np.asarray(arrays["w"], dtype=np.float64)
         if meta.get("diagnostics") is not None:
             model.diagnostics = FitDiagnostics.from_dict(meta["diagnostics"])
+        if meta.get("orientation_model") is not None:
+            from fwmg.orientation_fit import LearnedOrientation
+
+            model.orientation_model = LearnedOrientation.from_dict(meta["orientation_model"])
         return model

@@ -8,7 +8,9 @@ Two ways to orient a generated path:
   mapped to the new frame 2).
 * ``"frame-weighted"``: apply the same rotations as the positions, ``R̂_t = Â1 T_t A1^T R_t``
   with ``T_t = exp(f2_t theta u)`` of step 3; ``f2 = 0`` keeps the orientations rigid with
-  frame 1 and ``f2 = 1`` rigid with frame 2.
+  frame 1 and ``f2 = 1`` rigid with frame 2. With ``K`` frames, :func:`blended_orientations`.
+* ``"learned"``: the same blend with relevances of its own, fitted on the demos' orientations
+  (:class:`fwmg.LearnedOrientation`, :mod:`fwmg.orientation_fit`).
 
 The slerp's schedule (the fraction of the turn done at each point) is the progress index in the
 paper; :func:`authors_schedule` is the authors' released code's (hold, turn over 40-60 % of the
@@ -27,10 +29,10 @@ from scipy.spatial.transform import Rotation
 
 from fwmg.errors import FwmgError, InvalidTrajectoryError
 from fwmg.frames import Frame
-from fwmg.transform import situation_change, weighted_rotations
+from fwmg.transform import situation_change, situation_changes, weighted_rotations
 
-OrientationMode = Literal["slerp", "frame-weighted"]
-ORIENTATION_MODES: tuple[str, ...] = ("slerp", "frame-weighted")
+OrientationMode = Literal["slerp", "frame-weighted", "learned"]
+ORIENTATION_MODES: tuple[str, ...] = ("slerp", "frame-weighted", "learned")
 
 
 def rotations_from_wxyz(quaternions: ArrayLike) -> Rotation:
@@ -157,6 +159,51 @@ def frame_weighted_orientations(
     change = situation_change(frames_demo, frames_new)
     T = _wxyz(weighted_rotations(change, f2))  # (T, 4)
     frame_rotations = _wxyz(Rotation.from_matrix(np.stack([change.A1_new, change.A1_demo.T])))
+    moved = quaternion_multiply(T, quaternion_multiply(frame_rotations[1], q))
+    return _continuous_wxyz(quaternion_multiply(frame_rotations[0], moved))
+
+
+def blend_rotvecs(frames_demo: Sequence[Frame], frames_new: Sequence[Frame]) -> NDArray[np.float64]:
+    """``theta_k u_k = rotvec(Âk' Ak'^T)`` of every frame ``k >= 2``, (K - 1, 3), frame-1 axes."""
+    return np.stack([c.rotvec for c in situation_changes(frames_demo, frames_new)])
+
+
+def blended_orientations(
+    orientations: ArrayLike,
+    frames_demo: Sequence[Frame],
+    frames_new: Sequence[Frame],
+    relevances: ArrayLike,
+) -> NDArray[np.float64]:
+    """Each frame's rigid prediction of the orientations, blended geodesically around frame 1's.
+
+    ``R̂_t = Â1 exp(sum_{k>=2} g_k,t theta_k u_k) A1^T R_t`` with ``theta_k u_k`` of
+    :func:`blend_rotvecs`: frame k's rigid prediction ``Âk Ak^T R_t`` is
+    ``Â1 exp(theta_k u_k) A1^T R_t``, so the blend interpolates in the tangent space at frame
+    1's prediction. Where ``g_k = 1`` (others 0) it is frame k's prediction exactly; with two
+    frames it is the geodesic (slerp) between frame 1's and frame 2's predictions, i.e.
+    :func:`frame_weighted_orientations` with ``f2 = g_2``.
+
+    Args:
+        orientations: The reference's orientations (T, 4) ``wxyz``.
+        frames_demo: The reference's ``K`` frames.
+        frames_new: The new situation's ``K`` frames.
+        relevances: ``g_k,t`` of every frame, (T, K) (column 0, frame 1's, is implied).
+
+    Returns:
+        Orientations (T, 4) ``wxyz``, signs continuous.
+    """
+    q = np.asarray(orientations, dtype=np.float64)
+    if q.ndim != 2 or q.shape[1] != 4:
+        raise InvalidTrajectoryError(f"orientations must have shape (T, 4) (wxyz), got {q.shape}.")
+    G = np.asarray(relevances, dtype=np.float64)
+    if G.shape != (q.shape[0], len(frames_demo)):
+        raise InvalidTrajectoryError(
+            f"relevances must have shape ({q.shape[0]}, {len(frames_demo)}), got {G.shape}."
+        )
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    omega = G[:, 1:] @ blend_rotvecs(frames_demo, frames_new)  # (T, 3)
+    T = _wxyz(Rotation.from_rotvec(omega))
+    frame_rotations = _wxyz(Rotation.from_matrix(np.stack([frames_new[0].A, frames_demo[0].A.T])))
     moved = quaternion_multiply(T, quaternion_multiply(frame_rotations[1], q))
     return _continuous_wxyz(quaternion_multiply(frame_rotations[0], moved))
 

@@ -3,6 +3,12 @@
 ``f2(d) = Phi(d)^T w`` with ``Phi_q(d) = exp(-h (d - c_q)^2)``, ``Q`` centres
 ``c_q = linspace(0, 1, Q)`` and spread ``h`` (the authors' released definition: the basis is
 *not* normalised, so ``w`` are not convex weights). The paper uses ``Q = 10`` and ``h = 5``.
+
+With ``K >= 2`` frames (beyond the paper) every frame ``k >= 2`` has its own weights ``w_k`` on
+the same basis and frame 1 takes the rest: ``f_k(d) = Phi(d)^T w_k`` and
+``f_1(d) = 1 - sum_{k>=2} f_k(d)``, so the relevances sum to 1 at every ``d`` by construction;
+the fit imposes ``f_k >= 0`` for every ``k`` (frame 1's included) on a grid of ``d``. At
+``K = 2`` that is ``0 <= f2 <= 1``, the paper's constraint.
 """
 
 from __future__ import annotations
@@ -56,6 +62,24 @@ def rbf_basis(
         raise FwmgError("progress values d contain NaN or inf; they must be finite.")
     c = basis_centres(n_basis)
     return np.exp(-float(spread) * (d_arr[:, None] - c[None, :]) ** 2)
+
+
+def frame_relevances(basis: NDArray[np.float64], W: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Relevances of all ``K`` frames, (T, K), from the basis (T, Q) and ``W`` (K - 1, Q).
+
+    Column ``k - 1`` is ``f_k = Phi W[k-2]`` for ``k >= 2`` (each a matrix-vector product, as in
+    the two-frame case) and column 0 is ``f_1 = 1 - sum_{k>=2} f_k``: every row sums to 1.
+
+    Raises:
+        FwmgError: ``W`` is not (K - 1, Q) with ``K >= 2``.
+    """
+    W = np.asarray(W, dtype=np.float64)
+    if W.ndim != 2 or W.shape[0] < 1 or W.shape[1] != basis.shape[1]:
+        raise FwmgError(
+            f"W must have shape (K - 1, {basis.shape[1]}) with K >= 2 frames, got {W.shape}."
+        )
+    others = np.stack([basis @ w_k for w_k in W], axis=1)  # (T, K - 1)
+    return np.concatenate([1.0 - others.sum(axis=1, keepdims=True), others], axis=1)
 
 
 def progress_grid(n_points: int = 100) -> NDArray[np.float64]:

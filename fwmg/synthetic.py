@@ -166,3 +166,85 @@ def make_synthetic_demos(
             )
         )
     return demos
+
+
+def synthetic_relevances(d: ArrayLike, n_frames: int) -> NDArray[np.float64]:
+    """True relevances (T, K) of :func:`make_synthetic_frame_demos`: normalised Gaussian bumps,
+    frame k's centred at ``d = (k - 1) / (K - 1)`` (width 0.18), so every row sums to 1."""
+    d_arr = np.atleast_1d(np.asarray(d, dtype=np.float64))
+    centres = np.linspace(0.0, 1.0, n_frames)
+    bumps = np.exp(-(((d_arr[:, None] - centres[None, :]) / 0.18) ** 2))
+    return np.asarray(bumps / bumps.sum(axis=1, keepdims=True))
+
+
+def base_frames_in_frame1(n_frames: int) -> list[Frame]:
+    """The base situation's frames in frame 1 (frame 1 the identity), for ``K >= 2`` frames:
+    frame k sits along a bent line, ``0.5 (k - 1) / (K - 1)`` m out, tilted a little."""
+    frames = [Frame.identity()]
+    for k in range(1, n_frames):
+        s = k / (n_frames - 1)
+        A = Rotation.from_euler("xz", [20 * s, -15 * s], degrees=True).as_matrix()
+        frames.append(Frame(A, [0.5 * s, 0.25 * np.sin(np.pi * s), 0.2 * s]))
+    return frames
+
+
+def make_synthetic_frame_demos(
+    n: int, rng: np.random.Generator, n_frames: int = 3, n_points: int = 110
+) -> list[Demonstration]:
+    """``n`` demonstrations with ``n_frames`` frames, made by the K-frame method itself.
+
+    A base path (in frame 1: a smooth curve through 5 cm above each base frame,
+    :func:`base_frames_in_frame1`) and its orientations (pointing down, turned with each
+    frame) are transformed into random situations (frame 1 anywhere in the world, every other
+    frame moved up to 10 cm and turned up to 20 degrees in frame 1) with the relevances
+    :func:`synthetic_relevances` at the base's progress index, positions by
+    :func:`fwmg.transform.transform_trajectory_frames` and orientations by
+    :func:`fwmg.orientation.blended_orientations`. The demos' own progress indices differ a
+    little from the base's, so a fit reproduces them closely but not exactly.
+
+    Args:
+        n: Number of demonstrations (>= 1).
+        rng: Source of all randomness.
+        n_frames: ``K >= 2``.
+        n_points: Points per demonstration (>= 2).
+    """
+    from fwmg.orientation import blended_orientations
+    from fwmg.transform import transform_trajectory_frames
+
+    if n < 1 or n_points < 2 or n_frames < 2:
+        raise FwmgError(
+            f"need n >= 1, n_points >= 2, n_frames >= 2; got {n}, {n_points}, {n_frames}."
+        )
+    base = base_frames_in_frame1(n_frames)
+    anchors = np.stack([f.to_world([0.0, 0.0, 0.05]) for f in base])
+    s = np.linspace(0.0, 1.0, n_points)
+    knots = np.linspace(0.0, 1.0, n_frames)
+    path = np.stack([np.interp(s, knots, anchors[:, a]) for a in range(3)], axis=1)
+    kernel = np.exp(-0.5 * (np.arange(-15, 16) / 5.0) ** 2)
+    padded = np.pad(path, ((15, 15), (0, 0)), mode="edge")
+    path = np.stack(
+        [np.convolve(padded[:, a], kernel / kernel.sum(), mode="valid") for a in range(3)], axis=1
+    )
+    F = synthetic_relevances(progress_index(path), n_frames)
+    down = Rotation.from_euler("x", np.pi)
+    orientations = rotations_to_wxyz(Rotation.concatenate([down] * n_points))
+    demos = []
+    for _ in range(n):
+        yaw = rng.uniform(-np.pi / 3, np.pi / 3)
+        position = np.array([0.45, -0.25, 0.10]) + np.array([*rng.uniform(-0.15, 0.15, 2), 0.0])
+        frame1 = Frame(Rotation.from_euler("z", yaw).as_matrix(), position)
+        frames = [frame1]
+        for f in base[1:]:
+            shift = rng.normal(size=3)
+            shift *= rng.uniform(0.03, 0.10) / np.linalg.norm(shift)
+            turn = Rotation.from_rotvec(np.deg2rad(rng.uniform(-20, 20, 3)) / np.sqrt(3))
+            frames.append(frame1.compose(Frame(turn.as_matrix() @ f.A, f.b + shift)))
+        demos.append(
+            Demonstration(
+                positions=transform_trajectory_frames(path, base, frames, F),
+                frames=frames,
+                orientations=blended_orientations(orientations, base, frames, F),
+                metadata={"synthetic": True, "n_frames": n_frames},
+            )
+        )
+    return demos

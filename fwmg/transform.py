@@ -11,6 +11,20 @@ With the demo's frames ``(A_j, b_j)`` and the new frames ``(Â_j, b̂_j)``, ``j 
 
 ``f2 = 0`` moves the path rigidly with frame 1 and ``f2 = 1`` rigidly with frame 2.
 Everything is vectorised over ``t``.
+
+**K >= 2 frames** (beyond the paper; ``docs/multi_frame.md``). Frame 1 is the base: every
+other frame ``k = 2..K`` has a relevance ``f_k`` (with ``f_1 = 1 - sum_{k>=2} f_k``) and its
+own pair of steps 2-3 in frame-1 coordinates, the *partial motion*
+
+    P_k(x'_t) = exp(f_k,t theta_k u_k) (x'_t + f_k,t (b̂k' - bk') - b̂k') + b̂k',
+
+with ``theta_k u_k = rotvec(Âk' Ak'^T)``. The displacements of the partial motions add up:
+
+    x^_t = x'_t + sum_{k>=2} (P_k(x'_t) - x'_t),     x̂_t = Â1 x^_t + b̂1.
+
+``P_k`` is the identity where ``f_k = 0``, so where ``f_k = 1`` (all others 0) the path moves
+rigidly with frame k; at ``K = 2`` the sum has the single term ``P_2``: the paper's steps,
+computed by the same operations (bit for bit).
 """
 
 from __future__ import annotations
@@ -91,6 +105,34 @@ def situation_change(frames_demo: Sequence[Frame], frames_new: Sequence[Frame]) 
     )
 
 
+def situation_changes(
+    frames_demo: Sequence[Frame], frames_new: Sequence[Frame]
+) -> list[SituationChange]:
+    """One :class:`SituationChange` per frame ``k = 2..K``: of the pair (frame 1, frame k).
+
+    Args:
+        frames_demo: The reference demo's ``K >= 2`` frames, frame 1 first.
+        frames_new: The new situation's frames, same number and order.
+
+    Returns:
+        ``K - 1`` changes; the first is :func:`situation_change` of the first two frames.
+
+    Raises:
+        InvalidDemonstrationError: fewer than 2 frames, different numbers, or not ``Frame``.
+    """
+    _check_frames(frames_demo, "frames_demo")
+    _check_frames(frames_new, "frames_new")
+    if len(frames_demo) != len(frames_new):
+        raise InvalidDemonstrationError(
+            f"the demo has {len(frames_demo)} frames and the new situation {len(frames_new)}; "
+            "they must have the same frames in the same order."
+        )
+    return [
+        situation_change([frames_demo[0], frames_demo[k]], [frames_new[0], frames_new[k]])
+        for k in range(1, len(frames_demo))
+    ]
+
+
 def weighted_rotations(change: SituationChange, f2_values: NDArray[np.float64]) -> Rotation:
     """The rotations ``T_t = exp(f2_t theta u)`` of step 3, a stack of ``len(f2_values)``."""
     return Rotation.from_rotvec(f2_values[:, None] * change.rotvec[None, :])
@@ -127,6 +169,22 @@ def _rotate(
     return np.asarray(V * cos + _cross(u, V) * sin + along * (1.0 - cos))
 
 
+def _partial_motion(
+    X_local: NDArray[np.float64], change: SituationChange, f: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``P_k(x'_t)`` (T, 3) in frame-1 coordinates and ``T_t (x~_t - b̂k')`` (T, 3)."""
+    x_tilde = X_local + f[:, None] * change.translation[None, :]  # (T, 3)
+    rotated = _rotate(change.rotvec, f, x_tilde - change.b2_new_local)  # T_t (x~ - b̂2')
+    return rotated + change.b2_new_local, rotated
+
+
+def _partial_motion_derivative(
+    change: SituationChange, f: NDArray[np.float64], rotated: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``d P_k(x'_t) / d f_k,t`` (T, 3) in frame-1 coordinates."""
+    return _cross(change.rotvec, rotated) + _rotate(change.rotvec, f, change.translation)
+
+
 def transform_local(
     X_local: NDArray[np.float64],
     change: SituationChange,
@@ -146,14 +204,53 @@ def transform_local(
         ``Â1 ([theta u]_x T_t (x~_t - b̂2') + T_t (b̂2' - b2'))``, using
         ``d/df exp(f theta u) = [theta u]_x exp(f theta u)``.
     """
-    x_tilde = X_local + f2_values[:, None] * change.translation[None, :]  # (T, 3)
-    rotated = _rotate(change.rotvec, f2_values, x_tilde - change.b2_new_local)  # T_t (x~ - b̂2')
-    x_hat_local = rotated + change.b2_new_local
+    x_hat_local, rotated = _partial_motion(X_local, change, f2_values)
     world = x_hat_local @ change.A1_new.T + change.b1_new
     if not with_jacobian:
         return world, None
-    d_local = _cross(change.rotvec, rotated) + _rotate(change.rotvec, f2_values, change.translation)
+    d_local = _partial_motion_derivative(change, f2_values, rotated)
     return world, d_local @ change.A1_new.T
+
+
+def transform_local_frames(
+    X_local: NDArray[np.float64],
+    changes: Sequence[SituationChange],
+    relevances: NDArray[np.float64],
+    with_jacobian: bool = False,
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """The K-frame transform (module docstring) of a path in frame-1 coordinates.
+
+    ``x̂_t = Â1 (x'_t + sum_{k>=2} (P_k(x'_t) - x'_t)) + b̂1``, summed starting from ``P_2`` so
+    that ``K = 2`` performs exactly the operations of :func:`transform_local`.
+
+    Args:
+        X_local: ``x'_t``, (T, 3), the reference in its frame-1 coordinates.
+        changes: The ``K - 1`` changes of :func:`situation_changes`.
+        relevances: ``f_k,t`` of frames ``2..K``, (T, K - 1) (frame 1's is implied).
+        with_jacobian: Also return ``d x̂_t / d f_k,t``.
+
+    Returns:
+        ``x̂``, (T, 3) world positions, and, if asked, the Jacobian (K - 1, T, 3): ``[k-2, t]``
+        is ``Â1 d P_k(x'_t) / d f_k,t`` (each frame's partial motion depends only on its own
+        relevance, so the Jacobian is block-diagonal in ``k``).
+    """
+    moved, rotated = _partial_motion(X_local, changes[0], relevances[:, 0])
+    partials = [(moved, rotated)]
+    for j in range(1, len(changes)):
+        moved_j, rotated_j = _partial_motion(X_local, changes[j], relevances[:, j])
+        moved = moved + (moved_j - X_local)
+        partials.append((moved_j, rotated_j))
+    A1_new = changes[0].A1_new
+    world = moved @ A1_new.T + changes[0].b1_new
+    if not with_jacobian:
+        return world, None
+    jacobian = np.stack(
+        [
+            _partial_motion_derivative(change, relevances[:, j], partials[j][1]) @ A1_new.T
+            for j, change in enumerate(changes)
+        ]
+    )
+    return world, jacobian
 
 
 def transform_trajectory(
@@ -190,4 +287,44 @@ def transform_trajectory(
     change = situation_change(frames_demo, frames_new)
     X_local = (positions - change.b1_demo) @ change.A1_demo
     world, _ = transform_local(X_local, change, f2)
+    return world
+
+
+def transform_trajectory_frames(
+    X: ArrayLike,
+    frames_demo: Sequence[Frame],
+    frames_new: Sequence[Frame],
+    relevances: ArrayLike,
+) -> NDArray[np.float64]:
+    """Transform a reference path into a new situation with K frames (module docstring).
+
+    Args:
+        X: Reference positions, (T, 3), world frame.
+        frames_demo: The reference's ``K >= 2`` frames, frame 1 (the base) first.
+        frames_new: The new situation's ``K`` frames, same order.
+        relevances: ``f_k(d_t)`` of every frame, (T, K), rows a partition of unity (column 0,
+            frame 1's, is implied by the others and not read). Values outside [0, 1]
+            extrapolate.
+
+    Returns:
+        The transformed positions ``x̂``, (T, 3), world frame. With ``K = 2`` and
+        ``relevances[:, 1] = f2`` it equals :func:`transform_trajectory`.
+
+    Raises:
+        InvalidTrajectoryError: bad shapes or non-finite values.
+        InvalidDemonstrationError: fewer than 2 frames, different numbers, or not ``Frame``.
+    """
+    positions = _as_positions(X, "reference positions X")
+    F = np.asarray(relevances, dtype=np.float64)
+    K = len(frames_demo)
+    if F.shape != (positions.shape[0], K):
+        raise InvalidTrajectoryError(
+            f"relevances must have shape ({positions.shape[0]}, {K}) (points, frames), "
+            f"got {F.shape}."
+        )
+    if not np.all(np.isfinite(F)):
+        raise InvalidTrajectoryError("relevances contain NaN or inf; they must be finite.")
+    changes = situation_changes(frames_demo, frames_new)
+    X_local = (positions - changes[0].b1_demo) @ changes[0].A1_demo
+    world, _ = transform_local_frames(X_local, changes, np.ascontiguousarray(F[:, 1:]))
     return world

@@ -176,8 +176,6 @@ def test_bad_input_raises(demos: list[Demonstration]) -> None:
     )
     with pytest.raises(InvalidDemonstrationError, match="same number of frames"):
         fit_relevance_weights([demos[0], three_frames])
-    with pytest.raises(InvalidDemonstrationError, match="exactly 2 frames"):
-        fit_relevance_weights([three_frames, three_frames])
     with pytest.raises(InvalidDemonstrationError, match=r"fwmg\.Demonstration"):
         fit_relevance_weights([demos[0], demos[1].positions])  # type: ignore[list-item]
     with pytest.raises(FitError, match="w0"):
