@@ -59,8 +59,9 @@ def add_plan_options(p: argparse.ArgumentParser) -> None:
         choices=ORIENTATION_RULES,
         help="orientation rule of the plans: paced-slerp (default; the paper's slerp paced by "
         "the reference demo's rotation), slerp (the paper's, linear in progress), authors (the "
-        "authors' code: hold, slerp over 40-60%% of the samples, hold) or method (the method's "
-        "own where it has one)",
+        "authors' code: hold, slerp over 40-60%% of the samples, hold), method (the method's "
+        "own where it has one) or learned (fitted on the demos' orientations: the frames' rigid "
+        "predictions blended on SO(3))",
     )
     p.add_argument(
         "--reference",

@@ -4,7 +4,9 @@
   between the mapped grasp orientation and the target-aligned one, paced by the reference
   demo's own rotation profile; ``slerp``, the paper's rule verbatim, linear in the progress
   index; ``authors``, the authors' released code (hold the start orientation over the first
-  40 % of the samples, slerp over 40-60 %, hold the end one); ``method``, what the method itself generates (``paced-slerp`` where it gives none).
+  40 % of the samples, slerp over 40-60 %, hold the end one); ``method``, what the method itself generates (``paced-slerp`` where it gives none); ``learned``, a
+  ``fwmg.LearnedOrientation`` per segment fitted on the training demos' orientations (the
+  frames' rigid predictions blended on SO(3), ``docs/multi_frame.md``).
 - **Reference** (:data:`REFERENCE_RULES`), the same for every method: a method's candidate
   plans (``experiments.protocol.plan_candidates``) are what may vary in its executed plan
   without changing its positions: the reference demo per segment for the frame-weighted family
@@ -23,7 +25,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-ORIENTATION_RULES = ("paced-slerp", "slerp", "authors", "method")
+ORIENTATION_RULES = ("paced-slerp", "slerp", "authors", "method", "learned")
 """Orientation rules of plans, the default first."""
 
 REFERENCE_RULES = ("feasible", "nearest", "first")

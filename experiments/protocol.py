@@ -288,6 +288,9 @@ class SimSituationSampler:
 # --------------------------------------------------------------------------- methods
 
 
+WHOLE_DEMO_METHODS = ("fwmg-direct",)
+"""Methods fitted on the whole 3-frame demos [start, source, target], without segmentation."""
+
 SEEDED_METHODS = ("tpgmm-augmented",)
 """Methods whose fit draws random numbers; they get a seed derived from the run's seed."""
 
@@ -330,11 +333,27 @@ class FittedMotion:
     spec: FitSpec
     model: Any
     demos: list[Demonstration]
+    _learned: list[Any] | None = None
+
+    def learned_orientations(self) -> list[Any]:
+        """One ``fwmg.LearnedOrientation`` per segment, fitted on the demos' segments (aligned
+        by the paper's frame-weighted fit of the segment, whatever the method), on first use."""
+        if self._learned is None:
+            split = [segments(d) for d in self.demos]
+            self._learned = [
+                fwmg.LearnedOrientation().fit([s[k] for s in split])
+                for k in range(len(SEGMENT_FRAMES))
+            ]
+        return self._learned
 
 
 def fit_segmented(spec: FitSpec) -> FittedMotion:
-    """Fit ``spec.method`` per segment on the demo files of ``spec`` (deterministic)."""
+    """Fit ``spec.method`` per segment on the demo files of ``spec`` (deterministic); the
+    methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos instead."""
     demos = load_demonstrations(spec.demos)
+    if spec.method in WHOLE_DEMO_METHODS:
+        method = make_method(spec.method, spec.task, spec.seed, (0, 1, 2), **dict(spec.params))
+        return FittedMotion(spec=spec, model=method.fit(demos), demos=demos)
     factory = _SegmentFactory(spec.method, spec.task, spec.seed, dict(spec.params))
     model = fwmg.Segmented(factory, segment_frames=SEGMENT_FRAMES).fit(demos)
     return FittedMotion(spec=spec, model=model, demos=demos)
@@ -384,7 +403,11 @@ def segment_slices(gripper: NDArray[np.float64] | None, n: int) -> list[slice]:
 
 
 def segment_orientations(
-    ref: Demonstration, frames: Sequence[Frame], positions: NDArray[np.float64], rule: str
+    ref: Demonstration,
+    frames: Sequence[Frame],
+    positions: NDArray[np.float64],
+    rule: str,
+    learned: Any = None,
 ) -> NDArray[np.float64]:
     """Orientations (T, 4) wxyz for a generated segment from its reference segment demo.
 
@@ -393,12 +416,16 @@ def segment_orientations(
     ``paced-slerp`` at ``alpha(d)``, the reference's rotation profile at the same progress (the
     hand turns when, along the path, the demonstrator turned, e.g. not during a straight
     insertion), ``authors`` by sample index (``fwmg.authors_schedule``: hold, turn over 40-60 %
-    of the samples, hold).
+    of the samples, hold). ``learned`` (the segment's ``fwmg.LearnedOrientation``, required for
+    that rule) blends the frames' rigid predictions of the reference's orientation at the same
+    progress ``d`` with its fitted relevances.
     """
     from fwmg.orientation import authors_schedule, rotation_profile
 
     assert ref.orientations is not None
     d = fwmg.progress_index(positions) if len(positions) > 1 else np.zeros(len(positions))
+    if rule == "learned":
+        return np.asarray(learned.orientations(ref, list(frames), d))
     if rule == "paced-slerp":
         profile = rotation_profile(ref.orientations)
         if profile[-1] > 0:
@@ -414,6 +441,7 @@ def with_orientations(
     demos: Sequence[Demonstration],
     rule: str = DEFAULT_ORIENTATION,
     reference: int | None = None,
+    learned: Sequence[Any] | None = None,
 ) -> Trajectory:
     """``traj`` with orientations by ``rule`` (:data:`ORIENTATION_RULES`), per segment from one
     reference demo: ``reference``, or by default the training demo nearest to the new
@@ -426,6 +454,7 @@ def with_orientations(
         rule: ``paced-slerp``, ``slerp`` or ``method``.
         reference: index of the demo to take the orientations from (the transport segment's
             reference), or None.
+        learned: one ``fwmg.LearnedOrientation`` per segment (rule ``learned`` only).
     """
     if rule not in ORIENTATION_RULES:
         raise ValueError(
@@ -451,6 +480,7 @@ def with_orientations(
             [frames[a], frames[b]],
             traj.positions[part],
             rule,
+            None if learned is None else learned[k],
         )
     return Trajectory(
         positions=traj.positions,
@@ -531,7 +561,8 @@ def plan_candidates(motion: FittedMotion, frames: Sequence[Frame]) -> list[PlanC
     per_segment = getattr(motion.model, "reference_candidates", None)
     choices = [] if per_segment is None else list(per_segment(list(frames)))
     if choices:
-        return [PlanCandidate(tuple(c), int(c[TRANSPORT])) for c in choices]
+        # The transport segment's reference (the last; a whole-demo model has one reference).
+        return [PlanCandidate(tuple(c), int(c[-1])) for c in choices]
     a, b = SEGMENT_FRAMES[TRANSPORT]
     transports = [transport_segment(d) for d in motion.demos]
     order = orientation_reference_order(transports, [frames[a], frames[b]])
@@ -557,7 +588,10 @@ def generate_motion(
         traj = motion.model.generate(list(frames), rng=rng)
     else:
         traj = motion.model.generate(list(frames), rng=rng, references=list(candidate.segments))
-    traj = with_orientations(traj, frames, motion.demos, orientation, candidate.orientation)
+    learned = motion.learned_orientations() if orientation == "learned" else None
+    traj = with_orientations(
+        traj, frames, motion.demos, orientation, candidate.orientation, learned
+    )
     return with_release_dwell(traj, *release_dwell(motion.demos))
 
 

@@ -234,6 +234,13 @@ register_method(
     {},
     "ablation: hard switch from frame 1 to frame 2 at the best d (object-centric replay)",
 )
+register_method(
+    "fwmg-direct",
+    _lazy("fwmg.direct", "DirectGenerator"),
+    {"n_basis": 10, "spread": 5.0},
+    "frame-weighted generation of the whole demo with its K frames (start, source, target), "
+    "no segmentation; gripper from the reference demo (beyond the paper)",
+)
 if dmp_available():
     register_method(
         "dmp",

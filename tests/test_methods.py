@@ -32,6 +32,7 @@ EXPECTED = [
     "fixed-f2-1",
     "linear-f2",
     "switch-f2",
+    "fwmg-direct",
     "dmp",
 ]
 
