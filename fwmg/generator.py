@@ -396,7 +396,9 @@ class FrameWeightedGenerator:
                 else blended_orientations(demo.orientations, demo.frames, frames, F)
             )
         elif demo.orientations is not None and mode == "learned" and self.orientation_model:
-            orientations = self.orientation_model.orientations(demo, frames, d)  # "learned"
+            # The reference's own samples: no interpolation needed (LearnedOrientation.orientations).
+            G = self.orientation_model.relevance(d)
+            orientations = blended_orientations(demo.orientations, demo.frames, frames, G)
         return Trajectory(
             positions=positions,
             orientations=orientations,
