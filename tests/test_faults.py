@@ -503,22 +503,30 @@ def test_atomic_write_failing_half_way_keeps_the_old_file(tmp_path: Path) -> Non
 def test_demo_changed_between_fit_and_generate(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from experiments.models import sha256
+    """A model file carries its demos (portable models): the demo folder changing after the fit
+    cannot change what it generates (the move test of test_cli checks the trajectory); an
+    embedded demo that no longer matches its digest is refused."""
+    import base64
+
+    from experiments.models import _content_digest, sha256
 
     demo = tmp_path / "d.npz"
     write_demo(demo, 1.0)
-    model = {**MODEL_BASE, "demos": [str(demo)], "demo_sha256": [sha256(demo)]}
+    digest = sha256(demo)
+    write_demo(demo, 2.0)  # the bytes embedded are not the ones the digest was taken of
+    model = {
+        **MODEL_BASE,
+        "demos": ["d.npz"],
+        "demo_sha256": [digest],
+        "demo_files": [base64.b64encode(demo.read_bytes()).decode()],
+    }
+    model["content_sha256"] = _content_digest(model)
     (tmp_path / "model.json").write_text(json.dumps(model))
-    write_demo(demo, 2.0)
-    rc, err = _main(
-        ["generate", "--model", str(tmp_path / "model.json"), "--out", str(tmp_path / "g")], capsys
-    )
-    assert rc == 2 and "changed since the fit; refit with `fwmg fit`" in err
     demo.unlink()
     rc, err = _main(
         ["generate", "--model", str(tmp_path / "model.json"), "--out", str(tmp_path / "g")], capsys
     )
-    assert rc == 2 and "is missing" in err
+    assert rc == 2 and "embedded demo d.npz is corrupted" in err
 
 
 def test_truncated_model_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
