@@ -1,12 +1,12 @@
 PY := .venv/bin/python
 VENV_STAMP := .venv/.installed
 
-.PHONY: test test-fast run lint typecheck bench clean
+.PHONY: test test-fast test-pythons run lint typecheck bench clean
 
 $(VENV_STAMP): pyproject.toml
 	test -x $(PY) || python3 -m venv .venv
 	$(PY) -m pip install --upgrade pip
-	$(PY) -m pip install -e '.[test,dev,dmp,dask,datasets]'
+	$(PY) -m pip install -e '.[test,dev,dmp,dask,datasets,dm]'
 	touch $(VENV_STAMP)
 
 test: $(VENV_STAMP)
@@ -18,6 +18,13 @@ test: $(VENV_STAMP)
 test-fast: $(VENV_STAMP)
 	$(PY) -m ruff check .
 	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest -m "not slow"
+
+# The oldest and newest supported Pythons that pyenv has here (override: make test-pythons PYTHONS=...).
+PYENV_ROOT ?= $(HOME)/.pyenv
+PYTHONS ?= $(lastword $(sort $(wildcard $(PYENV_ROOT)/versions/3.10.*/bin/python))) $(lastword $(sort $(wildcard $(PYENV_ROOT)/versions/3.13.*/bin/python)))
+
+test-pythons:
+	.ci/check-pythons $(PYTHONS)
 
 run: $(VENV_STAMP)
 	MUJOCO_GL=$${MUJOCO_GL:-egl} .venv/bin/fwmg paper

@@ -1,6 +1,7 @@
 """MuJoCo simulation of the bimanual Panda benchmark: scenes, tasks, control, success checks."""
 
 import os
+from typing import TYPE_CHECKING, Any
 
 # Headless rendering by default (GLFW has no display here); read by `import mujoco`.
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -30,6 +31,21 @@ from fwmg.demo_file import load_demos
 
 GYM_IDS = register_envs()
 """The Gymnasium ids, one per task: ``gymnasium.make("fwmg/FlowerInVase-v0")``."""
+
+
+if TYPE_CHECKING:
+    from envs.dm_env import TaskDmEnv as TaskDmEnv
+    from envs.dm_env import dm_env_for as dm_env_for
+
+
+def __getattr__(name: str) -> Any:
+    # envs.dm_env_for / envs.TaskDmEnv need the 'dm' extra: imported on first use, not with envs.
+    if name in ("dm_env_for", "TaskDmEnv"):
+        from envs import dm_env
+
+        return getattr(dm_env, name)
+    raise AttributeError(f"module 'envs' has no attribute {name!r}")
+
 
 __all__ = [
     "FAILURE_REASONS",

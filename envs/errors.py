@@ -23,3 +23,8 @@ class UnknownSituationSetError(EnvsError, KeyError):
 
     def __str__(self) -> str:
         return str(self.args[0]) if self.args else ""
+
+
+class MissingExtraError(EnvsError, ImportError):
+    """An optional interface needs packages of an extra that is not installed; the message
+    names the extra and the command that installs it."""
