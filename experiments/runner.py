@@ -238,15 +238,30 @@ def default_jobs() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+PARENT_CHECK_S = 1.0
+"""How often a worker checks that the process that started it is still alive, s."""
+
+
+def _init_worker(parent: int) -> None:
+    """Worker start-up: ignore SIGINT (Ctrl-C is the parent's to handle) and exit when the
+    parent is gone (killed, e.g. by SIGTERM or SIGKILL), so no orphan goes on computing trials
+    nobody will collect."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="fwmg-parent-watch", daemon=True).start()
 
 
 class RestartingProcessPool(Executor):
     """A ``ProcessPoolExecutor`` of clean (spawned) interpreters that starts a new pool when a
     worker died and broke the old one, so that the trials it took with it can be resubmitted.
 
-    Workers ignore SIGINT; :meth:`stop` ends them at once (after Ctrl-C).
+    Workers ignore SIGINT; :meth:`stop` ends them at once (after Ctrl-C); a worker whose parent
+    died exits by itself within :data:`PARENT_CHECK_S`.
     """
 
     def __init__(self, jobs: int):
@@ -258,7 +273,8 @@ class RestartingProcessPool(Executor):
         return ProcessPoolExecutor(
             max_workers=self.jobs,
             mp_context=multiprocessing.get_context("spawn"),
-            initializer=_ignore_sigint,
+            initializer=_init_worker,
+            initargs=(os.getpid(),),
         )
 
     def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:

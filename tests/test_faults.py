@@ -604,3 +604,36 @@ def test_same_command_twice_gives_identical_rows_tables_and_demos(tmp_path: Path
     assert (a / "evaluation.csv").read_text() == (b / "evaluation.csv").read_text()
     assert (a / "evaluation.md").read_text() == (b / "evaluation.md").read_text()
     assert _demo_content(a / "demos") == _demo_content(b / "demos") != {}
+
+
+def test_pool_workers_exit_when_the_parent_is_killed(tmp_path: Path) -> None:
+    """SIGKILL of the parent (no chance to clean up) must not leave workers computing."""
+    script = tmp_path / "parent.py"
+    script.write_text(
+        "import os, time\n"
+        "from experiments.runner import make_process_pool\n"
+        "if __name__ == '__main__':\n"
+        "    pool = make_process_pool(1)\n"
+        "    print(pool.submit(os.getpid).result(), flush=True)\n"
+        "    time.sleep(60)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    parent = subprocess.Popen(
+        [sys.executable, str(script)], stdout=subprocess.PIPE, text=True, env=env
+    )
+    assert parent.stdout is not None
+    worker = int(parent.stdout.readline())
+    os.kill(worker, 0)  # alive
+    parent.kill()
+    parent.wait()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            state = Path(f"/proc/{worker}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except (FileNotFoundError, ProcessLookupError):
+            return
+        if state == "Z":  # exited; a zombie until whoever adopted it reaps it
+            return
+        time.sleep(0.2)
+    os.kill(worker, signal.SIGKILL)
+    pytest.fail("the pool worker outlived its killed parent by 10 s")
