@@ -19,12 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.protocol import (
-    dataset_files,
-    fit_transport,
-    load_demonstrations,
-    transport_segment,
-)
+from experiments.demos import dataset_files, load_demonstrations
+from experiments.motion import fit_transport
+from experiments.segments import transport_segment
 from fwmg import dtw_distance, method_settings
 
 SETTINGS = {"fixed 6 / 1e-6": {"n_components": 6, "reg": 1e-6}, "tuned": {}}

@@ -2,7 +2,7 @@
 
 For each task, ``Q`` in {5, 10, 15, 20, 30} and ``h`` in {2, 5, 10, 20, 50}, the frame-weighted
 method is fitted on the transport segments of the protocol's two training demos (as Table 1
-does, ``experiments.protocol.fit_transport``) and measured:
+does, ``experiments.motion.fit_transport``) and measured:
 
 * training J_DTW: the paper's leave-one-out error, each training demo generated from the
   other one in its own situation (Table 1's training column; with two demos it equals the
@@ -29,13 +29,9 @@ from typing import Any
 import numpy as np
 
 import envs
-from experiments.protocol import (
-    fit_transport,
-    jdtw,
-    load_demonstrations,
-    record_protocol_demos,
-    transport_segment,
-)
+from experiments.demos import load_demonstrations, record_protocol_demos
+from experiments.motion import fit_transport, jdtw
+from experiments.segments import transport_segment
 
 N_BASIS = (5, 10, 15, 20, 30)
 SPREADS = (2.0, 5.0, 10.0, 20.0, 50.0)

@@ -6,7 +6,7 @@ protocol's two training demos (``results/demos`` if there, else recorded into a 
 folder), measures in one run:
 
 * generating the nearest references' plan (``generate_motion``);
-* one IK check of a plan (``envs.check_ik`` through ``protocol.ik_check``: the trial's IK over
+* one IK check of a plan (``envs.check_ik`` through ``plan_choice.ik_check``: the trial's IK over
   the plan, no physics), on the trial's own scene (built once, as in the pipeline);
 * choosing the plan under ``feasible`` (every candidate generated and checked until one
   passes), and how many plans that took;
@@ -29,16 +29,12 @@ import numpy as np
 
 import envs
 from envs.plan import Plan
+from experiments.demos import dataset_files
+from experiments.motion import fit_segmented
+from experiments.plan_choice import choose_plan, generate_motion, ik_check
 from experiments.plan_options import PlanOptions
-from experiments.protocol import (
-    choose_plan,
-    dataset_files,
-    fit_segmented,
-    generate_motion,
-    ik_check,
-    situation_frames,
-)
 from experiments.runner import FitSpec
+from experiments.situations import situation_frames
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -15,7 +15,7 @@ import numpy as np
 
 import envs
 from experiments.datasets import choose_dataset_plan, training_demos
-from experiments.protocol import fit_segmented
+from experiments.motion import fit_segmented
 from experiments.runner import FitSpec
 
 

@@ -2,7 +2,7 @@
 
 Generation (``fwmg dataset``): fit a method on the training demos once, then per demo draw a
 situation in the task's ranges, choose the plan with the protocol's rule
-(:func:`experiments.protocol.choose_plan` with the default :class:`PlanOptions`: the feasible
+(:func:`experiments.plan_choice.choose_plan` with the default :class:`PlanOptions`: the feasible
 rule, the same for every method) and replay it through the Gymnasium env
 (:class:`envs.gym_env.TaskGymEnv`, 10 Hz) so that the observations and actions are exactly
 those a policy sees and sends in ``gymnasium.make("fwmg/...-v0")``.
@@ -176,7 +176,7 @@ def training_demos(
     """The training demo files of ``task``: from a ``--demos`` folder, else the protocol's
     expert demos (recorded once into ``cache``, default ``results/demos``)."""
     from experiments import cliargs
-    from experiments.protocol import record_protocol_demos
+    from experiments.demos import record_protocol_demos
 
     if demos is not None:
         return tuple(cliargs.resolve_demo_folder(demos, task))
@@ -211,13 +211,14 @@ def choose_dataset_plan(motion: Any, task: str, situation: Any, rng: np.random.G
     the feasible rule, the trial's IK as the check) and the ``ChosenPlan`` it comes from."""
     import envs
     from envs.plan import Plan
+    from experiments.plan_choice import choose_plan, ik_check
     from experiments.plan_options import PlanOptions
-    from experiments.protocol import choose_plan, ik_check, situation_frames
+    from experiments.situations import situation_frames
 
     scene = envs.make(task, situation)
     chosen = choose_plan(
         motion,
-        situation_frames(task, situation),
+        situation_frames(task, situation, scene),
         rng,
         PlanOptions(),
         lambda: ik_check(task, situation, scene),
@@ -243,7 +244,7 @@ def generate_dataset(
     """
     import envs
     from envs.gym_env import TaskGymEnv
-    from experiments.protocol import fit_segmented
+    from experiments.motion import fit_segmented
     from experiments.runner import FitSpec, spawn_key
 
     t0 = time.perf_counter()

@@ -21,16 +21,12 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from experiments.demos import load_demonstrations
 from experiments.errors import UsageError
-from experiments.protocol import (
-    SEGMENT_FRAMES,
-    FittedMotion,
-    fit_segmented,
-    fit_transport,
-    load_demonstrations,
-)
+from experiments.motion import FittedMotion, fit_segmented, fit_transport
 from experiments.results import write_json_atomic
 from experiments.runner import FitSpec
+from experiments.segments import SEGMENT_FRAMES
 from fwmg import method_settings
 
 MODEL_FORMAT = "fwmg-fitted-model"

@@ -30,30 +30,22 @@ from pathlib import Path
 import numpy as np
 
 import fwmg
+from experiments.demos import dataset_files, load_demonstrations
+from experiments.motion import WHOLE_DEMO_METHODS, FittedMotion, jdtw, segment_factories
+from experiments.orientations import with_orientations
+from experiments.plan_choice import plan_candidates
 from experiments.plan_options import ORIENTATION_RULES
-from experiments.protocol import (
-    FittedMotion,
-    dataset_files,
-    jdtw,
-    load_demonstrations,
-    plan_candidates,
-    transport_segment,
-    with_orientations,
-)
 from experiments.runner import FitSpec
+from experiments.segments import SEGMENT_FRAMES, transport_segment
 from fwmg import Demonstration, Frame, Trajectory
 
 
 def _fit(method: str, demos: list[Demonstration], task: str) -> FittedMotion:
-    from experiments.protocol import WHOLE_DEMO_METHODS, _SegmentFactory
-
     spec = FitSpec(task=task, method=method, demos=(), seed=0)
     if method in WHOLE_DEMO_METHODS:
         return FittedMotion(spec, fwmg.make_method(method).fit(demos), demos)
-    factory = _SegmentFactory(method, task, 0, {})
-    from experiments.protocol import SEGMENT_FRAMES
-
-    model = fwmg.Segmented(factory, segment_frames=SEGMENT_FRAMES).fit(demos)
+    factories = segment_factories(method, task, 0, {})
+    model = fwmg.Segmented(factories, segment_frames=SEGMENT_FRAMES).fit(demos)
     return FittedMotion(spec, model, demos)
 
 

@@ -24,9 +24,10 @@ from experiments.analysis import (
     AnalysisBlock,
     run_block,
 )
+from experiments.demos import ProtocolDemos
+from experiments.motion import PAPER_METHODS
 from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation, situation_label
 from experiments.plan_options import PlanOptions
-from experiments.protocol import PAPER_METHODS, ProtocolDemos
 from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
 from experiments.results import write_json_atomic
 from experiments.revision import code_revision

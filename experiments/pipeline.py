@@ -13,17 +13,13 @@ from pathlib import Path
 from typing import Any
 
 from experiments.cliargs import resolve_demo_folder
+from experiments.demos import ProtocolDemos, record_protocol_demos
 from experiments.plan_options import PlanOptions
-from experiments.protocol import (
-    ProtocolDemos,
-    SimPipeline,
-    record_protocol_demos,
-    situations_of,
-    trial_specs,
-)
 from experiments.results import ResultsStore, trial_key
 from experiments.runner import Pipeline, RunReport, TrialSpec, run_trials
+from experiments.situations import situations_of
 from experiments.tables import SuccessSummary, write_paired_table, write_success_tables
+from experiments.trial_pipeline import SimPipeline, trial_specs
 
 TRIALS_FILE = "trials.jsonl"
 

@@ -8,7 +8,7 @@
   ``fwmg.LearnedOrientation`` per segment fitted on the training demos' orientations (the
   frames' rigid predictions blended on SO(3), ``docs/multi_frame.md``).
 - **Reference** (:data:`REFERENCE_RULES`), the same for every method: a method's candidate
-  plans (``experiments.protocol.plan_candidates``) are what may vary in its executed plan
+  plans (``experiments.plan_choice.plan_candidates``) are what may vary in its executed plan
   without changing its positions: the reference demo per segment for the frame-weighted family
   (which transforms one), the demo the orientations come from for every other method (TP-GMM,
   augmented TP-GMM, DMP, plugged-in methods), nearest first. ``feasible`` (default) executes

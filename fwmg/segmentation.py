@@ -140,9 +140,10 @@ class Segmented:
     """One method per segment of a multi-frame task, joined into one continuous motion.
 
     Args:
-        method_factory: Called with no arguments once per segment, in segment order, to make
-            a fresh method with ``fit(demos) -> self`` and ``generate(frames, rng=None) ->
-            Trajectory`` (e.g. ``fwmg.FrameWeightedGenerator`` or ``fwmg.TPGMM``).
+        method_factory: Called with no arguments to make a fresh method per segment, with
+            ``fit(demos) -> self`` and ``generate(frames, rng=None) -> Trajectory`` (e.g.
+            ``fwmg.FrameWeightedGenerator`` or ``fwmg.TPGMM``); or a sequence of such
+            factories, one per segment (segment ``k``'s method is ``method_factory[k]()``).
         segment_frames: The frame index pair of each segment (default reach ``(0, 1)`` and
             transport ``(1, 2)``).
         blend_fraction: Joins: each later segment is shifted so it starts where the previous
@@ -162,14 +163,23 @@ class Segmented:
 
     def __init__(
         self,
-        method_factory: Callable[[], _SegmentMethod],
+        method_factory: Callable[[], _SegmentMethod] | Sequence[Callable[[], _SegmentMethod]],
         segment_frames: Sequence[tuple[int, int]] = DEFAULT_SEGMENT_FRAMES,
         blend_fraction: float = 0.25,
     ) -> None:
         if not 0.0 <= blend_fraction <= 1.0:
             raise FwmgError(f"blend_fraction must be in [0, 1], got {blend_fraction!r}.")
-        self.method_factory = method_factory
         self.segment_frames = _check_segment_frames(segment_frames)
+        if callable(method_factory):
+            factories = [method_factory] * len(self.segment_frames)
+        else:
+            factories = list(method_factory)
+            if len(factories) != len(self.segment_frames):
+                raise FwmgError(
+                    f"method_factory has {len(factories)} factories for "
+                    f"{len(self.segment_frames)} segments; give one per segment or one callable."
+                )
+        self.method_factories: list[Callable[[], _SegmentMethod]] = factories
         self.blend_fraction = float(blend_fraction)
         self.methods: list[_SegmentMethod] = []
         self.gripper_states: NDArray[np.float64] | None = None
@@ -184,7 +194,7 @@ class Segmented:
         splits = [split_at_gripper_events(d, self.segment_frames) for d in demos]
         methods = []
         for k in range(len(self.segment_frames)):
-            method = self.method_factory()
+            method = self.method_factories[k]()
             method.fit([segments[k] for segments in splits])
             methods.append(method)
         first = splits[0]

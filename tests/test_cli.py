@@ -254,8 +254,9 @@ def test_feasible_reference_executes_a_plan_the_arm_can_follow(
     executes a later candidate that the check accepts (fwmg: other reference demos; augmented
     TP-GMM: the demo its orientations come from)."""
     import envs
+    from experiments.demos import dataset_files
     from experiments.plan_options import PlanOptions
-    from experiments.protocol import SimPipeline, choose_spec_plan, dataset_files, trial_specs
+    from experiments.trial_pipeline import SimPipeline, choose_spec_plan, trial_specs
 
     situations = envs.situation_set(TASK, "random20")
     files = dataset_files(train_demos / TASK / "train")

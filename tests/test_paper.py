@@ -184,7 +184,7 @@ def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
         assert (out / name).is_file(), name
         if name.endswith(".png"):
             assert_nontrivial_png(out / name)
-    from experiments.protocol import PAPER_METHODS
+    from experiments.motion import PAPER_METHODS
 
     success = (out / "success.md").read_text()
     for m in PAPER_METHODS:

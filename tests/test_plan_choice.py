@@ -9,15 +9,15 @@ import numpy as np
 import pytest
 from test_segmentation import pick_place_demo
 
-from experiments.plan_options import ORIENTATION_RULES, REFERENCE_RULES, PlanOptions
-from experiments.protocol import (
-    FittedMotion,
+from experiments.motion import FittedMotion
+from experiments.plan_choice import (
     PlanCandidate,
     PlanCheck,
     choose_plan,
     generate_motion,
     plan_candidates,
 )
+from experiments.plan_options import ORIENTATION_RULES, REFERENCE_RULES, PlanOptions
 from experiments.runner import FitSpec
 from fwmg import Demonstration, FrameWeightedGenerator, Segmented, Trajectory
 from fwmg.tpgmm import TPGMM

@@ -22,7 +22,7 @@ def test_a_pool_the_expert_could_not_start_gives_no_demos_not_a_crash(
     tmp_path, monkeypatch, capsys
 ) -> None:
     import envs.recording
-    from experiments.protocol import record_demo_set
+    from experiments.demos import record_demo_set
 
     def crash(*args: object, **kwargs: object) -> None:
         raise RuntimeError("simulated expert crash before the first demo")

@@ -49,8 +49,8 @@ def test_revision_changes_with_the_code_only(tree: Path) -> None:
 
 def test_protocol_trials_and_paper_config_carry_the_revision() -> None:
     from experiments.paper import PaperConfig
-    from experiments.protocol import trial_specs
     from experiments.runner import TrialSpec
+    from experiments.trial_pipeline import trial_specs
 
     code = revision.code_revision()
     assert code == hash_now()  # cached per process, equal to a fresh hash of the tree
@@ -62,6 +62,6 @@ def test_protocol_trials_and_paper_config_carry_the_revision() -> None:
     specs: list[TrialSpec] = trial_specs(
         "flower_in_vase", ["fwmg"], "random20", [Situation()], ["d0.npz"], 0
     )
-    assert [s.revision for s in specs] == [code] and specs[0].key[-1] == code
+    assert [s.revision for s in specs] == [code] and code in specs[0].key
     assert specs[0].base_row()["code_revision"] == code
     assert PaperConfig(tasks=("flower_in_vase",)).to_dict()["code_revision"] == code

@@ -153,6 +153,16 @@ def test_works_with_tpgmm(demos: list[Demonstration]) -> None:
     assert traj.gripper is not None and traj.gripper[0] == 0.0 and traj.gripper[-1] == 0.0
 
 
+def test_one_factory_per_segment_builds_each_segment_its_own_method(
+    demos: list[Demonstration],
+) -> None:
+    model = Segmented([FrameWeightedGenerator, lambda: TPGMM(n_components=3)]).fit(demos)
+    assert isinstance(model.methods[0], FrameWeightedGenerator)
+    assert isinstance(model.methods[1], TPGMM)
+    with pytest.raises(FwmgError, match="one per segment"):
+        Segmented([FrameWeightedGenerator])
+
+
 def test_segmented_bad_use_raises(demos: list[Demonstration]) -> None:
     with pytest.raises(NotFittedError, match="fit"):
         Segmented(FrameWeightedGenerator).generate(demos[0].frames)

@@ -1,0 +1,139 @@
+"""The protocol's methods: wired from the registry, fitted per segment, J_DTW.
+
+- **Fitting for execution** (:func:`fit_segmented`): the method's full motion through
+  ``fwmg.Segmented``, one method per segment (reach frames (start, source), transport frames
+  (source, target)); the methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos.
+- **J_DTW** (the paper's metric, ``fwmg.dtw_distance`` on positions) is computed on the
+  transport-and-place segment: methods are fitted on the training demos' transport segments
+  (:func:`fit_transport`) and generate in a demo's (source, target) frames.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+import fwmg
+from experiments.demos import load_demonstrations
+from experiments.runner import FitSpec, spawn_key
+from experiments.segments import SEGMENT_FRAMES, segments, transport_segment
+from experiments.situations import SimSituationSampler
+from fwmg import Demonstration, Frame, Trajectory
+
+PAPER_METHODS = (
+    "fwmg",
+    "tpgmm-augmented",
+    "tpgmm",
+    "fixed-f2-0",
+    "fixed-f2-1",
+    "linear-f2",
+    "switch-f2",
+)
+"""Methods whose success rates ``fwmg paper`` reports: the paper's three and the ablations."""
+
+
+WHOLE_DEMO_METHODS = ("fwmg-direct",)
+"""Methods fitted on the whole 3-frame demos [start, source, target], without segmentation."""
+
+SEEDED_METHODS = ("tpgmm-augmented",)
+"""Methods whose fit draws random numbers; they get a seed derived from the run's seed."""
+
+
+def make_method(
+    name: str, task: str, seed: int, frame_indices: tuple[int, ...] = (1, 2), **overrides: Any
+) -> Any:
+    """A fresh, unfitted method from the registry, with the protocol's wiring.
+
+    ``tpgmm-augmented`` gets a :class:`SimSituationSampler` for the segment's frames and a seed
+    derived from ``seed``, the task and the segment.
+    """
+    kwargs = dict(overrides)
+    if name == "tpgmm-augmented" and "situation_sampler" not in kwargs:
+        kwargs["situation_sampler"] = SimSituationSampler(task, frame_indices)
+    if name in SEEDED_METHODS and "seed" not in kwargs:
+        kwargs["seed"] = int(spawn_key(seed, task, name, *frame_indices).generate_state(1)[0])
+    return fwmg.make_method(name, **kwargs)
+
+
+def segment_factories(
+    name: str, task: str, seed: int, params: dict[str, Any]
+) -> list[Callable[[], Any]]:
+    """One picklable factory per segment of :data:`SEGMENT_FRAMES` for ``fwmg.Segmented``:
+    :func:`make_method` wired for that segment's frames."""
+    return [
+        functools.partial(make_method, name, task, seed, tuple(frames), **params)
+        for frames in SEGMENT_FRAMES
+    ]
+
+
+@dataclass
+class FittedMotion:
+    """A method fitted for execution, with what generating a full plan needs."""
+
+    spec: FitSpec
+    model: Any
+    demos: list[Demonstration]
+    _learned: list[Any] | None = None
+
+    def learned_orientations(self) -> list[Any]:
+        """One ``fwmg.LearnedOrientation`` per segment, fitted on the demos' segments (aligned
+        by the paper's frame-weighted fit of the segment, whatever the method), on first use."""
+        if self._learned is None:
+            split = [segments(d) for d in self.demos]
+            self._learned = [
+                fwmg.LearnedOrientation().fit([s[k] for s in split])
+                for k in range(len(SEGMENT_FRAMES))
+            ]
+        return self._learned
+
+    def settings(self) -> list[dict[str, Any]]:
+        """Each segment method's chosen settings (``fwmg.method_settings``, e.g. TP-GMM's
+        tuned regularisation and components), reach first; recorded in every trial row."""
+        return [fwmg.method_settings(m) for m in getattr(self.model, "methods", [self.model])]
+
+
+def fit_segmented(spec: FitSpec) -> FittedMotion:
+    """Fit ``spec.method`` per segment on the demo files of ``spec`` (deterministic); the
+    methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos instead."""
+    demos = load_demonstrations(spec.demos)
+    if spec.method in WHOLE_DEMO_METHODS:
+        method = make_method(spec.method, spec.task, spec.seed, (0, 1, 2), **dict(spec.params))
+        return FittedMotion(spec=spec, model=method.fit(demos), demos=demos)
+    factories = segment_factories(spec.method, spec.task, spec.seed, dict(spec.params))
+    model = fwmg.Segmented(factories, segment_frames=SEGMENT_FRAMES).fit(demos)
+    return FittedMotion(spec=spec, model=model, demos=demos)
+
+
+def fit_transport(
+    name: str, task: str, demos: Sequence[Demonstration], seed: int, **overrides: Any
+) -> Any:
+    """``name`` fitted on the transport segments of ``demos`` (the J_DTW protocol)."""
+    return fit_segment_model(name, task, [transport_segment(d) for d in demos], seed, **overrides)
+
+
+def fit_segment_model(
+    name: str, task: str, segments: Sequence[Demonstration], seed: int, **overrides: Any
+) -> Any:
+    """``name`` fitted on transport segments (two frames: source, target) already split."""
+    return make_method(name, task, seed, (1, 2), **overrides).fit(list(segments))
+
+
+def generate_transport(
+    model: Any, frames: Sequence[Frame], rng: np.random.Generator, reference: int | None = None
+) -> Trajectory:
+    """A transport-segment model's trajectory for ``frames``; ``reference`` (a demo index) for
+    methods that transform a reference demo (they have ``select_reference``), ignored by the
+    others, whose output does not depend on one."""
+    if reference is not None and hasattr(model, "select_reference"):
+        return model.generate(list(frames), rng=rng, reference=reference)  # type: ignore[no-any-return]
+    return model.generate(list(frames), rng=rng)  # type: ignore[no-any-return]
+
+
+def jdtw(X: NDArray[np.float64], Y: NDArray[np.float64]) -> float:
+    """The paper's J_DTW between two position sequences (normalised DTW, metres)."""
+    return float(fwmg.dtw_distance(X, Y))

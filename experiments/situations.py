@@ -1,0 +1,87 @@
+"""The protocol's situations: named sets or seeded samples, and their task frames.
+
+Every function here that touches MuJoCo imports ``envs`` lazily, so that the pipeline's core
+(runner, results, tables, plots) imports without it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from experiments.runner import spawn_key
+from fwmg import Frame
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
+    from envs.task_env import TaskEnv
+
+SITUATION_SETS = ("random20", "validation", "train")
+"""Named situation sets; an integer N means N situations sampled from the seed."""
+
+
+def situation_from_dict(params: dict[str, Any]) -> Situation:
+    """The situation a trial spec's ``situation_params`` describe."""
+    import envs
+
+    return envs.Situation.from_dict(params)
+
+
+def start_frame(env: TaskEnv) -> Frame:
+    """The start frame (right TCP) of a freshly built or reset scene."""
+    pos, quat = env.tcp_pose()
+    return Frame.from_pose(pos, quat)
+
+
+def situation_frames(task: str, situation: Situation, env: TaskEnv | None = None) -> list[Frame]:
+    """[start (TCP at t=0), source (frame 1), target (frame 2)] of a situation.
+
+    Source and target come from the situation's numbers (``envs.validation.situation_frames``),
+    which is what the scene is built from. The start frame is read from ``env``, the scene of
+    ``situation`` freshly built or reset, or from a scene built here when ``env`` is None (the
+    right arm starts at the same home pose in every situation, bit for bit).
+    """
+    import envs
+    from envs.validation import situation_frames as container_frames
+
+    start = start_frame(envs.make(task, situation) if env is None else env)
+    source, target = container_frames(envs.get_task(task), situation)
+    return [start, source, target]
+
+
+def situations_of(task: str, which: str | int, seed: int) -> list[Situation]:
+    """The situations of a named set, or ``which`` situations sampled from ``seed``."""
+    import envs
+
+    if isinstance(which, int):
+        return list(
+            envs.sample_situations(
+                task, which, np.random.default_rng(spawn_key(seed, task, "situations"))
+            )
+        )
+    return list(envs.situation_set(task, which))
+
+
+@dataclass(frozen=True)
+class SimSituationSampler:
+    """``situation_sampler`` for augmented TP-GMM: frames of simulator-sampled situations.
+
+    Draws a situation with ``envs.sample_situations`` (reachable, collision-free, seeded by the
+    generator passed in) and returns the frames ``frame_indices`` of [start, source, target]
+    (the scene is built only when the start frame, index 0, is asked for).
+    """
+
+    task: str
+    frame_indices: tuple[int, ...] = (1, 2)
+
+    def __call__(self, rng: np.random.Generator) -> list[Frame]:
+        import envs
+        from envs.validation import situation_frames as container_frames
+
+        situation = envs.sample_situations(self.task, 1, rng)[0]
+        source, target = container_frames(envs.get_task(self.task), situation)
+        start = start_frame(envs.make(self.task, situation)) if 0 in self.frame_indices else None
+        frames = [start, source, target]
+        return [f for f in (frames[i] for i in self.frame_indices) if f is not None]

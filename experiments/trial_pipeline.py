@@ -1,0 +1,129 @@
+"""The runner's pipeline for simulated trials (:class:`SimPipeline`) and the trial specs of
+a task (:func:`trial_specs`): fit per segment, choose the plan, execute it, score it.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from experiments.demos import load_demonstration
+from experiments.motion import FittedMotion, fit_segmented, jdtw
+from experiments.plan_choice import ChosenPlan, choose_plan, ik_check
+from experiments.plan_options import PlanOptions
+from experiments.results import Row
+from experiments.revision import code_revision
+from experiments.runner import FitSpec, TrialSpec
+from experiments.segments import transport_part, transport_segment
+from experiments.situations import situation_frames, situation_from_dict
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
+    from envs.task_env import TaskEnv
+
+TRIAL_FIELDS = (
+    "success",
+    "reason",
+    "detail",
+    "contact",
+    "tracking_error",
+    "events",
+    "sim_time_s",
+    "plan_duration_s",
+    "build_time_s",
+)
+"""Fields of ``TrialOutcome.to_dict()`` copied into a trial row."""
+
+
+def choose_spec_plan(
+    model: FittedMotion, spec: TrialSpec, env: TaskEnv | None = None
+) -> ChosenPlan:
+    """:func:`choose_plan` for trial ``spec`` (its situation, seed and ``variant``).
+
+    Args:
+        model: the fitted method.
+        spec: the trial.
+        env: the trial's scene, freshly built (``envs.make(spec.task, situation)``): the start
+            frame is read from it and the IK check runs in it; None builds one.
+    """
+    import envs
+
+    situation = situation_from_dict(spec.situation_params)
+    env = envs.make(spec.task, situation) if env is None else env
+    return choose_plan(
+        model,
+        situation_frames(spec.task, situation, env),
+        spec.rng(),
+        PlanOptions.from_variant(spec.variant),
+        functools.partial(ik_check, spec.task, situation, env),
+    )
+
+
+@dataclass(frozen=True)
+class SimPipeline:
+    """The runner's pipeline for simulated trials: fit per segment, generate, execute."""
+
+    def fit(self, spec: FitSpec) -> FittedMotion:
+        return fit_segmented(spec)
+
+    def trial(self, model: FittedMotion, spec: TrialSpec) -> Row:
+        import envs
+        from envs.plan import Plan
+        from envs.trial import run_trial
+
+        situation = situation_from_dict(spec.situation_params)
+        env = envs.make(spec.task, situation)  # one scene for the plan check and the trial
+        chosen = choose_spec_plan(model, spec, env)
+        traj = chosen.trajectory
+        plan = Plan.from_trajectory(traj)
+        env.reset()
+        outcome = run_trial(spec.task, situation, plan, env=env)
+        result = outcome.to_dict(include_log=False)
+        row: Row = {k: result.get(k) for k in TRIAL_FIELDS}
+        row.update(chosen.row_fields())
+        row["settings"] = model.settings()
+        row["success"] = bool(outcome.success)
+        row["trial_wall_time_s"] = result.get("wall_time_s")
+        row["plan_points"] = len(plan)
+        row["dtw"] = None
+        if spec.ground_truth:
+            gt = transport_segment(load_demonstration(spec.ground_truth))
+            row["dtw"] = jdtw(transport_part(traj), gt.positions)
+        return row
+
+
+def trial_specs(
+    task: str,
+    methods: Sequence[str],
+    situation_set: str,
+    situations: Sequence[Situation],
+    train_demos: Sequence[str],
+    seed: int,
+    ground_truth: Sequence[str] | None = None,
+    options: PlanOptions | None = None,
+) -> list[TrialSpec]:
+    """One trial per (method, situation) of a task; ``options`` are the plans' rules
+    (:class:`~experiments.plan_options.PlanOptions`), recorded as the trials' ``variant``."""
+    variant = (options or PlanOptions()).variant
+    revision = code_revision()
+    specs = []
+    for m in methods:
+        fit = FitSpec(task=task, method=m, demos=tuple(str(p) for p in train_demos), seed=seed)
+        for i, s in enumerate(situations):
+            specs.append(
+                TrialSpec(
+                    task=task,
+                    method=m,
+                    situation_set=situation_set,
+                    situation=i,
+                    seed=seed,
+                    fit=fit,
+                    situation_params=s.to_dict(),
+                    ground_truth=None if ground_truth is None else str(ground_truth[i]),
+                    variant=variant,
+                    revision=revision,
+                )
+            )
+    return specs
