@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from envs import scene
 from envs.control import ArmIK, ControlConfig, ReachMonitor, arms_impedance
+from envs.registry import get_task
 from envs.success import (
     GRASP_TIMEOUT_S,
     AlarmScreen,
@@ -38,7 +39,6 @@ from envs.success import (
     judge,
     offending_contact,
     pair_table,
-    task_checks,
 )
 
 
@@ -115,7 +115,7 @@ class Episode:
         ):
             raise RuntimeError("The right arm's joints must be consecutive in the scene.")
         self.categories = geom_categories(m, ids)
-        self.checks = task_checks(task)
+        self.checks = get_task(task).checks
 
         # Per tick only raw copies are logged (cheap); logs are derived from them.
         n = capacity + 1

@@ -65,83 +65,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from envs.expert_config import ExpertConfig
 from envs.plan import Plan, TimingConfig, min_jerk, quaternion_angle, slerp
+from envs.registry import get_task
 from fwmg.demo_file import DemoRecord
 from fwmg.frames import Frame
 
 Vec = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class ExpertNoise:
-    """Ranges of the expert's variability (uniform unless said otherwise).
-
-    Attributes:
-        grasp_shift: Shift of the grasp along the object axis (source z), metres, +- this.
-        via_point_std: Standard deviation of the Gaussian offset of each free via-point, m.
-        lift_extra: Extra lift along the source axis, metres, in [0, this].
-        preplace_extra: Extra pre-placement distance along the target axis, in [0, this].
-        path_height: Extra height of the carry curve's control points, metres, in [0, this].
-        speed_scale: Range (lo, hi) multiplying the nominal speed and rotation rate.
-        dwell_scale: Range (lo, hi) multiplying the dwell times.
-    """
-
-    grasp_shift: float = 0.004
-    via_point_std: float = 0.004
-    lift_extra: float = 0.03
-    preplace_extra: float = 0.03
-    path_height: float = 0.08
-    speed_scale: tuple[float, float] = (0.8, 1.2)
-    dwell_scale: tuple[float, float] = (0.85, 1.25)
-
-
-@dataclass(frozen=True)
-class ExpertConfig:
-    """Nominal geometry and timing of the expert's plan (see the module docstring).
-
-    Attributes:
-        approach_distance: Back-off of the pre-grasp pose along the tool's -z axis, m.
-        grasp_offset: Shift of the grasp from ``env.grasp_pose()`` along the source axis, m
-            (negative: lower, nearer the object's centre of mass, so that gravity twists the
-            object less in the grasp when it is tilted).
-        clearance: Distance of the object's lowest point beyond the container opening at the
-            end of the lift and at the pre-placement pose, m.
-        place_height: Height above the resting placement at which the object is released, m.
-        carry_handle: Length of the carry curve's tangents along the two axes, m.
-        carry_min_radius: Least horizontal distance of the carry's midpoint from the right
-            arm's base (plus up to 5 cm at random), m, or None (no such rule): the
-            ``base-avoiding`` style's world-fixed detour.
-        speed: Nominal peak TCP speed, m/s.
-        rotation_rate: Nominal peak rotation rate, rad/s.
-        grasp_dwell_s: Hold after closing the gripper, s.
-        release_dwell_s: Hold after opening the gripper, s.
-        withdraw_distance: After the release, the open hand slides out along the target axis
-            by this much (times 1 to 1.3 at random), m, before the trial's own retreat.
-        dt: Spacing of the plan's knots, s.
-        grasp_rotations: Grasp sides to try, in order: rad about the object axis from the
-            preferred side (:func:`preferred_grasp_rotation`); multiples of 22.5 degrees suit
-            both objects (the roller is a ring of 16 faces).
-        ik_tolerance: Largest IK error (:func:`check_plan`, m) of an acceptable plan.
-        noise: Ranges of the variability.
-    """
-
-    approach_distance: float = 0.08
-    grasp_offset: float = 0.0
-    clearance: float = 0.03
-    place_height: float = 0.005
-    carry_handle: float = 0.12
-    carry_min_radius: float | None = None
-    speed: float = 0.3
-    rotation_rate: float = 1.0
-    grasp_dwell_s: float = 0.6
-    release_dwell_s: float = 0.6
-    withdraw_distance: float = 0.0
-    dt: float = 0.01
-    grasp_rotations: tuple[float, ...] = tuple(
-        np.radians([0.0, *(sign * 22.5 * k for k in range(1, 8) for sign in (1, -1)), 180.0])
-    )
-    ik_tolerance: float = 0.008
-    noise: ExpertNoise = field(default_factory=ExpertNoise)
 
 
 @dataclass(frozen=True, eq=False)
@@ -486,21 +416,12 @@ def check_style(style: str) -> str:
 
 
 def expert_config(task: str, style: str = DEFAULT_STYLE) -> ExpertConfig:
-    """The expert's nominal configuration for ``task`` (lift and placement clearances) in
-    ``style`` (:data:`EXPERT_STYLES`)."""
-    config = EXPERT_CONFIGS.get(task, ExpertConfig())
+    """The expert's nominal configuration for ``task`` (the task module's ``EXPERT``: lift and
+    placement clearances) in ``style`` (:data:`EXPERT_STYLES`)."""
+    config = get_task(task).expert
     if check_style(style) == "base-avoiding":
         config = replace(config, carry_min_radius=BASE_AVOIDING_RADIUS)
     return config
-
-
-EXPERT_CONFIGS: dict[str, ExpertConfig] = {
-    # Lower on the stem, nearer the flower's centre of mass: less twist in the grasp.
-    "flower_in_vase": ExpertConfig(grasp_offset=-0.06, withdraw_distance=0.04),
-    # Higher on the roller: the hand keeps clear of the left hand holding the target's base.
-    "roller_on_holder": ExpertConfig(grasp_offset=0.03, withdraw_distance=0.06),
-}
-"""Per-task overrides of :class:`ExpertConfig` (tasks not listed use the defaults)."""
 
 
 def _log_array(log: Any, *names: str) -> Vec:

@@ -7,6 +7,8 @@ from types import ModuleType
 from typing import Any
 
 from envs.errors import UnknownTaskError
+from envs.expert_config import ExpertConfig
+from envs.success import TaskChecks
 from envs.tasks import flower_in_vase, roller_on_holder
 from envs.tasks.common import GeomDef, SituationRanges
 from fwmg.frames import Frame
@@ -21,12 +23,22 @@ class TaskSpec:
         config: The task's frozen config dataclass (``physics_dt``, ``control_dt``,
             ``horizon_s``, object sizes and masses, ``ranges``).
         module: The task module (``container_geoms``, ``object_geoms``, ``object_in_container``,
-            ``grasp_in_object``, ``left_tcp_in_container``).
+            ``grasp_in_object``, ``left_tcp_in_container``, ``CHECKS``, ``EXPERT``).
     """
 
     name: str
     config: Any
     module: ModuleType
+
+    @property
+    def checks(self) -> TaskChecks:
+        """The success predicates' geometric tests (the module's ``CHECKS``)."""
+        return self.module.CHECKS  # type: ignore[no-any-return]
+
+    @property
+    def expert(self) -> ExpertConfig:
+        """The scripted expert's settings for this task (the module's ``EXPERT``)."""
+        return self.module.EXPERT  # type: ignore[no-any-return]
 
     @property
     def ranges(self) -> SituationRanges:

@@ -1,5 +1,7 @@
-"""Success predicates and contact classification of both tasks: plain functions of the model, the
-data, the scene ids (``envs.task_env.SceneIds``) and the trial's contact history.
+"""Success machinery of every task: contact classification and the judge, plain functions of the
+model, the data, the scene ids (``envs.task_env.SceneIds``) and the trial's contact history.
+Each task's own geometric tests (its :class:`TaskChecks`, ``CHECKS``) and predicate
+(``success``) live in its module, ``envs/tasks/<task>.py``; the terms below define them.
 
 Terms (container frame ``C``: origin at the vase mouth / rod tip, z along the container axis out
 of the opening / up the rod; the target's ``C`` is read from the ``target_frame`` site in the
@@ -23,12 +25,12 @@ current data, since the target moves with the left hand):
   roller's lower end face (the end face with the smaller ``z_C``) is more than 5 mm above the rod
   tip.
 * **Release**: the first open command after a grasp.
-* **Flower in cavity** (``flower_in_cavity``): the stem's lower end has
-  ``-vase_height - 0.01 < z_C < -0.01`` m (at least 1 cm below the rim, not below the vase) and
-  a distance ``r_C`` from the vase axis below the inner radius (3.1 cm).
-* **Roller threaded** (``roller_threaded``): the centre of the roller's lower end face is more
-  than 5 mm below the rod tip (``ROLLER_THREAD_DEPTH``) and less than the hole radius (1.5 cm)
-  from the rod axis, so the rod axis passes through the hole.
+* **Flower in cavity** (``envs.tasks.flower_in_vase.flower_in_cavity``): the stem's lower
+  end has ``-vase_height - 0.01 < z_C < -0.01`` m (at least 1 cm below the rim, not below
+  the vase) and a distance ``r_C`` from the vase axis below the inner radius (3.1 cm).
+* **Roller threaded** (``envs.tasks.roller_on_holder.roller_threaded``): the centre of the
+  roller's lower end face is more than 5 mm below the rod tip (``THREAD_DEPTH``) and less than
+  the hole radius (1.5 cm) from the rod axis, so the rod axis passes through the hole.
 
 Collisions (the first one ends the trial; its geoms, bodies, time, normal force and position
 are kept):
@@ -45,13 +47,12 @@ are kept):
   joint never collide, see ``assets/panda/panda.xml``), as on the real robot, whose links would
   hit each other.
 
-Outcome at the end of the trial (``judge``; ``flower_in_vase_success``,
-``roller_on_holder_success``):
+Outcome at the end of the trial (``judge``; each task module's ``success``):
 
 * success: a grasp, then lift-off, then release happened, with no collision and no loss, and at
   the final check (after the retreat and 1 s of settling, so at least 1 s after release) the
   object is placed: flower: in the target cavity; roller: threaded on the target rod with its
-  lower end face at least 2 cm (``ROLLER_MIN_DEPTH``) below the rod tip; in both, the object
+  lower end face at least 2 cm (``MIN_DEPTH``) below the rod tip; in both, the object
   touches the target container (it rests on it), is not held, and its speed is below 0.05 m/s
   (``REST_SPEED``).
 * otherwise, in this order: the collision's reason; ``grasp_failed`` (no grasp, or no lift-off);
@@ -63,7 +64,6 @@ Outcome at the end of the trial (``judge``; ``flower_in_vase_success``,
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -90,15 +90,6 @@ CONTACT_FORCE_MIN = 0.01
 
 LIFT_CLEARANCE = 0.005
 """Height above the source rim / rod tip that counts as lifted out, m."""
-
-FLOWER_RIM_DEPTH = 0.01
-"""How far below the rim the stem's lower end must be to be inside the cavity, m."""
-
-ROLLER_THREAD_DEPTH = 0.005
-"""How far below the rod tip the roller's lower end must be for the rod to be threaded, m."""
-
-ROLLER_MIN_DEPTH = 0.02
-"""Depth below the rod tip of the roller's lower end for a final placement, m."""
 
 REST_SPEED = 0.05
 """Largest object speed (m/s) at the final check."""
@@ -265,57 +256,6 @@ def object_pose(data: mujoco.MjData, ids: Any) -> tuple[NDArray[np.float64], NDA
     return data.xpos[ids.object_body].copy(), data.xmat[ids.object_body].reshape(3, 3).copy()
 
 
-# Flower in vase -------------------------------------------------------------------------------
-
-
-def flower_foot(data: mujoco.MjData, ids: Any, site: int) -> NDArray[np.float64]:
-    """(3,) the stem's lower end (flower frame origin) in the container frame of ``site``."""
-    return to_frame(site_frame(data, site), data.xpos[ids.object_body])
-
-
-def flower_in_cavity(config: Any, foot_C: NDArray[np.float64]) -> bool:
-    """``FLOWER_IN_CAVITY``: the stem's lower end is inside the vase cavity (frame ``C``)."""
-    r = math.hypot(foot_C[0], foot_C[1])
-    floor = -config.vase_height
-    return bool(floor - 0.01 < foot_C[2] < -FLOWER_RIM_DEPTH and r < config.vase_inner_radius)
-
-
-def flower_out_of_vase(config: Any, foot_C: NDArray[np.float64]) -> bool:
-    """The stem's lower end is more than ``LIFT_CLEARANCE`` above the rim."""
-    return bool(foot_C[2] > LIFT_CLEARANCE)
-
-
-def flower_contact_inside(config: Any, point_C: NDArray[np.float64]) -> bool:
-    """A contact point (frame ``C``) on the cavity's inner wall or floor, not rim or outside."""
-    r = math.hypot(point_C[0], point_C[1])
-    return bool(r <= config.vase_inner_radius + config.vase_wall / 2 and point_C[2] < -0.003)
-
-
-# Roller on holder -----------------------------------------------------------------------------
-
-
-def roller_lower_end(data: mujoco.MjData, ids: Any, site: int, config: Any) -> NDArray[np.float64]:
-    """(3,) centre of the roller's lower end face (smaller ``z_C``) in the frame of ``site``."""
-    frame = site_frame(data, site)
-    pos, R = object_pose(data, ids)
-    half = config.roller_length / 2
-    ends = to_frame(frame, np.stack([pos + half * R[:, 2], pos - half * R[:, 2]]))
-    return np.asarray(ends[int(np.argmin(ends[:, 2]))])
-
-
-def roller_threaded(
-    config: Any, end_C: NDArray[np.float64], depth: float = ROLLER_THREAD_DEPTH
-) -> bool:
-    """``ROLLER_THREADED``: the lower end face is ``depth`` below the rod tip, around the rod."""
-    r = math.hypot(end_C[0], end_C[1])
-    return bool(end_C[2] < -depth and r < config.roller_inner_radius)
-
-
-def roller_off_rod(config: Any, end_C: NDArray[np.float64]) -> bool:
-    """The roller's lower end face is more than ``LIFT_CLEARANCE`` above the rod tip."""
-    return bool(end_C[2] > LIFT_CLEARANCE)
-
-
 # Task checks ----------------------------------------------------------------------------------
 
 
@@ -336,51 +276,11 @@ class TaskChecks:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-def _flower_out_of_source(model: Any, data: mujoco.MjData, ids: Any, config: Any) -> bool:
-    return flower_out_of_vase(config, flower_foot(data, ids, ids.source_site))
-
-
-def _flower_target_allowed(
-    model: Any, data: mujoco.MjData, ids: Any, config: Any, point: NDArray[np.float64]
-) -> bool:
-    frame = site_frame(data, ids.target_site)
-    foot = to_frame(frame, data.xpos[ids.object_body])
-    return flower_in_cavity(config, foot) and flower_contact_inside(config, to_frame(frame, point))
-
-
-def _flower_placed(model: Any, data: mujoco.MjData, ids: Any, config: Any) -> bool:
-    return flower_in_cavity(config, flower_foot(data, ids, ids.target_site))
-
-
-def _roller_out_of_source(model: Any, data: mujoco.MjData, ids: Any, config: Any) -> bool:
-    return roller_off_rod(config, roller_lower_end(data, ids, ids.source_site, config))
-
-
-def _roller_target_allowed(
-    model: Any, data: mujoco.MjData, ids: Any, config: Any, point: NDArray[np.float64]
-) -> bool:
-    return roller_threaded(config, roller_lower_end(data, ids, ids.target_site, config))
-
-
-def _roller_placed(model: Any, data: mujoco.MjData, ids: Any, config: Any) -> bool:
-    end = roller_lower_end(data, ids, ids.target_site, config)
-    return roller_threaded(config, end, depth=ROLLER_MIN_DEPTH)
-
-
-TASK_CHECKS: dict[str, TaskChecks] = {
-    "flower_in_vase": TaskChecks(_flower_out_of_source, _flower_target_allowed, _flower_placed),
-    "roller_on_holder": TaskChecks(_roller_out_of_source, _roller_target_allowed, _roller_placed),
-}
-"""Geometric checks per registered task name."""
-
-
 def task_checks(task: str) -> TaskChecks:
-    try:
-        return TASK_CHECKS[task]
-    except KeyError:
-        raise KeyError(
-            f"No success checks for task {task!r}; known: {sorted(TASK_CHECKS)}."
-        ) from None
+    """The checks of the registered task ``task`` (its module's ``CHECKS``)."""
+    from envs.registry import get_task  # the task modules import this module
+
+    return get_task(task).checks
 
 
 # Contacts in the current data -----------------------------------------------------------------
@@ -588,17 +488,3 @@ def judge(
         and speed < REST_SPEED
     )
     return Verdict(True, None) if placed else Verdict(False, "not_placed")
-
-
-def flower_in_vase_success(
-    model: mujoco.MjModel, data: mujoco.MjData, ids: Any, history: ContactHistory, config: Any
-) -> Verdict:
-    """Flower-in-vase success predicate (module docstring)."""
-    return judge("flower_in_vase", model, data, ids, history, config)
-
-
-def roller_on_holder_success(
-    model: mujoco.MjModel, data: mujoco.MjData, ids: Any, history: ContactHistory, config: Any
-) -> Verdict:
-    """Roller-on-holder success predicate (module docstring)."""
-    return judge("roller_on_holder", model, data, ids, history, config)

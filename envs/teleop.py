@@ -526,9 +526,11 @@ class TeleopController:
 
     def placed(self) -> bool:
         """The task's own placement predicate (``envs.success``) in the current state."""
-        from envs.success import task_checks
+        from envs.registry import get_task
 
-        return bool(task_checks(self.task).placed(self.model, self.data, self.ids, self.env.config))
+        return bool(
+            get_task(self.task).checks.placed(self.model, self.data, self.ids, self.env.config)
+        )
 
     # -- output --------------------------------------------------------------------------
 

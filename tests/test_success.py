@@ -10,6 +10,7 @@ import envs
 from envs import success
 from envs.control import ControlConfig, arms_impedance
 from envs.success import ContactHistory, alarm_matrix, judge, offending_contact, pair_table
+from envs.tasks import flower_in_vase, roller_on_holder
 from fwmg.frames import Frame
 
 GRASPED = {"grasp_time": 1.0, "lift_off_time": 2.0}
@@ -67,13 +68,15 @@ def _verdict_after_release(task: str, env: envs.TaskEnv) -> success.Verdict:
 def test_flower_cavity_predicate_on_points() -> None:
     cfg = envs.get_task("flower_in_vase").config
     floor = -cfg.vase_height + cfg.vase_bottom
-    assert success.flower_in_cavity(cfg, np.array([0.0, 0.0, floor]))
-    assert success.flower_in_cavity(cfg, np.array([0.02, 0.0, -0.05]))
-    assert not success.flower_in_cavity(cfg, np.array([0.0, 0.0, 0.002]))  # at the rim
-    assert not success.flower_in_cavity(cfg, np.array([0.033, 0.0, -0.002]))  # on the rim
-    assert not success.flower_in_cavity(cfg, np.array([0.05, 0.0, -0.05]))  # outside the wall
-    assert success.flower_out_of_vase(cfg, np.array([0.0, 0.0, 0.01]))
-    assert not success.flower_out_of_vase(cfg, np.array([0.0, 0.0, -0.01]))
+    assert flower_in_vase.flower_in_cavity(cfg, np.array([0.0, 0.0, floor]))
+    assert flower_in_vase.flower_in_cavity(cfg, np.array([0.02, 0.0, -0.05]))
+    assert not flower_in_vase.flower_in_cavity(cfg, np.array([0.0, 0.0, 0.002]))  # at the rim
+    assert not flower_in_vase.flower_in_cavity(cfg, np.array([0.033, 0.0, -0.002]))  # on the rim
+    assert not flower_in_vase.flower_in_cavity(
+        cfg, np.array([0.05, 0.0, -0.05])
+    )  # outside the wall
+    assert flower_in_vase.flower_out_of_vase(cfg, np.array([0.0, 0.0, 0.01]))
+    assert not flower_in_vase.flower_out_of_vase(cfg, np.array([0.0, 0.0, -0.01]))
 
 
 def test_flower_placed_in_target_is_success() -> None:
@@ -86,7 +89,7 @@ def test_flower_placed_in_target_is_success() -> None:
     assert judge(task, env.model, env.data, env.ids, history, env.config) == success.Verdict(
         True, None
     )
-    assert success.flower_in_vase_success(env.model, env.data, env.ids, history, env.config).success
+    assert flower_in_vase.success(env.model, env.data, env.ids, history, env.config).success
     # The same state with an incomplete history fails for the right reason.
     for kwargs, reason in [
         ({}, "grasp_failed"),
@@ -168,7 +171,7 @@ def test_roller_threaded_on_target_is_success() -> None:
     _place(env, _in_container(env, 1, rest.compose(Frame(np.eye(3), [0.0, 0.0, 0.003]))))
     _settle(env, 1.0)
     history = ContactHistory(**GRASPED, release_time=3.0)
-    verdict = success.roller_on_holder_success(env.model, env.data, env.ids, history, env.config)
+    verdict = roller_on_holder.success(env.model, env.data, env.ids, history, env.config)
     assert verdict == success.Verdict(True, None)
 
 
@@ -179,8 +182,8 @@ def test_roller_on_the_rod_tip_is_collision_target_then_not_placed() -> None:
     # Roller axis 2 cm off the rod axis, lower end 2 mm into the rod tip: not threaded.
     local = Frame(np.eye(3), [0.02, 0.0, cfg.roller_length / 2 - 0.002])
     _place(env, _in_container(env, 1, local))
-    end = success.roller_lower_end(env.data, env.ids, env.ids.target_site, cfg)
-    assert not success.roller_threaded(cfg, end)
+    end = roller_on_holder.roller_lower_end(env.data, env.ids, env.ids.target_site, cfg)
+    assert not roller_on_holder.roller_threaded(cfg, end)
     contact = _offending(task, env, lifted=True, released=False)
     assert contact is not None and contact.reason == "collision_target"
     assert _verdict_after_release(task, env) == success.Verdict(False, "not_placed")

@@ -10,10 +10,24 @@ the stem from the side a few centimetres below the head; the left hand grips the
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
+import mujoco
 import numpy as np
+from numpy.typing import NDArray
 
+from envs.expert_config import ExpertConfig
+from envs.success import (
+    LIFT_CLEARANCE,
+    ContactHistory,
+    TaskChecks,
+    Verdict,
+    judge,
+    site_frame,
+    to_frame,
+)
 from envs.tasks.common import (
     GeomDef,
     Range,
@@ -26,6 +40,9 @@ from envs.tasks.common import (
     situation_ranges,
 )
 from fwmg.frames import Frame
+
+if TYPE_CHECKING:
+    from envs.task_env import SceneIds
 
 NAME = "flower_in_vase"
 
@@ -196,3 +213,81 @@ def grasp_in_object(config: FlowerInVaseConfig, approach_yaw: float) -> Frame:
 
 def left_tcp_in_container(config: FlowerInVaseConfig) -> Frame:
     return left_hand_mount(config.left_grip_depth)
+
+
+# Success predicates (the terms of ``envs.success``'s docstring) ------------------------------
+
+RIM_DEPTH = 0.01
+"""How far below the rim the stem's lower end must be to be inside the cavity, m."""
+
+
+def flower_foot(data: mujoco.MjData, ids: SceneIds, site: int) -> NDArray[np.float64]:
+    """(3,) the stem's lower end (flower frame origin) in the container frame of ``site``."""
+    return to_frame(site_frame(data, site), data.xpos[ids.object_body])
+
+
+def flower_in_cavity(config: FlowerInVaseConfig, foot_C: NDArray[np.float64]) -> bool:
+    """The stem's lower end (frame ``C``) is inside the vase cavity: at least ``RIM_DEPTH``
+    below the rim, not below the vase, nearer the axis than the inner radius."""
+    r = math.hypot(foot_C[0], foot_C[1])
+    floor = -config.vase_height
+    return bool(floor - 0.01 < foot_C[2] < -RIM_DEPTH and r < config.vase_inner_radius)
+
+
+def flower_out_of_vase(config: FlowerInVaseConfig, foot_C: NDArray[np.float64]) -> bool:
+    """The stem's lower end is more than ``LIFT_CLEARANCE`` above the rim."""
+    return bool(foot_C[2] > LIFT_CLEARANCE)
+
+
+def flower_contact_inside(config: FlowerInVaseConfig, point_C: NDArray[np.float64]) -> bool:
+    """A contact point (frame ``C``) on the cavity's inner wall or floor, not rim or outside."""
+    r = math.hypot(point_C[0], point_C[1])
+    return bool(r <= config.vase_inner_radius + config.vase_wall / 2 and point_C[2] < -0.003)
+
+
+def out_of_source(
+    model: mujoco.MjModel, data: mujoco.MjData, ids: SceneIds, config: FlowerInVaseConfig
+) -> bool:
+    """Lift-off: the stem's lower end is out of the source vase."""
+    return flower_out_of_vase(config, flower_foot(data, ids, ids.source_site))
+
+
+def target_contact_allowed(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    ids: SceneIds,
+    config: FlowerInVaseConfig,
+    point: NDArray[np.float64],
+) -> bool:
+    """Resting contact in the target: the flower is in the cavity and the contact inside it."""
+    frame = site_frame(data, ids.target_site)
+    foot = to_frame(frame, data.xpos[ids.object_body])
+    return flower_in_cavity(config, foot) and flower_contact_inside(config, to_frame(frame, point))
+
+
+def placed(
+    model: mujoco.MjModel, data: mujoco.MjData, ids: SceneIds, config: FlowerInVaseConfig
+) -> bool:
+    """The flower stands in the target vase's cavity."""
+    return flower_in_cavity(config, flower_foot(data, ids, ids.target_site))
+
+
+CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed)
+"""The geometric tests the trial's monitor and ``envs.success.judge`` use."""
+
+
+def success(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    ids: SceneIds,
+    history: ContactHistory,
+    config: FlowerInVaseConfig,
+) -> Verdict:
+    """Flower-in-vase success predicate (``envs.success``'s docstring)."""
+    return judge(NAME, model, data, ids, history, config)
+
+
+# The scripted expert's settings -------------------------------------------------------------
+
+EXPERT = ExpertConfig(grasp_offset=-0.06, withdraw_distance=0.04)
+"""Lower on the stem, nearer the flower's centre of mass: less twist in the grasp."""

@@ -11,9 +11,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
+import mujoco
 import numpy as np
+from numpy.typing import NDArray
 
+from envs.expert_config import ExpertConfig
+from envs.success import (
+    LIFT_CLEARANCE,
+    ContactHistory,
+    TaskChecks,
+    Verdict,
+    judge,
+    object_pose,
+    site_frame,
+    to_frame,
+)
 from envs.tasks.common import (
     GeomDef,
     Range,
@@ -26,6 +40,9 @@ from envs.tasks.common import (
     situation_ranges,
 )
 from fwmg.frames import Frame
+
+if TYPE_CHECKING:
+    from envs.task_env import SceneIds
 
 NAME = "roller_on_holder"
 
@@ -178,3 +195,84 @@ def grasp_in_object(config: RollerOnHolderConfig, approach_yaw: float) -> Frame:
 
 def left_tcp_in_container(config: RollerOnHolderConfig) -> Frame:
     return left_hand_mount(config.left_grip_depth)
+
+
+# Success predicates (the terms of ``envs.success``'s docstring) ------------------------------
+
+THREAD_DEPTH = 0.005
+"""How far below the rod tip the roller's lower end must be for the rod to be threaded, m."""
+
+MIN_DEPTH = 0.02
+"""Depth below the rod tip of the roller's lower end for a final placement, m."""
+
+
+def roller_lower_end(
+    data: mujoco.MjData, ids: SceneIds, site: int, config: RollerOnHolderConfig
+) -> NDArray[np.float64]:
+    """(3,) centre of the roller's lower end face (smaller ``z_C``) in the frame of ``site``."""
+    frame = site_frame(data, site)
+    pos, R = object_pose(data, ids)
+    half = config.roller_length / 2
+    ends = to_frame(frame, np.stack([pos + half * R[:, 2], pos - half * R[:, 2]]))
+    return np.asarray(ends[int(np.argmin(ends[:, 2]))])
+
+
+def roller_threaded(
+    config: RollerOnHolderConfig, end_C: NDArray[np.float64], depth: float = THREAD_DEPTH
+) -> bool:
+    """The lower end face is ``depth`` below the rod tip, around the rod: the rod axis passes
+    through the hole."""
+    r = math.hypot(end_C[0], end_C[1])
+    return bool(end_C[2] < -depth and r < config.roller_inner_radius)
+
+
+def roller_off_rod(config: RollerOnHolderConfig, end_C: NDArray[np.float64]) -> bool:
+    """The roller's lower end face is more than ``LIFT_CLEARANCE`` above the rod tip."""
+    return bool(end_C[2] > LIFT_CLEARANCE)
+
+
+def out_of_source(
+    model: mujoco.MjModel, data: mujoco.MjData, ids: SceneIds, config: RollerOnHolderConfig
+) -> bool:
+    """Lift-off: the roller is off the source rod."""
+    return roller_off_rod(config, roller_lower_end(data, ids, ids.source_site, config))
+
+
+def target_contact_allowed(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    ids: SceneIds,
+    config: RollerOnHolderConfig,
+    point: NDArray[np.float64],
+) -> bool:
+    """Resting contact on the target: the roller is threaded on the target rod."""
+    return roller_threaded(config, roller_lower_end(data, ids, ids.target_site, config))
+
+
+def placed(
+    model: mujoco.MjModel, data: mujoco.MjData, ids: SceneIds, config: RollerOnHolderConfig
+) -> bool:
+    """The roller is threaded on the target rod at least ``MIN_DEPTH`` deep."""
+    end = roller_lower_end(data, ids, ids.target_site, config)
+    return roller_threaded(config, end, depth=MIN_DEPTH)
+
+
+CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed)
+"""The geometric tests the trial's monitor and ``envs.success.judge`` use."""
+
+
+def success(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    ids: SceneIds,
+    history: ContactHistory,
+    config: RollerOnHolderConfig,
+) -> Verdict:
+    """Roller-on-holder success predicate (``envs.success``'s docstring)."""
+    return judge(NAME, model, data, ids, history, config)
+
+
+# The scripted expert's settings -------------------------------------------------------------
+
+EXPERT = ExpertConfig(grasp_offset=0.03, withdraw_distance=0.06)
+"""Higher on the roller: the hand keeps clear of the left hand holding the target's base."""
