@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import uuid
 from collections.abc import Sequence
 from concurrent.futures import Executor
 from pathlib import Path
 
 from experiments.errors import UsageError
+from experiments.method_params import Params, parse_method_params
 from experiments.plan_options import (
     DEFAULT_ORIENTATION,
     DEFAULT_REFERENCE,
@@ -32,7 +34,8 @@ def add_seed(p: argparse.ArgumentParser) -> None:
 def add_out(
     p: argparse.ArgumentParser, default: str | None = DEFAULT_OUT, what: str = "output folder"
 ) -> None:
-    p.add_argument("--out", default=default, help=f"{what} (default {default})")
+    shown = f" (default {default})" if default is not None else ""
+    p.add_argument("--out", default=default, help=f"{what}{shown}")
 
 
 def add_jobs(p: argparse.ArgumentParser) -> None:
@@ -49,6 +52,65 @@ def add_jobs(p: argparse.ArgumentParser) -> None:
         help="run trials on a Dask cluster at ADDRESS (needs the 'dask' extra)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+METHOD_PATH_HELP = (
+    "a name from `fwmg list`, or package.module:ClassName for a method of your own (importable "
+    "here and in the workers: installed, on PYTHONPATH, or in the current folder)"
+)
+
+
+def add_method(
+    p: argparse.ArgumentParser,
+    several: bool = False,
+    default: str | None = None,
+    required: bool = False,
+    flag: str = "--method",
+    aliases: Sequence[str] = (),
+) -> None:
+    """``--method`` (one, or with ``several`` a comma list or ``all``) and the repeatable
+    ``--method-param NAME=VALUE`` passed to the method's constructor."""
+    what = "method, comma list of methods, or all" if several else "method"
+    shown = f"; default {default}" if default is not None else ""
+    p.add_argument(
+        flag,
+        *aliases,
+        dest="method",
+        default=default,
+        required=required,
+        help=f"{what}: {METHOD_PATH_HELP}{shown}",
+    )
+    p.add_argument(
+        "--method-param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="constructor argument of the method, repeatable; VALUE is read as JSON when it is "
+        '(12, 4.5, true, null, [1,2], {"a": 1}), else as text',
+    )
+
+
+def method_params(args: argparse.Namespace) -> Params:
+    """The typed ``--method-param`` pairs (:mod:`experiments.method_params`)."""
+    return parse_method_params(getattr(args, "method_param", None))
+
+
+def check_method_params(methods: Sequence[str], params: Params, task: str) -> None:
+    """Build each method with ``params`` once, so that a parameter it does not take fails here,
+    before any trial, instead of as a failed fit in every trial."""
+    if not params:
+        return
+    from experiments.protocol import make_method
+
+    for m in methods:
+        try:
+            make_method(m, task, 0, **dict(params))
+        except Exception as exc:
+            given = ", ".join(f"{k}={v!r}" for k, v in params)
+            raise UsageError(
+                f"method {m!r} cannot be built with --method-param {given}: "
+                f"{type(exc).__name__}: {exc}"
+            ) from None
 
 
 def add_plan_options(p: argparse.ArgumentParser, several: bool = False) -> None:
@@ -137,9 +199,34 @@ def resolve_tasks(value: str | None, default: Sequence[str] | None = None) -> li
     return _resolve_names(value, default, task_names(), "task")
 
 
+def _load_method(name: str) -> str:
+    """``name`` after checking that it designates a method (import paths are imported)."""
+    import fwmg
+    from fwmg.methods import is_import_path
+
+    if is_import_path(name) and "" not in sys.path and os.getcwd() not in sys.path:
+        # as `python -m` would: a method module in the current folder is found (and the
+        # spawned workers, which copy this sys.path, find it too)
+        sys.path.insert(0, os.getcwd())
+    try:
+        fwmg.get_method_spec(name)
+    except fwmg.UnknownMethodError as exc:
+        raise UsageError(str(exc)) from None
+    return name
+
+
 def resolve_methods(value: str | None, default: Sequence[str] | None = None) -> list[str]:
-    """Method names from ``M``, ``M1,M2`` or ``all``; unknown names list the valid ones."""
-    return _resolve_names(value, default, method_names(), "method")
+    """Method names from ``M``, ``M1,M2`` or ``all`` (registered and installed plug-in
+    methods); each ``M`` may be an import path ``package.module:ClassName``. Unknown names and
+    paths that cannot be loaded say what was wrong."""
+    if value is None:
+        return list(default) if default is not None else method_names()
+    names = method_names() if value == "all" else _split(value)
+    if not names:
+        raise UsageError(
+            f"no method given; valid methods are {', '.join(method_names())} (or all)."
+        )
+    return [_load_method(n) for n in dict.fromkeys(names)]
 
 
 def parse_situations(value: str) -> str | int:
@@ -288,8 +375,7 @@ def resolve_task(value: str) -> str:
 
 
 def resolve_method(value: str) -> str:
-    """Exactly one known method name."""
-    valid = method_names()
-    if value not in valid:
-        raise UsageError(f"unknown method {value!r}; valid methods are {', '.join(valid)}.")
-    return value
+    """Exactly one method: a name from ``fwmg list`` or an import path."""
+    if value == "all" or "," in value:
+        raise UsageError(f"give one method here, got {value!r}.")
+    return _load_method(value)

@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from experiments.errors import UsageError
+from experiments.results import json_safe
 
 FORMATS = ("robomimic",)
 """Dataset formats written. LeRobot is left out: see docs/datasets.md."""
@@ -235,8 +236,10 @@ def generate_dataset(
     cameras: Sequence[str] = (),
     image_size: tuple[int, int] = (84, 84),
     progress: Callable[[int, int, int], None] | None = None,
+    params: tuple[tuple[str, Any], ...] = (),
 ) -> GenerationReport:
-    """Generate ``n`` demos of ``task`` with ``method`` into the robomimic file ``out``.
+    """Generate ``n`` demos of ``task`` with ``method`` (constructor arguments ``params``) into
+    the robomimic file ``out``.
 
     Demo ``i`` draws its situation and plan from the generator seeded ``spawn_key(seed, task,
     method, "dataset", i)``: a rerun writes the same file.
@@ -247,7 +250,11 @@ def generate_dataset(
     from experiments.runner import FitSpec, spawn_key
 
     t0 = time.perf_counter()
-    motion = fit_segmented(FitSpec(task=task, method=method, demos=tuple(demo_files), seed=seed))
+    from fwmg import method_origin
+
+    fit = FitSpec(task=task, method=method, demos=tuple(demo_files), seed=seed, params=params)
+    motion = fit_segmented(fit)
+    origin = method_origin(method)
     fit_time = time.perf_counter() - t0
     kwargs: dict[str, Any] = {"obs_cameras": list(cameras), "image_size": list(image_size)}
     env = TaskGymEnv(task, obs_cameras=tuple(cameras), image_size=image_size)
@@ -268,6 +275,9 @@ def generate_dataset(
                 "reason": reason,
                 "detail": info["detail"] or "",
                 "method": method,
+                "method_params": json.dumps(json_safe(dict(params)), sort_keys=True),
+                "method_import_path": origin.import_path,
+                "method_version": origin.version,
                 "index": i,
                 "seed": seed,
                 **{k: v for k, v in chosen.row_fields().items() if v is not None},

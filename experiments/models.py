@@ -1,6 +1,8 @@
 """Saved fitted models: one portable ``model.json`` (format version 2), no pickles.
 
-The file holds everything generation needs: the method, its parameters and settings, the seed,
+The file holds everything generation needs: the method (a name or an import path
+``package.module:ClassName``, with where its code came from: ``method_origin``), its parameters
+and settings, the seed,
 the segment layout (``SEGMENT_FRAMES``), the reference demos themselves (each demo file's bytes,
 base64, with its SHA-256), the transport model's weights, the package versions, and a SHA-256
 of all of it (``content_sha256``). Loading needs no demo files: it checks the checksum (a
@@ -22,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.errors import UsageError
+from experiments.method_params import freeze
 from experiments.protocol import (
     SEGMENT_FRAMES,
     FittedMotion,
@@ -31,7 +34,7 @@ from experiments.protocol import (
 )
 from experiments.results import write_json_atomic
 from experiments.runner import FitSpec
-from fwmg import method_settings
+from fwmg import method_origin, method_settings
 
 MODEL_FORMAT = "fwmg-fitted-model"
 MODEL_VERSION = 2
@@ -74,6 +77,7 @@ def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]
         "demo_files": [base64.b64encode(Path(p).read_bytes()).decode() for p in spec.demos],
         "segment_frames": [list(f) for f in SEGMENT_FRAMES],
         "packages": package_versions(),
+        "method_origin": method_origin(spec.method).to_dict(),
         "fit_time_s": fit_time,
         "files": {},
     }
@@ -81,7 +85,7 @@ def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]
         spec.method, spec.task, load_demonstrations(spec.demos), spec.seed, **dict(spec.params)
     )
     if callable(getattr(transport, "save", None)):
-        name = f"transport_{spec.method}.npz"
+        name = f"transport_{spec.method.replace(':', '.')}.npz"
         transport.save(out / name)
         description["files"]["transport"] = name
     for attr in ("w", "diagnostics"):
@@ -182,7 +186,7 @@ REQUIRED_FIELDS = ("task", "method", "demos", "demo_sha256", "seed")
 def _fit_spec(p: Path, d: dict[str, Any]) -> FitSpec:
     """The FitSpec a model description gives, after checking each field."""
     import envs
-    from fwmg import method_names
+    from fwmg import UnknownMethodError, get_method_spec
 
     missing = [k for k in REQUIRED_FIELDS if k not in d]
     if missing:
@@ -194,10 +198,10 @@ def _fit_spec(p: Path, d: dict[str, Any]) -> FitSpec:
         raise UsageError(
             f"{p}: unknown task {d['task']!r}; valid tasks are {', '.join(envs.task_names())}."
         )
-    if d["method"] not in method_names():
-        raise UsageError(
-            f"{p}: unknown method {d['method']!r}; valid methods are {', '.join(method_names())}."
-        )
+    try:
+        get_method_spec(d["method"])
+    except UnknownMethodError as exc:
+        raise UsageError(f"{p}: {exc}") from None
     seed = d["seed"]
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise UsageError(f"{p}: 'seed' must be an integer, got {seed!r}.")
@@ -221,5 +225,5 @@ def _fit_spec(p: Path, d: dict[str, Any]) -> FitSpec:
         method=d["method"],
         demos=tuple(demos),
         seed=seed,
-        params=tuple(sorted(params.items())),
+        params=tuple(sorted((k, freeze(v)) for k, v in params.items())),
     )

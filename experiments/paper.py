@@ -24,6 +24,7 @@ from experiments.analysis import (
     AnalysisBlock,
     run_block,
 )
+from experiments.method_params import Params
 from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation, situation_label
 from experiments.plan_options import PlanOptions
 from experiments.protocol import PAPER_METHODS, ProtocolDemos
@@ -52,6 +53,8 @@ class PaperConfig:
         video: render one successful and one failed trial per method.
         plan: the rules that make the executed plans (orientation, reference demos).
         demos_dir: folder of given demos (None: record the protocol's).
+        method_params: constructor arguments of the success study's methods
+            (``--method-param``).
     """
 
     tasks: tuple[str, ...]
@@ -67,6 +70,7 @@ class PaperConfig:
     video: bool = True
     plan: PlanOptions = field(default_factory=PlanOptions)
     demos_dir: str | None = field(default=None)
+    method_params: Params = ()
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -193,7 +197,13 @@ def run_paper(
         specs = []
         for t in config.tasks:
             specs += evaluation_specs(
-                t, config.methods, config.situations, demos[t], config.seed, config.plan
+                t,
+                config.methods,
+                config.situations,
+                demos[t],
+                config.seed,
+                config.plan,
+                config.method_params,
             )
         report = run_evaluation(
             specs, out, executor=ex, jobs=jobs, max_trials=max_trials, progress=progress

@@ -9,10 +9,12 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 from concurrent.futures import Executor
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from experiments.cliargs import resolve_demo_folder
+from experiments.method_params import Params
 from experiments.plan_options import PlanOptions
 from experiments.protocol import (
     ProtocolDemos,
@@ -102,18 +104,22 @@ def evaluation_specs(
     demos: ProtocolDemos,
     seed: int,
     options: PlanOptions | None = None,
+    params: Params = (),
 ) -> list[TrialSpec]:
     """Trials of ``methods`` on the situations ``which`` of ``task`` (validation ones carry their
-    ground-truth demo)."""
+    ground-truth demo); ``params`` (``--method-param``) go to every method's constructor."""
     situations = situations_of(task, which, seed)
     gt: Sequence[str] | None = None
     if which == "validation":
         gt = demos.validation
     elif which == "train":
         gt = demos.train
-    return trial_specs(
+    specs = trial_specs(
         task, methods, situation_label(which), situations, demos.train, seed, gt, options
     )
+    if not params:
+        return specs
+    return [replace(s, fit=replace(s.fit, params=params)) for s in specs]
 
 
 def run_evaluation(

@@ -196,3 +196,31 @@ def plot_error_vs_augmented(rows: Iterable[Row], path: str | os.PathLike[str]) -
     """Augmented TP-GMM validation J_DTW against the number of augmented demos (paper Fig. 7b).
     Rows: ``task``, ``method``, ``n_augmented``, ``dtw``."""
     return _plot_curves(rows, "n_augmented", "number of augmented demos", "augmented TP-GMM", path)
+
+
+def plot_contact_sheet(
+    examples: Sequence[tuple[str, Sequence[str | os.PathLike[str]]]],
+    path: str | os.PathLike[str],
+    title: str = "",
+) -> Path:
+    """One row per example (its label, then its frames as PNG files, left to right in time),
+    as one PNG: the example videos of a task at a glance."""
+    import imageio.v2 as imageio
+
+    n_cols = max((len(frames) for _, frames in examples), default=1)
+    n_rows = max(1, len(examples))
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(2.4 * n_cols, 1.9 * n_rows), squeeze=False)
+    for i, (name, frames) in enumerate(examples):
+        for j in range(n_cols):
+            ax = axes[i][j]
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if j < len(frames):
+                ax.imshow(imageio.imread(frames[j]))
+            else:
+                ax.axis("off")
+        axes[i][0].set_ylabel(label(name.split(" ")[0]) + "\n" + name.split(" ")[-1], fontsize=8)
+    if title:
+        fig.suptitle(title.replace("_", " "))
+    fig.tight_layout()
+    return save_figure(fig, path)

@@ -1,8 +1,8 @@
 """Rebuild every table and figure of ``fwmg paper`` from the files in its output folder.
 
 Reads only files: ``paper_config.json``, ``trials.jsonl`` and ``analysis/*`` (JSONL rows and
-``.npz`` arrays). Writes the tables (CSV + Markdown) and figures (PNG) next to them, and
-``summary.md`` that gathers them.
+``.npz`` arrays) and the example videos in ``videos/``. Writes the tables (CSV + Markdown) and
+figures (PNG) next to them, and ``summary.md`` that gathers them, with the videos by task.
 """
 
 from __future__ import annotations
@@ -42,6 +42,31 @@ def _analysis_rows(out: Path, study: str) -> list[dict[str, Any]]:
     for p in sorted((out / "analysis").glob(f"*_{study}*.jsonl")):
         rows += read_rows(p)
     return rows
+
+
+def videos_section(out: Path, tasks: list[str], methods: list[str], label: str) -> list[str]:
+    """Markdown lines listing, per task, each method's example videos and the contact sheet
+    (files of ``out/videos`` written by :func:`experiments.videos.render_examples`)."""
+    from experiments.videos import contact_sheet_name
+
+    folder = out / "videos"
+    lines = ["## Example videos (one success and one failure per method, by task)", ""]
+    for task in tasks:
+        lines += [f"### {task}", ""]
+        sheet = out / contact_sheet_name(task)
+        if sheet.exists():
+            lines += [f"![{task} contact sheet]({sheet.name})", ""]
+        found = False
+        for m in methods:
+            stem = f"{task}_{m.replace(':', '.')}"
+            for kind in ("success", "failure"):
+                for v in sorted(folder.glob(f"{stem}_{kind}_{label}*.mp4")):
+                    lines.append(f"- {m}, {kind}: [videos/{v.name}](videos/{v.name})")
+                    found = True
+        if not found:
+            lines.append("- (no videos: run `fwmg paper` without `--no-video`)")
+        lines.append("")
+    return lines
 
 
 def build_report(out: str | Path) -> list[Path]:
@@ -111,6 +136,7 @@ def build_report(out: str | Path) -> list[Path]:
         *(f"![{f}]({f})" for f in (*FIGURE_FILES, *(figure6_file(t) for t in tasks))),
         "",
     ]
+    lines += videos_section(out, tasks, methods, label)
     if not t1:
         lines.append("(Table 1 is empty: no analysis rows were found.)")
     written.append(write_text_atomic(out / "summary.md", "\n".join(lines) + "\n"))

@@ -35,6 +35,8 @@ from tqdm import tqdm
 from experiments.errors import UsageError
 from experiments.identity import inputs_digest
 from experiments.results import ResultsStore, Row, json_safe, sort_rows, trial_key
+from fwmg.errors import UnknownMethodError
+from fwmg.methods import MethodOrigin
 
 WORKER_RETRIES = 2
 """How many times a trial whose worker process died is run again before it gets a
@@ -56,7 +58,8 @@ class FitSpec:
 
     Attributes:
         task: task name.
-        method: method name (registry key).
+        method: method name (registry key, installed entry point or import path
+            ``package.module:ClassName``; a worker imports it by this name).
         demos: demo file paths, in order.
         seed: seed of the fit's random generator.
         params: method parameter overrides as sorted ``(name, value)`` pairs.
@@ -120,12 +123,19 @@ class TrialSpec:
     @property
     def inputs_sha256(self) -> str:
         """Digest of the inputs that decide the outcome besides the key's names."""
+        from fwmg.methods import is_builtin_method
+
         fit = self.fit.to_dict()
         del fit["demos"]  # their contents are digested, not their paths
+        origin = _method_origin(self.fit.method)
+        if origin is not None and not is_builtin_method(self.fit.method):
+            # the code revision covers fwmg's own methods only: a method of your own counts
+            # with its version and source digest, so editing it redoes its trials
+            fit["origin"] = origin.to_dict()
         return inputs_digest(self.fit.demos, fit, self.situation_params, self.ground_truth)
 
     def base_row(self) -> Row:
-        return {
+        row: Row = {
             "task": self.task,
             "method": self.method,
             "situation_set": self.situation_set,
@@ -134,13 +144,31 @@ class TrialSpec:
             "variant": self.variant,
             "code_revision": self.revision,
             "inputs_sha256": self.inputs_sha256,
+            "method_params": json_safe(dict(self.fit.params)),
         }
+        origin = _method_origin(self.fit.method)
+        if origin is not None:
+            row.update(method_import_path=origin.import_path, method_version=origin.version)
+        return row
 
     def rng(self) -> np.random.Generator:
         """The trial's own generator, derived from the seed and the trial's identity."""
         return np.random.default_rng(
             spawn_key(self.seed, self.task, self.method, self.situation_set, self.situation)
         )
+
+
+def _method_origin(name: str) -> MethodOrigin | None:
+    """Where method ``name`` comes from; None for a name no registry knows (the runner also
+    runs pipelines of their own names). An import path that does not load raises."""
+    from fwmg.methods import is_import_path, method_origin
+
+    try:
+        return method_origin(name)
+    except UnknownMethodError:
+        if is_import_path(name):
+            raise
+        return None
 
 
 def spawn_key(seed: int, *names: Any) -> np.random.SeedSequence:
@@ -172,6 +200,8 @@ def fit_model(pipeline: Pipeline, spec: FitSpec) -> Fitted:
         t0 = time.perf_counter()
         try:
             _MODEL_CACHE[key] = (pipeline.fit(spec), None, time.perf_counter() - t0)
+        except UnknownMethodError:
+            raise  # checked in the parent: this process cannot load it, no trial's failure
         except Exception as exc:
             _MODEL_CACHE[key] = (None, _error_text(exc), time.perf_counter() - t0)
     return _MODEL_CACHE[key]
@@ -459,6 +489,11 @@ def _run_in_executor(
                         futures[again] = (spec, attempt + 1)
                         continue
                     row = _worker_failure_row(spec, exc)
+                except UnknownMethodError as exc:  # not a trial's failure: nothing to store
+                    raise UsageError(
+                        f"a worker cannot load the method: {exc} Make it importable where the "
+                        "workers run (install the package there, or put it on their PYTHONPATH)."
+                    ) from None
                 except Exception as exc:  # the worker could not unpickle or run the trial
                     row = _worker_failure_row(spec, exc)
                 record(row)

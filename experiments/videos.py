@@ -1,4 +1,6 @@
-"""Example videos of ``fwmg paper``: one successful and one failed trial per method (MP4).
+"""Example videos of ``fwmg paper``: per task, one successful and one failed trial per method
+(MP4) into ``videos/``, and a contact sheet per task (PNG next to the figures: a few frames of
+each example, one row each).
 
 The trials are re-run from their specs (deterministic) with rendering on, at a low resolution
 so that this stays a small part of the run.
@@ -10,6 +12,7 @@ import sys
 from collections.abc import Sequence
 from concurrent.futures import Executor
 from pathlib import Path
+from typing import NamedTuple
 
 from experiments.protocol import SimPipeline, choose_spec_plan, situation_from_dict
 from experiments.results import Row, trial_key
@@ -20,8 +23,35 @@ VIDEO_HEIGHT = 240
 VIDEO_FPS = 10
 
 
-def render_spec(spec: TrialSpec, path: str) -> str:
-    """Re-run trial ``spec`` with rendering; write the MP4 to ``path``. Runs in a worker."""
+N_SHEET_FRAMES = 4
+"""Frames of each example on a contact sheet: the start, two during the plan, the end."""
+
+
+class RenderedTrial(NamedTuple):
+    """What :func:`render_spec` wrote and how the trial ended."""
+
+    video: str
+    key_frames: list[str]
+    success: bool
+    reason: str | None
+
+
+def render_spec(
+    spec: TrialSpec,
+    path: str,
+    width: int = VIDEO_WIDTH,
+    height: int = VIDEO_HEIGHT,
+    fps: float = VIDEO_FPS,
+    camera: str | None = None,
+    n_key_frames: int = N_SHEET_FRAMES,
+) -> RenderedTrial:
+    """Re-run trial ``spec`` with rendering; write the MP4 to ``path`` and ``n_key_frames``
+    PNG frames next to it. Runs in a worker.
+
+    Args:
+        camera: the filming camera (``envs.render.camera_names``; default the first of
+            ``envs.render.DEFAULT_CAMERAS``).
+    """
     from envs.plan import Plan
     from envs.render import DEFAULT_CAMERAS, render_trial
 
@@ -38,30 +68,56 @@ def render_spec(spec: TrialSpec, path: str) -> str:
         plan,
         target.parent,
         name=target.stem,
-        width=VIDEO_WIDTH,
-        height=VIDEO_HEIGHT,
-        fps=VIDEO_FPS,
-        cameras=tuple(DEFAULT_CAMERAS)[:1],
-        n_key_frames=2,
+        width=width,
+        height=height,
+        fps=fps,
+        cameras=(camera or DEFAULT_CAMERAS[0],),
+        n_key_frames=n_key_frames,
     )
-    video = Path(getattr(result, "video", target))
-    return str(video)
+    return RenderedTrial(
+        str(result.video),
+        [str(f) for f in result.key_frames],
+        bool(result.outcome.success),
+        result.outcome.reason,
+    )
+
+
+SKIPPED_REASONS = ("exception", "fit_failed", "worker_error", "nan")
+"""Failure reasons with nothing to watch (the trial never moved the robot)."""
 
 
 def pick_examples(rows: Sequence[Row], task_order: Sequence[str] = ()) -> list[tuple[Row, str]]:
-    """Per method, its first successful and first failed trial (rows sorted by key, tasks in
-    ``task_order``), as (row, "success" | "failure")."""
+    """Per task and method, its first successful and first failed trial (by situation), as
+    (row, "success" | "failure"); tasks in ``task_order`` (others after), then methods sorted,
+    success first."""
     rank = {t: i for i, t in enumerate(task_order)}
     ordered = sorted(
-        rows, key=lambda r: (rank.get(r["task"], len(rank)), r["method"], r["situation"])
+        rows, key=lambda r: (rank.get(r["task"], len(rank)), r["task"], r["method"], r["situation"])
     )
-    picked: dict[tuple[str, str], Row] = {}
+    picked: dict[tuple[str, str, str], Row] = {}
     for r in ordered:
+        if r.get("reason") in SKIPPED_REASONS:
+            continue
         kind = "success" if r.get("success") else "failure"
-        if r.get("reason") in ("exception", "fit_failed", "worker_error", "nan"):
-            continue  # nothing to watch
-        picked.setdefault((r["method"], kind), r)
-    return [(picked[k], k[1]) for k in sorted(picked)]
+        picked.setdefault((r["task"], r["method"], kind), r)
+    kinds = ("success", "failure")
+    return [
+        (picked[k], k[2])
+        for k in sorted(
+            picked, key=lambda k: (rank.get(k[0], len(rank)), k[0], k[1], kinds.index(k[2]))
+        )
+    ]
+
+
+def video_name(spec: TrialSpec, kind: str) -> str:
+    """File name of an example video: task, method (``:`` as ``.``), kind, trial."""
+    method = spec.method.replace(":", ".")
+    return f"{spec.task}_{method}_{kind}_{spec.situation_set}{spec.situation:03d}.mp4"
+
+
+def contact_sheet_name(task: str) -> str:
+    """File name of a task's contact sheet, next to the paper's figures (not in ``videos/``)."""
+    return f"contact_sheet_{task}.png"
 
 
 def render_examples(
@@ -71,27 +127,36 @@ def render_examples(
     executor: Executor | None = None,
     task_order: Sequence[str] = (),
 ) -> list[Path]:
-    """Render the examples into ``out/videos``; failures to render are reported, not raised."""
+    """Render the examples into ``out/videos`` and a contact sheet per task; failures to
+    render are reported, not raised. Returns the written videos and sheets."""
+    from experiments.plots import plot_contact_sheet
+
     by_key = {s.key: s for s in specs}
     jobs = []
     for row, kind in pick_examples(rows, task_order):
         spec = by_key.get(trial_key(row))
         if spec is None:
             continue
-        name = f"{spec.task}_{spec.method}_{kind}_{spec.situation_set}{spec.situation:03d}.mp4"
-        path = out / "videos" / name
+        path = out / "videos" / video_name(spec, kind)
         path.parent.mkdir(parents=True, exist_ok=True)
-        jobs.append((spec, path))
+        jobs.append((spec, kind, path))
     if executor is None:
-        futures = [(None, spec, path) for spec, path in jobs]
+        futures = [(None, spec, kind, path) for spec, kind, path in jobs]
     else:
         futures = [
-            (executor.submit(render_spec, spec, str(path)), spec, path) for spec, path in jobs
+            (executor.submit(render_spec, spec, str(path)), spec, kind, path)
+            for spec, kind, path in jobs
         ]
     done: list[Path] = []
-    for fut, spec, path in futures:
+    sheets: dict[str, list[tuple[str, list[str]]]] = {}
+    for fut, spec, kind, path in futures:
         try:
-            done.append(Path(fut.result() if fut is not None else render_spec(spec, str(path))))
+            rendered = fut.result() if fut is not None else render_spec(spec, str(path))
         except Exception as exc:
             print(f"video {path.name} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+            continue
+        done.append(Path(rendered.video))
+        sheets.setdefault(spec.task, []).append((f"{spec.method} {kind}", rendered.key_frames))
+    for task, examples in sheets.items():
+        done.append(plot_contact_sheet(examples, out / contact_sheet_name(task), task))
     return done

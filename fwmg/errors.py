@@ -38,6 +38,10 @@ class UnknownMethodError(FwmgError, KeyError):
         return str(self.args[0]) if self.args else ""
 
 
+class MethodImportError(UnknownMethodError):
+    """A method given by import path or entry point cannot be loaded, or is not a method."""
+
+
 class ModelFileError(FwmgError):
     """A saved model file is missing, corrupt or not a model of the expected kind."""
 

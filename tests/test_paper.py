@@ -299,36 +299,58 @@ def test_jdtw_studies_on_synthetic_demos(tmp_path: Path) -> None:
     assert len([r for r in rows if r["n_demos"] == 4]) == 2  # C(4, 4) = 1 combination per method
 
 
-def test_example_videos_one_success_and_one_failure_per_method(
+def test_example_videos_one_success_and_one_failure_per_method_and_task(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    import imageio.v2 as imageio
+    from test_plots import assert_nontrivial_png
+
     from experiments import videos
+    from experiments.report import videos_section
     from experiments.runner import FitSpec, TrialSpec
 
-    fit = FitSpec(TASK, "fwmg", ("a.npz", "b.npz"), 0)
+    other = "roller_on_holder"
     specs, rows = [], []
-    for m in ("fwmg", "tpgmm"):
-        for i in range(4):
-            specs.append(TrialSpec(TASK, m, "random20", i, 0, fit))
-            ok = m == "fwmg" and i in (1, 2)
-            reason = None if ok else ("exception" if i == 0 else "grasp_failed")
-            rows.append({**specs[-1].base_row(), "success": ok, "reason": reason})
+    for task in (other, TASK):
+        fit = FitSpec(task, "fwmg", ("a.npz", "b.npz"), 0)
+        for m in ("fwmg", "tpgmm"):
+            for i in range(4):
+                specs.append(TrialSpec(task, m, "random20", i, 0, fit))
+                # fwmg succeeds on the roller first: the flower still gets its own success
+                ok = m == "fwmg" and (i in (1, 2) if task == TASK else i == 0)
+                reason = None if ok else ("exception" if i == 0 else "grasp_failed")
+                rows.append({**specs[-1].base_row(), "success": ok, "reason": reason})
     rendered: list[str] = []
 
-    def fake_render(spec: TrialSpec, path: str) -> str:
-        rendered.append(f"{spec.method}:{spec.situation}")
+    def fake_render(spec: TrialSpec, path: str) -> videos.RenderedTrial:
+        rendered.append(f"{spec.task}:{spec.method}:{spec.situation}")
         Path(path).write_bytes(b"mp4")
-        return path
+        frames = []
+        for k in range(videos.N_SHEET_FRAMES):
+            png = Path(path).with_name(f"{Path(path).stem}_{k}_front.png")
+            imageio.imwrite(png, np.full((24, 32, 3), 40 * k + spec.situation * 20, np.uint8))
+            frames.append(str(png))
+        return videos.RenderedTrial(path, frames, spec.situation in (1, 2), None)
 
     monkeypatch.setattr(videos, "render_spec", fake_render)
-    files = videos.render_examples(tmp_path, rows, specs)
-    # First success and first watchable failure (an exception row has nothing to show).
-    assert sorted(rendered) == ["fwmg:1", "fwmg:3", "tpgmm:1"]
-    assert sorted(p.name for p in files) == [
-        f"{TASK}_fwmg_failure_random20003.mp4",
-        f"{TASK}_fwmg_success_random20001.mp4",
-        f"{TASK}_tpgmm_failure_random20001.mp4",
-    ]
+    files = videos.render_examples(tmp_path, rows, specs, task_order=(TASK, other))
+    # First success and first watchable failure (an exception row has nothing to show), per task.
+    expected = [f"{t}:{m}:{i}" for t, m, i in ((TASK, "fwmg", 1), (TASK, "fwmg", 3))]
+    expected += [f"{t}:tpgmm:1" for t in (TASK, other)]
+    expected += [f"{other}:fwmg:0", f"{other}:fwmg:1"]
+    assert sorted(rendered) == sorted(expected)
+    names = [p.name for p in files]
+    assert f"{TASK}_fwmg_success_random20001.mp4" in names
+    assert f"{other}_fwmg_success_random20000.mp4" in names
+    for task in (TASK, other):
+        sheet = tmp_path / videos.contact_sheet_name(task)
+        assert sheet in files
+        assert_nontrivial_png(sheet)
+    lines = "\n".join(videos_section(tmp_path, [TASK, other], ["fwmg", "tpgmm"], "random20"))
+    flower = lines[lines.index(f"### {TASK}") : lines.index(f"### {other}")]
+    assert f"videos/{TASK}_fwmg_success_random20001.mp4" in flower
+    assert f"](contact_sheet_{TASK}.png)" in flower
+    assert other not in flower.replace(f"### {other}", "")
 
 
 def test_training_pairs_are_the_pool_pairs_nearest_the_papers_distance() -> None:

@@ -21,7 +21,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "their reason). Prints the success rate and the wall time per 100 demos.",
     )
     p.add_argument("--task", required=True, help="task name (see `fwmg list`)")
-    p.add_argument("--method", default="fwmg", help="method name (default fwmg; `fwmg list`)")
+    cliargs.add_method(p, default="fwmg")
     p.add_argument("--n", type=int, required=True, help="number of situations to generate")
     p.add_argument(
         "--format",
@@ -49,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
 
     task = cliargs.resolve_task(args.task)
     method = cliargs.resolve_method(args.method)
+    params = cliargs.method_params(args)
+    cliargs.check_method_params([method], params, task)
     check_format(args.format)
     if args.n < 1:
         raise UsageError(f"--n must be at least 1, got {args.n}.")
@@ -69,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
         cameras=cameras,
         image_size=(args.image_size, args.image_size),
         progress=progress,
+        params=params,
     )
     print(file=sys.stderr)
     print(

@@ -1,4 +1,4 @@
-"""``fwmg evaluate``: run trials headless, print success rates, write JSONL, CSV, Markdown."""
+"""``fwmg evaluate``: run trials headless, print success rates, write JSONL, CSV, Markdown, PNG."""
 
 from __future__ import annotations
 
@@ -9,6 +9,9 @@ import time
 from experiments import cliargs
 from experiments.errors import UsageError
 
+CHART_FILE = "evaluation.png"
+"""The success-rate chart written next to the tables."""
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser(
@@ -18,14 +21,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "headless. Prints, per task and method, the success rate with a Wilson 95% interval, "
         "the failure reasons and J_DTW where ground truth exists (validation situations). "
         "Writes <out>/trials.jsonl (one row per trial; a rerun skips finished trials), "
-        "<out>/evaluation.csv and <out>/evaluation.md, and <out>/paired.md: an exact McNemar "
+        "<out>/evaluation.csv, <out>/evaluation.md, a success-rate chart <out>/evaluation.png "
+        "(Wilson 95% error bars), and <out>/paired.md: an exact McNemar "
         "test of fwmg against every other method on the same situations. --orientation and "
         "--reference take comma lists (every combination runs). Without --demos, the "
         "protocol's training and validation demos are recorded by the scripted expert and "
-        "cached in <out>/demos.",
+        "cached in <out>/demos. --method also takes package.module:ClassName, a method of "
+        "your own, with --method-param NAME=VALUE for its constructor.",
     )
     p.add_argument("--task", default="all", help="task name, comma list, or all (default all)")
-    p.add_argument("--method", default="all", help="method name, comma list, or all (default all)")
+    cliargs.add_method(p, several=True, default="all")
     p.add_argument(
         "--situations",
         default="random20",
@@ -52,12 +57,16 @@ def run(args: argparse.Namespace) -> int:
         write_evaluation_tables,
         write_paired_tables,
     )
+    from experiments.plots import plot_success_bars
     from experiments.runner import make_process_pool, stop_executor
     from experiments.tables import success_text
 
     tasks = cliargs.resolve_tasks(args.task)
     methods = cliargs.resolve_methods(args.method)
+    params = cliargs.method_params(args)
+    cliargs.check_method_params(methods, params, tasks[0])
     which = cliargs.parse_situations(args.situations)
+    plan_options = cliargs.plan_options_list(args)  # bad rules fail before any recording
     if args.max_trials is not None and args.max_trials < 0:
         raise UsageError(f"--max-trials must be >= 0, got {args.max_trials}.")
     out = cliargs.writable_dir(args.out)
@@ -81,8 +90,8 @@ def run(args: argparse.Namespace) -> int:
                 jobs=jobs,
                 progress=progress,
             )
-            for options in cliargs.plan_options_list(args):
-                specs += evaluation_specs(task, methods, which, demos, args.seed, options)
+            for options in plan_options:
+                specs += evaluation_specs(task, methods, which, demos, args.seed, options, params)
         report = run_evaluation(
             specs, out, executor=executor, jobs=jobs, max_trials=args.max_trials, progress=progress
         )
@@ -95,10 +104,12 @@ def run(args: argparse.Namespace) -> int:
             executor.shutdown(cancel_futures=True)
     summaries = write_evaluation_tables(out, specs, task_order=tasks, method_order=methods)
     write_paired_tables(out, specs, task_order=tasks, method_order=methods)
+    on = f"{which} sampled situations" if isinstance(which, int) else f"the {which} situations"
+    chart = plot_success_bars(summaries, out / CHART_FILE, title=f"success rate on {on}")
     sys.stdout.write(_run_header(report.new, report.skipped, report.remaining, t0))
     sys.stdout.write(success_text(summaries))
     written = ", ".join(str(out / f) for f in ("trials.jsonl", "evaluation.csv", "evaluation.md"))
-    print(f"wrote {written}, {out / 'paired.md'}")
+    print(f"wrote {written}, {chart}, {out / 'paired.md'}")
     return 0
 
 

@@ -18,7 +18,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "package versions, with a checksum. `fwmg generate --model` needs only this file.",
     )
     p.add_argument("--task", required=True, help="task name")
-    p.add_argument("--method", required=True, help="method name (see the fwmg.METHODS registry)")
+    cliargs.add_method(p, required=True)
     p.add_argument("--demos", required=True, help="folder of training demos (index.json + .npz)")
     cliargs.add_seed(p)
     cliargs.add_out(p, None, "output folder (default results/models/<task>_<method>)")
@@ -31,9 +31,12 @@ def run(args: argparse.Namespace) -> int:
 
     task = cliargs.resolve_task(args.task)
     method = cliargs.resolve_method(args.method)
+    params = cliargs.method_params(args)
+    cliargs.check_method_params([method], params, task)
     files = cliargs.resolve_demo_folder(args.demos, task)
-    out = cliargs.writable_dir(args.out or Path("results") / "models" / f"{task}_{method}")
-    spec = FitSpec(task=task, method=method, demos=tuple(files), seed=args.seed)
+    folder = f"{task}_{method.replace(':', '.')}"  # no ':' in folder names (Windows, PATH-like)
+    out = cliargs.writable_dir(args.out or Path("results") / "models" / folder)
+    spec = FitSpec(task=task, method=method, demos=tuple(files), seed=args.seed, params=params)
     path, _ = save_fitted(spec, out)
     print(f"fitted {method} on {len(files)} demos of {task}: {path}")
     return 0

@@ -22,10 +22,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "generate the full motion (reach + transport, orientations, gripper) for situation "
         "--index of --situations (the plan that `evaluate` would execute). Writes positions "
         "(T,3), orientations (T,4) wxyz, gripper (T,), frames (3,4,4: start, source, target) "
-        "and JSON metadata to --out.",
+        "and JSON metadata (with the method, its parameters and origin) to --out.",
     )
     p.add_argument("--task", default=None, help="task name (default: the model's)")
-    p.add_argument("--method", default=None, help="method name (with --demos)")
+    cliargs.add_method(p)
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--demos", help="folder of training demos")
     src.add_argument("--model", help="model.json written by `fwmg fit`")
@@ -52,11 +52,14 @@ def run(args: argparse.Namespace) -> int:
         situations_of,
     )
     from experiments.runner import FitSpec, spawn_key
+    from fwmg import method_origin
 
     out = cliargs.writable_file(args.out)
     if args.plot:
         cliargs.writable_file(args.plot, "--plot")
     if args.model:
+        if args.method_param:
+            raise UsageError("--method-param goes with --demos; a model keeps its parameters.")
         spec, motion = load_fitted(args.model)
         if args.task is not None and args.task != spec.task:
             raise UsageError(f"--task {args.task!r} differs from the model's task {spec.task!r}.")
@@ -65,8 +68,10 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError("with --demos, give --task and --method.")
         task = cliargs.resolve_task(args.task)
         method = cliargs.resolve_method(args.method)
+        params = cliargs.method_params(args)
+        cliargs.check_method_params([method], params, task)
         files = cliargs.resolve_demo_folder(args.demos, task)
-        spec = FitSpec(task=task, method=method, demos=tuple(files), seed=args.seed)
+        spec = FitSpec(task=task, method=method, demos=tuple(files), seed=args.seed, params=params)
         motion = fit_segmented(spec)
     which = cliargs.parse_situations(args.situations)
     situations = situations_of(spec.task, which, args.seed)
@@ -87,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
     meta = {
         "task": spec.task,
         "method": spec.method,
+        "method_params": dict(spec.params),
+        "method_origin": method_origin(spec.method).to_dict(),
         "situations": str(which),
         "index": args.index,
         "situation": situation.to_dict(),

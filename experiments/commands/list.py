@@ -13,7 +13,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "list",
         help="list tasks, methods (and the extra each needs), situation sets, rules, Gym ids",
         description="Print the registered tasks (with their Gymnasium ids), the methods with "
-        "what each needs, the stored situation sets, the orientation and reference rules of "
+        "what each needs (built-in ones, then those of installed packages' 'fwmg.methods' entry "
+        "points), the stored situation sets, the orientation and reference rules of "
         "the plans, and the dataset formats.",
     )
     p.set_defaults(func=run)
@@ -39,8 +40,15 @@ def run(args: argparse.Namespace) -> int:
         extra = METHOD_EXTRAS.get(name)
         needs = f" [needs pip install 'fwmg[{extra}]']" if extra else ""
         missing = " (not installed)" if name not in available else ""
-        description = fwmg.get_method_spec(name).description if not missing else ""
+        try:
+            description = fwmg.get_method_spec(name).description if not missing else ""
+        except fwmg.UnknownMethodError as exc:  # an installed entry point that does not load
+            description = f"(cannot be loaded: {exc})"
         print(f"  {name:<16} {description}{needs}{missing}")
+    print(
+        f"  {'MODULE:CLASS':<16} a method of your own by import path (package.module:ClassName); "
+        f"installed packages add names through the {fwmg.PLUGIN_GROUP!r} entry points"
+    )
     print(f"situation sets: {', '.join(envs.SITUATION_SETS)} (or N sampled situations)")
     print(f"orientation rules: {', '.join(ORIENTATION_RULES)} (default {DEFAULT_ORIENTATION})")
     print(f"reference rules: {', '.join(REFERENCE_RULES)} (default {DEFAULT_REFERENCE})")

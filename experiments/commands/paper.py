@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -19,16 +20,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "of TP-GMM, next to the paper's numbers), the relevance weights (Fig. 5), trajectories "
         "against ground truth (Fig. 6), error against the number of demos (Fig. 7a) and of "
         "augmented demos (Fig. 7b), run the success-rate trials of every method on both tasks "
-        "(Fig. 8 and a table) and render one successful and one failed trial per method. "
-        "Everything goes into --out; a rerun reuses what is there.",
+        "(Fig. 8 and a table) and render, per task, one successful and one failed trial per "
+        "method, and a contact sheet of them. --method (default: the paper's three and the "
+        "ablations) also takes package.module:ClassName with --method-param NAME=VALUE, for the "
+        "success study. --tasks and --methods are accepted as before. Everything goes into "
+        "--out; a rerun reuses what is there.",
     )
-    p.add_argument("--tasks", default="all", help="task names (comma list) or all (default all)")
-    p.add_argument(
-        "--methods",
-        default=None,
-        help="methods of the success-rate study (comma list or all; default: the paper's "
-        "three and the ablations)",
-    )
+    p.add_argument("--task", default=None, help="task name, comma list, or all (default all)")
+    cliargs.add_method(p, several=True)
+    for plural in ("--tasks", "--methods"):  # the spellings before --task/--method
+        p.add_argument(plural, dest=f"{plural[2:]}_plural", default=None, help=argparse.SUPPRESS)
     p.add_argument(
         "--situations",
         default="random20",
@@ -85,8 +86,10 @@ def run(args: argparse.Namespace) -> int:
         for f in build_report(out):
             print(f)
         return 0
-    tasks = cliargs.resolve_tasks(args.tasks)
-    methods = cliargs.resolve_methods(args.methods, default=PAPER_METHODS)
+    tasks = cliargs.resolve_tasks(_singular(args, "task"))
+    methods = cliargs.resolve_methods(_singular(args, "method"), default=PAPER_METHODS)
+    params = cliargs.method_params(args)
+    cliargs.check_method_params(methods, params, tasks[0])
     which = cliargs.parse_situations(args.situations)
     if which in ("validation", "train"):
         raise UsageError(
@@ -127,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
         video=not args.no_video,
         plan=cliargs.plan_options(args),
         demos_dir=args.demos,
+        method_params=params,
     )
     t0 = time.perf_counter()
     files = run_paper(
@@ -141,3 +145,18 @@ def run(args: argparse.Namespace) -> int:
     print((out / "success.md").read_text())
     print(f"{len(files)} files in {out} ({time.perf_counter() - t0:.0f} s)")
     return 0
+
+
+def _singular(args: argparse.Namespace, name: str) -> str | None:
+    """``--NAME``, or the older ``--NAMEs`` with a note (not both)."""
+    value, plural = getattr(args, name), getattr(args, f"{name}s_plural")
+    if plural is None:
+        return value  # type: ignore[no-any-return]
+    if value is not None:
+        raise UsageError(f"give --{name} or --{name}s, not both (they are the same option).")
+    print(
+        f"fwmg paper: note: --{name}s is now spelled --{name}, as in the other commands; "
+        f"--{name}s still works.",
+        file=sys.stderr,
+    )
+    return plural  # type: ignore[no-any-return]

@@ -17,11 +17,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         description="Replay a recorded demo (--demo FILE) or a trial (--task, --method, "
         "--situations, --index, as for `fwmg render`) in mujoco.viewer: the logged joint angles "
         "and object pose are played back at their recorded rate. Needs a display; use "
-        "`fwmg render` for a headless video.",
+        "`fwmg render` for a headless video. --method also takes package.module:ClassName, with "
+        "--method-param NAME=VALUE.",
     )
     p.add_argument("--demo", default=None, help="demo .npz file to replay")
     p.add_argument("--task", default=None, help="task name (trial replay)")
-    p.add_argument("--method", default=None, help="method name (trial replay)")
+    cliargs.add_method(p)
     p.add_argument("--situations", default="random20", help="random20, validation, train or N")
     p.add_argument("--index", type=int, default=0, help="situation index (default 0)")
     p.add_argument("--demos", default=None, help="folder of training demos (trial replay)")
