@@ -30,6 +30,15 @@ from envs.trial import TrialConfig, TrialOutcome, run_trial
 DEFAULT_CAMERAS = ("front", "target")
 """Scene cameras used by default: the MP4 uses the first, key frames use all."""
 
+FREE_CAMERA = "free"
+"""Name of MuJoCo's free camera (the viewer's default view), besides the scene's cameras."""
+
+
+def camera_names(model: mujoco.MjModel) -> list[str]:
+    """The cameras ``render_trial`` can film with: the scene's, then :data:`FREE_CAMERA`."""
+    return [*(model.camera(i).name for i in range(model.ncam)), FREE_CAMERA]
+
+
 PATH_RGBA = (1.0, 0.55, 0.0, 0.9)
 AXIS_RGBA = ((0.9, 0.1, 0.1, 1.0), (0.1, 0.8, 0.1, 1.0), (0.1, 0.3, 0.95, 1.0))
 
@@ -177,7 +186,7 @@ class _Recorder:
         self.n_frames = 0
 
     def image(self, data: mujoco.MjData, camera: str) -> NDArray[np.uint8]:
-        self.renderer.update_scene(data, camera=camera)
+        self.renderer.update_scene(data, camera=-1 if camera == FREE_CAMERA else camera)
         for flag, value in self.flags.items():
             self.renderer.scene.flags[flag] = value
         if self.overlay_path is not None:
@@ -231,7 +240,7 @@ def render_trial(
         task, situation, plan: As for ``envs.run_trial``.
         out_dir: Directory for the files (created).
         name: File stem.
-        cameras: Scene camera names; the first films the MP4.
+        cameras: Camera names (:func:`camera_names`); the first films the MP4.
         fps: Video frame rate (simulated time).
         width, height: Image size, pixels (at most the model's offscreen buffer).
         overlay: Draw the planned path and the task frames.
@@ -249,11 +258,9 @@ def render_trial(
     config = replace(config or TrialConfig(), stop_on_failure=False)
     plan_obj = plan if isinstance(plan, Plan) else Plan.from_trajectory(plan)
     env = envs.make(task, situation)
-    missing = [
-        c for c in cameras if mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_CAMERA, c) < 0
-    ]
+    names = camera_names(env.model)
+    missing = [c for c in cameras if c not in names]
     if missing or not cameras:
-        names = [env.model.camera(i).name for i in range(env.model.ncam)]
         raise ValueError(f"Unknown camera(s) {missing or list(cameras)}; the scene has {names}.")
     timed = plan_obj.timed(config.timing)
     n_inner = max(0, n_key_frames - 2)

@@ -87,9 +87,11 @@ def test_unknown_plan_rule_lists_valid_ones(
 
     valid = REFERENCE_RULES if option == "--reference" else ORIENTATION_RULES
     for command in ("evaluate", "paper", "generate", "render"):
-        with pytest.raises(SystemExit) as exc:  # argparse's usage error, exit code 2
-            main([command, option, "best", "--out", str(tmp_path)])
-        assert exc.value.code == EXIT_USAGE
+        try:  # argparse's choices (one rule) or the comma-list check (evaluate): exit code 2
+            code = main([command, option, "best", "--out", str(tmp_path)])
+        except SystemExit as exc:
+            code = exc.code  # type: ignore[assignment]
+        assert code == EXIT_USAGE
         err = capsys.readouterr().err
         assert option in err and "'best'" in err and all(v in err for v in valid)
 
@@ -149,6 +151,9 @@ def evaluate(out: Path, demos: Path, *extra: str) -> list[dict[str, object]]:
         str(demos),
     ]
     assert main([*argv, "--jobs", "1", "--no-progress", "--out", str(out), *extra]) == 0
+    from test_plots import assert_nontrivial_png
+
+    assert_nontrivial_png(out / "evaluation.png")  # the success-rate chart next to the table
     return ResultsStore(out / "trials.jsonl").read()
 
 

@@ -53,7 +53,14 @@ Generate = Callable[[Sequence[Frame], int], Trajectory]
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser(
-        "realdata", help="the authors' protocol on their real flower demos (FraMoGen clone)"
+        "realdata",
+        help="the authors' protocol on their real flower demos (FraMoGen clone)",
+        description="Run the authors' protocol on their real flower-in-vase demonstrations "
+        "(a local clone of github.com/Reichenbar/FraMoGen; the data is not shipped): fit on "
+        "static_5 and static_8, evaluate on static_11 to static_14, and print J_DTW (normalised "
+        "DTW, metres, right TCP path) on training (leave-one-out, and under each reference "
+        "rule) and validation for the frame-weighted method, TP-GMM, augmented TP-GMM and the "
+        "ablations, next to the authors' figures. No simulation.",
     )
     p.add_argument(
         "--framogen",

@@ -28,7 +28,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--set", dest="set_name", required=True, choices=SETS, help="which demo set")
     p.add_argument("--out", required=True, help="output directory (created if missing)")
     p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     p.add_argument(
         "--style",
         default="direct",
@@ -43,6 +42,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="replace this task and set's demos if the folder holds them with another seed or "
         "style (the folder's other demos stay)",
     )
+    cliargs.add_jobs(p)
     p.set_defaults(func=run)
 
 
@@ -52,14 +52,15 @@ def run(args: argparse.Namespace) -> int:
 
     if args.task not in envs.task_names():
         raise UsageError(f"unknown task {args.task!r}; valid tasks are {envs.task_names()}.")
-    if args.jobs < 1:
-        raise UsageError(f"--jobs must be at least 1, got {args.jobs}.")
     if args.limit is not None and args.limit < 0:
         raise UsageError(f"--limit must be >= 0, got {args.limit}.")
     cliargs.writable_dir(args.out)
+    executor, jobs = cliargs.executor_from_args(args)
+    show = cliargs.progress_enabled(args)
 
     def progress(done: int, total: int) -> None:
-        print(f"\r{args.task} {args.set_name}: {done}/{total} demos", end="", file=sys.stderr)
+        if show:
+            print(f"\r{args.task} {args.set_name}: {done}/{total} demos", end="", file=sys.stderr)
 
     try:
         entries = record_dataset(
@@ -67,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
             args.set_name,
             args.out,
             args.seed,
-            jobs=args.jobs,
+            jobs=jobs,
+            executor=executor,
             limit=args.limit,
             progress=progress,
             style=args.style,
@@ -77,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
     except PermissionError as exc:
         raise UsageError(f"--out {args.out!r} is not writable: {exc.strerror}.") from None
-    print(file=sys.stderr)
+    if show:
+        print(file=sys.stderr)
     print(f"{len(entries)} demos in {args.out}")
     return 0

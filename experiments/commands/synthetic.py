@@ -20,7 +20,16 @@ N_TRAIN = 2
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("synthetic", help="fit and generate on synthetic two-frame demos")
+    p = sub.add_parser(
+        "synthetic",
+        help="fit and generate on synthetic two-frame demos (no simulation; a quick check)",
+        description="Make 2 + --n-validation synthetic two-frame demos whose true relevance is "
+        "known (fwmg.synthetic_f2), fit the frame-weighted method on the first two, and print "
+        "the fit's iterations and time, the training error (the fit's objective: the mean "
+        "normalised DTW of each demo reproduced from the others), the validation error (DTW "
+        "between each validation demo and the motion generated for its situation) and the "
+        "fitted relevance f2(d) next to the true one. Needs neither MuJoCo nor demo files.",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the situations (default 0)")
     p.add_argument("--n-validation", type=int, default=4, help="validation situations (default 4)")
     p.add_argument("--n-points", type=int, default=110, help="points per demo (default 110)")
