@@ -326,6 +326,28 @@ def _merge_index(out: Path, info: dict[str, Any], mine: list[dict[str, Any]]) ->
         write_index(out, kept + mine, **top)
 
 
+def append_to_index(
+    out: str | os.PathLike[str], task: str, set_name: str, entry: dict[str, Any]
+) -> None:
+    """Add one demo's ``entry`` to ``out``'s index as a demo of (``task``, ``set_name``), e.g. a
+    teleoperated demo (set ``teleop``); every other dataset of the folder is kept as it is."""
+    folder = Path(out)
+    name = dataset_name(task, set_name)
+    with _index_lock(folder):
+        datasets, entries = _read_datasets(folder)
+        info = datasets.setdefault(name, {"task": task, "set": set_name})
+        entries = [e for e in entries if e["file"] != entry["file"]]
+        entries.append({**entry, "task": task, "set": set_name})
+        info["n_demos"] = sum(dataset_name(e["task"], e["set"]) == name for e in entries)
+        top: dict[str, Any] = {"datasets": datasets}
+        styles = {d.get("style") for d in datasets.values()} - {None}
+        if len(styles) == 1:
+            top["style"] = styles.pop()
+        if len(datasets) == 1:
+            top.update({"task": task, "set": set_name})
+        write_index(folder, entries, **top)
+
+
 def load_dataset(out_dir: str | os.PathLike[str]) -> list[DemoRecord]:
     """Every demo of a dataset directory, validated, in index order (``fwmg.load_demos``)."""
     return load_demos(out_dir)

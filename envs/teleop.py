@@ -35,8 +35,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from envs.recording import append_to_index
 from envs.viewer import NoDisplayError, passive_viewer
-from fwmg.demo_file import DemoRecord, read_index, save_demo, write_index
+from fwmg.demo_file import DemoRecord, read_index, save_demo
 from fwmg.errors import DemoFileError
 from fwmg.frames import Frame
 
@@ -578,15 +579,13 @@ class TeleopController:
             k += 1
         name = f"{prefix}{k:03d}.npz"
         path = save_demo(self.out_dir / name, record)
-        entries.append(
-            {
-                "file": name,
-                "situation": self.situation.to_dict(),
-                "n_samples": len(record),
-                "duration_s": float(record.time[-1] - record.time[0]),
-            }
-        )
-        write_index(self.out_dir, entries, task=self.task, set="teleop")
+        entry = {
+            "file": name,
+            "situation": self.situation.to_dict(),
+            "n_samples": len(record),
+            "duration_s": float(record.time[-1] - record.time[0]),
+        }
+        append_to_index(self.out_dir, self.task, "teleop", entry)
         self.saved.append(path)
         self.samples = _Samples.empty()
         self.message = f"saved {path}"

@@ -284,7 +284,9 @@ def writable_file(path: str | os.PathLike[str], option: str = "--out") -> Path:
 
 def demo_files(folder: Path, task: str | None = None, set_name: str | None = None) -> list[str]:
     """Demo files of a folder: those its ``index.json`` lists (of ``task`` when given, and of
-    ``set_name`` when the task has demos of several sets), else its ``*.npz`` sorted."""
+    ``set_name`` when the task has demos of several sets; ``train`` then means every set but
+    ``validation`` and ``pool``, e.g. expert and teleoperated demos together), else its
+    ``*.npz`` sorted."""
     from fwmg import DemoFileError
     from fwmg.demo_file import read_index
 
@@ -300,6 +302,14 @@ def demo_files(folder: Path, task: str | None = None, set_name: str | None = Non
         if task is None or e.get("task", index.get("task")) in (None, task)
     ]
     sets = sorted({str(e.get("set", index.get("set"))) for e in entries})
+    if len(sets) > 1 and set_name == "train":
+        # Training demos: every set but the protocol's held-out ones (e.g. train + teleop).
+        held_out = ("validation", "pool")
+        return [
+            str(folder / e["file"])
+            for e in entries
+            if e.get("set", index.get("set")) not in held_out
+        ]
     if len(sets) > 1:
         if set_name not in sets:
             raise UsageError(
