@@ -67,4 +67,3 @@ def test_fwmg_plan_through_dm_env_succeeds(fwmg_plan: tuple[envs.Situation, Plan
         time_step = env.step(policy(time_step))
         total += time_step.reward
     assert env.info["success"] and total == 1.0 and time_step.discount == 0.0
-
