@@ -20,7 +20,9 @@ def test_env_checker_passes(env_id: str) -> None:
     with warnings.catch_warnings():
         # Absolute TCP targets in metres: not the normalised box the checker recommends.
         warnings.filterwarnings("ignore", message=".*symmetric and normalized space.*")
-        check_env(env.unwrapped)
+        check_env(env.unwrapped)  # raises on any violation of the Gymnasium API
+    observation, _ = env.reset(seed=0)
+    assert env.observation_space.contains(observation)
     env.close()
 
 

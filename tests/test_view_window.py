@@ -22,7 +22,8 @@ def train_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def _replay_in_a_window(args: list[str], log: Path) -> None:
+def _replay_in_a_window(args: list[str], log: Path) -> float:
+    """Replay in a real window; the fraction of pixels that changed in a second of it."""
     with xvfb() as display:
         cmd = Command(display, ["view", *args, "--exit-at-end"], log)
         try:
@@ -41,19 +42,21 @@ def _replay_in_a_window(args: list[str], log: Path) -> None:
             assert second.std() > 10  # a scene was drawn, not a blank screen
             assert changes[-1] > 0.002, f"fractions of pixels changed in a second: {changes}"
             assert cmd.wait(60) == 0, cmd.output()
+            return float(changes[-1])
         finally:
             cmd.kill()
 
 
 def test_view_replays_a_demo_in_a_window(train_demos: Path, tmp_path: Path) -> None:
     demo = sorted(train_demos.glob("*.npz"))[0]
-    _replay_in_a_window(["--demo", str(demo), "--speed", "4"], tmp_path / "view.log")
+    changed = _replay_in_a_window(["--demo", str(demo), "--speed", "4"], tmp_path / "view.log")
+    assert changed > 0.002  # the window is alive: the replay moves the arm
 
 
 def test_view_replays_a_trial_in_a_window(train_demos: Path, tmp_path: Path) -> None:
     args = ["--task", TASK, "--method", "fwmg", "--demos", str(train_demos)]
     args += ["--situations", "train", "--index", "1", "--speed", "4"]
-    _replay_in_a_window(args, tmp_path / "view.log")
+    assert _replay_in_a_window(args, tmp_path / "view.log") > 0.002
     # The replay prints the trial's outcome (which the benchmark, not this test, judges).
     log = (tmp_path / "view.log").read_text()
     assert "trial: success=True" in log or "trial: success=False reason=" in log
