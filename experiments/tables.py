@@ -448,9 +448,8 @@ def table1(
             ref_single = single.get((t, split, "tpgmm"))
             ref_pairs = pairs.get((t, split, "tpgmm"))
             ref_mean = _mean(ref_single) if ref_single else None
-            ref_pairs_mean = (
-                sum(_pair_means(ref_pairs)) / len(_pair_means(ref_pairs)) if ref_pairs else None
-            )
+            ref_pair_means = _pair_means(ref_pairs) if ref_pairs else []
+            ref_pairs_mean = sum(ref_pair_means) / len(ref_pair_means) if ref_pair_means else None
             paper_ref = PAPER_TABLE1.get((t, split, "tpgmm"))
             for m in methods:
                 vals, pair_rows = single.get((t, split, m)), pairs.get((t, split, m))

@@ -15,6 +15,7 @@ dm_env = pytest.importorskip("dm_env", reason="the dm_env interface needs the 'd
 pytest.importorskip("tree", reason="dm_env.test_utils needs dm-tree")
 from absl.testing import absltest  # noqa: E402  (after the skip: absl comes with dm-env)
 from dm_env import test_utils  # noqa: E402
+from plan_replay import replay_dm  # noqa: E402
 from scripted_plans import find_scripted_plan, scripted_plan  # noqa: E402
 
 import envs  # noqa: E402
@@ -173,12 +174,6 @@ def test_scripted_plan_replayed_through_step_succeeds_as_in_run_trial(task: str)
     situation = envs.situation_set(task, "train")[0]
     plan = find_scripted_plan(task, situation)
     assert envs.run_trial(task, situation, plan).success
-    env = envs.dm_env_for(task, np.random.default_rng(0), situation=situation)
-    time_step = env.reset()
-    policy = env.plan_policy(plan)
-    total = 0.0
-    while not time_step.last():
-        time_step = env.step(policy(time_step))
-        total += time_step.reward
-    assert env.info["success"] and env.info["reason"] is None
+    total, time_step, info = replay_dm(task, situation, plan)
+    assert info["success"] and info["reason"] is None
     assert total == 1.0 and time_step.reward == 1.0 and time_step.discount == 0.0

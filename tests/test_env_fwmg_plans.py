@@ -3,9 +3,9 @@ ends as it does through ``run_trial`` (the environments run the benchmark's own 
 
 from __future__ import annotations
 
-import gymnasium
 import numpy as np
 import pytest
+from plan_replay import replay_dm, replay_gym
 
 import envs
 from envs.plan import Plan
@@ -43,27 +43,12 @@ def fwmg_plan(tmp_path_factory: pytest.TempPathFactory) -> tuple[envs.Situation,
 
 @pytest.mark.slow
 def test_fwmg_plan_through_gymnasium_step_succeeds(fwmg_plan: tuple[envs.Situation, Plan]) -> None:
-    situation, plan = fwmg_plan
-    env = gymnasium.make(envs.gym_id(TASK)).unwrapped
-    env.reset(options={"situation": situation})
-    total = 0.0
-    for action in env.plan_actions(plan):
-        _, reward, terminated, truncated, info = env.step(action)
-        total += reward
-        if terminated or truncated:
-            break
+    total, terminated, info = replay_gym(TASK, *fwmg_plan)
     assert terminated and info["success"] and total == 1.0
 
 
 @pytest.mark.slow
 def test_fwmg_plan_through_dm_env_succeeds(fwmg_plan: tuple[envs.Situation, Plan]) -> None:
     pytest.importorskip("dm_env")
-    situation, plan = fwmg_plan
-    env = envs.dm_env_for(TASK, np.random.default_rng(0), situation=situation)
-    time_step = env.reset()
-    policy = env.plan_policy(plan)
-    total = 0.0
-    while not time_step.last():
-        time_step = env.step(policy(time_step))
-        total += time_step.reward
-    assert env.info["success"] and total == 1.0 and time_step.discount == 0.0
+    total, time_step, info = replay_dm(TASK, *fwmg_plan)
+    assert info["success"] and total == 1.0 and time_step.discount == 0.0

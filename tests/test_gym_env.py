@@ -8,6 +8,7 @@ import gymnasium
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from plan_replay import replay_gym
 from scripted_plans import find_scripted_plan
 
 import envs
@@ -80,12 +81,5 @@ def test_scripted_plan_replayed_through_step_succeeds_as_in_run_trial(task: str)
     situation = envs.situation_set(task, "train")[0]
     plan = find_scripted_plan(task, situation)
     assert envs.run_trial(task, situation, plan).success
-    env = gymnasium.make(envs.gym_id(task)).unwrapped
-    env.reset(options={"situation": situation})
-    total = 0.0
-    for action in env.plan_actions(plan):
-        _, reward, terminated, truncated, info = env.step(action)
-        total += reward
-        if terminated or truncated:
-            break
+    total, terminated, info = replay_gym(task, situation, plan)
     assert terminated and info["success"] and info["reason"] is None and total == 1.0
