@@ -110,10 +110,20 @@ class Episode:
         rs = self.impedance.slot(0, 7)
         # The right arm's targets as views (its joints are consecutive: ``rs`` is a slice).
         self.q_right, self.qd_right = q_target[rs], qd_target[rs]
-        if not (
-            np.shares_memory(self.q_right, q_target) and np.shares_memory(self.qd_right, qd_target)
+        ls = self.impedance.slot(7, 14)
+        self.q_left_d, self.qd_left_d = q_target[ls], qd_target[ls]
+        if not all(
+            np.shares_memory(a, b)
+            for a, b in (
+                (self.q_right, q_target),
+                (self.qd_right, qd_target),
+                (self.q_left_d, q_target),
+                (self.qd_left_d, qd_target),
+            )
         ):
-            raise RuntimeError("The right arm's joints must be consecutive in the scene.")
+            raise RuntimeError("Each arm's joints must be consecutive in the scene.")
+        # The moving-target scenario: the left arm's move after the grasp (envs.target_motion).
+        self.motion = getattr(env.situation, "motion", None)
         self.categories = geom_categories(m, ids)
         self.checks = get_task(task).checks
 
@@ -271,6 +281,9 @@ class Episode:
         q_right, qd_right = self.q_right, self.qd_right
         qd_right[:] = qd
         increment = qd * self.dt_phys
+        if self.motion is not None and self.history.grasp_time is not None:
+            self._move_target(t, increment, q_end)
+            return self._after_physics(t)
 
         # Physics steps: impedance at every step, toward q_d interpolated along the tick.
         apply, step1, step2 = self.impedance.apply, mujoco.mj_step1, mujoco.mj_step2
@@ -288,6 +301,46 @@ class Episode:
                     self.contact = contact
                     self.history.first_offending = contact
         q_right[:] = q_end
+        return self._after_physics(t)
+
+    def _move_target(
+        self, t: float, increment: NDArray[np.float64], q_end: NDArray[np.float64]
+    ) -> None:
+        """The physics steps of a tick while the left arm follows its target motion: its joint
+        target moves along the motion within the tick as the right arm's does."""
+        m, d, motion = self.model, self.data, self.motion
+        assert motion is not None and self.history.grasp_time is not None
+        since = t - self.history.grasp_time
+        q_start, qd_left = motion.left_command(self.q_left, since)
+        q_stop, _ = motion.left_command(self.q_left, since + self.dt)
+        left_increment = (q_stop - q_start) / self.n_sub
+        q_left_d = self.q_left_d
+        q_left_d[:] = q_start
+        self.qd_left_d[:] = qd_left
+        q_right = self.q_right
+        apply = self.impedance.apply
+        for _ in range(self.n_sub):
+            q_right += increment
+            q_left_d += left_increment
+            mujoco.mj_step1(m, d)
+            apply(d)
+            mujoco.mj_step2(m, d)
+            self._screen_contacts()
+        q_right[:] = q_end
+        q_left_d[:] = q_stop
+
+    def _screen_contacts(self) -> None:
+        if self.contact is None and self.screen.any_alarm(self.data):
+            contact = offending_contact(
+                self.model, self.data, self.ids, self.task, self.task_config, self.alarms
+            )
+            if contact is not None:
+                self.contact = contact
+                self.history.first_offending = contact
+
+    def _after_physics(self, t: float) -> bool:
+        """The end of a tick after its physics steps: instability, then a collision found."""
+        d, cfg = self.data, self.config
 
         # Instability: MuJoCo resets the data on a bad acceleration (time jumps back), or the
         # state is not finite / too fast (a NaN fails the comparisons). |qvel|^2 well below the

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.plan import Plan
+from envs.replanning import Replanner
 from envs.trial import TrialConfig, TrialOutcome, run_trial
 
 DEFAULT_CAMERAS = ("front", "target")
@@ -228,6 +229,7 @@ def render_trial(
     config: TrialConfig | None = None,
     n_key_frames: int = 4,
     fast: bool = True,
+    replanner: Replanner | None = None,
 ) -> RenderResult:
     """Run a trial and film it: ``<out_dir>/<name>.mp4`` plus PNG key frames.
 
@@ -247,6 +249,7 @@ def render_trial(
         config: Trial settings.
         n_key_frames: Number of key frames per camera (>= 2).
         fast: No shadows, reflections or multisampling (software EGL renders ~10x faster).
+        replanner: Online re-generation (``envs.replanning``), as for ``envs.run_trial``.
 
     Returns:
         The outcome and the written paths.
@@ -288,7 +291,15 @@ def render_trial(
         recorder.key_frame(env.data, "t000.000")
         recorder.key_times = [t for t in recorder.key_times if t > 0.0]
         recorder(env.model, env.data, 0.0)
-        outcome = run_trial(task, situation, plan_obj, config=config, observer=recorder, env=env)
+        outcome = run_trial(
+            task,
+            situation,
+            plan_obj,
+            config=config,
+            observer=recorder,
+            env=env,
+            replanner=replanner,
+        )
         recorder.key_frame(env.data, "end")
     finally:
         writer.close()

@@ -39,7 +39,7 @@ from envs import scene
 from envs.errors import SituationError, UnknownSituationSetError
 from envs.package_data import SITUATIONS_DIR
 from envs.reach import IKResult, seed_grid, shared_ik, world_to_base
-from envs.registry import get_task, task_names
+from envs.registry import TaskSpec, get_task, task_names
 from envs.situation import Situation
 from envs.task_env import TaskEnv
 from envs.validation import left_tcp_target, situation_frames
@@ -152,9 +152,13 @@ def _set_object(env: TaskEnv, pose: Frame) -> None:
     env.data.qpos[a + 3 : a + 7] = pose.quat_wxyz
 
 
-def check_situation(situation: Situation) -> None:
-    """Raise :class:`SituationError` unless ``situation`` passes every check (module docstring)."""
-    spec = get_task(situation.task)
+def check_situation(situation: Situation, spec: TaskSpec | None = None) -> None:
+    """Raise :class:`SituationError` unless ``situation`` passes every check (module docstring).
+
+    ``spec``: the task to check against, default the registered one (``envs.target_motion``
+    passes one with wider ranges for a moving target's second pose).
+    """
+    spec = get_task(situation.task) if spec is None else spec
     env = TaskEnv(spec, situation)  # checks the ranges and left_q
     rest_contacts = collisions(env, {frozenset(("object", "source"))})
     if rest_contacts:

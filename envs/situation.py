@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from envs.errors import SituationError
+from envs.target_motion import TargetMotion
 
 
 def _floats(value: Any, n: int, name: str) -> tuple[float, ...]:
@@ -35,6 +36,8 @@ class Situation:
         target_tilt: Angle of the target container axis from the vertical, rad.
         target_yaw: Azimuth of the tilt (0: the opening leans towards +y), rad.
         left_q: (7,) left arm joint configuration that holds the target there (mink IK), rad.
+        motion: How the left arm moves the target during the transport (the ``moving``
+            scenario, ``envs.target_motion``), or None: the target stays where it is.
     """
 
     task: str
@@ -43,6 +46,7 @@ class Situation:
     target_tilt: float
     target_yaw: float
     left_q: tuple[float, ...]
+    motion: TargetMotion | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.task, str) or not self.task:
@@ -57,10 +61,14 @@ class Situation:
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise SituationError(f"Situation.{name} must be a finite number, got {value!r}.")
             object.__setattr__(self, name, float(value))
+        if self.motion is not None and not isinstance(self.motion, TargetMotion):
+            raise SituationError(
+                f"Situation.motion must be a TargetMotion or None, got {type(self.motion).__name__}."
+            )
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-safe dict (lists of floats)."""
-        return {
+        """JSON-safe dict (lists of floats); ``motion`` only when there is one."""
+        out: dict[str, Any] = {
             "task": self.task,
             "source_xy_yaw": list(self.source_xy_yaw),
             "target_position": list(self.target_position),
@@ -68,6 +76,9 @@ class Situation:
             "target_yaw": self.target_yaw,
             "left_q": list(self.left_q),
         }
+        if self.motion is not None:  # static situations keep their dicts (and identities)
+            out["motion"] = self.motion.to_dict()
+        return out
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Situation:
@@ -75,10 +86,14 @@ class Situation:
         if not isinstance(data, dict):
             raise SituationError(f"A situation dict is needed, got {type(data).__name__}.")
         missing = [k for k in keys if k not in data]
-        extra = sorted(set(data) - set(keys))
+        extra = sorted(set(data) - set(keys) - {"motion"})
         if missing or extra:
             raise SituationError(
-                f"Situation dict needs exactly the keys {list(keys)}; "
-                f"missing {missing}, unexpected {extra}."
+                f"Situation dict needs exactly the keys {list(keys)} (and optionally "
+                f"'motion'); missing {missing}, unexpected {extra}."
             )
-        return cls(**{k: data[k] for k in keys})
+        motion = data.get("motion")
+        return cls(
+            **{k: data[k] for k in keys},
+            motion=None if motion is None else TargetMotion.from_dict(motion),
+        )

@@ -45,7 +45,9 @@ from scipy.spatial.transform import Rotation
 from envs.control import ControlConfig, ReachMonitor
 from envs.episode import Episode, EpisodeRows
 from envs.plan import Plan, TimingConfig, _normalise_quaternions, min_jerk, quaternion_angle
+from envs.replanning import OnlineCommand, Replanner
 from envs.success import ContactEvent
+from fwmg.frames import Frame
 
 Observer = Callable[[mujoco.MjModel, mujoco.MjData, float], None]
 """Called after every control tick with (model, data, time); used by ``render_trial``."""
@@ -156,6 +158,8 @@ class TrialOutcome:
         events: Grasp / lift-off / release / loss times (``ContactHistory.to_dict``).
         detail: A sentence on why the trial failed (or None).
         build_time_s: Wall time to build the scene and the controller.
+        replan: With online re-generation (``envs.replanning``), its rate, number of replans,
+            latency and largest plan change; None for an open-loop trial.
     """
 
     task: str
@@ -170,6 +174,7 @@ class TrialOutcome:
     events: dict[str, Any]
     detail: str | None = None
     build_time_s: float = 0.0
+    replan: dict[str, Any] | None = None
 
     def to_dict(self, include_log: bool = True) -> dict[str, Any]:
         """JSON-safe dict (no NaN: the log holds finite rows only)."""
@@ -186,6 +191,8 @@ class TrialOutcome:
             "detail": self.detail,
             "build_time_s": self.build_time_s,
         }
+        if self.replan is not None:  # open-loop outcomes keep their dicts
+            out["replan"] = dict(self.replan)
         if include_log:
             out["log"] = self.log.to_dict()
         return out
@@ -196,6 +203,8 @@ class TrialOutcome:
         for d in (a, b):
             d.pop("wall_time_s")
             d.pop("build_time_s")
+            for timing in ("latency_median_ms", "latency_p99_ms"):
+                d.get("replan", {}).pop(timing, None)
         return a == b
 
 
@@ -287,7 +296,15 @@ def log_from_rows(rows: EpisodeRows, ids: Any) -> TrialLog:
 class _Trial:
     """One trial: an ``Episode`` driven by a timed plan; ``run`` executes it (module docstring)."""
 
-    def __init__(self, task: str, situation: Any, plan: Plan, config: TrialConfig, env: Any = None):
+    def __init__(
+        self,
+        task: str,
+        situation: Any,
+        plan: Plan,
+        config: TrialConfig,
+        env: Any = None,
+        replanner: Replanner | None = None,
+    ):
         import envs  # the package API (make); imported late as envs/__init__ imports this module
 
         self.task = task
@@ -308,6 +325,33 @@ class _Trial:
         self.n_max = min(self.n_ticks, math.floor(self.horizon / self.dt + 1e-9))
         self.episode = Episode(task, self.env, config, control, capacity=self.n_max)
         self.ik = self.episode.ik
+        self.online = None if replanner is None else self._online(replanner)
+
+    def _online(self, replanner: Replanner) -> OnlineCommand:
+        """The online command over this trial's schedule (``envs.replanning``)."""
+        sched, config, env = self.schedule, self.config, self.env
+        n_settle = math.ceil(config.settle_s / self.dt)
+        n_ret = len(sched) - sched.n_plan - n_settle
+        s = np.arange(1, n_ret + 1) / max(n_ret, 1)
+        data, site = env.data, env.ids.target_site
+
+        def retreat(p: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.float64]:
+            return _retreat_poses(p, q, config.retreat_distance, s)
+
+        def observe() -> Frame:
+            return Frame(data.site_xmat[site].reshape(3, 3), data.site_xpos[site])
+
+        return OnlineCommand(
+            self.plan,
+            config.timing,
+            replanner,
+            self.dt,
+            sched.target_pos,
+            sched.target_quat,
+            sched.n_plan,
+            retreat,
+            observe,
+        )
 
     def ik_dry_run(self) -> tuple[float | None, str | None]:
         """The trial's IK over the plan without physics: (time of ``ik_failed``, detail) or
@@ -338,15 +382,22 @@ class _Trial:
         timed_out = n_max < self.n_ticks
         gripper, changed = sched.gripper.tolist(), sched.changed.tolist()
         target_pos, target_quat = sched.target_pos, sched.target_quat
-        tick = ep.tick
+        tick, online = ep.tick, self.online
         for k in range(n_max):
-            if not tick(gripper[k], (target_pos[k], target_quat[k]), changed[k]):
+            if online is None:
+                going_on = tick(gripper[k], (target_pos[k], target_quat[k]), changed[k])
+            else:
+                p, q, moved = online.pose(k)
+                going_on = tick(gripper[k], (p, q), moved)
+            if not going_on:
                 break
             if observer is not None:
                 observer(m, d, float(d.time))
         else:
             # Final row: the state the verdict is taken on.
             last = min(n_max, self.n_ticks - 1)
+            if online is not None:
+                target_pos, target_quat = online.target_pos, online.target_quat
             ep.final_row(gripper[last], (target_pos[last], target_quat[last]))
             if ep.reason is None:
                 if timed_out:
@@ -385,6 +436,7 @@ class _Trial:
             plan_duration_s=self.plan_duration,
             events=ep.history.to_dict(),
             detail=ep.detail,
+            replan=None if online is None else online.summary(),
         )
 
 
@@ -410,6 +462,7 @@ def run_trial(
     config: TrialConfig | None = None,
     observer: Observer | None = None,
     env: Any = None,
+    replanner: Replanner | None = None,
 ) -> TrialOutcome:
     """Execute ``plan`` in ``situation`` of ``task`` and judge it (see the module docstring).
 
@@ -420,12 +473,16 @@ def run_trial(
         config: Trial settings (defaults: ``TrialConfig()``).
         observer: Called after every control tick with (model, data, time).
         env: A freshly made or reset ``envs.make(task, situation)`` to reuse (optional).
+        replanner: Re-generate the plan online from the observed target frame
+            (``envs.replanning``); None executes ``plan`` open loop.
 
     Returns:
         The outcome; failures are outcomes, never exceptions.
     """
     t0 = _time.perf_counter()
-    trial = _Trial(task, situation, _plan_from(plan), config or TrialConfig(), env=env)
+    trial = _Trial(
+        task, situation, _plan_from(plan), config or TrialConfig(), env=env, replanner=replanner
+    )
     build = _time.perf_counter() - t0
     outcome = trial.run(observer)
     return replace(outcome, build_time_s=build)

@@ -19,10 +19,13 @@ from experiments.method_params import Params, parse_method_params
 from experiments.plan_options import (
     DEFAULT_ORIENTATION,
     DEFAULT_REFERENCE,
+    DEFAULT_REPLAN,
     ORIENTATION_RULES,
     REFERENCE_RULES,
+    REPLAN_RULES,
     PlanOptions,
 )
+from experiments.situations import SCENARIOS
 
 DEFAULT_OUT = "results"
 
@@ -113,9 +116,12 @@ def check_method_params(methods: Sequence[str], params: Params, task: str) -> No
             ) from None
 
 
-def add_plan_options(p: argparse.ArgumentParser, several: bool = False) -> None:
-    """``--orientation`` and ``--reference``: the rules of ``experiments.plan_options``;
-    ``several``: each takes a comma list (every combination runs)."""
+def add_plan_options(
+    p: argparse.ArgumentParser, several: bool = False, replan: bool = False
+) -> None:
+    """``--orientation`` and ``--reference`` (and ``--replan`` with ``replan``): the rules of
+    ``experiments.plan_options``; ``several``: each takes a comma list (every combination
+    runs)."""
     p.add_argument(
         "--orientation",
         default=DEFAULT_ORIENTATION,
@@ -135,19 +141,54 @@ def add_plan_options(p: argparse.ArgumentParser, several: bool = False) -> None:
         "plan the robot's IK can follow, checked before the trial), nearest (unchecked) or "
         "first (demo 0, unchecked: the authors' rule)",
     )
+    if not replan:
+        p.set_defaults(replan=None)
+        return
+    p.add_argument(
+        "--replan",
+        default=None,
+        choices=None if several else REPLAN_RULES,
+        help="re-generation of the plans: none (open loop; the default in the static scenario) "
+        "or online (re-generated during the transport from the target frame observed in the "
+        "simulation, 50 Hz; the default with --scenario moving)",
+    )
+
+
+def add_scenario(p: argparse.ArgumentParser) -> None:
+    """``--scenario``: ``static`` or ``moving`` (``experiments.situations.SCENARIOS``)."""
+    p.add_argument(
+        "--scenario",
+        default="static",
+        choices=SCENARIOS,
+        help="static (default): the target stays where the left hand holds it; moving: after "
+        "the grasp the left arm moves the target up to 15 cm and 20 deg over 1-3 s (drawn with "
+        "each situation, stored in the situation sets)",
+    )
+
+
+def default_replan(args: argparse.Namespace) -> str:
+    """``--replan`` as given, else ``online`` in the moving scenario and ``none`` otherwise."""
+    if args.replan is not None:
+        return str(args.replan)
+    return "online" if getattr(args, "scenario", "static") == "moving" else DEFAULT_REPLAN
 
 
 def plan_options(args: argparse.Namespace) -> PlanOptions:
-    """The :class:`PlanOptions` of ``--orientation`` and ``--reference``."""
-    return PlanOptions(orientation=args.orientation, reference=args.reference)
+    """The :class:`PlanOptions` of ``--orientation``, ``--reference`` and ``--replan``."""
+    return PlanOptions(
+        orientation=args.orientation, reference=args.reference, replan=default_replan(args)
+    )
 
 
 def plan_options_list(args: argparse.Namespace) -> list[PlanOptions]:
-    """Every combination of the comma lists ``--orientation`` and ``--reference``."""
+    """Every combination of the comma lists ``--orientation``, ``--reference`` and
+    ``--replan``."""
     out = []
+    replans = default_replan(args)
     for flag, values, valid in (
         ("--orientation", args.orientation, ORIENTATION_RULES),
         ("--reference", args.reference, REFERENCE_RULES),
+        ("--replan", replans, REPLAN_RULES),
     ):
         unknown = [v for v in values.split(",") if v not in valid]
         if unknown or not values:
@@ -157,7 +198,8 @@ def plan_options_list(args: argparse.Namespace) -> list[PlanOptions]:
             )
     for o in dict.fromkeys(args.orientation.split(",")):
         for r in dict.fromkeys(args.reference.split(",")):
-            out.append(PlanOptions(orientation=o, reference=r))
+            for p in dict.fromkeys(replans.split(",")):
+                out.append(PlanOptions(orientation=o, reference=r, replan=p))
     return out
 
 

@@ -88,9 +88,11 @@ def prepare_demos(
     )
 
 
-def situation_label(which: str | int) -> str:
-    """The ``situation_set`` field of the trials: a set name, or ``sampledN``."""
-    return which if isinstance(which, str) else f"sampled{which}"
+def situation_label(which: str | int, scenario: str = "static") -> str:
+    """The ``situation_set`` field of the trials: a set name, or ``sampledN``; ``-moving``
+    appended in the moving scenario."""
+    name = which if isinstance(which, str) else f"sampled{which}"
+    return name if scenario == "static" else f"{name}-{scenario}"
 
 
 def evaluation_specs(
@@ -101,17 +103,19 @@ def evaluation_specs(
     seed: int,
     options: PlanOptions | None = None,
     params: Params = (),
+    scenario: str = "static",
 ) -> list[TrialSpec]:
     """Trials of ``methods`` on the situations ``which`` of ``task`` (validation ones carry their
-    ground-truth demo); ``params`` (``--method-param``) go to every method's constructor."""
-    situations = situations_of(task, which, seed)
+    ground-truth demo) in ``scenario`` (``static``, ``moving``); ``params``
+    (``--method-param``) go to every method's constructor."""
+    situations = situations_of(task, which, seed, scenario)
     gt: Sequence[str] | None = None
     if which == "validation":
         gt = demos.validation
     elif which == "train":
         gt = demos.train
     specs = trial_specs(
-        task, methods, situation_label(which), situations, demos.train, seed, gt, options
+        task, methods, situation_label(which, scenario), situations, demos.train, seed, gt, options
     )
     if not params:
         return specs

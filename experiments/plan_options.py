@@ -17,8 +17,13 @@
   the nearest candidate unchecked; ``first`` the one whose references are all demo 0, unchecked
   (what the authors' code does).
 
+- **Re-generation** (:data:`REPLAN_RULES`): ``none`` (default) executes the chosen plan open
+  loop; ``online`` re-generates it during the transport from the target frame observed in the
+  simulation (``envs.replanning``, at :data:`REPLAN_RATE_HZ`), with the same candidate (reference
+  demos) and orientation rule; every method can be replanned (full re-generation).
+
 A trial records the non-default rules as its ``variant``: ``"+"``-joined, ``""`` for the
-defaults (e.g. ``"slerp"``, ``"nearest"``, ``"slerp+nearest"``).
+defaults (e.g. ``"slerp"``, ``"nearest"``, ``"slerp+nearest"``, ``"online"``).
 """
 
 from __future__ import annotations
@@ -31,8 +36,15 @@ ORIENTATION_RULES = ("paced-slerp", "slerp", "authors", "method", "learned")
 REFERENCE_RULES = ("feasible", "nearest", "first")
 """Reference-demo rules of plans, the default first."""
 
+REPLAN_RULES = ("none", "online")
+"""Re-generation rules of plans, the default first."""
+
+REPLAN_RATE_HZ = 50.0
+"""Rate of the ``online`` rule's re-generation, Hz (``envs.replanning`` allows 20-100)."""
+
 DEFAULT_ORIENTATION = ORIENTATION_RULES[0]
 DEFAULT_REFERENCE = REFERENCE_RULES[0]
+DEFAULT_REPLAN = REPLAN_RULES[0]
 
 
 @dataclass(frozen=True)
@@ -45,11 +57,13 @@ class PlanOptions:
 
     orientation: str = DEFAULT_ORIENTATION
     reference: str = DEFAULT_REFERENCE
+    replan: str = DEFAULT_REPLAN
 
     def __post_init__(self) -> None:
         for kind, value, valid in (
             ("orientation", self.orientation, ORIENTATION_RULES),
             ("reference", self.reference, REFERENCE_RULES),
+            ("replan", self.replan, REPLAN_RULES),
         ):
             if value not in valid:
                 raise ValueError(f"unknown {kind} rule {value!r}; valid rules: {', '.join(valid)}.")
@@ -60,6 +74,8 @@ class PlanOptions:
         parts = [self.orientation] if self.orientation != DEFAULT_ORIENTATION else []
         if self.reference != DEFAULT_REFERENCE:
             parts.append(self.reference)
+        if self.replan != DEFAULT_REPLAN:
+            parts.append(self.replan)
         return "+".join(parts)
 
     @classmethod
@@ -71,8 +87,10 @@ class PlanOptions:
                 fields["orientation"] = part
             elif part in REFERENCE_RULES:
                 fields["reference"] = part
+            elif part in REPLAN_RULES:
+                fields["replan"] = part
             else:
-                valid = ", ".join((*ORIENTATION_RULES, *REFERENCE_RULES))
+                valid = ", ".join((*ORIENTATION_RULES, *REFERENCE_RULES, *REPLAN_RULES))
                 raise ValueError(
                     f"unknown plan rule {part!r} in variant {variant!r}; valid rules: {valid}."
                 )

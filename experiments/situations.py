@@ -51,16 +51,37 @@ def situation_frames(task: str, situation: Situation, env: TaskEnv | None = None
     return [start, source, target]
 
 
-def situations_of(task: str, which: str | int, seed: int) -> list[Situation]:
-    """The situations of a named set, or ``which`` situations sampled from ``seed``."""
-    import envs
+SCENARIOS = ("static", "moving")
+"""Scenarios: the target stays where it is, or the left arm moves it during the transport
+(``envs.target_motion``)."""
 
+
+def situations_of(
+    task: str, which: str | int, seed: int, scenario: str = "static"
+) -> list[Situation]:
+    """The situations of a named set, or ``which`` situations sampled from ``seed``.
+
+    ``scenario`` ``moving``: the stored moving variant of the set, or the sampled static
+    situations each with a target motion drawn from ``seed`` (the same first poses as the
+    static ones, so the two scenarios pair up).
+    """
+    import envs
+    from envs.target_motion import moving_situation_set, with_motions
+
+    if scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(SCENARIOS)}.")
     if isinstance(which, int):
-        return list(
+        static = list(
             envs.sample_situations(
                 task, which, np.random.default_rng(spawn_key(seed, task, "situations"))
             )
         )
+        if scenario == "static":
+            return static
+        words = spawn_key(seed, task, "motions").generate_state(2)
+        return with_motions(static, [int(w) for w in words])
+    if scenario == "moving":
+        return moving_situation_set(task, which)
     return list(envs.situation_set(task, which))
 
 

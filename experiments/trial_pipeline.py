@@ -5,21 +5,31 @@ a task (:func:`trial_specs`): fit per segment, choose the plan, execute it, scor
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from experiments.demos import load_demonstration
 from experiments.motion import FittedMotion, fit_segmented, jdtw
-from experiments.plan_choice import ChosenPlan, choose_plan, ik_check
-from experiments.plan_options import PlanOptions
+from experiments.plan_choice import (
+    ChosenPlan,
+    PlanCandidate,
+    choose_plan,
+    generate_motion,
+    ik_check,
+)
+from experiments.plan_options import REPLAN_RATE_HZ, PlanOptions
 from experiments.results import Row
 from experiments.revision import code_revision
 from experiments.runner import FitSpec, TrialSpec
 from experiments.segments import transport_part, transport_segment
 from experiments.situations import situation_frames, situation_from_dict
+from fwmg import Frame, Trajectory
 
 if TYPE_CHECKING:
+    from envs.replanning import Replanner
     from envs.situation import Situation
     from envs.task_env import TaskEnv
 
@@ -61,6 +71,42 @@ def choose_spec_plan(
     )
 
 
+def online_replanner(
+    model: FittedMotion,
+    frames: Sequence[Frame],
+    candidate: PlanCandidate,
+    options: PlanOptions,
+    rng: Callable[[], np.random.Generator],
+) -> Replanner:
+    """The ``online`` rule's re-generation (``envs.replanning``): the whole motion by
+    :func:`generate_motion` in the frames [start, source, frame 2 observed], with the chosen
+    candidate's references and the plan's orientation rule, a fresh ``rng()`` each time (the
+    same numbers as the first plan's), at :data:`REPLAN_RATE_HZ`."""
+    from envs.replanning import Replanner
+
+    start, source = frames[0], frames[1]
+
+    def generate(frame2: Frame) -> Trajectory:
+        return generate_motion(
+            model, [start, source, frame2], rng(), options.orientation, candidate
+        )
+
+    return Replanner(generate, REPLAN_RATE_HZ)
+
+
+def spec_replanner(
+    model: FittedMotion, spec: TrialSpec, chosen: ChosenPlan, env: TaskEnv | None = None
+) -> Replanner | None:
+    """:func:`online_replanner` for trial ``spec`` when its variant has the ``online`` rule,
+    else None. ``env``: the trial's scene (the start frame is read from it)."""
+    options = PlanOptions.from_variant(spec.variant)
+    if options.replan != "online":
+        return None
+    situation = situation_from_dict(spec.situation_params)
+    frames = situation_frames(spec.task, situation, env)
+    return online_replanner(model, frames, chosen.candidate, options, spec.rng)
+
+
 @dataclass(frozen=True)
 class SimPipeline:
     """The runner's pipeline for simulated trials: fit per segment, generate, execute."""
@@ -78,10 +124,13 @@ class SimPipeline:
         chosen = choose_spec_plan(model, spec, env)
         traj = chosen.trajectory
         plan = Plan.from_trajectory(traj)
+        replanner = spec_replanner(model, spec, chosen, env)
         env.reset()
-        outcome = run_trial(spec.task, situation, plan, env=env)
+        outcome = run_trial(spec.task, situation, plan, env=env, replanner=replanner)
         result = outcome.to_dict(include_log=False)
         row: Row = {k: result.get(k) for k in TRIAL_FIELDS}
+        if "replan" in result:  # open-loop rows keep their fields
+            row["replan"] = result["replan"]
         row.update(chosen.row_fields())
         row["settings"] = model.settings()
         row["success"] = bool(outcome.success)

@@ -14,9 +14,11 @@ from concurrent.futures import Executor
 from pathlib import Path
 from typing import NamedTuple
 
-from experiments.protocol import SimPipeline, choose_spec_plan, situation_from_dict
+from experiments.protocol import SimPipeline, choose_spec_plan
 from experiments.results import Row, trial_key
 from experiments.runner import TrialSpec, fit_model
+from experiments.situations import situation_from_dict
+from experiments.trial_pipeline import spec_replanner
 
 VIDEO_WIDTH = 320
 VIDEO_HEIGHT = 240
@@ -60,7 +62,8 @@ def render_spec(
     if error is not None:
         raise RuntimeError(f"fitting {spec.fit.method} failed: {error}")
     situation = situation_from_dict(spec.situation_params)
-    plan = Plan.from_trajectory(choose_spec_plan(motion, spec).trajectory)
+    chosen = choose_spec_plan(motion, spec)
+    plan = Plan.from_trajectory(chosen.trajectory)
     target = Path(path)
     result = render_trial(
         spec.task,
@@ -73,6 +76,7 @@ def render_spec(
         fps=fps,
         cameras=(camera or DEFAULT_CAMERAS[0],),
         n_key_frames=n_key_frames,
+        replanner=spec_replanner(motion, spec, chosen),
     )
     return RenderedTrial(
         str(result.video),

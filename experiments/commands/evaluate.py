@@ -41,7 +41,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         default=None,
         help="folder of training demos (index.json + .npz, or <task>/train/ inside it)",
     )
-    cliargs.add_plan_options(p, several=True)
+    cliargs.add_plan_options(p, several=True, replan=True)
+    cliargs.add_scenario(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/evaluate")
     cliargs.add_jobs(p)
@@ -91,7 +92,9 @@ def run(args: argparse.Namespace) -> int:
                 progress=progress,
             )
             for options in plan_options:
-                specs += evaluation_specs(task, methods, which, demos, args.seed, options, params)
+                specs += evaluation_specs(
+                    task, methods, which, demos, args.seed, options, params, args.scenario
+                )
         report = run_evaluation(
             specs, out, executor=executor, jobs=jobs, max_trials=args.max_trials, progress=progress
         )

@@ -44,7 +44,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help=f"frames per simulated second (default {DEFAULT_FPS:g})",
     )
     p.add_argument("--camera", default="front", help=CAMERA_HELP)
-    cliargs.add_plan_options(p)
+    cliargs.add_plan_options(p, replan=True)
+    cliargs.add_scenario(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/videos/trial.mp4", "output .mp4 file")
     cliargs.add_jobs(p)
@@ -92,7 +93,14 @@ def trial_spec_from_args(  # type: ignore[no-untyped-def]
         progress=cliargs.progress_enabled(args),
     )
     specs = evaluation_specs(
-        task, [method], which, demos, args.seed, cliargs.plan_options(args), params
+        task,
+        [method],
+        which,
+        demos,
+        args.seed,
+        cliargs.plan_options(args),
+        params,
+        scenario=args.scenario,
     )
     if not 0 <= args.index < len(specs):
         raise UsageError(f"--index must be in 0..{len(specs) - 1} for {which}, got {args.index}.")
