@@ -79,12 +79,19 @@ class FittedMotion:
     model: Any
     demos: list[Demonstration]
     _learned: list[Any] | None = None
+    _segments: list[list[Demonstration]] | None = None
+
+    def demo_segments(self) -> list[list[Demonstration]]:
+        """Each demo's segments (reach, transport), split on first use."""
+        if self._segments is None:
+            self._segments = [segments(d) for d in self.demos]
+        return self._segments
 
     def learned_orientations(self) -> list[Any]:
         """One ``fwmg.LearnedOrientation`` per segment, fitted on the demos' segments (aligned
         by the paper's frame-weighted fit of the segment, whatever the method), on first use."""
         if self._learned is None:
-            split = [segments(d) for d in self.demos]
+            split = self.demo_segments()
             self._learned = [
                 fwmg.LearnedOrientation().fit([s[k] for s in split])
                 for k in range(len(SEGMENT_FRAMES))

@@ -108,7 +108,9 @@ def orientation_table(
             candidate = plan_candidates(motion, frames)[0]
             traj = _plan(motion, frames, None)
             learned = motion.learned_orientations() if rule == "learned" else None
-            traj = with_orientations(traj, frames, train, rule, candidate.orientation, learned)
+            traj = with_orientations(
+                traj, frames, motion.demo_segments(), rule, candidate.orientation, learned
+            )
             assert traj.orientations is not None
             errors.append(
                 fwmg.aligned_orientation_error(

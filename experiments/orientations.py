@@ -1,5 +1,5 @@
-"""Orientations of a generated motion, by the plan's orientation rule
-(:data:`~experiments.plan_options.ORIENTATION_RULES`), per segment from one reference demo.
+"""Orientations of a generated motion: which reference demo each segment's orientation rule
+(``fwmg.orientation_rule``, :data:`fwmg.ORIENTATION_RULES`) takes them from.
 
 Methods that give positions only get their orientations here; the rule ``method`` keeps what
 the method generated.
@@ -14,8 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 import fwmg
-from experiments.plan_options import DEFAULT_ORIENTATION, ORIENTATION_RULES
-from experiments.segments import SEGMENT_FRAMES, TRANSPORT, segment_slices, segments
+from experiments.plan_options import DEFAULT_ORIENTATION
+from experiments.segments import SEGMENT_FRAMES, TRANSPORT, segment_slices
 from fwmg import Demonstration, Frame, Trajectory
 
 
@@ -34,69 +34,34 @@ def orientation_reference_order(
     return [int(i) for i in np.argsort(distances, kind="stable")]
 
 
-def segment_orientations(
-    ref: Demonstration,
-    frames: Sequence[Frame],
-    positions: NDArray[np.float64],
-    rule: str,
-    learned: Any = None,
-) -> NDArray[np.float64]:
-    """Orientations (T, 4) wxyz for a generated segment from its reference segment demo.
-
-    Every rule slerps from ``Â1 A1^T R_0`` to ``Â2 A2^T R_end`` (``fwmg.slerp_orientations``);
-    they differ in the schedule: ``slerp`` at the generated path's progress index ``d``,
-    ``paced-slerp`` at ``alpha(d)``, the reference's rotation profile at the same progress (the
-    hand turns when, along the path, the demonstrator turned, e.g. not during a straight
-    insertion), ``authors`` by sample index (``fwmg.authors_schedule``: hold, turn over 40-60 %
-    of the samples, hold). ``learned`` (the segment's ``fwmg.LearnedOrientation``, required for
-    that rule) blends the frames' rigid predictions of the reference's orientation at the same
-    progress ``d`` with its fitted relevances.
-    """
-    from fwmg.orientation import authors_schedule, rotation_profile
-
-    assert ref.orientations is not None
-    d = fwmg.progress_index(positions) if len(positions) > 1 else np.zeros(len(positions))
-    if rule == "learned":
-        return np.asarray(learned.orientations(ref, list(frames), d))
-    if rule == "paced-slerp":
-        profile = rotation_profile(ref.orientations)
-        if profile[-1] > 0:
-            d = np.interp(d, fwmg.progress_index(ref.positions), profile)
-    elif rule == "authors":
-        d = authors_schedule(len(positions))
-    return fwmg.slerp_orientations(ref.orientations, list(ref.frames), list(frames), d)
-
-
 def with_orientations(
     traj: Trajectory,
     frames: Sequence[Frame],
-    demos: Sequence[Demonstration],
+    demo_segments: Sequence[Sequence[Demonstration]],
     rule: str = DEFAULT_ORIENTATION,
     reference: int | None = None,
     learned: Sequence[Any] | None = None,
 ) -> Trajectory:
-    """``traj`` with orientations by ``rule`` (:data:`ORIENTATION_RULES`), per segment from one
+    """``traj`` with orientations by ``rule`` (:data:`fwmg.ORIENTATION_RULES`), per segment from one
     reference demo: ``reference``, or by default the training demo nearest to the new
     situation in the transport frames (:func:`orientation_reference_order`).
 
     Args:
         traj: a full generated motion (both segments, gripper set).
         frames: the situation's [start, source, target] frames.
-        demos: the 3-frame training demos (with orientations).
-        rule: ``paced-slerp``, ``slerp`` or ``method``.
+        demo_segments: the segments (reach, transport) of each 3-frame training demo (with
+            orientations), e.g. ``FittedMotion.demo_segments()``.
+        rule: one of :data:`fwmg.ORIENTATION_RULES`.
         reference: index of the demo to take the orientations from (the transport segment's
             reference), or None.
         learned: one ``fwmg.LearnedOrientation`` per segment (rule ``learned`` only).
     """
-    if rule not in ORIENTATION_RULES:
-        raise ValueError(
-            f"unknown orientation rule {rule!r}; valid rules: {', '.join(ORIENTATION_RULES)}."
-        )
-    if rule == "method" and traj.orientations is not None:
+    orient = fwmg.orientation_rule(rule)
+    if orient.keeps_method and traj.orientations is not None:
         return traj
     n = len(traj)
     Q = np.zeros((n, 4))
-    split = [segments(d) for d in demos]
+    split = demo_segments
     # One reference for both segments: the grasp orientation relative to a symmetric container
     # differs between demos, so mixing references would make the hand turn at the grasp.
     a, b = SEGMENT_FRAMES[TRANSPORT]
@@ -107,11 +72,10 @@ def with_orientations(
         if part.stop - part.start == 0:
             continue
         a, b = SEGMENT_FRAMES[k]
-        Q[part] = segment_orientations(
+        Q[part] = orient.segment(
             split[ref][k],
             [frames[a], frames[b]],
             traj.positions[part],
-            rule,
             None if learned is None else learned[k],
         )
     return Trajectory(

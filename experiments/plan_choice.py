@@ -16,7 +16,7 @@ import numpy as np
 from experiments.motion import FittedMotion
 from experiments.orientations import orientation_reference_order, with_orientations
 from experiments.plan_options import DEFAULT_ORIENTATION, PlanOptions
-from experiments.segments import SEGMENT_FRAMES, TRANSPORT, transport_segment
+from experiments.segments import SEGMENT_FRAMES, TRANSPORT
 from fwmg import Demonstration, Frame, Trajectory
 
 if TYPE_CHECKING:
@@ -97,7 +97,7 @@ def plan_candidates(motion: FittedMotion, frames: Sequence[Frame]) -> list[PlanC
         # The transport segment's reference (the last; a whole-demo model has one reference).
         return [PlanCandidate(tuple(c), int(c[-1])) for c in choices]
     a, b = SEGMENT_FRAMES[TRANSPORT]
-    transports = [transport_segment(d) for d in motion.demos]
+    transports = [s[TRANSPORT] for s in motion.demo_segments()]
     order = orientation_reference_order(transports, [frames[a], frames[b]])
     return [PlanCandidate(None, i) for i in order]
 
@@ -110,7 +110,7 @@ def generate_motion(
     candidate: PlanCandidate | None = None,
 ) -> Trajectory:
     """The full motion for ``frames``: reach + transport positions from the method, gripper
-    from the segments, orientations by the rule ``orientation`` (:data:`ORIENTATION_RULES`)
+    from the segments, orientations by the rule ``orientation`` (:data:`fwmg.ORIENTATION_RULES`)
     from the candidate's orientation reference, then the demos' hold after the release.
 
     ``candidate``: one of :func:`plan_candidates` (None: the first, the nearest).
@@ -123,7 +123,7 @@ def generate_motion(
         traj = motion.model.generate(list(frames), rng=rng, references=list(candidate.segments))
     learned = motion.learned_orientations() if orientation == "learned" else None
     traj = with_orientations(
-        traj, frames, motion.demos, orientation, candidate.orientation, learned
+        traj, frames, motion.demo_segments(), orientation, candidate.orientation, learned
     )
     return with_release_dwell(traj, *release_dwell(motion.demos))
 

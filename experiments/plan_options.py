@@ -1,12 +1,13 @@
 """How a fitted method's output becomes the plan a trial executes: the two rules and their names.
 
-- **Orientation** (:data:`ORIENTATION_RULES`): ``paced-slerp`` (default), the paper's slerp
-  between the mapped grasp orientation and the target-aligned one, paced by the reference
-  demo's own rotation profile; ``slerp``, the paper's rule verbatim, linear in the progress
-  index; ``authors``, the authors' released code (hold the start orientation over the first
-  40 % of the samples, slerp over 40-60 %, hold the end one); ``method``, what the method itself generates (``paced-slerp`` where it gives none); ``learned``, a
-  ``fwmg.LearnedOrientation`` per segment fitted on the training demos' orientations (the
-  frames' rigid predictions blended on SO(3), ``docs/multi_frame.md``).
+- **Orientation** (:data:`fwmg.ORIENTATION_RULES`, the rules themselves in
+  ``fwmg.orientation``): ``paced-slerp`` (default), the paper's slerp between the mapped grasp
+  orientation and the target-aligned one, paced by the reference demo's own rotation profile;
+  ``slerp``, the paper's rule verbatim, linear in the progress index; ``authors``, the authors'
+  released code (hold the start orientation over the first 40 % of the samples, slerp over
+  40-60 %, hold the end one); ``method``, what the method itself generates (``slerp`` where it
+  gives none); ``learned``, a ``fwmg.LearnedOrientation`` per segment fitted on the training
+  demos' orientations (the frames' rigid predictions blended on SO(3), ``docs/multi_frame.md``).
 - **Reference** (:data:`REFERENCE_RULES`), the same for every method: a method's candidate
   plans (``experiments.plan_choice.plan_candidates``) are what may vary in its executed plan
   without changing its positions: the reference demo per segment for the frame-weighted family
@@ -25,8 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-ORIENTATION_RULES = ("paced-slerp", "slerp", "authors", "method", "learned")
-"""Orientation rules of plans, the default first."""
+from fwmg import ORIENTATION_RULES
 
 REFERENCE_RULES = ("feasible", "nearest", "first")
 """Reference-demo rules of plans, the default first."""

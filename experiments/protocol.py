@@ -36,7 +36,6 @@ from experiments.motion import (
 )
 from experiments.orientations import (
     orientation_reference_order,
-    segment_orientations,
     with_orientations,
 )
 from experiments.plan_choice import (
@@ -104,7 +103,6 @@ __all__ = [
     "record_protocol_demos",
     "release_dwell",
     "segment_factories",
-    "segment_orientations",
     "segment_slices",
     "segments",
     "situation_frames",

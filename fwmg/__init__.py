@@ -52,9 +52,12 @@ from fwmg.methods import (
 )
 from fwmg.orientation import (
     ORIENTATION_MODES,
+    ORIENTATION_RULES,
     OrientationMode,
+    OrientationRule,
     blended_orientations,
     frame_weighted_orientations,
+    orientation_rule,
     slerp_orientations,
 )
 from fwmg.orientation_fit import LearnedOrientation, aligned_orientation_error
@@ -77,6 +80,7 @@ from fwmg.transform import (
 __all__ = [
     "METHODS",
     "ORIENTATION_MODES",
+    "ORIENTATION_RULES",
     "PLUGIN_GROUP",
     "REFERENCE_RULES",
     "SCHEMA_VERSION",
@@ -107,6 +111,7 @@ __all__ = [
     "ModelFileError",
     "NotFittedError",
     "OrientationMode",
+    "OrientationRule",
     "PairwiseObjective",
     "Segmented",
     "Selection",
@@ -143,6 +148,7 @@ __all__ = [
     "method_names",
     "method_origin",
     "method_settings",
+    "orientation_rule",
     "perturbation_sampler",
     "progress_grid",
     "progress_index",

@@ -20,8 +20,9 @@ did).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Literal
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,7 +30,12 @@ from scipy.spatial.transform import Rotation
 
 from fwmg.errors import FwmgError, InvalidTrajectoryError
 from fwmg.frames import Frame
+from fwmg.progress import progress_index
+from fwmg.trajectory import Demonstration
 from fwmg.transform import situation_change, situation_changes, weighted_rotations
+
+if TYPE_CHECKING:
+    from fwmg.orientation_fit import LearnedOrientation
 
 OrientationMode = Literal["slerp", "frame-weighted", "learned"]
 ORIENTATION_MODES: tuple[str, ...] = ("slerp", "frame-weighted", "learned")
@@ -244,3 +250,120 @@ def check_orientation_mode(mode: str | None) -> None:
         raise FwmgError(
             f"unknown orientation mode {mode!r}; valid: {', '.join(ORIENTATION_MODES)} or None."
         )
+
+
+SegmentOrientations = Callable[
+    [Demonstration, Sequence[Frame], NDArray[np.float64], "LearnedOrientation | None"],
+    NDArray[np.float64],
+]
+"""``(reference, frames, positions, learned) -> orientations (T, 4) wxyz`` of one segment."""
+
+
+@dataclass(frozen=True)
+class OrientationRule:
+    """How a generated segment gets its orientations (:func:`orientation_rule`).
+
+    Attributes:
+        name: the rule's name (one of :data:`ORIENTATION_RULES`).
+        segment: the segment's orientations from its reference segment demo (with
+            orientations), the segment's two frames and its generated positions (T, 3);
+            ``learned`` is the segment's fitted ``LearnedOrientation`` (rule ``learned`` only).
+        keeps_method: keep the orientations the method generated; ``segment`` only where it
+            generated none.
+    """
+
+    name: str
+    segment: SegmentOrientations
+    keeps_method: bool = False
+
+
+def _progress(positions: NDArray[np.float64]) -> NDArray[np.float64]:
+    return progress_index(positions) if len(positions) > 1 else np.zeros(len(positions))
+
+
+def _slerp_rule(
+    ref: Demonstration,
+    frames: Sequence[Frame],
+    positions: NDArray[np.float64],
+    learned: LearnedOrientation | None = None,
+) -> NDArray[np.float64]:
+    assert ref.orientations is not None
+    return slerp_orientations(
+        ref.orientations, list(ref.frames), list(frames), _progress(positions)
+    )
+
+
+def _paced_slerp_rule(
+    ref: Demonstration,
+    frames: Sequence[Frame],
+    positions: NDArray[np.float64],
+    learned: LearnedOrientation | None = None,
+) -> NDArray[np.float64]:
+    assert ref.orientations is not None
+    d = _progress(positions)
+    profile = rotation_profile(ref.orientations)
+    if profile[-1] > 0:
+        d = np.interp(d, progress_index(ref.positions), profile)
+    return slerp_orientations(ref.orientations, list(ref.frames), list(frames), d)
+
+
+def _authors_rule(
+    ref: Demonstration,
+    frames: Sequence[Frame],
+    positions: NDArray[np.float64],
+    learned: LearnedOrientation | None = None,
+) -> NDArray[np.float64]:
+    assert ref.orientations is not None
+    d = authors_schedule(len(positions))
+    return slerp_orientations(ref.orientations, list(ref.frames), list(frames), d)
+
+
+def _learned_rule(
+    ref: Demonstration,
+    frames: Sequence[Frame],
+    positions: NDArray[np.float64],
+    learned: LearnedOrientation | None = None,
+) -> NDArray[np.float64]:
+    assert ref.orientations is not None
+    if learned is None:
+        raise FwmgError("the orientation rule 'learned' needs the segment's LearnedOrientation.")
+    return np.asarray(learned.orientations(ref, list(frames), _progress(positions)))
+
+
+_RULES = {
+    rule.name: rule
+    for rule in (
+        OrientationRule("paced-slerp", _paced_slerp_rule),
+        OrientationRule("slerp", _slerp_rule),
+        OrientationRule("authors", _authors_rule),
+        OrientationRule("method", _slerp_rule, keeps_method=True),
+        OrientationRule("learned", _learned_rule),
+    )
+}
+
+ORIENTATION_RULES: tuple[str, ...] = tuple(_RULES)
+"""Orientation rules of generated motions, the default (``paced-slerp``) first.
+
+Every rule slerps from ``Â1 A1^T R_0`` to ``Â2 A2^T R_end`` (:func:`slerp_orientations`) of
+a reference segment demo; they differ in the schedule: ``slerp`` at the generated path's
+progress index ``d`` (the paper's), ``paced-slerp`` at the reference's rotation profile at the
+same progress (:func:`rotation_profile`: the hand turns when, along the path, the demonstrator
+turned, e.g. not during a straight insertion), ``authors`` by sample index
+(:func:`authors_schedule`). ``method`` keeps what the method generated (``slerp`` where it
+generated none). ``learned`` blends the frames' rigid predictions of the reference's
+orientation at the same progress ``d`` with relevances fitted on the demos' orientations
+(:class:`fwmg.LearnedOrientation`).
+"""
+
+
+def orientation_rule(name: str) -> OrientationRule:
+    """The orientation rule called ``name`` (one of :data:`ORIENTATION_RULES`).
+
+    Raises:
+        FwmgError: an unknown name (the message lists the valid ones).
+    """
+    if name not in _RULES:
+        raise FwmgError(
+            f"unknown orientation rule {name!r}; valid rules: {', '.join(ORIENTATION_RULES)}."
+        )
+    return _RULES[name]

@@ -116,3 +116,13 @@ def test_slerp_equals_scipy_slerp(seed: int) -> None:
     expected = Slerp(np.array([0.0, 1.0]), Rotation.concatenate([start, end]))(d)
     out = slerp_orientations(q, demo, new, d)
     assert np.max((expected.inv() * rotations_from_wxyz(out)).magnitude()) < 1e-9
+
+
+def test_orientation_rules_are_named_once_and_unknown_names_list_the_valid_ones() -> None:
+    from fwmg import ORIENTATION_RULES, FwmgError, orientation_rule
+
+    assert ORIENTATION_RULES[0] == "paced-slerp"
+    assert [orientation_rule(n).name for n in ORIENTATION_RULES] == list(ORIENTATION_RULES)
+    assert [n for n in ORIENTATION_RULES if orientation_rule(n).keeps_method] == ["method"]
+    with pytest.raises(FwmgError, match=r"unknown orientation rule 'euler'.*paced-slerp"):
+        orientation_rule("euler")
