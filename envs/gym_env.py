@@ -51,6 +51,7 @@ from envs.sampling import sample_situations, situation_set
 from envs.situation import Situation
 from envs.task_env import TaskEnv, make
 from envs.trial import TrialConfig, schedule_plan, trial_control
+from fwmg.quaternion import slerp_pair
 
 CONTROL_MODES = ("pose", "joint")
 """Action spaces: TCP pose targets through the IK, or right-arm joint targets."""
@@ -80,19 +81,6 @@ def register_envs() -> list[str]:
             )
         ids.append(env_id)
     return ids
-
-
-def _slerp(q0: NDArray[np.float64], q1: NDArray[np.float64], s: float) -> NDArray[np.float64]:
-    """Unit-quaternion (wxyz) interpolation, shortest way, ``s`` in [0, 1]."""
-    dot = float(q0 @ q1)
-    if dot < 0.0:
-        q1, dot = -q1, -dot
-    if dot > 0.9995:
-        q = q0 + s * (q1 - q0)
-    else:
-        theta = math.acos(dot)
-        q = (math.sin((1 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
-    return np.asarray(q / np.linalg.norm(q))
 
 
 POSITION_BOUND = 5.0
@@ -259,7 +247,7 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             changed = bool(np.any(pos1 != pos0) or np.any(quat1 != quat0))
             for j in range(1, n + 1):
                 s = j / self.ticks
-                pose = (pos0 + s * (pos1 - pos0), _slerp(quat0, quat1, s))
+                pose = (pos0 + s * (pos1 - pos0), slerp_pair(quat0, quat1, s))
                 if not ep.tick(gripper, pose, changed):
                     break
             self._pose = (pos1, quat1)

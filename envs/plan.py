@@ -36,6 +36,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fwmg.errors import InvalidTrajectoryError
+from fwmg.quaternion import continuous, normalise, quaternion_angle
+from fwmg.quaternion import slerp_rows as slerp
 
 MIN_JERK_PEAK_RATE = 1.875
 """Peak of ``d/ds (10 s^3 - 15 s^4 + 6 s^5)`` on [0, 1] (at s = 1/2)."""
@@ -77,38 +79,6 @@ class TimingConfig:
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0):
                 raise InvalidPlanError(f"TimingConfig.{name} must be >= 0, got {value}.")
-
-
-def _normalise_quaternions(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Unit quaternions with sign continuity (each one in the hemisphere of its predecessor)."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    flips = np.ones(len(q))
-    dots = np.einsum("ij,ij->i", q[1:], q[:-1])
-    flips[1:] = np.cumprod(np.where(dots < 0, -1.0, 1.0))
-    return np.asarray(q * flips[:, None])
-
-
-def quaternion_angle(q1: NDArray[np.float64], q2: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Rotation angle (rad) between unit ``wxyz`` quaternions, rowwise. Shapes (..., 4)."""
-    dot = np.abs(np.sum(q1 * q2, axis=-1))
-    return np.asarray(2.0 * np.arccos(np.clip(dot, 0.0, 1.0)))
-
-
-def slerp(
-    q1: NDArray[np.float64], q2: NDArray[np.float64], s: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Rowwise spherical interpolation of unit quaternions (M, 4), (M, 4) at fractions (M,)."""
-    dot = np.sum(q1 * q2, axis=1)
-    q2 = np.where(dot[:, None] < 0, -q2, q2)
-    dot = np.abs(dot)
-    theta = np.arccos(np.clip(dot, -1.0, 1.0))
-    sin_theta = np.sin(theta)
-    small = sin_theta < 1e-9
-    safe = np.where(small, 1.0, sin_theta)
-    w1 = np.where(small, 1.0 - s, np.sin((1.0 - s) * theta) / safe)
-    w2 = np.where(small, s, np.sin(s * theta) / safe)
-    out = w1[:, None] * q1 + w2[:, None] * q2
-    return np.asarray(out / np.linalg.norm(out, axis=1, keepdims=True))
 
 
 def min_jerk(s: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -174,7 +144,7 @@ class Plan:
                 raise InvalidPlanError("Plan time contains NaN or inf; it must be finite.")
             if np.any(np.diff(T) < 0):
                 raise InvalidPlanError("Plan time must be non-decreasing.")
-        Q = _normalise_quaternions(Q)
+        Q = continuous(normalise(Q), positive_first=False)
         for arr in (X, Q, G, T):
             if arr is not None:
                 arr.setflags(write=False)

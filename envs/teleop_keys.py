@@ -23,6 +23,7 @@ from envs.teleop import (
     TRANSLATION_STEPS,
     KeyPress,
 )
+from fwmg.quaternion import rotations_from_wxyz
 
 Vec = NDArray[np.float64]
 
@@ -32,10 +33,6 @@ _ROTATE_KEYS = ((0, "Home", "End"), (1, "Insert", "Delete"), (2, ",", "."))
 
 def _press(label: str, hold_s: float = 0.0) -> KeyPress:
     return KeyPress(KEYS_BY_LABEL[label.lower()], hold_s)
-
-
-def _rotation(quat_wxyz: Vec) -> Rotation:
-    return Rotation.from_quat(np.asarray(quat_wxyz)[[1, 2, 3, 0]])
 
 
 def keys_for_plan(
@@ -71,7 +68,7 @@ def keys_for_plan(
     shift = level - DEFAULT_SPEED_LEVEL
     events: list[tuple[float, str]] = [(0.0, "=" if shift > 0 else "-")] * abs(shift)
     p = np.asarray(start_pose[0], dtype=np.float64).copy()
-    r = _rotation(start_pose[1])
+    r = rotations_from_wxyz(start_pose[1])
     closed = False
     t = np.asarray(time, dtype=np.float64)
     samples = np.unique(np.concatenate([np.arange(0.0, t[-1], sample_s), [t[-1]]]))
@@ -82,7 +79,7 @@ def keys_for_plan(
         if (gripper[i] >= 0.5) != closed:
             closed = not closed
             labels.append("Enter")
-        r = _rotate_towards(r, _rotation(orientations[i]), angle, labels)
+        r = _rotate_towards(r, rotations_from_wxyz(orientations[i]), angle, labels)
         for axis, (plus, minus) in enumerate(_MOVE_KEYS):
             n = round((positions[i, axis] - p[axis]) / step)
             labels += [plus if n > 0 else minus] * abs(n)

@@ -44,8 +44,9 @@ from scipy.spatial.transform import Rotation
 
 from envs.control import ControlConfig, ReachMonitor
 from envs.episode import Episode, EpisodeRows
-from envs.plan import Plan, TimingConfig, _normalise_quaternions, min_jerk, quaternion_angle
+from envs.plan import Plan, TimingConfig, min_jerk, quaternion_angle
 from envs.success import ContactEvent
+from fwmg.quaternion import WXYZ_FROM_XYZW, continuous, normalise
 
 Observer = Callable[[mujoco.MjModel, mujoco.MjData, float], None]
 """Called after every control tick with (model, data, time); used by ``render_trial``."""
@@ -268,7 +269,7 @@ def trial_control(config: TrialConfig, task_config: Any) -> ControlConfig:
 def log_from_rows(rows: EpisodeRows, ids: Any) -> TrialLog:
     """The ``TrialLog`` of an episode's raw rows."""
     quat = Rotation.from_matrix(rows.tcp_mat.reshape(-1, 3, 3)).as_quat()
-    quat = _normalise_quaternions(np.roll(quat, 1, axis=1))  # xyzw -> wxyz, continuous
+    quat = continuous(normalise(quat[:, WXYZ_FROM_XYZW]), positive_first=False)
     qpos = rows.qpos
     oq = ids.object_qpos
     return TrialLog(

@@ -19,12 +19,12 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
 from fwmg.errors import FitError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
 from fwmg.generator import DEFAULT_ROTATION_WEIGHT, situation_distance
 from fwmg.methods import check_demonstrations
+from fwmg.quaternion import rotations_from_wxyz, wxyz_from_matrix
 from fwmg.trajectory import Demonstration, Trajectory
 
 
@@ -33,15 +33,6 @@ def nearest_situation_index(demos: Sequence[Demonstration], frames: Sequence[Fra
     (:func:`fwmg.situation_distance`, frame 2 seen from frame 1, 0.1 m per radian)."""
     costs = [situation_distance(d.frames, frames, DEFAULT_ROTATION_WEIGHT) for d in demos]
     return int(np.argmin(costs))
-
-
-def _quat_wxyz(R: NDArray[np.float64]) -> NDArray[np.float64]:
-    q = Rotation.from_matrix(R).as_quat()[[3, 0, 1, 2]]
-    return np.asarray(q if q[0] >= 0 else -q)
-
-
-def _matrix(q_wxyz: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.asarray(Rotation.from_quat(q_wxyz[[1, 2, 3, 0]]).as_matrix())
 
 
 class DMPMethod:
@@ -165,8 +156,12 @@ class DMPMethod:
         goal = new2.to_world(old2.to_local(demo.positions[-1]))
         if self._oriented:
             assert demo.orientations is not None
-            q_start = _quat_wxyz(new1.A @ old1.A.T @ _matrix(demo.orientations[0]))
-            q_goal = _quat_wxyz(new2.A @ old2.A.T @ _matrix(demo.orientations[-1]))
+            q_start = wxyz_from_matrix(
+                new1.A @ old1.A.T @ rotations_from_wxyz(demo.orientations[0]).as_matrix()
+            )
+            q_goal = wxyz_from_matrix(
+                new2.A @ old2.A.T @ rotations_from_wxyz(demo.orientations[-1]).as_matrix()
+            )
             dmp.configure(start_y=np.r_[start, q_start], goal_y=np.r_[goal, q_goal])
         else:
             dmp.configure(start_y=start, goal_y=goal)

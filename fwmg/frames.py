@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from fwmg.errors import InvalidFrameError
+from fwmg.quaternion import rotations_from_wxyz, wxyz_from_matrix
 
 ROTATION_TOLERANCE = 1e-6
 """Largest allowed ``|A^T A - I|`` entry and ``|det A - 1|`` for a rotation matrix."""
@@ -80,7 +81,7 @@ class Frame:
         norm = float(np.linalg.norm(q))
         if not np.isfinite(norm) or norm < 1e-9:
             raise InvalidFrameError("Quaternion must be finite and non-zero (wxyz order).")
-        A = Rotation.from_quat(q[[1, 2, 3, 0]] / norm).as_matrix()
+        A = rotations_from_wxyz(q / norm).as_matrix()
         return cls(A, position)
 
     @classmethod
@@ -103,8 +104,7 @@ class Frame:
     @property
     def quat_wxyz(self) -> NDArray[np.float64]:
         """Orientation as a unit quaternion (4,), ``wxyz``, with ``w >= 0``."""
-        q = Rotation.from_matrix(self.A).as_quat()[[3, 0, 1, 2]]
-        return np.asarray(q if q[0] >= 0 else -q, dtype=np.float64)
+        return wxyz_from_matrix(self.A)
 
     def inverse(self) -> Frame:
         return Frame(self.A.T, -self.A.T @ self.b)

@@ -31,6 +31,10 @@ from scipy.spatial.transform import Rotation
 from fwmg.errors import FwmgError, InvalidTrajectoryError
 from fwmg.frames import Frame
 from fwmg.progress import progress_index
+from fwmg.quaternion import continuous, wxyz_from_rotations
+from fwmg.quaternion import quaternion_multiply as quaternion_multiply  # re-exported
+from fwmg.quaternion import rotations_from_wxyz as rotations_from_wxyz  # re-exported
+from fwmg.quaternion import rotations_to_wxyz as rotations_to_wxyz  # re-exported
 from fwmg.trajectory import Demonstration
 from fwmg.transform import situation_change, situation_changes, weighted_rotations
 
@@ -39,56 +43,6 @@ if TYPE_CHECKING:
 
 OrientationMode = Literal["slerp", "frame-weighted", "learned"]
 ORIENTATION_MODES: tuple[str, ...] = ("slerp", "frame-weighted", "learned")
-
-
-def rotations_from_wxyz(quaternions: ArrayLike) -> Rotation:
-    """Rotations from quaternions (T, 4) or (4,) in ``wxyz`` order."""
-    q = np.asarray(quaternions, dtype=np.float64)
-    if q.shape[-1] != 4:
-        raise InvalidTrajectoryError(
-            f"quaternions must have a last axis of 4 (wxyz), got {q.shape}."
-        )
-    return Rotation.from_quat(q[..., [1, 2, 3, 0]])
-
-
-def quaternion_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Hamilton product of ``wxyz`` quaternions (..., 4), broadcasting; the rotation ``a b``.
-
-    Plain numpy: composing a stack through scipy's ``Rotation.__mul__`` costs ~1 us a point.
-    """
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ],
-        axis=-1,
-    )
-
-
-def _continuous_wxyz(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    signs = np.ones(q.shape[0])
-    if q[0, 0] < 0:
-        signs[0] = -1.0
-    dots = np.einsum("ta,ta->t", q[1:], q[:-1])
-    signs[1:] = np.where(dots < 0, -1.0, 1.0)
-    return np.asarray(q * np.cumprod(signs)[:, None])
-
-
-def _wxyz(rotations: Rotation) -> NDArray[np.float64]:
-    return np.asarray(np.atleast_2d(rotations.as_quat())[:, [3, 0, 1, 2]])
-
-
-def rotations_to_wxyz(rotations: Rotation) -> NDArray[np.float64]:
-    """Quaternions (T, 4) ``wxyz`` of a rotation stack, signs made continuous along ``t``.
-
-    The first quaternion has ``w >= 0``; each next one is flipped when needed so that
-    consecutive quaternions have a non-negative dot product (no spurious 2 pi jumps).
-    """
-    return _continuous_wxyz(_wxyz(rotations))
 
 
 def slerp_orientations(
@@ -121,7 +75,7 @@ def slerp_orientations(
     q_ends = q[[0, -1]] / np.linalg.norm(q[[0, -1]], axis=1, keepdims=True)
     maps = np.stack([frames_new[0].A @ frames_demo[0].A.T, frames_new[1].A @ frames_demo[1].A.T])
     keys = quaternion_multiply(
-        _wxyz(Rotation.from_matrix(maps)), q_ends
+        wxyz_from_rotations(Rotation.from_matrix(maps)), q_ends
     )  # Â1 A1^T R_0, Â2 A2^T R_end
     # scipy's Slerp formula, R_0 exp(d rotvec(R_0^-1 R_1)), in plain numpy: building a Slerp
     # object (or composing stacks with scipy) costs more than the whole position transform.
@@ -133,7 +87,7 @@ def slerp_orientations(
     axis = relative[1:] / axis_norm if axis_norm > 0 else np.zeros(3)
     half = np.clip(d, 0.0, 1.0) * half_angle
     steps = np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * axis], axis=1)
-    return _continuous_wxyz(quaternion_multiply(keys[0], steps))
+    return continuous(quaternion_multiply(keys[0], steps))
 
 
 def frame_weighted_orientations(
@@ -163,10 +117,12 @@ def frame_weighted_orientations(
         )
     q = q / np.linalg.norm(q, axis=1, keepdims=True)
     change = situation_change(frames_demo, frames_new)
-    T = _wxyz(weighted_rotations(change, f2))  # (T, 4)
-    frame_rotations = _wxyz(Rotation.from_matrix(np.stack([change.A1_new, change.A1_demo.T])))
+    T = wxyz_from_rotations(weighted_rotations(change, f2))  # (T, 4)
+    frame_rotations = wxyz_from_rotations(
+        Rotation.from_matrix(np.stack([change.A1_new, change.A1_demo.T]))
+    )
     moved = quaternion_multiply(T, quaternion_multiply(frame_rotations[1], q))
-    return _continuous_wxyz(quaternion_multiply(frame_rotations[0], moved))
+    return continuous(quaternion_multiply(frame_rotations[0], moved))
 
 
 def blend_rotvecs(frames_demo: Sequence[Frame], frames_new: Sequence[Frame]) -> NDArray[np.float64]:
@@ -208,10 +164,12 @@ def blended_orientations(
         )
     q = q / np.linalg.norm(q, axis=1, keepdims=True)
     omega = G[:, 1:] @ blend_rotvecs(frames_demo, frames_new)  # (T, 3)
-    T = _wxyz(Rotation.from_rotvec(omega))
-    frame_rotations = _wxyz(Rotation.from_matrix(np.stack([frames_new[0].A, frames_demo[0].A.T])))
+    T = wxyz_from_rotations(Rotation.from_rotvec(omega))
+    frame_rotations = wxyz_from_rotations(
+        Rotation.from_matrix(np.stack([frames_new[0].A, frames_demo[0].A.T]))
+    )
     moved = quaternion_multiply(T, quaternion_multiply(frame_rotations[1], q))
-    return _continuous_wxyz(quaternion_multiply(frame_rotations[0], moved))
+    return continuous(quaternion_multiply(frame_rotations[0], moved))
 
 
 AUTHORS_TURN = (0.4, 0.6)

@@ -55,8 +55,9 @@ from fwmg.fit import (
     fit_on_grid,
 )
 from fwmg.frames import Frame
-from fwmg.orientation import blended_orientations, rotations_from_wxyz, rotations_to_wxyz
+from fwmg.orientation import blended_orientations
 from fwmg.progress import progress_index
+from fwmg.quaternion import rotations_from_wxyz, rotations_to_wxyz
 from fwmg.relevance import DEFAULT_N_BASIS, DEFAULT_SPREAD, frame_relevances, rbf_basis
 from fwmg.trajectory import Demonstration
 from fwmg.transform import situation_changes, transform_local_frames

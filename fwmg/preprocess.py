@@ -18,8 +18,8 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from fwmg.errors import FwmgError
-from fwmg.orientation import rotations_from_wxyz, rotations_to_wxyz
 from fwmg.progress import progress_index
+from fwmg.quaternion import rotations_from_wxyz, rotations_to_wxyz
 from fwmg.trajectory import Demonstration
 
 DEFAULT_MIN_DISTANCE = 0.004

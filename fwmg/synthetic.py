@@ -28,8 +28,8 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from fwmg.errors import FwmgError
 from fwmg.frames import Frame
-from fwmg.orientation import rotations_to_wxyz
 from fwmg.progress import progress_index
+from fwmg.quaternion import rotations_to_wxyz
 from fwmg.trajectory import Demonstration
 
 SIGMOID_SLOPE = 10.0

@@ -12,7 +12,8 @@ from scipy.spatial.transform import Rotation
 
 import fwmg
 from fwmg import Demonstration, Frame, FrameWeightedGenerator, PairwiseObjective
-from fwmg.orientation import blended_orientations, frame_weighted_orientations, rotations_to_wxyz
+from fwmg.orientation import blended_orientations, frame_weighted_orientations
+from fwmg.quaternion import rotations_to_wxyz
 from fwmg.relevance import frame_relevances, progress_grid, rbf_basis
 from fwmg.synthetic import make_synthetic_frame_demos
 from fwmg.transform import transform_trajectory, transform_trajectory_frames

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, Slerp
 
 from fwmg import Frame, InvalidTrajectoryError, frame_weighted_orientations, slerp_orientations
-from fwmg.orientation import rotations_from_wxyz, rotations_to_wxyz
+from fwmg.quaternion import rotations_from_wxyz, rotations_to_wxyz
 
 
 def random_frames(rng: np.random.Generator) -> list[Frame]:

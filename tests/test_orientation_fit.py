@@ -10,12 +10,12 @@ from scipy.spatial.transform import Rotation
 
 import fwmg
 from fwmg import Demonstration, FrameWeightedGenerator, LearnedOrientation
-from fwmg.orientation import rotations_to_wxyz
 from fwmg.orientation_fit import (
     OrientationObjective,
     aligned_orientation_error,
     orientations_at_progress,
 )
+from fwmg.quaternion import rotations_to_wxyz
 from fwmg.synthetic import make_synthetic_frame_demos
 
 

@@ -14,7 +14,7 @@ from fwmg import (
     progress_index,
     resample_arc_length,
 )
-from fwmg.orientation import rotations_from_wxyz, rotations_to_wxyz
+from fwmg.quaternion import rotations_from_wxyz, rotations_to_wxyz
 
 FRAMES = [Frame.identity(), Frame(np.eye(3), [1.0, 0.0, 0.0])]
 
