@@ -52,6 +52,7 @@ from envs.situation import Situation
 from envs.task_env import TaskEnv, make
 from envs.trial import TrialConfig, schedule_plan, trial_control
 from fwmg.quaternion import slerp_pair
+from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD
 
 CONTROL_MODES = ("pose", "joint")
 """Action spaces: TCP pose targets through the IK, or right-arm joint targets."""
@@ -237,7 +238,7 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             raise EnvsError(f"An action has 8 numbers, got shape {np.shape(action)}.")
         if self._done:
             return self._observation(), 0.0, True, False, self._info(success=False)
-        gripper = 1.0 if a[7] >= 0.5 else 0.0
+        gripper = 1.0 if a[7] >= GRIPPER_CLOSED_THRESHOLD else 0.0
         n = min(self.ticks, ep.capacity - ep.ticks)
         if self.control == "pose":
             pos1 = np.clip(a[:3], WORKSPACE_LOW, WORKSPACE_HIGH)

@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from fwmg.errors import InvalidTrajectoryError
 from fwmg.quaternion import continuous, normalise, quaternion_angle
 from fwmg.quaternion import slerp_rows as slerp
+from fwmg.trajectory import gripper_closed
 
 MIN_JERK_PEAK_RATE = 1.875
 """Peak of ``d/ds (10 s^3 - 15 s^4 + 6 s^5)`` on [0, 1] (at s = 1/2)."""
@@ -180,7 +181,7 @@ class Plan:
         if gripper is None:
             grip = np.full(n, float(gripper_default))
         else:
-            grip = (np.asarray(gripper, dtype=np.float64) >= 0.5).astype(np.float64)
+            grip = gripper_closed(np.asarray(gripper, dtype=np.float64)).astype(np.float64)
         return cls(positions, np.asarray(orientations), grip, getattr(trajectory, "time", None))
 
     def gripper_events(self) -> NDArray[np.intp]:

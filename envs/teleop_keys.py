@@ -24,6 +24,7 @@ from envs.teleop import (
     KeyPress,
 )
 from fwmg.quaternion import rotations_from_wxyz
+from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD
 
 Vec = NDArray[np.float64]
 
@@ -76,7 +77,7 @@ def keys_for_plan(
     previous = 0.0
     for k, i in enumerate(index):
         labels: list[str] = []
-        if (gripper[i] >= 0.5) != closed:
+        if (gripper[i] >= GRIPPER_CLOSED_THRESHOLD) != closed:
             closed = not closed
             labels.append("Enter")
         r = _rotate_towards(r, rotations_from_wxyz(orientations[i]), angle, labels)

@@ -18,6 +18,7 @@ from experiments.orientations import orientation_reference_order, with_orientati
 from experiments.plan_options import DEFAULT_ORIENTATION, PlanOptions
 from experiments.segments import SEGMENT_FRAMES, TRANSPORT
 from fwmg import Demonstration, Frame, Trajectory
+from fwmg.trajectory import gripper_closed
 
 if TYPE_CHECKING:
     from envs.situation import Situation
@@ -35,7 +36,7 @@ def release_dwell(demos: Sequence[Demonstration]) -> tuple[float, float]:
     for d in demos:
         if d.time is None or d.gripper is None:
             continue
-        closed = np.asarray(d.gripper) >= 0.5
+        closed = gripper_closed(d.gripper)
         opened = np.flatnonzero(closed[:-1] & ~closed[1:]) + 1
         if opened.size:
             durations.append(float(d.time[-1] - d.time[opened[-1]]))

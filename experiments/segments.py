@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 import fwmg
 from fwmg import Demonstration, Trajectory
+from fwmg.trajectory import gripper_closed
 
 SEGMENT_FRAMES: list[tuple[int, int]] = [(0, 1), (1, 2)]
 """Frames of the segments: reach-and-grasp (start, source), transport-and-place (source, target)."""
@@ -33,7 +34,7 @@ def segment_slices(gripper: NDArray[np.float64] | None, n: int) -> list[slice]:
     """Point ranges of the reach (gripper open before the first close) and transport parts."""
     if gripper is None:
         return [slice(0, 0), slice(0, n)]
-    closed = np.flatnonzero(np.asarray(gripper) >= 0.5)
+    closed = np.flatnonzero(gripper_closed(gripper))
     first = int(closed[0]) if closed.size else n
     return [slice(0, first), slice(first, n)]
 

@@ -68,7 +68,7 @@ from fwmg.segmentation import Segmented, gripper_events, split_at_gripper_events
 from fwmg.selection import Selection, cross_validation_scores, select_parameters
 from fwmg.synthetic import make_synthetic_demos, make_synthetic_frame_demos, synthetic_f2
 from fwmg.tpgmm import TPGMM, EMDiagnostics, TPGMMTuning
-from fwmg.trajectory import Demonstration, Trajectory
+from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD, Demonstration, Trajectory, gripper_closed
 from fwmg.transform import (
     SituationChange,
     situation_change,
@@ -78,6 +78,7 @@ from fwmg.transform import (
 )
 
 __all__ = [
+    "GRIPPER_CLOSED_THRESHOLD",
     "METHODS",
     "ORIENTATION_MODES",
     "ORIENTATION_RULES",
@@ -136,6 +137,7 @@ __all__ = [
     "frame_relevances",
     "frame_weighted_orientations",
     "get_method_spec",
+    "gripper_closed",
     "gripper_events",
     "load_demo",
     "load_demos",

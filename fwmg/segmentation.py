@@ -25,7 +25,13 @@ from numpy.typing import NDArray
 
 from fwmg.errors import FwmgError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
-from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration, Trajectory, check_same_frame_count
+from fwmg.trajectory import (
+    MIN_PATH_LENGTH,
+    Demonstration,
+    Trajectory,
+    check_same_frame_count,
+    gripper_closed,
+)
 
 try:
     from typing import Self
@@ -34,9 +40,6 @@ except ImportError:  # Python 3.10
 
 DEFAULT_SEGMENT_FRAMES: tuple[tuple[int, int], ...] = ((0, 1), (1, 2))
 """Reach-and-grasp (start, source) and transport-and-place (source, target)."""
-
-GRIPPER_THRESHOLD = 0.5
-"""A gripper command at or above this is closed."""
 
 
 class _SegmentMethod(Protocol):
@@ -48,8 +51,8 @@ class _SegmentMethod(Protocol):
 
 
 def gripper_events(gripper: NDArray[np.float64]) -> NDArray[np.intp]:
-    """Indices ``t`` where the gripper state (closed = command >= 0.5) differs from ``t-1``."""
-    closed = np.asarray(gripper) >= GRIPPER_THRESHOLD
+    """Indices ``t`` where the gripper state (closed: ``gripper_closed``) differs from ``t-1``."""
+    closed = gripper_closed(gripper)
     return np.flatnonzero(closed[1:] != closed[:-1]) + 1
 
 

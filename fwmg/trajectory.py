@@ -21,6 +21,14 @@ from fwmg.frames import Frame
 MIN_PATH_LENGTH = 1e-9
 """A demonstration whose path is shorter than this (metres) has no progress index."""
 
+GRIPPER_CLOSED_THRESHOLD = 0.5
+"""A gripper command at or above this is closed (commands are 0 open, 1 closed)."""
+
+
+def gripper_closed(gripper: ArrayLike) -> NDArray[np.bool_]:
+    """Whether each gripper command (T,) is closed (``>= GRIPPER_CLOSED_THRESHOLD``)."""
+    return np.asarray(gripper) >= GRIPPER_CLOSED_THRESHOLD
+
 
 def _as_positions(positions: ArrayLike, what: str = "positions") -> NDArray[np.float64]:
     X = np.array(positions, dtype=np.float64)
