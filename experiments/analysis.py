@@ -353,7 +353,7 @@ def _save_relevance(block: AnalysisBlock, model: Any) -> None:
         {
             "task": np.array(block.task),
             "d": d,
-            "f2": np.asarray(model.weights(d), dtype=np.float64),
+            "f2": np.asarray(model.f2_relevance(d), dtype=np.float64),
             "phi": phi,
             "w": np.asarray(model.w, dtype=np.float64),
         },

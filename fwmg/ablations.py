@@ -54,7 +54,7 @@ def _step_at(switch: float) -> F2Function:
 
 
 class _TwoFrameGenerator(FrameWeightedGenerator):
-    """A generator whose relevance is a frame-2 ``f2`` (:meth:`weights`): two frames only."""
+    """A generator whose relevance is a frame-2 ``f2`` (:meth:`f2_relevance`): two frames only."""
 
     def _check_frame_count(self, n_frames: int) -> None:
         if n_frames != 2:
@@ -78,7 +78,7 @@ class FixedF2Generator(_TwoFrameGenerator):
         super().__init__(**kwargs)
         self.value = float(value)
 
-    def weights(self, d: ArrayLike) -> NDArray[np.float64]:
+    def f2_relevance(self, d: ArrayLike) -> NDArray[np.float64]:
         """``f2(d) = value``, shaped like ``d``."""
         return np.full(np.shape(d), self.value)
 
@@ -95,7 +95,7 @@ class FixedF2Generator(_TwoFrameGenerator):
 class LinearF2Generator(_TwoFrameGenerator):
     """Frame-weighted transformation with the linear ramp ``f2(d) = d``."""
 
-    def weights(self, d: ArrayLike) -> NDArray[np.float64]:
+    def f2_relevance(self, d: ArrayLike) -> NDArray[np.float64]:
         """``f2(d) = d`` clipped to [0, 1], shaped like ``d``."""
         return np.clip(np.asarray(d, dtype=np.float64), 0.0, 1.0)
 
@@ -137,10 +137,10 @@ class SwitchF2Generator(_TwoFrameGenerator):
         self.switch_grid: NDArray[np.float64] | None = None
         self.switch_objectives: NDArray[np.float64] | None = None
 
-    def weights(self, d: ArrayLike) -> NDArray[np.float64]:
+    def f2_relevance(self, d: ArrayLike) -> NDArray[np.float64]:
         """``f2(d) = [d >= d*]`` as floats, shaped like ``d``."""
         if self.switch_point is None:
-            raise NotFittedError("SwitchF2Generator.weights needs fit(demos) first.")
+            raise NotFittedError("SwitchF2Generator.f2_relevance needs fit(demos) first.")
         return (np.asarray(d, dtype=np.float64) >= self.switch_point).astype(np.float64)
 
     def _fit_relevance(self, demos: Sequence[Demonstration]) -> None:
@@ -150,7 +150,7 @@ class SwitchF2Generator(_TwoFrameGenerator):
             assert self.switch_point is not None
             d_star = self.switch_point
             self.diagnostics = _fixed_diagnostics(
-                objective.value_for(self.weights),
+                objective.value_for(self.f2_relevance),
                 len(demos),
                 started,
                 f"fixed switch at d = {d_star:g}",

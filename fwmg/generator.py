@@ -11,6 +11,7 @@ orientations following :mod:`fwmg.orientation` (or a fitted
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -87,7 +88,7 @@ MODEL_KIND = "fwmg.FrameWeightedGenerator"
 MODEL_VERSION = 1
 
 
-def check_situation(frames: Sequence[Frame], n_frames: int = 2) -> list[Frame]:
+def check_frames(frames: Sequence[Frame], n_frames: int = 2) -> list[Frame]:
     """Return ``frames`` as a list after checking it holds ``n_frames`` ``Frame`` objects."""
     frames = list(frames)
     if len(frames) != n_frames:
@@ -173,11 +174,11 @@ class FrameWeightedGenerator:
         diagnostics: :class:`fwmg.FitDiagnostics` of the fit (objective = exact mean DTW
             over ordered pairs, iterations, time, success, message).
 
-    Subclassing (ablations, two frames): override :meth:`weights` to change ``f2(d)`` and
+    Subclassing (ablations, two frames): override :meth:`f2_relevance` to change ``f2(d)`` and
     :meth:`_fit_relevance` to change how it is fitted (or not, e.g. a fixed ``f2``:
     set ``self.w`` to anything or leave it None and set ``self.diagnostics`` with
     :meth:`_evaluate`). :meth:`fit` validates and stores the demos, then calls
-    :meth:`_fit_relevance`; :meth:`generate` only uses :meth:`weights`, so everything else
+    :meth:`_fit_relevance`; :meth:`generate` only uses :meth:`f2_relevance`, so everything else
     (reference selection, orientation, segmentation, saving) is inherited. ``save`` stores
     ``w`` and the constructor parameters of this class; subclasses with more state extend
     :meth:`_params`.
@@ -263,13 +264,13 @@ class FrameWeightedGenerator:
         )
 
     def _evaluate(self, demos: Sequence[Demonstration]) -> float:
-        """Exact mean DTW over ordered pairs of ``demos`` with the current :meth:`weights`."""
+        """Exact mean DTW over ordered pairs of ``demos`` with the current :meth:`f2_relevance`."""
         objective = PairwiseObjective(demos, self.n_basis, self.spread, self.band)
-        return objective.value_for(self.weights)
+        return objective.value_for(self.f2_relevance)
 
     # -- relevance -----------------------------------------------------------------------
 
-    def weights(self, d: ArrayLike) -> NDArray[np.float64]:
+    def f2_relevance(self, d: ArrayLike) -> NDArray[np.float64]:
         """Relevance of frame 2, ``f2(d) = Phi(d)^T w``, shaped like ``d``.
 
         ``d`` is progress, in [0, 1]: the basis is fitted there and extrapolates wildly outside
@@ -281,31 +282,40 @@ class FrameWeightedGenerator:
             FwmgError: ``d`` is outside [0, 1] or not finite.
         """
         if self.w is None:
-            raise NotFittedError("FrameWeightedGenerator.weights needs fit(demos) first.")
+            raise NotFittedError("FrameWeightedGenerator.f2_relevance needs fit(demos) first.")
         d_arr = np.asarray(d, dtype=np.float64)
         outside = ~((d_arr >= -PROGRESS_TOLERANCE) & (d_arr <= 1.0 + PROGRESS_TOLERANCE))
         if np.any(outside):
             bad = d_arr[outside].ravel()[0]
             raise FwmgError(
-                f"FrameWeightedGenerator.weights: progress must be in [0, 1], got {bad!r}."
+                f"FrameWeightedGenerator.f2_relevance: progress must be in [0, 1], got {bad!r}."
             )
         d_arr = np.clip(d_arr, 0.0, 1.0)
         values = rbf_basis(d_arr.ravel(), self.n_basis, self.spread) @ _as_rows(self.w)[0]
         return np.asarray(values.reshape(d_arr.shape))
+
+    def weights(self, d: ArrayLike) -> NDArray[np.float64]:
+        """Deprecated name of :meth:`f2_relevance` (``f2(d)``, not the basis weights ``w``)."""
+        warnings.warn(
+            "FrameWeightedGenerator.weights(d) is deprecated; use f2_relevance(d).",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.f2_relevance(d)
 
     def relevance(self, d: ArrayLike) -> NDArray[np.float64]:
         """Relevances of all frames at progress values ``d``, (len(d), K), rows summing to 1.
 
         Column ``k - 1`` is frame k's ``f_k(d)``; column 0, frame 1's, is
         ``1 - sum_{k>=2} f_k(d)``. With two frames: ``[1 - f2(d), f2(d)]`` from
-        :meth:`weights` (so an ablation's ``f2`` carries over).
+        :meth:`f2_relevance` (so an ablation's ``f2`` carries over).
 
         Raises:
             NotFittedError: before :meth:`fit`.
         """
         d_arr = np.atleast_1d(np.asarray(d, dtype=np.float64)).ravel()
         if self.n_frames == 2:
-            f2 = np.asarray(self.weights(d_arr), dtype=np.float64)
+            f2 = np.asarray(self.f2_relevance(d_arr), dtype=np.float64)
             return np.stack([1.0 - f2, f2], axis=1)
         if self.w is None:
             raise NotFittedError("FrameWeightedGenerator.relevance needs fit(demos) first.")
@@ -325,7 +335,7 @@ class FrameWeightedGenerator:
         on the next ones.
         """
         self._check_fitted()
-        new = _frames_in_frame1(check_situation(frames, self.n_frames))
+        new = _frames_in_frame1(check_frames(frames, self.n_frames))
         return np.array(
             [
                 sum(
@@ -381,7 +391,7 @@ class FrameWeightedGenerator:
         """
         del rng
         self._check_fitted()
-        frames = check_situation(frames, self.n_frames)
+        frames = check_frames(frames, self.n_frames)
         mode = self.orientation if orientation == "default" else orientation
         check_orientation_mode(mode)
         if mode == "learned" and self.orientation_model is None:

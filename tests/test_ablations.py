@@ -36,7 +36,7 @@ def test_fixed_f2_is_rigid_with_frame_1_or_2(demos: list[Demonstration], value: 
 def test_linear_ramp_weights_and_endpoints(demos: list[Demonstration]) -> None:
     gen = LinearF2Generator().fit(demos)
     d = np.linspace(0.0, 1.0, 11)
-    np.testing.assert_allclose(gen.weights(d), d)
+    np.testing.assert_allclose(gen.f2_relevance(d), d)
     frames = sample_situation(np.random.default_rng(3))
     out = gen.generate(frames, reference=2)
     ref = demos[2]
@@ -63,7 +63,7 @@ def test_switch_point_minimises_the_pairwise_objective(
     assert one.diagnostics is not None
     assert switch.switch_objectives[0] == pytest.approx(one.diagnostics.objective)
     d = np.array([0.0, switch.switch_point - 1e-9, switch.switch_point, 1.0])
-    np.testing.assert_array_equal(switch.weights(d), [0.0, 0.0, 1.0, 1.0])
+    np.testing.assert_array_equal(switch.f2_relevance(d), [0.0, 0.0, 1.0, 1.0])
 
 
 def test_fitted_generator_beats_its_ablations_on_its_objective(
@@ -109,4 +109,4 @@ def test_errors() -> None:
     with pytest.raises(FitError, match="switch_point"):
         SwitchF2Generator(switch_point=-0.1)
     with pytest.raises(NotFittedError):
-        SwitchF2Generator().weights(np.zeros(3))
+        SwitchF2Generator().f2_relevance(np.zeros(3))

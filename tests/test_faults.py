@@ -401,11 +401,11 @@ def test_case7_weights_refuse_progress_outside_unit_interval() -> None:
     model = FrameWeightedGenerator().fit(
         make_synthetic_demos(3, np.random.default_rng(0), n_points=60)
     )
-    inside = model.weights(np.linspace(0, 1, 5))
-    assert np.allclose(model.weights([0.0, 1.0 + 1e-12]), inside[[0, -1]])
+    inside = model.f2_relevance(np.linspace(0, 1, 5))
+    assert np.allclose(model.f2_relevance([0.0, 1.0 + 1e-12]), inside[[0, -1]])
     for d in (-1.0, 1.5, float("nan")):
         with pytest.raises(FwmgError, match=r"progress must be in \[0, 1\]"):
-            model.weights(d)
+            model.f2_relevance(d)
 
 
 def test_case7_tpgmm_warns_on_a_single_demo() -> None:

@@ -66,7 +66,7 @@ def test_reference_selection_is_nearest_and_selectable(
     assert model.select_reference(frames) == int(np.argmin(distances))
     other = 1 - int(np.argmin(distances))
     X = demos[other].positions
-    f2 = model.weights(fwmg.progress_index(X))
+    f2 = model.f2_relevance(fwmg.progress_index(X))
     expected = transform_trajectory(X, demos[other].frames, frames, f2)
     np.testing.assert_allclose(
         model.generate(frames, reference=other).positions, expected, atol=1e-12
@@ -114,9 +114,16 @@ def test_gripper_and_time_come_from_the_reference(demos: list[Demonstration]) ->
     np.testing.assert_allclose(traj.time, np.arange(len(timed[0])) * 0.1)
 
 
-def test_weights_keep_the_shape_of_d(model: FrameWeightedGenerator) -> None:
-    assert model.weights(0.5).shape == ()
-    assert model.weights(np.zeros((2, 3))).shape == (2, 3)
+def test_weights_is_a_deprecated_name_of_f2_relevance(model: FrameWeightedGenerator) -> None:
+    d = np.linspace(0, 1, 7)
+    with pytest.warns(DeprecationWarning, match="f2_relevance"):
+        f2 = model.weights(d)
+    np.testing.assert_array_equal(f2, model.f2_relevance(d))
+
+
+def test_f2_relevance_keeps_the_shape_of_d(model: FrameWeightedGenerator) -> None:
+    assert model.f2_relevance(0.5).shape == ()
+    assert model.f2_relevance(np.zeros((2, 3))).shape == (2, 3)
     assert model.w is not None and model.w.shape == (10,)
 
 
@@ -125,7 +132,7 @@ def test_unfitted_and_bad_input_raise(
 ) -> None:
     fresh = FrameWeightedGenerator()
     with pytest.raises(NotFittedError, match="fit"):
-        fresh.weights(0.5)
+        fresh.f2_relevance(0.5)
     with pytest.raises(NotFittedError, match="fit"):
         fresh.generate(demos[0].frames)
     with pytest.raises(NotFittedError, match="fit"):
@@ -176,13 +183,13 @@ def test_load_rejects_bad_files(model: FrameWeightedGenerator, tmp_path: Path) -
 
 
 class _ConstantRelevance(FrameWeightedGenerator):
-    """An ablation the way stream B writes them: only weights and the fit change."""
+    """An ablation the way stream B writes them: only f2_relevance and the fit change."""
 
     def __init__(self, value: float, **kwargs: object) -> None:
         super().__init__(**kwargs)  # type: ignore[arg-type]
         self.value = value
 
-    def weights(self, d: ArrayLike) -> NDArray[np.float64]:
+    def f2_relevance(self, d: ArrayLike) -> NDArray[np.float64]:
         return np.full(np.shape(d), self.value)
 
     def _fit_relevance(self, demos: list[Demonstration]) -> None:  # type: ignore[override]

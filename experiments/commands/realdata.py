@@ -187,7 +187,7 @@ def evaluate(train: list[Demonstration], val: list[Demonstration], seed: int) ->
         "rows": rows,
         "f2": {
             "d": d.tolist(),
-            "fitted": np.asarray(model.weights(d)).tolist(),
+            "fitted": np.asarray(model.f2_relevance(d)).tolist(),
             "authors": {str(k): v for k, v in AUTHORS_F2.items()},
         },
         "fit": {

@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'validation':<12}{np.mean(errors):>16.2e}{np.max(errors):>12.2e}")
     print()
     d = np.linspace(0.0, 1.0, 6)
-    fitted = model.weights(d)
+    fitted = model.f2_relevance(d)
     true = fwmg.synthetic_f2(d)
     print(f"{'d':>6}{'f2 fitted':>12}{'f2 true':>12}{'error':>10}")
     for row in zip(d, fitted, true):
