@@ -78,6 +78,34 @@ class Method(Protocol):
         ...
 
 
+@runtime_checkable
+class ReferenceMethod(Protocol):
+    """A method that transforms one of its training demos (the frame-weighted family): the
+    candidate references can be ranked, and ``generate`` takes the one to use.
+
+    :class:`fwmg.Segmented` passes a per-segment reference only to methods of this protocol.
+    """
+
+    def fit(self, demos: Sequence[Demonstration]) -> Self: ...
+
+    def reference_distances(self, frames: Sequence[Frame]) -> np.ndarray:
+        """A distance (M,) from ``frames`` to each training demo's situation (nearer first)."""
+        ...
+
+    def select_reference(self, frames: Sequence[Frame]) -> int:
+        """The index of the demo ``generate`` uses by default for ``frames``."""
+        ...
+
+    def generate(
+        self,
+        frames: Sequence[Frame],
+        rng: np.random.Generator | None = None,
+        reference: int | None = None,
+    ) -> Trajectory:
+        """The motion for ``frames`` from demo ``reference`` (None: :meth:`select_reference`)."""
+        ...
+
+
 def check_demonstrations(
     demos: Sequence[Any], method: str, n_frames: int | None = None
 ) -> list[Demonstration]:

@@ -15,7 +15,6 @@ gripper command per point. It works with any method with ``fit(demos) -> self`` 
 
 from __future__ import annotations
 
-import inspect
 import itertools
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
@@ -25,6 +24,7 @@ from numpy.typing import NDArray
 
 from fwmg.errors import FwmgError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
+from fwmg.methods import ReferenceMethod
 from fwmg.trajectory import (
     MIN_PATH_LENGTH,
     Demonstration,
@@ -215,17 +215,17 @@ class Segmented:
         ``select_reference``, e.g. the nearest demo under
         :attr:`fwmg.FrameWeightedGenerator.reference` ``"nearest"``); the others follow by the
         sum of the segments' reference distances (``reference_distances``), ties by index.
-        Empty when a segment's method has no references (e.g. TP-GMM).
+        Empty when a segment's method has no references (not a :class:`fwmg.ReferenceMethod`,
+        e.g. TP-GMM).
         """
         frames = self._check_frames(frames)
         distances, chosen = [], []
         for method, (a, b) in zip(self.methods, self.segment_frames):
-            rank = getattr(method, "reference_distances", None)
-            select = getattr(method, "select_reference", None)
-            if rank is None or select is None:
+            if not isinstance(method, ReferenceMethod):
                 return []
-            distances.append(np.asarray(rank([frames[a], frames[b]]), dtype=np.float64))
-            chosen.append(int(select([frames[a], frames[b]])))
+            pair = [frames[a], frames[b]]
+            distances.append(np.asarray(method.reference_distances(pair), dtype=np.float64))
+            chosen.append(int(method.select_reference(pair)))
         nearest = tuple(chosen)
         others = sorted(
             (c for c in itertools.product(*(range(len(d)) for d in distances)) if c != nearest),
@@ -258,7 +258,7 @@ class Segmented:
             if r is None:
                 kwargs.append({})
                 continue
-            if "reference" not in inspect.signature(method.generate).parameters:
+            if not isinstance(method, ReferenceMethod):
                 raise FwmgError(
                     f"segment {k}'s method ({type(method).__name__}) has no reference demos; "
                     "give None for it."
@@ -292,8 +292,8 @@ class Segmented:
             frames: The new situation, all the task's frames.
             rng: Passed to each segment's method.
             references: Optional reference demo index per segment (None entries: the method
-                chooses), e.g. one of :meth:`reference_candidates`; only for methods whose
-                ``generate`` takes ``reference``.
+                chooses), e.g. one of :meth:`reference_candidates`; only for methods of the
+                :class:`fwmg.ReferenceMethod` protocol (None for the others).
         """
         parts = self.generate_segments(frames, rng, references)
         assert self.gripper_states is not None

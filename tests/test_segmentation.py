@@ -16,6 +16,7 @@ from fwmg import (
     FwmgError,
     InvalidDemonstrationError,
     NotFittedError,
+    ReferenceMethod,
     Segmented,
     Trajectory,
     gripper_events,
@@ -223,6 +224,8 @@ def test_references_bad_use_raises(demos: list[Demonstration]) -> None:
     with pytest.raises(FwmgError, match=r"valid demo indices: 0\.\.2"):
         model.generate(frames, references=[0, 3])
     tpgmm = Segmented(lambda: TPGMM(n_components=3)).fit(demos)
+    assert isinstance(model.methods[0], ReferenceMethod)
+    assert not isinstance(tpgmm.methods[0], ReferenceMethod)
     assert tpgmm.reference_candidates(frames) == []
     with pytest.raises(FwmgError, match="segment 0's method \\(TPGMM\\) has no reference demos"):
         tpgmm.generate(frames, references=[0, None])
