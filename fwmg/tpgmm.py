@@ -14,6 +14,10 @@ is the product over frames ``prod_j N(X_j | mu_kj, Sigma_kj)``.
 Reproduction in new frames: each component's per-frame Gaussian is mapped to the world,
 ``N(A_j mu_kj + b_j, A_j Sigma_kj A_j^T)``, the frames are fused by a product of Gaussians, and
 GMR conditions the fused mixture on ``s`` to give the mean path and its covariances.
+
+The EM fit is :mod:`fwmg.tpgmm_em`, the Gaussian products and GMR :mod:`fwmg.gmr`; this module
+keeps the method class (about 600 lines: its tuning, persistence and reproduction share the
+fitted state, so they stay together).
 """
 
 from __future__ import annotations
@@ -27,7 +31,6 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.cluster.vq import kmeans2
 
 from fwmg.errors import (
     FitError,
@@ -39,17 +42,17 @@ from fwmg.errors import (
 )
 from fwmg.frames import Frame
 from fwmg.generator import DEFAULT_ROTATION_WEIGHT, situation_distance
+from fwmg.gmr import gaussian_mixture_regression, product_of_gaussians, task_parameters
 from fwmg.methods import check_demonstrations
 from fwmg.model_io import demonstration_from_state, demonstration_state, load_state, save_state
 from fwmg.orientation import slerp_orientations
 from fwmg.progress import progress_index
 from fwmg.selection import DEFAULT_MAX_FOLDS, Selection, select_parameters
+from fwmg.tpgmm_em import EMDiagnostics, fit_em
 from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration, Trajectory
 
 if TYPE_CHECKING:
     from typing_extensions import Self
-
-_LOG_2PI = float(np.log(2.0 * np.pi))
 
 AUTO = "auto"
 """Value of ``n_components`` / ``reg`` meaning: choose it from the training demos."""
@@ -100,107 +103,6 @@ class TPGMMTuning:
 
 
 DEFAULT_TUNING = TPGMMTuning()
-
-
-@dataclass(frozen=True)
-class EMDiagnostics:
-    """What one EM run did.
-
-    Attributes:
-        loglik_history: (n_iter + 1,) regularised log-likelihood of the training data (see
-            ``TPGMM``), first entry at the initialisation, one more after each M-step.
-            EM guarantees it never decreases.
-        n_iter: number of EM iterations (M-steps) run.
-        converged: whether the mean per-point improvement fell below ``tol`` before ``max_iter``.
-        time_s: wall time of ``fit``, seconds.
-    """
-
-    loglik_history: NDArray[np.float64]
-    n_iter: int
-    converged: bool
-    time_s: float
-
-
-def _logsumexp(a: NDArray[np.float64], axis: int, keepdims: bool = False) -> NDArray[np.float64]:
-    """``log sum exp`` along ``axis``, safe when every entry is -inf (a point no component has)."""
-    peak = np.max(a, axis=axis, keepdims=True)
-    peak = np.where(np.isfinite(peak), peak, 0.0)
-    out = np.log(np.sum(np.exp(a - peak), axis=axis, keepdims=True)) + peak
-    return out if keepdims else np.squeeze(out, axis=axis)
-
-
-def task_parameters(frames: Sequence[Frame]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Task parameters ``A_j = blockdiag(1, R_j)`` (F, 4, 4) and ``b_j = (0, p_j)`` (F, 4)."""
-    n = len(frames)
-    A = np.zeros((n, 4, 4))
-    A[:, 0, 0] = 1.0
-    b = np.zeros((n, 4))
-    for j, frame in enumerate(frames):
-        A[j, 1:, 1:] = frame.A
-        b[j, 1:] = frame.b
-    return A, b
-
-
-def product_of_gaussians(
-    means: NDArray[np.float64], covariances: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Product of Gaussians over axis -2 of ``means``: ``N(mu, Sigma) ∝ prod_p N(mu_p, Sigma_p)``.
-
-    ``Sigma = (sum_p Sigma_p^{-1})^{-1}``, ``mu = Sigma sum_p Sigma_p^{-1} mu_p``.
-
-    Args:
-        means: (..., P, D) means of the P factors.
-        covariances: (..., P, D, D) their covariances (symmetric positive definite).
-
-    Returns:
-        mean (..., D) and covariance (..., D, D) of the normalised product.
-    """
-    precisions = np.linalg.inv(covariances)  # (..., P, D, D)
-    precision = precisions.sum(axis=-3)  # (..., D, D)
-    cov = np.linalg.inv(precision)
-    cov = 0.5 * (cov + np.swapaxes(cov, -1, -2))
-    info = np.einsum("...pij,...pj->...i", precisions, means)  # (..., D)
-    mean = np.einsum("...ij,...j->...i", cov, info)
-    return mean, cov
-
-
-def gaussian_mixture_regression(
-    priors: NDArray[np.float64],
-    means: NDArray[np.float64],
-    covariances: NDArray[np.float64],
-    s: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """GMR: condition a Gaussian mixture over ``[s, y]`` on its first dimension ``s``.
-
-    Args:
-        priors: (K,) mixture weights.
-        means: (K, D) component means, dimension 0 is the input ``s``.
-        covariances: (K, D, D) component covariances.
-        s: (T,) input values.
-
-    Returns:
-        mean (T, D-1) of ``y | s`` and its covariance (T, D-1, D-1) (law of total covariance
-        over the components, Calinon 2016 eq. 17).
-    """
-    mu_s = means[:, 0]  # (K,)
-    var_s = covariances[:, 0, 0]  # (K,)
-    mu_y = means[:, 1:]  # (K, E)
-    cov_ys = covariances[:, 1:, 0]  # (K, E)
-    cov_yy = covariances[:, 1:, 1:]  # (K, E, E)
-    with np.errstate(divide="ignore"):
-        log_prior = np.log(priors)
-    diff = s[:, None] - mu_s[None, :]  # (T, K)
-    log_h = log_prior - 0.5 * (_LOG_2PI + np.log(var_s) + diff**2 / var_s)
-    h = np.exp(log_h - _logsumexp(log_h, axis=1, keepdims=True))  # (T, K)
-    cond_mean = mu_y[None] + cov_ys[None] * (diff / var_s)[:, :, None]  # (T, K, E)
-    cond_cov = cov_yy - np.einsum("ki,kj->kij", cov_ys, cov_ys) / var_s[:, None, None]  # (K, E, E)
-    mean = np.einsum("tk,tki->ti", h, cond_mean)
-    second = np.einsum("tk,kij->tij", h, cond_cov) + np.einsum(
-        "tk,tki,tkj->tij", h, cond_mean, cond_mean
-    )
-    cov = second - np.einsum("ti,tj->tij", mean, mean)
-    cov = 0.5 * (cov + np.swapaxes(cov, -1, -2))
-    return mean, cov
 
 
 class TPGMM:
@@ -386,107 +288,6 @@ class TPGMM:
         self._require_fitted()
         return self._mean_length
 
-    # -- EM ----------------------------------------------------------------------------------
-
-    def _local_data(self, demos: Sequence[Demonstration]) -> NDArray[np.float64]:
-        """(F, N, 4) every demo point ``[s, x]`` in every frame's coordinates."""
-        blocks = []
-        for demo in demos:
-            T = len(demo)
-            xi = np.empty((T, 4))
-            xi[:, 0] = np.linspace(0.0, 1.0, T)
-            xi[:, 1:] = demo.positions
-            A, b = task_parameters(demo.frames)
-            # A^{-1} = A^T for blockdiag(1, R): row-vector form (xi - b) A.
-            blocks.append(np.einsum("ftj,fji->fti", xi[None] - b[:, None, :], A))
-        return np.concatenate(blocks, axis=1)
-
-    @staticmethod
-    def _outer(X: NDArray[np.float64]) -> NDArray[np.float64]:
-        """(F, N, D * D) ``vec(x x^T)`` of every point: EM's sufficient statistics, computed
-        once per fit so that both steps are matrix products over the points."""
-        return np.einsum("fni,fnj->fnij", X, X).reshape(*X.shape[:2], -1)
-
-    def _log_likelihoods(
-        self,
-        X: NDArray[np.float64],
-        XX: NDArray[np.float64],
-        means: NDArray[np.float64],
-        covariances: NDArray[np.float64],
-        log_priors: NDArray[np.float64],
-        reg: float,
-    ) -> NDArray[np.float64]:
-        """(K, N) ``log pi_k + sum_j [log N(X_j | mu_kj, Sigma_kj) - reg/2 tr Sigma_kj^{-1}]``.
-
-        ``X`` (F, N, D) centred frame-local data, ``XX`` its :meth:`_outer`. The Mahalanobis
-        term is ``vec(P) . vec(x x^T) - 2 (P mu) . x + mu^T P mu`` with ``P = Sigma^{-1}``.
-        """
-        K, F, D = means.shape
-        chol = np.linalg.cholesky(covariances)  # (K, F, D, D)
-        precision = np.linalg.inv(covariances)
-        precision = 0.5 * (precision + np.swapaxes(precision, -1, -2))
-        p_mu = np.einsum("kfij,kfj->kfi", precision, means)  # (K, F, D)
-        quad = XX @ precision.reshape(K, F, D * D).transpose(1, 2, 0)  # (F, N, K)
-        cross = X @ p_mu.transpose(1, 2, 0)  # (F, N, K)
-        const = np.einsum("kfi,kfi->kf", p_mu, means)  # (K, F)
-        maha = quad - 2.0 * cross + const.T[:, None, :]  # (F, N, K)
-        log_det = 2.0 * np.log(np.diagonal(chol, axis1=-2, axis2=-1)).sum(axis=-1)  # (K, F)
-        trace_precision = np.trace(precision, axis1=-2, axis2=-1)  # (K, F)
-        per_component = (D * _LOG_2PI + log_det + reg * trace_precision).sum(axis=1)  # (K,)
-        return np.asarray(log_priors[:, None] - 0.5 * (maha.sum(axis=0).T + per_component[:, None]))
-
-    def _m_step(
-        self,
-        X: NDArray[np.float64],
-        XX: NDArray[np.float64],
-        resp: NDArray[np.float64],
-        previous: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
-        reg: float,
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Priors (K,), means (K, F, D), covariances (K, F, D, D) from responsibilities (K, N).
-
-        ``Sigma = E_r[x x^T] - mu mu^T + reg I`` from the sufficient statistics (``X`` is
-        centred per frame, so the subtraction loses no meaningful precision).
-        """
-        F, N, D = X.shape
-        K = resp.shape[0]
-        Nk = resp.sum(axis=1)  # (K,)
-        alive = Nk > 1e-12 * N
-        safe_Nk = np.where(alive, Nk, 1.0)
-        means = np.swapaxes(resp @ X, 0, 1) / safe_Nk[:, None, None]  # (K, F, D)
-        second = np.swapaxes(resp @ XX, 0, 1).reshape(K, F, D, D) / safe_Nk[:, None, None, None]
-        covs = second - np.einsum("kfi,kfj->kfij", means, means)
-        covs = 0.5 * (covs + np.swapaxes(covs, -1, -2)) + reg * np.eye(D)
-        if not np.all(alive):
-            # A component nobody is responsible for keeps its old Gaussians with prior 0: it no
-            # longer contributes to the likelihood, so the objective is unchanged by it.
-            if previous is None:
-                raise FitError(
-                    f"initialisation left {int(np.sum(~alive))} of {len(alive)} "
-                    "components without data; use fewer components or init='kbins'."
-                )
-            means[~alive] = previous[0][~alive]
-            covs[~alive] = previous[1][~alive]
-        return Nk / N, means, covs
-
-    def _initial_responsibilities(
-        self, demos: Sequence[Demonstration], X: NDArray[np.float64], K: int
-    ) -> NDArray[np.float64]:
-        N = X.shape[1]
-        if self.init == "kbins":
-            labels = np.concatenate(
-                [np.minimum((np.arange(len(d)) * K) // len(d), K - 1) for d in demos]
-            )
-        else:
-            features = np.concatenate(list(X), axis=1)  # (N, F * D)
-            scale = features.std(axis=0)
-            features = features / np.where(scale > 0, scale, 1.0)
-            rng = np.random.default_rng(self.seed)
-            _, labels = kmeans2(features, K, minit="++", seed=rng)
-        resp = np.zeros((K, N))
-        resp[labels, np.arange(N)] = 1.0
-        return resp
-
     def fit(self, demos: Sequence[Demonstration]) -> TPGMM:
         """Fit the mixture by EM jointly over the frames.
 
@@ -570,49 +371,13 @@ class TPGMM:
             )
 
     def _fit_em(self, demos: list[Demonstration], n_components: int, reg: float) -> None:
-        """EM with ``n_components`` and ``reg`` on ``demos``; sets the fitted state."""
-        t0 = _time.perf_counter()
-        longest = max(len(d) for d in demos)
-        if longest < n_components:
-            raise FitError(
-                f"n_components={n_components} exceeds the number of points of the longest "
-                f"demonstration ({longest}); k-bins needs at least one point per component, so "
-                f"use n_components <= {longest}."
-            )
-        X = self._local_data(demos)  # (F, N, D)
-        initial = self._initial_responsibilities(demos, X, n_components)
-        centre = X.mean(axis=1, keepdims=True)  # (F, 1, D); the objective is shift-invariant
-        X = X - centre
-        XX = self._outer(X)
-        N = X.shape[1]
-        priors, means, covs = self._m_step(X, XX, initial, None, reg)
-        with np.errstate(divide="ignore"):
-            log_lik = self._log_likelihoods(X, XX, means, covs, np.log(priors), reg)
-        history = [float(_logsumexp(log_lik, axis=0).sum())]
-        converged = False
-        n_iter = 0
-        while n_iter < self.max_iter:
-            resp = np.exp(log_lik - _logsumexp(log_lik, axis=0, keepdims=True))
-            priors, means, covs = self._m_step(X, XX, resp, (means, covs), reg)
-            n_iter += 1
-            with np.errstate(divide="ignore"):
-                log_lik = self._log_likelihoods(X, XX, means, covs, np.log(priors), reg)
-            history.append(float(_logsumexp(log_lik, axis=0).sum()))
-            if history[-1] - history[-2] < self.tol * N:
-                converged = True
-                break
-        means = means + np.swapaxes(centre, 0, 1)
-        if not np.all(np.isfinite(means)) or not np.all(np.isfinite(covs)):
-            raise FitError(
-                "EM produced non-finite parameters; the demonstrations may be degenerate."
-            )
-        self._set_fitted(demos, priors, means, covs, n_components, reg)
-        self._diagnostics = EMDiagnostics(
-            loglik_history=np.asarray(history),
-            n_iter=n_iter,
-            converged=converged,
-            time_s=_time.perf_counter() - t0,
+        """EM with ``n_components`` and ``reg`` on ``demos`` (:func:`fwmg.tpgmm_em.fit_em`);
+        sets the fitted state."""
+        priors, means, covs, diagnostics = fit_em(
+            demos, n_components, reg, self.init, self.seed, self.max_iter, self.tol
         )
+        self._set_fitted(demos, priors, means, covs, n_components, reg)
+        self._diagnostics = diagnostics
 
     def _set_fitted(
         self,
