@@ -51,6 +51,8 @@ from envs.sampling import sample_situations, situation_set
 from envs.situation import Situation
 from envs.task_env import TaskEnv, make
 from envs.trial import TrialConfig, schedule_plan, trial_control
+from fwmg.quaternion import slerp_pair
+from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD
 
 CONTROL_MODES = ("pose", "joint")
 """Action spaces: TCP pose targets through the IK, or right-arm joint targets."""
@@ -80,19 +82,6 @@ def register_envs() -> list[str]:
             )
         ids.append(env_id)
     return ids
-
-
-def _slerp(q0: NDArray[np.float64], q1: NDArray[np.float64], s: float) -> NDArray[np.float64]:
-    """Unit-quaternion (wxyz) interpolation, shortest way, ``s`` in [0, 1]."""
-    dot = float(q0 @ q1)
-    if dot < 0.0:
-        q1, dot = -q1, -dot
-    if dot > 0.9995:
-        q = q0 + s * (q1 - q0)
-    else:
-        theta = math.acos(dot)
-        q = (math.sin((1 - s) * theta) * q0 + math.sin(s * theta) * q1) / math.sin(theta)
-    return np.asarray(q / np.linalg.norm(q))
 
 
 POSITION_BOUND = 5.0
@@ -249,7 +238,7 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             raise EnvsError(f"An action has 8 numbers, got shape {np.shape(action)}.")
         if self._done:
             return self._observation(), 0.0, True, False, self._info(success=False)
-        gripper = 1.0 if a[7] >= 0.5 else 0.0
+        gripper = 1.0 if a[7] >= GRIPPER_CLOSED_THRESHOLD else 0.0
         n = min(self.ticks, ep.capacity - ep.ticks)
         if self.control == "pose":
             pos1 = np.clip(a[:3], WORKSPACE_LOW, WORKSPACE_HIGH)
@@ -259,7 +248,7 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             changed = bool(np.any(pos1 != pos0) or np.any(quat1 != quat0))
             for j in range(1, n + 1):
                 s = j / self.ticks
-                pose = (pos0 + s * (pos1 - pos0), _slerp(quat0, quat1, s))
+                pose = (pos0 + s * (pos1 - pos0), slerp_pair(quat0, quat1, s))
                 if not ep.tick(gripper, pose, changed):
                     break
             self._pose = (pos1, quat1)

@@ -30,8 +30,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.plan import InvalidPlanError, Plan, TimedPlan, TimingConfig, slerp
+from envs.plan import InvalidPlanError, Plan, TimedPlan, TimingConfig
 from fwmg.frames import Frame
+from fwmg.quaternion import slerp_rows
 
 REPLAN_RATE_HZ = 50.0
 """Default re-generation rate, Hz."""
@@ -154,7 +155,7 @@ class OnlineCommand:
             if alpha < 1.0:
                 p_prev, q_prev, _ = self.prev.sample(t)
                 p = p_prev + alpha * (p_cur - p_prev)
-                q = slerp(q_prev, q_cur, np.array([alpha]))
+                q = slerp_rows(q_prev, q_cur, np.array([alpha]))
             else:
                 p, q = p_cur, q_cur
             self.target_pos[k], self.target_quat[k] = p[0], q[0]

@@ -23,6 +23,8 @@ from envs.teleop import (
     TRANSLATION_STEPS,
     KeyPress,
 )
+from fwmg.quaternion import rotations_from_wxyz
+from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD
 
 Vec = NDArray[np.float64]
 
@@ -32,10 +34,6 @@ _ROTATE_KEYS = ((0, "Home", "End"), (1, "Insert", "Delete"), (2, ",", "."))
 
 def _press(label: str, hold_s: float = 0.0) -> KeyPress:
     return KeyPress(KEYS_BY_LABEL[label.lower()], hold_s)
-
-
-def _rotation(quat_wxyz: Vec) -> Rotation:
-    return Rotation.from_quat(np.asarray(quat_wxyz)[[1, 2, 3, 0]])
 
 
 def keys_for_plan(
@@ -71,7 +69,7 @@ def keys_for_plan(
     shift = level - DEFAULT_SPEED_LEVEL
     events: list[tuple[float, str]] = [(0.0, "=" if shift > 0 else "-")] * abs(shift)
     p = np.asarray(start_pose[0], dtype=np.float64).copy()
-    r = _rotation(start_pose[1])
+    r = rotations_from_wxyz(start_pose[1])
     closed = False
     t = np.asarray(time, dtype=np.float64)
     samples = np.unique(np.concatenate([np.arange(0.0, t[-1], sample_s), [t[-1]]]))
@@ -79,10 +77,10 @@ def keys_for_plan(
     previous = 0.0
     for k, i in enumerate(index):
         labels: list[str] = []
-        if (gripper[i] >= 0.5) != closed:
+        if (gripper[i] >= GRIPPER_CLOSED_THRESHOLD) != closed:
             closed = not closed
             labels.append("Enter")
-        r = _rotate_towards(r, _rotation(orientations[i]), angle, labels)
+        r = _rotate_towards(r, rotations_from_wxyz(orientations[i]), angle, labels)
         for axis, (plus, minus) in enumerate(_MOVE_KEYS):
             n = round((positions[i, axis] - p[axis]) / step)
             labels += [plus if n > 0 else minus] * abs(n)

@@ -42,6 +42,7 @@ from fwmg.methods import (
     Method,
     MethodOrigin,
     MethodSpec,
+    ReferenceMethod,
     get_method_spec,
     load_method_path,
     make_method,
@@ -52,9 +53,12 @@ from fwmg.methods import (
 )
 from fwmg.orientation import (
     ORIENTATION_MODES,
+    ORIENTATION_RULES,
     OrientationMode,
+    OrientationRule,
     blended_orientations,
     frame_weighted_orientations,
+    orientation_rule,
     slerp_orientations,
 )
 from fwmg.orientation_fit import LearnedOrientation, aligned_orientation_error
@@ -65,7 +69,7 @@ from fwmg.segmentation import Segmented, gripper_events, split_at_gripper_events
 from fwmg.selection import Selection, cross_validation_scores, select_parameters
 from fwmg.synthetic import make_synthetic_demos, make_synthetic_frame_demos, synthetic_f2
 from fwmg.tpgmm import TPGMM, EMDiagnostics, TPGMMTuning
-from fwmg.trajectory import Demonstration, Trajectory
+from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD, Demonstration, Trajectory, gripper_closed
 from fwmg.transform import (
     SituationChange,
     situation_change,
@@ -75,8 +79,10 @@ from fwmg.transform import (
 )
 
 __all__ = [
+    "GRIPPER_CLOSED_THRESHOLD",
     "METHODS",
     "ORIENTATION_MODES",
+    "ORIENTATION_RULES",
     "PLUGIN_GROUP",
     "REFERENCE_RULES",
     "SCHEMA_VERSION",
@@ -107,7 +113,9 @@ __all__ = [
     "ModelFileError",
     "NotFittedError",
     "OrientationMode",
+    "OrientationRule",
     "PairwiseObjective",
+    "ReferenceMethod",
     "Segmented",
     "Selection",
     "SingleDemoWarning",
@@ -131,6 +139,7 @@ __all__ = [
     "frame_relevances",
     "frame_weighted_orientations",
     "get_method_spec",
+    "gripper_closed",
     "gripper_events",
     "load_demo",
     "load_demos",
@@ -143,6 +152,7 @@ __all__ = [
     "method_names",
     "method_origin",
     "method_settings",
+    "orientation_rule",
     "perturbation_sampler",
     "progress_grid",
     "progress_index",

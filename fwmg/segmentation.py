@@ -15,7 +15,6 @@ gripper command per point. It works with any method with ``fit(demos) -> self`` 
 
 from __future__ import annotations
 
-import inspect
 import itertools
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
@@ -25,7 +24,14 @@ from numpy.typing import NDArray
 
 from fwmg.errors import FwmgError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
-from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration, Trajectory, check_same_frame_count
+from fwmg.methods import ReferenceMethod
+from fwmg.trajectory import (
+    MIN_PATH_LENGTH,
+    Demonstration,
+    Trajectory,
+    check_same_frame_count,
+    gripper_closed,
+)
 
 try:
     from typing import Self
@@ -34,9 +40,6 @@ except ImportError:  # Python 3.10
 
 DEFAULT_SEGMENT_FRAMES: tuple[tuple[int, int], ...] = ((0, 1), (1, 2))
 """Reach-and-grasp (start, source) and transport-and-place (source, target)."""
-
-GRIPPER_THRESHOLD = 0.5
-"""A gripper command at or above this is closed."""
 
 
 class _SegmentMethod(Protocol):
@@ -48,8 +51,8 @@ class _SegmentMethod(Protocol):
 
 
 def gripper_events(gripper: NDArray[np.float64]) -> NDArray[np.intp]:
-    """Indices ``t`` where the gripper state (closed = command >= 0.5) differs from ``t-1``."""
-    closed = np.asarray(gripper) >= GRIPPER_THRESHOLD
+    """Indices ``t`` where the gripper state (closed: ``gripper_closed``) differs from ``t-1``."""
+    closed = gripper_closed(gripper)
     return np.flatnonzero(closed[1:] != closed[:-1]) + 1
 
 
@@ -212,17 +215,17 @@ class Segmented:
         ``select_reference``, e.g. the nearest demo under
         :attr:`fwmg.FrameWeightedGenerator.reference` ``"nearest"``); the others follow by the
         sum of the segments' reference distances (``reference_distances``), ties by index.
-        Empty when a segment's method has no references (e.g. TP-GMM).
+        Empty when a segment's method has no references (not a :class:`fwmg.ReferenceMethod`,
+        e.g. TP-GMM).
         """
         frames = self._check_frames(frames)
         distances, chosen = [], []
         for method, (a, b) in zip(self.methods, self.segment_frames):
-            rank = getattr(method, "reference_distances", None)
-            select = getattr(method, "select_reference", None)
-            if rank is None or select is None:
+            if not isinstance(method, ReferenceMethod):
                 return []
-            distances.append(np.asarray(rank([frames[a], frames[b]]), dtype=np.float64))
-            chosen.append(int(select([frames[a], frames[b]])))
+            pair = [frames[a], frames[b]]
+            distances.append(np.asarray(method.reference_distances(pair), dtype=np.float64))
+            chosen.append(int(method.select_reference(pair)))
         nearest = tuple(chosen)
         others = sorted(
             (c for c in itertools.product(*(range(len(d)) for d in distances)) if c != nearest),
@@ -255,7 +258,7 @@ class Segmented:
             if r is None:
                 kwargs.append({})
                 continue
-            if "reference" not in inspect.signature(method.generate).parameters:
+            if not isinstance(method, ReferenceMethod):
                 raise FwmgError(
                     f"segment {k}'s method ({type(method).__name__}) has no reference demos; "
                     "give None for it."
@@ -289,8 +292,8 @@ class Segmented:
             frames: The new situation, all the task's frames.
             rng: Passed to each segment's method.
             references: Optional reference demo index per segment (None entries: the method
-                chooses), e.g. one of :meth:`reference_candidates`; only for methods whose
-                ``generate`` takes ``reference``.
+                chooses), e.g. one of :meth:`reference_candidates`; only for methods of the
+                :class:`fwmg.ReferenceMethod` protocol (None for the others).
         """
         parts = self.generate_segments(frames, rng, references)
         assert self.gripper_states is not None

@@ -187,7 +187,9 @@ def test_every_method_can_be_replanned(method: str, demos: tuple[str, ...]) -> N
     same = Plan.from_trajectory(generate(frames[2]))
     first = Plan.from_trajectory(chosen.trajectory)
     np.testing.assert_array_equal(same.positions, first.positions)  # full re-generation
-    moved = Plan.from_trajectory(generate(Frame(frames[2].A, frames[2].b + [0.0, 0.1, 0.0])))
+    moved = Plan.from_trajectory(
+        generate(Frame(frames[2].A, frames[2].b + np.array([0.0, 0.1, 0.0])))
+    )
     np.testing.assert_array_equal(moved.time, first.time)
     np.testing.assert_array_equal(moved.gripper, first.gripper)
     release = int(np.flatnonzero(first.gripper == 1.0)[-1])

@@ -72,7 +72,7 @@ def test_a_motion_out_of_bounds_is_refused_with_what_is_wrong() -> None:
         m,
         motion=replace(
             m.motion,
-            target_position=tuple(np.asarray(m.target_position) + [0.0, 0.0, 0.3]),
+            target_position=tuple(np.asarray(m.target_position) + np.array([0.0, 0.0, 0.3])),
             duration_s=5.0,
         ),
     )
