@@ -245,7 +245,8 @@ def render_trial(
         cameras: Camera names (:func:`camera_names`); the first films the MP4.
         fps: Video frame rate (simulated time).
         width, height: Image size, pixels (at most the model's offscreen buffer).
-        overlay: Draw the planned path and the task frames.
+        overlay: Draw the planned path (the latest re-generated one with ``replanner``) and the
+            task frames.
         config: Trial settings.
         n_key_frames: Number of key frames per camera (>= 2).
         fast: No shadows, reflections or multisampling (software EGL renders ~10x faster).
@@ -287,6 +288,16 @@ def render_trial(
         env.ids.right.tcp_site,
         fast,
     )
+    if replanner is not None and overlay:
+        # Draw the latest re-generated plan, not the first one.
+        first_generate = replanner.generate
+
+        def generate(frame2: Any) -> Any:
+            plan = first_generate(frame2)
+            recorder.overlay_path = np.asarray(plan.positions)
+            return plan
+
+        replanner = replace(replanner, generate=generate)
     try:
         recorder.key_frame(env.data, "t000.000")
         recorder.key_times = [t for t in recorder.key_times if t > 0.0]

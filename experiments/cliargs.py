@@ -166,6 +166,17 @@ def add_scenario(p: argparse.ArgumentParser) -> None:
     )
 
 
+def check_scenario(which: str | int, scenario: str) -> None:
+    """A moving scenario needs a stored moving set or a count of sampled situations."""
+    from envs.target_motion import MOVING_SETS
+
+    if scenario == "moving" and isinstance(which, str) and which not in MOVING_SETS:
+        raise UsageError(
+            f"--scenario moving has no {which!r} situations; use --situations "
+            f"{' or '.join(MOVING_SETS)} (stored with their motions) or a count N."
+        )
+
+
 def default_replan(args: argparse.Namespace) -> str:
     """``--replan`` as given, else ``online`` in the moving scenario and ``none`` otherwise."""
     if args.replan is not None:

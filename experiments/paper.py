@@ -11,7 +11,7 @@ import sys
 import time
 from collections.abc import Sequence
 from concurrent.futures import Executor, ThreadPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +32,7 @@ from experiments.plan_options import PlanOptions
 from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
 from experiments.results import write_json_atomic
 from experiments.revision import code_revision
-from experiments.runner import make_process_pool
+from experiments.runner import TrialSpec, make_process_pool
 from experiments.tables import TABLE1_METHODS
 
 
@@ -218,7 +218,14 @@ def run_paper(
 
             t0 = time.perf_counter()
             _log("videos ...", progress)
-            videos = render_examples(out, report.rows, specs, executor=ex, task_order=config.tasks)
+            videos = render_examples(
+                out,
+                report.rows,
+                specs,
+                executor=ex,
+                task_order=config.tasks,
+                extra=moving_examples(config, demos),
+            )
             timing["videos_s"] = time.perf_counter() - t0
     finally:
         if own and ex is not None:
@@ -227,6 +234,25 @@ def run_paper(
     write_json_atomic(out / TIMING_FILE, timing)
     files = build_report(out)
     return [*files, *videos]
+
+
+def moving_examples(
+    config: PaperConfig, demos: dict[str, ProtocolDemos]
+) -> list[tuple[TrialSpec, str]]:
+    """One moving-target trial per task to film (fwmg replanned online on the first moving
+    ``random20`` situation), when fwmg is among the methods."""
+    if "fwmg" not in config.methods:
+        return []
+    online = replace(config.plan, replan="online")
+    return [
+        (
+            evaluation_specs(
+                t, ["fwmg"], "random20", demos[t], config.seed, online, scenario="moving"
+            )[0],
+            "online moving",
+        )
+        for t in config.tasks
+    ]
 
 
 def default_tasks() -> Sequence[str]:

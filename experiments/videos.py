@@ -130,9 +130,14 @@ def render_examples(
     specs: Sequence[TrialSpec],
     executor: Executor | None = None,
     task_order: Sequence[str] = (),
+    extra: Sequence[tuple[TrialSpec, str]] = (),
 ) -> list[Path]:
     """Render the examples into ``out/videos`` and a contact sheet per task; failures to
-    render are reported, not raised. Returns the written videos and sheets."""
+    render are reported, not raised. Returns the written videos and sheets.
+
+    ``extra``: more trials to film, with their label (e.g. a moving-target trial), after the
+    examples picked from ``rows``.
+    """
     from experiments.plots import plot_contact_sheet
 
     by_key = {s.key: s for s in specs}
@@ -144,6 +149,10 @@ def render_examples(
         path = out / "videos" / video_name(spec, kind)
         path.parent.mkdir(parents=True, exist_ok=True)
         jobs.append((spec, kind, path))
+    for spec, label in extra:
+        path = out / "videos" / video_name(spec, label.replace(" ", "-"))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        jobs.append((spec, label, path))
     if executor is None:
         futures = [(None, spec, kind, path) for spec, kind, path in jobs]
     else:

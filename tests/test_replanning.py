@@ -3,6 +3,8 @@ trial is deterministic, and every method can be replanned."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -197,3 +199,24 @@ def test_every_method_can_be_replanned(method: str, demos: tuple[str, ...]) -> N
     np.testing.assert_allclose(shift, [0.0, 0.1, 0.0], atol=0.02)
     outcome = _online_trial(method, demos, 0)
     assert outcome.replan is not None and outcome.replan["rate_hz"] == 50.0
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["--scenario", "moving", "--situations", "validation"], "--scenario moving has no"),
+        (["--replan", "bogus"], "--replan 'bogus': unknown rule 'bogus'; valid: none, online"),
+        (["--scenario", "sideways"], "invalid choice: 'sideways'"),
+    ],
+)
+def test_bad_scenario_or_replan_arguments_exit_2_naming_the_valid_ones(
+    argv: list[str], expected: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from experiments import cli
+
+    try:
+        rc = cli.main(["evaluate", "--task", "flower_in_vase", "--out", str(tmp_path), *argv])
+    except SystemExit as exc:  # argparse's own choices
+        rc = int(exc.code or 0)
+    assert rc == 2 and expected in capsys.readouterr().err
+    assert not (tmp_path / "demos").exists()  # refused before any recording

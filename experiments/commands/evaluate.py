@@ -67,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
     params = cliargs.method_params(args)
     cliargs.check_method_params(methods, params, tasks[0])
     which = cliargs.parse_situations(args.situations)
+    cliargs.check_scenario(which, args.scenario)
     plan_options = cliargs.plan_options_list(args)  # bad rules fail before any recording
     if args.max_trials is not None and args.max_trials < 0:
         raise UsageError(f"--max-trials must be >= 0, got {args.max_trials}.")

@@ -76,6 +76,7 @@ def trial_spec_from_args(  # type: ignore[no-untyped-def]
     params = cliargs.method_params(args)
     cliargs.check_method_params([method], params, task)
     which = cliargs.parse_situations(args.situations)
+    cliargs.check_scenario(which, args.scenario)
     sets = ("train", "validation") if which == "validation" else ("train",)
     given = Path(args.demos) if args.demos is not None else None
     if given is None or any(s != "train" and not (given / task / s).is_dir() for s in sets):
