@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from envs.plan import Plan
 from envs.replanning import Replanner
 from envs.trial import TrialConfig, TrialOutcome, run_trial
+from fwmg.frames import Frame
 
 DEFAULT_CAMERAS = ("front", "target")
 """Scene cameras used by default: the MP4 uses the first, key frames use all."""
@@ -185,6 +186,7 @@ class _Recorder:
         self.tcp_site = tcp_site
         self.key_frames: list[Path] = []
         self.n_frames = 0
+        self.fixed_frames: list[Frame] = []  # e.g. where a moving target will end
 
     def image(self, data: mujoco.MjData, camera: str) -> NDArray[np.uint8]:
         self.renderer.update_scene(data, camera=-1 if camera == FREE_CAMERA else camera)
@@ -195,6 +197,8 @@ class _Recorder:
             draw_path(scene, self.overlay_path)
             for site in [*self.frame_sites, self.tcp_site]:
                 draw_frame(scene, data.site_xpos[site], data.site_xmat[site].reshape(3, 3))
+            for pose in self.fixed_frames:
+                draw_frame(scene, pose.b, pose.A)
         return np.asarray(self.renderer.render())
 
     def key_frame(self, data: mujoco.MjData, label: str) -> None:
@@ -245,8 +249,8 @@ def render_trial(
         cameras: Camera names (:func:`camera_names`); the first films the MP4.
         fps: Video frame rate (simulated time).
         width, height: Image size, pixels (at most the model's offscreen buffer).
-        overlay: Draw the planned path (the latest re-generated one with ``replanner``) and the
-            task frames.
+        overlay: Draw the planned path (the latest re-generated one with ``replanner``), the
+            task frames and, for a moving target, frame 2 at its second pose.
         config: Trial settings.
         n_key_frames: Number of key frames per camera (>= 2).
         fast: No shadows, reflections or multisampling (software EGL renders ~10x faster).
@@ -288,6 +292,13 @@ def render_trial(
         env.ids.right.tcp_site,
         fast,
     )
+    if overlay and getattr(situation, "motion", None) is not None:
+        from envs.target_motion import second_situation
+        from envs.validation import situation_frames
+
+        recorder.fixed_frames.append(
+            situation_frames(envs.get_task(task), second_situation(situation))[1]
+        )
     if replanner is not None and overlay:
         # Draw the latest re-generated plan, not the first one.
         first_generate = replanner.generate
