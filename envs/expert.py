@@ -39,9 +39,10 @@ TCP speed below ``speed`` and the rotation rate below ``rotation_rate``; knots e
 
 Choosing the grasp side (:func:`run_expert`): the objects are symmetric about their axis, so
 the expert may take them from any side (in steps of 22.5 degrees, the roller's 16 faces). It
-prefers the side whose approach axis is the axis the object is tilted about on the way to the
-target (:func:`preferred_grasp_rotation`: the flower then turns in the plane of the fingers
-instead of creeping in the grasp), tries the others in order of their distance from it (then
+prefers the side of ``env.grasp_pose()``, whose approach axis is the axis the object is tilted
+about on the way to the target (``envs.tasks.common.grasp_approach_yaw``: the flower then turns
+in the plane of the fingers instead of creeping in the grasp), tries the others in order of
+their distance from it (then
 all of them again, slower, if none works), and executes the first plan that the arm can
 follow, checked kinematically with the trial's own IK and a clearance check against the
 containers and the left arm (:func:`check_plan`), as a person looks before moving. The trial
@@ -345,38 +346,6 @@ def plan_expert(
     return ExpertPlan(b.plan(scale), via, q_grasp, q_place, events, grasp_rotation)
 
 
-GRASP_ROTATION_STEP = np.pi / 8
-"""Grasp rotations are multiples of 22.5 degrees from ``env.grasp_pose()``: the roller is a
-ring of 16 flat faces, and the fingers must close on two opposite faces."""
-
-
-def preferred_grasp_rotation(grasp_pose: tuple[Vec, Vec], source: Frame, target: Frame) -> float:
-    """Rotation (rad, about the source axis, a multiple of ``GRASP_ROTATION_STEP``) of the grasp
-    whose approach axis (tool z) lies along the axis the object is tilted about on the way
-    to the target, ``z_s x z_t``, on the side facing away from the robot's base.
-
-    Tilting the object about the approach axis turns it in the plane of the fingers, where the
-    pads hold it by their normal force; about any other axis gravity twists it against the
-    pads' friction, and a long object (the flower) creeps in the grasp.
-    """
-    z_s, z_t = source.A[:, 2], target.A[:, 2]
-    tilt_axis = np.cross(z_s, z_t)
-    p = np.asarray(grasp_pose[0], float)
-    outward = np.array([p[0], p[1], 0.0])
-    if np.linalg.norm(tilt_axis) < 1e-6:
-        wanted = outward
-    else:
-        wanted = tilt_axis if tilt_axis @ outward >= 0 else -tilt_axis
-    tool_z = _quat_to_matrix(np.asarray(grasp_pose[1], float))[:, 2]
-
-    def in_plane(v: Vec) -> Vec:
-        return np.asarray(v - (v @ z_s) * z_s)
-
-    a, b = in_plane(tool_z), in_plane(wanted)
-    angle = float(np.arctan2(np.cross(a, b) @ z_s, a @ b))
-    return float(np.round(angle / GRASP_ROTATION_STEP) * GRASP_ROTATION_STEP)
-
-
 def exit_depth(env: Any) -> float:
     """Depth (m) of the object's lowest point below the source opening, along the source axis.
 
@@ -626,7 +595,6 @@ def run_expert(
         float(env.config.horizon_s) - trial.retreat_duration_s - trial.settle_s - HORIZON_MARGIN_S
     )
     best: tuple[float, ExpertPlan] | None = None
-    preferred = preferred_grasp_rotation(env.grasp_pose(), frames[0], frames[1])
     # A second round, slower (more time for the wrist near the joint limits), if no side works.
     slow = replace(
         config,
@@ -643,7 +611,7 @@ def run_expert(
             depth,
             cfg,
             rng,
-            preferred + offset,
+            offset,
             max_duration=max_duration,
         )
         check = check_plan(env, candidate, control_dt, config.ik_tolerance)

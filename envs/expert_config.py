@@ -58,7 +58,8 @@ class ExpertConfig:
             by this much (times 1 to 1.3 at random), m, before the trial's own retreat.
         dt: Spacing of the plan's knots, s.
         grasp_rotations: Grasp sides to try, in order: rad about the object axis from the
-            preferred side (:func:`preferred_grasp_rotation`); multiples of 22.5 degrees suit
+            preferred side, ``env.grasp_pose()``'s
+            (``envs.tasks.common.grasp_approach_yaw``); multiples of 22.5 degrees suit
             both objects (the roller is a ring of 16 faces).
         ik_tolerance: Largest IK error (:func:`check_plan`, m) of an acceptable plan.
         noise: Ranges of the variability.

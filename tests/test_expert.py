@@ -6,13 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from envs.expert import (
-    GRASP_ROTATION_STEP,
-    ExpertConfig,
-    align_rotation,
-    plan_expert,
-    preferred_grasp_rotation,
-)
+import envs
+from envs.expert import ExpertConfig, align_rotation, plan_expert
+from envs.tasks.common import GRASP_YAW_STEP
 from envs.plan import quaternion_angle
 from fwmg import Frame
 
@@ -49,18 +45,19 @@ def test_align_rotation() -> None:
     np.testing.assert_allclose(align_rotation(z, -z) @ z, -z, atol=1e-12)
 
 
-def test_preferred_grasp_side_tilts_the_object_about_the_approach_axis() -> None:
-    source, target = _frames()
-    side = Frame.from_pose(np.zeros(3), [0.5, 0.5, 0.5, -0.5]).A  # tool z horizontal
-    grasp = (source.b + np.array([0.0, 0.0, 0.2]), Frame(side, np.zeros(3)).quat_wxyz)
-    rotation = preferred_grasp_rotation(grasp, source, target)
-    assert rotation / GRASP_ROTATION_STEP == pytest.approx(round(rotation / GRASP_ROTATION_STEP))
-    turned = Frame.from_pose(np.zeros(3), [np.cos(rotation / 2), 0, 0, np.sin(rotation / 2)]).A
-    tool_z = turned @ side[:, 2]
-    tilt_axis = np.cross(source.A[:, 2], target.A[:, 2])
-    cos = abs(tool_z @ tilt_axis) / np.linalg.norm(tilt_axis)
-    assert cos >= np.cos(GRASP_ROTATION_STEP / 2) - 1e-9
-    assert tool_z @ np.array([*grasp[0][:2], 0.0]) > 0  # approaching from the robot's side
+@pytest.mark.parametrize("task", envs.task_names())
+def test_preferred_grasp_side_tilts_the_object_about_the_approach_axis(task: str) -> None:
+    """The expert's preferred side is ``env.grasp_pose()``'s: its approach axis (tool z) is
+    within half a grasp step of the tilt axis ``z_s x z_t``, on the side away from the base."""
+    for situation in envs.sample_situations(task, 10, np.random.default_rng(0)):
+        env = envs.make(task, situation)
+        source, target = env.frames
+        position, quat = env.grasp_pose()
+        tool_z = Frame.from_pose(position, quat).A[:, 2]
+        tilt_axis = np.cross(source.A[:, 2], target.A[:, 2])
+        cos = abs(tool_z @ tilt_axis) / np.linalg.norm(tilt_axis)
+        assert cos >= np.cos(GRASP_YAW_STEP / 2) - 1e-9
+        assert tool_z @ np.array([*position[:2], 0.0]) > 0  # approaching from outside
 
 
 def test_plan_follows_the_container_axes() -> None:
