@@ -8,8 +8,8 @@ import pytest
 
 import envs
 from envs.expert import ExpertConfig, align_rotation, plan_expert
-from envs.tasks.common import GRASP_YAW_STEP
 from envs.plan import quaternion_angle
+from envs.tasks.common import GRASP_YAW_STEP
 from fwmg import Frame
 
 TOP_DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z pointing down
