@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
+from envs.contacts import ContactEvent
 from envs.control import ControlConfig
 from envs.episode import Episode
 from envs.errors import EnvsError, SituationError, UnknownSituationSetError, UnknownTaskError
@@ -24,7 +25,7 @@ from envs.sampling import (
     solve_left_q,
 )
 from envs.situation import Situation
-from envs.success import FAILURE_REASONS, ContactEvent
+from envs.success import FAILURE_REASONS
 from envs.task_env import SceneIds, TaskEnv, make
 from envs.trial import TrialConfig, TrialLog, TrialOutcome, check_ik, run_trial
 from fwmg.demo_file import load_demos

@@ -24,22 +24,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs import scene
-from envs.control import ArmIK, ControlConfig, ReachMonitor, arms_impedance
-from envs.registry import get_task
-from envs.success import (
-    GRASP_TIMEOUT_S,
+from envs.contacts import (
     AlarmScreen,
     ContactEvent,
-    ContactHistory,
-    Verdict,
     alarm_matrix,
     geom_categories,
     grip_matrix,
     is_held_fast,
-    judge,
-    offending_contact,
     pair_table,
 )
+from envs.control import ArmIK, ControlConfig, ReachMonitor, arms_impedance
+from envs.registry import get_task
+from envs.success import GRASP_TIMEOUT_S, ContactHistory, Verdict, judge, offending_contact
 
 
 @dataclass(frozen=True, eq=False)

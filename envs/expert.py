@@ -66,6 +66,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from envs.contacts import geom_label
 from envs.expert_config import ExpertConfig
 from envs.plan import Plan, TimingConfig, min_jerk, quaternion_angle, slerp
 from envs.registry import get_task
@@ -557,10 +558,9 @@ def check_plan(env: Any, expert: ExpertPlan, control_dt: float, ik_tolerance: fl
             own = g1 in robot and g2 in robot and c.dist < 0
             for x, y in ((g1, g2), (g2, g1)):
                 if own or (x in robot and (y in others or y in left)) or (x in obj and y in left):
-                    names = [
-                        model.geom(g).name or model.body(model.geom_bodyid[g]).name for g in (x, y)
-                    ]
-                    where = f"{names[0]} near {names[1]} at t = {t[k]:.2f} s"
+                    where = (
+                        f"{geom_label(model, x)} near {geom_label(model, y)} at t = {t[k]:.2f} s"
+                    )
                     return PlanCheck(worst, where, k / len(t))
     return PlanCheck(worst, None, 1.0)
 

@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs import scene
+from envs.contacts import geom_label
 from envs.errors import SituationError, UnknownSituationSetError
 from envs.package_data import SITUATIONS_DIR
 from envs.reach import IKResult, seed_grid, shared_ik, world_to_base
@@ -118,10 +119,6 @@ def right_reach(env: TaskEnv) -> dict[str, IKResult]:
     return out
 
 
-def _geom_label(model: mujoco.MjModel, g: int) -> str:
-    return model.geom(g).name or f"{model.body(model.geom_bodyid[g]).name}[{g}]"
-
-
 def collisions(env: TaskEnv, allowed: set[frozenset[str]] | None = None) -> list[str]:
     """Penetrating contacts in ``env.data`` (after ``mj_forward``) not between allowed groups.
 
@@ -142,7 +139,7 @@ def collisions(env: TaskEnv, allowed: set[frozenset[str]] | None = None) -> list
         pair = frozenset((groups.get(int(c.geom1), "other"), groups.get(int(c.geom2), "other")))
         if allowed and pair in allowed:
             continue
-        out.append(f"{_geom_label(m, c.geom1)} / {_geom_label(m, c.geom2)} ({c.dist * 1e3:.2f} mm)")
+        out.append(f"{geom_label(m, c.geom1)} / {geom_label(m, c.geom2)} ({c.dist * 1e3:.2f} mm)")
     return out
 
 

@@ -42,10 +42,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from envs.contacts import ContactEvent
 from envs.control import ControlConfig, ReachMonitor
 from envs.episode import Episode, EpisodeRows
 from envs.plan import Plan, TimingConfig, _normalise_quaternions, min_jerk, quaternion_angle
-from envs.success import ContactEvent
 
 Observer = Callable[[mujoco.MjModel, mujoco.MjData, float], None]
 """Called after every control tick with (model, data, time); used by ``render_trial``."""

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 import envs
-from envs import success
+from envs import contacts, success
+from envs.contacts import alarm_matrix, pair_table
 from envs.control import ControlConfig, arms_impedance
-from envs.success import ContactHistory, alarm_matrix, judge, offending_contact, pair_table
+from envs.success import ContactHistory, judge, offending_contact
 from envs.tasks import flower_in_vase, roller_on_holder
 from fwmg.frames import Frame
 
@@ -45,7 +46,7 @@ def _settle(env: envs.TaskEnv, seconds: float) -> None:
 
 
 def _alarms(env: envs.TaskEnv, lifted: bool, released: bool) -> np.ndarray:
-    cats = success.geom_categories(env.model, env.ids)
+    cats = contacts.geom_categories(env.model, env.ids)
     return alarm_matrix(cats, pair_table(lifted, released))
 
 
@@ -146,8 +147,8 @@ def test_flower_on_the_inner_wall_inside_the_cavity_is_allowed() -> None:
     x = cfg.vase_inner_radius - cfg.weight_half_size + 0.0008
     local = Frame(np.eye(3), [x, 0.0, -0.08])
     _place(env, _in_container(env, 1, local))
-    cats = success.geom_categories(env.model, env.ids)
-    assert success.touching_pairs(env.model, env.data, cats, success.OBJECT, success.TARGET)
+    cats = contacts.geom_categories(env.model, env.ids)
+    assert contacts.touching_pairs(env.model, env.data, cats, contacts.OBJECT, contacts.TARGET)
     assert _offending(task, env, lifted=True, released=False) is None
 
 
@@ -213,7 +214,7 @@ def test_alarm_screen_agrees_with_the_alarm_matrix_on_every_contact_set() -> Non
     phases = [
         _alarms(env, lifted, released) for lifted in (False, True) for released in (False, True)
     ]
-    screen = success.AlarmScreen(phases[0], max_memo=3)
+    screen = contacts.AlarmScreen(phases[0], max_memo=3)
     answers = set()
     for step in range(400):
         alarms = phases[(step // 50) % len(phases)]
