@@ -1,7 +1,8 @@
 """The scripted expert's settings: its nominal plan geometry and timing, and its variability.
 
 Each task's own settings (:data:`EXPERT` in ``envs/tasks/<task>.py``) are an
-:class:`ExpertConfig`; ``envs.expert`` plans, checks and records with them.
+:class:`ExpertConfig`; ``envs.expert`` plans with them, ``envs.expert_check`` checks the plans
+and ``envs.expert_run`` records the demos.
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ class ExpertConfig:
             preferred side, ``env.grasp_pose()``'s
             (``envs.tasks.common.grasp_approach_yaw``); multiples of 22.5 degrees suit
             both objects (the roller is a ring of 16 faces).
-        ik_tolerance: Largest IK error (:func:`check_plan`, m) of an acceptable plan.
+        ik_tolerance: Largest IK error (``envs.expert_check.check_plan``, m) of an acceptable plan.
         noise: Ranges of the variability.
     """
 

@@ -125,7 +125,7 @@ def _index_entry(job: DemoJob, record: DemoRecord) -> dict[str, Any]:
 
 def record_one(job: DemoJob, out_dir: str) -> Path:
     """Record the expert's demo for ``job`` and save it; return its path (worker process)."""
-    from envs.expert import record_expert_demo  # the simulator, only where it is needed
+    from envs.expert_run import record_expert_demo  # the simulator, only where it is needed
 
     record = record_expert_demo(
         job.task,

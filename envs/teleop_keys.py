@@ -1,7 +1,7 @@
 """Key scripts that follow a plan: what a careful person would type to trace the expert's path.
 
 :func:`keys_for_plan` turns a timed plan (``envs.plan.Plan``, e.g. the scripted expert's,
-``envs.expert.run_expert``) into a teleop key script (``envs.teleop.KeyPress``): at each
+``envs.expert_run.run_expert``) into a teleop key script (``envs.teleop.KeyPress``): at each
 sample of the plan (every ``sample_s``), the translation keys that bring the target to the
 plan's position on the key grid (one step per press, at the finest speed level) and the
 rotation keys that bring its orientation within half a step, spread over the time the plan

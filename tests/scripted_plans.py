@@ -98,6 +98,6 @@ def find_scripted_plan(task: str, situation: Any, max_trials: int = 4) -> envs.P
             return plan
         if runs >= max_trials:
             break
-    from envs.expert import run_expert
+    from envs.expert_run import run_expert
 
     return run_expert(task, situation, np.random.default_rng(0)).plan.plan

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import envs
-from envs.expert import run_expert
+from envs.expert_run import run_expert
 from envs.plan import Plan
 from envs.teleop import (
     KEYS_BY_LABEL,
