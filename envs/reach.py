@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from envs import scene
+from envs.package_data import PANDA_XML
 from fwmg.frames import Frame
 
 POSITION_TOLERANCE = 1e-3
@@ -33,7 +34,7 @@ JOINT_LIMIT_MARGIN = 0.05
 
 @dataclass(frozen=True)
 class IKResult:
-    """Outcome of :meth:`ArmIK.solve`: the configuration (7,), whether it converged, errors."""
+    """Outcome of :meth:`ReachIK.solve`: the configuration (7,), whether it converged, errors."""
 
     q: NDArray[np.float64]
     converged: bool
@@ -42,11 +43,11 @@ class IKResult:
     iterations: int
 
 
-class ArmIK:
+class ReachIK:
     """Position + orientation IK of one Panda's TCP (see the module docstring)."""
 
     def __init__(self, max_iterations: int = 400, dt: float = 0.05) -> None:
-        self.model = mujoco.MjModel.from_xml_path(str(scene.PANDA_XML))
+        self.model = mujoco.MjModel.from_xml_path(str(PANDA_XML))
         self.configuration = mink.Configuration(self.model)
         self.frame_task = mink.FrameTask(
             "tcp", "site", position_cost=1.0, orientation_cost=0.5, lm_damping=1e-3
@@ -156,16 +157,16 @@ class ArmIK:
 _SHARED = threading.local()
 
 
-def shared_ik() -> ArmIK:
-    """One :class:`ArmIK` per thread (building the mink configuration costs ~10 ms).
+def shared_ik() -> ReachIK:
+    """One :class:`ReachIK` per thread (building the mink configuration costs ~10 ms).
 
     Per thread, not per process: its MjData must never be used by two threads at once (the
     experiment pipeline samples situations of several tasks from concurrent threads, and a
     shared MjData there corrupts MuJoCo's constraint allocation).
     """
-    ik: ArmIK | None = getattr(_SHARED, "ik", None)
+    ik: ReachIK | None = getattr(_SHARED, "ik", None)
     if ik is None:
-        ik = _SHARED.ik = ArmIK()
+        ik = _SHARED.ik = ReachIK()
     return ik
 
 
