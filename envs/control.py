@@ -48,15 +48,12 @@ from typing import Any
 
 import daqp
 import mink
-import mink.tasks.frame_task
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from envs.mink_native import LIE
 from envs.package_data import PANDA_XML
-
-_LIE = mink.tasks.frame_task._native
-"""mink's compiled Lie-group kernels as its ``FrameTask`` uses them (None: mink's Python path)."""
 
 PANDA_VELOCITY_LIMITS = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
 """Franka's published joint speed limits, rad/s."""
@@ -260,17 +257,17 @@ class ArmIK:
         """The frame task's ``compute_qp_objective`` (H (nv, nv), c (nv,)): the same kernels
         and operations in the same order, without its generic per-call look-ups."""
         task = self.frame_task
-        if _LIE is None or task.transform_target_to_world is None:
+        if LIE is None or task.transform_target_to_world is None:
             return task.compute_qp_objective(self.configuration)
         target = task.transform_target_to_world.wxyz_xyz
         xmat = self._tcp_xmat
-        frame = _LIE.xmat_xpos_to_wxyz_xyz(xmat, self._tcp_pos)
+        frame = LIE.xmat_xpos_to_wxyz_xyz(xmat, self._tcp_pos)
         jac = self._jac
         conf = self.configuration
         mujoco.mj_jacSite(conf.model, conf.data, jac[:3], jac[3:], self.tcp_id)
-        jac_body = _LIE.se3_rotation_adjoint_from_xmat(xmat) @ jac  # (6, nv), TCP frame
-        error = _LIE.se3_rminus(target, frame)
-        jacobian = -_LIE.se3_jlog(_LIE.se3_inverse_multiply(target, frame)) @ jac_body
+        jac_body = LIE.se3_rotation_adjoint_from_xmat(xmat) @ jac  # (6, nv), TCP frame
+        error = LIE.se3_rminus(target, frame)
+        jacobian = -LIE.se3_jlog(LIE.se3_inverse_multiply(target, frame)) @ jac_body
         weighted_error = self._frame_cost * (-task.gain * error)
         weighted_jacobian = self._frame_cost_col * jacobian
         mu = task.lm_damping * float(weighted_error @ weighted_error)
