@@ -233,6 +233,17 @@ class TaskEnv:
         self.reset()
         self.frames: list[Frame] = self.current_frames()
 
+    def rebuild(self) -> None:
+        """Compile ``spec`` again after an edit (e.g. teleop's mocap target) and replace
+        ``model``, ``data`` and ``ids`` together by the new scene's; then ``reset``.
+
+        ``frames`` stay those of the construction: an edit must not move the containers.
+        """
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.ids = SceneIds.of(self.model)
+        self.reset()
+
     def reset(self) -> None:
         """Back to the keyframe ``initial`` (time 0), kinematics computed."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(INITIAL_KEY).id)

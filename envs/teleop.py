@@ -323,10 +323,7 @@ class TeleopController:
         env = envs.make(self.task, situation)
         p0, q0 = env.tcp_pose()
         add_mocap_target(env.spec, p0, q0)
-        env.model = env.spec.compile()
-        env.data = mujoco.MjData(env.model)
-        env.ids = envs.SceneIds.of(env.model)
-        env.reset()
+        env.rebuild()
         self.env = env
         self.model, self.data, self.ids = env.model, env.data, env.ids
         self.mocap = int(self.model.body(MOCAP_BODY).mocapid[0])

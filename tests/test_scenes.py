@@ -223,3 +223,20 @@ def test_grasp_and_place_poses_are_side_grasps_aligned_with_the_containers(task)
         np.testing.assert_allclose(placed.A[:, 2], target.A[:, 2], atol=1e-9)
         rest_in_source = Frame.from_pose(*env.object_pose()).relative_to(source)
         np.testing.assert_allclose(placed.relative_to(target).b, rest_in_source.b, atol=1e-9)
+
+
+@pytest.mark.parametrize("task", envs.task_names())
+def test_rebuild_replaces_model_data_and_ids_together(task):
+    """``TaskEnv.rebuild`` after a spec edit: the new body is in the model, the ids are the new
+    model's, the state is the initial one and the frames have not moved."""
+    env = envs.make(task, envs.sample_situations(task, 1, np.random.default_rng(0))[0])
+    frames = [f.b.copy() for f in env.frames]
+    old_model = env.model
+    env.spec.worldbody.add_body(name="extra", mocap=True)
+    env.rebuild()
+    assert env.model is not old_model and env.model.body("extra").mocapid[0] >= 0
+    assert env.data.qpos.shape == (env.model.nq,)
+    assert env.ids.object_body == env.model.body("object").id
+    assert env.ids.right.tcp_site == env.model.site("right/tcp").id
+    np.testing.assert_array_equal(env.data.qpos, env.initial_qpos)
+    np.testing.assert_array_equal([f.b for f in env.current_frames()], frames)
