@@ -42,10 +42,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from envs.contacts import ContactEvent
 from envs.control import ControlConfig, ReachMonitor
 from envs.episode import Episode, EpisodeRows
 from envs.plan import Plan, TimingConfig, min_jerk, quaternion_angle
-from envs.success import ContactEvent
 from fwmg.quaternion import WXYZ_FROM_XYZW, continuous, normalise
 
 Observer = Callable[[mujoco.MjModel, mujoco.MjData, float], None]
