@@ -180,7 +180,8 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         h, w = self.image_size
         for cam in self.obs_cameras:
             obs[f"image_{cam}"] = spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
-        self.observation_space = spaces.Dict(obs)
+        # gymnasium types Dict as a Space of sub-spaces (Space[dict[str, Space]]), not of samples.
+        self.observation_space = spaces.Dict(obs)  # type: ignore[assignment]
         self.task_env: TaskEnv | None = None
         self.situation: Situation | None = None
         self.episode: Episode | None = None
@@ -337,7 +338,7 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         renderer.update_scene(env.data, camera=camera)
         return np.asarray(renderer.render(), dtype=np.uint8)
 
-    def render(self) -> NDArray[np.uint8] | None:  # type: ignore[override]
+    def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode != "rgb_array" or self.task_env is None:
             return None
         return self._image(self.render_camera, self.render_size)

@@ -146,9 +146,9 @@ class Plan:
             if np.any(np.diff(T) < 0):
                 raise InvalidPlanError("Plan time must be non-decreasing.")
         Q = continuous(normalise(Q), positive_first=False)
-        for arr in (X, Q, G, T):
-            if arr is not None:
-                arr.setflags(write=False)
+        for array in (X, Q, G, T):
+            if array is not None:
+                array.setflags(write=False)
         object.__setattr__(self, "positions", X)
         object.__setattr__(self, "orientations", Q)
         object.__setattr__(self, "gripper", G)

@@ -33,31 +33,31 @@ class TaskSpec:
     @property
     def checks(self) -> TaskChecks:
         """The success predicates' geometric tests (the module's ``CHECKS``)."""
-        return self.module.CHECKS  # type: ignore[no-any-return]
+        return self.module.CHECKS
 
     @property
     def expert(self) -> ExpertConfig:
         """The scripted expert's settings for this task (the module's ``EXPERT``)."""
-        return self.module.EXPERT  # type: ignore[no-any-return]
+        return self.module.EXPERT
 
     @property
     def ranges(self) -> SituationRanges:
-        return self.config.ranges  # type: ignore[no-any-return]
+        return self.config.ranges
 
     def container_geoms(self, config: Any = None) -> list[GeomDef]:
-        return self.module.container_geoms(config or self.config)  # type: ignore[no-any-return]
+        return self.module.container_geoms(config or self.config)
 
     def object_geoms(self, config: Any = None) -> list[GeomDef]:
-        return self.module.object_geoms(config or self.config)  # type: ignore[no-any-return]
+        return self.module.object_geoms(config or self.config)
 
     def object_in_container(self, config: Any = None) -> Frame:
-        return self.module.object_in_container(config or self.config)  # type: ignore[no-any-return]
+        return self.module.object_in_container(config or self.config)
 
     def grasp_in_object(self, approach_yaw: float, config: Any = None) -> Frame:
-        return self.module.grasp_in_object(config or self.config, approach_yaw)  # type: ignore[no-any-return]
+        return self.module.grasp_in_object(config or self.config, approach_yaw)
 
     def left_tcp_in_container(self, config: Any = None) -> Frame:
-        return self.module.left_tcp_in_container(config or self.config)  # type: ignore[no-any-return]
+        return self.module.left_tcp_in_container(config or self.config)
 
 
 def _spec(module: ModuleType) -> TaskSpec:

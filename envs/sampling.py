@@ -29,7 +29,7 @@ import dataclasses
 import json
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import mujoco
 import numpy as np
@@ -69,7 +69,8 @@ def solve_left_q(
         SituationError: the left arm cannot reach that pose.
     """
     spec = get_task(task)
-    probe = Situation(task, (0.5, 0.0, 0.0), tuple(target_position), target_tilt, target_yaw,
+    position = cast("tuple[float, float, float]", tuple(target_position))  # checked by Situation
+    probe = Situation(task, (0.5, 0.0, 0.0), position, target_tilt, target_yaw,
                       tuple(scene.HOME_Q))  # fmt: skip
     _, frame2 = situation_frames(spec, probe)
     goal = world_to_base(left_tcp_target(spec, frame2), scene.LEFT_BASE_POS)
@@ -203,8 +204,13 @@ def make_situation(
     """A checked situation; ``left_q`` is solved with mink. Raises :class:`SituationError`."""
     get_task(task)
     left_q = solve_left_q(task, target_position, target_tilt, target_yaw)
-    situation = Situation(
-        task, tuple(source_xy_yaw), tuple(target_position), target_tilt, target_yaw, tuple(left_q)
+    situation = Situation(  # Situation checks the lengths
+        task,
+        cast("tuple[float, float, float]", tuple(source_xy_yaw)),
+        cast("tuple[float, float, float]", tuple(target_position)),
+        target_tilt,
+        target_yaw,
+        tuple(left_q),
     )
     check_situation(situation)
     return situation

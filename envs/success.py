@@ -446,8 +446,8 @@ def offending_contact(
     if not kinds.any():
         return None
     checks = task_checks(task)
-    for i in np.flatnonzero(kinds):
-        i = int(i)
+    for index in np.flatnonzero(kinds):
+        i = int(index)
         kind = int(kinds[i])
         if not is_touching(model, data, i):
             continue

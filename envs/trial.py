@@ -85,7 +85,7 @@ class TrialConfig:
 
 
 def _floats(a: NDArray[np.float64]) -> list[Any]:
-    return np.asarray(a, dtype=np.float64).tolist()  # type: ignore[no-any-return]
+    return np.asarray(a, dtype=np.float64).tolist()
 
 
 @dataclass(frozen=True, eq=False)

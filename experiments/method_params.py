@@ -21,7 +21,7 @@ Params = tuple[tuple[str, Any], ...]
 _PYTHON_WORDS = {"True": True, "False": False, "None": None}
 
 
-class FrozenParams(dict):  # type: ignore[type-arg]
+class FrozenParams(dict):
     """A JSON object given as a parameter value: a dict that can be hashed (never mutate it)."""
 
     def __hash__(self) -> int:  # type: ignore[override]

@@ -137,8 +137,8 @@ def generate_transport(
     methods that transform a reference demo (they have ``select_reference``), ignored by the
     others, whose output does not depend on one."""
     if reference is not None and hasattr(model, "select_reference"):
-        return model.generate(list(frames), rng=rng, reference=reference)  # type: ignore[no-any-return]
-    return model.generate(list(frames), rng=rng)  # type: ignore[no-any-return]
+        return model.generate(list(frames), rng=rng, reference=reference)
+    return model.generate(list(frames), rng=rng)
 
 
 def jdtw(X: NDArray[np.float64], Y: NDArray[np.float64]) -> float:

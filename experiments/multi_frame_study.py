@@ -54,11 +54,11 @@ def _plan(motion: FittedMotion, frames: Sequence[Frame], reference: int | None) 
     rng = np.random.default_rng(0)
     candidates = plan_candidates(motion, frames)
     if candidates[0].segments is None:
-        return motion.model.generate(list(frames), rng=rng)  # type: ignore[no-any-return]
+        return motion.model.generate(list(frames), rng=rng)
     refs = (
         candidates[0].segments if reference is None else (reference,) * len(candidates[0].segments)
     )
-    return motion.model.generate(list(frames), rng=rng, references=list(refs))  # type: ignore[no-any-return]
+    return motion.model.generate(list(frames), rng=rng, references=list(refs))
 
 
 def whole_demo_table(

@@ -199,7 +199,7 @@ def plot_error_vs_augmented(rows: Iterable[Row], path: str | os.PathLike[str]) -
 
 
 def plot_contact_sheet(
-    examples: Sequence[tuple[str, Sequence[str | os.PathLike[str]]]],
+    examples: Sequence[tuple[str, Sequence[str | Path]]],
     path: str | os.PathLike[str],
     title: str = "",
 ) -> Path:

@@ -365,7 +365,7 @@ def dask_executor(address: str) -> Executor:
             f"{DASK_CONNECT_TIMEOUT_S:g} s ({exc}); start one with `dask scheduler` or check "
             "the address (e.g. tcp://HOST:8786)."
         ) from None
-    return client.get_executor()  # type: ignore[no-any-return]
+    return client.get_executor()
 
 
 DASK_PROTOCOLS = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
@@ -485,9 +485,9 @@ def _run_in_executor(
         fit_specs = sorted({s.fit for s in specs}, key=lambda f: (f.task, f.method, f.demos))
         fit_futures = [ex.submit(fit_model, pipeline, f) for f in fit_specs]
         fitted: dict[FitSpec, Fitted | None] = {}
-        for f, fut in zip(fit_specs, fit_futures):
+        for f, fit_future in zip(fit_specs, fit_futures):
             try:
-                fitted[f] = fut.result()
+                fitted[f] = fit_future.result()
             except Exception:  # e.g. a model that cannot travel back: each worker fits it
                 fitted[f] = None
         futures: dict[Future[Row], tuple[TrialSpec, int]] = {

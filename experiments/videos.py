@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
-from concurrent.futures import Executor
+from concurrent.futures import Executor, Future
 from pathlib import Path
 from typing import NamedTuple
 
@@ -140,6 +140,7 @@ def render_examples(
         path = out / "videos" / video_name(spec, kind)
         path.parent.mkdir(parents=True, exist_ok=True)
         jobs.append((spec, kind, path))
+    futures: list[tuple[Future[RenderedTrial] | None, TrialSpec, str, Path]]
     if executor is None:
         futures = [(None, spec, kind, path) for spec, kind, path in jobs]
     else:

@@ -27,7 +27,7 @@ from __future__ import annotations
 import json
 import os
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -317,7 +317,7 @@ def load_demo(path: str | os.PathLike[str]) -> DemoRecord:
 
 
 def write_index(
-    directory: str | os.PathLike[str], entries: list[Mapping[str, Any]], **info: Any
+    directory: str | os.PathLike[str], entries: Sequence[Mapping[str, Any]], **info: Any
 ) -> Path:
     """Write ``directory/index.json`` atomically.
 

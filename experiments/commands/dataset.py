@@ -9,7 +9,7 @@ from experiments import cliargs
 from experiments.errors import UsageError
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "dataset",
         help="generate N demos with a method and write a robomimic HDF5 dataset",

@@ -13,7 +13,7 @@ CHART_FILE = "evaluation.png"
 """The success-rate chart written next to the tables."""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "evaluate",
         help="run trials headless and report success rates (Wilson 95%%) and J_DTW",

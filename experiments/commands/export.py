@@ -7,7 +7,7 @@ import argparse
 from experiments import cliargs
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "export",
         help="write recorded demos (fwmg record / teleop) as a robomimic HDF5 dataset",

@@ -8,7 +8,7 @@ from pathlib import Path
 from experiments import cliargs
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "fit",
         help="fit a method on training demos and save the model (JSON + npz, no pickle)",

@@ -14,7 +14,7 @@ from experiments.errors import UsageError
 from experiments.results import save_npz_atomic
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "generate",
         help="generate a trajectory for a situation of a set (npz, optional PNG plot)",

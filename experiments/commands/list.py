@@ -8,7 +8,7 @@ METHOD_EXTRAS = {"dmp": "dmp"}
 """Methods whose implementation needs an optional extra: ``pip install 'fwmg[<extra>]'``."""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "list",
         help="list tasks, methods (and the extra each needs), situation sets, rules, Gym ids",

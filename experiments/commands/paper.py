@@ -11,7 +11,7 @@ from experiments import cliargs
 from experiments.errors import UsageError
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "paper",
         help="regenerate the paper's tables, figures and videos into results/",
@@ -107,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"demo folder {args.demos!r} does not exist (--demos).")
     from experiments.analysis import N_AUGMENTED
 
-    n_augmented = N_AUGMENTED
+    n_augmented: tuple[int, ...] = N_AUGMENTED
     if args.n_augmented is not None:
         try:
             n_augmented = tuple(int(v) for v in args.n_augmented.split(",") if v.strip())
@@ -151,7 +151,7 @@ def _singular(args: argparse.Namespace, name: str) -> str | None:
     """``--NAME``, or the older ``--NAMEs`` with a note (not both)."""
     value, plural = getattr(args, name), getattr(args, f"{name}s_plural")
     if plural is None:
-        return value  # type: ignore[no-any-return]
+        return value
     if value is not None:
         raise UsageError(f"give --{name} or --{name}s, not both (they are the same option).")
     print(
@@ -159,4 +159,4 @@ def _singular(args: argparse.Namespace, name: str) -> str | None:
         f"--{name}s still works.",
         file=sys.stderr,
     )
-    return plural  # type: ignore[no-any-return]
+    return plural

@@ -25,7 +25,7 @@ import json
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -51,7 +51,7 @@ Generate = Callable[[Sequence[Frame], int], Trajectory]
 """``generate(frames, index)``: a method's motion for a situation, the ``index``-th trial."""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "realdata",
         help="the authors' protocol on their real flower demos (FraMoGen clone)",
@@ -122,7 +122,8 @@ def _reference_rows(
         ("first", lambda frames: 0),
     ]
     if full:
-        rules += [(str(k), lambda frames, k=k: k) for k in range(len(train))]
+        # mypy cannot infer a lambda with a default (k=k binds each index).
+        rules += [(str(k), lambda frames, k=k: k) for k in range(len(train))]  # type: ignore[misc]
     rows = [
         _row(
             name,
@@ -160,9 +161,11 @@ def _tpgmm_row(
 def evaluate(train: list[Demonstration], val: list[Demonstration], seed: int) -> dict[str, Any]:
     """Every figure ``fwmg realdata`` prints, as a JSON-serialisable dict."""
     start = time.perf_counter()
-    model = fwmg.make_method("fwmg").fit(train)
+    # make_method returns the Method protocol; "fwmg" is the frame-weighted generator, whose
+    # diagnostics fit sets.
+    model = cast(fwmg.FrameWeightedGenerator, fwmg.make_method("fwmg").fit(train))
     fit_s = time.perf_counter() - start
-    diagnostics = model.diagnostics
+    diagnostics = cast(fwmg.FitDiagnostics, model.diagnostics)
     rows = _reference_rows("fwmg", model, train, val, full=True)
     tpgmm = fwmg.make_method("tpgmm").fit(train)
     rows.append(_tpgmm_row("tpgmm", tpgmm, train, val, seed))

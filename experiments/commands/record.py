@@ -11,7 +11,7 @@ from experiments.errors import UsageError
 SETS = ("train", "validation", "pool")
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "record",
         help="record scripted expert demos (one .npz per demo plus index.json)",

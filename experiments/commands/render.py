@@ -14,7 +14,7 @@ DEFAULT_FPS = 30.0
 CAMERA_HELP = "front (default), top, target (scene cameras) or free (MuJoCo's free camera)"
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "render",
         help="write an MP4 of a trial and print its outcome (headless, MUJOCO_GL=egl)",

@@ -19,7 +19,7 @@ from experiments.errors import UsageError
 N_TRAIN = 2
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "synthetic",
         help="fit and generate on synthetic two-frame demos (no simulation; a quick check)",

@@ -14,7 +14,7 @@ def _epilog() -> str:
     return "keys:\n" + key_map_text() + "\n\n" + KEY_SCRIPT_FORMAT
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "teleop",
         help="teleoperate the right arm in the viewer and record demos",

@@ -10,7 +10,7 @@ from experiments import cliargs
 from experiments.errors import UsageError
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "view",
         help="replay a demo file or a trial in the interactive viewer",
