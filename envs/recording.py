@@ -29,12 +29,15 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from fwmg.demo_file import DemoRecord, load_demo, load_demos, read_index, save_demo, write_index
 from fwmg.errors import DemoFileError
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
 
 DEMO_SETS = ("train", "validation", "pool")
 """Names accepted by :func:`record_dataset`."""
@@ -57,7 +60,7 @@ class DemoJob:
     task: str
     set_name: str
     index: int
-    situation: Any
+    situation: Situation
     seed: int
     style: str = "direct"
 

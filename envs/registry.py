@@ -4,13 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any
 
 from envs.errors import UnknownTaskError
 from envs.expert_config import ExpertConfig
 from envs.success import TaskChecks
 from envs.tasks import flower_in_vase, roller_on_holder
-from envs.tasks.common import GeomDef, SituationRanges
+from envs.tasks.common import AnyTaskConfig, GeomDef, SituationRanges
 from fwmg.frames import Frame
 
 
@@ -27,7 +26,7 @@ class TaskSpec:
     """
 
     name: str
-    config: Any
+    config: AnyTaskConfig
     module: ModuleType
 
     @property
@@ -44,19 +43,19 @@ class TaskSpec:
     def ranges(self) -> SituationRanges:
         return self.config.ranges
 
-    def container_geoms(self, config: Any = None) -> list[GeomDef]:
+    def container_geoms(self, config: AnyTaskConfig | None = None) -> list[GeomDef]:
         return self.module.container_geoms(config or self.config)
 
-    def object_geoms(self, config: Any = None) -> list[GeomDef]:
+    def object_geoms(self, config: AnyTaskConfig | None = None) -> list[GeomDef]:
         return self.module.object_geoms(config or self.config)
 
-    def object_in_container(self, config: Any = None) -> Frame:
+    def object_in_container(self, config: AnyTaskConfig | None = None) -> Frame:
         return self.module.object_in_container(config or self.config)
 
-    def grasp_in_object(self, approach_yaw: float, config: Any = None) -> Frame:
+    def grasp_in_object(self, approach_yaw: float, config: AnyTaskConfig | None = None) -> Frame:
         return self.module.grasp_in_object(config or self.config, approach_yaw)
 
-    def left_tcp_in_container(self, config: Any = None) -> Frame:
+    def left_tcp_in_container(self, config: AnyTaskConfig | None = None) -> Frame:
         return self.module.left_tcp_in_container(config or self.config)
 
 

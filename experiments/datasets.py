@@ -29,13 +29,22 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from experiments.errors import UsageError
 from experiments.results import json_safe
+
+if TYPE_CHECKING:
+    from envs.gym_env import TaskGymEnv
+    from envs.plan import Plan
+    from envs.situation import Situation
+    from envs.task_env import TaskEnv
+    from experiments.motion import FittedMotion
+    from experiments.plan_choice import ChosenPlan
+    from fwmg.demo_file import DemoRecord
 
 FORMATS = ("robomimic",)
 """Dataset formats written. LeRobot is left out: see docs/datasets.md."""
@@ -150,12 +159,14 @@ def env_args(task: str, env_kwargs: dict[str, Any]) -> dict[str, Any]:
     return {"env_name": envs.gym_id(task), "type": ROBOMIMIC_GYM_TYPE, "env_kwargs": env_kwargs}
 
 
-def _state(env: Any) -> NDArray[np.float64]:
-    d = env.task_env.data
+def _state(env: TaskGymEnv) -> NDArray[np.float64]:
+    d = cast("TaskEnv", env.task_env).data  # built by env.reset
     return np.concatenate([d.qpos, d.qvel])
 
 
-def replay_plan(env: Any, plan: Any, situation: Any) -> tuple[EpisodeData, dict[str, Any]]:
+def replay_plan(
+    env: TaskGymEnv, plan: Plan, situation: Situation
+) -> tuple[EpisodeData, dict[str, Any]]:
     """Replay ``plan`` through the Gymnasium env (unwrapped) from ``situation``."""
     episode = EpisodeData()
     obs, info = env.reset(options={"situation": situation})
@@ -207,7 +218,9 @@ class GenerationReport:
         return 100.0 * (self.wall_time_s - self.fit_time_s) / max(self.attempted, 1)
 
 
-def choose_dataset_plan(motion: Any, task: str, situation: Any, rng: np.random.Generator) -> Any:
+def choose_dataset_plan(
+    motion: FittedMotion, task: str, situation: Situation, rng: np.random.Generator
+) -> tuple[Plan, ChosenPlan]:
     """The ``envs.Plan`` the protocol would execute in ``situation`` (default ``PlanOptions``:
     the feasible rule, the trial's IK as the check) and the ``ChosenPlan`` it comes from."""
     import envs
@@ -300,7 +313,7 @@ def generate_dataset(
     )
 
 
-def demo_episode(record: Any, step_dt: float) -> EpisodeData:
+def demo_episode(record: DemoRecord, step_dt: float) -> EpisodeData:
     """A recorded demo (``fwmg.DemoRecord``) resampled at the env's step rate.
 
     Observations as the env's (``robot_qd`` by finite differences of the joint positions);

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -102,6 +103,33 @@ class TaskConfig:
     physics_dt: float = 0.002
     control_dt: float = 0.01
     horizon_s: float = 30.0
+
+
+class AnyTaskConfig(Protocol):
+    """What task-generic code reads from a task's config (every task's config dataclass has it):
+    the :class:`TaskConfig` timesteps, the situation ranges and the geometry the scene, the
+    sampler and the expert use (m). Read-only, as the configs are frozen."""
+
+    @property
+    def physics_dt(self) -> float: ...
+    @property
+    def control_dt(self) -> float: ...
+    @property
+    def horizon_s(self) -> float: ...
+    @property
+    def ranges(self) -> SituationRanges: ...
+    @property
+    def grasp_axis_sign(self) -> float: ...
+    @property
+    def opening_height(self) -> float: ...
+    @property
+    def exit_depth(self) -> float: ...
+    @property
+    def left_grip_depth(self) -> float: ...
+    @property
+    def left_gripper_width(self) -> float: ...
+    @property
+    def object_width(self) -> float: ...
 
 
 @dataclass(frozen=True)
