@@ -20,7 +20,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +33,9 @@ from experiments.runner import spawn_key
 from experiments.segments import transport_segment
 from experiments.tables import TABLE1_METHODS
 from fwmg import method_settings
+
+if TYPE_CHECKING:
+    from fwmg import Demonstration, Frame
 
 STUDIES = ("table1", "table1pairs", "n_demos", "augmented")
 """Study names: Table 1 on the protocol's pair (+ Figs. 5 and 6), Table 1 over training pairs
@@ -193,7 +196,7 @@ def _has_references(model: Any) -> bool:
     return hasattr(model, "select_reference")
 
 
-def _reference(model: Any, rule: str | int, frames: Any) -> int:
+def _reference(model: Any, rule: str | int, frames: Sequence[Frame]) -> int:
     """The demo index that reference ``rule`` picks (``nearest``, ``first`` or an index)."""
     if rule == "nearest":
         return int(np.argmin(model.reference_distances(frames)))
@@ -204,8 +207,8 @@ def _errors(
     block: AnalysisBlock,
     method: str,
     model: Any,
-    train_seg: Sequence[Any],
-    val_seg: Sequence[Any],
+    train_seg: Sequence[Demonstration],
+    val_seg: Sequence[Demonstration],
     rng_names: tuple[Any, ...] = (),
     **extra: Any,
 ) -> tuple[list[Row], dict[int, Any]]:
@@ -290,14 +293,14 @@ def _table1(block: AnalysisBlock) -> list[Row]:
     return rows
 
 
-def frame2_offset(demo: Any) -> NDArray[np.float64]:
+def frame2_offset(demo: Demonstration) -> NDArray[np.float64]:
     """(3,) frame 2's origin seen from frame 1 in a two-frame (transport) demo, m."""
     f1, f2 = demo.frames
     return np.asarray(f1.A.T @ (f2.b - f1.b))
 
 
 def training_pairs(
-    demos: Sequence[Any], count: int, distance: float = PAIR_DISTANCE
+    demos: Sequence[Demonstration], count: int, distance: float = PAIR_DISTANCE
 ) -> list[tuple[int, int]]:
     """The ``count`` pairs of ``demos`` (transport segments) whose frame-2 offsets
     (:func:`frame2_offset`) differ by nearest ``distance``, nearest first (ties by index): pairs
@@ -373,7 +376,9 @@ def combinations_from_pool(
     return sorted(chosen)
 
 
-def _validation_error(model: Any, val_seg: Sequence[Any], rng: np.random.Generator) -> float:
+def _validation_error(
+    model: Any, val_seg: Sequence[Demonstration], rng: np.random.Generator
+) -> float:
     errs = [jdtw(generate_transport(model, d.frames, rng).positions, d.positions) for d in val_seg]
     return float(np.mean(errs))
 
