@@ -29,12 +29,15 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from fwmg.demo_file import DemoRecord, load_demo, load_demos, read_index, save_demo, write_index
 from fwmg.errors import DemoFileError
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
 
 DEMO_SETS = ("train", "validation", "pool")
 """Names accepted by :func:`record_dataset`."""
@@ -57,7 +60,7 @@ class DemoJob:
     task: str
     set_name: str
     index: int
-    situation: Any
+    situation: Situation
     seed: int
     style: str = "direct"
 
@@ -125,7 +128,7 @@ def _index_entry(job: DemoJob, record: DemoRecord) -> dict[str, Any]:
 
 def record_one(job: DemoJob, out_dir: str) -> Path:
     """Record the expert's demo for ``job`` and save it; return its path (worker process)."""
-    from envs.expert import record_expert_demo  # the simulator, only where it is needed
+    from envs.expert_run import record_expert_demo  # the simulator, only where it is needed
 
     record = record_expert_demo(
         job.task,

@@ -99,6 +99,7 @@ class OnlineCommand:
                 "them); this plan has no time stamps."
             )
         self.plan = plan
+        self.first_time: NDArray[np.float64] = plan.time
         self.timing = timing
         self.replanner = replanner
         self.dt = dt
@@ -131,9 +132,8 @@ class OnlineCommand:
         new = _as_plan(self.replanner.generate(frame2))
         self.latencies_s.append(_time.perf_counter() - t0)
         first = self.plan
-        if len(new) != len(first) or not (
-            np.array_equal(new.time, first.time) and np.array_equal(new.gripper, first.gripper)
-        ):
+        same_time = new.time is not None and np.array_equal(new.time, self.first_time)
+        if len(new) != len(first) or not (same_time and np.array_equal(new.gripper, first.gripper)):
             raise InvalidPlanError(
                 "A re-generated plan must keep the first plan's points, time stamps and gripper "
                 f"commands ({len(first)} points); got {len(new)} points with other "

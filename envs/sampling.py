@@ -29,13 +29,14 @@ import dataclasses
 import json
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from envs import scene
+from envs.contacts import geom_label
 from envs.errors import SituationError, UnknownSituationSetError
 from envs.package_data import SITUATIONS_DIR
 from envs.reach import IKResult, seed_grid, shared_ik, world_to_base
@@ -69,7 +70,8 @@ def solve_left_q(
         SituationError: the left arm cannot reach that pose.
     """
     spec = get_task(task)
-    probe = Situation(task, (0.5, 0.0, 0.0), tuple(target_position), target_tilt, target_yaw,
+    position = cast("tuple[float, float, float]", tuple(target_position))  # checked by Situation
+    probe = Situation(task, (0.5, 0.0, 0.0), position, target_tilt, target_yaw,
                       tuple(scene.HOME_Q))  # fmt: skip
     _, frame2 = situation_frames(spec, probe)
     goal = world_to_base(left_tcp_target(spec, frame2), scene.LEFT_BASE_POS)
@@ -118,10 +120,6 @@ def right_reach(env: TaskEnv) -> dict[str, IKResult]:
     return out
 
 
-def _geom_label(model: mujoco.MjModel, g: int) -> str:
-    return model.geom(g).name or f"{model.body(model.geom_bodyid[g]).name}[{g}]"
-
-
 def collisions(env: TaskEnv, allowed: set[frozenset[str]] | None = None) -> list[str]:
     """Penetrating contacts in ``env.data`` (after ``mj_forward``) not between allowed groups.
 
@@ -142,7 +140,7 @@ def collisions(env: TaskEnv, allowed: set[frozenset[str]] | None = None) -> list
         pair = frozenset((groups.get(int(c.geom1), "other"), groups.get(int(c.geom2), "other")))
         if allowed and pair in allowed:
             continue
-        out.append(f"{_geom_label(m, c.geom1)} / {_geom_label(m, c.geom2)} ({c.dist * 1e3:.2f} mm)")
+        out.append(f"{geom_label(m, c.geom1)} / {geom_label(m, c.geom2)} ({c.dist * 1e3:.2f} mm)")
     return out
 
 
@@ -207,8 +205,13 @@ def make_situation(
     """A checked situation; ``left_q`` is solved with mink. Raises :class:`SituationError`."""
     get_task(task)
     left_q = solve_left_q(task, target_position, target_tilt, target_yaw)
-    situation = Situation(
-        task, tuple(source_xy_yaw), tuple(target_position), target_tilt, target_yaw, tuple(left_q)
+    situation = Situation(  # Situation checks the lengths
+        task,
+        cast("tuple[float, float, float]", tuple(source_xy_yaw)),
+        cast("tuple[float, float, float]", tuple(target_position)),
+        target_tilt,
+        target_yaw,
+        tuple(left_q),
     )
     check_situation(situation)
     return situation

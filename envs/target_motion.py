@@ -278,7 +278,8 @@ def moving_spec(task: str) -> TaskSpec:
         target_tilt=wider(r.target_tilt, MAX_TURN_RAD),
         target_yaw=wider(r.target_yaw, MAX_TURN_RAD),
     )
-    return replace(spec, config=replace(spec.config, ranges=ranges))
+    config: Any = spec.config  # a task config dataclass (``AnyTaskConfig`` is its protocol)
+    return replace(spec, config=replace(config, ranges=ranges))
 
 
 def check_motion(situation: Situation) -> None:

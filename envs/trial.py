@@ -42,11 +42,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from envs.contacts import ContactEvent
 from envs.control import ControlConfig, ReachMonitor
 from envs.episode import Episode, EpisodeRows
 from envs.plan import Plan, TimingConfig, min_jerk, quaternion_angle
 from envs.replanning import OnlineCommand, Replanner
-from envs.success import ContactEvent
 from fwmg.frames import Frame
 from fwmg.quaternion import WXYZ_FROM_XYZW, continuous, normalise
 
@@ -87,7 +87,7 @@ class TrialConfig:
 
 
 def _floats(a: NDArray[np.float64]) -> list[Any]:
-    return np.asarray(a, dtype=np.float64).tolist()  # type: ignore[no-any-return]
+    return np.asarray(a, dtype=np.float64).tolist()
 
 
 @dataclass(frozen=True, eq=False)
