@@ -105,7 +105,7 @@ def test_the_left_command_is_a_minimum_jerk_path_with_its_rate() -> None:
 def test_after_the_grasp_the_left_arm_carries_the_target_to_the_second_pose() -> None:
     """The expert's (open-loop) plan in a moving situation: the container starts moving after
     the grasp, not before, and ends at the second pose; the scene steps without warnings."""
-    from envs.expert import run_expert
+    from envs.expert_run import run_expert
 
     task = "flower_in_vase"
     moving = moving_situation_set(task, "random20")[0]
