@@ -15,6 +15,7 @@ from envs.gym_env import TaskGymEnv, gym_id, register_envs
 from envs.plan import InvalidPlanError, Plan, TimingConfig
 from envs.registry import TASKS, TaskSpec, get_task, task_names
 from envs.render import RenderResult, render_trial
+from envs.replanning import OnlineCommand, Replanner
 from envs.sampling import (
     SITUATION_SETS,
     check_situation,
@@ -26,6 +27,13 @@ from envs.sampling import (
 )
 from envs.situation import Situation
 from envs.success import FAILURE_REASONS
+from envs.target_motion import (
+    MOVING_SETS,
+    TargetMotion,
+    check_motion,
+    moving_situation_set,
+    sample_motion,
+)
 from envs.task_env import SceneIds, TaskEnv, make
 from envs.trial import TrialConfig, TrialLog, TrialOutcome, check_ik, run_trial
 from fwmg.demo_file import load_demos
@@ -51,6 +59,7 @@ def __getattr__(name: str) -> Any:
 __all__ = [
     "FAILURE_REASONS",
     "GYM_IDS",
+    "MOVING_SETS",
     "SITUATION_SETS",
     "TASKS",
     "ContactEvent",
@@ -58,11 +67,14 @@ __all__ = [
     "EnvsError",
     "Episode",
     "InvalidPlanError",
+    "OnlineCommand",
     "Plan",
     "RenderResult",
+    "Replanner",
     "SceneIds",
     "Situation",
     "SituationError",
+    "TargetMotion",
     "TaskEnv",
     "TaskGymEnv",
     "TaskSpec",
@@ -73,6 +85,7 @@ __all__ = [
     "UnknownSituationSetError",
     "UnknownTaskError",
     "check_ik",
+    "check_motion",
     "check_situation",
     "generate_situation_sets",
     "get_task",
@@ -80,9 +93,11 @@ __all__ = [
     "load_demos",
     "make",
     "make_situation",
+    "moving_situation_set",
     "register_envs",
     "render_trial",
     "run_trial",
+    "sample_motion",
     "sample_situations",
     "situation_set",
     "solve_left_q",

@@ -14,7 +14,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="list tasks, methods (and the extra each needs), situation sets, rules, Gym ids",
         description="Print the registered tasks (with their Gymnasium ids), the methods with "
         "what each needs (built-in ones, then those of installed packages' 'fwmg.methods' entry "
-        "points), the stored situation sets, the orientation and reference rules of "
+        "points), the stored situation sets, the orientation, reference and re-generation rules and the scenarios of "
         "the plans, and the dataset formats.",
     )
     p.set_defaults(func=run)
@@ -29,7 +29,10 @@ def run(args: argparse.Namespace) -> int:
         DEFAULT_REFERENCE,
         ORIENTATION_RULES,
         REFERENCE_RULES,
+        REPLAN_RATE_HZ,
+        REPLAN_RULES,
     )
+    from experiments.situations import SCENARIOS
 
     print("tasks:")
     for task in envs.task_names():
@@ -52,5 +55,13 @@ def run(args: argparse.Namespace) -> int:
     print(f"situation sets: {', '.join(envs.SITUATION_SETS)} (or N sampled situations)")
     print(f"orientation rules: {', '.join(ORIENTATION_RULES)} (default {DEFAULT_ORIENTATION})")
     print(f"reference rules: {', '.join(REFERENCE_RULES)} (default {DEFAULT_REFERENCE})")
+    print(
+        f"re-generation: {', '.join(REPLAN_RULES)} (default none; online at "
+        f"{REPLAN_RATE_HZ:g} Hz, the default with --scenario moving)"
+    )
+    print(
+        f"scenarios: {', '.join(SCENARIOS)} (moving: {', '.join(envs.MOVING_SETS)} stored with "
+        "their target motions, or N sampled)"
+    )
     print(f"dataset formats: {', '.join(FORMATS)}")
     return 0
