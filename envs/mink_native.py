@@ -1,7 +1,7 @@
 """mink's compiled Lie-group kernels: the one place ``envs`` reaches into mink's internals.
 
 Why: the trial's IK evaluates the frame task's QP objective at every control tick
-(``envs.control.ArmIK._frame_objective``). It does so with the very kernels and operations,
+(``envs.arm_ik.ArmIK._frame_objective``). It does so with the very kernels and operations,
 in the same order, that ``mink.FrameTask.compute_qp_objective`` uses, so the answer is mink's
 bit for bit, without mink's generic per-call look-ups, which cost more than the maths. Those
 kernels (``mink.tasks.frame_task._native``, i.e. ``mink.lie._lie_ops_c``) are not mink's public
@@ -29,4 +29,4 @@ KERNELS = (
     "se3_jlog",
     "se3_inverse_multiply",
 )
-"""The kernels of ``LIE`` that ``envs.control`` calls."""
+"""The kernels of ``LIE`` that ``envs.arm_ik`` calls."""

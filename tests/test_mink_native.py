@@ -1,6 +1,6 @@
 """mink's private Lie-group kernels (``envs.mink_native``) exist and agree with mink's public API.
 
-The trial's IK depends on them (``envs.control.ArmIK._frame_objective``); if a mink release
+The trial's IK depends on them (``envs.arm_ik.ArmIK._frame_objective``); if a mink release
 drops or changes them, these tests say so before any trial number moves.
 """
 
@@ -37,7 +37,7 @@ def _random_se3(rng: np.random.Generator) -> mink.SE3:
 @pytest.mark.parametrize("name", KERNELS)
 def test_kernel_exists(name: str) -> None:
     assert callable(getattr(_lie(), name, None)), (
-        f"mink {MINK}'s compiled kernels lack {name!r}, which envs.control uses "
+        f"mink {MINK}'s compiled kernels lack {name!r}, which envs.arm_ik uses "
         "(envs.mink_native); install the mink version pinned in pyproject.toml."
     )
 
