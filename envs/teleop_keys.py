@@ -1,13 +1,14 @@
 """Key scripts that follow a plan: what a careful person would type to trace the expert's path.
 
 :func:`keys_for_plan` turns a timed plan (``envs.plan.Plan``, e.g. the scripted expert's,
-``envs.expert_run.run_expert``) into a teleop key script (``envs.teleop.KeyPress``): at each
-sample of the plan (every ``sample_s``), the translation keys that bring the target to the
+``envs.expert_run.run_expert``) into a teleop key script (``envs.teleop_script.KeyPress``): at
+each sample of the plan (every ``sample_s``), the translation keys that bring the target to the
 plan's position on the key grid (one step per press, at the finest speed level) and the
 rotation keys that bring its orientation within half a step, spread over the time the plan
 takes to get there; the gripper key where the plan's gripper command changes. The target pose
-that the keys produce is simulated exactly as :meth:`envs.teleop.TeleopController.act` moves
-it, so the script's error stays below half a step per axis and angle.
+that the keys produce is simulated exactly as
+:meth:`envs.teleop_session.TeleopController.act` moves it, so the script's error stays below
+half a step per axis and angle.
 """
 
 from __future__ import annotations
@@ -16,13 +17,13 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from envs.teleop import (
+from envs.teleop_keymap import (
     DEFAULT_SPEED_LEVEL,
     KEYS_BY_LABEL,
     ROTATION_STEPS_DEG,
     TRANSLATION_STEPS,
-    KeyPress,
 )
+from envs.teleop_script import KeyPress
 from fwmg.quaternion import rotations_from_wxyz
 from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD
 
