@@ -56,6 +56,7 @@ from envs.expert_config import ExpertConfig
 from envs.plan import Plan, min_jerk, quaternion_angle, slerp
 from envs.registry import get_task
 from fwmg.frames import Frame
+from fwmg.quaternion import rotations_from_wxyz, wxyz_from_matrix
 
 Vec = NDArray[np.float64]
 
@@ -89,15 +90,6 @@ class ExpertPlan:
 
 def _unit(v: Vec) -> Vec:
     return np.asarray(v / np.linalg.norm(v))
-
-
-def _quat_to_matrix(q: Vec) -> Vec:
-    return np.asarray(Rotation.from_quat(np.asarray(q)[[1, 2, 3, 0]]).as_matrix())
-
-
-def _matrix_to_quat(R: Vec) -> Vec:
-    q = Rotation.from_matrix(R).as_quat()[[3, 0, 1, 2]]
-    return np.asarray(q if q[0] >= 0 else -q)
 
 
 def align_rotation(a: Vec, b: Vec) -> Vec:
@@ -247,9 +239,9 @@ def plan_expert(
     z_s, z_t = source.A[:, 2], target.A[:, 2]
     p_grasp_nominal = np.asarray(grasp_pose[0], float) + config.grasp_offset * z_s
     R_turn = np.asarray(Rotation.from_rotvec(grasp_rotation * z_s).as_matrix())
-    R_grasp = R_turn @ _quat_to_matrix(np.asarray(grasp_pose[1], float))
+    R_grasp = R_turn @ rotations_from_wxyz(grasp_pose[1]).as_matrix()
     p_grasp_nominal = source.b + R_turn @ (p_grasp_nominal - source.b)
-    q_grasp = _matrix_to_quat(R_grasp)
+    q_grasp = wxyz_from_matrix(R_grasp)
     up = np.array([0.0, 0.0, 1.0])
 
     def jitter() -> Vec:
@@ -262,7 +254,7 @@ def plan_expert(
     p_pregrasp = p_grasp - config.approach_distance * tool_z + jitter()
 
     R_align = align_rotation(z_s, z_t)
-    q_place = _matrix_to_quat(R_align @ R_grasp)
+    q_place = wxyz_from_matrix(R_align @ R_grasp)
     if q_place @ q_grasp < 0:
         q_place = -q_place
     p_place = target.b + R_align @ (p_grasp_nominal - source.b) + config.place_height * z_t

@@ -37,6 +37,7 @@ from envs.teleop_script import KeyPress
 from fwmg.demo_file import DemoRecord
 from fwmg.errors import DemoFileError
 from fwmg.frames import Frame
+from fwmg.quaternion import rotations_from_wxyz, wxyz_from_rotations
 
 Vec = NDArray[np.float64]
 
@@ -188,8 +189,8 @@ class TeleopController:
             rotvec = np.zeros(3)
             rotvec[axis] = sign * np.radians(ROTATION_STEPS_DEG[self.speed_level])
             # Rotation about one of the target's own axes (z is the tool axis): q <- q * R.
-            q = Rotation.from_quat(d.mocap_quat[m][[1, 2, 3, 0]]) * Rotation.from_rotvec(rotvec)
-            d.mocap_quat[m] = q.as_quat()[[3, 0, 1, 2]]
+            q = rotations_from_wxyz(d.mocap_quat[m]) * Rotation.from_rotvec(rotvec)
+            d.mocap_quat[m] = wxyz_from_rotations(q)[0]
         elif action == "faster":
             self.speed_level = min(self.speed_level + 1, len(TRANSLATION_STEPS) - 1)
         elif action == "slower":
