@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from fwmg.errors import FwmgError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
 from fwmg.methods import ReferenceMethod
+from fwmg.progress import progress_index
 from fwmg.trajectory import (
     MIN_PATH_LENGTH,
     Demonstration,
@@ -132,11 +133,12 @@ def split_at_gripper_events(
 
 
 def _arc_fraction(positions: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The progress index (``fwmg.progress_index``), or the point count's fraction for a
+    standing segment (which has none)."""
     steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
-    total = float(steps.sum())
-    if total < MIN_PATH_LENGTH:  # a standing segment: fade over its point count instead
+    if float(steps.sum()) < MIN_PATH_LENGTH:  # a standing segment: fade over its point count
         return np.linspace(0.0, 1.0, positions.shape[0])
-    return np.concatenate([[0.0], np.cumsum(steps) / total])
+    return progress_index(positions)
 
 
 class Segmented:
