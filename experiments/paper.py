@@ -25,6 +25,7 @@ from experiments.analysis import (
     run_block,
 )
 from experiments.demos import ProtocolDemos
+from experiments.jdtw_tables import TABLE1_METHODS
 from experiments.method_params import Params
 from experiments.motion import PAPER_METHODS
 from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation, situation_label
@@ -33,7 +34,6 @@ from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
 from experiments.results import write_json_atomic
 from experiments.revision import code_revision
 from experiments.runner import make_process_pool
-from experiments.tables import TABLE1_METHODS
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from experiments.results import Row
-from experiments.tables import PAPER_SUCCESS, SuccessSummary, _order
+from experiments.success_tables import PAPER_SUCCESS, SuccessSummary
+from experiments.table_format import ordered
 from fwmg.atomic_file import write_atomic
 
 RELEASED_CODE_F2 = ((0.2, 0.00), (0.4, 0.19), (0.6, 0.62), (0.8, 0.95), (1.0, 0.97))
@@ -57,8 +58,8 @@ def plot_success_bars(
     summaries: Sequence[SuccessSummary], path: str | os.PathLike[str], title: str = ""
 ) -> Path:
     """Success rate per method, grouped by task, with Wilson 95% error bars (paper Fig. 8)."""
-    tasks = _order({s.task for s in summaries}, ())
-    methods = _order({s.method for s in summaries}, METHOD_ORDER)
+    tasks = ordered({s.task for s in summaries}, ())
+    methods = ordered({s.method for s in summaries}, METHOD_ORDER)
     by = {(s.task, s.method): s for s in summaries}
     fig, ax = plt.subplots(figsize=(min(12.0, max(6.0, 0.7 * len(methods) * len(tasks))), 4.0))
     width = 0.8 / max(1, len(methods))
@@ -165,12 +166,12 @@ def _plot_curves(
     rows: Iterable[Row], x_field: str, xlabel: str, title: str, path: str | os.PathLike[str]
 ) -> Path:
     acc = _mean_by(rows, x_field)
-    tasks = _order({t for t, _ in acc}, ())
+    tasks = ordered({t for t, _ in acc}, ())
     fig, axes = plt.subplots(
         1, max(1, len(tasks)), figsize=(5.0 * max(1, len(tasks)), 3.6), squeeze=False
     )
     for ax, t in zip(axes[0], tasks):
-        methods = _order({m for tt, m in acc if tt == t}, METHOD_ORDER)
+        methods = ordered({m for tt, m in acc if tt == t}, METHOD_ORDER)
         for j, m in enumerate(methods):
             xs = sorted(acc[(t, m)])
             mean = np.array([np.mean(acc[(t, m)][x]) for x in xs])

@@ -1,0 +1,296 @@
+"""Success tables from trial rows: success rate per task x method with its Wilson interval,
+failure reasons and mean J_DTW, and paired McNemar tests between methods.
+
+Every function here reads rows and returns or writes text; nothing runs a trial. Rows are
+sorted by key first, so the tables do not depend on completion order.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from experiments.results import Row, sort_rows
+from experiments.stats import mcnemar_exact, wilson_interval
+from experiments.table_format import fmt_number, fmt_percent, ordered, to_csv, to_markdown
+from fwmg.atomic_file import write_text_atomic
+
+PAPER_SUCCESS: dict[tuple[str, str], float] = {
+    ("flower_in_vase", "fwmg"): 0.70,
+    ("flower_in_vase", "tpgmm-augmented"): 0.35,
+    ("flower_in_vase", "tpgmm"): 0.0,
+}
+"""Success rates over 20 random situations reported by the paper, keyed by (task, method)."""
+
+STRICT_IK_ERROR = 0.01
+"""Largest IK error (m) over a whole trial for its success to count as strict: the arm followed
+the plan within 1 cm throughout (the default rule lets the outcome judge smaller and
+short-lived errors)."""
+
+
+def strict_success(row: Row) -> bool:
+    """Success with the IK error under :data:`STRICT_IK_ERROR` throughout the trial."""
+    ik_max = (row.get("tracking_error") or {}).get("ik_max_m")
+    return bool(row.get("success")) and ik_max is not None and float(ik_max) < STRICT_IK_ERROR
+
+
+@dataclass(frozen=True)
+class SuccessSummary:
+    """Success statistics of one task x method (x plan variant).
+
+    Attributes:
+        task, method: what was run.
+        variant: the trials' plan variant (``experiments.plan_options``; "" for the defaults).
+        trials: number of trials; successes: how many succeeded.
+        rate, low, high: success rate and its Wilson 95% interval.
+        reasons: failure reason -> count, most frequent first.
+        dtw_mean: mean J_DTW over the trials with ground truth, or None.
+        dtw_n: number of those trials.
+        strict: successes with the IK error under 1 cm throughout (:func:`strict_success`).
+    """
+
+    task: str
+    method: str
+    trials: int
+    successes: int
+    rate: float
+    low: float
+    high: float
+    reasons: tuple[tuple[str, int], ...]
+    dtw_mean: float | None
+    dtw_n: int
+    variant: str = ""
+    strict: int = 0
+
+    @property
+    def label(self) -> str:
+        """The method, with its plan variant in brackets when it is not the default."""
+        return f"{self.method} [{self.variant}]" if self.variant else self.method
+
+    def reasons_text(self) -> str:
+        return ", ".join(f"{r} {n}" for r, n in self.reasons) or "-"
+
+
+def summarise_trials(
+    rows: Iterable[Row],
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> list[SuccessSummary]:
+    """Success rate, interval, failure reasons and mean J_DTW per (task, method, variant)."""
+    groups: dict[tuple[str, str, str], list[Row]] = {}
+    for r in sort_rows(rows):
+        groups.setdefault((r["task"], r["method"], r.get("variant", "")), []).append(r)
+    tasks = ordered({t for t, _, _ in groups}, task_order)
+    methods = ordered({m for _, m, _ in groups}, method_order)
+    variants = sorted({v for _, _, v in groups})
+    out = []
+    for t, m, v in itertools.product(tasks, methods, variants):
+        rs = groups.get((t, m, v))
+        if not rs:
+            continue
+        k = sum(bool(r.get("success")) for r in rs)
+        ci = wilson_interval(k, len(rs))
+        reasons = Counter(str(r.get("reason")) for r in rs if not r.get("success"))
+        dtws = [float(r["dtw"]) for r in rs if r.get("dtw") is not None]
+        out.append(
+            SuccessSummary(
+                task=t,
+                method=m,
+                trials=len(rs),
+                successes=k,
+                rate=ci.rate,
+                low=ci.low,
+                high=ci.high,
+                reasons=tuple(sorted(reasons.items(), key=lambda kv: (-kv[1], kv[0]))),
+                dtw_mean=sum(dtws) / len(dtws) if dtws else None,
+                dtw_n=len(dtws),
+                variant=v,
+                strict=sum(strict_success(r) for r in rs),
+            )
+        )
+    return out
+
+
+SUCCESS_COLUMNS = (
+    "task",
+    "method",
+    "variant",
+    "trials",
+    "successes",
+    "success_rate",
+    "strict_successes",
+    "ci95_low",
+    "ci95_high",
+    "paper_success_rate",
+    "dtw_mean",
+    "dtw_n",
+    "failure_reasons",
+)
+
+
+def success_records(summaries: Sequence[SuccessSummary]) -> list[dict[str, Any]]:
+    """Summaries as flat records (the CSV columns)."""
+    return [
+        {
+            "task": s.task,
+            "method": s.method,
+            "variant": s.variant,
+            "trials": s.trials,
+            "successes": s.successes,
+            "success_rate": round(s.rate, 6),
+            "strict_successes": s.strict,
+            "ci95_low": round(s.low, 6),
+            "ci95_high": round(s.high, 6),
+            "paper_success_rate": PAPER_SUCCESS.get((s.task, s.method)),
+            "dtw_mean": None if s.dtw_mean is None else round(s.dtw_mean, 6),
+            "dtw_n": s.dtw_n,
+            "failure_reasons": s.reasons_text(),
+        }
+        for s in summaries
+    ]
+
+
+def success_markdown(summaries: Sequence[SuccessSummary]) -> str:
+    """Success rates with Wilson 95% intervals, the paper's rate where it reports one."""
+    body = [
+        [
+            s.task,
+            s.label,
+            f"{s.successes}/{s.trials}",
+            fmt_percent(s.rate),
+            f"[{fmt_percent(s.low)}, {fmt_percent(s.high)}]",
+            f"{s.strict}/{s.trials}",
+            fmt_percent(PAPER_SUCCESS.get((s.task, s.method))),
+            fmt_number(s.dtw_mean),
+            s.reasons_text(),
+        ]
+        for s in summaries
+    ]
+    header = [
+        "task",
+        "method",
+        "success",
+        "rate",
+        "Wilson 95%",
+        "strict (IK < 1 cm)",
+        "paper",
+        "J_DTW",
+        "failures",
+    ]
+    return to_markdown(header, body)
+
+
+def success_text(summaries: Sequence[SuccessSummary]) -> str:
+    """The per task x method summary printed by ``fwmg evaluate``."""
+    lines = []
+    for s in summaries:
+        dtw = "" if s.dtw_mean is None else f"  J_DTW {s.dtw_mean:.4f} (n={s.dtw_n})"
+        lines.append(
+            f"{s.task:18s} {s.label:16s} {s.successes:3d}/{s.trials:<3d} "
+            f"{100 * s.rate:5.1f}%  95% CI [{100 * s.low:5.1f}%, {100 * s.high:5.1f}%]"
+            f"  strict {s.strict}/{s.trials}{dtw}"
+        )
+        if s.reasons:
+            lines.append(f"{'':35s}failures: {s.reasons_text()}")
+    return "\n".join(lines) + "\n"
+
+
+def write_success_tables(
+    rows: Iterable[Row],
+    out_dir: str | Path,
+    stem: str = "success",
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> list[SuccessSummary]:
+    """Write ``<stem>.csv`` and ``<stem>.md`` into ``out_dir``; return the summaries."""
+    summaries = summarise_trials(rows, task_order, method_order)
+    out = Path(out_dir)
+    write_text_atomic(out / f"{stem}.csv", to_csv(success_records(summaries), SUCCESS_COLUMNS))
+    write_text_atomic(out / f"{stem}.md", success_markdown(summaries))
+    return summaries
+
+
+PAIRED_COLUMNS = (
+    "task",
+    "variant",
+    "method_a",
+    "method_b",
+    "situations",
+    "a_successes",
+    "b_successes",
+    "a_only",
+    "b_only",
+    "mcnemar_p",
+)
+
+
+def paired_tests(
+    rows: Iterable[Row],
+    baseline: str = "fwmg",
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> list[dict[str, Any]]:
+    """Exact McNemar tests of ``baseline`` against every other method, per (task, variant),
+    on the situations both ran (paired by situation set and index)."""
+    outcome: dict[tuple[str, str, str], dict[tuple[str, int], bool]] = {}
+    for r in sort_rows(rows):
+        key = (r["task"], r.get("variant", ""), r["method"])
+        outcome.setdefault(key, {})[(r["situation_set"], int(r["situation"]))] = bool(r["success"])
+    tasks = ordered({t for t, _, _ in outcome}, task_order)
+    methods = ordered({m for _, _, m in outcome}, method_order)
+    records = []
+    for t, v in itertools.product(tasks, sorted({v for _, v, _ in outcome})):
+        a = outcome.get((t, v, baseline))
+        if not a:
+            continue
+        for m in methods:
+            b = outcome.get((t, v, m))
+            if m == baseline or not b:
+                continue
+            common = sorted(set(a) & set(b))
+            test = mcnemar_exact([a[k] for k in common], [b[k] for k in common])
+            records.append(
+                {
+                    "task": t,
+                    "variant": v,
+                    "method_a": baseline,
+                    "method_b": m,
+                    "situations": len(common),
+                    "a_successes": test.a_only + test.both,
+                    "b_successes": test.b_only + test.both,
+                    "a_only": test.a_only,
+                    "b_only": test.b_only,
+                    "mcnemar_p": test.p_value,
+                }
+            )
+    return records
+
+
+def write_paired_table(
+    rows: Iterable[Row],
+    out_dir: str | Path,
+    stem: str = "paired",
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> Path:
+    """Write ``<stem>.csv`` and ``<stem>.md`` of :func:`paired_tests`; return the .md path."""
+    records = paired_tests(rows, task_order=task_order, method_order=method_order)
+    out = Path(out_dir)
+    write_text_atomic(out / f"{stem}.csv", to_csv(records, PAIRED_COLUMNS))
+    body = [
+        [
+            r["task"],
+            r["variant"] or "defaults (feasible, paced-slerp)",
+            f"{r['method_a']} vs {r['method_b']}",
+            f"{r['a_successes']}/{r['situations']} vs {r['b_successes']}/{r['situations']}",
+            f"{r['a_only']} / {r['b_only']}",
+            f"{r['mcnemar_p']:.2g}",
+        ]
+        for r in records
+    ]
+    header = ["task", "plan rules", "methods", "successes", "only A / only B", "McNemar p"]
+    return write_text_atomic(out / f"{stem}.md", to_markdown(header, body))
