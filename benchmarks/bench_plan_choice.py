@@ -33,8 +33,8 @@ from experiments.demos import dataset_files
 from experiments.motion import fit_segmented
 from experiments.plan_choice import choose_plan, generate_motion, ik_check
 from experiments.plan_options import PlanOptions
-from experiments.runner import FitSpec
 from experiments.situations import situation_frames
+from experiments.trial_spec import FitSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 

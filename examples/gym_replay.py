@@ -16,7 +16,7 @@ import numpy as np
 import envs
 from experiments.datasets import choose_dataset_plan, training_demos
 from experiments.motion import fit_segmented
-from experiments.runner import FitSpec
+from experiments.trial_spec import FitSpec
 
 
 def main() -> None:

@@ -30,8 +30,8 @@ from experiments.jdtw_tables import TABLE1_METHODS
 from experiments.motion import fit_segment_model, fit_transport, generate_transport, jdtw
 from experiments.results import ResultsStore, Row, save_npz_atomic, write_json_atomic
 from experiments.revision import code_revision
-from experiments.runner import spawn_key
 from experiments.segments import transport_segment
+from experiments.trial_spec import spawn_key
 from fwmg import method_settings
 
 STUDIES = ("table1", "table1pairs", "n_demos", "augmented")

@@ -248,7 +248,7 @@ def generate_dataset(
     import envs
     from envs.gym_env import TaskGymEnv
     from experiments.motion import fit_segmented
-    from experiments.runner import FitSpec, spawn_key
+    from experiments.trial_spec import FitSpec, spawn_key
 
     t0 = time.perf_counter()
     from fwmg import method_origin

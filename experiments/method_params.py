@@ -3,7 +3,7 @@
 A value is read as JSON when it is JSON (``3`` int, ``0.5`` float, ``true`` bool, ``null``,
 ``[1, 2]``, ``{"a": 1}``, ``"text"``), as a bool for Python's ``True``/``False``, and as
 the text itself otherwise (``mode=fast``). The parameters travel in a
-:class:`~experiments.runner.FitSpec`, which is hashable and part of a trial's identity, so
+:class:`~experiments.trial_spec.FitSpec`, which is hashable and part of a trial's identity, so
 lists become tuples and objects :class:`FrozenParams`.
 """
 
@@ -16,7 +16,7 @@ from typing import Any
 from experiments.errors import UsageError
 
 Params = tuple[tuple[str, Any], ...]
-"""Sorted ``(name, value)`` pairs, as :attr:`experiments.runner.FitSpec.params` holds them."""
+"""Sorted ``(name, value)`` pairs, as :attr:`experiments.trial_spec.FitSpec.params` holds them."""
 
 _PYTHON_WORDS = {"True": True, "False": False, "None": None}
 

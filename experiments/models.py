@@ -28,8 +28,8 @@ from experiments.errors import UsageError
 from experiments.method_params import freeze
 from experiments.motion import FittedMotion, fit_segmented, fit_transport
 from experiments.results import write_json_atomic
-from experiments.runner import FitSpec
 from experiments.segments import SEGMENT_FRAMES
+from experiments.trial_spec import FitSpec
 from fwmg import method_origin, method_settings
 
 MODEL_FORMAT = "fwmg-fitted-model"

@@ -20,9 +20,9 @@ from numpy.typing import NDArray
 
 import fwmg
 from experiments.demos import load_demonstrations
-from experiments.runner import FitSpec, spawn_key
 from experiments.segments import SEGMENT_FRAMES, segments, transport_segment
 from experiments.situations import SimSituationSampler
+from experiments.trial_spec import FitSpec, spawn_key
 from fwmg import Demonstration, Frame, Trajectory
 
 PAPER_METHODS = (

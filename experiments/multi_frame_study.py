@@ -35,8 +35,8 @@ from experiments.motion import WHOLE_DEMO_METHODS, FittedMotion, jdtw, segment_f
 from experiments.orientations import with_orientations
 from experiments.plan_choice import plan_candidates
 from experiments.plan_options import ORIENTATION_RULES
-from experiments.runner import FitSpec
 from experiments.segments import SEGMENT_FRAMES, transport_segment
+from experiments.trial_spec import FitSpec
 from fwmg import Demonstration, Frame, Trajectory
 
 

@@ -25,6 +25,7 @@ from experiments.analysis import (
     run_block,
 )
 from experiments.demos import ProtocolDemos
+from experiments.executors import make_process_pool
 from experiments.jdtw_tables import TABLE1_METHODS
 from experiments.method_params import Params
 from experiments.motion import PAPER_METHODS
@@ -33,7 +34,6 @@ from experiments.plan_options import PlanOptions
 from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
 from experiments.results import write_json_atomic
 from experiments.revision import code_revision
-from experiments.runner import make_process_pool
 
 
 @dataclass(frozen=True)

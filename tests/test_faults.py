@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-import experiments.runner as runner_module
+import experiments.executors as executors
 from experiments import cli
 from experiments.errors import UsageError
 from experiments.results import CorruptRowWarning, ResultsLockedError, ResultsStore, without_timing
@@ -246,7 +246,7 @@ def test_case3_bad_scheduler(
     expected: str,
 ) -> None:
     pytest.importorskip("distributed")
-    monkeypatch.setattr(runner_module, "DASK_CONNECT_TIMEOUT_S", 1.0)
+    monkeypatch.setattr(executors, "DASK_CONNECT_TIMEOUT_S", 1.0)
     t0 = time.perf_counter()
     argv = ["evaluate", "--task", "flower_in_vase", "--method", "fwmg", "--situations", "1"]
     rc, err = _main([*argv, "--out", str(tmp_path), "--scheduler", address], capsys)

@@ -27,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 def run(args: argparse.Namespace) -> int:
     from experiments.models import save_fitted
-    from experiments.runner import FitSpec
+    from experiments.trial_spec import FitSpec
 
     task = cliargs.resolve_task(args.task)
     method = cliargs.resolve_method(args.method)

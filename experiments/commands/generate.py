@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         situation_frames,
         situations_of,
     )
-    from experiments.runner import FitSpec, spawn_key
+    from experiments.trial_spec import FitSpec, spawn_key
     from fwmg import method_origin
 
     out = cliargs.writable_file(args.out)
