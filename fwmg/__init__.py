@@ -30,12 +30,7 @@ from fwmg.errors import (
 from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_on_grid, fit_relevance_weights
 from fwmg.frames import Frame
 from fwmg.framogen import FramogenDemos, load_framogen_demo, load_framogen_flower
-from fwmg.generator import (
-    REFERENCE_RULES,
-    FrameWeightedGenerator,
-    check_reference_rule,
-    situation_distance,
-)
+from fwmg.generator import FrameWeightedGenerator
 from fwmg.methods import (
     METHODS,
     PLUGIN_GROUP,
@@ -64,6 +59,7 @@ from fwmg.orientation import (
 from fwmg.orientation_fit import LearnedOrientation, aligned_orientation_error
 from fwmg.preprocess import drop_close_points, resample_arc_length
 from fwmg.progress import progress_index
+from fwmg.reference import REFERENCE_RULES, check_reference_rule, situation_distance
 from fwmg.relevance import basis_centres, frame_relevances, progress_grid, rbf_basis
 from fwmg.segmentation import Segmented, gripper_events, split_at_gripper_events
 from fwmg.selection import Selection, cross_validation_scores, select_parameters

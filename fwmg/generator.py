@@ -5,7 +5,8 @@ Fit: the frame-2 relevance ``f2(d) = Phi(d)^T w`` is fitted on two-frame demonst
 the rest (:mod:`fwmg.relevance`). Generate: a reference demonstration is transformed into the
 new situation with the relevances at its progress index (:mod:`fwmg.transform`), its
 orientations following :mod:`fwmg.orientation` (or a fitted
-:class:`fwmg.LearnedOrientation`).
+:class:`fwmg.LearnedOrientation`). The reference rules and the situation distance they use are
+:mod:`fwmg.reference` (re-exported here).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fwmg.errors import FwmgError, InvalidDemonstrationError, ModelFileError, NotFittedError
+from fwmg.errors import FwmgError, ModelFileError, NotFittedError
 from fwmg.fit import (
     FitDiagnostics,
     PairwiseObjective,
@@ -36,6 +37,17 @@ from fwmg.orientation import (
     slerp_orientations,
 )
 from fwmg.progress import progress_index
+from fwmg.reference import (
+    DEFAULT_ROTATION_WEIGHT,
+    REFERENCE_RULES,
+    Pose,
+    ReferenceRule,
+    check_frames,
+    check_reference_rule,
+    frames_in_frame1,
+    pose_distance,
+    situation_distance,
+)
 from fwmg.relevance import (
     DEFAULT_N_BASIS,
     DEFAULT_SPREAD,
@@ -57,87 +69,22 @@ except ImportError:  # Python 3.10
 PROGRESS_TOLERANCE = 1e-9
 """How far outside [0, 1] a progress value may be (rounding) before it is refused."""
 
-DEFAULT_ROTATION_WEIGHT = 0.1
-"""Metres per radian when comparing frame-2 poses for reference selection (10 deg ~ 1.7 cm)."""
-
-REFERENCE_RULES = ("nearest", "first")
-"""Named rules choosing the reference demo (an int index is a rule too): ``nearest``, the
-training demo whose situation is nearest (:func:`situation_distance`); ``first``, demo 0 (what
-the authors' released code does)."""
-
-ReferenceRule = str | int
-
-
-def check_reference_rule(rule: object, n_demos: int | None = None) -> ReferenceRule:
-    """``rule`` if it is a name of :data:`REFERENCE_RULES` or a demo index (< ``n_demos``).
-
-    Raises:
-        FwmgError: anything else (the message lists the valid rules).
-    """
-    if isinstance(rule, str) and rule in REFERENCE_RULES:
-        return rule
-    if isinstance(rule, (int, np.integer)) and not isinstance(rule, bool) and rule >= 0:
-        if n_demos is None or rule < n_demos:
-            return int(rule)
-    valid = ", ".join(REFERENCE_RULES)
-    upto = "" if n_demos is None else f" below {n_demos}"
-    raise FwmgError(f"unknown reference rule {rule!r}; valid: {valid} or a demo index{upto}.")
-
+__all__ = [
+    "DEFAULT_ROTATION_WEIGHT",
+    "MODEL_KIND",
+    "MODEL_VERSION",
+    "PROGRESS_TOLERANCE",
+    "REFERENCE_RULES",
+    "FrameWeightedGenerator",
+    "Pose",
+    "ReferenceRule",
+    "check_frames",
+    "check_reference_rule",
+    "situation_distance",
+]
 
 MODEL_KIND = "fwmg.FrameWeightedGenerator"
 MODEL_VERSION = 1
-
-
-def check_frames(frames: Sequence[Frame], n_frames: int = 2) -> list[Frame]:
-    """Return ``frames`` as a list after checking it holds ``n_frames`` ``Frame`` objects."""
-    frames = list(frames)
-    if len(frames) != n_frames:
-        names = ", ".join(f"frame {k + 1}" for k in range(n_frames))
-        raise InvalidDemonstrationError(
-            f"a situation for this model needs {n_frames} frames [{names}], got {len(frames)}."
-        )
-    for i, frame in enumerate(frames):
-        if not isinstance(frame, Frame):
-            raise InvalidDemonstrationError(
-                f"frames[{i}] is {type(frame).__name__}; frames must be fwmg.Frame objects."
-            )
-    return frames
-
-
-def situation_distance(
-    frames_a: Sequence[Frame], frames_b: Sequence[Frame], rotation_weight: float
-) -> float:
-    """Distance between two situations: their frame-k poses seen from frame 1, k >= 2.
-
-    ``sum_k |bk'_a - bk'_b| + rotation_weight * angle(Ak'_a^T Ak'_b)`` with
-    ``X' = frame 1^-1 X`` (metres + metres-per-radian times radians); with two frames, frame
-    2's term alone. Frame 1's own pose does not matter: the method is exactly equivariant to it.
-    """
-    return sum(
-        _pose_distance(A_a, b_a, A_b, b_b, rotation_weight)
-        for (A_a, b_a), (A_b, b_b) in zip(_frames_in_frame1(frames_a), _frames_in_frame1(frames_b))
-    )
-
-
-Pose = tuple[NDArray[np.float64], NDArray[np.float64]]
-
-
-def _frames_in_frame1(frames: Sequence[Frame]) -> list[Pose]:
-    """``(Ak', bk')`` of every frame ``k >= 2`` in frame-1 coordinates."""
-    A1, b1 = frames[0].A, frames[0].b
-    return [(A1.T @ f.A, A1.T @ (f.b - b1)) for f in frames[1:]]
-
-
-def _pose_distance(
-    A_a: NDArray[np.float64],
-    b_a: NDArray[np.float64],
-    A_b: NDArray[np.float64],
-    b_b: NDArray[np.float64],
-    rotation_weight: float,
-) -> float:
-    cos_angle = 0.5 * (float(np.trace(A_a.T @ A_b)) - 1.0)
-    angle = float(np.arccos(np.clip(cos_angle, -1.0, 1.0)))
-    return float(np.linalg.norm(b_a - b_b)) + rotation_weight * angle
 
 
 class FrameWeightedGenerator:
@@ -250,7 +197,7 @@ class FrameWeightedGenerator:
         self.n_frames = self.demos[0].n_frames
         self._progress = [progress_index(d.positions) for d in self.demos]
         self._local = [d.frames[0].to_local(d.positions) for d in self.demos]
-        self._frames_local = [_frames_in_frame1(d.frames) for d in self.demos]
+        self._frames_local = [frames_in_frame1(d.frames) for d in self.demos]
 
     def _fit_relevance(self, demos: Sequence[Demonstration]) -> None:
         """Set ``self.w`` and ``self.diagnostics`` (override for other fits)."""
@@ -335,11 +282,11 @@ class FrameWeightedGenerator:
         on the next ones.
         """
         self._check_fitted()
-        new = _frames_in_frame1(check_frames(frames, self.n_frames))
+        new = frames_in_frame1(check_frames(frames, self.n_frames))
         return np.array(
             [
                 sum(
-                    _pose_distance(A, b, A_new, b_new, self.rotation_weight)
+                    pose_distance(A, b, A_new, b_new, self.rotation_weight)
                     for (A, b), (A_new, b_new) in zip(local, new)
                 )
                 for local in self._frames_local

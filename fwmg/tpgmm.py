@@ -41,12 +41,12 @@ from fwmg.errors import (
     SingleDemoWarning,
 )
 from fwmg.frames import Frame
-from fwmg.generator import DEFAULT_ROTATION_WEIGHT, situation_distance
 from fwmg.gmr import gaussian_mixture_regression, product_of_gaussians, task_parameters
 from fwmg.methods import check_demonstrations
 from fwmg.model_io import demonstration_from_state, demonstration_state, load_state, save_state
 from fwmg.orientation import slerp_orientations
 from fwmg.progress import progress_index
+from fwmg.reference import DEFAULT_ROTATION_WEIGHT, situation_distance
 from fwmg.selection import DEFAULT_MAX_FOLDS, Selection, select_parameters
 from fwmg.tpgmm_em import EMDiagnostics, fit_em
 from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration, Trajectory
