@@ -6,7 +6,9 @@ the rest (:mod:`fwmg.relevance`). Generate: a reference demonstration is transfo
 new situation with the relevances at its progress index (:mod:`fwmg.transform`), its
 orientations following :mod:`fwmg.orientation` (or a fitted
 :class:`fwmg.LearnedOrientation`). The reference rules and the situation distance they use are
-:mod:`fwmg.reference` (re-exported here).
+:mod:`fwmg.reference` (re-exported here); this module keeps the method class (about 450
+lines: its fit, relevances, generation and persistence share the fitted state, so they stay
+together).
 """
 
 from __future__ import annotations
