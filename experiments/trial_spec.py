@@ -17,7 +17,7 @@ import numpy as np
 from experiments.identity import inputs_digest
 from experiments.results import Row, json_safe, trial_key
 from fwmg.errors import UnknownMethodError
-from fwmg.methods import MethodOrigin
+from fwmg.method_plugins import MethodOrigin
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ class TrialSpec:
     @property
     def inputs_sha256(self) -> str:
         """Digest of the inputs that decide the outcome besides the key's names."""
-        from fwmg.methods import is_builtin_method
+        from fwmg.method_plugins import is_builtin_method
 
         fit = self.fit.to_dict()
         del fit["demos"]  # their contents are digested, not their paths
@@ -129,7 +129,7 @@ class TrialSpec:
 def _method_origin(name: str) -> MethodOrigin | None:
     """Where method ``name`` comes from; None for a name no registry knows (the runner also
     runs pipelines of their own names). An import path that does not load raises."""
-    from fwmg.methods import is_import_path, method_origin
+    from fwmg.method_plugins import is_import_path, method_origin
 
     try:
         return method_origin(name)

@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 
 from fwmg.errors import FitError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
-from fwmg.methods import Method, check_demonstrations
+from fwmg.method_protocol import Method, check_demonstrations
 from fwmg.selection import Selection
 from fwmg.tpgmm import DEFAULT_TUNING, TPGMM, TPGMMTuning
 from fwmg.trajectory import Demonstration, Trajectory, check_same_frame_count

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from fwmg.errors import FitError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
-from fwmg.methods import check_demonstrations
+from fwmg.method_protocol import check_demonstrations
 from fwmg.quaternion import rotations_from_wxyz, wxyz_from_matrix
 from fwmg.reference import DEFAULT_ROTATION_WEIGHT, situation_distance
 from fwmg.trajectory import Demonstration, Trajectory

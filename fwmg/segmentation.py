@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from fwmg.errors import FwmgError, InvalidDemonstrationError, NotFittedError
 from fwmg.frames import Frame
-from fwmg.methods import ReferenceMethod
+from fwmg.method_protocol import ReferenceMethod
 from fwmg.trajectory import (
     MIN_PATH_LENGTH,
     Demonstration,

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from fwmg.dtw import dtw_distance
 from fwmg.errors import FitError
-from fwmg.methods import Method
+from fwmg.method_protocol import Method
 from fwmg.trajectory import Demonstration
 
 CRITERION = "cv-jdtw"

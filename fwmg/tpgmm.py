@@ -42,7 +42,7 @@ from fwmg.errors import (
 )
 from fwmg.frames import Frame
 from fwmg.gmr import gaussian_mixture_regression, product_of_gaussians, task_parameters
-from fwmg.methods import check_demonstrations
+from fwmg.method_protocol import check_demonstrations
 from fwmg.model_io import demonstration_from_state, demonstration_state, load_state, save_state
 from fwmg.orientation import slerp_orientations
 from fwmg.progress import progress_index

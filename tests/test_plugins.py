@@ -46,7 +46,7 @@ def write_fake_distribution(folder: Path) -> Path:
 def on_path(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
     monkeypatch.syspath_prepend(str(PLUGINS))
     yield
-    fwmg.methods._LOADED.clear()
+    fwmg.method_plugins._LOADED.clear()
     fwmg.method_origin.cache_clear()
 
 
@@ -305,5 +305,5 @@ def test_import_path_is_found_in_the_current_folder(monkeypatch: pytest.MonkeyPa
         assert cliargs.resolve_method(PLUGIN) == PLUGIN
         assert sys.path[0] == str(PLUGINS)
     finally:
-        fwmg.methods._LOADED.clear()
+        fwmg.method_plugins._LOADED.clear()
         sys.modules.pop("fwmg_replay_plugin", None)
