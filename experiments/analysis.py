@@ -9,6 +9,9 @@ fitted on the training demos' transport segments and generate in a demo's (sourc
 frames; the error is ``fwmg.dtw_distance`` between generated and demonstrated positions.
 Training error uses leave-one-out references for frame-weighted methods (generating in a
 demo's own situation from itself would be exact by construction).
+
+The four studies stay in one module (about 420 lines): they share the block, its row identity
+and the error helpers, and each study is one short function.
 """
 
 from __future__ import annotations

@@ -29,6 +29,9 @@ K >= 2 frames (:mod:`fwmg.relevance`, :mod:`fwmg.transform`): the variables are 
 ``[U z, 1 - U z] >= 0``, the paper's, in the same order). Each frame's partial motion depends
 only on its own relevance, so ``dL/dw_k = Phi(d_k)^T (dL/dx̂_t . dx̂_t/df_k,t)_t``. At ``K = 2`` the
 fit runs exactly the operations of the two-frame fit, so it returns the same ``w`` (Q,).
+
+The module stays whole (about 420 lines, a sixth of them this derivation): the demo checks,
+the pairwise objective with its gradient and the whitened SLSQP fit are one computation.
 """
 
 from __future__ import annotations
