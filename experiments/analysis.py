@@ -9,6 +9,9 @@ fitted on the training demos' transport segments and generate in a demo's (sourc
 frames; the error is ``fwmg.dtw_distance`` between generated and demonstrated positions.
 Training error uses leave-one-out references for frame-weighted methods (generating in a
 demo's own situation from itself would be exact by construction).
+
+The four studies stay in one module (about 420 lines): they share the block, its row identity
+and the error helpers, and each study is one short function.
 """
 
 from __future__ import annotations
@@ -26,12 +29,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from experiments.demos import load_demonstrations
+from experiments.jdtw_tables import TABLE1_METHODS
 from experiments.motion import fit_segment_model, fit_transport, generate_transport, jdtw
 from experiments.results import ResultsStore, Row, save_npz_atomic, write_json_atomic
 from experiments.revision import code_revision
-from experiments.runner import spawn_key
 from experiments.segments import transport_segment
-from experiments.tables import TABLE1_METHODS
+from experiments.trial_spec import spawn_key
 from fwmg import method_settings
 
 if TYPE_CHECKING:
