@@ -11,11 +11,14 @@ uses them is there too.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from envs.task_env import SceneIds
 
 CONTACT_FORCE_MIN = 0.01
 """Normal force (N) from which a contact within the margin counts as touching."""
@@ -82,7 +85,7 @@ class ContactEvent:
         }
 
 
-def geom_categories(model: mujoco.MjModel, ids: Any) -> NDArray[np.intp]:
+def geom_categories(model: mujoco.MjModel, ids: SceneIds) -> NDArray[np.intp]:
     """(ngeom,) category of each geom (see the module constants)."""
     cat = np.full(model.ngeom, OTHER, dtype=np.intp)
     cat[ids.left.arm_geoms] = LEFT_ARM

@@ -16,7 +16,7 @@ IK failures and instability always end it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mink
 import mujoco
@@ -36,6 +36,10 @@ from envs.contacts import (
 from envs.control import ArmIK, ControlConfig, ReachMonitor, arms_impedance
 from envs.registry import get_task
 from envs.success import GRASP_TIMEOUT_S, ContactHistory, Verdict, judge, offending_contact
+
+if TYPE_CHECKING:
+    from envs.task_env import TaskEnv
+    from envs.trial import TrialConfig
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,7 +85,7 @@ class Episode:
     """
 
     def __init__(
-        self, task: str, env: Any, config: Any, control: ControlConfig, capacity: int
+        self, task: str, env: TaskEnv, config: TrialConfig, control: ControlConfig, capacity: int
     ) -> None:
         self.task = task
         self.env = env

@@ -46,7 +46,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,6 +57,9 @@ from envs.plan import Plan, min_jerk, quaternion_angle, slerp
 from envs.registry import get_task
 from fwmg.frames import Frame
 from fwmg.quaternion import rotations_from_wxyz, wxyz_from_matrix
+
+if TYPE_CHECKING:
+    from envs.task_env import TaskEnv
 
 Vec = NDArray[np.float64]
 
@@ -323,7 +326,7 @@ def plan_expert(
     return ExpertPlan(b.plan(scale), via, q_grasp, q_place, events, grasp_rotation)
 
 
-def exit_depth(env: Any) -> float:
+def exit_depth(env: TaskEnv) -> float:
     """Depth (m) of the object's lowest point below the source opening, along the source axis.
 
     From the object's collision geoms at rest, each bounded by its bounding sphere (exact along

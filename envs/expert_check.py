@@ -11,7 +11,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import mink
 import mujoco
@@ -24,6 +24,9 @@ from envs.expert import ExpertPlan
 from envs.plan import min_jerk
 from envs.trial import TrialConfig, schedule_plan, trial_control
 from fwmg.frames import Frame
+
+if TYPE_CHECKING:
+    from envs.task_env import TaskEnv
 
 
 @dataclass(frozen=True)
@@ -56,7 +59,7 @@ CHECK_EVERY = 5
 """Control ticks between two collision checks of :func:`check_plan`."""
 
 
-def check_plan(env: Any, expert: ExpertPlan, ik_tolerance: float) -> PlanCheck:
+def check_plan(env: TaskEnv, expert: ExpertPlan, ik_tolerance: float) -> PlanCheck:
     """Check ``expert``'s plan kinematically, as the trial's controller would follow it.
 
     The schedule is the trial's (``envs.trial.schedule_plan`` with ``TrialConfig()``): the plan,

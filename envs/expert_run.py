@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,6 +37,9 @@ from envs.task_env import make
 from envs.trial import TrialConfig, run_trial
 from fwmg.demo_file import DemoRecord
 from fwmg.frames import Frame
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
 
 Vec = NDArray[np.float64]
 
@@ -97,7 +100,7 @@ HORIZON_MARGIN_S = 1.0
 
 def run_expert(
     task: str,
-    situation: Any,
+    situation: Situation,
     rng: np.random.Generator,
     config: ExpertConfig | None = None,
     metadata: dict[str, Any] | None = None,
@@ -169,7 +172,7 @@ def run_expert(
 
 def record_expert_demo(
     task: str,
-    situation: Any,
+    situation: Situation,
     rng: np.random.Generator,
     config: ExpertConfig | None = None,
     metadata: dict[str, Any] | None = None,

@@ -7,7 +7,7 @@ why).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -15,6 +15,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from envs.control_config import ControlConfig
 from envs.indexing import as_index
+
+if TYPE_CHECKING:
+    from envs.task_env import SceneIds
 
 
 class JointImpedance:
@@ -126,7 +129,7 @@ class JointImpedance:
             ctrl[self.act_idx] = tau[self.rel] * self.inv_gear
 
 
-def arms_impedance(model: mujoco.MjModel, ids: Any, config: ControlConfig) -> JointImpedance:
+def arms_impedance(model: mujoco.MjModel, ids: SceneIds, config: ControlConfig) -> JointImpedance:
     """The joint impedance of both arms of a task scene: the right arm's 7 joints, then the
     left arm's; the caller sets the targets (``set_target``, 14 values).
 

@@ -73,7 +73,7 @@ class DemoJob:
         return [self.seed, self.index]
 
 
-def dataset_situations(task: str, set_name: str, seed: int) -> list[Any]:
+def dataset_situations(task: str, set_name: str, seed: int) -> list[Situation]:
     """The situations of ``set_name`` for ``task`` (``pool`` depends on ``seed``)."""
     if set_name not in DEMO_SETS:
         raise RecordingError(f"unknown demo set {set_name!r}; valid sets are {list(DEMO_SETS)}.")
@@ -150,7 +150,7 @@ def record_dataset(
     limit: int | None = None,
     executor: Executor | None = None,
     progress: Callable[[int, int], None] | None = None,
-    situations: Sequence[Any] | None = None,
+    situations: Sequence[Situation] | None = None,
     recorder: Callable[[DemoJob, str], object] | None = None,
     style: str = "direct",
     overwrite: bool = False,

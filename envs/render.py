@@ -17,7 +17,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import imageio.v2 as imageio
 import mujoco
@@ -26,6 +26,9 @@ from numpy.typing import NDArray
 
 from envs.plan import Plan
 from envs.trial import TrialConfig, TrialOutcome, run_trial
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
 
 DEFAULT_CAMERAS = ("front", "target")
 """Scene cameras used by default: the MP4 uses the first, key frames use all."""
@@ -216,7 +219,7 @@ class _Recorder:
 
 def render_trial(
     task: str,
-    situation: Any,
+    situation: Situation,
     plan: Plan | Any,
     out_dir: str | Path,
     name: str = "trial",

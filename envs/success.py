@@ -67,7 +67,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -83,6 +83,10 @@ from envs.contacts import (
     is_touching,
     object_touches_target,
 )
+
+if TYPE_CHECKING:
+    from envs.task_env import SceneIds
+    from envs.tasks.common import AnyTaskConfig
 
 FAILURE_REASONS = (
     "ik_failed",
@@ -158,7 +162,9 @@ def to_frame(
     return np.asarray((np.asarray(p) - b) @ A)
 
 
-def object_pose(data: mujoco.MjData, ids: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def object_pose(
+    data: mujoco.MjData, ids: SceneIds
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Object origin (3,) and rotation (3, 3), world frame."""
     return data.xpos[ids.object_body].copy(), data.xmat[ids.object_body].reshape(3, 3).copy()
 
@@ -193,9 +199,9 @@ def task_checks(task: str) -> TaskChecks:
 def offending_contact(
     model: mujoco.MjModel,
     data: mujoco.MjData,
-    ids: Any,
+    ids: SceneIds,
     task: str,
-    config: Any,
+    config: AnyTaskConfig,
     alarms: NDArray[np.int8],
 ) -> ContactEvent | None:
     """The first offending contact in the current data, given the phase's ``alarm_matrix``."""
@@ -223,9 +229,9 @@ def judge(
     task: str,
     model: mujoco.MjModel,
     data: mujoco.MjData,
-    ids: Any,
+    ids: SceneIds,
     history: ContactHistory,
-    config: Any,
+    config: AnyTaskConfig,
     categories: NDArray[np.intp] | None = None,
 ) -> Verdict:
     """The outcome from the history and the final state (see the module docstring)."""

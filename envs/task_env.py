@@ -11,7 +11,6 @@ with the fingers on the target container, the object at rest in the source.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -21,7 +20,13 @@ from envs import scene
 from envs.errors import SituationError
 from envs.registry import TaskSpec, get_task
 from envs.situation import Situation
-from envs.tasks.common import add_geoms, frame_from, grasp_approach_yaw, minimal_rotation
+from envs.tasks.common import (
+    AnyTaskConfig,
+    add_geoms,
+    frame_from,
+    grasp_approach_yaw,
+    minimal_rotation,
+)
 from envs.validation import check_left_q, check_ranges, situation_frames
 from fwmg.frames import Frame
 
@@ -139,7 +144,9 @@ def _add_frame_site(body: mujoco.MjsBody, name: str) -> None:
     body.add_site(name=name, size=[0.008, 0.008, 0.008], rgba=[1.0, 0.6, 0.0, 1.0], group=4)
 
 
-def build_spec(task: TaskSpec, situation: Situation, config: Any = None) -> mujoco.MjSpec:
+def build_spec(
+    task: TaskSpec, situation: Situation, config: AnyTaskConfig | None = None
+) -> mujoco.MjSpec:
     """The task scene's spec for ``situation`` (see the module docstring)."""
     config = config or task.config
     spec = scene.build_scene_spec(config.physics_dt)
@@ -175,7 +182,7 @@ def build_spec(task: TaskSpec, situation: Situation, config: Any = None) -> mujo
 
 
 def _initial_qpos_ctrl(
-    model: mujoco.MjModel, task: TaskSpec, situation: Situation, config: Any
+    model: mujoco.MjModel, task: TaskSpec, situation: Situation, config: AnyTaskConfig
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     ids = SceneIds.of(model)
     qpos = model.qpos0.copy()
@@ -207,7 +214,9 @@ class TaskEnv:
             residual, well under 1 mm).
     """
 
-    def __init__(self, task: TaskSpec, situation: Situation, config: Any = None) -> None:
+    def __init__(
+        self, task: TaskSpec, situation: Situation, config: AnyTaskConfig | None = None
+    ) -> None:
         if situation.task != task.name:
             raise SituationError(
                 f"Situation is for task {situation.task!r}, cannot build task {task.name!r}."
@@ -318,7 +327,7 @@ class TaskEnv:
         return f.b.copy(), f.quat_wxyz
 
 
-def make(task: str, situation: Situation, config: Any = None) -> TaskEnv:
+def make(task: str, situation: Situation, config: AnyTaskConfig | None = None) -> TaskEnv:
     """Build the scene of ``task`` (a registered name) in ``situation``.
 
     Args:

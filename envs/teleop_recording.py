@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +19,9 @@ from envs.recording import append_to_index
 from fwmg.demo_file import DemoRecord, read_index, save_demo
 from fwmg.errors import DemoFileError
 from fwmg.frames import Frame
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
 
 Vec = NDArray[np.float64]
 
@@ -47,7 +50,7 @@ def teleop_record(
     samples: TeleopSamples,
     frames: list[Frame],
     task: str,
-    situation: Any,
+    situation: Situation,
     seed: int,
 ) -> DemoRecord:
     """The demo record (``source`` ``"teleop"``) of a recording.
@@ -86,7 +89,7 @@ def teleop_record(
     )
 
 
-def save_teleop_demo(out_dir: Path, task: str, situation: Any, record: DemoRecord) -> Path:
+def save_teleop_demo(out_dir: Path, task: str, situation: Situation, record: DemoRecord) -> Path:
     """Save ``record`` as the next ``{task}_teleop_{k:03d}.npz`` of ``out_dir`` and add it to
     the folder's ``index.json``; returns its path."""
     try:

@@ -15,7 +15,7 @@ import queue
 from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -38,6 +38,9 @@ from fwmg.demo_file import DemoRecord
 from fwmg.errors import DemoFileError
 from fwmg.frames import Frame
 from fwmg.quaternion import rotations_from_wxyz, wxyz_from_rotations
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
 
 Vec = NDArray[np.float64]
 
@@ -93,7 +96,7 @@ class TeleopController:
         task: str,
         out_dir: str | os.PathLike[str],
         seed: int = 0,
-        situation: Any = None,
+        situation: Situation | None = None,
         on_event: Callable[[dict[str, Any]], None] | None = None,
     ) -> None:
         self.task = task
@@ -116,7 +119,7 @@ class TeleopController:
 
     # -- scene ---------------------------------------------------------------------------
 
-    def reset(self, situation: Any = None) -> None:
+    def reset(self, situation: Situation | None = None) -> None:
         """Build the scene of a new situation (sampled if None); discard any recording."""
         import envs
         from envs.control import ArmIK, ControlConfig, arms_impedance

@@ -34,7 +34,7 @@ import math
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mink
 import mujoco
@@ -47,6 +47,11 @@ from envs.control import ControlConfig, ReachMonitor
 from envs.episode import Episode, EpisodeRows
 from envs.plan import Plan, TimingConfig, min_jerk, quaternion_angle
 from fwmg.quaternion import WXYZ_FROM_XYZW, continuous, normalise
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
+    from envs.task_env import SceneIds, TaskEnv
+    from envs.tasks.common import AnyTaskConfig
 
 Observer = Callable[[mujoco.MjModel, mujoco.MjData, float], None]
 """Called after every control tick with (model, data, time); used by ``render_trial``."""
@@ -259,14 +264,14 @@ def schedule_plan(timed: Any, dt: float, config: TrialConfig) -> Schedule:
     return Schedule(target_pos, target_quat, gripper, changed, n_plan, dt)
 
 
-def trial_control(config: TrialConfig, task_config: Any) -> ControlConfig:
+def trial_control(config: TrialConfig, task_config: AnyTaskConfig) -> ControlConfig:
     """The controller settings of a trial: the task's control rate when ``use_task_rates``."""
     if config.use_task_rates:
         return replace(config.control, control_dt=float(task_config.control_dt))
     return config.control
 
 
-def log_from_rows(rows: EpisodeRows, ids: Any) -> TrialLog:
+def log_from_rows(rows: EpisodeRows, ids: SceneIds) -> TrialLog:
     """The ``TrialLog`` of an episode's raw rows."""
     quat = Rotation.from_matrix(rows.tcp_mat.reshape(-1, 3, 3)).as_quat()
     quat = continuous(normalise(quat[:, WXYZ_FROM_XYZW]), positive_first=False)
@@ -288,7 +293,14 @@ def log_from_rows(rows: EpisodeRows, ids: Any) -> TrialLog:
 class _Trial:
     """One trial: an ``Episode`` driven by a timed plan; ``run`` executes it (module docstring)."""
 
-    def __init__(self, task: str, situation: Any, plan: Plan, config: TrialConfig, env: Any = None):
+    def __init__(
+        self,
+        task: str,
+        situation: Situation,
+        plan: Plan,
+        config: TrialConfig,
+        env: TaskEnv | None = None,
+    ):
         import envs  # the package API (make); imported late as envs/__init__ imports this module
 
         self.task = task
@@ -391,10 +403,10 @@ class _Trial:
 
 def check_ik(
     task: str,
-    situation: Any,
+    situation: Situation,
     plan: Plan | Any,
     config: TrialConfig | None = None,
-    env: Any = None,
+    env: TaskEnv | None = None,
 ) -> tuple[float | None, str | None]:
     """Kinematic check of a plan: the trial's own IK over the plan, no physics (fast).
 
@@ -406,11 +418,11 @@ def check_ik(
 
 def run_trial(
     task: str,
-    situation: Any,
+    situation: Situation,
     plan: Plan | Any,
     config: TrialConfig | None = None,
     observer: Observer | None = None,
-    env: Any = None,
+    env: TaskEnv | None = None,
 ) -> TrialOutcome:
     """Execute ``plan`` in ``situation`` of ``task`` and judge it (see the module docstring).
 

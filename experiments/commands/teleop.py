@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import TYPE_CHECKING
 
 from experiments.errors import UsageError
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
 
 
 def _epilog() -> str:
@@ -53,7 +56,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
-def _situation(task: str, text: str | None) -> Any:
+def _situation(task: str, text: str | None) -> Situation | None:
     import envs
 
     if text is None:
