@@ -20,7 +20,7 @@ from datetime import datetime, timezone
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from envs.expert import (
     DEFAULT_STYLE,
@@ -34,7 +34,7 @@ from envs.expert_check import check_plan
 from envs.expert_config import ExpertConfig
 from envs.sampling import sample_situations
 from envs.task_env import make
-from envs.trial import TrialConfig, run_trial
+from envs.trial import TrialConfig, TrialLog, TrialOutcome, run_trial
 from fwmg.demo_file import DemoRecord
 from fwmg.frames import Frame
 
@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 Vec = NDArray[np.float64]
 
 
-def _log_array(log: Any, *names: str) -> Vec:
+def _log_array(log: TrialLog | dict[str, ArrayLike], *names: str) -> Vec:
     for name in names:
         value = log.get(name) if isinstance(log, dict) else getattr(log, name, None)
         if value is not None:
@@ -53,7 +53,7 @@ def _log_array(log: Any, *names: str) -> Vec:
 
 
 def demo_from_outcome(
-    outcome: Any, frames: Sequence[Frame], end_time: float, metadata: dict[str, Any]
+    outcome: TrialOutcome, frames: Sequence[Frame], end_time: float, metadata: dict[str, Any]
 ) -> DemoRecord:
     """The demo the robot actually performed: the trial log up to ``end_time`` (the plan's end).
 
@@ -87,7 +87,7 @@ class ExpertRun:
     """One attempt of the expert: its plan, the trial outcome, and the demo if it succeeded."""
 
     plan: ExpertPlan
-    outcome: Any
+    outcome: TrialOutcome
     record: DemoRecord | None
 
 

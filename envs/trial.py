@@ -49,6 +49,7 @@ from envs.plan import Plan, TimingConfig, min_jerk, quaternion_angle
 from fwmg.quaternion import WXYZ_FROM_XYZW, continuous, normalise
 
 if TYPE_CHECKING:
+    from envs.plan import TimedPlan
     from envs.situation import Situation
     from envs.task_env import SceneIds, TaskEnv
     from envs.tasks.common import AnyTaskConfig
@@ -243,7 +244,7 @@ class Schedule:
         return int(self.gripper.shape[0])
 
 
-def schedule_plan(timed: Any, dt: float, config: TrialConfig) -> Schedule:
+def schedule_plan(timed: TimedPlan, dt: float, config: TrialConfig) -> Schedule:
     """Sample a timed plan at every control tick, then add the retreat and the settling."""
     n_plan = math.floor(timed.duration / dt + 1e-9) + 1
     t_plan = np.arange(n_plan) * dt
