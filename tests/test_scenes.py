@@ -10,6 +10,7 @@ import envs
 from envs import scene
 from envs.sampling import right_reach
 from envs.task_env import SceneIds, _initial_qpos_ctrl, build_spec
+from envs.tasks.common import AnyTaskConfig
 from fwmg.frames import Frame
 
 K = np.array([600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0])
@@ -115,6 +116,14 @@ def test_unknown_task_lists_the_registered_names():
         envs.make("juggling", situation)
     with pytest.raises(envs.SituationError, match="flower_in_vase"):
         envs.make("roller_on_holder", situation)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_task_config_provides_every_field_of_any_task_config(task):
+    """The registry's configs come from a module attribute, so mypy does not check them."""
+    fields = [n for n, v in vars(AnyTaskConfig).items() if isinstance(v, property)]
+    config = envs.get_task(task).config
+    assert fields and [n for n in fields if not hasattr(config, n)] == []
 
 
 def _shake_rollout(task):
