@@ -17,10 +17,10 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from envs.expert import (
     DEFAULT_STYLE,
@@ -34,14 +34,17 @@ from envs.expert_check import check_plan
 from envs.expert_config import ExpertConfig
 from envs.sampling import sample_situations
 from envs.task_env import make
-from envs.trial import TrialConfig, run_trial
+from envs.trial import TrialConfig, TrialLog, TrialOutcome, run_trial
 from fwmg.demo_file import DemoRecord
 from fwmg.frames import Frame
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
 
 Vec = NDArray[np.float64]
 
 
-def _log_array(log: Any, *names: str) -> Vec:
+def _log_array(log: TrialLog | dict[str, ArrayLike], *names: str) -> Vec:
     for name in names:
         value = log.get(name) if isinstance(log, dict) else getattr(log, name, None)
         if value is not None:
@@ -50,7 +53,7 @@ def _log_array(log: Any, *names: str) -> Vec:
 
 
 def demo_from_outcome(
-    outcome: Any, frames: Sequence[Frame], end_time: float, metadata: dict[str, Any]
+    outcome: TrialOutcome, frames: Sequence[Frame], end_time: float, metadata: dict[str, Any]
 ) -> DemoRecord:
     """The demo the robot actually performed: the trial log up to ``end_time`` (the plan's end).
 
@@ -84,7 +87,7 @@ class ExpertRun:
     """One attempt of the expert: its plan, the trial outcome, and the demo if it succeeded."""
 
     plan: ExpertPlan
-    outcome: Any
+    outcome: TrialOutcome
     record: DemoRecord | None
 
 
@@ -97,7 +100,7 @@ HORIZON_MARGIN_S = 1.0
 
 def run_expert(
     task: str,
-    situation: Any,
+    situation: Situation,
     rng: np.random.Generator,
     config: ExpertConfig | None = None,
     metadata: dict[str, Any] | None = None,
@@ -169,7 +172,7 @@ def run_expert(
 
 def record_expert_demo(
     task: str,
-    situation: Any,
+    situation: Situation,
     rng: np.random.Generator,
     config: ExpertConfig | None = None,
     metadata: dict[str, Any] | None = None,
