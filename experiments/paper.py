@@ -242,6 +242,8 @@ def moving_examples(
 ) -> list[tuple[TrialSpec, str]]:
     """One moving-target trial per task to film (fwmg replanned online on the first moving
     ``random20`` situation), when fwmg is among the methods."""
+    from experiments.videos import MOVING_LABEL
+
     if "fwmg" not in config.methods:
         return []
     online = replace(config.plan, replan="online")
@@ -250,7 +252,7 @@ def moving_examples(
             evaluation_specs(
                 t, ["fwmg"], "random20", demos[t], config.seed, online, scenario="moving"
             )[0],
-            "online moving",
+            MOVING_LABEL,
         )
         for t in config.tasks
     ]

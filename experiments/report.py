@@ -47,7 +47,7 @@ def _analysis_rows(out: Path, study: str) -> list[dict[str, Any]]:
 def videos_section(out: Path, tasks: list[str], methods: list[str], label: str) -> list[str]:
     """Markdown lines listing, per task, each method's example videos and the contact sheet
     (files of ``out/videos`` written by :func:`experiments.videos.render_examples`)."""
-    from experiments.videos import contact_sheet_name
+    from experiments.videos import MOVING_LABEL, contact_sheet_name
 
     folder = out / "videos"
     lines = ["## Example videos (one success and one failure per method, by task)", ""]
@@ -63,6 +63,11 @@ def videos_section(out: Path, tasks: list[str], methods: list[str], label: str) 
                 for v in sorted(folder.glob(f"{stem}_{kind}_{label}*.mp4")):
                     lines.append(f"- {m}, {kind}: [videos/{v.name}](videos/{v.name})")
                     found = True
+        for v in sorted(folder.glob(f"{task}_*_{MOVING_LABEL}_*.mp4")):
+            lines.append(
+                f"- moving target, re-generated online: [videos/{v.name}](videos/{v.name})"
+            )
+            found = True
         if not found:
             lines.append("- (no videos: run `fwmg paper` without `--no-video`)")
         lines.append("")

@@ -86,6 +86,9 @@ def render_spec(
     )
 
 
+MOVING_LABEL = "online-moving"
+"""Kind in the file names of the moving-target examples (``fwmg paper``)."""
+
 SKIPPED_REASONS = ("exception", "fit_failed", "worker_error", "nan")
 """Failure reasons with nothing to watch (the trial never moved the robot)."""
 
@@ -150,7 +153,7 @@ def render_examples(
         path.parent.mkdir(parents=True, exist_ok=True)
         jobs.append((spec, kind, path))
     for spec, label in extra:
-        path = out / "videos" / video_name(spec, label.replace(" ", "-"))
+        path = out / "videos" / video_name(spec, label)
         path.parent.mkdir(parents=True, exist_ok=True)
         jobs.append((spec, label, path))
     futures: list[tuple[Future[RenderedTrial] | None, TrialSpec, str, Path]]
@@ -170,7 +173,10 @@ def render_examples(
             print(f"video {path.name} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
             continue
         done.append(Path(rendered.video))
-        sheets.setdefault(spec.task, []).append((f"{spec.method} {kind}", rendered.key_frames))
+        label = f"{spec.method} online, moving target" if kind == MOVING_LABEL else kind
+        if kind != MOVING_LABEL:
+            label = f"{spec.method} {kind}"
+        sheets.setdefault(spec.task, []).append((label, rendered.key_frames))
     for task, examples in sheets.items():
         done.append(plot_contact_sheet(examples, out / contact_sheet_name(task), task))
     return done

@@ -365,3 +365,34 @@ def test_training_pairs_are_the_pool_pairs_nearest_the_papers_distance() -> None
     }
     brute = sorted(gaps, key=lambda p: (gaps[p], p))[:4]
     assert training_pairs(demos, 4) == brute
+
+
+def test_the_paper_films_a_moving_target_trial_per_task(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``fwmg paper``'s extra examples: fwmg replanned online on the first moving random20
+    situation of each task, filmed next to the other examples and listed in the summary."""
+    from experiments import videos
+    from experiments.demos import ProtocolDemos
+    from experiments.paper import PaperConfig, moving_examples
+    from experiments.report import videos_section
+
+    config = PaperConfig(tasks=(TASK,), methods=("fwmg", "tpgmm"))
+    demos = {TASK: ProtocolDemos(TASK, ("a.npz", "b.npz"), ())}
+    extra = moving_examples(config, demos)
+    assert [(s.task, s.method, s.variant, s.situation_set, s.situation) for s, _ in extra] == [
+        (TASK, "fwmg", "online", "random20-moving", 0)
+    ]
+    assert extra[0][0].situation_params["motion"] is not None
+    assert moving_examples(PaperConfig(tasks=(TASK,), methods=("tpgmm",)), demos) == []
+
+    def fake_render(spec: object, path: str) -> videos.RenderedTrial:
+        Path(path).write_bytes(b"mp4")
+        return videos.RenderedTrial(path, [], True, None)
+
+    monkeypatch.setattr(videos, "render_spec", fake_render)
+    monkeypatch.setattr("experiments.plots.plot_contact_sheet", lambda ex, path, task: path)
+    files = videos.render_examples(tmp_path, [], [], extra=extra)
+    assert files[0].name == f"{TASK}_fwmg_online-moving_random20-moving000.mp4"
+    lines = "\n".join(videos_section(tmp_path, [TASK], ["fwmg"], "random20"))
+    assert "moving target, re-generated online: [videos/" in lines
