@@ -75,7 +75,8 @@ def plot_success_bars(
         pos = x - 0.4 + width * (j + 0.5)
         ax.bar(pos, rates, width, yerr=[lo, hi], capsize=3, label=label(m), color=cmap(j % 10))
         for i, t in enumerate(tasks):
-            paper = PAPER_SUCCESS.get((t, m))
+            s = by.get((t, m))
+            paper = s.paper_rate if s is not None else PAPER_SUCCESS.get((t, m))
             if paper is not None:
                 ax.plot([pos[i] - width / 2, pos[i] + width / 2], [100 * paper] * 2, "k--", lw=1.5)
     ax.set_xticks(x, [t.replace("_", " ") for t in tasks])

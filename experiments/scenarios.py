@@ -1,5 +1,5 @@
-"""The moving-target table: each method and plan rule in the moving scenario against the
-frame-weighted method in the static one, on the same situations.
+"""The moving-target table: each method and re-generation rule in the moving scenario against
+the same method in the static scenario (open loop), on the same situations.
 
 The moving situations are the static ones with a target motion each (``situations_of(...,
 scenario="moving")``), so situation ``i`` pairs up across the two runs: the table gives both
@@ -48,11 +48,10 @@ def _outcomes(rows: Iterable[Row]) -> dict[tuple[str, str, str], dict[int, bool]
 def scenario_comparison(
     static_rows: Iterable[Row],
     moving_rows: Iterable[Row],
-    baseline: str = "fwmg",
     method_order: Sequence[str] = ("fwmg", "tpgmm-augmented", "tpgmm"),
 ) -> list[dict[str, Any]]:
-    """Per task, method and re-generation rule of the moving run: its successes against
-    ``baseline``'s static (open-loop) successes on the same situations, with McNemar's p."""
+    """Per task, method and re-generation rule of the moving run: its successes against the
+    same method's static (open-loop) successes on the same situations, with McNemar's p."""
     static = _outcomes(static_rows)
     moving = _outcomes(moving_rows)
     rank = {m: i for i, m in enumerate(method_order)}
@@ -60,7 +59,7 @@ def scenario_comparison(
     for task, method, replan in sorted(
         moving, key=lambda k: (k[0], rank.get(k[1], len(rank)), k[1], k[2] != "online")
     ):
-        ref = static.get((task, baseline, "none"))
+        ref = static.get((task, method, "none"))
         if not ref:
             continue
         mine = moving[(task, method, replan)]
@@ -114,7 +113,7 @@ def write_scenario_table(
         "method",
         "re-generation",
         "moving target: success (Wilson 95%)",
-        "fwmg, static target",
+        "same method, static target",
         "difference (points)",
         "only moving / only static",
         "McNemar p",

@@ -65,6 +65,12 @@ class SuccessSummary:
     dtw_n: int
     variant: str = ""
     strict: int = 0
+    moving: bool = False
+
+    @property
+    def paper_rate(self) -> float | None:
+        """The paper's success rate of this task and method (static targets only), or None."""
+        return None if self.moving else PAPER_SUCCESS.get((self.task, self.method))
 
     @property
     def label(self) -> str:
@@ -110,6 +116,7 @@ def summarise_trials(
                 dtw_n=len(dtws),
                 variant=v,
                 strict=sum(strict_success(r) for r in rs),
+                moving=all(str(r.get("situation_set", "")).endswith("-moving") for r in rs),
             )
         )
     return out
@@ -145,7 +152,7 @@ def success_records(summaries: Sequence[SuccessSummary]) -> list[dict[str, Any]]
             "strict_successes": s.strict,
             "ci95_low": round(s.low, 6),
             "ci95_high": round(s.high, 6),
-            "paper_success_rate": PAPER_SUCCESS.get((s.task, s.method)),
+            "paper_success_rate": s.paper_rate,
             "dtw_mean": None if s.dtw_mean is None else round(s.dtw_mean, 6),
             "dtw_n": s.dtw_n,
             "failure_reasons": s.reasons_text(),
@@ -164,7 +171,7 @@ def success_markdown(summaries: Sequence[SuccessSummary]) -> str:
             fmt_percent(s.rate),
             f"[{fmt_percent(s.low)}, {fmt_percent(s.high)}]",
             f"{s.strict}/{s.trials}",
-            fmt_percent(PAPER_SUCCESS.get((s.task, s.method))),
+            fmt_percent(s.paper_rate),
             fmt_number(s.dtw_mean),
             s.reasons_text(),
         ]
