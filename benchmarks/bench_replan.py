@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 
 import envs
-from envs.target_motion import moving_situation_set
+from envs.moving_sets import moving_situation_set
 from experiments.demos import dataset_files
 from experiments.motion import fit_segmented
 from experiments.plan_choice import plan_candidates

@@ -12,6 +12,7 @@ from envs.control import ControlConfig
 from envs.episode import Episode
 from envs.errors import EnvsError, SituationError, UnknownSituationSetError, UnknownTaskError
 from envs.gym_env import TaskGymEnv, gym_id, register_envs
+from envs.moving_sets import MOVING_SETS, moving_situation_set
 from envs.plan import InvalidPlanError, Plan, TimingConfig
 from envs.registry import TASKS, TaskSpec, get_task, task_names
 from envs.render import RenderResult, render_trial
@@ -28,14 +29,13 @@ from envs.sampling import (
 from envs.situation import Situation
 from envs.success import FAILURE_REASONS
 from envs.target_motion import (
-    MOVING_SETS,
     TargetMotion,
     check_motion,
-    moving_situation_set,
     sample_motion,
 )
 from envs.task_env import SceneIds, TaskEnv, make
-from envs.trial import TrialConfig, TrialLog, TrialOutcome, check_ik, run_trial
+from envs.trial import TrialConfig, check_ik, run_trial
+from envs.trial_outcome import TrialLog, TrialOutcome
 from fwmg.demo_file import load_demos
 
 GYM_IDS = register_envs()

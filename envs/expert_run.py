@@ -34,7 +34,8 @@ from envs.expert_check import check_plan
 from envs.expert_config import ExpertConfig
 from envs.sampling import sample_situations
 from envs.task_env import make
-from envs.trial import TrialConfig, TrialLog, TrialOutcome, run_trial
+from envs.trial import TrialConfig, run_trial
+from envs.trial_outcome import TrialLog, TrialOutcome
 from fwmg.demo_file import DemoRecord
 from fwmg.frames import Frame
 

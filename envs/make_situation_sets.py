@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import sys
 
+from envs.moving_sets import generate_moving_sets
 from envs.sampling import generate_situation_sets
-from envs.target_motion import generate_moving_sets
 
 if __name__ == "__main__":
     for path in generate_situation_sets(names=sys.argv[1:] or None):

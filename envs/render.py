@@ -26,7 +26,8 @@ from numpy.typing import NDArray
 
 from envs.plan import Plan
 from envs.replanning import Replanner
-from envs.trial import TrialConfig, TrialOutcome, run_trial
+from envs.trial import TrialConfig, run_trial
+from envs.trial_outcome import TrialOutcome
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:

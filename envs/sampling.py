@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any, cast
 
@@ -293,7 +293,15 @@ def situation_set(task: str, name: str) -> list[Situation]:
         raise UnknownSituationSetError(
             f"Unknown situation set {name!r}; stored sets: {', '.join(SITUATION_SETS)}."
         )
-    path = _set_path(task, name)
+    return read_situation_file(_set_path(task, name))
+
+
+def read_situation_file(path: Path) -> list[Situation]:
+    """The situations of a stored set's JSON file.
+
+    Raises:
+        SituationError: the file is missing or not JSON (regenerate the sets).
+    """
     try:
         data = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as exc:
@@ -323,17 +331,20 @@ def generate_situation_sets(
                 situations = sample_training_pair(task, rng)
             else:
                 situations = sample_situations(task, size, rng)
-            payload: dict[str, Any] = {
-                "task": task,
-                "set": name,
-                "seed": seed,
-                "situations": [s.to_dict() for s in situations],
-            }
             path = _set_path(task, name)
-            _write_json(path, payload)
+            write_situation_file(path, task, name, seed, situations)
             paths.append(path)
     return paths
 
 
-def _write_json(path: Path, payload: dict[str, Any]) -> None:
+def write_situation_file(
+    path: Path, task: str, name: str, seed: list[int], situations: Sequence[Situation]
+) -> None:
+    """Write a stored set's JSON file atomically (task, set name, seed, situations)."""
+    payload: dict[str, Any] = {
+        "task": task,
+        "set": name,
+        "seed": seed,
+        "situations": [s.to_dict() for s in situations],
+    }
     write_text_atomic(path, json.dumps(payload, indent=1) + "\n")

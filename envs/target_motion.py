@@ -34,11 +34,8 @@ Generator.
 
 from __future__ import annotations
 
-import json
 import math
-from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -372,66 +369,3 @@ def sample_motion(situation: Situation, rng: np.random.Generator) -> Situation:
         f"{situation.task}: no valid target motion in {MAX_DRAWS} draws for the situation with "
         f"frame 2 at {list(np.round(static.target_position, 3))}."
     )
-
-
-MOVING_SETS: dict[str, int] = {"random20": 3500}
-"""Stored moving sets: the static set of that name with a motion per situation, drawn with the
-seed ``[base seed, task index, situation index]``."""
-
-
-def with_motions(situations: Sequence[Situation], seed: Sequence[int]) -> list[Situation]:
-    """Each situation with a valid motion drawn from ``default_rng([*seed, i])`` (i its index):
-    the same first poses as the static situations, so the two scenarios pair up."""
-    return [sample_motion(s, np.random.default_rng([*seed, i])) for i, s in enumerate(situations)]
-
-
-def _moving_set_path(task: str, name: str) -> Path:
-    from envs.package_data import SITUATIONS_DIR
-
-    return SITUATIONS_DIR / f"{task}_{name}_moving.json"
-
-
-def moving_situation_set(task: str, name: str) -> list[Situation]:
-    """The stored moving set ``name`` of ``task`` (:data:`MOVING_SETS`)."""
-    from envs.errors import UnknownSituationSetError
-    from envs.registry import get_task
-    from envs.situation import Situation
-
-    get_task(task)
-    if name not in MOVING_SETS:
-        raise UnknownSituationSetError(
-            f"No moving variant of the situation set {name!r}; moving sets: "
-            f"{', '.join(MOVING_SETS)} (or a count N of sampled situations)."
-        )
-    path = _moving_set_path(task, name)
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise SituationError(
-            f"Cannot read situation set {path}: {exc}; regenerate with "
-            "`python -m envs.make_situation_sets`."
-        ) from None
-    return [Situation.from_dict(d) for d in data["situations"]]
-
-
-def generate_moving_sets(tasks: Iterable[str] | None = None) -> list[Path]:
-    """Write the stored moving sets (:data:`MOVING_SETS`) atomically as JSON; returns paths."""
-    from envs.registry import task_names
-    from envs.sampling import situation_set
-    from fwmg.atomic_file import write_text_atomic
-
-    paths = []
-    for task in tasks or task_names():
-        for name, base in MOVING_SETS.items():
-            seed = [base, task_names().index(task)]
-            situations = with_motions(situation_set(task, name), seed)
-            payload = {
-                "task": task,
-                "set": f"{name}-moving",
-                "seed": seed,
-                "situations": [s.to_dict() for s in situations],
-            }
-            path = _moving_set_path(task, name)
-            write_text_atomic(path, json.dumps(payload, indent=1) + "\n")
-            paths.append(path)
-    return paths

@@ -16,16 +16,6 @@ from pathlib import Path
 
 from experiments.errors import UsageError
 from experiments.method_params import Params, parse_method_params
-from experiments.plan_options import (
-    DEFAULT_ORIENTATION,
-    DEFAULT_REFERENCE,
-    DEFAULT_REPLAN,
-    ORIENTATION_RULES,
-    REFERENCE_RULES,
-    REPLAN_RULES,
-    PlanOptions,
-)
-from experiments.situations import SCENARIOS
 
 DEFAULT_OUT = "results"
 
@@ -114,104 +104,6 @@ def check_method_params(methods: Sequence[str], params: Params, task: str) -> No
                 f"method {m!r} cannot be built with --method-param {given}: "
                 f"{type(exc).__name__}: {exc}"
             ) from None
-
-
-def add_plan_options(
-    p: argparse.ArgumentParser, several: bool = False, replan: bool = False
-) -> None:
-    """``--orientation`` and ``--reference`` (and ``--replan`` with ``replan``): the rules of
-    ``experiments.plan_options``; ``several``: each takes a comma list (every combination
-    runs)."""
-    p.add_argument(
-        "--orientation",
-        default=DEFAULT_ORIENTATION,
-        choices=None if several else ORIENTATION_RULES,
-        help="orientation rule of the plans: paced-slerp (default; the paper's slerp paced by "
-        "the reference demo's rotation), slerp (the paper's, linear in progress), authors (the "
-        "authors' code: hold, slerp over 40-60%% of the samples, hold), method (the method's "
-        "own where it has one) or learned (fitted on the demos' orientations: the frames' rigid "
-        "predictions blended on SO(3))",
-    )
-    p.add_argument(
-        "--reference",
-        default=DEFAULT_REFERENCE,
-        choices=None if several else REFERENCE_RULES,
-        help="reference demos of every method's plans (per segment for the frame-weighted "
-        "family, of the orientations for the others): feasible (default; the nearest whose "
-        "plan the robot's IK can follow, checked before the trial), nearest (unchecked) or "
-        "first (demo 0, unchecked: the authors' rule)",
-    )
-    if not replan:
-        p.set_defaults(replan=None)
-        return
-    p.add_argument(
-        "--replan",
-        default=None,
-        choices=None if several else REPLAN_RULES,
-        help="re-generation of the plans: none (open loop; the default in the static scenario) "
-        "or online (re-generated during the transport from the target frame observed in the "
-        "simulation, 50 Hz; the default with --scenario moving)",
-    )
-
-
-def add_scenario(p: argparse.ArgumentParser) -> None:
-    """``--scenario``: ``static`` or ``moving`` (``experiments.situations.SCENARIOS``)."""
-    p.add_argument(
-        "--scenario",
-        default="static",
-        choices=SCENARIOS,
-        help="static (default): the target stays where the left hand holds it; moving: after "
-        "the grasp the left arm moves the target up to 15 cm and 20 deg over 1-3 s (drawn with "
-        "each situation, stored in the situation sets)",
-    )
-
-
-def check_scenario(which: str | int, scenario: str) -> None:
-    """A moving scenario needs a stored moving set or a count of sampled situations."""
-    from envs.target_motion import MOVING_SETS
-
-    if scenario == "moving" and isinstance(which, str) and which not in MOVING_SETS:
-        raise UsageError(
-            f"--scenario moving has no {which!r} situations; use --situations "
-            f"{' or '.join(MOVING_SETS)} (stored with their motions) or a count N."
-        )
-
-
-def default_replan(args: argparse.Namespace) -> str:
-    """``--replan`` as given, else ``online`` in the moving scenario and ``none`` otherwise."""
-    if args.replan is not None:
-        return str(args.replan)
-    return "online" if getattr(args, "scenario", "static") == "moving" else DEFAULT_REPLAN
-
-
-def plan_options(args: argparse.Namespace) -> PlanOptions:
-    """The :class:`PlanOptions` of ``--orientation``, ``--reference`` and ``--replan``."""
-    return PlanOptions(
-        orientation=args.orientation, reference=args.reference, replan=default_replan(args)
-    )
-
-
-def plan_options_list(args: argparse.Namespace) -> list[PlanOptions]:
-    """Every combination of the comma lists ``--orientation``, ``--reference`` and
-    ``--replan``."""
-    out = []
-    replans = default_replan(args)
-    for flag, values, valid in (
-        ("--orientation", args.orientation, ORIENTATION_RULES),
-        ("--reference", args.reference, REFERENCE_RULES),
-        ("--replan", replans, REPLAN_RULES),
-    ):
-        unknown = [v for v in values.split(",") if v not in valid]
-        if unknown or not values:
-            raise UsageError(
-                f"{flag} {values!r}: unknown rule {unknown[0] if unknown else ''!r}; valid: "
-                f"{', '.join(valid)} (or a comma list of them)."
-            )
-    for o in dict.fromkeys(args.orientation.split(",")):
-        for r in dict.fromkeys(args.reference.split(",")):
-            for p in dict.fromkeys(replans.split(",")):
-                out.append(PlanOptions(orientation=o, reference=r, replan=p))
-    return out
 
 
 def task_names() -> list[str]:

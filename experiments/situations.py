@@ -66,7 +66,7 @@ def situations_of(
     static ones, so the two scenarios pair up).
     """
     import envs
-    from envs.target_motion import moving_situation_set, with_motions
+    from envs.moving_sets import moving_situation_set, with_motions
 
     if scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(SCENARIOS)}.")

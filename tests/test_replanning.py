@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import envs
+from envs.moving_sets import moving_situation_set
 from envs.plan import InvalidPlanError, Plan, TimingConfig, min_jerk
 from envs.replanning import OnlineCommand, Replanner
-from envs.target_motion import moving_situation_set
 from envs.trial import run_trial
 from experiments.plan_choice import choose_plan, ik_check
 from experiments.plan_options import PlanOptions

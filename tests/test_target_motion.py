@@ -11,6 +11,7 @@ import pytest
 
 import envs
 from envs.errors import SituationError
+from envs.moving_sets import moving_situation_set
 from envs.target_motion import (
     DELAY_S,
     DURATION_S,
@@ -18,7 +19,6 @@ from envs.target_motion import (
     MAX_TURN_RAD,
     TargetMotion,
     check_motion,
-    moving_situation_set,
     pose_change,
     sample_motion,
     second_situation,

@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from experiments import cliargs
+from experiments import cliargs, plan_args
 from experiments.errors import UsageError
 
 CHART_FILE = "evaluation.png"
@@ -41,8 +41,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         default=None,
         help="folder of training demos (index.json + .npz, or <task>/train/ inside it)",
     )
-    cliargs.add_plan_options(p, several=True, replan=True)
-    cliargs.add_scenario(p)
+    plan_args.add_plan_options(p, several=True, replan=True)
+    plan_args.add_scenario(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/evaluate")
     cliargs.add_jobs(p)
@@ -67,8 +67,8 @@ def run(args: argparse.Namespace) -> int:
     params = cliargs.method_params(args)
     cliargs.check_method_params(methods, params, tasks[0])
     which = cliargs.parse_situations(args.situations)
-    cliargs.check_scenario(which, args.scenario)
-    plan_options = cliargs.plan_options_list(args)  # bad rules fail before any recording
+    plan_args.check_scenario(which, args.scenario)
+    plan_options = plan_args.plan_options_list(args)  # bad rules fail before any recording
     if args.max_trials is not None and args.max_trials < 0:
         raise UsageError(f"--max-trials must be >= 0, got {args.max_trials}.")
     out = cliargs.writable_dir(args.out)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments import cliargs
+from experiments import cliargs, plan_args
 from experiments.errors import UsageError
 from experiments.results import save_npz_atomic
 
@@ -36,7 +36,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     p.add_argument("--index", type=int, default=0, help="situation index in the set (default 0)")
     p.add_argument("--plot", default=None, help="also write a 3-D plot to this PNG")
-    cliargs.add_plan_options(p)
+    plan_args.add_plan_options(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/trajectory.npz", "output .npz file")
     p.set_defaults(func=run)
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(
         spawn_key(args.seed, spec.task, spec.method, "generate", args.index)
     )
-    options = cliargs.plan_options(args)
+    options = plan_args.plan_options(args)
     chosen = choose_plan(
         motion, frames, rng, options, functools.partial(ik_check, spec.task, situation)
     )

@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from experiments import cliargs
+from experiments import cliargs, plan_args
 from experiments.errors import UsageError
 
 
@@ -64,7 +64,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         action="store_true",
         help="only rebuild tables and figures from the files in --out",
     )
-    cliargs.add_plan_options(p)
+    plan_args.add_plan_options(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, cliargs.DEFAULT_OUT)
     cliargs.add_jobs(p)
@@ -128,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
         repeats=repeats,
         n_augmented=n_augmented,
         video=not args.no_video,
-        plan=cliargs.plan_options(args),
+        plan=plan_args.plan_options(args),
         demos_dir=args.demos,
         method_params=params,
     )

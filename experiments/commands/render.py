@@ -6,7 +6,7 @@ import argparse
 from concurrent.futures import Executor
 from pathlib import Path
 
-from experiments import cliargs
+from experiments import cliargs, plan_args
 from experiments.errors import UsageError
 
 DEFAULT_SIZE = "640x480"
@@ -44,8 +44,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help=f"frames per simulated second (default {DEFAULT_FPS:g})",
     )
     p.add_argument("--camera", default="front", help=CAMERA_HELP)
-    cliargs.add_plan_options(p, replan=True)
-    cliargs.add_scenario(p)
+    plan_args.add_plan_options(p, replan=True)
+    plan_args.add_scenario(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, "results/videos/trial.mp4", "output .mp4 file")
     cliargs.add_jobs(p)
@@ -76,7 +76,7 @@ def trial_spec_from_args(  # type: ignore[no-untyped-def]
     params = cliargs.method_params(args)
     cliargs.check_method_params([method], params, task)
     which = cliargs.parse_situations(args.situations)
-    cliargs.check_scenario(which, args.scenario)
+    plan_args.check_scenario(which, args.scenario)
     sets = ("train", "validation") if which == "validation" else ("train",)
     given = Path(args.demos) if args.demos is not None else None
     if given is None or any(s != "train" and not (given / task / s).is_dir() for s in sets):
@@ -99,7 +99,7 @@ def trial_spec_from_args(  # type: ignore[no-untyped-def]
         which,
         demos,
         args.seed,
-        cliargs.plan_options(args),
+        plan_args.plan_options(args),
         params,
         scenario=args.scenario,
     )

@@ -6,7 +6,7 @@ import argparse
 import os
 import time
 
-from experiments import cliargs
+from experiments import cliargs, plan_args
 from experiments.errors import UsageError
 
 
@@ -33,7 +33,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         action="store_true",
         help="close the window when the replay ends (default: keep it open until closed)",
     )
-    cliargs.add_plan_options(p)
+    plan_args.add_plan_options(p)
     cliargs.add_seed(p)
     cliargs.add_out(p, None, "unused (for a uniform interface)")
     p.set_defaults(func=run)
