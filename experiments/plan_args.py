@@ -69,6 +69,11 @@ def add_scenario(p: argparse.ArgumentParser) -> None:
     )
 
 
+def scenario(args: argparse.Namespace) -> str:
+    """``--scenario``, ``static`` for commands (and namespaces) without it."""
+    return str(getattr(args, "scenario", "static"))
+
+
 def check_scenario(which: str | int, scenario: str) -> None:
     """A moving scenario needs a stored moving set or a count of sampled situations."""
     from envs.moving_sets import MOVING_SETS
@@ -82,9 +87,10 @@ def check_scenario(which: str | int, scenario: str) -> None:
 
 def default_replan(args: argparse.Namespace) -> str:
     """``--replan`` as given, else ``online`` in the moving scenario and ``none`` otherwise."""
-    if args.replan is not None:
-        return str(args.replan)
-    return "online" if getattr(args, "scenario", "static") == "moving" else DEFAULT_REPLAN
+    replan = getattr(args, "replan", None)  # commands without --replan: the default
+    if replan is not None:
+        return str(replan)
+    return "online" if scenario(args) == "moving" else DEFAULT_REPLAN
 
 
 def plan_options(args: argparse.Namespace) -> PlanOptions:

@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     params = cliargs.method_params(args)
     cliargs.check_method_params(methods, params, tasks[0])
     which = cliargs.parse_situations(args.situations)
-    plan_args.check_scenario(which, args.scenario)
+    plan_args.check_scenario(which, plan_args.scenario(args))
     plan_options = plan_args.plan_options_list(args)  # bad rules fail before any recording
     if args.max_trials is not None and args.max_trials < 0:
         raise UsageError(f"--max-trials must be >= 0, got {args.max_trials}.")
@@ -94,7 +94,14 @@ def run(args: argparse.Namespace) -> int:
             )
             for options in plan_options:
                 specs += evaluation_specs(
-                    task, methods, which, demos, args.seed, options, params, args.scenario
+                    task,
+                    methods,
+                    which,
+                    demos,
+                    args.seed,
+                    options,
+                    params,
+                    plan_args.scenario(args),
                 )
         report = run_evaluation(
             specs, out, executor=executor, jobs=jobs, max_trials=args.max_trials, progress=progress

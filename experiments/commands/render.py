@@ -76,7 +76,7 @@ def trial_spec_from_args(  # type: ignore[no-untyped-def]
     params = cliargs.method_params(args)
     cliargs.check_method_params([method], params, task)
     which = cliargs.parse_situations(args.situations)
-    plan_args.check_scenario(which, args.scenario)
+    plan_args.check_scenario(which, plan_args.scenario(args))
     sets = ("train", "validation") if which == "validation" else ("train",)
     given = Path(args.demos) if args.demos is not None else None
     if given is None or any(s != "train" and not (given / task / s).is_dir() for s in sets):
@@ -101,7 +101,7 @@ def trial_spec_from_args(  # type: ignore[no-untyped-def]
         args.seed,
         plan_args.plan_options(args),
         params,
-        scenario=args.scenario,
+        scenario=plan_args.scenario(args),
     )
     if not 0 <= args.index < len(specs):
         raise UsageError(f"--index must be in 0..{len(specs) - 1} for {which}, got {args.index}.")
