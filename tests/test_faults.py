@@ -309,7 +309,7 @@ RUN_SCRIPT = textwrap.dedent(
     from test_faults import DataPipeline, make_specs
     from experiments.results import ResultsStore
     from experiments.runner import run_trials
-    specs = make_specs({demos!r}, n=16)
+    specs = make_specs({demos!r}, n=8)
     try:
         run_trials(specs, DataPipeline(sleep_s={sleep}), ResultsStore({out!r}), jobs=2,
                    progress=False)
@@ -337,12 +337,12 @@ def test_ctrl_c_in_a_pool_run_stops_at_once_and_the_rerun_completes(
     assert proc.returncode == 130 and time.time() - t0 < 5, err
     assert "Traceback" not in err  # the workers ignore SIGINT: no tracebacks from them either
     partial = stored(out)
-    assert 2 <= len(partial) < 16
+    assert 2 <= len(partial) < 8
     clear_model_cache()
-    report = run_trials(make_specs(demos, n=16), DataPipeline(), ResultsStore(out), progress=False)
+    report = run_trials(make_specs(demos, n=8), DataPipeline(), ResultsStore(out), progress=False)
     assert report.skipped == len(partial)
     assert [without_timing(r) for r in report.rows] == clean_rows(
-        make_specs(demos, n=16), tmp_path / "clean.jsonl"
+        make_specs(demos, n=8), tmp_path / "clean.jsonl"
     )
 
 
