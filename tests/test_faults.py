@@ -303,8 +303,12 @@ def test_case4_ctrl_c_says_how_to_resume_and_exits_130(
 
 RUN_SCRIPT = textwrap.dedent(
     """
+    import signal
     import sys
     from pathlib import Path
+    # Ctrl-C as in a terminal, even when the test itself was started in the background (a
+    # non-interactive shell starts background jobs with SIGINT ignored, which children inherit).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     sys.path.insert(0, {tests!r})
     from test_faults import DataPipeline, make_specs
     from experiments.results import ResultsStore
