@@ -221,7 +221,8 @@ def plot_contact_sheet(
                 ax.imshow(imageio.imread(frames[j]))
             else:
                 ax.axis("off")
-        axes[i][0].set_ylabel(label(name.split(" ")[0]) + "\n" + name.split(" ")[-1], fontsize=8)
+        method, _, kind = name.partition(" ")  # e.g. "fwmg success", "fwmg online, moving target"
+        axes[i][0].set_ylabel(label(method) + "\n" + kind.replace(", ", "\n"), fontsize=8)
     if title:
         fig.suptitle(title.replace("_", " "))
     fig.tight_layout()
