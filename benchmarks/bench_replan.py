@@ -26,10 +26,10 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from bench_plan_choice import train_demos  # benchmarks/ is on the path of a script
 
 import envs
 from envs.moving_sets import moving_situation_set
-from experiments.demos import dataset_files
 from experiments.motion import fit_segmented
 from experiments.plan_choice import plan_candidates
 from experiments.plan_options import REPLAN_RATE_HZ, PlanOptions
@@ -38,18 +38,7 @@ from experiments.situations import situation_frames
 from experiments.trial_pipeline import online_replanner
 from fwmg import Frame
 
-ROOT = Path(__file__).resolve().parents[1]
 METHODS = ("fwmg", "tpgmm", "tpgmm-augmented")
-
-
-def train_demos(task: str, scratch: Path) -> list[str]:
-    cached = ROOT / "results" / "demos" / task / "train"
-    if (cached / "index.json").is_file():
-        return dataset_files(cached)
-    from envs.recording import record_dataset
-
-    record_dataset(task, "train", scratch / task / "train", seed=0)
-    return dataset_files(scratch / task / "train")
 
 
 def observed_frames(task: str, situation: envs.Situation, rate_hz: float) -> list[Frame]:

@@ -52,9 +52,14 @@ def test_stored_moving_sets_pair_with_the_static_ones_and_respect_the_bounds(tas
 
 
 def test_stored_moving_situations_pass_the_motion_checks() -> None:
+    refused = []
     for task in TASKS:
-        for m in moving_situation_set(task, "random20")[:3]:
-            check_motion(m)
+        for i, m in enumerate(moving_situation_set(task, "random20")[:3]):
+            try:
+                check_motion(m)
+            except SituationError as exc:
+                refused.append(f"{task}[{i}]: {exc}")
+    assert refused == []
 
 
 def test_sampling_is_deterministic_under_a_seed() -> None:
