@@ -123,7 +123,7 @@ class Episode:
         ):
             raise RuntimeError("Each arm's joints must be consecutive in the scene.")
         # The moving-target scenario: the left arm's move after the grasp (envs.target_motion).
-        self.motion = getattr(env.situation, "motion", None)
+        self.motion = env.situation.motion
         self.categories = geom_categories(m, ids)
         self.checks = get_task(task).checks
 
@@ -294,12 +294,7 @@ class Episode:
             apply(d)
             step2(m, d)
             if self.contact is None and any_alarm(d):
-                contact = offending_contact(
-                    m, d, self.ids, self.task, self.task_config, self.alarms
-                )
-                if contact is not None:
-                    self.contact = contact
-                    self.history.first_offending = contact
+                self._record_contact()
         q_right[:] = q_end
         return self._after_physics(t)
 
@@ -318,25 +313,26 @@ class Episode:
         q_left_d[:] = q_start
         self.qd_left_d[:] = qd_left
         q_right = self.q_right
-        apply = self.impedance.apply
+        apply, any_alarm = self.impedance.apply, self.screen.any_alarm
         for _ in range(self.n_sub):
             q_right += increment
             q_left_d += left_increment
             mujoco.mj_step1(m, d)
             apply(d)
             mujoco.mj_step2(m, d)
-            self._screen_contacts()
+            if self.contact is None and any_alarm(d):
+                self._record_contact()
         q_right[:] = q_end
         q_left_d[:] = q_stop
 
-    def _screen_contacts(self) -> None:
-        if self.contact is None and self.screen.any_alarm(self.data):
-            contact = offending_contact(
-                self.model, self.data, self.ids, self.task, self.task_config, self.alarms
-            )
-            if contact is not None:
-                self.contact = contact
-                self.history.first_offending = contact
+    def _record_contact(self) -> None:
+        """After the screen raised an alarm: keep the first offending contact, if there is one."""
+        contact = offending_contact(
+            self.model, self.data, self.ids, self.task, self.task_config, self.alarms
+        )
+        if contact is not None:
+            self.contact = contact
+            self.history.first_offending = contact
 
     def _after_physics(self, t: float) -> bool:
         """The end of a tick after its physics steps: instability, then a collision found."""

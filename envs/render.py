@@ -296,7 +296,7 @@ def render_trial(
         env.ids.right.tcp_site,
         fast,
     )
-    if overlay and getattr(situation, "motion", None) is not None:
+    if overlay and situation.motion is not None:
         from envs.target_motion import second_situation
         from envs.validation import situation_frames
 

@@ -67,16 +67,18 @@ MAX_DRAWS = 200
 """Draws :func:`sample_motion` makes before it gives up on a situation."""
 
 
+def _min_jerk(s: float) -> float:
+    """``envs.plan.min_jerk`` for one Python float (numpy's array power rounds differently in
+    the last bit, and the stored moving-target trials depend on these bits)."""
+    s = min(max(s, 0.0), 1.0)
+    return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
 def min_jerk_rate(s: float) -> float:
     """``d/ds (10 s^3 - 15 s^4 + 6 s^5)`` on [0, 1] (0 outside)."""
     if s <= 0.0 or s >= 1.0:
         return 0.0
     return 30.0 * s * s * (1.0 - s) ** 2
-
-
-def _min_jerk(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
 def _floats(value: Any, n: int, name: str) -> tuple[float, ...]:
@@ -198,6 +200,7 @@ def _sweep_contacts(situation: Situation) -> list[str]:
     instants (module docstring, rule 3)."""
     import mujoco
 
+    from envs.contacts import geom_label
     from envs.registry import get_task
     from envs.sampling import right_reach
     from envs.task_env import TaskEnv
@@ -246,13 +249,10 @@ def _sweep_contacts(situation: Situation) -> list[str]:
             g1, g2 = int(c.geom1), int(c.geom2)
             if c.dist < 0.0 and (g1 in moving or g2 in moving):
                 found.append(
-                    f"at s = {s:.2f}: {_label(m, g1)} / {_label(m, g2)} ({c.dist * 1e3:.1f} mm)"
+                    f"at s = {s:.2f}: {geom_label(m, g1)} / {geom_label(m, g2)} "
+                    f"({c.dist * 1e3:.1f} mm)"
                 )
     return found
-
-
-def _label(model: Any, g: int) -> str:
-    return model.geom(g).name or f"{model.body(model.geom_bodyid[g]).name}[{g}]"
 
 
 def moving_spec(task: str) -> TaskSpec:

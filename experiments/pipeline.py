@@ -19,7 +19,7 @@ from experiments.method_params import Params
 from experiments.plan_options import PlanOptions
 from experiments.results import ResultsStore, trial_key
 from experiments.runner import Pipeline, RunReport, TrialSpec, run_trials
-from experiments.situations import situations_of
+from experiments.situations import scenario_label, situations_of
 from experiments.tables import SuccessSummary, write_paired_table, write_success_tables
 from experiments.trial_pipeline import SimPipeline, trial_specs
 
@@ -91,8 +91,7 @@ def prepare_demos(
 def situation_label(which: str | int, scenario: str = "static") -> str:
     """The ``situation_set`` field of the trials: a set name, or ``sampledN``; ``-moving``
     appended in the moving scenario."""
-    name = which if isinstance(which, str) else f"sampled{which}"
-    return name if scenario == "static" else f"{name}-{scenario}"
+    return scenario_label(which if isinstance(which, str) else f"sampled{which}", scenario)
 
 
 def evaluation_specs(

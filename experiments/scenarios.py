@@ -16,6 +16,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from experiments.plan_options import PlanOptions
 from experiments.results import Row
 from experiments.stats import mcnemar_exact, wilson_interval
 from experiments.tables import read_rows, to_csv, to_markdown
@@ -38,7 +39,7 @@ COLUMNS = (
 def _outcomes(rows: Iterable[Row]) -> dict[tuple[str, str, str], dict[int, bool]]:
     out: dict[tuple[str, str, str], dict[int, bool]] = {}
     for r in rows:
-        replan = "online" if "online" in (r.get("variant") or "").split("+") else "none"
+        replan = PlanOptions.from_variant(r.get("variant") or "").replan
         out.setdefault((r["task"], r["method"], replan), {})[int(r["situation"])] = bool(
             r["success"]
         )

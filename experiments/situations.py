@@ -56,6 +56,16 @@ SCENARIOS = ("static", "moving")
 (``envs.target_motion``)."""
 
 
+def scenario_label(situation_set: str, scenario: str) -> str:
+    """A trial's ``situation_set`` in ``scenario``: the set's name, ``-moving`` appended."""
+    return situation_set if scenario == "static" else f"{situation_set}-{scenario}"
+
+
+def is_moving(situation_set: str) -> bool:
+    """Whether a trial's ``situation_set`` (:func:`scenario_label`) is of the moving scenario."""
+    return situation_set.endswith("-moving")
+
+
 def situations_of(
     task: str, which: str | int, seed: int, scenario: str = "static"
 ) -> list[Situation]:

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.results import Row, sort_rows
+from experiments.situations import is_moving
 from experiments.stats import mcnemar_exact, wilson_interval
 from experiments.table_format import fmt_number, fmt_percent, ordered, to_csv, to_markdown
 from fwmg.atomic_file import write_text_atomic
@@ -116,7 +117,7 @@ def summarise_trials(
                 dtw_n=len(dtws),
                 variant=v,
                 strict=sum(strict_success(r) for r in rs),
-                moving=all(str(r.get("situation_set", "")).endswith("-moving") for r in rs),
+                moving=all(is_moving(str(r.get("situation_set", ""))) for r in rs),
             )
         )
     return out

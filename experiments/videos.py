@@ -173,9 +173,11 @@ def render_examples(
             print(f"video {path.name} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
             continue
         done.append(Path(rendered.video))
-        label = f"{spec.method} online, moving target" if kind == MOVING_LABEL else kind
-        if kind != MOVING_LABEL:
-            label = f"{spec.method} {kind}"
+        label = (
+            f"{spec.method} online, moving target"
+            if kind == MOVING_LABEL
+            else f"{spec.method} {kind}"
+        )
         sheets.setdefault(spec.task, []).append((label, rendered.key_frames))
     for task, examples in sheets.items():
         done.append(plot_contact_sheet(examples, out / contact_sheet_name(task), task))
