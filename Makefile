@@ -1,15 +1,31 @@
 PY := .venv/bin/python
 VENV_STAMP := .venv/.installed
+LOCK := requirements.lock
+EXTRAS := test,dev,dmp,dask,datasets,dm
 
-.PHONY: test test-fast test-pythons run lint typecheck bench clean
+.PHONY: install lock check-lock test test-fast test-pythons run lint typecheck bench clean
 
-$(VENV_STAMP): pyproject.toml
+# The venv holds exactly the locked versions (requirements.lock, made from pyproject.toml by
+# `make lock`); fwmg itself is installed editable on top, without resolving anything.
+$(VENV_STAMP): pyproject.toml $(LOCK)
 	test -x $(PY) || python3 -m venv .venv
-	$(PY) -m pip install --upgrade pip
-	$(PY) -m pip install -e '.[test,dev,dmp,dask,datasets,dm]'
+	$(PY) -m pip install -q "pip==$$(sed -n 's/^pip==//p' $(LOCK))"
+	$(PY) -m pip install -q --no-deps -r $(LOCK)
+	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
+	$(PY) -m pip check
 	touch $(VENV_STAMP)
 
-test: $(VENV_STAMP)
+install: $(VENV_STAMP)
+
+# Refresh the lock with what PyPI serves now (LOCK_DATE=2026-12-15T00:00:00Z for another date).
+lock: $(VENV_STAMP)
+	PY=$(PY) tools/lock.sh $(LOCK_DATE)
+
+# The venv's versions against the lock, and the lock against pyproject.toml.
+check-lock: $(VENV_STAMP)
+	$(PY) -m tools.check_lock
+
+test: $(VENV_STAMP) check-lock
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 	$(PY) -m mypy

@@ -32,7 +32,7 @@ from experiments.demos import load_demonstrations
 from experiments.jdtw_tables import TABLE1_METHODS
 from experiments.motion import fit_segment_model, fit_transport, generate_transport, jdtw
 from experiments.results import ResultsStore, Row, save_npz_atomic, write_json_atomic
-from experiments.revision import code_revision
+from experiments.revision import code_revision, dependency_versions
 from experiments.segments import transport_segment
 from experiments.trial_spec import spawn_key
 from fwmg import method_settings
@@ -139,6 +139,7 @@ class AnalysisBlock:
         c.pop("out_dir")
         c["files"] = [_stamp(p) for p in (*self.train, *self.validation, *self.pool)]
         c["code_revision"] = code_revision()
+        c["versions"] = dependency_versions()
         return c
 
     def is_done(self) -> bool:

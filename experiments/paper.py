@@ -33,7 +33,7 @@ from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation
 from experiments.plan_options import PlanOptions
 from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
 from experiments.results import write_json_atomic
-from experiments.revision import code_revision
+from experiments.revision import code_revision, dependency_versions
 from experiments.trial_spec import TrialSpec
 
 
@@ -79,6 +79,7 @@ class PaperConfig:
         d["situation_set"] = situation_label(self.situations)
         d["variant"] = self.plan.variant
         d["code_revision"] = code_revision()
+        d["versions"] = dependency_versions()
         return d
 
 

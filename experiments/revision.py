@@ -7,12 +7,17 @@ Trial rows carry it (``code_revision``, part of their identity) and so do the J_
 block configs, so after any change of the code a rerun with the same ``--out`` redoes the work
 instead of reusing rows computed by other code; with the code unchanged it resumes. Code
 outside these (e.g. a method registered from your own package) is not hashed.
+
+The revision also covers the versions of the packages that decide the numbers
+(:data:`RESULT_PACKAGES`: the simulator, the IK and the numerics): a row made under another
+MuJoCo or mink version is stale and rerun. Rows and configs record them as ``versions``.
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+from importlib import metadata
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -21,6 +26,9 @@ SOURCES = ("fwmg", "envs", "experiments")
 
 LENGTH = 12
 """Hex digits of the revision kept."""
+
+RESULT_PACKAGES = ("mujoco", "mink", "numpy", "scipy")
+"""Distributions whose versions decide the results (recorded beside the code revision)."""
 
 
 def _files(folder: Path) -> list[Path]:
@@ -32,10 +40,24 @@ def _files(folder: Path) -> list[Path]:
 
 
 @functools.cache
+def dependency_versions() -> dict[str, str]:
+    """``{distribution: version}`` of :data:`RESULT_PACKAGES` ("not installed" where absent)."""
+    versions = {}
+    for name in RESULT_PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+@functools.cache
 def code_revision() -> str:
     """SHA-256 (first :data:`LENGTH` hex digits) of the paths and bytes of every file under
-    :data:`SOURCES`; the same in every process of a run."""
+    :data:`SOURCES` and of :func:`dependency_versions`; the same in every process of a run."""
     h = hashlib.sha256()
+    for name, version in dependency_versions().items():
+        h.update(f"{name}=={version}\0".encode())
     for name in SOURCES:
         for path in _files(ROOT / name):
             h.update(path.relative_to(ROOT).as_posix().encode())

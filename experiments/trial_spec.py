@@ -16,6 +16,7 @@ import numpy as np
 
 from experiments.identity import inputs_digest
 from experiments.results import Row, json_safe, trial_key
+from experiments.revision import dependency_versions
 from fwmg.errors import UnknownMethodError
 from fwmg.method_plugins import MethodOrigin
 
@@ -111,6 +112,7 @@ class TrialSpec:
             "seed": self.seed,
             "variant": self.variant,
             "code_revision": self.revision,
+            "versions": dependency_versions(),
             "inputs_sha256": self.inputs_sha256,
             "method_params": json_safe(dict(self.fit.params)),
         }

@@ -6,16 +6,17 @@ import json
 from pathlib import Path
 
 import gymnasium
-import h5py
 import numpy as np
 import pytest
-from scripted_plans import find_scripted_plan
 
-import envs
-from experiments.datasets import RobomimicWriter, demo_episode, env_args, replay_plan, step_dt_of
-from experiments.errors import UsageError
-from fwmg.demo_file import DemoRecord
-from fwmg.frames import Frame
+h5py = pytest.importorskip("h5py", reason="robomimic HDF5 needs the 'datasets' extra (h5py)")
+from scripted_plans import find_scripted_plan  # noqa: E402
+
+import envs  # noqa: E402
+from experiments.datasets import RobomimicWriter, demo_episode, env_args, replay_plan, step_dt_of  # noqa: E402
+from experiments.errors import UsageError  # noqa: E402
+from fwmg.demo_file import DemoRecord  # noqa: E402
+from fwmg.frames import Frame  # noqa: E402
 
 
 @pytest.mark.slow

@@ -35,6 +35,14 @@ from fwmg.atomic_file import write_atomic, write_text_atomic
 ROOT = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 
+try:
+    import movement_primitives  # noqa: F401
+
+    HAS_DMP = True
+except ImportError:
+    HAS_DMP = False
+needs_dmp = pytest.mark.skipif(not HAS_DMP, reason="--method dmp needs the 'dmp' extra")
+
 
 def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
@@ -424,6 +432,7 @@ def test_case7_tpgmm_warns_on_a_single_demo() -> None:
         TPGMM(n_components="auto").fit(demos[:2])  # its folds train on one demo, silently
 
 
+@needs_dmp
 def test_case7_render_with_demos_creates_no_results_folder(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -595,6 +604,7 @@ def _demo_content(folder: Path) -> dict[str, Any]:
     return out
 
 
+@needs_dmp
 def test_same_command_twice_gives_identical_rows_tables_and_demos(tmp_path: Path) -> None:
     argv = ["evaluate", "--task", "roller_on_holder", "--method", "dmp", "--situations", "1",
             "--jobs", "1", "--no-progress"]  # fmt: skip

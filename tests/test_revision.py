@@ -65,3 +65,24 @@ def test_protocol_trials_and_paper_config_carry_the_revision() -> None:
     assert [s.revision for s in specs] == [code] and code in specs[0].key
     assert specs[0].base_row()["code_revision"] == code
     assert PaperConfig(tasks=("flower_in_vase",)).to_dict()["code_revision"] == code
+    assert specs[0].base_row()["versions"] == revision.dependency_versions()
+    assert (
+        PaperConfig(tasks=("flower_in_vase",)).to_dict()["versions"]["mujoco"]
+        == (revision.dependency_versions()["mujoco"])
+    )
+
+
+def test_another_mujoco_or_mink_version_makes_a_new_revision(
+    tree: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A row made under another simulator or IK version is stale: the revision changes."""
+    first = hash_now()
+    real = revision.dependency_versions.__wrapped__()  # type: ignore[attr-defined]
+    assert set(real) == {"mujoco", "mink", "numpy", "scipy"}
+    assert all(v != "not installed" for v in real.values())
+    for name in real:
+        other = {**real, name: real[name] + ".post1"}
+        monkeypatch.setattr(revision, "dependency_versions", lambda other=other: other)
+        assert hash_now() != first, name
+    monkeypatch.setattr(revision, "dependency_versions", lambda: real)
+    assert hash_now() == first

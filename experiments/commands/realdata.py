@@ -122,8 +122,7 @@ def _reference_rows(
         ("first", lambda frames: 0),
     ]
     if full:
-        # mypy cannot infer a lambda with a default (k=k binds each index).
-        rules += [(str(k), lambda frames, k=k: k) for k in range(len(train))]  # type: ignore[misc]
+        rules += [(str(k), _fixed_reference(k)) for k in range(len(train))]
     rows = [
         _row(
             name,
@@ -146,6 +145,15 @@ def _reference_rows(
             }
         )
     return rows
+
+
+def _fixed_reference(k: int) -> Callable[[Sequence[Frame]], int]:
+    """The reference rule that always picks training demo ``k``."""
+
+    def rule(frames: Sequence[Frame]) -> int:
+        return k
+
+    return rule
 
 
 def _tpgmm_row(
