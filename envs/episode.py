@@ -215,6 +215,13 @@ class Episode:
                 ):
                     history.lift_off_time = t
                     self._set_alarms(after_lift_off=True, after_release=False)
+                elif (
+                    history.lift_off_time is not None
+                    and history.place_time is None
+                    and self.checks.in_target is not None
+                    and self.checks.in_target(m, d, self.ids, self.task_config)
+                ):
+                    history.place_time = t
 
     def _set_alarms(self, after_lift_off: bool, after_release: bool) -> None:
         self.alarms = alarm_matrix(self.categories, pair_table(after_lift_off, after_release))

@@ -85,11 +85,14 @@ class ExpertFailedError(RuntimeError):
 
 @dataclass(frozen=True, eq=False)
 class ExpertRun:
-    """One attempt of the expert: its plan, the trial outcome, and the demo if it succeeded."""
+    """One attempt of the expert: its plan, the trial outcome, the demo if it succeeded, how
+    many candidate plans it checked and whether the executed one passed the check."""
 
     plan: ExpertPlan
     outcome: TrialOutcome
     record: DemoRecord | None
+    checked: int = 0
+    feasible: bool = False
 
 
 SECOND_ROUND_SLOWDOWN = 0.6
@@ -106,6 +109,7 @@ def run_expert(
     config: ExpertConfig | None = None,
     metadata: dict[str, Any] | None = None,
     style: str = DEFAULT_STYLE,
+    trial: TrialConfig | None = None,
 ) -> ExpertRun:
     """Plan one demo in ``situation``, execute it with ``envs.run_trial``; never raises on failure.
 
@@ -114,12 +118,15 @@ def run_expert(
     plan that the arm can follow without touching the containers or the left arm
     (:func:`check_plan`), or else the one that gets furthest. ``style``
     (:data:`EXPERT_STYLES`) picks the default ``config`` and is recorded in the demo.
+    ``trial``: the trial's settings, checked and executed (``TrialConfig()``: with the
+    trial's retreat, as the protocol's demos were recorded; ``envs.trial.NO_RETREAT``: the
+    plan's own withdrawal is the end).
     """
     config = config or expert_config(task, style)
     env = make(task, situation)
     frames = list(env.frames)
     depth = exit_depth(env)
-    trial = TrialConfig()
+    trial = TrialConfig() if trial is None else trial
     # Room in the task's horizon for the trial's retreat and settling, plus a margin.
     max_duration = (
         float(env.config.horizon_s) - trial.retreat_duration_s - trial.settle_s - HORIZON_MARGIN_S
@@ -132,6 +139,7 @@ def run_expert(
         rotation_rate=config.rotation_rate * SECOND_ROUND_SLOWDOWN,
     )
     candidates = [(c, offset) for c in (config, slow) for offset in config.grasp_rotations]
+    checked, ok = 0, False
     for cfg, offset in candidates:
         candidate = plan_expert(
             env.tcp_pose(),
@@ -144,14 +152,16 @@ def run_expert(
             offset,
             max_duration=max_duration,
         )
-        check = check_plan(env, candidate, config.ik_tolerance)
+        check = check_plan(env, candidate, config.ik_tolerance, trial)
+        checked += 1
         if best is None or check.progress > best[0]:
             best = (check.progress, candidate)
         if check.ok:
+            ok = True
             break
     assert best is not None
     expert = best[1]
-    outcome = run_trial(task, situation, expert.plan, env=env)
+    outcome = run_trial(task, situation, expert.plan, config=trial, env=env)
     record = None
     if outcome.success:
         meta = {
@@ -168,7 +178,7 @@ def run_expert(
             **(metadata or {}),
         }
         record = demo_from_outcome(outcome, frames, expert.duration, meta)
-    return ExpertRun(expert, outcome, record)
+    return ExpertRun(expert, outcome, record, checked, ok)
 
 
 def record_expert_demo(

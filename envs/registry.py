@@ -8,6 +8,7 @@ from types import ModuleType
 from envs.errors import UnknownTaskError
 from envs.expert_config import ExpertConfig
 from envs.success import TaskChecks
+from envs.symmetry import TaskSymmetry
 from envs.tasks import flower_in_vase, roller_on_holder
 from envs.tasks.common import AnyTaskConfig, GeomDef, SituationRanges
 from fwmg.frames import Frame
@@ -22,7 +23,8 @@ class TaskSpec:
         config: The task's frozen config dataclass (``physics_dt``, ``control_dt``,
             ``horizon_s``, object sizes and masses, ``ranges``).
         module: The task module (``container_geoms``, ``object_geoms``, ``object_in_container``,
-            ``grasp_in_object``, ``left_tcp_in_container``, ``CHECKS``, ``EXPERT``).
+            ``grasp_in_object``, ``left_tcp_in_container``, ``CHECKS``, ``EXPERT``,
+            ``SYMMETRY``).
     """
 
     name: str
@@ -38,6 +40,11 @@ class TaskSpec:
     def expert(self) -> ExpertConfig:
         """The scripted expert's settings for this task (the module's ``EXPERT``)."""
         return self.module.EXPERT
+
+    @property
+    def symmetry(self) -> TaskSymmetry:
+        """The rotational symmetries of its bodies (the module's ``SYMMETRY``)."""
+        return self.module.SYMMETRY
 
     @property
     def ranges(self) -> SituationRanges:

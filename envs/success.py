@@ -26,6 +26,8 @@ current data, since the target moves with the left hand):
   roller's lower end face (the end face with the smaller ``z_C``) is more than 5 mm above the rod
   tip.
 * **Release**: the first open command after a grasp.
+* **Placement begins** (``place_time``): the first control tick after lift-off at which the
+  object is no longer out of the target: the lift-off test read in the target's frame.
 * **Flower in cavity** (``envs.tasks.flower_in_vase.flower_in_cavity``): the stem's lower
   end has ``-vase_height - 0.01 < z_C < -0.01`` m (at least 1 cm below the rim, not below
   the vase) and a distance ``r_C`` from the vase axis below the inner radius (3.1 cm).
@@ -119,6 +121,8 @@ class ContactHistory:
         grasp_time: First time the object was held after a close command.
         lift_off_time: First time after the grasp the object was out of the source.
         release_time: First open command after the grasp.
+        place_time: First time after lift-off the object was in the target's opening (not out
+            of the target: the lift-off test read in the target's frame).
         lost_time: Time the object was lost from the grasp before release.
         first_offending: The first offending contact.
     """
@@ -128,12 +132,14 @@ class ContactHistory:
     release_time: float | None = None
     lost_time: float | None = None
     first_offending: ContactEvent | None = None
+    place_time: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "grasp_time": self.grasp_time,
             "lift_off_time": self.lift_off_time,
             "release_time": self.release_time,
+            "place_time": self.place_time,
             "lost_time": self.lost_time,
             "first_offending": None
             if self.first_offending is None
@@ -181,11 +187,14 @@ class TaskChecks:
         target_contact_allowed: (model, data, ids, config, contact point (3,) world) -> an
             object-target contact before release is resting contact inside the target.
         placed: (model, data, ids, config) -> the object is placed in/on the target.
+        in_target: (model, data, ids, config) -> the object has entered the target's opening
+            (the placement stage has begun); None: the stage is not told apart.
     """
 
     out_of_source: Callable[..., bool]
     target_contact_allowed: Callable[..., bool]
     placed: Callable[..., bool]
+    in_target: Callable[..., bool] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
 

@@ -6,7 +6,8 @@ Timeline of a trial (simulation time from 0):
    (``envs.control``) tracks it: IK at the control rate, joint impedance at the physics rate,
    the gripper actuator commanded open (``scene.GRIPPER_OPEN``) or closed (``GRIPPER_CLOSED``).
 2. After the plan, if its last gripper command is open and a release happened, the TCP retreats
-   along its own tool -z axis by ``retreat_distance`` (minimum-jerk, ``retreat_duration_s``).
+   along its own tool -z axis by ``retreat_distance`` (minimum-jerk, ``retreat_duration_s``);
+   not under :data:`NO_RETREAT`, for plans that end with their own withdrawal.
 3. The arm then holds for ``settle_s`` (1 s) and the success predicate is evaluated
    (``envs.success.judge``).
 
@@ -66,7 +67,8 @@ class TrialConfig:
         control: Controller settings; ``control.control_dt`` is replaced by the task's
             ``control_dt`` when ``use_task_rates``.
         timing: Limits used to time an untimed plan.
-        retreat_distance: Retreat along the tool -z axis after the final release, m.
+        retreat_distance: Retreat along the tool -z axis after the final release, m; 0: none
+            (the plan has its own withdrawal: ``NO_RETREAT``).
         retreat_duration_s: Duration of the retreat, s.
         settle_s: Hold after the retreat before the success check, s.
         horizon_s: Longest trial, s; None uses the task's ``horizon_s``.
@@ -88,6 +90,11 @@ class TrialConfig:
     max_joint_speed: float = 50.0
     stop_on_failure: bool = True
     use_task_rates: bool = True
+
+
+NO_RETREAT = TrialConfig(retreat_distance=0.0)
+"""The trial of a plan that ends with its own withdrawal (``experiments.plan_rules``'s shared
+rules): no retreat after the plan."""
 
 
 def _plan_from(plan: Any) -> Plan:
@@ -134,7 +141,8 @@ def schedule_plan(timed: TimedPlan, dt: float, config: TrialConfig) -> Schedule:
     t_plan = np.arange(n_plan) * dt
     P, Q, G = timed.sample(t_plan)
     released = bool(G[-1] == 0.0 and np.any(G == 1.0))
-    n_ret = math.ceil(config.retreat_duration_s / dt) if released else 0
+    retreats = released and config.retreat_distance > 0
+    n_ret = math.ceil(config.retreat_duration_s / dt) if retreats else 0
     n_settle = math.ceil(config.settle_s / dt)
     s = np.arange(1, n_ret + 1) / max(n_ret, 1)
     P_ret = _retreat_poses(P[-1], Q[-1], config.retreat_distance, s)

@@ -12,6 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from envs.contacts import ContactEvent
 from envs.episode import EpisodeRows
+from envs.failure_stage import row_stage
 from fwmg.quaternion import WXYZ_FROM_XYZW, continuous, normalise
 
 if TYPE_CHECKING:
@@ -91,6 +92,8 @@ class TrialOutcome:
         events: Grasp / lift-off / release / loss times (``ContactHistory.to_dict``).
         detail: A sentence on why the trial failed (or None).
         build_time_s: Wall time to build the scene and the controller.
+        stage: (in :meth:`to_dict`) the stage of the first failure
+            (``envs.failure_stage``), None on success.
         replan: With online re-generation (``envs.replanning``), its rate, number of replans,
             latency and largest plan change; None for an open-loop trial.
     """
@@ -124,6 +127,7 @@ class TrialOutcome:
             "detail": self.detail,
             "build_time_s": self.build_time_s,
         }
+        out["stage"] = row_stage(out)
         if self.replan is not None:  # open-loop outcomes keep their dicts
             out["replan"] = dict(self.replan)
         if include_log:

@@ -15,6 +15,7 @@ from concurrent.futures import Executor
 from pathlib import Path
 
 from experiments.errors import UsageError
+from experiments.expert_method import EXPERT_METHOD
 from experiments.method_params import Params, parse_method_params
 
 DEFAULT_OUT = "results"
@@ -96,6 +97,8 @@ def check_method_params(methods: Sequence[str], params: Params, task: str) -> No
     from experiments.protocol import make_method
 
     for m in methods:
+        if m == EXPERT_METHOD:
+            continue  # the expert takes no parameters
         try:
             make_method(m, task, 0, **dict(params))
         except Exception as exc:
@@ -162,8 +165,9 @@ def _load_method(name: str) -> str:
 
 def resolve_methods(value: str | None, default: Sequence[str] | None = None) -> list[str]:
     """Method names from ``M``, ``M1,M2`` or ``all`` (registered and installed plug-in
-    methods); each ``M`` may be an import path ``package.module:ClassName``. Unknown names and
-    paths that cannot be loaded say what was wrong."""
+    methods); each ``M`` may be an import path ``package.module:ClassName``, or ``expert``
+    (the scripted expert re-planned in each situation, ``experiments.expert_method``; not in
+    ``all``). Unknown names and paths that cannot be loaded say what was wrong."""
     if value is None:
         return list(default) if default is not None else method_names()
     names = method_names() if value == "all" else _split(value)
@@ -171,7 +175,7 @@ def resolve_methods(value: str | None, default: Sequence[str] | None = None) -> 
         raise UsageError(
             f"no method given; valid methods are {', '.join(method_names())} (or all)."
         )
-    return [_load_method(n) for n in dict.fromkeys(names)]
+    return [n if n == EXPERT_METHOD else _load_method(n) for n in dict.fromkeys(names)]
 
 
 def parse_situations(value: str) -> str | int:

@@ -103,20 +103,23 @@ def choose_dataset_plan(
     motion: FittedMotion, task: str, situation: Situation, rng: np.random.Generator
 ) -> tuple[Plan, ChosenPlan]:
     """The ``envs.Plan`` the protocol would execute in ``situation`` (default ``PlanOptions``:
-    the feasible rule, the trial's IK as the check) and the ``ChosenPlan`` it comes from."""
+    the shared rules, the feasible rule with the one plan check) and the ``ChosenPlan`` it
+    comes from."""
     import envs
     from envs.plan import Plan
-    from experiments.plan_choice import choose_plan, ik_check
+    from experiments.plan_choice import choose_plan
     from experiments.plan_options import PlanOptions
+    from experiments.plan_rules import plan_check_for
     from experiments.situations import situation_frames
 
     scene = envs.make(task, situation)
+    options = PlanOptions()
     chosen = choose_plan(
         motion,
         situation_frames(task, situation, scene),
         rng,
-        PlanOptions(),
-        lambda: ik_check(task, situation, scene),
+        options,
+        plan_check_for(options.rules, task, situation, scene),
     )
     return Plan.from_trajectory(chosen.trajectory), chosen
 

@@ -18,6 +18,7 @@ import numpy as np
 from experiments.results import Row
 from experiments.stats import Interval, bootstrap_mean_interval
 from experiments.table_format import fmt_percent, ordered, round_or_none, to_csv, to_markdown
+from experiments.table_protocol import table1_protocol
 from fwmg.atomic_file import write_text_atomic
 
 PAPER_TABLE1: dict[tuple[str, str, str], float] = {
@@ -195,7 +196,9 @@ TABLE1_COLUMNS = (
 def write_table1(
     rows: Iterable[Row], out_dir: str | Path, task_order: Sequence[str] = ()
 ) -> list[Table1Row]:
-    """Write ``table1.csv`` and ``table1.md`` (ours next to the paper's); return the rows."""
+    """Write ``table1.csv`` and ``table1.md`` (ours next to the paper's, after the protocol:
+    ``experiments.table_protocol.table1_protocol``); return the rows."""
+    rows = list(rows)
     t1 = table1(rows, task_order)
     records = [
         {
@@ -254,5 +257,6 @@ def write_table1(
         f"{n_pairs} pairs: mean [95% bootstrap] (% of TP-GMM)",
         "paper J_DTW (% of TP-GMM)",
     ]
-    write_text_atomic(out / "table1.md", to_markdown(header, body))
+    text = f"{table1_protocol(rows)}\n\n{to_markdown(header, body)}"
+    write_text_atomic(out / "table1.md", text)
     return t1

@@ -3,7 +3,7 @@
 The file holds everything generation needs: the method (a name or an import path
 ``package.module:ClassName``, with where its code came from: ``method_origin``), its parameters
 and settings, the seed,
-the segment layout (``SEGMENT_FRAMES``), the reference demos themselves (each demo file's bytes,
+the segment layout (``EXECUTION_SEGMENT_FRAMES``), the reference demos themselves (each demo file's bytes,
 base64, with its SHA-256), the transport model's weights, the package versions, and a SHA-256
 of all of it (``content_sha256``). Loading needs no demo files: it checks the checksum (a
 corrupted or edited file is refused), rebuilds the demos from the file and refits them
@@ -28,7 +28,7 @@ from experiments.errors import UsageError
 from experiments.method_params import freeze
 from experiments.motion import FittedMotion, fit_segmented, fit_transport
 from experiments.results import write_json_atomic
-from experiments.segments import SEGMENT_FRAMES
+from experiments.segments import EXECUTION_SEGMENT_FRAMES
 from experiments.trial_spec import FitSpec
 from fwmg import method_origin, method_settings
 
@@ -71,7 +71,7 @@ def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]
         "demos": [Path(p).name for p in spec.demos],
         "demo_sha256": [sha256(p) for p in spec.demos],
         "demo_files": [base64.b64encode(Path(p).read_bytes()).decode() for p in spec.demos],
-        "segment_frames": [list(f) for f in SEGMENT_FRAMES],
+        "segment_frames": [list(f) for f in EXECUTION_SEGMENT_FRAMES],
         "packages": package_versions(),
         "method_origin": method_origin(spec.method).to_dict(),
         "fit_time_s": fit_time,

@@ -2,7 +2,7 @@
 
 - **Fitting for execution** (:func:`fit_segmented`): the method's full motion through
   ``fwmg.Segmented``, one method per segment (reach frames (start, source), transport frames
-  (source, target)); the methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos.
+  (source, target), withdrawal frames (target, target)); the methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos.
 - **J_DTW** (the paper's metric, ``fwmg.dtw_distance`` on positions) is computed on the
   transport-and-place segment: methods are fitted on the training demos' transport segments
   (:func:`fit_transport`) and generate in a demo's (source, target) frames.
@@ -20,7 +20,12 @@ from numpy.typing import NDArray
 
 import fwmg
 from experiments.demos import load_demonstrations
-from experiments.segments import SEGMENT_FRAMES, segments, transport_segment
+from experiments.segments import (
+    EXECUTION_SEGMENT_FRAMES,
+    SEGMENT_FRAMES,
+    segments,
+    transport_segment,
+)
 from experiments.situations import SimSituationSampler
 from experiments.trial_spec import FitSpec, spawn_key
 from fwmg import Demonstration, Frame, Trajectory
@@ -63,11 +68,11 @@ def make_method(
 def segment_factories(
     name: str, task: str, seed: int, params: dict[str, Any]
 ) -> list[Callable[[], Any]]:
-    """One picklable factory per segment of :data:`SEGMENT_FRAMES` for ``fwmg.Segmented``:
-    :func:`make_method` wired for that segment's frames."""
+    """One picklable factory per segment of :data:`EXECUTION_SEGMENT_FRAMES` for
+    ``fwmg.Segmented``: :func:`make_method` wired for that segment's frames."""
     return [
         functools.partial(make_method, name, task, seed, tuple(frames), **params)
-        for frames in SEGMENT_FRAMES
+        for frames in EXECUTION_SEGMENT_FRAMES
     ]
 
 
@@ -82,14 +87,15 @@ class FittedMotion:
     _segments: list[list[Demonstration]] | None = None
 
     def demo_segments(self) -> list[list[Demonstration]]:
-        """Each demo's segments (reach, transport), split on first use."""
+        """Each demo's segments (reach, transport, withdrawal), split on first use."""
         if self._segments is None:
             self._segments = [segments(d) for d in self.demos]
         return self._segments
 
     def learned_orientations(self) -> list[Any]:
-        """One ``fwmg.LearnedOrientation`` per segment, fitted on the demos' segments (aligned
-        by the paper's frame-weighted fit of the segment, whatever the method), on first use."""
+        """One ``fwmg.LearnedOrientation`` per paper segment (reach, transport), fitted on the
+        demos' segments (aligned by the paper's frame-weighted fit of the segment, whatever the
+        method), on first use. (The withdrawal, in one frame, has nothing to blend.)"""
         if self._learned is None:
             split = self.demo_segments()
             self._learned = [
@@ -112,7 +118,7 @@ def fit_segmented(spec: FitSpec) -> FittedMotion:
         method = make_method(spec.method, spec.task, spec.seed, (0, 1, 2), **dict(spec.params))
         return FittedMotion(spec=spec, model=method.fit(demos), demos=demos)
     factories = segment_factories(spec.method, spec.task, spec.seed, dict(spec.params))
-    model = fwmg.Segmented(factories, segment_frames=SEGMENT_FRAMES).fit(demos)
+    model = fwmg.Segmented(factories, segment_frames=EXECUTION_SEGMENT_FRAMES).fit(demos)
     return FittedMotion(spec=spec, model=model, demos=demos)
 
 

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 import fwmg
 from experiments.plan_options import DEFAULT_ORIENTATION
-from experiments.segments import SEGMENT_FRAMES, TRANSPORT, segment_slices
+from experiments.segments import EXECUTION_SEGMENT_FRAMES, TRANSPORT, segment_slices
 from fwmg import Demonstration, Frame, Trajectory
 
 
@@ -41,6 +41,7 @@ def with_orientations(
     rule: str = DEFAULT_ORIENTATION,
     reference: int | None = None,
     learned: Sequence[Any] | None = None,
+    withdrawal: bool = False,
 ) -> Trajectory:
     """``traj`` with orientations by ``rule`` (:data:`fwmg.ORIENTATION_RULES`), per segment from one
     reference demo: ``reference``, or by default the training demo nearest to the new
@@ -54,7 +55,10 @@ def with_orientations(
         rule: one of :data:`fwmg.ORIENTATION_RULES`.
         reference: index of the demo to take the orientations from (the transport segment's
             reference), or None.
-        learned: one ``fwmg.LearnedOrientation`` per segment (rule ``learned`` only).
+        learned: one ``fwmg.LearnedOrientation`` per paper segment (rule ``learned`` only;
+            the withdrawal, in one frame, gets the ``slerp`` rule's).
+        withdrawal: ``traj`` goes on after the release with a withdrawal segment (frames
+            target, target), oriented from the same reference's.
     """
     orient = fwmg.orientation_rule(rule)
     if orient.keeps_method and traj.orientations is not None:
@@ -64,20 +68,19 @@ def with_orientations(
     split = demo_segments
     # One reference for both segments: the grasp orientation relative to a symmetric container
     # differs between demos, so mixing references would make the hand turn at the grasp.
-    a, b = SEGMENT_FRAMES[TRANSPORT]
+    a, b = EXECUTION_SEGMENT_FRAMES[TRANSPORT]
     ref = reference
     if ref is None:
         ref = orientation_reference_order([s[TRANSPORT] for s in split], [frames[a], frames[b]])[0]
-    for k, part in enumerate(segment_slices(traj.gripper, n)):
+    for k, part in enumerate(segment_slices(traj.gripper, n, 3 if withdrawal else 2)):
         if part.stop - part.start == 0:
             continue
-        a, b = SEGMENT_FRAMES[k]
-        Q[part] = orient.segment(
-            split[ref][k],
-            [frames[a], frames[b]],
-            traj.positions[part],
-            None if learned is None else learned[k],
-        )
+        a, b = EXECUTION_SEGMENT_FRAMES[k]
+        fitted = None if learned is None or k >= len(learned) else learned[k]
+        segment = orient.segment
+        if orient.name == "learned" and fitted is None:
+            segment = fwmg.orientation_rule("slerp").segment
+        Q[part] = segment(split[ref][k], [frames[a], frames[b]], traj.positions[part], fitted)
     return Trajectory(
         positions=traj.positions,
         orientations=Q,

@@ -18,8 +18,10 @@ from experiments.demos import ProtocolDemos, record_protocol_demos
 from experiments.method_params import Params
 from experiments.plan_options import PlanOptions
 from experiments.results import ResultsStore, trial_key
+from experiments.rules_tables import write_rules_table
 from experiments.runner import Pipeline, RunReport, TrialSpec, run_trials
 from experiments.situations import scenario_label, situations_of
+from experiments.table_protocol import rows_protocol
 from experiments.tables import SuccessSummary, write_paired_table, write_success_tables
 from experiments.trial_pipeline import SimPipeline, trial_specs
 
@@ -152,7 +154,9 @@ def write_evaluation_tables(
     method_order: Sequence[str] = (),
 ) -> list[SuccessSummary]:
     """Tables of the trials ``specs`` read back from ``out/trials.jsonl``."""
-    return write_success_tables(_rows_of(out, specs), out, stem, task_order, method_order)
+    rows = _rows_of(out, specs)
+    protocol = rows_protocol(rows, _demo_names(specs))
+    return write_success_tables(rows, out, stem, task_order, method_order, protocol)
 
 
 def write_paired_tables(
@@ -163,7 +167,28 @@ def write_paired_tables(
     method_order: Sequence[str] = (),
 ) -> Path:
     """``<stem>.md``/``.csv``: exact McNemar tests of fwmg against the other methods."""
-    return write_paired_table(_rows_of(out, specs), out, stem, task_order, method_order)
+    rows = _rows_of(out, specs)
+    protocol = rows_protocol(rows, _demo_names(specs))
+    return write_paired_table(rows, out, stem, task_order, method_order, protocol)
+
+
+def write_rules_tables(
+    out: Path,
+    specs: Sequence[TrialSpec],
+    stem: str = "rules_paired",
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+) -> Path:
+    """``<stem>.md``/``.csv``: each method under the ``shared`` against the ``paper`` plan
+    rules on the same situations (exact McNemar, ``experiments.rules_tables``)."""
+    rows = _rows_of(out, specs)
+    protocol = rows_protocol(rows, _demo_names(specs))
+    return write_rules_table(rows, out, stem, task_order, method_order, protocol)
+
+
+def _demo_names(specs: Sequence[TrialSpec]) -> dict[str, list[str]]:
+    """The training demo files' names per task."""
+    return {s.task: [Path(p).name for p in s.fit.demos] for s in specs}
 
 
 def _rows_of(out: Path, specs: Sequence[TrialSpec]) -> list[dict[str, Any]]:

@@ -1,5 +1,5 @@
-"""Command-line arguments of the plans' rules and the scenario: ``--orientation``,
-``--reference``, ``--replan`` (``experiments.plan_options``) and ``--scenario``
+"""Command-line arguments of the plans' rules and the scenario: ``--plan-rules``,
+``--orientation``, ``--reference``, ``--replan`` (``experiments.plan_options``) and ``--scenario``
 (``experiments.situations``)."""
 
 from __future__ import annotations
@@ -9,9 +9,11 @@ import argparse
 from experiments.errors import UsageError
 from experiments.plan_options import (
     DEFAULT_ORIENTATION,
+    DEFAULT_PLAN_RULES,
     DEFAULT_REFERENCE,
     DEFAULT_REPLAN,
     ORIENTATION_RULES,
+    PLAN_RULES,
     REFERENCE_RULES,
     REPLAN_RULES,
     PlanOptions,
@@ -34,6 +36,16 @@ def add_plan_options(
         "authors' code: hold, slerp over 40-60%% of the samples, hold), method (the method's "
         "own where it has one) or learned (fitted on the demos' orientations: the frames' rigid "
         "predictions blended on SO(3))",
+    )
+    p.add_argument(
+        "--plan-rules",
+        default=DEFAULT_PLAN_RULES,
+        choices=None if several else PLAN_RULES,
+        help="rule set of every method's plans (and the expert's): shared (default; one "
+        "reference demo per candidate for positions and orientations, the symmetric source's "
+        "equivalent yaws, the generated withdrawal, the one plan check of IK and clearance) or "
+        "paper (the rules before: per-segment references with the transport's orientations, "
+        "the source's yaw as given, a fixed 8 cm retreat, an IK-only check)",
     )
     p.add_argument(
         "--reference",
@@ -96,19 +108,28 @@ def default_replan(args: argparse.Namespace) -> str:
 def plan_options(args: argparse.Namespace) -> PlanOptions:
     """The :class:`PlanOptions` of ``--orientation``, ``--reference`` and ``--replan``."""
     return PlanOptions(
-        orientation=args.orientation, reference=args.reference, replan=default_replan(args)
+        orientation=args.orientation,
+        reference=args.reference,
+        replan=default_replan(args),
+        rules=plan_rules(args),
     )
 
 
+def plan_rules(args: argparse.Namespace) -> str:
+    """``--plan-rules``, the default for commands (and namespaces) without it."""
+    return str(getattr(args, "plan_rules", DEFAULT_PLAN_RULES))
+
+
 def plan_options_list(args: argparse.Namespace) -> list[PlanOptions]:
-    """Every combination of the comma lists ``--orientation``, ``--reference`` and
-    ``--replan``."""
+    """Every combination of the comma lists ``--plan-rules``, ``--orientation``,
+    ``--reference`` and ``--replan``."""
     out = []
     replans = default_replan(args)
     for flag, values, valid in (
         ("--orientation", args.orientation, ORIENTATION_RULES),
         ("--reference", args.reference, REFERENCE_RULES),
         ("--replan", replans, REPLAN_RULES),
+        ("--plan-rules", plan_rules(args), PLAN_RULES),
     ):
         unknown = [v for v in values.split(",") if v not in valid]
         if unknown or not values:
@@ -116,8 +137,9 @@ def plan_options_list(args: argparse.Namespace) -> list[PlanOptions]:
                 f"{flag} {values!r}: unknown rule {unknown[0] if unknown else ''!r}; valid: "
                 f"{', '.join(valid)} (or a comma list of them)."
             )
-    for o in dict.fromkeys(args.orientation.split(",")):
-        for r in dict.fromkeys(args.reference.split(",")):
-            for p in dict.fromkeys(replans.split(",")):
-                out.append(PlanOptions(orientation=o, reference=r, replan=p))
+    for rules in dict.fromkeys(plan_rules(args).split(",")):
+        for o in dict.fromkeys(args.orientation.split(",")):
+            for r in dict.fromkeys(args.reference.split(",")):
+                for p in dict.fromkeys(replans.split(",")):
+                    out.append(PlanOptions(orientation=o, reference=r, replan=p, rules=rules))
     return out

@@ -13,9 +13,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+import fwmg
 from experiments.motion import FittedMotion
 from experiments.orientations import orientation_reference_order, with_orientations
 from experiments.plan_options import DEFAULT_ORIENTATION, PlanOptions
+from experiments.plan_rules import shared_order, source_step, turned_source
 from experiments.segments import SEGMENT_FRAMES, TRANSPORT
 from fwmg import Demonstration, Frame, Trajectory
 from fwmg.trajectory import gripper_closed
@@ -68,39 +70,102 @@ class PlanCandidate:
         segments: the reference demo of each segment, for methods that transform one (the
             frame-weighted family); None for the others (TP-GMM, DMP, plugged-in methods),
             whose positions do not depend on a reference.
-        orientation: the demo the plan's orientations come from (the transport segment's
-            reference where there is one).
+        orientation: the demo the plan's orientations come from.
+        source_turn: the turn (rad) of the situation's source frame about its axis to the
+            equivalent frame the method is given (``experiments.plan_rules``); None: the
+            frame as given (the ``paper`` rules).
+        yaw_offset: the turned source's yaw minus the orientation demo's source yaw (rad).
+        withdrawal: the plan goes on with the generated withdrawal (``shared`` rules); else
+            it ends at the release with the demos' hold (``paper`` rules).
     """
 
     segments: tuple[int, ...] | None
     orientation: int
+    source_turn: float | None = None
+    yaw_offset: float | None = None
+    withdrawal: bool = False
 
     @property
     def is_first(self) -> bool:
         """Every reference is demo 0 (the authors' rule)."""
         return self.orientation == 0 and all(r == 0 for r in self.segments or ())
 
+    def frames_for(self, frames: Sequence[Frame]) -> list[Frame]:
+        """The situation's frames as the method sees them for this candidate."""
+        if self.source_turn is None:
+            return list(frames)
+        return turned_source(frames, self.source_turn)
+
     def row_fields(self) -> dict[str, Any]:
-        return {
+        out: dict[str, Any] = {
             "reference": None if self.segments is None else list(self.segments),
             "orientation_reference": self.orientation,
         }
+        if self.source_turn is not None:  # the paper rules' rows keep their fields
+            out["source_turn_deg"] = round(float(np.degrees(self.source_turn)), 6)
+            out["yaw_offset_deg"] = round(float(np.degrees(self.yaw_offset or 0.0)), 6)
+        return out
 
 
-def plan_candidates(motion: FittedMotion, frames: Sequence[Frame]) -> list[PlanCandidate]:
-    """Every method's candidate plans, nearest first: for the frame-weighted family the choices
-    of one reference demo per segment (``fwmg.Segmented.reference_candidates``), orientations
-    from the transport reference; for every other method the demo its orientations come from
-    (:func:`orientation_reference_order` in the transport frames)."""
+def plan_candidates(
+    motion: FittedMotion, frames: Sequence[Frame], rules: str = "paper"
+) -> list[PlanCandidate]:
+    """Every method's candidate plans under ``rules``, in the order they are tried.
+
+    ``shared`` (``experiments.plan_rules``): one demo and one equivalent source frame per
+    candidate, the same order for every method. ``paper``: for the frame-weighted family the
+    choices of one reference demo per paper segment (``fwmg.Segmented.reference_candidates``),
+    orientations from the transport reference; for every other method the demo its
+    orientations come from (:func:`orientation_reference_order` in the transport frames).
+    """
     per_segment = getattr(motion.model, "reference_candidates", None)
-    choices = [] if per_segment is None else list(per_segment(list(frames)))
+    segmented = isinstance(motion.model, fwmg.Segmented)
+    if rules == "shared":
+        choices = [] if per_segment is None else list(per_segment(list(frames)))
+        n = len(choices[0]) if choices else 0
+        shared = shared_order(motion.demos, frames, source_step(motion.spec.task))
+        return [
+            PlanCandidate((r,) * n if n else None, r, turn, offset, withdrawal=True)
+            for r, turn, offset in shared
+        ]
+    if per_segment is not None and segmented:
+        choices = list(per_segment(list(frames), len(SEGMENT_FRAMES)))
+    else:
+        choices = [] if per_segment is None else list(per_segment(list(frames)))
     if choices:
-        # The transport segment's reference (the last; a whole-demo model has one reference).
+        # The transport segment's reference (a whole-demo model has one reference).
         return [PlanCandidate(tuple(c), int(c[-1])) for c in choices]
     a, b = SEGMENT_FRAMES[TRANSPORT]
     transports = [s[TRANSPORT] for s in motion.demo_segments()]
     order = orientation_reference_order(transports, [frames[a], frames[b]])
     return [PlanCandidate(None, i) for i in order]
+
+
+def until_release(traj: Trajectory) -> Trajectory:
+    """``traj`` up to and including its release point (the first open point after the first
+    close): a segmented motion without its withdrawal segment."""
+    if traj.gripper is None:
+        return traj
+    closed = gripper_closed(traj.gripper)
+    first = np.flatnonzero(closed)
+    if not first.size:
+        return traj
+    reopened = np.flatnonzero(~closed[first[0] :])
+    if not reopened.size:
+        return traj
+    m = int(first[0] + reopened[0]) + 1
+
+    def cut(a: Any) -> Any:
+        return None if a is None else a[:m]
+
+    return Trajectory(
+        positions=traj.positions[:m],
+        orientations=cut(traj.orientations),
+        gripper=cut(traj.gripper),
+        time=cut(traj.time),
+        covariances=cut(traj.covariances),
+        progress=cut(traj.progress),
+    )
 
 
 def generate_motion(
@@ -110,27 +175,45 @@ def generate_motion(
     orientation: str = DEFAULT_ORIENTATION,
     candidate: PlanCandidate | None = None,
 ) -> Trajectory:
-    """The full motion for ``frames``: reach + transport positions from the method, gripper
-    from the segments, orientations by the rule ``orientation`` (:data:`fwmg.ORIENTATION_RULES`)
-    from the candidate's orientation reference, then the demos' hold after the release.
+    """The full motion for ``frames``, in the candidate's frames (``frames_for``): positions
+    from the method, gripper from the segments, orientations by the rule ``orientation``
+    (:data:`fwmg.ORIENTATION_RULES`) from the candidate's orientation reference; then the
+    generated withdrawal (``candidate.withdrawal``) or, cut at the release, the demos' hold.
 
-    ``candidate``: one of :func:`plan_candidates` (None: the first, the nearest).
+    ``candidate``: one of :func:`plan_candidates` (None: the first of the ``paper`` rules).
     """
     if candidate is None:
         candidate = plan_candidates(motion, frames)[0]
+    frames = candidate.frames_for(frames)
     if candidate.segments is None:
         traj = motion.model.generate(list(frames), rng=rng)
     else:
-        traj = motion.model.generate(list(frames), rng=rng, references=list(candidate.segments))
+        references = list(candidate.segments)
+        n_methods = len(getattr(motion.model, "methods", references))
+        # the paper rules choose the paper segments' references; the withdrawal (cut off
+        # below) takes the transport's
+        references += references[-1:] * (n_methods - len(references))
+        traj = motion.model.generate(list(frames), rng=rng, references=references)
+    if not candidate.withdrawal and isinstance(motion.model, fwmg.Segmented):
+        traj = until_release(traj)
     learned = motion.learned_orientations() if orientation == "learned" else None
     traj = with_orientations(
-        traj, frames, motion.demo_segments(), orientation, candidate.orientation, learned
+        traj,
+        frames,
+        motion.demo_segments(),
+        orientation,
+        candidate.orientation,
+        learned,
+        withdrawal=candidate.withdrawal,
     )
+    if candidate.withdrawal:
+        return traj
     return with_release_dwell(traj, *release_dwell(motion.demos))
 
 
-PlanCheck = Callable[[Trajectory], bool]
-"""Whether the robot can follow a generated motion (True: execute it)."""
+PlanCheck = Callable[[Trajectory], "bool | float"]
+"""Whether the robot can follow a generated motion: True or 1.0 (execute it), else False or
+the fraction of the plan that passed (``experiments.plan_rules.shared_check``)."""
 
 
 @dataclass(frozen=True)
@@ -189,14 +272,15 @@ def choose_plan(
     """The plan to execute for ``frames`` under ``options`` (:mod:`experiments.plan_options`),
     the same rule for every method.
 
-    ``nearest``: the first of :func:`plan_candidates`, unchecked; ``first``: the candidate
-    whose references are all demo 0, unchecked; ``feasible``: the candidates in order, the
-    first that ``check()``'s predicate accepts, else the first. ``check`` makes the predicate
-    (lazily: only when there is a choice to make); it is required for ``feasible``. A
-    candidate whose plan equals one already checked (e.g. orientations the method makes
-    itself) is not checked again.
+    ``nearest``: the first of :func:`plan_candidates` (under ``options.rules``), unchecked;
+    ``first``: the first candidate whose references are all demo 0, unchecked; ``feasible``:
+    the candidates in order, the first that ``check()``'s predicate accepts, else the one it
+    found the furthest along (ties to the earlier: the first, under a yes/no check).
+    ``check`` makes the predicate (lazily: only when there is a choice to make); it is
+    required for ``feasible``. A candidate whose plan equals one already checked (e.g.
+    orientations the method makes itself) is not checked again.
     """
-    candidates = plan_candidates(motion, frames)
+    candidates = plan_candidates(motion, frames, options.rules)
     if options.reference == "nearest" or len(candidates) == 1:
         return ChosenPlan(
             generate_motion(motion, frames, rng, options.orientation, candidates[0]), candidates[0]
@@ -209,18 +293,22 @@ def choose_plan(
     if check is None:
         raise ValueError("the 'feasible' reference rule needs a plan check.")
     feasible = check()
-    first: Trajectory | None = None
+    best: tuple[float, Trajectory, PlanCandidate] | None = None
     seen: list[Trajectory] = []
     for n, candidate in enumerate(candidates, start=1):
         traj = generate_motion(motion, frames, rng, options.orientation, candidate)
-        first = traj if first is None else first
+        if best is None:
+            best = (-1.0, traj, candidate)
         if any(_same_plan(traj, other) for other in seen):
             continue
         seen.append(traj)
-        if feasible(traj):
+        progress = float(feasible(traj))
+        if progress >= 1.0:
             return ChosenPlan(traj, candidate, n, True)
-    assert first is not None
-    return ChosenPlan(first, candidates[0], len(candidates), False)
+        if progress > best[0]:
+            best = (progress, traj, candidate)
+    assert best is not None
+    return ChosenPlan(best[1], best[2], len(candidates), False)
 
 
 def _same_plan(a: Trajectory, b: Trajectory) -> bool:

@@ -23,8 +23,18 @@
   simulation (``envs.replanning``, at :data:`REPLAN_RATE_HZ`), with the same candidate (reference
   demos) and orientation rule; every method can be replanned (full re-generation).
 
+- **Plan rules** (:data:`PLAN_RULES`, ``experiments.plan_rules``): ``shared`` (default): a
+  candidate is one reference demo for every segment (positions and orientations from it) and
+  one of the equivalent frames of the symmetric source body (``envs.symmetry``), nearest the
+  reference demo's yaw first; the plan goes on with the generated withdrawal after the
+  release; ``feasible`` checks candidates with the one plan check of the expert and every
+  method (``envs.plan_check``: IK at 8 mm and clearance along the whole plan). ``paper``: the
+  rules before them: candidates of one reference per segment with the transport reference's
+  orientations, the situation's source frame as given, the plan ending at the release, the
+  trial's fixed 8 cm retreat along the tool axis, and ``feasible`` by the IK alone.
+
 A trial records the non-default rules as its ``variant``: ``"+"``-joined, ``""`` for the
-defaults (e.g. ``"slerp"``, ``"nearest"``, ``"slerp+nearest"``, ``"online"``).
+defaults (e.g. ``"slerp"``, ``"nearest"``, ``"slerp+nearest"``, ``"online"``, ``"paper"``).
 """
 
 from __future__ import annotations
@@ -39,12 +49,17 @@ REFERENCE_RULES = ("feasible", "nearest", "first")
 REPLAN_RULES = ("none", "online")
 """Re-generation rules of plans, the default first."""
 
+PLAN_RULES = ("shared", "paper")
+"""Rule sets of candidates, checks and withdrawal (``experiments.plan_rules``), the default
+first."""
+
 REPLAN_RATE_HZ = 50.0
 """Rate of the ``online`` rule's re-generation, Hz (``envs.replanning`` allows 20-100)."""
 
 DEFAULT_ORIENTATION = ORIENTATION_RULES[0]
 DEFAULT_REFERENCE = REFERENCE_RULES[0]
 DEFAULT_REPLAN = REPLAN_RULES[0]
+DEFAULT_PLAN_RULES = PLAN_RULES[0]
 
 
 @dataclass(frozen=True)
@@ -58,12 +73,14 @@ class PlanOptions:
     orientation: str = DEFAULT_ORIENTATION
     reference: str = DEFAULT_REFERENCE
     replan: str = DEFAULT_REPLAN
+    rules: str = DEFAULT_PLAN_RULES
 
     def __post_init__(self) -> None:
         for kind, value, valid in (
             ("orientation", self.orientation, ORIENTATION_RULES),
             ("reference", self.reference, REFERENCE_RULES),
             ("replan", self.replan, REPLAN_RULES),
+            ("plan", self.rules, PLAN_RULES),
         ):
             if value not in valid:
                 raise ValueError(f"unknown {kind} rule {value!r}; valid rules: {', '.join(valid)}.")
@@ -76,6 +93,8 @@ class PlanOptions:
             parts.append(self.reference)
         if self.replan != DEFAULT_REPLAN:
             parts.append(self.replan)
+        if self.rules != DEFAULT_PLAN_RULES:
+            parts.append(self.rules)
         return "+".join(parts)
 
     @classmethod
@@ -89,8 +108,12 @@ class PlanOptions:
                 fields["reference"] = part
             elif part in REPLAN_RULES:
                 fields["replan"] = part
+            elif part in PLAN_RULES:
+                fields["rules"] = part
             else:
-                valid = ", ".join((*ORIENTATION_RULES, *REFERENCE_RULES, *REPLAN_RULES))
+                valid = ", ".join(
+                    (*ORIENTATION_RULES, *REFERENCE_RULES, *REPLAN_RULES, *PLAN_RULES)
+                )
                 raise ValueError(
                     f"unknown plan rule {part!r} in variant {variant!r}; valid rules: {valid}."
                 )

@@ -18,6 +18,7 @@ from experiments.results import Row, sort_rows
 from experiments.situations import is_moving
 from experiments.stats import mcnemar_exact, wilson_interval
 from experiments.table_format import fmt_number, fmt_percent, ordered, to_csv, to_markdown
+from experiments.table_protocol import rows_protocol
 from fwmg.atomic_file import write_text_atomic
 
 PAPER_SUCCESS: dict[tuple[str, str], float] = {
@@ -52,6 +53,8 @@ class SuccessSummary:
         dtw_mean: mean J_DTW over the trials with ground truth, or None.
         dtw_n: number of those trials.
         strict: successes with the IK error under 1 cm throughout (:func:`strict_success`).
+        stages: failures by the stage of their first failure (``envs.failure_stage``), in
+            stage order; rows without a stage count as ``unknown``.
     """
 
     task: str
@@ -67,6 +70,7 @@ class SuccessSummary:
     variant: str = ""
     strict: int = 0
     moving: bool = False
+    stages: tuple[tuple[str, int], ...] = ()
 
     @property
     def paper_rate(self) -> float | None:
@@ -81,6 +85,9 @@ class SuccessSummary:
     def reasons_text(self) -> str:
         return ", ".join(f"{r} {n}" for r, n in self.reasons) or "-"
 
+    def stages_text(self) -> str:
+        return ", ".join(f"{r} {n}" for r, n in self.stages) or "-"
+
 
 def summarise_trials(
     rows: Iterable[Row],
@@ -94,6 +101,9 @@ def summarise_trials(
     tasks = ordered({t for t, _, _ in groups}, task_order)
     methods = ordered({m for _, m, _ in groups}, method_order)
     variants = sorted({v for _, _, v in groups})
+    from envs.failure_stage import STAGES  # lazily: the tables import without MuJoCo
+
+    stage_rank = {name: i for i, name in enumerate((*STAGES, "unknown"))}
     out = []
     for t, m, v in itertools.product(tasks, methods, variants):
         rs = groups.get((t, m, v))
@@ -102,6 +112,7 @@ def summarise_trials(
         k = sum(bool(r.get("success")) for r in rs)
         ci = wilson_interval(k, len(rs))
         reasons = Counter(str(r.get("reason")) for r in rs if not r.get("success"))
+        stages = Counter(str(r.get("stage") or "unknown") for r in rs if not r.get("success"))
         dtws = [float(r["dtw"]) for r in rs if r.get("dtw") is not None]
         out.append(
             SuccessSummary(
@@ -118,6 +129,7 @@ def summarise_trials(
                 variant=v,
                 strict=sum(strict_success(r) for r in rs),
                 moving=all(is_moving(str(r.get("situation_set", ""))) for r in rs),
+                stages=tuple(sorted(stages.items(), key=lambda kv: stage_rank.get(kv[0], 99))),
             )
         )
     return out
@@ -137,6 +149,7 @@ SUCCESS_COLUMNS = (
     "dtw_mean",
     "dtw_n",
     "failure_reasons",
+    "failure_stages",
 )
 
 
@@ -157,6 +170,7 @@ def success_records(summaries: Sequence[SuccessSummary]) -> list[dict[str, Any]]
             "dtw_mean": None if s.dtw_mean is None else round(s.dtw_mean, 6),
             "dtw_n": s.dtw_n,
             "failure_reasons": s.reasons_text(),
+            "failure_stages": s.stages_text(),
         }
         for s in summaries
     ]
@@ -175,6 +189,7 @@ def success_markdown(summaries: Sequence[SuccessSummary]) -> str:
             fmt_percent(s.paper_rate),
             fmt_number(s.dtw_mean),
             s.reasons_text(),
+            s.stages_text(),
         ]
         for s in summaries
     ]
@@ -188,6 +203,7 @@ def success_markdown(summaries: Sequence[SuccessSummary]) -> str:
         "paper",
         "J_DTW",
         "failures",
+        "first failure by stage",
     ]
     return to_markdown(header, body)
 
@@ -204,6 +220,7 @@ def success_text(summaries: Sequence[SuccessSummary]) -> str:
         )
         if s.reasons:
             lines.append(f"{'':35s}failures: {s.reasons_text()}")
+            lines.append(f"{'':35s}by stage: {s.stages_text()}")
     return "\n".join(lines) + "\n"
 
 
@@ -213,12 +230,17 @@ def write_success_tables(
     stem: str = "success",
     task_order: Sequence[str] = (),
     method_order: Sequence[str] = (),
+    protocol: str | None = None,
 ) -> list[SuccessSummary]:
-    """Write ``<stem>.csv`` and ``<stem>.md`` into ``out_dir``; return the summaries."""
+    """Write ``<stem>.csv`` and ``<stem>.md`` into ``out_dir``; return the summaries.
+    ``protocol``: the paragraph the .md opens with (``experiments.table_protocol``; None:
+    the one the rows tell)."""
+    rows = list(rows)
     summaries = summarise_trials(rows, task_order, method_order)
     out = Path(out_dir)
     write_text_atomic(out / f"{stem}.csv", to_csv(success_records(summaries), SUCCESS_COLUMNS))
-    write_text_atomic(out / f"{stem}.md", success_markdown(summaries))
+    text = rows_protocol(rows) if protocol is None else protocol
+    write_text_atomic(out / f"{stem}.md", f"{text}\n\n{success_markdown(summaries)}")
     return summaries
 
 
@@ -284,15 +306,18 @@ def write_paired_table(
     stem: str = "paired",
     task_order: Sequence[str] = (),
     method_order: Sequence[str] = (),
+    protocol: str | None = None,
 ) -> Path:
-    """Write ``<stem>.csv`` and ``<stem>.md`` of :func:`paired_tests`; return the .md path."""
+    """Write ``<stem>.csv`` and ``<stem>.md`` of :func:`paired_tests`; return the .md path.
+    ``protocol``: as for :func:`write_success_tables`."""
+    rows = list(rows)
     records = paired_tests(rows, task_order=task_order, method_order=method_order)
     out = Path(out_dir)
     write_text_atomic(out / f"{stem}.csv", to_csv(records, PAIRED_COLUMNS))
     body = [
         [
             r["task"],
-            r["variant"] or "defaults (feasible, paced-slerp)",
+            r["variant"] or "defaults (shared, feasible, paced-slerp)",
             f"{r['method_a']} vs {r['method_b']}",
             f"{r['a_successes']}/{r['situations']} vs {r['b_successes']}/{r['situations']}",
             f"{r['a_only']} / {r['b_only']}",
@@ -301,4 +326,5 @@ def write_paired_table(
         for r in records
     ]
     header = ["task", "plan rules", "methods", "successes", "only A / only B", "McNemar p"]
-    return write_text_atomic(out / f"{stem}.md", to_markdown(header, body))
+    text = rows_protocol(rows) if protocol is None else protocol
+    return write_text_atomic(out / f"{stem}.md", f"{text}\n\n{to_markdown(header, body)}")

@@ -4,7 +4,6 @@ a task (:func:`trial_specs`): fit per segment, choose the plan, execute it, scor
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -12,15 +11,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from experiments.demos import load_demonstration
+from experiments.expert_method import EXPERT_METHOD, ExpertModel, expert_trial
 from experiments.motion import FittedMotion, fit_segmented, jdtw
 from experiments.plan_choice import (
     ChosenPlan,
     PlanCandidate,
     choose_plan,
     generate_motion,
-    ik_check,
 )
 from experiments.plan_options import REPLAN_RATE_HZ, PlanOptions
+from experiments.plan_rules import plan_check_for, trial_config
 from experiments.results import Row
 from experiments.revision import code_revision
 from experiments.runner import FitSpec, TrialSpec
@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from envs.replanning import Replanner
     from envs.situation import Situation
     from envs.task_env import TaskEnv
+    from envs.trial import TrialConfig
 
 TRIAL_FIELDS = (
     "success",
@@ -43,6 +44,7 @@ TRIAL_FIELDS = (
     "sim_time_s",
     "plan_duration_s",
     "build_time_s",
+    "stage",
 )
 """Fields of ``TrialOutcome.to_dict()`` copied into a trial row."""
 
@@ -62,12 +64,10 @@ def choose_spec_plan(
 
     situation = situation_from_dict(spec.situation_params)
     env = envs.make(spec.task, situation) if env is None else env
+    options = PlanOptions.from_variant(spec.variant)
+    check = plan_check_for(options.rules, spec.task, situation, env)
     return choose_plan(
-        model,
-        situation_frames(spec.task, situation, env),
-        spec.rng(),
-        PlanOptions.from_variant(spec.variant),
-        functools.partial(ik_check, spec.task, situation, env),
+        model, situation_frames(spec.task, situation, env), spec.rng(), options, check
     )
 
 
@@ -94,6 +94,11 @@ def online_replanner(
     return Replanner(generate, REPLAN_RATE_HZ)
 
 
+def spec_trial_config(spec: TrialSpec) -> TrialConfig:
+    """The trial settings of ``spec``'s plan rules (``experiments.plan_rules.trial_config``)."""
+    return trial_config(PlanOptions.from_variant(spec.variant).rules)
+
+
 def spec_replanner(
     model: FittedMotion, spec: TrialSpec, chosen: ChosenPlan, env: TaskEnv | None = None
 ) -> Replanner | None:
@@ -111,14 +116,18 @@ def spec_replanner(
 class SimPipeline:
     """The runner's pipeline for simulated trials: fit per segment, generate, execute."""
 
-    def fit(self, spec: FitSpec) -> FittedMotion:
+    def fit(self, spec: FitSpec) -> FittedMotion | ExpertModel:
+        if spec.method == EXPERT_METHOD:
+            return ExpertModel()
         return fit_segmented(spec)
 
-    def trial(self, model: FittedMotion, spec: TrialSpec) -> Row:
+    def trial(self, model: FittedMotion | ExpertModel, spec: TrialSpec) -> Row:
         import envs
         from envs.plan import Plan
         from envs.trial import run_trial
 
+        if isinstance(model, ExpertModel):
+            return expert_trial(spec)
         situation = situation_from_dict(spec.situation_params)
         env = envs.make(spec.task, situation)  # one scene for the plan check and the trial
         chosen = choose_spec_plan(model, spec, env)
@@ -126,7 +135,8 @@ class SimPipeline:
         plan = Plan.from_trajectory(traj)
         replanner = spec_replanner(model, spec, chosen, env)
         env.reset()
-        outcome = run_trial(spec.task, situation, plan, env=env, replanner=replanner)
+        config = spec_trial_config(spec)
+        outcome = run_trial(spec.task, situation, plan, config=config, env=env, replanner=replanner)
         result = outcome.to_dict(include_log=False)
         row: Row = {k: result.get(k) for k in TRIAL_FIELDS}
         if "replan" in result:  # open-loop rows keep their fields
@@ -139,7 +149,7 @@ class SimPipeline:
         row["dtw"] = None
         if spec.ground_truth:
             gt = transport_segment(load_demonstration(spec.ground_truth))
-            row["dtw"] = jdtw(transport_part(traj), gt.positions)
+            row["dtw"] = jdtw(transport_part(traj, chosen.candidate.withdrawal), gt.positions)
         return row
 
 

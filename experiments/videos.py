@@ -18,7 +18,7 @@ from experiments.protocol import SimPipeline, choose_spec_plan
 from experiments.results import Row, trial_key
 from experiments.runner import TrialSpec, fit_model
 from experiments.situations import situation_from_dict
-from experiments.trial_pipeline import spec_replanner
+from experiments.trial_pipeline import spec_replanner, spec_trial_config
 
 VIDEO_WIDTH = 320
 VIDEO_HEIGHT = 240
@@ -77,6 +77,7 @@ def render_spec(
         cameras=(camera or DEFAULT_CAMERAS[0],),
         n_key_frames=n_key_frames,
         replanner=spec_replanner(motion, spec, chosen),
+        config=spec_trial_config(spec),
     )
     return RenderedTrial(
         str(result.video),

@@ -210,8 +210,13 @@ class Segmented:
         self.n_frames = n_frames
         return self
 
-    def reference_candidates(self, frames: Sequence[Frame]) -> list[tuple[int, ...]]:
+    def reference_candidates(
+        self, frames: Sequence[Frame], segments: int | None = None
+    ) -> list[tuple[int, ...]]:
         """Every choice of one reference demo per segment, best first.
+
+        ``segments``: choose for the first ``segments`` segments only (tuples of that length;
+        None: every segment).
 
         The first is what :meth:`generate` picks by itself (each segment method's
         ``select_reference``, e.g. the nearest demo under
@@ -222,7 +227,8 @@ class Segmented:
         """
         frames = self._check_frames(frames)
         distances, chosen = [], []
-        for method, (a, b) in zip(self.methods, self.segment_frames):
+        n = len(self.methods) if segments is None else segments
+        for method, (a, b) in zip(self.methods[:n], self.segment_frames[:n]):
             if not isinstance(method, ReferenceMethod):
                 return []
             pair = [frames[a], frames[b]]

@@ -28,6 +28,7 @@ from envs.success import (
     site_frame,
     to_frame,
 )
+from envs.symmetry import AxialSymmetry, TaskSymmetry
 from envs.tasks.common import (
     GeomDef,
     Range,
@@ -272,7 +273,14 @@ def placed(
     return flower_in_cavity(config, flower_foot(data, ids, ids.target_site))
 
 
-CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed)
+def in_target(
+    model: mujoco.MjModel, data: mujoco.MjData, ids: SceneIds, config: FlowerInVaseConfig
+) -> bool:
+    """Placement has begun: the stem's lower end is no longer out of the target vase."""
+    return not flower_out_of_vase(config, flower_foot(data, ids, ids.target_site))
+
+
+CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed, in_target)
 """The geometric tests the trial's monitor and ``envs.success.judge`` use."""
 
 
@@ -291,3 +299,10 @@ def success(
 
 EXPERT = ExpertConfig(grasp_offset=-0.06, withdraw_distance=0.04)
 """Lower on the stem, nearer the flower's centre of mass: less twist in the grasp."""
+
+SYMMETRY = TaskSymmetry(
+    container=AxialSymmetry(16, "the vase's ring of 16 wall boxes"),
+    object=AxialSymmetry(4, "the square stem weight (stem and head are round)"),
+)
+"""The vase and the flower about their axes (``envs.symmetry``): the source vase with the
+flower in it looks the same every 90 degrees."""

@@ -28,6 +28,7 @@ from envs.success import (
     site_frame,
     to_frame,
 )
+from envs.symmetry import AxialSymmetry, TaskSymmetry
 from envs.tasks.common import (
     GeomDef,
     Range,
@@ -257,7 +258,14 @@ def placed(
     return roller_threaded(config, end, depth=MIN_DEPTH)
 
 
-CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed)
+def in_target(
+    model: mujoco.MjModel, data: mujoco.MjData, ids: SceneIds, config: RollerOnHolderConfig
+) -> bool:
+    """Placement has begun: the roller is no longer off the target rod."""
+    return not roller_off_rod(config, roller_lower_end(data, ids, ids.target_site, config))
+
+
+CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed, in_target)
 """The geometric tests the trial's monitor and ``envs.success.judge`` use."""
 
 
@@ -276,3 +284,10 @@ def success(
 
 EXPERT = ExpertConfig(grasp_offset=0.03, withdraw_distance=0.06)
 """Higher on the roller: the hand keeps clear of the left hand holding the target's base."""
+
+SYMMETRY = TaskSymmetry(
+    container=AxialSymmetry(4, "the holder's square base (the rod is round)"),
+    object=AxialSymmetry(4, "the roller's four feet (its ring has 16 faces)"),
+)
+"""The holder and the roller about their axes (``envs.symmetry``): the source holder with the
+roller on it looks the same every 90 degrees."""

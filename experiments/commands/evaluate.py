@@ -23,7 +23,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "Writes <out>/trials.jsonl (one row per trial; a rerun skips finished trials), "
         "<out>/evaluation.csv, <out>/evaluation.md, a success-rate chart <out>/evaluation.png "
         "(Wilson 95% error bars), and <out>/paired.md: an exact McNemar "
-        "test of fwmg against every other method on the same situations. --orientation and "
+        "test of fwmg against every other method on the same situations (and, with "
+        "--plan-rules shared,paper, <out>/rules_paired.md: each method under the two rule "
+        "sets). --method expert adds the scripted expert re-planned in each situation. --orientation and "
         "--reference take comma lists (every combination runs). Without --demos, the "
         "protocol's training and validation demos are recorded by the scripted expert and "
         "cached in <out>/demos. --method also takes package.module:ClassName, a method of "
@@ -57,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
         run_evaluation,
         write_evaluation_tables,
         write_paired_tables,
+        write_rules_tables,
     )
     from experiments.plots import plot_success_bars
     from experiments.runner import make_process_pool, stop_executor
@@ -115,6 +118,8 @@ def run(args: argparse.Namespace) -> int:
             executor.shutdown(cancel_futures=True)
     summaries = write_evaluation_tables(out, specs, task_order=tasks, method_order=methods)
     write_paired_tables(out, specs, task_order=tasks, method_order=methods)
+    if len({o.rules for o in plan_options}) > 1:
+        write_rules_tables(out, specs, task_order=tasks, method_order=methods)
     on = f"{which} sampled situations" if isinstance(which, int) else f"the {which} situations"
     chart = plot_success_bars(summaries, out / CHART_FILE, title=f"success rate on {on}")
     sys.stdout.write(_run_header(report.new, report.skipped, report.remaining, t0))

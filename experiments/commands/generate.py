@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 from pathlib import Path
 
@@ -44,10 +43,10 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 def run(args: argparse.Namespace) -> int:
     from experiments.models import load_fitted
+    from experiments.plan_rules import plan_check_for
     from experiments.protocol import (
         choose_plan,
         fit_segmented,
-        ik_check,
         situation_frames,
         situations_of,
     )
@@ -86,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     )
     options = plan_args.plan_options(args)
     chosen = choose_plan(
-        motion, frames, rng, options, functools.partial(ik_check, spec.task, situation)
+        motion, frames, rng, options, plan_check_for(options.rules, spec.task, situation)
     )
     traj = chosen.trajectory
     meta = {
@@ -100,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
         "seed": args.seed,
         "orientation": options.orientation,
         "reference_rule": options.reference,
+        "plan_rules": options.rules,
         **chosen.row_fields(),
         "demos": list(spec.demos),
     }

@@ -71,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
         from experiments.commands.render import trial_spec_from_args
         from experiments.protocol import choose_spec_plan
         from experiments.runner import fit_model
+        from experiments.trial_pipeline import spec_trial_config
 
         spec = trial_spec_from_args(args)
         task = spec.task
@@ -81,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
         if error is not None:
             raise UsageError(f"fitting {spec.fit.method} failed: {error}")
         traj = choose_spec_plan(motion, spec).trajectory
-        outcome = run_trial(task, situation, Plan.from_trajectory(traj))
+        config = spec_trial_config(spec)
+        outcome = run_trial(task, situation, Plan.from_trajectory(traj), config=config)
         t, q, obj = outcome.log.time, outcome.log.q, outcome.log.object_pose
         print(f"trial: success={outcome.success} reason={outcome.reason}")
     _replay(envs.make(task, situation), t, q, obj, args.speed, args.exit_at_end)

@@ -1,0 +1,60 @@
+"""``--method expert``: the scripted expert re-planned in each situation, the ceiling row.
+
+Not a learner: it plans from the task frames (``envs.expert``), chooses among its grasp sides
+and speeds with the one plan check (``envs.plan_check``) and executes, as when it records
+the demos, with the trial settings of the plan rules (``experiments.plan_rules.trial_config``:
+under ``shared`` the plan ends with its own withdrawal and no retreat; under ``paper`` the
+trial's fixed retreat follows, as in the protocol's recordings). Its random draws come from
+the trial's own generator (``TrialSpec.rng``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from experiments.plan_options import PlanOptions
+from experiments.plan_rules import trial_config
+from experiments.results import Row
+from experiments.situations import situation_from_dict
+
+if TYPE_CHECKING:
+    from experiments.trial_spec import TrialSpec
+
+EXPERT_METHOD = "expert"
+"""The method name of the scripted expert's rows."""
+
+
+@dataclass(frozen=True)
+class ExpertModel:
+    """What "fitting" the expert gives: nothing (it plans from the frames in each trial)."""
+
+    def settings(self) -> list[dict[str, object]]:
+        return []
+
+
+def expert_trial(spec: TrialSpec) -> Row:
+    """The expert's trial ``spec``: plan, check, execute (module docstring)."""
+    from envs.expert_run import run_expert
+    from experiments.trial_pipeline import TRIAL_FIELDS  # it imports this module
+
+    situation = situation_from_dict(spec.situation_params)
+    rules = PlanOptions.from_variant(spec.variant).rules
+    run = run_expert(spec.task, situation, spec.rng(), trial=trial_config(rules))
+    result = run.outcome.to_dict(include_log=False)
+    row: Row = {k: result.get(k) for k in TRIAL_FIELDS}
+    row.update(
+        success=bool(run.outcome.success),
+        reference=None,
+        orientation_reference=None,
+        plans_checked=run.checked,
+        plan_feasible=run.feasible,
+        grasp_rotation_deg=float(np.degrees(run.plan.grasp_rotation)),
+        settings=[],
+        trial_wall_time_s=result.get("wall_time_s"),
+        plan_points=len(run.plan.plan),
+        dtw=None,
+    )
+    return row

@@ -1,0 +1,150 @@
+"""The ``shared`` plan rules (DESIGN.md section 6): candidates over the symmetric source's
+equivalent frames and the reference demos, each consistent, and the one plan check.
+
+- **Symmetric frames.** The source body (the container on the table with the object in it)
+  repeats every ``step`` about its axis (``envs.symmetry``, declared by each task module: 90
+  degrees for both tasks), so its frame is one of the equivalent frames ``S Rz(k step)``. For
+  a reference demo, the turns ``k step`` of the situation's source frame are ordered by how
+  near the turned frame's yaw comes to the demo's source yaw (both measured in the world, the
+  right arm's base frame, in which every situation's start frame is the same), ties in the
+  order 0, +step, -step, ...; at most :data:`MAX_TURNS` of them (a body of revolution gets
+  the demo's own yaw and then +90, -90 and 180 degrees from it).
+- **References.** The demos are ordered by the distance between the target's position seen
+  from the source frame (turned to the demo's nearest yaw) in the new situation and in the
+  demo, nearest first, ties by index: the same order for every method.
+- **Candidates.** Turn rank first, reference second: (nearest turn, nearest demo), (nearest
+  turn, next demo), ..., then the second-nearest turns, and so on. A candidate's frames are
+  the situation's with the source turned; every segment of it (reach, transport, withdrawal)
+  takes its reference demo (methods that transform one) and its orientations from the
+  candidate's demo: positions and orientations never come from two demos. A rotated approach
+  that no demo performed comes after every demo-like one.
+- **Withdrawal.** The plan goes on after the release with the withdrawal segment the method
+  generates in the target frame; the trial adds no retreat (``envs.trial.NO_RETREAT``).
+- **Check.** ``feasible`` runs :func:`envs.plan_check.check_plan` (the expert's check: the
+  trial's IK within 8 mm and the clearance of the desired configurations along the whole plan,
+  withdrawal included) on each candidate in order and executes the first that passes, else the
+  one checked furthest (ties to the earlier).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from fwmg import Demonstration, Frame, Trajectory
+
+if TYPE_CHECKING:
+    from envs.situation import Situation
+    from envs.task_env import TaskEnv
+    from envs.trial import TrialConfig
+
+MAX_TURNS = 4
+"""Equivalent source frames tried per reference demo."""
+
+
+def world_yaw(frame: Frame) -> float:
+    """Azimuth (rad) of ``frame``'s x axis in the world's horizontal plane."""
+    x = frame.A[:, 0]
+    return math.atan2(float(x[1]), float(x[0]))
+
+
+def wrap(angle: float) -> float:
+    """``angle`` in (-pi, pi]."""
+    out = math.remainder(angle, 2.0 * math.pi)
+    return math.pi if out == -math.pi else out
+
+
+def source_turns(source: Frame, demo_source: Frame, step: float) -> list[float]:
+    """Turns (rad, in (-pi, pi]) of ``source`` about its axis to equivalent frames, nearest
+    ``demo_source``'s yaw first (module docstring); ``step`` 0: a body of revolution."""
+    wanted = wrap(world_yaw(demo_source) - world_yaw(source))
+    if step <= 0.0:
+        turns = [wrap(wanted + o) for o in (0.0, math.pi / 2, -math.pi / 2, math.pi)]
+    else:
+        order = max(1, round(2.0 * math.pi / step))
+        offsets = [0] + [s * k for k in range(1, order) for s in (1, -1)]
+        turns = list(dict.fromkeys(wrap(o * step) for o in offsets[:order]))
+    return sorted(turns, key=lambda t: round(abs(wrap(t - wanted)), 9))[:MAX_TURNS]
+
+
+def turned_source(frames: Sequence[Frame], turn: float) -> list[Frame]:
+    """[start, source turned by ``turn`` about its axis, target]."""
+    from envs.symmetry import rotated_about_axis
+
+    start, source, *rest = frames
+    return [start, rotated_about_axis(source, turn), *rest]
+
+
+def _relation(source: Frame, target: Frame) -> np.ndarray:
+    return np.asarray(source.A.T @ (target.b - source.b))
+
+
+def shared_order(
+    demos: Sequence[Demonstration], frames: Sequence[Frame], step: float
+) -> list[tuple[int, float, float]]:
+    """The candidates (demo index, turn of the source (rad), turn's distance from the demo's
+    yaw (rad)) in the order of the module docstring. ``demos``: 3-frame demos [start,
+    source, target]; ``frames``: the situation's."""
+    turns = [source_turns(frames[1], d.frames[1], step) for d in demos]
+    distances = []
+    for d, ts in zip(demos, turns):
+        mine = _relation(turned_source(frames, ts[0])[1], frames[2])
+        distances.append(float(np.linalg.norm(mine - _relation(d.frames[1], d.frames[2]))))
+    refs = [int(i) for i in np.argsort(distances, kind="stable")]
+    out = []
+    for rank in range(max(len(t) for t in turns)):
+        for r in refs:
+            if rank < len(turns[r]):
+                t = turns[r][rank]
+                off = wrap(world_yaw(frames[1]) + t - world_yaw(demos[r].frames[1]))
+                out.append((r, t, off))
+    return out
+
+
+def source_step(task: str) -> float:
+    """The task's declared source symmetry step (rad; ``envs.symmetry.source_yaw_step``)."""
+    import envs
+    from envs.symmetry import source_yaw_step
+
+    return source_yaw_step(envs.get_task(task).symmetry)
+
+
+def shared_check(env: TaskEnv) -> Callable[[Trajectory], float]:
+    """The one plan check (``envs.plan_check.check_plan``, no retreat: the plan withdraws by
+    itself) in ``env`` (reset before each check): the fraction of the plan that passed."""
+    from envs.plan import Plan
+    from envs.plan_check import check_plan
+    from envs.trial import NO_RETREAT
+
+    def progress(traj: Trajectory) -> float:
+        env.reset()
+        return check_plan(env, Plan.from_trajectory(traj), trial=NO_RETREAT).progress
+
+    return progress
+
+
+def plan_check_for(
+    rules: str, task: str, situation: Situation, env: TaskEnv | None = None
+) -> Callable[[], Callable[[Trajectory], bool | float]]:
+    """The ``feasible`` rule's check under ``rules`` (made lazily, in ``env`` or a scene built
+    for ``situation``): :func:`shared_check`, or for ``paper`` the trial's IK alone
+    (``experiments.plan_choice.ik_check``)."""
+    import envs
+    from experiments.plan_choice import ik_check  # it imports this module
+
+    def make() -> Callable[[Trajectory], bool | float]:
+        scene = envs.make(task, situation) if env is None else env
+        return shared_check(scene) if rules == "shared" else ik_check(task, situation, scene)
+
+    return make
+
+
+def trial_config(rules: str) -> TrialConfig:
+    """The trial's settings under ``rules``: no retreat for ``shared`` plans (they withdraw
+    by themselves), the fixed retreat for ``paper`` ones."""
+    from envs.trial import NO_RETREAT, TrialConfig
+
+    return NO_RETREAT if rules == "shared" else TrialConfig()
