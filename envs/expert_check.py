@@ -22,7 +22,10 @@ __all__ = ["PlanCheck", "check_plan"]
 
 
 def check_plan(
-    env: TaskEnv, expert: ExpertPlan, ik_tolerance: float, trial: TrialConfig | None = None
+    env: TaskEnv,
+    expert: ExpertPlan,
+    ik_tolerance: float | None,
+    trial: TrialConfig | None = None,
 ) -> PlanCheck:
     """:func:`envs.plan_check.check_plan` of ``expert``'s plan, carried from its grasp
     via-point between its events, under ``trial`` (``TrialConfig()``: with the trial's

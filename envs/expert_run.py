@@ -32,6 +32,7 @@ from envs.expert import (
 )
 from envs.expert_check import check_plan
 from envs.expert_config import ExpertConfig
+from envs.plan_check import PlanCheck
 from envs.sampling import sample_situations
 from envs.task_env import make
 from envs.trial import TrialConfig, run_trial
@@ -41,8 +42,12 @@ from fwmg.frames import Frame
 
 if TYPE_CHECKING:
     from envs.situation import Situation
+    from envs.task_env import TaskEnv
 
 Vec = NDArray[np.float64]
+
+PlanChecker = Callable[["TaskEnv", ExpertPlan], PlanCheck]
+"""How :func:`run_expert` checks a candidate plan in a scene (reset before each call)."""
 
 
 def _log_array(log: TrialLog | dict[str, ArrayLike], *names: str) -> Vec:
@@ -110,6 +115,7 @@ def run_expert(
     metadata: dict[str, Any] | None = None,
     style: str = DEFAULT_STYLE,
     trial: TrialConfig | None = None,
+    check: PlanChecker | None = None,
 ) -> ExpertRun:
     """Plan one demo in ``situation``, execute it with ``envs.run_trial``; never raises on failure.
 
@@ -120,7 +126,8 @@ def run_expert(
     (:data:`EXPERT_STYLES`) picks the default ``config`` and is recorded in the demo.
     ``trial``: the trial's settings, checked and executed (``TrialConfig()``: with the
     trial's retreat, as the protocol's demos were recorded; ``envs.trial.NO_RETREAT``: the
-    plan's own withdrawal is the end).
+    plan's own withdrawal is the end). ``check``: how a candidate plan is checked (default:
+    :func:`check_plan` at ``config.ik_tolerance`` under ``trial``, the recording standard).
     """
     config = config or expert_config(task, style)
     env = make(task, situation)
@@ -152,11 +159,14 @@ def run_expert(
             offset,
             max_duration=max_duration,
         )
-        check = check_plan(env, candidate, config.ik_tolerance, trial)
+        if check is None:
+            result = check_plan(env, candidate, config.ik_tolerance, trial)
+        else:
+            result = check(env, candidate)
         checked += 1
-        if best is None or check.progress > best[0]:
-            best = (check.progress, candidate)
-        if check.ok:
+        if best is None or result.progress > best[0]:
+            best = (result.progress, candidate)
+        if result.ok:
             ok = True
             break
     assert best is not None

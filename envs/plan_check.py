@@ -5,7 +5,8 @@ the trial's retreat when its ``TrialConfig`` has one) through the trial's own di
 (``envs.episode.Episode``'s, open loop on ``q_d``), with no physics, and tests the clearance of
 the desired configurations along the whole schedule, the withdrawal or retreat included:
 the right arm against its own links, the left arm, the source and the target, and the carried
-object against the left arm. ``envs.expert_run`` uses it to choose a grasp side, the plan
+object against the left arm. Its IK tolerance (:data:`PLAN_IK_TOLERANCE`) is the trial's own
+reach rule. ``envs.expert_run`` uses it to choose a grasp side, the plan
 rules (``experiments.plan_rules``) to choose among a method's candidate plans.
 """
 
@@ -25,6 +26,7 @@ from scipy.spatial.transform import Rotation
 from envs.contacts import geom_label
 from envs.episode import Episode
 from envs.plan import Plan, min_jerk
+from envs.reach_monitor import ReachMonitor
 from envs.trial import TrialConfig, schedule_plan, trial_control
 from fwmg.frames import Frame
 
@@ -51,9 +53,13 @@ class PlanCheck:
         return self.progress >= 1.0
 
 
-PLAN_IK_TOLERANCE = 0.008
-"""Largest IK error (m, :func:`check_plan`) of an acceptable plan: the expert's and every
-method's (``envs.expert_config.ExpertConfig.ik_tolerance`` has the same value)."""
+PLAN_IK_TOLERANCE: float | None = None
+"""The IK tolerance of the plan rules' check, the expert's and every method's: None, the
+trial's own reach rule (``envs.reach_monitor.ReachMonitor`` with the trial's control settings:
+the IK error above 5 cm or 0.5 rad for longer than 0.5 s), so that the check predicts the
+trial's ``ik_failed`` exactly. When the expert records the protocol's demos it holds itself
+to a stricter standard of its own (``ExpertConfig.ik_tolerance``, 8 mm), so its recorded plans
+pass this check too."""
 
 ORIENTATION_WEIGHT = 0.1
 """Metres of IK error per radian in :func:`check_plan` (0.01 rad counts as 1 mm)."""
@@ -91,7 +97,7 @@ def commanded_grasp(plan: Plan, trial: TrialConfig) -> tuple[Frame, tuple[float,
 def check_plan(
     env: TaskEnv,
     plan: Plan,
-    ik_tolerance: float = PLAN_IK_TOLERANCE,
+    ik_tolerance: float | None = PLAN_IK_TOLERANCE,
     trial: TrialConfig | None = None,
     grasp: tuple[Frame, tuple[float, float]] | None = None,
 ) -> PlanCheck:
@@ -101,7 +107,8 @@ def check_plan(
         env: the trial's scene, freshly built or reset (its state is the start).
         plan: the plan the trial would execute.
         ik_tolerance: the largest acceptable IK error, ``position + ORIENTATION_WEIGHT *
-            angle`` (m; ``inf`` if the QP fails).
+            angle`` (m; ``inf`` if the QP fails); None: the trial's own reach rule
+            (:data:`PLAN_IK_TOLERANCE`).
         trial: the trial's settings (``TrialConfig()`` by default): its schedule is checked,
             the trial's retreat after the release included when it has one.
         grasp: the TCP pose at which the object is taken and the (close, open) times between
@@ -115,7 +122,8 @@ def check_plan(
     left arm, the object against the left arm, and the right arm against itself (overlap
     only). (The object against the containers is left to the plan's geometry: it is inside
     them on purpose.) The check stops at the first IK error above ``ik_tolerance`` or the
-    first near-collision.
+    first near-collision (or, with ``ik_tolerance`` None, where the trial would report
+    ``ik_failed``). ``ik_error`` is the largest ``position + ORIENTATION_WEIGHT * angle`` seen.
     """
     trial = TrialConfig() if trial is None else trial
     episode = Episode(env.task.name, env, trial, trial_control(trial, env.config), capacity=0)
@@ -148,13 +156,17 @@ def check_plan(
     object_in_tcp = None if grasp is None else rest.relative_to(grasp[0])
     t_close, t_open = (math.inf, math.inf) if grasp is None else grasp[1]
     worst = 0.0
+    monitor = None if ik_tolerance is not None else ReachMonitor(episode.control)
     for k, (p, q) in enumerate(zip(P, Q, strict=True)):
         try:
             e_pos, e_rot = ik.step(p, q, dt)
         except mink.NoSolutionFound:
             return PlanCheck(float("inf"), None, k / len(t))
         worst = max(worst, e_pos + ORIENTATION_WEIGHT * e_rot)
-        if worst > ik_tolerance:
+        if monitor is None:
+            if worst > ik_tolerance:  # type: ignore[operator]
+                return PlanCheck(worst, None, k / len(t))
+        elif monitor.update(t[k], e_pos, e_rot) is not None:
             return PlanCheck(worst, None, k / len(t))
         if k % CHECK_EVERY:
             continue

@@ -1,7 +1,8 @@
 """``--method expert``: the scripted expert re-planned in each situation, the ceiling row.
 
 Not a learner: it plans from the task frames (``envs.expert``), chooses among its grasp sides
-and speeds with the one plan check (``envs.plan_check``) and executes, as when it records
+and speeds with the rules' plan check (``shared``: the one plan check of every method,
+``envs.plan_check``; ``paper``: its own recording check, 8 mm) and executes, as when it records
 the demos, with the trial settings of the plan rules (``experiments.plan_rules.trial_config``:
 under ``shared`` the plan ends with its own withdrawal and no retreat; under ``paper`` the
 trial's fixed retreat follows, as in the protocol's recordings). Its random draws come from
@@ -21,6 +22,9 @@ from experiments.results import Row
 from experiments.situations import situation_from_dict
 
 if TYPE_CHECKING:
+    from envs.expert import ExpertPlan
+    from envs.plan_check import PlanCheck
+    from envs.task_env import TaskEnv
     from experiments.trial_spec import TrialSpec
 
 EXPERT_METHOD = "expert"
@@ -37,12 +41,22 @@ class ExpertModel:
 
 def expert_trial(spec: TrialSpec) -> Row:
     """The expert's trial ``spec``: plan, check, execute (module docstring)."""
+    from envs.expert_check import check_plan as check_expert_plan
     from envs.expert_run import run_expert
+    from envs.plan_check import PLAN_IK_TOLERANCE
     from experiments.trial_pipeline import TRIAL_FIELDS  # it imports this module
 
     situation = situation_from_dict(spec.situation_params)
     rules = PlanOptions.from_variant(spec.variant).rules
-    run = run_expert(spec.task, situation, spec.rng(), trial=trial_config(rules))
+    trial = trial_config(rules)
+    check = None  # paper: the expert's own check, as when it records the demos
+    if rules == "shared":
+
+        def check(env: TaskEnv, plan: ExpertPlan) -> PlanCheck:
+            env.reset()
+            return check_expert_plan(env, plan, PLAN_IK_TOLERANCE, trial)
+
+    run = run_expert(spec.task, situation, spec.rng(), trial=trial, check=check)
     result = run.outcome.to_dict(include_log=False)
     row: Row = {k: result.get(k) for k in TRIAL_FIELDS}
     row.update(

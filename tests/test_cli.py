@@ -79,13 +79,15 @@ def test_zero_or_negative_counts(
     assert message in err
 
 
-@pytest.mark.parametrize("option", ["--reference", "--orientation"])
+@pytest.mark.parametrize("option", ["--reference", "--orientation", "--plan-rules"])
 def test_unknown_plan_rule_lists_valid_ones(
     option: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from experiments.plan_options import ORIENTATION_RULES, REFERENCE_RULES
+    from experiments.plan_options import ORIENTATION_RULES, PLAN_RULES, REFERENCE_RULES
 
-    valid = REFERENCE_RULES if option == "--reference" else ORIENTATION_RULES
+    valid = {"--reference": REFERENCE_RULES, "--orientation": ORIENTATION_RULES}.get(
+        option, PLAN_RULES
+    )
     for command in ("evaluate", "paper", "generate", "render"):
         try:  # argparse's choices (one rule) or the comma-list check (evaluate): exit code 2
             code = main([command, option, "best", "--out", str(tmp_path)])

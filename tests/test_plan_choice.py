@@ -17,7 +17,12 @@ from experiments.plan_choice import (
     generate_motion,
     plan_candidates,
 )
-from experiments.plan_options import ORIENTATION_RULES, REFERENCE_RULES, PlanOptions
+from experiments.plan_options import (
+    ORIENTATION_RULES,
+    PLAN_RULES,
+    REFERENCE_RULES,
+    PlanOptions,
+)
 from experiments.runner import FitSpec
 from fwmg import Demonstration, FrameWeightedGenerator, Segmented, Trajectory
 from fwmg.tpgmm import TPGMM
@@ -28,8 +33,10 @@ def test_variant_names_the_non_default_rules_and_round_trips() -> None:
     assert PlanOptions(orientation="slerp").variant == "slerp"
     assert PlanOptions(reference="nearest").variant == "nearest"
     assert PlanOptions("method", "nearest").variant == "method+nearest"
-    for o, r in itertools.product(ORIENTATION_RULES, REFERENCE_RULES):
-        options = PlanOptions(o, r)
+    assert PlanOptions(rules="paper").variant == "paper"
+    assert PlanOptions("slerp", rules="paper").variant == "slerp+paper"
+    for o, r, rules in itertools.product(ORIENTATION_RULES, REFERENCE_RULES, PLAN_RULES):
+        options = PlanOptions(o, r, rules=rules)
         assert PlanOptions.from_variant(options.variant) == options
 
 
@@ -40,6 +47,11 @@ def test_unknown_rules_list_the_valid_ones() -> None:
         PlanOptions(orientation="euler")
     with pytest.raises(ValueError, match=r"'fast' in variant 'slerp\+fast'.*nearest"):
         PlanOptions.from_variant("slerp+fast")
+
+
+PAPER = PlanOptions(rules="paper")
+"""The paper rules: the candidates of :func:`plan_candidates`'s default (the shared rules' own
+candidates are tested in test_plan_rules)."""
 
 
 def with_orientations(demo: Demonstration, rng: np.random.Generator) -> Demonstration:
@@ -107,7 +119,7 @@ def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
     assert len(candidates) == 4
     assert all(c.orientation == c.segments[1] for c in candidates if c.segments)
     rng = np.random.default_rng(0)
-    nearest = choose_plan(motion, frames, rng, PlanOptions(reference="nearest"))
+    nearest = choose_plan(motion, frames, rng, PlanOptions(rules="paper", reference="nearest"))
     assert nearest.candidate == candidates[0] and nearest.checked == 0
     assert nearest.feasible is None
     np.testing.assert_array_equal(
@@ -115,7 +127,7 @@ def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
     )
 
     check = CountingCheck(motion, frames, accept={candidates[2], candidates[3]})
-    chosen = choose_plan(motion, frames, rng, PlanOptions(), check)
+    chosen = choose_plan(motion, frames, rng, PAPER, check)
     assert chosen.candidate == candidates[2] and chosen.checked == 3 and chosen.feasible
     assert check.made == 1 and check.calls == 3
     expected = generate_motion(motion, frames, rng, candidate=candidates[2])
@@ -129,9 +141,7 @@ def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
     }
 
     # The first candidate is the nearest plan itself, orientations included.
-    first = choose_plan(
-        motion, frames, rng, PlanOptions(), CountingCheck(motion, frames, {candidates[0]})
-    )
+    first = choose_plan(motion, frames, rng, PAPER, CountingCheck(motion, frames, {candidates[0]}))
     assert first.checked == 1 and first.candidate == candidates[0]
     for field in ("positions", "orientations", "gripper", "time"):
         np.testing.assert_array_equal(
@@ -139,7 +149,7 @@ def test_feasible_rule_takes_the_first_candidate_the_check_accepts(
         )
 
     # Nothing passes: the nearest plan is executed, marked infeasible.
-    none = choose_plan(motion, frames, rng, PlanOptions(), CountingCheck(motion, frames, set()))
+    none = choose_plan(motion, frames, rng, PAPER, CountingCheck(motion, frames, set()))
     assert none.candidate == candidates[0] and none.checked == 4 and none.feasible is False
     np.testing.assert_array_equal(none.trajectory.positions, nearest.trajectory.positions)
 
@@ -173,21 +183,23 @@ def test_methods_without_references_choose_the_demo_their_orientations_come_from
     np.testing.assert_array_equal(plans[0].positions, plans[1].positions)
     assert not np.allclose(plans[0].orientations, plans[1].orientations)
 
-    nearest = choose_plan(motion, frames, rng, PlanOptions(reference="nearest"))
+    nearest = choose_plan(motion, frames, rng, PlanOptions(rules="paper", reference="nearest"))
     assert nearest.candidate == candidates[0] and nearest.checked == 0
     check = CountingCheck(motion, frames, accept={candidates[1]})
-    chosen = choose_plan(motion, frames, rng, PlanOptions(), check)
+    chosen = choose_plan(motion, frames, rng, PAPER, check)
     assert chosen.candidate == candidates[1] and chosen.checked == 2 and chosen.feasible
     assert chosen.row_fields()["reference"] is None
     assert chosen.row_fields()["orientation_reference"] == candidates[1].orientation
-    first = choose_plan(motion, frames, rng, PlanOptions(reference="first"))
+    first = choose_plan(motion, frames, rng, PlanOptions(rules="paper", reference="first"))
     assert first.candidate.orientation == 0 and first.checked == 0
 
 
 def test_first_rule_takes_demo_0_for_every_segment(demos: list[Demonstration]) -> None:
     motion = fitted(demos)
     frames = pick_place_demo(np.random.default_rng(13)).frames
-    first = choose_plan(motion, frames, np.random.default_rng(0), PlanOptions(reference="first"))
+    first = choose_plan(
+        motion, frames, np.random.default_rng(0), PlanOptions(rules="paper", reference="first")
+    )
     assert first.candidate == PlanCandidate((0, 0), 0) and first.feasible is None
 
 
@@ -204,7 +216,9 @@ def test_identical_plans_are_checked_once(demos: list[Demonstration]) -> None:
     motion = fitted(demos, lambda: Own(n_components=3))
     frames = pick_place_demo(np.random.default_rng(14)).frames
     check = CountingCheck(motion, frames, accept=set())
-    chosen = choose_plan(motion, frames, np.random.default_rng(0), PlanOptions("method"), check)
+    chosen = choose_plan(
+        motion, frames, np.random.default_rng(0), PlanOptions("method", rules="paper"), check
+    )
     assert check.calls == 1 and chosen.feasible is False and chosen.checked == 2
 
 
@@ -212,4 +226,4 @@ def test_feasible_rule_needs_a_check(demos: list[Demonstration]) -> None:
     motion = fitted(demos)
     frames = pick_place_demo(np.random.default_rng(12)).frames
     with pytest.raises(ValueError, match="needs a plan check"):
-        choose_plan(motion, frames, np.random.default_rng(0), PlanOptions())
+        choose_plan(motion, frames, np.random.default_rng(0), PAPER)

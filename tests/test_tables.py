@@ -175,3 +175,77 @@ def test_paired_tests_pair_trials_by_situation_and_keep_variants_apart(tmp_path:
     assert tests[("nearest", "tpgmm")]["situations"] == 1
     md = write_paired_table(rows, tmp_path).read_text()
     assert "fwmg vs tpgmm-augmented" in md and "7 / 2" in md
+
+
+def _staged_rows() -> list[dict[str, object]]:
+    rows = []
+    for variant, stages in (
+        ("", ["reach", None, None, "place"]),
+        ("paper", ["reach"] * 3 + [None]),
+    ):
+        for i, stage in enumerate(stages):
+            for method in ("fwmg", "expert"):
+                rows.append(
+                    {
+                        "task": "roller_on_holder",
+                        "method": method,
+                        "situation_set": "sampled4",
+                        "situation": i,
+                        "seed": 0,
+                        "variant": variant,
+                        "success": stage is None if method == "fwmg" else True,
+                        "reason": None if stage is None or method == "expert" else "ik_failed",
+                        "stage": stage if method == "fwmg" else None,
+                        "dtw": None,
+                    }
+                )
+    return rows
+
+
+def test_tables_break_failures_down_by_stage_and_state_their_protocol(tmp_path: Path) -> None:
+    rows = _staged_rows()
+    summaries = {(s.method, s.variant): s for s in write_success_tables(rows, tmp_path)}
+    assert summaries[("fwmg", "")].stages == (("reach", 1), ("place", 1))
+    assert summaries[("fwmg", "paper")].stages == (("reach", 3),)
+    assert summaries[("expert", "")].stages == ()
+    md = (tmp_path / "success.md").read_text()
+    assert md.startswith("Protocol: tasks roller_on_holder; methods expert, fwmg; 4 situations")
+    assert "sampled from seed 0" in md and "`shared`" in md and "`paper`" in md
+    assert "first failure by stage" in md and "reach 1, place 1" in md
+    with open(tmp_path / "success.csv") as f:
+        records = list(csv.DictReader(f))
+    assert {r["failure_stages"] for r in records} == {"reach 1, place 1", "reach 3", "-"}
+
+
+def test_rules_table_pairs_each_method_under_the_two_rule_sets(tmp_path: Path) -> None:
+    from experiments.rules_tables import rules_tests, write_rules_table
+
+    records = {r["method"]: r for r in rules_tests(_staged_rows())}
+    fwmg = records["fwmg"]
+    assert (fwmg["situations"], fwmg["shared_successes"], fwmg["paper_successes"]) == (4, 2, 1)
+    assert (fwmg["shared_only"], fwmg["paper_only"]) == (2, 1)
+    assert fwmg["mcnemar_p"] == pytest.approx(1.0)
+    assert records["expert"]["shared_successes"] == records["expert"]["paper_successes"] == 4
+    md = write_rules_table(_staged_rows(), tmp_path).read_text()
+    assert md.startswith("Protocol:") and "| roller_on_holder | fwmg | defaults | 2/4 | 1/4 |" in md
+
+
+def test_table1_states_its_pairs_and_augmentation_seeds(tmp_path: Path) -> None:
+    rows = []
+    for c in range(3):
+        for r in range(5):
+            rows.append(
+                {
+                    "experiment": "table1pairs",
+                    "task": "flower_in_vase",
+                    "method": "tpgmm-augmented",
+                    "split": "validation",
+                    "index": 0,
+                    "combination": c,
+                    "repeat": r,
+                    "dtw": 0.03,
+                }
+            )
+    write_table1(rows, tmp_path)
+    md = (tmp_path / "table1.md").read_text()
+    assert "3 training pairs" in md and "5 augmentation seeds per pair" in md
