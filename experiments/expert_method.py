@@ -1,8 +1,8 @@
 """``--method expert``: the scripted expert re-planned in each situation, the ceiling row.
 
-Not a learner: it plans from the task frames (``envs.expert``), chooses among its grasp sides
+Not a learner: it plans from the task frames (``envs.expert.planner``), chooses among its grasp sides
 and speeds with the rules' plan check (``shared``: the one plan check of every method,
-``envs.plan_check``; ``paper``: its own recording check, 8 mm) and executes, as when it records
+``envs.sim.plan_check``; ``paper``: its own recording check, 8 mm) and executes, as when it records
 the demos, with the trial settings of the plan rules (``experiments.plan_rules.trial_config``:
 under ``shared`` the plan ends with its own withdrawal and no retreat; under ``paper`` the
 trial's fixed retreat follows, as in the protocol's recordings). Its random draws come from
@@ -22,9 +22,9 @@ from experiments.results import Row
 from experiments.situations import situation_from_dict
 
 if TYPE_CHECKING:
-    from envs.expert import ExpertPlan
-    from envs.plan_check import PlanCheck
-    from envs.task_env import TaskEnv
+    from envs.expert.planner import ExpertPlan
+    from envs.sim.plan_check import PlanCheck
+    from envs.sim.task_env import TaskEnv
     from experiments.trial_spec import TrialSpec
 
 EXPERT_METHOD = "expert"
@@ -41,9 +41,9 @@ class ExpertModel:
 
 def expert_trial(spec: TrialSpec) -> Row:
     """The expert's trial ``spec``: plan, check, execute (module docstring)."""
-    from envs.expert_check import check_plan as check_expert_plan
-    from envs.expert_run import run_expert
-    from envs.plan_check import PLAN_IK_TOLERANCE
+    from envs.expert.check import check_plan as check_expert_plan
+    from envs.expert.run import run_expert
+    from envs.sim.plan_check import PLAN_IK_TOLERANCE
     from experiments.trial_pipeline import TRIAL_FIELDS  # it imports this module
 
     situation = situation_from_dict(spec.situation_params)

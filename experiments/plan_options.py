@@ -20,15 +20,15 @@
 
 - **Re-generation** (:data:`REPLAN_RULES`): ``none`` (default) executes the chosen plan open
   loop; ``online`` re-generates it during the transport from the target frame observed in the
-  simulation (``envs.replanning``, at :data:`REPLAN_RATE_HZ`), with the same candidate (reference
+  simulation (``envs.sim.replanning``, at :data:`REPLAN_RATE_HZ`), with the same candidate (reference
   demos) and orientation rule; every method can be replanned (full re-generation).
 
 - **Plan rules** (:data:`PLAN_RULES`, ``experiments.plan_rules``): ``shared`` (default): a
   candidate is one reference demo for every segment (positions and orientations from it) and
-  one of the equivalent frames of the symmetric source body (``envs.symmetry``), nearest the
+  one of the equivalent frames of the symmetric source body (``envs.tasks.symmetry``), nearest the
   reference demo's yaw first; the plan goes on with the generated withdrawal after the
   release; ``feasible`` checks candidates with the one plan check of the expert and every
-  method (``envs.plan_check``: IK at 8 mm and clearance along the whole plan). ``paper``: the
+  method (``envs.sim.plan_check``: IK at 8 mm and clearance along the whole plan). ``paper``: the
   rules before them: candidates of one reference per segment with the transport reference's
   orientations, the situation's source frame as given, the plan ending at the release, the
   trial's fixed 8 cm retreat along the tool axis, and ``feasible`` by the IK alone.
@@ -54,7 +54,7 @@ PLAN_RULES = ("shared", "paper")
 first."""
 
 REPLAN_RATE_HZ = 50.0
-"""Rate of the ``online`` rule's re-generation, Hz (``envs.replanning`` allows 20-100)."""
+"""Rate of the ``online`` rule's re-generation, Hz (``envs.sim.replanning`` allows 20-100)."""
 
 DEFAULT_ORIENTATION = ORIENTATION_RULES[0]
 DEFAULT_REFERENCE = REFERENCE_RULES[0]

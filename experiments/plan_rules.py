@@ -2,7 +2,7 @@
 equivalent frames and the reference demos, each consistent, and the one plan check.
 
 - **Symmetric frames.** The source body (the container on the table with the object in it)
-  repeats every ``step`` about its axis (``envs.symmetry``, declared by each task module: 90
+  repeats every ``step`` about its axis (``envs.tasks.symmetry``, declared by each task module: 90
   degrees for both tasks), so its frame is one of the equivalent frames ``S Rz(k step)``. For
   a reference demo, the turns ``k step`` of the situation's source frame are ordered by how
   near the turned frame's yaw comes to the demo's source yaw (both measured in the world, the
@@ -19,8 +19,8 @@ equivalent frames and the reference demos, each consistent, and the one plan che
   candidate's demo: positions and orientations never come from two demos. A rotated approach
   that no demo performed comes after every demo-like one.
 - **Withdrawal.** The plan goes on after the release with the withdrawal segment the method
-  generates in the target frame; the trial adds no retreat (``envs.trial.NO_RETREAT``).
-- **Check.** ``feasible`` runs :func:`envs.plan_check.check_plan` (the expert's check: the
+  generates in the target frame; the trial adds no retreat (``envs.sim.trial.NO_RETREAT``).
+- **Check.** ``feasible`` runs :func:`envs.sim.plan_check.check_plan` (the expert's check: the
   trial's IK within 8 mm and the clearance of the desired configurations along the whole plan,
   withdrawal included) on each candidate in order and executes the first that passes, else the
   one checked furthest (ties to the earlier).
@@ -37,9 +37,9 @@ import numpy as np
 from fwmg import Demonstration, Frame, Trajectory
 
 if TYPE_CHECKING:
+    from envs.sim.task_env import TaskEnv
+    from envs.sim.trial import TrialConfig
     from envs.situation import Situation
-    from envs.task_env import TaskEnv
-    from envs.trial import TrialConfig
 
 MAX_TURNS = 4
 """Equivalent source frames tried per reference demo."""
@@ -72,7 +72,7 @@ def source_turns(source: Frame, demo_source: Frame, step: float) -> list[float]:
 
 def turned_source(frames: Sequence[Frame], turn: float) -> list[Frame]:
     """[start, source turned by ``turn`` about its axis, target]."""
-    from envs.symmetry import rotated_about_axis
+    from envs.tasks.symmetry import rotated_about_axis
 
     start, source, *rest = frames
     return [start, rotated_about_axis(source, turn), *rest]
@@ -105,19 +105,19 @@ def shared_order(
 
 
 def source_step(task: str) -> float:
-    """The task's declared source symmetry step (rad; ``envs.symmetry.source_yaw_step``)."""
+    """The task's declared source symmetry step (rad; ``envs.tasks.symmetry.source_yaw_step``)."""
     import envs
-    from envs.symmetry import source_yaw_step
+    from envs.tasks.symmetry import source_yaw_step
 
     return source_yaw_step(envs.get_task(task).symmetry)
 
 
 def shared_check(env: TaskEnv) -> Callable[[Trajectory], float]:
-    """The one plan check (``envs.plan_check.check_plan``, no retreat: the plan withdraws by
+    """The one plan check (``envs.sim.plan_check.check_plan``, no retreat: the plan withdraws by
     itself) in ``env`` (reset before each check): the fraction of the plan that passed."""
-    from envs.plan import Plan
-    from envs.plan_check import check_plan
-    from envs.trial import NO_RETREAT
+    from envs.sim.plan import Plan
+    from envs.sim.plan_check import check_plan
+    from envs.sim.trial import NO_RETREAT
 
     def progress(traj: Trajectory) -> float:
         env.reset()
@@ -145,6 +145,6 @@ def plan_check_for(
 def trial_config(rules: str) -> TrialConfig:
     """The trial's settings under ``rules``: no retreat for ``shared`` plans (they withdraw
     by themselves), the fixed retreat for ``paper`` ones."""
-    from envs.trial import NO_RETREAT, TrialConfig
+    from envs.sim.trial import NO_RETREAT, TrialConfig
 
     return NO_RETREAT if rules == "shared" else TrialConfig()

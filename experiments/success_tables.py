@@ -53,7 +53,7 @@ class SuccessSummary:
         dtw_mean: mean J_DTW over the trials with ground truth, or None.
         dtw_n: number of those trials.
         strict: successes with the IK error under 1 cm throughout (:func:`strict_success`).
-        stages: failures by the stage of their first failure (``envs.failure_stage``), in
+        stages: failures by the stage of their first failure (``envs.sim.failure_stage``), in
             stage order; rows without a stage count as ``unknown``.
     """
 
@@ -101,7 +101,7 @@ def summarise_trials(
     tasks = ordered({t for t, _, _ in groups}, task_order)
     methods = ordered({m for _, m, _ in groups}, method_order)
     variants = sorted({v for _, _, v in groups})
-    from envs.failure_stage import STAGES  # lazily: the tables import without MuJoCo
+    from envs.sim.failure_stage import STAGES  # lazily: the tables import without MuJoCo
 
     stage_rank = {name: i for i, name in enumerate((*STAGES, "unknown"))}
     out = []

@@ -81,7 +81,7 @@ def rows_protocol(rows: Iterable[Row], demos: Mapping[str, Sequence[str]] | None
         lines.append(f"Plan rules of {tag}: {variant_text(v)}.")
     lines.append(
         "First failure by stage: reach, grasp, lift, transport, place, withdrawal "
-        "(`envs.failure_stage`)."
+        "(`envs.sim.failure_stage`)."
     )
     return "\n".join(lines)
 

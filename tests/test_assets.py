@@ -1,4 +1,4 @@
-"""Layout of envs/assets/ (package data) and the published numbers of our Panda model."""
+"""Layout of assets/ (package data) and the published numbers of our Panda model."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from envs import package_data, scene
+from envs import package_data
 from envs.errors import EnvsError
+from envs.sim import scene
 
 ASSETS = package_data.ASSETS_DIR
 MODEL_DIRS = sorted(p for p in ASSETS.iterdir() if p.is_dir())

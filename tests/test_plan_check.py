@@ -1,4 +1,4 @@
-"""The one plan check (envs.plan_check): the expert's and every method's, withdrawal included."""
+"""The one plan check (envs.sim.plan_check): the expert's and every method's, withdrawal included."""
 
 from __future__ import annotations
 
@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 import envs
-from envs.expert import exit_depth, expert_config, plan_expert
-from envs.expert_check import check_plan as check_expert_plan
-from envs.plan import Plan
-from envs.plan_check import PLAN_IK_TOLERANCE, check_plan, commanded_grasp
-from envs.trial import NO_RETREAT, TrialConfig, schedule_plan
+from envs.expert.check import check_plan as check_expert_plan
+from envs.expert.planner import exit_depth, expert_config, plan_expert
+from envs.sim.plan import Plan
+from envs.sim.plan_check import PLAN_IK_TOLERANCE, check_plan, commanded_grasp
+from envs.sim.trial import NO_RETREAT, TrialConfig, schedule_plan
 
 TASK = "flower_in_vase"
 

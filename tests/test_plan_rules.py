@@ -1,6 +1,6 @@
 """The shared plan rules (experiments.plan_rules): equivalent source frames, one demo per
 candidate, the generated withdrawal, the choice by the check's progress; and the stage of a
-failure (envs.failure_stage)."""
+failure (envs.sim.failure_stage)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 from test_segmentation import pick_place_demo
 
-from envs.failure_stage import STAGES, failure_stage, row_stage
+from envs.sim.failure_stage import STAGES, failure_stage, row_stage
 from experiments.motion import FittedMotion
 from experiments.plan_choice import choose_plan, generate_motion, plan_candidates
 from experiments.plan_options import PlanOptions
@@ -19,8 +19,8 @@ from experiments.plan_rules import shared_order, source_turns, world_yaw, wrap
 from experiments.runner import FitSpec
 from experiments.segments import EXECUTION_SEGMENT_FRAMES
 from fwmg import Demonstration, Frame, FrameWeightedGenerator, Segmented, Trajectory
+from fwmg.baselines.tpgmm import TPGMM
 from fwmg.quaternion import rotations_from_wxyz
-from fwmg.tpgmm import TPGMM
 from fwmg.trajectory import gripper_closed
 
 SHARED = PlanOptions()

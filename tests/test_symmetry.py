@@ -1,4 +1,4 @@
-"""The task modules' declared symmetries against their geometry (envs.symmetry)."""
+"""The task modules' declared symmetries against their geometry (envs.tasks.symmetry)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,14 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import envs
-from envs.symmetry import AxialSymmetry, TaskSymmetry, combined, rotated_about_axis, source_yaw_step
 from envs.tasks.common import GeomDef
+from envs.tasks.symmetry import (
+    AxialSymmetry,
+    TaskSymmetry,
+    combined,
+    rotated_about_axis,
+    source_yaw_step,
+)
 from fwmg.frames import Frame
 
 # A box's own symmetries: a quarter turn about z swaps its x and y sizes, so compare boxes by

@@ -18,8 +18,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.expert_config import ExpertConfig
-from envs.success import (
+from envs.expert.config import ExpertConfig
+from envs.sim.success import (
     LIFT_CLEARANCE,
     ContactHistory,
     TaskChecks,
@@ -28,7 +28,6 @@ from envs.success import (
     site_frame,
     to_frame,
 )
-from envs.symmetry import AxialSymmetry, TaskSymmetry
 from envs.tasks.common import (
     GeomDef,
     Range,
@@ -40,10 +39,11 @@ from envs.tasks.common import (
     side_grasp,
     situation_ranges,
 )
+from envs.tasks.symmetry import AxialSymmetry, TaskSymmetry
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
-    from envs.task_env import SceneIds
+    from envs.sim.task_env import SceneIds
 
 NAME = "flower_in_vase"
 
@@ -216,7 +216,7 @@ def left_tcp_in_container(config: FlowerInVaseConfig) -> Frame:
     return left_hand_mount(config.left_grip_depth)
 
 
-# Success predicates (the terms of ``envs.success``'s docstring) ------------------------------
+# Success predicates (the terms of ``envs.sim.success``'s docstring) ------------------------------
 
 RIM_DEPTH = 0.01
 """How far below the rim the stem's lower end must be to be inside the cavity, m."""
@@ -281,7 +281,7 @@ def in_target(
 
 
 CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed, in_target)
-"""The geometric tests the trial's monitor and ``envs.success.judge`` use."""
+"""The geometric tests the trial's monitor and ``envs.sim.success.judge`` use."""
 
 
 def success(
@@ -291,7 +291,7 @@ def success(
     history: ContactHistory,
     config: FlowerInVaseConfig,
 ) -> Verdict:
-    """Flower-in-vase success predicate (``envs.success``'s docstring)."""
+    """Flower-in-vase success predicate (``envs.sim.success``'s docstring)."""
     return judge(NAME, model, data, ids, history, config)
 
 
@@ -304,5 +304,5 @@ SYMMETRY = TaskSymmetry(
     container=AxialSymmetry(16, "the vase's ring of 16 wall boxes"),
     object=AxialSymmetry(4, "the square stem weight (stem and head are round)"),
 )
-"""The vase and the flower about their axes (``envs.symmetry``): the source vase with the
+"""The vase and the flower about their axes (``envs.tasks.symmetry``): the source vase with the
 flower in it looks the same every 90 degrees."""

@@ -17,8 +17,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.expert_config import ExpertConfig
-from envs.success import (
+from envs.expert.config import ExpertConfig
+from envs.sim.success import (
     LIFT_CLEARANCE,
     ContactHistory,
     TaskChecks,
@@ -28,7 +28,6 @@ from envs.success import (
     site_frame,
     to_frame,
 )
-from envs.symmetry import AxialSymmetry, TaskSymmetry
 from envs.tasks.common import (
     GeomDef,
     Range,
@@ -40,10 +39,11 @@ from envs.tasks.common import (
     side_grasp,
     situation_ranges,
 )
+from envs.tasks.symmetry import AxialSymmetry, TaskSymmetry
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
-    from envs.task_env import SceneIds
+    from envs.sim.task_env import SceneIds
 
 NAME = "roller_on_holder"
 
@@ -198,7 +198,7 @@ def left_tcp_in_container(config: RollerOnHolderConfig) -> Frame:
     return left_hand_mount(config.left_grip_depth)
 
 
-# Success predicates (the terms of ``envs.success``'s docstring) ------------------------------
+# Success predicates (the terms of ``envs.sim.success``'s docstring) ------------------------------
 
 THREAD_DEPTH = 0.005
 """How far below the rod tip the roller's lower end must be for the rod to be threaded, m."""
@@ -266,7 +266,7 @@ def in_target(
 
 
 CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed, in_target)
-"""The geometric tests the trial's monitor and ``envs.success.judge`` use."""
+"""The geometric tests the trial's monitor and ``envs.sim.success.judge`` use."""
 
 
 def success(
@@ -276,7 +276,7 @@ def success(
     history: ContactHistory,
     config: RollerOnHolderConfig,
 ) -> Verdict:
-    """Roller-on-holder success predicate (``envs.success``'s docstring)."""
+    """Roller-on-holder success predicate (``envs.sim.success``'s docstring)."""
     return judge(NAME, model, data, ids, history, config)
 
 
@@ -289,5 +289,5 @@ SYMMETRY = TaskSymmetry(
     container=AxialSymmetry(4, "the holder's square base (the rod is round)"),
     object=AxialSymmetry(4, "the roller's four feet (its ring has 16 faces)"),
 )
-"""The holder and the roller about their axes (``envs.symmetry``): the source holder with the
+"""The holder and the roller about their axes (``envs.tasks.symmetry``): the source holder with the
 roller on it looks the same every 90 degrees."""

@@ -1,0 +1,206 @@
+"""The one plan check: the look before moving that the expert and every method's plan get.
+
+:func:`check_plan` runs the trial's own schedule (``envs.sim.trial.schedule_plan``: the plan, then
+the trial's retreat when its ``TrialConfig`` has one) through the trial's own differential IK
+(``envs.sim.episode.Episode``'s, open loop on ``q_d``), with no physics, and tests the clearance of
+the desired configurations along the whole schedule, the withdrawal or retreat included:
+the right arm against its own links, the left arm, the source and the target, and the carried
+object against the left arm. Its IK tolerance (:data:`PLAN_IK_TOLERANCE`) is the trial's own
+reach rule. ``envs.expert.run`` uses it to choose a grasp side, the plan
+rules (``experiments.plan_rules``) to choose among a method's candidate plans.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import mink
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from envs.sim.contacts import geom_label
+from envs.sim.episode import Episode
+from envs.sim.plan import Plan, min_jerk
+from envs.sim.reach_monitor import ReachMonitor
+from envs.sim.trial import TrialConfig, schedule_plan, trial_control
+from fwmg.frames import Frame
+
+if TYPE_CHECKING:
+    from envs.sim.task_env import TaskEnv
+
+
+@dataclass(frozen=True)
+class PlanCheck:
+    """What :func:`check_plan` found.
+
+    Attributes:
+        ik_error: largest IK error up to where the check stopped (m, see :func:`check_plan`).
+        collision: the first near-collision, or None.
+        progress: fraction of the schedule checked before the first problem (1.0 if none).
+    """
+
+    ik_error: float
+    collision: str | None
+    progress: float
+
+    @property
+    def ok(self) -> bool:
+        return self.progress >= 1.0
+
+
+PLAN_IK_TOLERANCE: float | None = None
+"""The IK tolerance of the plan rules' check, the expert's and every method's: None, the
+trial's own reach rule (``envs.sim.reach_monitor.ReachMonitor`` with the trial's control settings:
+the IK error above 5 cm or 0.5 rad for longer than 0.5 s), so that the check predicts the
+trial's ``ik_failed`` exactly. When the expert records the protocol's demos it holds itself
+to a stricter standard of its own (``ExpertConfig.ik_tolerance``, 8 mm), so its recorded plans
+pass this check too."""
+
+ORIENTATION_WEIGHT = 0.1
+"""Metres of IK error per radian in :func:`check_plan` (0.01 rad counts as 1 mm)."""
+
+CLEARANCE_MARGIN = 0.004
+"""Distance (m) under which :func:`check_plan` counts a robot-container pair as colliding."""
+
+CHECK_EVERY = 5
+"""Control ticks between two collision checks of :func:`check_plan`."""
+
+
+def gripper_events(plan: Plan, trial: TrialConfig) -> tuple[float, float] | None:
+    """Times (s) of the timed plan's first close command and of the first open command after
+    it, or None when the plan never closes the gripper (the end counts as the opening when it
+    never opens)."""
+    timed = plan.timed(trial.timing)
+    closed = np.flatnonzero(timed.gripper == 1.0)
+    if closed.size == 0:
+        return None
+    after = np.flatnonzero(timed.gripper[closed[0] :] == 0.0)
+    t_open = timed.duration if after.size == 0 else float(timed.time[closed[0] + after[0]])
+    return float(timed.time[closed[0]]), t_open
+
+
+def commanded_grasp(plan: Plan, trial: TrialConfig) -> tuple[Frame, tuple[float, float]] | None:
+    """The commanded TCP pose (world) at the plan's close command and its gripper events
+    (:func:`gripper_events`); None when the plan never closes the gripper."""
+    events = gripper_events(plan, trial)
+    if events is None:
+        return None
+    p, q, _ = plan.timed(trial.timing).sample([events[0]])
+    return Frame.from_pose(p[0], q[0]), events
+
+
+def check_plan(
+    env: TaskEnv,
+    plan: Plan,
+    ik_tolerance: float | None = PLAN_IK_TOLERANCE,
+    trial: TrialConfig | None = None,
+    grasp: tuple[Frame, tuple[float, float]] | None = None,
+) -> PlanCheck:
+    """Check ``plan`` kinematically, as the trial's controller would follow it.
+
+    Args:
+        env: the trial's scene, freshly built or reset (its state is the start).
+        plan: the plan the trial would execute.
+        ik_tolerance: the largest acceptable IK error, ``position + ORIENTATION_WEIGHT *
+            angle`` (m; ``inf`` if the QP fails); None: the trial's own reach rule
+            (:data:`PLAN_IK_TOLERANCE`).
+        trial: the trial's settings (``TrialConfig()`` by default): its schedule is checked,
+            the trial's retreat after the release included when it has one.
+        grasp: the TCP pose at which the object is taken and the (close, open) times between
+            which it is carried; None: the commanded pose at the plan's close command
+            (:func:`commanded_grasp`).
+
+    IK: the trial's own differential IK, from the arm's current configuration. Collisions:
+    every ``CHECK_EVERY`` ticks, the scene at ``q_d`` with the object carried rigidly between
+    the close and the open command, on a copy of the model whose robot and object geoms have
+    a margin of ``CLEARANCE_MARGIN``: the right arm against the source, the target and the
+    left arm, the object against the left arm, and the right arm against itself (overlap
+    only). (The object against the containers is left to the plan's geometry: it is inside
+    them on purpose.) The check stops at the first IK error above ``ik_tolerance`` or the
+    first near-collision (or, with ``ik_tolerance`` None, where the trial would report
+    ``ik_failed``). ``ik_error`` is the largest ``position + ORIENTATION_WEIGHT * angle`` seen.
+    """
+    trial = TrialConfig() if trial is None else trial
+    episode = Episode(env.task.name, env, trial, trial_control(trial, env.config), capacity=0)
+    ik, dt = episode.ik, episode.dt
+    schedule = schedule_plan(plan.timed(trial.timing), dt, trial)
+    n_plan = schedule.n_plan
+    n_ret = len(schedule) - n_plan - math.ceil(trial.settle_s / dt)
+    t_plan = np.arange(n_plan) * dt
+    t = np.concatenate([t_plan, t_plan[-1] + dt * np.arange(1, n_ret + 1)])
+    P, Q = schedule.target_pos[:n_plan], schedule.target_quat[:n_plan]
+    if n_ret:
+        P, Q = _with_retreat(P, Q, n_ret, trial.retreat_distance)
+    grasp = commanded_grasp(plan, trial) if grasp is None else grasp
+
+    ids = env.ids
+    model = copy.deepcopy(env.model)
+    model.geom_margin[ids.right.arm_geoms] = CLEARANCE_MARGIN
+    model.geom_margin[ids.object_geoms] = CLEARANCE_MARGIN
+    data = mujoco.MjData(model)
+    data.qpos[:] = env.data.qpos
+    mujoco.mj_forward(model, data)
+    tcp_site = ids.right.tcp_site
+    robot = set(ids.right.arm_geoms.tolist())
+    obj = set(ids.object_geoms.tolist())
+    others = set(ids.source_geoms.tolist()) | set(ids.target_geoms.tolist())
+    left = set(ids.left.arm_geoms.tolist()) - others  # the target hangs in the left hand
+    a = ids.object_qpos
+    rest = Frame.from_pose(data.qpos[a : a + 3], data.qpos[a + 3 : a + 7])
+    # The object in the TCP frame at the grasp (it is carried rigidly from there).
+    object_in_tcp = None if grasp is None else rest.relative_to(grasp[0])
+    t_close, t_open = (math.inf, math.inf) if grasp is None else grasp[1]
+    worst = 0.0
+    monitor = None if ik_tolerance is not None else ReachMonitor(episode.control)
+    for k, (p, q) in enumerate(zip(P, Q, strict=True)):
+        try:
+            e_pos, e_rot = ik.step(p, q, dt)
+        except mink.NoSolutionFound:
+            return PlanCheck(float("inf"), None, k / len(t))
+        worst = max(worst, e_pos + ORIENTATION_WEIGHT * e_rot)
+        if monitor is None:
+            if worst > ik_tolerance:  # type: ignore[operator]
+                return PlanCheck(worst, None, k / len(t))
+        elif monitor.update(t[k], e_pos, e_rot) is not None:
+            return PlanCheck(worst, None, k / len(t))
+        if k % CHECK_EVERY:
+            continue
+        data.qpos[ids.right.qpos] = ik.q
+        if object_in_tcp is not None and t_close < t[k] < t_open:
+            mujoco.mj_kinematics(model, data)
+            tcp = Frame(data.site_xmat[tcp_site].reshape(3, 3), data.site_xpos[tcp_site])
+            carried = tcp.compose(object_in_tcp)
+            data.qpos[a : a + 3] = carried.b
+            data.qpos[a + 3 : a + 7] = carried.quat_wxyz
+        mujoco.mj_forward(model, data)
+        for c in data.contact[: data.ncon]:
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            # Own links: only a real overlap (the margin would flag the wrist's close links).
+            own = g1 in robot and g2 in robot and c.dist < 0
+            for x, y in ((g1, g2), (g2, g1)):
+                if own or (x in robot and (y in others or y in left)) or (x in obj and y in left):
+                    where = (
+                        f"{geom_label(model, x)} near {geom_label(model, y)} at t = {t[k]:.2f} s"
+                    )
+                    return PlanCheck(worst, where, k / len(t))
+    return PlanCheck(worst, None, 1.0)
+
+
+def _with_retreat(
+    P: NDArray[np.float64], Q: NDArray[np.float64], n_ret: int, distance: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The plan's poses and the trial's retreat along the tool's -z axis after them.
+
+    The retreat with scipy's rotation matrix, as the check has always had it (the trial's
+    ``mju_quat2Mat`` differs in the last bits): the expert's choices stay bit-identical.
+    """
+    s_ret = min_jerk(np.arange(1, n_ret + 1) / n_ret)
+    tool_z = Rotation.from_quat(Q[-1][[1, 2, 3, 0]]).as_matrix()[:, 2]
+    P = np.concatenate([P, P[-1] - distance * s_ret[:, None] * tool_z])
+    Q = np.concatenate([Q, np.repeat(Q[-1:], n_ret, axis=0)])
+    return P, Q

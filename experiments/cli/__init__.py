@@ -1,0 +1,1 @@
+"""The ``fwmg`` command line: its subcommands, their shared arguments and checks."""
