@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 import envs
-from envs.plan import Plan
+from envs.sim.plan import Plan
 from experiments.demos import dataset_files
 from experiments.motion import fit_segmented
 from experiments.plan_choice import choose_plan, generate_motion, ik_check
@@ -43,7 +43,7 @@ def train_demos(task: str, scratch: Path) -> list[str]:
     cached = ROOT / "results" / "demos" / task / "train"
     if (cached / "index.json").is_file():
         return dataset_files(cached)
-    from envs.recording import record_dataset
+    from envs.expert.recording import record_dataset
 
     record_dataset(task, "train", scratch / task / "train", seed=0)
     return dataset_files(scratch / task / "train")

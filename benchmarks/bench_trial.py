@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 
 import envs
-from envs.control import JointImpedance
+from envs.sim.control import JointImpedance
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from scripted_plans import find_scripted_plan

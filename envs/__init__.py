@@ -7,16 +7,10 @@ from typing import TYPE_CHECKING, Any
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
-from envs.contacts import ContactEvent
-from envs.control import ControlConfig
-from envs.episode import Episode
 from envs.errors import EnvsError, SituationError, UnknownSituationSetError, UnknownTaskError
-from envs.gym_env import TaskGymEnv, gym_id, register_envs
 from envs.moving_sets import MOVING_SETS, moving_situation_set
-from envs.plan import InvalidPlanError, Plan, TimingConfig
 from envs.registry import TASKS, TaskSpec, get_task, task_names
 from envs.render import RenderResult, render_trial
-from envs.replanning import OnlineCommand, Replanner
 from envs.sampling import (
     SITUATION_SETS,
     check_situation,
@@ -26,16 +20,22 @@ from envs.sampling import (
     situation_set,
     solve_left_q,
 )
+from envs.sim.contacts import ContactEvent
+from envs.sim.control import ControlConfig
+from envs.sim.episode import Episode
+from envs.sim.plan import InvalidPlanError, Plan, TimingConfig
+from envs.sim.replanning import OnlineCommand, Replanner
+from envs.sim.success import FAILURE_REASONS
+from envs.sim.task_env import SceneIds, TaskEnv, make
+from envs.sim.trial import TrialConfig, check_ik, run_trial
+from envs.sim.trial_outcome import TrialLog, TrialOutcome
 from envs.situation import Situation
-from envs.success import FAILURE_REASONS
 from envs.target_motion import (
     TargetMotion,
     check_motion,
     sample_motion,
 )
-from envs.task_env import SceneIds, TaskEnv, make
-from envs.trial import TrialConfig, check_ik, run_trial
-from envs.trial_outcome import TrialLog, TrialOutcome
+from envs.wrappers.gym_env import TaskGymEnv, gym_id, register_envs
 from fwmg.demo_file import load_demos
 
 GYM_IDS = register_envs()
@@ -43,14 +43,14 @@ GYM_IDS = register_envs()
 
 
 if TYPE_CHECKING:
-    from envs.dm_env import TaskDmEnv as TaskDmEnv
-    from envs.dm_env import dm_env_for as dm_env_for
+    from envs.wrappers.dm_env import TaskDmEnv as TaskDmEnv
+    from envs.wrappers.dm_env import dm_env_for as dm_env_for
 
 
 def __getattr__(name: str) -> Any:
     # envs.dm_env_for / envs.TaskDmEnv need the 'dm' extra: imported on first use, not with envs.
     if name in ("dm_env_for", "TaskDmEnv"):
-        from envs import dm_env
+        from envs.wrappers import dm_env
 
         return getattr(dm_env, name)
     raise AttributeError(f"module 'envs' has no attribute {name!r}")

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 from types import ModuleType
 
 from envs.errors import UnknownTaskError
-from envs.expert_config import ExpertConfig
-from envs.success import TaskChecks
+from envs.expert.config import ExpertConfig
+from envs.sim.success import TaskChecks
 from envs.tasks import flower_in_vase, roller_on_holder
 from envs.tasks.common import AnyTaskConfig, GeomDef, SituationRanges
 from fwmg.frames import Frame

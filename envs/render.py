@@ -24,10 +24,10 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.plan import Plan
-from envs.replanning import Replanner
-from envs.trial import TrialConfig, run_trial
-from envs.trial_outcome import TrialOutcome
+from envs.sim.plan import Plan
+from envs.sim.replanning import Replanner
+from envs.sim.trial import TrialConfig, run_trial
+from envs.sim.trial_outcome import TrialOutcome
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
@@ -258,7 +258,7 @@ def render_trial(
         config: Trial settings.
         n_key_frames: Number of key frames per camera (>= 2).
         fast: No shadows, reflections or multisampling (software EGL renders ~10x faster).
-        replanner: Online re-generation (``envs.replanning``), as for ``envs.run_trial``.
+        replanner: Online re-generation (``envs.sim.replanning``), as for ``envs.run_trial``.
 
     Returns:
         The outcome and the written paths.

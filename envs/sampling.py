@@ -35,14 +35,14 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from envs import scene
-from envs.contacts import geom_label
 from envs.errors import SituationError, UnknownSituationSetError
 from envs.package_data import SITUATIONS_DIR
-from envs.reach import IKResult, seed_grid, shared_ik, world_to_base
 from envs.registry import TaskSpec, get_task, task_names
+from envs.sim import scene
+from envs.sim.contacts import geom_label
+from envs.sim.reach import IKResult, seed_grid, shared_ik, world_to_base
+from envs.sim.task_env import TaskEnv
 from envs.situation import Situation
-from envs.task_env import TaskEnv
 from envs.validation import left_tcp_target, situation_frames
 from fwmg.atomic_file import write_text_atomic
 from fwmg.frames import Frame
@@ -95,7 +95,7 @@ def right_reach(env: TaskEnv) -> dict[str, IKResult]:
     """Right-arm IK results for the nominal grasp and place poses of ``env``.
 
     Each is solved from the home configuration with the posture pulled towards home, the way
-    the trial's differential IK (``envs.control``) settles: a pose that is reachable only on
+    the trial's differential IK (``envs.sim.control``) settles: a pose that is reachable only on
     another branch of the arm (e.g. with joint 1 turned half a revolution) does not count. The
     pose moved :data:`REACH_MARGIN` further away from the shoulder must be reachable too (from
     the first solution): a tracking controller with centimetre errors needs that room. A result

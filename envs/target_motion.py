@@ -3,7 +3,7 @@
 The scenario ``moving`` (``fwmg evaluate --scenario moving``). A :class:`TargetMotion` is part of
 its situation (``Situation.motion``): once the right hand holds the object (the trial's grasp
 event, ``ContactHistory.grasp_time``), and ``delay_s`` later, the left arm moves the container,
-under its own joint impedance (``envs.episode``), from ``Situation.left_q`` to ``motion.left_q``
+under its own joint impedance (``envs.sim.episode``), from ``Situation.left_q`` to ``motion.left_q``
 along a minimum-jerk path in joint space lasting ``duration_s``. The container ends at the second
 pose (``target_position``, ``target_tilt``, ``target_yaw``), which ``motion.left_q`` holds. The
 success rules do not change: contacts with the moving container count as with a still one.
@@ -68,7 +68,7 @@ MAX_DRAWS = 200
 
 
 def _min_jerk(s: float) -> float:
-    """``envs.plan.min_jerk`` for one Python float (numpy's array power rounds differently in
+    """``envs.sim.plan.min_jerk`` for one Python float (numpy's array power rounds differently in
     the last bit, and the stored moving-target trials depend on these bits)."""
     s = min(max(s, 0.0), 1.0)
     return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
@@ -200,10 +200,10 @@ def _sweep_contacts(situation: Situation) -> list[str]:
     instants (module docstring, rule 3)."""
     import mujoco
 
-    from envs.contacts import geom_label
     from envs.registry import get_task
     from envs.sampling import right_reach
-    from envs.task_env import TaskEnv
+    from envs.sim.contacts import geom_label
+    from envs.sim.task_env import TaskEnv
     from envs.validation import situation_frames
     from fwmg.frames import Frame
 
@@ -319,9 +319,9 @@ def solve_left_q_near(
     Raises:
         SituationError: the IK does not converge there.
     """
-    from envs import scene
-    from envs.reach import shared_ik, world_to_base
     from envs.registry import get_task
+    from envs.sim import scene
+    from envs.sim.reach import shared_ik, world_to_base
     from envs.tasks.common import target_frame
     from envs.validation import left_tcp_target
 

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from envs import scene
 from envs.errors import SituationError
-from envs.reach import shared_ik, world_to_base
 from envs.registry import TaskSpec
+from envs.sim import scene
+from envs.sim.reach import shared_ik, world_to_base
 from envs.situation import Situation
 from envs.tasks.common import source_frame, target_frame
 from fwmg.frames import Frame

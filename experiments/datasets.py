@@ -4,7 +4,7 @@ Generation (``fwmg dataset``): fit a method on the training demos once, then per
 situation in the task's ranges, choose the plan with the protocol's rule
 (:func:`experiments.plan_choice.choose_plan` with the default :class:`PlanOptions`: the feasible
 rule, the same for every method) and replay it through the Gymnasium env
-(:class:`envs.gym_env.TaskGymEnv`, 10 Hz) so that the observations and actions are exactly
+(:class:`envs.wrappers.gym_env.TaskGymEnv`, 10 Hz) so that the observations and actions are exactly
 those a policy sees and sends in ``gymnasium.make("fwmg/...-v0")``.
 
 The file layout and its writer are :mod:`experiments.robomimic` (re-exported here).
@@ -28,10 +28,10 @@ from experiments.results import json_safe
 from experiments.robomimic import EpisodeData, RobomimicWriter, env_args
 
 if TYPE_CHECKING:
-    from envs.gym_env import TaskGymEnv
-    from envs.plan import Plan
+    from envs.sim.plan import Plan
+    from envs.sim.task_env import TaskEnv
     from envs.situation import Situation
-    from envs.task_env import TaskEnv
+    from envs.wrappers.gym_env import TaskGymEnv
     from experiments.motion import FittedMotion
     from experiments.plan_choice import ChosenPlan
     from fwmg.demo_file import DemoRecord
@@ -68,7 +68,7 @@ def training_demos(
 ) -> tuple[str, ...]:
     """The training demo files of ``task``: from a ``--demos`` folder, else the protocol's
     expert demos (recorded once into ``cache``, default ``results/demos``)."""
-    from experiments import cliargs
+    from experiments.cli import args as cliargs
     from experiments.demos import record_protocol_demos
 
     if demos is not None:
@@ -105,7 +105,7 @@ def choose_dataset_plan(
     """The ``envs.Plan`` the protocol would execute in ``situation`` (default ``PlanOptions``:
     the feasible rule, the trial's IK as the check) and the ``ChosenPlan`` it comes from."""
     import envs
-    from envs.plan import Plan
+    from envs.sim.plan import Plan
     from experiments.plan_choice import choose_plan, ik_check
     from experiments.plan_options import PlanOptions
     from experiments.situations import situation_frames
@@ -140,7 +140,7 @@ def generate_dataset(
     method, "dataset", i)``: a rerun writes the same file.
     """
     import envs
-    from envs.gym_env import TaskGymEnv
+    from envs.wrappers.gym_env import TaskGymEnv
     from experiments.motion import fit_segmented
     from experiments.trial_spec import FitSpec, spawn_key
 
@@ -267,7 +267,7 @@ def export_demos(
 def step_dt_of(task: str) -> float:
     """The Gymnasium env's step period for ``task``, s."""
     import envs
-    from envs.gym_env import ACTION_RATE_HZ
+    from envs.wrappers.gym_env import ACTION_RATE_HZ
 
     control_dt = float(envs.get_task(task).config.control_dt)
     return max(1, round(1.0 / (ACTION_RATE_HZ * control_dt))) * control_dt

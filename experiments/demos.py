@@ -96,7 +96,7 @@ def record_demo_set(
     progress: Callable[[str, int, int], None] | None = None,
 ) -> tuple[str, ...]:
     """Record (or reuse) one demo set of ``task``; return its files in set order."""
-    from envs.recording import record_dataset
+    from envs.expert.recording import record_dataset
 
     out = Path(demo_root) / task / (set_name if seed == 0 else f"{set_name}-seed{seed}")
     limit = pool_size if set_name == "pool" else None

@@ -23,9 +23,9 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from experiments.cli.method_params import freeze
 from experiments.demos import load_demonstrations
 from experiments.errors import UsageError
-from experiments.method_params import freeze
 from experiments.motion import FittedMotion, fit_segmented, fit_transport
 from experiments.results import write_json_atomic
 from experiments.segments import SEGMENT_FRAMES

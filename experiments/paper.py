@@ -24,10 +24,10 @@ from experiments.analysis import (
     AnalysisBlock,
     run_block,
 )
+from experiments.cli.method_params import Params
 from experiments.demos import ProtocolDemos
 from experiments.executors import make_process_pool
 from experiments.jdtw_tables import TABLE1_METHODS
-from experiments.method_params import Params
 from experiments.motion import PAPER_METHODS
 from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation, situation_label
 from experiments.plan_options import PlanOptions

@@ -13,9 +13,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from experiments.cliargs import resolve_demo_folder
+from experiments.cli.args import resolve_demo_folder
+from experiments.cli.method_params import Params
 from experiments.demos import ProtocolDemos, record_protocol_demos
-from experiments.method_params import Params
 from experiments.plan_options import PlanOptions
 from experiments.results import ResultsStore, trial_key
 from experiments.runner import Pipeline, RunReport, TrialSpec, run_trials

@@ -21,8 +21,8 @@ from fwmg import Demonstration, Frame, Trajectory
 from fwmg.trajectory import gripper_closed
 
 if TYPE_CHECKING:
+    from envs.sim.task_env import TaskEnv
     from envs.situation import Situation
-    from envs.task_env import TaskEnv
 
 
 def release_dwell(demos: Sequence[Demonstration]) -> tuple[float, float]:
@@ -167,7 +167,7 @@ def ik_check(task: str, situation: Situation, env: TaskEnv | None = None) -> Pla
     or contacts (``envs.check_ik``); feasible when the trial would not report ``ik_failed``.
     ``env``: an ``envs.make(task, situation)`` to use (reset before each check), or None."""
     import envs
-    from envs.plan import Plan
+    from envs.sim.plan import Plan
 
     env = envs.make(task, situation) if env is None else env
 

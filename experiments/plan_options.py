@@ -20,7 +20,7 @@
 
 - **Re-generation** (:data:`REPLAN_RULES`): ``none`` (default) executes the chosen plan open
   loop; ``online`` re-generates it during the transport from the target frame observed in the
-  simulation (``envs.replanning``, at :data:`REPLAN_RATE_HZ`), with the same candidate (reference
+  simulation (``envs.sim.replanning``, at :data:`REPLAN_RATE_HZ`), with the same candidate (reference
   demos) and orientation rule; every method can be replanned (full re-generation).
 
 A trial records the non-default rules as its ``variant``: ``"+"``-joined, ``""`` for the
@@ -40,7 +40,7 @@ REPLAN_RULES = ("none", "online")
 """Re-generation rules of plans, the default first."""
 
 REPLAN_RATE_HZ = 50.0
-"""Rate of the ``online`` rule's re-generation, Hz (``envs.replanning`` allows 20-100)."""
+"""Rate of the ``online`` rule's re-generation, Hz (``envs.sim.replanning`` allows 20-100)."""
 
 DEFAULT_ORIENTATION = ORIENTATION_RULES[0]
 DEFAULT_REFERENCE = REFERENCE_RULES[0]

@@ -1,8 +1,8 @@
 """The code revision that results depend on, so that a rerun never reuses stale results.
 
 :func:`code_revision` hashes every file of the library (``fwmg``), the simulation (``envs``,
-with its situation sets and the robot models in ``envs/assets/``) and the pipeline
-(``experiments``).
+with its situation sets and the robot models: ``assets/`` of the source tree, ``envs/assets/``
+of the installed wheel, hashed under the latter name in both) and the pipeline (``experiments``).
 Trial rows carry it (``code_revision``, part of their identity) and so do the J_DTW studies'
 block configs, so after any change of the code a rerun with the same ``--out`` redoes the work
 instead of reusing rows computed by other code; with the code unchanged it resumes. Code
@@ -23,6 +23,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = ("fwmg", "envs", "experiments")
 """Packages under the project root (or site-packages) whose files the results depend on."""
+SOURCE_ASSETS = "assets"
+"""The models' folder at the top of the source tree; the wheel installs it as ``envs/assets``."""
+INSTALLED_ASSETS = Path("envs", "assets")
 
 LENGTH = 12
 """Hex digits of the revision kept."""
@@ -37,6 +40,16 @@ def _files(folder: Path) -> list[Path]:
         for p in folder.rglob("*")
         if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc"
     )
+
+
+def _source_files() -> list[tuple[Path, Path]]:
+    """(name in the installed layout, path) of every file under :data:`SOURCES` and the models,
+    sorted by name."""
+    files = {p.relative_to(ROOT): p for name in SOURCES for p in _files(ROOT / name)}
+    if not (ROOT / INSTALLED_ASSETS).is_dir():  # the source tree
+        assets = ROOT / SOURCE_ASSETS
+        files.update({INSTALLED_ASSETS / p.relative_to(assets): p for p in _files(assets)})
+    return sorted(files.items())
 
 
 @functools.cache
@@ -54,14 +67,13 @@ def dependency_versions() -> dict[str, str]:
 @functools.cache
 def code_revision() -> str:
     """SHA-256 (first :data:`LENGTH` hex digits) of the paths and bytes of every file under
-    :data:`SOURCES` and of :func:`dependency_versions`; the same in every process of a run."""
+    :data:`SOURCES` and the models and of :func:`dependency_versions`; the same in every process of a run."""
     h = hashlib.sha256()
     for name, version in dependency_versions().items():
         h.update(f"{name}=={version}\0".encode())
-    for name in SOURCES:
-        for path in _files(ROOT / name):
-            h.update(path.relative_to(ROOT).as_posix().encode())
-            h.update(b"\0")
-            h.update(path.read_bytes())
-            h.update(b"\0")
+    for relative, path in _source_files():
+        h.update(relative.as_posix().encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
     return h.hexdigest()[:LENGTH]

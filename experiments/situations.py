@@ -15,8 +15,8 @@ from experiments.runner import spawn_key
 from fwmg import Frame
 
 if TYPE_CHECKING:
+    from envs.sim.task_env import TaskEnv
     from envs.situation import Situation
-    from envs.task_env import TaskEnv
 
 SITUATION_SETS = ("random20", "validation", "train")
 """Named situation sets; an integer N means N situations sampled from the seed."""

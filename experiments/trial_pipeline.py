@@ -29,9 +29,9 @@ from experiments.situations import situation_frames, situation_from_dict
 from fwmg import Frame, Trajectory
 
 if TYPE_CHECKING:
-    from envs.replanning import Replanner
+    from envs.sim.replanning import Replanner
+    from envs.sim.task_env import TaskEnv
     from envs.situation import Situation
-    from envs.task_env import TaskEnv
 
 TRIAL_FIELDS = (
     "success",
@@ -78,11 +78,11 @@ def online_replanner(
     options: PlanOptions,
     rng: Callable[[], np.random.Generator],
 ) -> Replanner:
-    """The ``online`` rule's re-generation (``envs.replanning``): the whole motion by
+    """The ``online`` rule's re-generation (``envs.sim.replanning``): the whole motion by
     :func:`generate_motion` in the frames [start, source, frame 2 observed], with the chosen
     candidate's references and the plan's orientation rule, a fresh ``rng()`` each time (the
     same numbers as the first plan's), at :data:`REPLAN_RATE_HZ`."""
-    from envs.replanning import Replanner
+    from envs.sim.replanning import Replanner
 
     start, source = frames[0], frames[1]
 
@@ -116,8 +116,8 @@ class SimPipeline:
 
     def trial(self, model: FittedMotion, spec: TrialSpec) -> Row:
         import envs
-        from envs.plan import Plan
-        from envs.trial import run_trial
+        from envs.sim.plan import Plan
+        from envs.sim.trial import run_trial
 
         situation = situation_from_dict(spec.situation_params)
         env = envs.make(spec.task, situation)  # one scene for the plan check and the trial

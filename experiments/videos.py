@@ -54,8 +54,8 @@ def render_spec(
         camera: the filming camera (``envs.render.camera_names``; default the first of
             ``envs.render.DEFAULT_CAMERAS``).
     """
-    from envs.plan import Plan
     from envs.render import DEFAULT_CAMERAS, render_trial
+    from envs.sim.plan import Plan
 
     pipeline = SimPipeline()
     motion, error, _ = fit_model(pipeline, spec.fit)

@@ -3,8 +3,10 @@
 Pure numpy/scipy: nothing in this package imports MuJoCo.
 """
 
-from fwmg.ablations import FixedF2Generator, LinearF2Generator, SwitchF2Generator
-from fwmg.augment import AugmentedTPGMM, SituationSampler, perturbation_sampler
+from fwmg.baselines.ablations import FixedF2Generator, LinearF2Generator, SwitchF2Generator
+from fwmg.baselines.augment import AugmentedTPGMM, SituationSampler, perturbation_sampler
+from fwmg.baselines.dmp import DMPMethod
+from fwmg.baselines.tpgmm import TPGMM, EMDiagnostics, TPGMMTuning
 from fwmg.demo_file import (
     SCHEMA_VERSION,
     DemoRecord,
@@ -12,7 +14,6 @@ from fwmg.demo_file import (
     load_demos,
     save_demo,
 )
-from fwmg.dmp import DMPMethod
 from fwmg.dtw import DTWResult, dtw_distance, dtw_distance_and_gradient, dtw_path
 from fwmg.errors import (
     DemoFileError,
@@ -64,7 +65,6 @@ from fwmg.relevance import basis_centres, frame_relevances, progress_grid, rbf_b
 from fwmg.segmentation import Segmented, gripper_events, split_at_gripper_events
 from fwmg.selection import Selection, cross_validation_scores, select_parameters
 from fwmg.synthetic import make_synthetic_demos, make_synthetic_frame_demos, synthetic_f2
-from fwmg.tpgmm import TPGMM, EMDiagnostics, TPGMMTuning
 from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD, Demonstration, Trajectory, gripper_closed
 from fwmg.transform import (
     SituationChange,

@@ -107,36 +107,39 @@ register_method(
 )
 register_method(
     "tpgmm",
-    _lazy("fwmg.tpgmm", "TPGMM"),
+    _lazy("fwmg.baselines.tpgmm", "TPGMM"),
     {"n_components": "auto", "reg": "auto"},
     "TP-GMM with GMR (Calinon 2016); K and reg chosen on the training demos "
     "(the paper's: n_components=6, reg=1e-6)",
 )
 register_method(
     "tpgmm-augmented",
-    _lazy("fwmg.augment", "AugmentedTPGMM"),
+    _lazy("fwmg.baselines.augment", "AugmentedTPGMM"),
     {"n_total": 9, "n_components": "auto", "reg": "auto"},
     "TP-GMM on the demos augmented to n_total by frame-weighted generation, K and reg "
     "chosen on the augmented set; pass situation_sampler(rng) -> [Frame, Frame]",
 )
 register_method(
     "fixed-f2-0",
-    _lazy("fwmg.ablations", "FixedF2Generator"),
+    _lazy("fwmg.baselines.ablations", "FixedF2Generator"),
     {"value": 0.0},
     "ablation: f2 = 0, rigid with frame 1",
 )
 register_method(
     "fixed-f2-1",
-    _lazy("fwmg.ablations", "FixedF2Generator"),
+    _lazy("fwmg.baselines.ablations", "FixedF2Generator"),
     {"value": 1.0},
     "ablation: f2 = 1, rigid with frame 2",
 )
 register_method(
-    "linear-f2", _lazy("fwmg.ablations", "LinearF2Generator"), {}, "ablation: linear ramp f2 = d"
+    "linear-f2",
+    _lazy("fwmg.baselines.ablations", "LinearF2Generator"),
+    {},
+    "ablation: linear ramp f2 = d",
 )
 register_method(
     "switch-f2",
-    _lazy("fwmg.ablations", "SwitchF2Generator"),
+    _lazy("fwmg.baselines.ablations", "SwitchF2Generator"),
     {},
     "ablation: hard switch from frame 1 to frame 2 at the best d (object-centric replay)",
 )
@@ -150,7 +153,7 @@ register_method(
 if dmp_available():
     register_method(
         "dmp",
-        _lazy("fwmg.dmp", "DMPMethod"),
+        _lazy("fwmg.baselines.dmp", "DMPMethod"),
         {},
         "Cartesian DMP (movement_primitives) from the new start to the new goal",
     )

@@ -7,7 +7,7 @@ from typing import Any
 import gymnasium
 
 import envs
-from envs.plan import Plan
+from envs.sim.plan import Plan
 
 
 def replay_gym(

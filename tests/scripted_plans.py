@@ -8,7 +8,7 @@ pose 20 cm out along the target axis ``z_t`` with the orientation ``R_align R_gr
 via-points out along the two axes, insert along ``-z_t`` to ``PLACE_HEIGHT`` above the resting
 placement, open. The grasp may be rotated about the source axis (both objects are symmetric
 about it). ``find_scripted_plan`` searches the rotations and via-points: candidates the trial's
-IK can follow (``envs.trial.check_ik``) are run until one succeeds (else the scripted expert's
+IK can follow (``envs.sim.trial.check_ik``) are run until one succeeds (else the scripted expert's
 plan is used).
 """
 
@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 
 import envs
+from envs.sim.trial import check_ik
 from envs.tasks.common import minimal_rotation, rot_z
-from envs.trial import check_ik
 from fwmg.frames import Frame
 
 GRASP_ROTATIONS = tuple(k * math.pi / 8 for k in (0, 1, -1, 2, -2, 3, -3, 4, -4))
@@ -83,7 +83,7 @@ def find_scripted_plan(task: str, situation: Any, max_trials: int = 4) -> envs.P
     """A scripted plan for ``situation`` that succeeds, searched over ``CARRY_HANDLES`` x
     ``GRASP_ROTATIONS``: candidates that the trial's IK can follow (``check_ik``) are run, at
     most ``max_trials`` of them, and the first success is returned. If none succeeds, the plan
-    of the scripted expert (``envs.expert``: curved approach and carry, also built from the
+    of the scripted expert (``envs.expert.planner``: curved approach and carry, also built from the
     frames and the nominal grasp) is returned instead."""
     env = envs.make(task, situation)
     runs = 0
@@ -98,6 +98,6 @@ def find_scripted_plan(task: str, situation: Any, max_trials: int = 4) -> envs.P
             return plan
         if runs >= max_trials:
             break
-    from envs.expert_run import run_expert
+    from envs.expert.run import run_expert
 
     return run_expert(task, situation, np.random.default_rng(0)).plan.plan

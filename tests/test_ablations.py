@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fwmg import Demonstration, FitError, FrameWeightedGenerator, NotFittedError, make_method
-from fwmg.ablations import FixedF2Generator, LinearF2Generator, SwitchF2Generator
+from fwmg.baselines.ablations import FixedF2Generator, LinearF2Generator, SwitchF2Generator
 from fwmg.synthetic import make_synthetic_demos, sample_situation
 
 

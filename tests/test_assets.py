@@ -1,4 +1,4 @@
-"""Layout of envs/assets/ (package data) and the published numbers of our Panda model."""
+"""Layout of assets/ (package data) and the published numbers of our Panda model."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from envs import package_data, scene
+from envs import package_data
 from envs.errors import EnvsError
+from envs.sim import scene
 
 ASSETS = package_data.ASSETS_DIR
 MODEL_DIRS = sorted(p for p in ASSETS.iterdir() if p.is_dir())
@@ -23,9 +24,9 @@ def test_there_is_a_model_folder():
     assert MODEL_DIRS, f"no model folder under {ASSETS}"
 
 
-def test_package_data_lies_inside_the_envs_package():
-    envs_dir = Path(scene.__file__).resolve().parent
-    assert ASSETS.resolve() == envs_dir / "assets"
+def test_models_lie_beside_envs_and_situation_sets_inside_it():
+    envs_dir = Path(package_data.__file__).resolve().parent
+    assert ASSETS.resolve() in (envs_dir / "assets", envs_dir.parent / "assets")
     assert package_data.SITUATIONS_DIR.resolve() == envs_dir / "situations"
     assert package_data.PANDA_XML.is_file() and package_data.PANDA_SCENE_XML.is_file()
 

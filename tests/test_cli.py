@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from experiments.cli import EXIT_USAGE, main
+from experiments.cli.entry_point import EXIT_USAGE, main
 from experiments.results import ResultsStore, without_timing
 
 TASK = "flower_in_vase"
@@ -131,7 +131,7 @@ def test_corrupt_demo_file_is_named(tmp_path: Path, capsys: pytest.CaptureFixtur
 
 @pytest.fixture(scope="module")
 def train_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from envs.recording import record_dataset
+    from envs.expert.recording import record_dataset
 
     root = tmp_path_factory.mktemp("demos")
     record_dataset(TASK, "train", root / TASK / "train", seed=0)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from experiments.cli import EXIT_USAGE, build_parser, main
+from experiments.cli.entry_point import EXIT_USAGE, build_parser, main
 
 TASK = "flower_in_vase"
 SIMULATING = ("evaluate", "paper", "record", "render")
@@ -92,7 +92,7 @@ def test_render_rejects_bad_options(
 
 @pytest.fixture(scope="module")
 def train_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from envs.recording import record_dataset
+    from envs.expert.recording import record_dataset
 
     root = tmp_path_factory.mktemp("demos")
     record_dataset(TASK, "train", root / TASK / "train", seed=0)

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import envs
-from envs.control import PANDA_VELOCITY_LIMITS, ArmIK, ControlConfig, JointImpedance
 from envs.package_data import PANDA_SCENE_XML
 from envs.sampling import SHOULDER
-from envs.scene import HOME_Q
-from envs.trial import TrialConfig
+from envs.sim.control import PANDA_VELOCITY_LIMITS, ArmIK, ControlConfig, JointImpedance
+from envs.sim.scene import HOME_Q
+from envs.sim.trial import TrialConfig
 
 
 @pytest.fixture(scope="module")
@@ -133,7 +133,7 @@ def test_unreachable_target_is_ik_failed_without_raising(flower) -> None:
 
 def test_reach_monitor_fails_only_a_plan_the_arm_cannot_follow() -> None:
     """Errors under 5 cm / 0.5 rad are tracking errors; above them for over 0.5 s, ``ik_failed``."""
-    from envs.control import ReachMonitor
+    from envs.sim.control import ReachMonitor
 
     config = ControlConfig()
     assert (config.ik_position_tolerance, config.ik_orientation_tolerance) == (0.05, 0.5)

@@ -131,7 +131,7 @@ def test_import_envs_does_not_import_dm_env_and_a_missing_extra_is_named() -> No
         "import sys\n"
         "sys.modules['dm_env'] = None  # as if the 'dm' extra were not installed\n"
         "import envs\n"
-        "assert 'envs.dm_env' not in sys.modules\n"
+        "assert 'envs.wrappers.dm_env' not in sys.modules\n"
         "try:\n"
         "    envs.dm_env_for\n"
         "except envs.EnvsError as e:\n"

@@ -17,7 +17,7 @@ from fwmg import (
     NotFittedError,
     Trajectory,
 )
-from fwmg.dmp import DMPMethod, nearest_situation_index
+from fwmg.baselines.dmp import DMPMethod, nearest_situation_index
 from fwmg.synthetic import make_synthetic_demos, sample_situation
 
 pytest.importorskip("movement_primitives.dmp")
@@ -97,7 +97,7 @@ def test_errors(demos: list[Demonstration]) -> None:
 def test_fwmg_imports_without_movement_primitives() -> None:
     code = (
         "import sys; sys.modules['movement_primitives'] = None\n"
-        "import fwmg, fwmg.dmp, fwmg.methods\n"
+        "import fwmg, fwmg.baselines.dmp, fwmg.methods\n"
         "assert 'movement_primitives' not in [m for m in sys.modules if sys.modules[m]]\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

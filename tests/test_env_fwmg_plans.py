@@ -8,7 +8,7 @@ import pytest
 from plan_replay import replay_dm, replay_gym
 
 import envs
-from envs.plan import Plan
+from envs.sim.plan import Plan
 from experiments.plan_choice import choose_plan, ik_check
 from experiments.plan_options import PlanOptions
 from experiments.runner import FitSpec
@@ -22,7 +22,7 @@ TASK = "flower_in_vase"
 def fwmg_plan(tmp_path_factory: pytest.TempPathFactory) -> tuple[envs.Situation, Plan]:
     """fwmg fitted on the expert's two training demos; its plan for random20 #0, where the
     trial succeeds."""
-    from envs.recording import record_dataset
+    from envs.expert.recording import record_dataset
     from experiments.demos import dataset_files
 
     folder = tmp_path_factory.mktemp("demos") / TASK / "train"

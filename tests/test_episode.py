@@ -7,8 +7,8 @@ import pytest
 from scripted_plans import find_scripted_plan
 
 import envs
-from envs.episode import Episode
-from envs.trial import TrialConfig, schedule_plan, trial_control
+from envs.sim.episode import Episode
+from envs.sim.trial import TrialConfig, schedule_plan, trial_control
 
 
 @pytest.mark.slow

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import envs
-from envs.expert import ExpertConfig, align_rotation, plan_expert
-from envs.plan import quaternion_angle
+from envs.expert.planner import ExpertConfig, align_rotation, plan_expert
+from envs.sim.plan import quaternion_angle
 from envs.tasks.common import GRASP_YAW_STEP
 from fwmg import Frame
 
@@ -131,7 +131,7 @@ TASKS = ("flower_in_vase", "roller_on_holder")
 def flower_runs():
     """Two runs with the same seed and one with another, in the first training situation."""
     import envs
-    from envs.expert_run import run_expert
+    from envs.expert.run import run_expert
 
     situation = envs.situation_set("flower_in_vase", "train")[0]
     return [
@@ -183,7 +183,7 @@ def test_demos_differ_and_are_what_the_robot_did(flower_runs) -> None:
 @pytest.mark.parametrize("task", TASKS)
 def test_expert_succeeds_in_95_percent_of_random_situations(task: str) -> None:
     import envs
-    from envs.expert_run import run_expert
+    from envs.expert.run import run_expert
 
     situations = envs.situation_set(task, "random20")
     failures = []

@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 import experiments.executors as executors
-from experiments import cli
+from experiments.cli import entry_point as cli
 from experiments.errors import UsageError
 from experiments.results import CorruptRowWarning, ResultsLockedError, ResultsStore, without_timing
 from experiments.runner import FitSpec, TrialSpec, clear_model_cache, run_trials
@@ -155,7 +155,7 @@ def _fake_record(out: Path, task: str, seed: int = 5, **kwargs: Any) -> list[dic
     sys.path.insert(0, str(ROOT / "tests"))
     from test_recording import SITUATIONS, fake_recorder
 
-    from envs.recording import record_dataset
+    from envs.expert.recording import record_dataset
 
     return record_dataset(
         task, "pool", out, seed=seed, situations=SITUATIONS, recorder=fake_recorder, **kwargs
@@ -166,7 +166,7 @@ def _fake_record_set(out: Path, task: str, set_name: str) -> None:
     sys.path.insert(0, str(ROOT / "tests"))
     from test_recording import SITUATIONS, fake_recorder
 
-    from envs.recording import record_dataset
+    from envs.expert.recording import record_dataset
 
     record_dataset(task, set_name, out, 5, situations=SITUATIONS, recorder=fake_recorder)
 
@@ -176,7 +176,7 @@ def _files(out: Path) -> dict[str, bytes]:
 
 
 def test_case2_record_merges_other_tasks_and_sets_into_the_index(tmp_path: Path) -> None:
-    from experiments.cliargs import resolve_demo_folder
+    from experiments.cli.args import resolve_demo_folder
     from fwmg.demo_file import read_index
 
     _fake_record(tmp_path, "flower_in_vase")
@@ -198,7 +198,7 @@ def test_case2_record_merges_other_tasks_and_sets_into_the_index(tmp_path: Path)
 
 
 def test_case2_another_seed_or_style_is_refused_naming_overwrite(tmp_path: Path) -> None:
-    from envs.recording import RecordingError
+    from envs.expert.recording import RecordingError
     from fwmg.demo_file import read_index
 
     _fake_record(tmp_path, "flower_in_vase", seed=0)
@@ -436,14 +436,14 @@ def test_case7_tpgmm_warns_on_a_single_demo() -> None:
 def test_case7_render_with_demos_creates_no_results_folder(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from experiments.commands.render import trial_spec_from_args
+    from experiments.cli.commands.render import trial_spec_from_args
 
     demo_dir = tmp_path / "D"
     demo_dir.mkdir()
     sys.path.insert(0, str(ROOT / "tests"))
     from test_recording import SITUATIONS, fake_recorder
 
-    from envs.recording import DemoJob
+    from envs.expert.recording import DemoJob
 
     for i in range(2):
         fake_recorder(DemoJob("flower_in_vase", "train", i, SITUATIONS[i], 0), str(demo_dir))

@@ -1,6 +1,6 @@
-"""mink's private Lie-group kernels (``envs.mink_native``) exist and agree with mink's public API.
+"""mink's private Lie-group kernels (``envs.sim.mink_native``) exist and agree with mink's public API.
 
-The trial's IK depends on them (``envs.arm_ik.ArmIK._frame_objective``); if a mink release
+The trial's IK depends on them (``envs.sim.arm_ik.ArmIK._frame_objective``); if a mink release
 drops or changes them, these tests say so before any trial number moves.
 """
 
@@ -12,7 +12,7 @@ import mink
 import numpy as np
 import pytest
 
-from envs.mink_native import KERNELS, LIE
+from envs.sim.mink_native import KERNELS, LIE
 
 MINK = version("mink")
 
@@ -21,7 +21,7 @@ def _lie() -> object:
     if LIE is None:
         pytest.fail(
             f"mink {MINK} has no compiled Lie-group kernels (mink.tasks.frame_task._native is "
-            "None, or MINK_DISABLE_NATIVE is set): the trial's IK needs them (envs.mink_native); "
+            "None, or MINK_DISABLE_NATIVE is set): the trial's IK needs them (envs.sim.mink_native); "
             "install the mink version pinned in pyproject.toml."
         )
     return LIE
@@ -37,8 +37,8 @@ def _random_se3(rng: np.random.Generator) -> mink.SE3:
 @pytest.mark.parametrize("name", KERNELS)
 def test_kernel_exists(name: str) -> None:
     assert callable(getattr(_lie(), name, None)), (
-        f"mink {MINK}'s compiled kernels lack {name!r}, which envs.arm_ik uses "
-        "(envs.mink_native); install the mink version pinned in pyproject.toml."
+        f"mink {MINK}'s compiled kernels lack {name!r}, which envs.sim.arm_ik uses "
+        "(envs.sim.mink_native); install the mink version pinned in pyproject.toml."
     )
 
 

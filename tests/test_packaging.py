@@ -21,8 +21,15 @@ from pathlib import Path
 
 import pytest
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("fwmg", "envs", "experiments")
+ASSETS = "assets"
+"""The models' folder at the top of the repository, installed as ``envs/assets``."""
 TASK = "flower_in_vase"  # records and evaluates faster than roller_on_holder; seed 0 succeeds
 WHERE = """\
 import json, sys, envs, experiments, fwmg
@@ -33,14 +40,35 @@ print(json.dumps(files + [[type(f).__name__ for f in sys.meta_path]]))
 """Where the installed interpreter finds the packages and the models, and its import finders."""
 
 
-def _package_files() -> set[str]:
-    """Every file the installed packages must hold: their modules, the MJCF models with their
-    README and LICENSE, the situation sets and ``py.typed``."""
+def _source_files() -> set[str]:
+    """Every file of the source tree that the installed packages must hold: their modules, the
+    MJCF models with their README and LICENSE (top-level ``assets/``), the situation sets and
+    ``py.typed``."""
     names = {p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py")}
-    names |= {p for p in (ROOT / "envs" / "assets").rglob("*") if p.is_file()}
+    names |= {p for p in (ROOT / ASSETS).rglob("*") if p.is_file()}
     names |= set((ROOT / "envs" / "situations").glob("*.json"))
     names.add(ROOT / "fwmg" / "py.typed")
     return {p.relative_to(ROOT).as_posix() for p in names if "__pycache__" not in p.parts}
+
+
+def _package_files() -> set[str]:
+    """:func:`_source_files` where the wheel installs them: ``assets/`` as ``envs/assets/``."""
+    return {f"envs/{name}" if name.startswith(f"{ASSETS}/") else name for name in _source_files()}
+
+
+def test_the_build_lists_every_package_folder() -> None:
+    """``pyproject.toml`` lists the packages (to map ``assets/`` to ``envs.assets``): a folder
+    with an ``__init__.py`` left out of the list would be missing from the wheel."""
+    setuptools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    folders = {
+        init.parent.relative_to(ROOT).as_posix().replace("/", ".")
+        for pkg in PACKAGES
+        for init in (ROOT / pkg).rglob("__init__.py")
+    }
+    assert set(setuptools["packages"]) == folders | {"envs.assets"}, (
+        f"add to [tool.setuptools] packages: {sorted(folders - set(setuptools['packages']))}"
+    )
+    assert setuptools["package-dir"] == {"envs.assets": ASSETS}
 
 
 def _run(cmd: list[str | Path], cwd: Path, env: dict[str, str] | None = None) -> str:
@@ -62,7 +90,7 @@ def dist(tmp_path_factory: pytest.TempPathFactory) -> Path:
     src.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy2(ROOT / name, src / name)
-    for pkg in PACKAGES:
+    for pkg in (*PACKAGES, ASSETS):
         shutil.copytree(ROOT / pkg, src / pkg, ignore=shutil.ignore_patterns("__pycache__"))
     _run([sys.executable, "-m", "build", "--outdir", base / "out", src], cwd=base)
     return base / "out"
@@ -93,7 +121,8 @@ def test_wheel_and_sdist_hold_the_models_situation_sets_and_py_typed(dist: Path)
     )
     with tarfile.open(_one(dist, "fwmg-*.tar.gz")) as sdist:
         in_sdist = {n.split("/", 1)[1] for n in sdist.getnames() if "/" in n}
-    assert expected | {"pyproject.toml", "README.md"} <= in_sdist, sorted(expected - in_sdist)
+    in_source = _source_files() | {"pyproject.toml", "README.md"}
+    assert in_source <= in_sdist, sorted(in_source - in_sdist)
 
 
 @pytest.mark.slow  # about 15-20 s: build, venv, record and one trial

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from envs import scene
+from envs.sim import scene
 
 # Franka's modified DH table (a_{i-1}, d_i, alpha_{i-1}), joints 1..7, then the flange.
 DH = [

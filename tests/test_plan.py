@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from envs.plan import (
+from envs.sim.plan import (
     MIN_JERK_PEAK_ACCEL,
     MIN_JERK_PEAK_RATE,
     InvalidPlanError,

@@ -20,7 +20,7 @@ from experiments.plan_choice import (
 from experiments.plan_options import ORIENTATION_RULES, REFERENCE_RULES, PlanOptions
 from experiments.runner import FitSpec
 from fwmg import Demonstration, FrameWeightedGenerator, Segmented, Trajectory
-from fwmg.tpgmm import TPGMM
+from fwmg.baselines.tpgmm import TPGMM
 
 
 def test_variant_names_the_non_default_rules_and_round_trips() -> None:

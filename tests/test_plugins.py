@@ -18,9 +18,9 @@ from pathlib import Path
 import pytest
 
 import fwmg
-from experiments.cli import EXIT_USAGE, main
+from experiments.cli.entry_point import EXIT_USAGE, main
+from experiments.cli.method_params import FrozenParams, parse_method_params
 from experiments.errors import UsageError
-from experiments.method_params import FrozenParams, parse_method_params
 from experiments.results import ResultsStore
 
 PLUGINS = Path(__file__).parent / "plugins"
@@ -184,7 +184,7 @@ def test_list_shows_installed_methods(installed: Path, capsys: pytest.CaptureFix
 
 @pytest.fixture(scope="module")
 def train_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from envs.recording import record_dataset
+    from envs.expert.recording import record_dataset
 
     root = tmp_path_factory.mktemp("demos")
     record_dataset(TASK, "train", root / TASK / "train", seed=0)
@@ -297,7 +297,7 @@ def test_fit_records_the_plugin_in_the_model_file(
 
 def test_import_path_is_found_in_the_current_folder(monkeypatch: pytest.MonkeyPatch) -> None:
     """As the ``fwmg`` console script runs (its folder, not the current one, on sys.path)."""
-    from experiments import cliargs
+    from experiments.cli import args as cliargs
 
     monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", os.getcwd())])
     monkeypatch.chdir(PLUGINS)

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from framogen_folder import write_folder
 
-from experiments.cli import EXIT_USAGE, main
-from experiments.commands.realdata import ANCHORS, AUTHORS_F2
+from experiments.cli.commands.realdata import ANCHORS, AUTHORS_F2
+from experiments.cli.entry_point import EXIT_USAGE, main
 
 REFERENCES = ["nearest", "first", "0", "1", "mean"]
 

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from envs.recording import DemoJob, RecordingError, record_dataset
+from envs.expert.recording import DemoJob, RecordingError, record_dataset
 from fwmg.demo_file import INDEX_FILE, DemoRecord, load_demo, load_demos, read_index, save_demo
 from fwmg.frames import Frame
 
@@ -157,8 +157,8 @@ def test_unknown_set_is_rejected(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_record_command_resumes_with_the_real_expert(tmp_path: Path) -> None:
     import envs
-    from envs.recording import record_one
-    from experiments.cli import main
+    from envs.expert.recording import record_one
+    from experiments.cli.entry_point import main
 
     out = tmp_path / "train"
     args = [
@@ -193,7 +193,7 @@ def test_record_command_resumes_with_the_real_expert(tmp_path: Path) -> None:
 
 
 def test_pool_situations_are_seeded() -> None:
-    from envs.recording import POOL_SIZE, dataset_situations
+    from envs.expert.recording import POOL_SIZE, dataset_situations
 
     a = dataset_situations("roller_on_holder", "pool", 1)
     b = dataset_situations("roller_on_holder", "pool", 1)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 
-from envs.reach import shared_ik
+from envs.sim.reach import shared_ik
 
 
 def test_shared_ik_is_reused_within_a_thread_and_distinct_across_threads() -> None:
@@ -21,12 +21,12 @@ def test_shared_ik_is_reused_within_a_thread_and_distinct_across_threads() -> No
 def test_a_pool_the_expert_could_not_start_gives_no_demos_not_a_crash(
     tmp_path, monkeypatch, capsys
 ) -> None:
-    import envs.recording
+    import envs.expert.recording
     from experiments.demos import record_demo_set
 
     def crash(*args: object, **kwargs: object) -> None:
         raise RuntimeError("simulated expert crash before the first demo")
 
-    monkeypatch.setattr(envs.recording, "record_dataset", crash)
+    monkeypatch.setattr(envs.expert.recording, "record_dataset", crash)
     assert record_demo_set("flower_in_vase", "pool", tmp_path, 0, pool_size=3) == ()
     assert "simulated expert crash" in capsys.readouterr().err

@@ -10,9 +10,9 @@ import pytest
 
 import envs
 from envs.moving_sets import moving_situation_set
-from envs.plan import InvalidPlanError, Plan, TimingConfig, min_jerk
-from envs.replanning import OnlineCommand, Replanner
-from envs.trial import run_trial
+from envs.sim.plan import InvalidPlanError, Plan, TimingConfig, min_jerk
+from envs.sim.replanning import OnlineCommand, Replanner
+from envs.sim.trial import run_trial
 from experiments.plan_choice import choose_plan, ik_check
 from experiments.plan_options import PlanOptions
 from experiments.runner import FitSpec
@@ -130,7 +130,7 @@ def test_the_replanner_refuses_bad_rates_and_plans_that_change_their_timing() ->
 
 @pytest.fixture(scope="module")
 def demos(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, ...]:
-    from envs.recording import record_dataset
+    from envs.expert.recording import record_dataset
     from experiments.demos import dataset_files
 
     folder = tmp_path_factory.mktemp("demos") / "flower_in_vase" / "train"
@@ -212,7 +212,7 @@ def test_every_method_can_be_replanned(method: str, demos: tuple[str, ...]) -> N
 def test_bad_scenario_or_replan_arguments_exit_2_naming_the_valid_ones(
     argv: list[str], expected: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from experiments import cli
+    from experiments.cli import entry_point as cli
 
     try:
         rc = cli.main(["evaluate", "--task", "flower_in_vase", "--out", str(tmp_path), *argv])

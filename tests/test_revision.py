@@ -14,8 +14,8 @@ def tree(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     for name, text in {
         "fwmg/core.py": "x = 1\n",
         "envs/situations/set.json": "[]\n",
-        "experiments/cli.py": "y = 2\n",
-        "envs/assets/panda/panda.xml": "<mujoco/>\n",
+        "experiments/cli/entry_point.py": "y = 2\n",
+        "assets/panda/panda.xml": "<mujoco/>\n",
         "fwmg/__pycache__/core.cpython-311.pyc": "bytecode",
         "README.md": "not code\n",
     }.items():
@@ -36,7 +36,7 @@ def test_revision_changes_with_the_code_only(tree: Path) -> None:
     (tree / "README.md").write_text("edited\n")
     (tree / "fwmg/__pycache__/core.cpython-311.pyc").write_text("other bytecode")
     assert hash_now() == first
-    for name in ("fwmg/core.py", "envs/situations/set.json", "envs/assets/panda/panda.xml"):
+    for name in ("fwmg/core.py", "envs/situations/set.json", "assets/panda/panda.xml"):
         path = tree / name
         before = path.read_text()
         path.write_text(before + " ")

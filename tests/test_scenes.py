@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import envs
-from envs import scene
 from envs.sampling import right_reach
-from envs.task_env import SceneIds, _initial_qpos_ctrl, build_spec
+from envs.sim import scene
+from envs.sim.task_env import SceneIds, _initial_qpos_ctrl, build_spec
 from envs.tasks.common import AnyTaskConfig
 from fwmg.frames import Frame
 

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import envs
-from envs import scene
 from envs.sampling import (
     SITUATION_SETS,
     TRAIN_PAIR_DISTANCE,
@@ -17,6 +16,7 @@ from envs.sampling import (
     sample_training_pair,
     set_seed,
 )
+from envs.sim import scene
 
 TASKS = envs.task_names()
 

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import envs
-from envs import contacts, success
-from envs.contacts import alarm_matrix, pair_table
-from envs.control import ControlConfig, arms_impedance
-from envs.success import ContactHistory, judge, offending_contact
+from envs.sim import contacts, success
+from envs.sim.contacts import alarm_matrix, pair_table
+from envs.sim.control import ControlConfig, arms_impedance
+from envs.sim.success import ContactHistory, judge, offending_contact
 from envs.tasks import flower_in_vase, roller_on_holder
 from fwmg.frames import Frame
 

@@ -12,6 +12,7 @@ import pytest
 import envs
 from envs.errors import SituationError
 from envs.moving_sets import moving_situation_set
+from envs.sim.trial import TrialConfig, run_trial
 from envs.target_motion import (
     DELAY_S,
     DURATION_S,
@@ -23,7 +24,6 @@ from envs.target_motion import (
     sample_motion,
     second_situation,
 )
-from envs.trial import TrialConfig, run_trial
 from envs.validation import situation_frames
 
 TASKS = ("flower_in_vase", "roller_on_holder")
@@ -110,7 +110,7 @@ def test_the_left_command_is_a_minimum_jerk_path_with_its_rate() -> None:
 def test_after_the_grasp_the_left_arm_carries_the_target_to_the_second_pose() -> None:
     """The expert's (open-loop) plan in a moving situation: the container starts moving after
     the grasp, not before, and ends at the second pose; the scene steps without warnings."""
-    from envs.expert_run import run_expert
+    from envs.expert.run import run_expert
 
     task = "flower_in_vase"
     moving = moving_situation_set(task, "random20")[0]

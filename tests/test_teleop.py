@@ -18,7 +18,7 @@ from envs.teleop import (
     TeleopController,
     key_map_text,
 )
-from experiments.cli import main
+from experiments.cli.entry_point import main
 from fwmg.demo_file import load_demo, load_demos, read_index
 from fwmg.frames import Frame
 
@@ -102,7 +102,7 @@ def test_record_and_save_a_demo(controller: TeleopController, tmp_path: Path) ->
     assert drop == pytest.approx(4 * TRANSLATION_STEPS[c.speed_level], abs=3e-3)
     np.testing.assert_allclose(record.start_frame.b, record.tcp_positions[0], atol=1e-9)
     assert record.source_frame.allclose(c.env.frames[0])
-    np.testing.assert_allclose(record.joint_positions[0], envs.scene.HOME_Q, atol=0.05)
+    np.testing.assert_allclose(record.joint_positions[0], envs.sim.scene.HOME_Q, atol=0.05)
     # Same schema as the expert's: it converts and is listed in the index.
     assert record.to_demonstration().n_frames == 3
     assert [e["file"] for e in read_index(tmp_path)["demos"]] == [c.saved[0].name]

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import envs
-from envs.expert_run import run_expert
-from envs.plan import Plan
+from envs.expert.run import run_expert
+from envs.sim.plan import Plan
 from envs.teleop import (
     KEYS_BY_LABEL,
     TRANSLATION_STEPS,
@@ -26,8 +26,8 @@ from envs.teleop import (
     parse_key_script,
     run_headless,
 )
-from envs.teleop_keys import keys_for_plan
-from experiments.cli import main
+from envs.teleop.keys import keys_for_plan
+from experiments.cli.entry_point import main
 from fwmg import load_demo
 
 TASK = "flower_in_vase"

@@ -16,8 +16,8 @@ from fwmg import (
     NotFittedError,
     Trajectory,
 )
+from fwmg.baselines.tpgmm import gaussian_mixture_regression, product_of_gaussians, task_parameters
 from fwmg.generator import situation_distance
-from fwmg.tpgmm import gaussian_mixture_regression, product_of_gaussians, task_parameters
 
 
 def _random_frames(rng: np.random.Generator) -> list[Frame]:

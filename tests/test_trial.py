@@ -9,7 +9,7 @@ import pytest
 from scripted_plans import find_scripted_plan
 
 import envs
-from envs.trial import TrialConfig
+from envs.sim.trial import TrialConfig
 from fwmg.demo_file import DemoRecord
 from fwmg.frames import Frame
 from fwmg.trajectory import Trajectory

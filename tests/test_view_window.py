@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from xwindow import Command, screenshot, xvfb
 
-from experiments.cli import main
+from experiments.cli.entry_point import main
 
 TASK = "flower_in_vase"
 

@@ -17,8 +17,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.expert_config import ExpertConfig
-from envs.success import (
+from envs.expert.config import ExpertConfig
+from envs.sim.success import (
     LIFT_CLEARANCE,
     ContactHistory,
     TaskChecks,
@@ -42,7 +42,7 @@ from envs.tasks.common import (
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
-    from envs.task_env import SceneIds
+    from envs.sim.task_env import SceneIds
 
 NAME = "roller_on_holder"
 
@@ -197,7 +197,7 @@ def left_tcp_in_container(config: RollerOnHolderConfig) -> Frame:
     return left_hand_mount(config.left_grip_depth)
 
 
-# Success predicates (the terms of ``envs.success``'s docstring) ------------------------------
+# Success predicates (the terms of ``envs.sim.success``'s docstring) ------------------------------
 
 THREAD_DEPTH = 0.005
 """How far below the rod tip the roller's lower end must be for the rod to be threaded, m."""
@@ -258,7 +258,7 @@ def placed(
 
 
 CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed)
-"""The geometric tests the trial's monitor and ``envs.success.judge`` use."""
+"""The geometric tests the trial's monitor and ``envs.sim.success.judge`` use."""
 
 
 def success(
@@ -268,7 +268,7 @@ def success(
     history: ContactHistory,
     config: RollerOnHolderConfig,
 ) -> Verdict:
-    """Roller-on-holder success predicate (``envs.success``'s docstring)."""
+    """Roller-on-holder success predicate (``envs.sim.success``'s docstring)."""
     return judge(NAME, model, data, ids, history, config)
 
 

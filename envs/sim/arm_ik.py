@@ -1,0 +1,338 @@
+"""The trial's differential IK of the right arm: mink on the robot-only Panda, solved with daqp.
+
+At each control tick :class:`ArmIK` solves mink's IK QP toward the plan's TCP pose and
+integrates the desired configuration ``q_d`` open loop (the loop, tasks, limits and why are in
+``envs.sim.control``'s docstring). The QP's terms are mink's own, assembled without its generic
+per-call machinery (``envs.sim.mink_native`` for the frame task's kernels).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from pathlib import Path
+
+import daqp
+import mink
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from envs.package_data import PANDA_XML
+from envs.sim.control_config import PANDA_VELOCITY_LIMITS, ControlConfig
+from envs.sim.indexing import as_index
+from envs.sim.mink_native import LIE
+
+
+def _pose_error(
+    pos: NDArray[np.float64],
+    xmat: NDArray[np.float64],
+    target_pos: NDArray[np.float64],
+    target_quat: NDArray[np.float64],
+) -> tuple[float, float]:
+    """Position (m) and rotation angle (rad) between a site pose and a target pose (wxyz)."""
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, xmat)
+    d = target_pos - pos
+    dot = min(1.0, abs(float(quat @ target_quat)))
+    return math.sqrt(float(d @ d)), 2.0 * math.acos(dot)
+
+
+class ArmIK:
+    """Differential IK of the right arm on the robot-only Panda model.
+
+    The IK model's world frame is the right arm's base frame, which is the scene's world frame
+    (``base_pose`` maps IK-world to scene-world if a scene places the arm elsewhere).
+
+    Args:
+        q0: (7,) initial arm configuration (the IK's ``q_d`` and its posture target).
+        config: Controller configuration.
+        model_path: Robot-only MJCF with 7 arm hinge joints, optional finger joints and a
+            ``tcp`` site.
+        base_pose: (pos (3,), quat wxyz (4,)) of the IK model's world in the scene's world.
+    """
+
+    def __init__(
+        self,
+        q0: ArrayLike,
+        config: ControlConfig,
+        model_path: Path = PANDA_XML,
+        base_pose: tuple[ArrayLike, ArrayLike] | None = None,
+        tcp_site: str = "tcp",
+    ) -> None:
+        self.config = config
+        self.model = _load_robot_model(model_path)
+        arm = [
+            j
+            for j in range(self.model.njnt)
+            if self.model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+        ][:7]
+        if len(arm) != 7:
+            raise ValueError(f"{model_path} must have 7 arm hinge joints, found {len(arm)}.")
+        self.arm_qpos = self.model.jnt_qposadr[arm]
+        self.arm_dof = self.model.jnt_dofadr[arm]
+        self.tcp_site = tcp_site
+        self.tcp_id = self.model.site(tcp_site).id
+        q_full = self.model.qpos0.copy()
+        q_full[self.arm_qpos] = np.asarray(q0, dtype=np.float64)
+        self.configuration = mink.Configuration(self.model, q_full)
+        self.frame_task = mink.FrameTask(
+            tcp_site,
+            "site",
+            position_cost=config.position_cost,
+            orientation_cost=config.orientation_cost,
+            lm_damping=1e-6,
+        )
+        self.posture_task = mink.PostureTask(self.model, cost=config.posture_cost)
+        self.posture_task.set_target(q_full)
+        self.tasks = [self.frame_task, self.posture_task]
+        joint_names = [self.model.joint(j).name for j in arm]
+        velocities = dict(
+            zip(joint_names, PANDA_VELOCITY_LIMITS * config.velocity_scale, strict=True)
+        )
+        position_limit = mink.ConfigurationLimit(self.model)
+        velocity_limit = mink.VelocityLimit(self.model, velocities)
+        self.limits: list[mink.Limit] = [position_limit, velocity_limit]
+        scalar = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+        if not np.all(np.isin(self.model.jnt_type, scalar)):
+            raise ValueError(
+                f"{model_path} must have hinge and slide joints only (its finger joints are "
+                f"removed), found joint types {sorted(set(self.model.jnt_type.tolist()))}."
+            )
+        # Scalar joints only: qpos and dof addresses coincide and q1 ⊖ q2 is q1 - q2, so the
+        # QP terms below are mink's own, computed without its generic per-call machinery.
+        nv = self.model.nv
+        position_dofs = _box_dofs(position_limit, self.configuration, nv)
+        # +-inf off the limited dofs: gain (q_max - q) = inf there, which no bound is above.
+        self._position_upper = np.full(nv, np.inf)
+        self._position_lower = np.full(nv, -np.inf)
+        self._position_upper[position_dofs] = position_limit.upper[position_dofs]
+        self._position_lower[position_dofs] = position_limit.lower[position_dofs]
+        self._position_gain = float(position_limit.gain)
+        if not 0.0 < self._position_gain <= 1.0:
+            raise ValueError(
+                f"The configuration limit's gain must be in (0, 1], got {self._position_gain}."
+            )
+        self._velocity_dofs = as_index(_box_dofs(velocity_limit, self.configuration, nv))
+        self._velocity_max = np.array(velocity_limit.limit, dtype=np.float64)
+        self._velocity_bounds: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+        if self.posture_task.lm_damping != 0.0:
+            raise ValueError("The posture task must have no LM damping.")
+        self._posture_cost = np.array(self.posture_task.cost[:nv], dtype=np.float64)
+        self._posture_h = self._posture_cost * self._posture_cost
+        self._posture_gain = float(self.posture_task.gain)
+        self._H = np.empty((nv, nv))
+        self._H_diag = self._H.reshape(-1)[:: nv + 1]  # a view
+        self._c = np.empty(nv)
+        self._upper = np.empty(nv)
+        self._lower_box = np.empty(nv)
+        self._no_rows = np.zeros((0, nv))
+        self._sense = np.zeros(nv, dtype=ctypes.c_int)
+        self._arm_qpos_index = as_index(self.arm_qpos)
+        self._arm_dof_index = as_index(self.arm_dof)
+        self._base_inv: mink.SE3 | None = None
+        if base_pose is not None:
+            pos, quat = base_pose
+            base = mink.SE3.from_rotation_and_translation(
+                mink.SO3(np.asarray(quat, dtype=np.float64)), np.asarray(pos, dtype=np.float64)
+            )
+            if not np.allclose(base.as_matrix(), np.eye(4), atol=1e-12):
+                self._base_inv = base.inverse()
+        self.qd = np.zeros(7)
+        self._last_target = np.full(7, np.nan)
+        self._last_error = (np.inf, np.inf)
+        # Views into the IK data (its buffers never move): fewer binding calls per tick.
+        data = self.configuration.data
+        self._qpos = data.qpos
+        self._tcp_pos, self._tcp_xmat = data.site_xpos[self.tcp_id], data.site_xmat[self.tcp_id]
+        self._jac = np.empty((6, nv))
+        self._eye = np.eye(nv)
+        self._frame_cost = np.array(self.frame_task.cost, dtype=np.float64)
+        self._frame_cost_col = self._frame_cost[:, None].copy()
+
+    def reset(self, q_full: NDArray[np.float64]) -> None:
+        """Back to the IK model configuration ``q_full`` (nq,), velocity zero."""
+        self.configuration.update(q_full)
+        self.qd[:] = 0.0
+        self._last_target[:] = np.nan
+        self._last_error = (np.inf, np.inf)
+
+    def _velocity_box(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(upper (nv,), lower (nv,)) of the ``VelocityLimit`` box for ``dt`` (cached per dt),
+        1e30 on dofs it does not bound."""
+        box = self._velocity_bounds.get(dt)
+        if box is None:
+            nv = self.model.nv
+            upper, lower = np.full(nv, 1e30), np.full(nv, -1e30)
+            h = dt * self._velocity_max
+            upper[self._velocity_dofs] = np.minimum(upper[self._velocity_dofs], h)
+            lower[self._velocity_dofs] = np.maximum(lower[self._velocity_dofs], -h)
+            box = self._velocity_bounds[dt] = (upper, lower)
+        return box
+
+    def _frame_objective(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The frame task's ``compute_qp_objective`` (H (nv, nv), c (nv,)): the same kernels
+        and operations in the same order, without its generic per-call look-ups."""
+        task = self.frame_task
+        if LIE is None or task.transform_target_to_world is None:
+            return task.compute_qp_objective(self.configuration)
+        target = task.transform_target_to_world.wxyz_xyz
+        xmat = self._tcp_xmat
+        frame = LIE.xmat_xpos_to_wxyz_xyz(xmat, self._tcp_pos)
+        jac = self._jac
+        conf = self.configuration
+        mujoco.mj_jacSite(conf.model, conf.data, jac[:3], jac[3:], self.tcp_id)
+        jac_body = LIE.se3_rotation_adjoint_from_xmat(xmat) @ jac  # (6, nv), TCP frame
+        error = LIE.se3_rminus(target, frame)
+        jacobian = -LIE.se3_jlog(LIE.se3_inverse_multiply(target, frame)) @ jac_body
+        weighted_error = self._frame_cost * (-task.gain * error)
+        weighted_jacobian = self._frame_cost_col * jacobian
+        mu = task.lm_damping * float(weighted_error @ weighted_error)
+        H = weighted_jacobian.T @ weighted_jacobian
+        if mu > 0.0:
+            H = H + mu * self._eye
+        return H, -weighted_error @ weighted_jacobian
+
+    def _qp(
+        self, dt: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The IK QP ``min 1/2 dq' H dq + c' dq, lower <= dq <= upper``: (H (nv, nv), c (nv,),
+        upper (nv,), lower (nv,)), buffers overwritten by the next call.
+
+        The objective is the sum of the tasks' ``compute_qp_objective`` plus the LM damping on
+        the diagonal, as in ``mink.build_ik``; both limits are boxes on ``dq`` (their ``G`` is
+        ``[P; -P]`` with ``P`` selecting dofs, checked at construction). The posture task
+        (``J = I``) and the limits are evaluated here from their own data, bit for bit what
+        their ``compute_qp_objective`` / ``compute_qp_inequalities`` give (``tests``): the
+        posture task adds ``diag(w^2)`` to ``H`` and ``w^2 gain (q - q*)`` to ``c``, the
+        configuration limit bounds ``dq`` by ``gain (q_max - q)`` and ``gain (q_min - q)``.
+        """
+        q = self._qpos
+        H_frame, c_frame = self._frame_objective()
+        H, c = self._H, self._c
+        np.copyto(H, H_frame)
+        w = self._posture_cost
+        q_posture = self.posture_task.target_q
+        assert q_posture is not None  # set at construction
+        np.subtract(q, q_posture, out=c)  # the posture error q ⊖ q*
+        c *= self._posture_gain
+        c *= w
+        c *= w
+        c += c_frame
+        self._H_diag += self._posture_h
+        self._H_diag += self.config.ik_damping
+        upper_v, lower_v = self._velocity_box(dt)
+        upper, lower, gain = self._upper, self._lower_box, self._position_gain
+        np.subtract(self._position_upper, q, out=upper)
+        upper *= gain
+        np.minimum(upper, upper_v, out=upper)
+        np.subtract(self._position_lower, q, out=lower)
+        lower *= gain
+        np.maximum(lower, lower_v, out=lower)
+        return H, c, upper, lower
+
+    def _solve(self, dt: float) -> NDArray[np.float64]:
+        """The QP of ``mink.build_ik`` (``_qp``), solved with daqp: ``dq`` (nv,).
+
+        The box limits are handed to daqp as simple bounds, which is what makes a tick cheap;
+        daqp is called directly (qpsolvers' dispatch would cost as much as the solve). A failed
+        solve raises mink's ``NoSolutionFound``, as ``mink.solve_ik`` does.
+        """
+        H, c, upper, lower = self._qp(dt)
+        x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, upper, lower, self._sense)
+        if exitflag <= 0 or np.count_nonzero(np.isfinite(x)) < len(x):
+            raise mink.NoSolutionFound("daqp")
+        return np.asarray(x)
+
+    @property
+    def q(self) -> NDArray[np.float64]:
+        """(7,) desired arm configuration q_d."""
+        return self._qpos[self._arm_qpos_index].copy()
+
+    def tcp_pose(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """TCP position (3,) and xmat (9,) of the IK model at q_d, in the IK model's world."""
+        data = self.configuration.data
+        return data.site_xpos[self.tcp_id].copy(), data.site_xmat[self.tcp_id].copy()
+
+    def step(
+        self,
+        target_pos: NDArray[np.float64],
+        target_quat: NDArray[np.float64],
+        dt: float,
+        changed: bool | None = None,
+    ) -> tuple[float, float]:
+        """One IK tick toward the TCP target (scene world, wxyz); integrates q_d.
+
+        Args:
+            target_pos, target_quat: TCP target.
+            dt: Tick, s.
+            changed: Whether the target differs from the previous tick's (None: compare).
+
+        Returns:
+            (position error m, orientation error rad) between target and the IK TCP after the
+            tick.
+
+        Raises:
+            mink.NoSolutionFound: When the QP fails.
+        """
+        if changed is None:
+            changed = not (
+                np.array_equal(target_pos, self._last_target[:3])
+                and np.array_equal(target_quat, self._last_target[3:])
+            )
+        if not changed and self._last_error[0] < 1e-6 and self._last_error[1] < 1e-5:
+            # Converged on an unchanged target (dwells, settling): the QP's answer is v = 0.
+            self.qd[:] = 0.0
+            return self._last_error
+        self._last_target[:3], self._last_target[3:] = target_pos, target_quat
+        wxyz_xyz = np.empty(7)
+        wxyz_xyz[:4], wxyz_xyz[4:] = target_quat, target_pos
+        target = mink.SE3(wxyz_xyz=wxyz_xyz)
+        if self._base_inv is not None:
+            target = self._base_inv @ target
+        # What ``set_target`` does, without its defensive copy: ``target`` is a new value.
+        self.frame_task.transform_target_to_world = target
+        x = self._solve(dt)
+        v = x / dt
+        self.configuration.integrate_inplace(v, dt)
+        self.qd[:] = v[self._arm_dof_index]
+        if self._base_inv is None:
+            error = _pose_error(self._tcp_pos, self._tcp_xmat, target_pos, target_quat)
+        else:
+            error = _pose_error(
+                self._tcp_pos, self._tcp_xmat, target.translation(), target.rotation().wxyz
+            )
+        self._last_error = error
+        return error
+
+
+def _box_dofs(limit: mink.Limit, configuration: mink.Configuration, nv: int) -> NDArray[np.intp]:
+    """The dofs a limit bounds, checking that its constraint is the box ``[P; -P] dq <= h``."""
+    G, _ = limit.compute_qp_inequalities(configuration, 1.0)
+    if G is None:
+        return np.zeros(0, dtype=np.intp)
+    nb = G.shape[0] // 2
+    P = G[:nb]
+    dofs = np.argmax(np.abs(P), axis=1)
+    if not (np.array_equal(G[nb:], -P) and np.array_equal(P, np.eye(nv)[dofs])):
+        raise ValueError(f"{type(limit).__name__} is not a box constraint on dq.")
+    return np.asarray(dofs, dtype=np.intp)
+
+
+def _load_robot_model(path: Path) -> mujoco.MjModel:
+    """The robot model with its finger joints removed (welded): an arm-only IK problem."""
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"Robot model {path} does not exist (expected the Panda MJCF).")
+    spec = mujoco.MjSpec.from_file(str(path))
+    for joint in list(spec.joints):
+        if joint.type == mujoco.mjtJoint.mjJNT_SLIDE:
+            spec.delete(joint)
+    for key in list(spec.keys):
+        spec.delete(key)
+    for eq in list(spec.equalities):
+        spec.delete(eq)
+    for tendon in list(spec.tendons):
+        spec.delete(tendon)
+    for act in list(spec.actuators):
+        spec.delete(act)
+    return spec.compile()

@@ -1,0 +1,256 @@
+"""Success machinery of every task: the contact history and the judge, plain functions of the
+model, the data, the scene ids (``envs.sim.task_env.SceneIds``) and the trial's contact history.
+Each task's own geometric tests (its :class:`TaskChecks`, ``CHECKS``) and predicate
+(``success``) live in its module, ``envs/tasks/<task>.py``; the terms below define them.
+The contact classification they rest on (geom categories, touching, held) is ``envs.sim.contacts``.
+
+Terms (container frame ``C``: origin at the vase mouth / rod tip, z along the container axis out
+of the opening / up the rod; the target's ``C`` is read from the ``target_frame`` site in the
+current data, since the target moves with the left hand):
+
+* **Robot**: every collision geom of the right arm (links, hand, both fingers).
+* **Target side**: the target container's geoms and every other geom of the left arm.
+* **Touching**: a MuJoCo contact between two geoms with penetration ``dist < 0`` or a normal
+  force of at least 0.01 N (``CONTACT_FORCE_MIN``, from ``mj_contactForce``); contacts only
+  within the contact margin and carrying no force are ignored. Collisions are looked for at
+  every physics step; grasp, lift-off, release and loss are evaluated at every control tick.
+* **Held**: the object touches a geom of the right hand's left finger and one of its right
+  finger (pads or finger bodies).
+* **Grasp**: the object is held at some control tick within 0.5 s (``GRASP_TIMEOUT_S``) of a
+  close command.
+* **Lost**: after a grasp and before release, the object is not held for more than 0.1 s
+  (``TrialConfig.lost_grace_s``) in a row while the gripper is commanded closed.
+* **Lift-off**: the first control tick after a grasp at which the object is out of the source:
+  flower: the stem's lower end (the flower frame's origin) is more than 5 mm
+  (``LIFT_CLEARANCE``) above the source rim, ``z_C > 0.005`` m; roller: the centre of the
+  roller's lower end face (the end face with the smaller ``z_C``) is more than 5 mm above the rod
+  tip.
+* **Release**: the first open command after a grasp.
+* **Flower in cavity** (``envs.tasks.flower_in_vase.flower_in_cavity``): the stem's lower
+  end has ``-vase_height - 0.01 < z_C < -0.01`` m (at least 1 cm below the rim, not below
+  the vase) and a distance ``r_C`` from the vase axis below the inner radius (3.1 cm).
+* **Roller threaded** (``envs.tasks.roller_on_holder.roller_threaded``): the centre of the
+  roller's lower end face is more than 5 mm below the rod tip (``THREAD_DEPTH``) and less than
+  the hole radius (1.5 cm) from the rod axis, so the rod axis passes through the hole.
+
+Collisions (the first one ends the trial; its geoms, bodies, time, normal force and position
+are kept):
+
+* ``collision_source``: the robot touches the source container at any time; or the object
+  touches the source container after lift-off (before lift-off that is its resting contact).
+* ``collision_target``: the robot touches the target side at any time; the object touches the
+  left arm at any time; or the object touches the target container before release, except when
+  it is inside the target, which is its resting contact during placement: flower: the flower is
+  in the cavity and the contact point is inside the cavity too (``r_C <= inner radius +
+  wall / 2`` and ``z_C < -0.003`` m: inner wall or floor, not the rim top or the outer wall);
+  roller: the roller is threaded. After release every object-target contact is resting contact.
+* ``self_collision``: two links of one arm touch (right or left arm; links joined directly by a
+  joint never collide, see ``assets/panda/panda.xml``), as on the real robot, whose links would
+  hit each other.
+
+Outcome at the end of the trial (``judge``; each task module's ``success``):
+
+* success: a grasp, then lift-off, then release happened, with no collision and no loss, and at
+  the final check (after the retreat and 1 s of settling, so at least 1 s after release) the
+  object is placed: flower: in the target cavity; roller: threaded on the target rod with its
+  lower end face at least 2 cm (``MIN_DEPTH``) below the rod tip; in both, the object
+  touches the target container (it rests on it), is not held, and its speed is below 0.05 m/s
+  (``REST_SPEED``).
+* otherwise, in this order: the collision's reason; ``grasp_failed`` (no grasp, or no lift-off);
+  ``dropped`` (lost after lift-off); ``not_placed`` (no release, or not placed at the check).
+  The trial itself reports ``ik_failed``, ``unstable_sim`` and ``timeout`` (``envs.sim.trial``), and
+  stops early with ``grasp_failed`` / ``dropped`` at the tick the grasp fails or the object is
+  lost.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from envs.sim.contacts import (
+    KIND_REASONS,
+    OBJECT_TARGET,
+    ContactEvent,
+    contact_event,
+    geom_categories,
+    is_held,
+    is_touching,
+    object_touches_target,
+)
+
+if TYPE_CHECKING:
+    from envs.sim.task_env import SceneIds
+    from envs.tasks.common import AnyTaskConfig
+
+FAILURE_REASONS = (
+    "ik_failed",
+    "grasp_failed",
+    "collision_source",
+    "collision_target",
+    "self_collision",
+    "not_placed",
+    "dropped",
+    "unstable_sim",
+    "timeout",
+)
+"""The closed set of failure reasons of a trial."""
+
+LIFT_CLEARANCE = 0.005
+"""Height above the source rim / rod tip that counts as lifted out, m."""
+
+REST_SPEED = 0.05
+"""Largest object speed (m/s) at the final check."""
+
+GRASP_TIMEOUT_S = 0.5
+"""Time after a close command within which the object must be held, s."""
+
+
+@dataclass
+class ContactHistory:
+    """Events of a trial, filled at the control rate (times in s, None when not happened).
+
+    Attributes:
+        grasp_time: First time the object was held after a close command.
+        lift_off_time: First time after the grasp the object was out of the source.
+        release_time: First open command after the grasp.
+        lost_time: Time the object was lost from the grasp before release.
+        first_offending: The first offending contact.
+    """
+
+    grasp_time: float | None = None
+    lift_off_time: float | None = None
+    release_time: float | None = None
+    lost_time: float | None = None
+    first_offending: ContactEvent | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "grasp_time": self.grasp_time,
+            "lift_off_time": self.lift_off_time,
+            "release_time": self.release_time,
+            "lost_time": self.lost_time,
+            "first_offending": None
+            if self.first_offending is None
+            else self.first_offending.to_dict(),
+        }
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Outcome of a success predicate: ``success`` and, on failure, a ``FAILURE_REASONS`` entry."""
+
+    success: bool
+    reason: str | None
+
+
+def site_frame(data: mujoco.MjData, site: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(origin (3,), rotation (3, 3)) of a site in the world."""
+    return data.site_xpos[site].copy(), data.site_xmat[site].reshape(3, 3).copy()
+
+
+def to_frame(
+    frame: tuple[NDArray[np.float64], NDArray[np.float64]], p: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """World point(s) ``p`` (..., 3) in the frame (origin, rotation)."""
+    b, A = frame
+    return np.asarray((np.asarray(p) - b) @ A)
+
+
+def object_pose(
+    data: mujoco.MjData, ids: SceneIds
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Object origin (3,) and rotation (3, 3), world frame."""
+    return data.xpos[ids.object_body].copy(), data.xmat[ids.object_body].reshape(3, 3).copy()
+
+
+# Task checks ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TaskChecks:
+    """The geometric tests of one task, used by the trial's monitor and the predicates.
+
+    Attributes:
+        out_of_source: (model, data, ids, config) -> the object is lifted out of the source.
+        target_contact_allowed: (model, data, ids, config, contact point (3,) world) -> an
+            object-target contact before release is resting contact inside the target.
+        placed: (model, data, ids, config) -> the object is placed in/on the target.
+    """
+
+    out_of_source: Callable[..., bool]
+    target_contact_allowed: Callable[..., bool]
+    placed: Callable[..., bool]
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def task_checks(task: str) -> TaskChecks:
+    """The checks of the registered task ``task`` (its module's ``CHECKS``)."""
+    from envs.registry import get_task  # the task modules import this module
+
+    return get_task(task).checks
+
+
+def offending_contact(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    ids: SceneIds,
+    task: str,
+    config: AnyTaskConfig,
+    alarms: NDArray[np.int8],
+) -> ContactEvent | None:
+    """The first offending contact in the current data, given the phase's ``alarm_matrix``."""
+    if data.ncon == 0:
+        return None
+    g = data.contact.geom
+    kinds = alarms[g[:, 0], g[:, 1]]
+    if not kinds.any():
+        return None
+    checks = task_checks(task)
+    for index in np.flatnonzero(kinds):
+        i = int(index)
+        kind = int(kinds[i])
+        if not is_touching(model, data, i):
+            continue
+        if kind == OBJECT_TARGET and checks.target_contact_allowed(
+            model, data, ids, config, data.contact.pos[i]
+        ):
+            continue
+        return contact_event(model, data, i, KIND_REASONS[kind])
+    return None
+
+
+def judge(
+    task: str,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    ids: SceneIds,
+    history: ContactHistory,
+    config: AnyTaskConfig,
+    categories: NDArray[np.intp] | None = None,
+) -> Verdict:
+    """The outcome from the history and the final state (see the module docstring)."""
+    if history.first_offending is not None:
+        return Verdict(False, history.first_offending.reason)
+    if history.grasp_time is None:
+        return Verdict(False, "grasp_failed")
+    if history.lift_off_time is None:
+        return Verdict(False, "grasp_failed")
+    if history.lost_time is not None:
+        return Verdict(False, "dropped")
+    if history.release_time is None:
+        return Verdict(False, "not_placed")
+    cats = geom_categories(model, ids) if categories is None else categories
+    speed = float(np.linalg.norm(data.qvel[ids.object_dof : ids.object_dof + 3]))
+    placed = (
+        task_checks(task).placed(model, data, ids, config)
+        and object_touches_target(model, data, cats)
+        and not is_held(model, data, cats)
+        and speed < REST_SPEED
+    )
+    return Verdict(True, None) if placed else Verdict(False, "not_placed")

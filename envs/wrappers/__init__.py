@@ -1,0 +1,1 @@
+"""The standard interfaces over a task: Gymnasium and dm_env environments."""

@@ -1,0 +1,1 @@
+"""The methods fwmg is compared against: TP-GMM (with augmentation), DMP, ablations."""
