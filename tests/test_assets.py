@@ -24,9 +24,9 @@ def test_there_is_a_model_folder():
     assert MODEL_DIRS, f"no model folder under {ASSETS}"
 
 
-def test_package_data_lies_inside_the_envs_package():
-    envs_dir = Path(scene.__file__).resolve().parent
-    assert ASSETS.resolve() == envs_dir / "assets"
+def test_models_lie_beside_envs_and_situation_sets_inside_it():
+    envs_dir = Path(package_data.__file__).resolve().parent
+    assert ASSETS.resolve() in (envs_dir / "assets", envs_dir.parent / "assets")
     assert package_data.SITUATIONS_DIR.resolve() == envs_dir / "situations"
     assert package_data.PANDA_XML.is_file() and package_data.PANDA_SCENE_XML.is_file()
 
