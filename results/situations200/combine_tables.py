@@ -1,29 +1,102 @@
-"""Tables of results/situations200 from the rows of its two runs (see README.md):
-`python combine_tables.py TRIALS_JSONL OUT_DIR`. The paper's three methods come from the first
-run (code revision 680b9d24a9f2, both reference rules), the ablations and DMP from the second
-(revision ff4dc21ff670, feasible only); rows of other revisions in the file are left out."""
+"""Tables of results/situations200 from the rows of its runs (README.md):
+`python results/situations200/combine_tables.py results/situations200/trials.jsonl results/situations200`.
+
+Keeps the rows of code revision REVISION (the commit the runs used, see README.md) on the 200
+situations sampled from seed 0, and writes, each file opening with its protocol:
+evaluation.md/.csv (every method under both rule sets), paired.md/.csv (fwmg against every
+other method, per rule set), rules_paired.md/.csv (each method, shared against paper) and
+headline.md (per task and method: shared, paper, their McNemar p, and fwmg against the method
+under the shared rules)."""
 
 import json
 import sys
+from pathlib import Path
 
+from experiments.rules_tables import rules_tests, write_rules_table
+from experiments.success_tables import paired_tests, summarise_trials
+from experiments.table_format import fmt_percent, to_markdown
+from experiments.table_protocol import rows_protocol
 from experiments.tables import write_paired_table, write_success_tables
+from fwmg.atomic_file import write_text_atomic
 
-FIRST, SECOND = "680b9d24a9f2", "ff4dc21ff670"
-PAPER_METHODS = {"fwmg", "tpgmm-augmented", "tpgmm"}
-ORDER = ["fwmg", "tpgmm-augmented", "tpgmm", "fixed-f2-0", "fixed-f2-1", "linear-f2", "switch-f2", "dmp"]
+REVISION = "afdd67112a31"
+ORDER = [
+    "expert",
+    "fwmg",
+    "tpgmm-augmented",
+    "tpgmm",
+    "fixed-f2-0",
+    "fixed-f2-1",
+    "linear-f2",
+    "switch-f2",
+    "dmp",
+    "fwmg-direct",
+]
 TASKS = ["flower_in_vase", "roller_on_holder"]
+DEMOS = {
+    t: [f"{t}_train_000.npz", f"{t}_train_001.npz"] for t in TASKS
+}  # results/situations200/demos/<task>/train, the protocol's
 
 
 def wanted(row: dict) -> bool:
-    if row.get("situation_set") != "sampled200":
-        return False
-    if row["method"] in PAPER_METHODS:
-        return row.get("code_revision") == FIRST and row.get("variant", "") in ("", "nearest")
-    return row.get("code_revision") == SECOND and row.get("variant", "") == ""
+    return (
+        row.get("situation_set") == "sampled200"
+        and row.get("seed") == 0
+        and row.get("code_revision") == REVISION
+        and row.get("variant", "") in ("", "paper")
+    )
+
+
+def headline(rows: list[dict], out: Path, protocol: str) -> Path:
+    """Per task and method: shared and paper successes (Wilson 95%), McNemar shared vs paper,
+    and fwmg vs the method under the shared rules."""
+    summaries = {(s.task, s.method, s.variant): s for s in summarise_trials(rows, TASKS, ORDER)}
+    rules = {(r["task"], r["method"]): r for r in rules_tests(rows, TASKS, ORDER)}
+    versus = {
+        (r["task"], r["method_b"]): r for r in paired_tests(rows, "fwmg", TASKS, ORDER) if not r["variant"]
+    }
+    body = []
+    for t in TASKS:
+        for m in ORDER:
+            new, old = summaries.get((t, m, "")), summaries.get((t, m, "paper"))
+            if new is None and old is None:
+                continue
+
+            def cell(s):  # type: ignore[no-untyped-def]
+                if s is None:
+                    return "not run"
+                return f"{s.successes}/{s.trials} = {fmt_percent(s.rate)} [{fmt_percent(s.low)}, {fmt_percent(s.high)}]"
+
+            r, v = rules.get((t, m)), versus.get((t, m))
+            body.append(
+                [
+                    t,
+                    m,
+                    cell(new),
+                    new.stages_text() if new else "-",
+                    cell(old),
+                    "-" if r is None else f"{r['shared_only']} / {r['paper_only']}, p = {r['mcnemar_p']:.2g}",
+                    "-" if v is None else f"{v['a_only']} / {v['b_only']}, p = {v['mcnemar_p']:.2g}",
+                ]
+            )
+    header = [
+        "task",
+        "method",
+        "shared rules (new)",
+        "first failure by stage (shared)",
+        "paper rules (old)",
+        "only shared / only paper, McNemar",
+        "fwmg vs method (shared): only fwmg / only method, McNemar",
+    ]
+    return write_text_atomic(out / "headline.md", f"{protocol}\n\n{to_markdown(header, body)}")
 
 
 if __name__ == "__main__":
     with open(sys.argv[1]) as f:
         rows = [r for r in map(json.loads, f) if wanted(r)]
-    write_success_tables(rows, sys.argv[2], "evaluation", TASKS, ORDER)
-    write_paired_table(rows, sys.argv[2], "paired", TASKS, ORDER)
+    out = Path(sys.argv[2])
+    protocol = rows_protocol(rows, DEMOS)
+    write_success_tables(rows, out, "evaluation", TASKS, ORDER, protocol)
+    write_paired_table(rows, out, "paired", TASKS, ORDER, protocol)
+    write_rules_table(rows, out, "rules_paired", TASKS, ORDER, protocol)
+    headline(rows, out, protocol)
