@@ -276,3 +276,28 @@ def test_failure_stage(
         "detail": "final check: x" if final else "something",
     }
     assert row_stage(row) == stage
+
+
+@pytest.mark.slow
+def test_the_expert_row_replans_in_the_situation_under_either_rule_set() -> None:
+    """``--method expert``: the scripted expert planned in the trial's situation, checked with
+    the rules' check; under the shared rules its plan ends with its own withdrawal."""
+    import envs
+    from experiments.expert_method import EXPERT_METHOD
+    from experiments.trial_pipeline import SimPipeline, trial_specs
+
+    situations = envs.situation_set("roller_on_holder", "random20")[:1]
+    rows = {}
+    for options in (SHARED, PAPER):
+        (spec,) = trial_specs(
+            "roller_on_holder", [EXPERT_METHOD], "random20", situations, [], 0, options=options
+        )
+        pipeline = SimPipeline()
+        rows[options.rules] = pipeline.trial(pipeline.fit(spec.fit), spec)
+    for row in rows.values():
+        assert row["success"] and row["stage"] is None and row["plans_checked"] >= 1
+    # after the plan: the settling (1 s) alone under the shared rules, the 0.8 s retreat first
+    # under the paper rules
+    extra = {k: r["sim_time_s"] - r["plan_duration_s"] for k, r in rows.items()}
+    assert extra["shared"] == pytest.approx(1.0, abs=0.03)
+    assert extra["paper"] == pytest.approx(1.8, abs=0.03)
