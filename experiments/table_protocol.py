@@ -14,8 +14,8 @@ from experiments.results import Row
 
 RULES_TEXT = {
     "shared": "`shared` (one reference demo per candidate for positions and orientations, the "
-    "symmetric source's equivalent yaws, the generated withdrawal, the one plan check: IK "
-    "within 8 mm and clearance along the whole plan)",
+    "symmetric source's equivalent yaws, the generated withdrawal, the one plan check: the "
+    "trial's own IK rule and clearance along the whole plan)",
     "paper": "`paper` (one reference per segment, orientations from the transport reference, "
     "the source yaw as given, a fixed 8 cm retreat along the tool axis, an IK-only check)",
 }
@@ -43,10 +43,26 @@ def _situations_text(rows: Sequence[Row]) -> str:
     parts = []
     for (label, seed), idx in sorted(sets.items()):
         if label.startswith("sampled"):
-            parts.append(f"{len(idx)} situations sampled from seed {seed} (`{label}`)")
+            parts.append(
+                f"{len(idx)} situations sampled from seed {seed} (`{label}`, those run: "
+                f"indices {_ranges(idx)})"
+            )
         else:
             parts.append(f"{len(idx)} situations of the set `{label}` (run seed {seed})")
     return "; ".join(parts) or "none"
+
+
+def _ranges(indices: set[int]) -> str:
+    """``{0, 1, 2, 5}`` -> ``"0-2, 5"``."""
+    out, run = [], []
+    for i in sorted(indices):
+        if run and i != run[-1] + 1:
+            out.append(f"{run[0]}-{run[-1]}" if len(run) > 1 else str(run[0]))
+            run = []
+        run.append(i)
+    if run:
+        out.append(f"{run[0]}-{run[-1]}" if len(run) > 1 else str(run[0]))
+    return ", ".join(out)
 
 
 def rows_protocol(rows: Iterable[Row], demos: Mapping[str, Sequence[str]] | None = None) -> str:
