@@ -2,8 +2,8 @@
 
 ``random20`` has a moving variant (``envs/situations/<task>_random20_moving.json``): the same
 first poses as the static set, a motion per situation drawn by
-``envs.target_motion.sample_motion`` from the seed ``[base seed, task index, situation
-index]``; ``python -m envs.make_situation_sets`` regenerates it from the stored static set.
+``envs.target_motion.sample_motion`` from the seed ``[base seed, task's situation seed,
+situation index]``; ``python -m envs.make_situation_sets`` regenerates it from the stored static set.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from envs.target_motion import sample_motion
 
 MOVING_SETS: dict[str, int] = {"random20": 3500}
 """Stored moving sets: the static set of that name with a motion per situation, drawn with the
-seed ``[base seed, task index, situation index]``."""
+seed ``[base seed, task's situation seed, situation index]``."""
 
 
 def with_motions(situations: Sequence[Situation], seed: Sequence[int]) -> list[Situation]:
@@ -50,13 +50,13 @@ def moving_situation_set(task: str, name: str) -> list[Situation]:
 
 def generate_moving_sets(tasks: Iterable[str] | None = None) -> list[Path]:
     """Write the stored moving sets (:data:`MOVING_SETS`) atomically as JSON; returns paths."""
-    from envs.registry import task_names
+    from envs.registry import get_task, task_names
     from envs.sampling import situation_set, write_situation_file
 
     paths = []
     for task in tasks or task_names():
         for name, base in MOVING_SETS.items():
-            seed = [base, task_names().index(task)]
+            seed = [base, get_task(task).situation_seed]
             situations = with_motions(situation_set(task, name), seed)
             path = _moving_set_path(task, name)
             write_situation_file(path, task, f"{name}-moving", seed, situations)

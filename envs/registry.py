@@ -1,15 +1,23 @@
-"""The explicit task registry: tests, CLI and experiments iterate over :data:`TASKS`."""
+"""The explicit task registry: tests, CLI and experiments iterate over :data:`TASKS`.
+
+A task is one module of ``envs/tasks/`` (``docs/adding_a_task.md``) and one entry in the tuple
+of :data:`TASKS`; the module holds everything about the task (:data:`TASK_MODULE_NAMES`), so
+nothing else in the code names a task. The order of the tuple decides nothing but the order of
+listings: each task's situation sets draw from its own seed (:attr:`TaskSpec.situation_seed`).
+"""
 
 from __future__ import annotations
 
+import zlib
 from dataclasses import dataclass
 from types import ModuleType
 
 from envs.errors import UnknownTaskError
 from envs.expert.config import ExpertConfig
+from envs.sim.geoms import GeomDef
 from envs.sim.success import TaskChecks
+from envs.sim.task_config import AnyTaskConfig, SituationRanges
 from envs.tasks import flower_in_vase, roller_on_holder
-from envs.tasks.common import AnyTaskConfig, GeomDef, SituationRanges
 from fwmg.frames import Frame
 
 
@@ -21,8 +29,7 @@ class TaskSpec:
         name: Registry key, e.g. ``"flower_in_vase"``.
         config: The task's frozen config dataclass (``physics_dt``, ``control_dt``,
             ``horizon_s``, object sizes and masses, ``ranges``).
-        module: The task module (``container_geoms``, ``object_geoms``, ``object_in_container``,
-            ``grasp_in_object``, ``left_tcp_in_container``, ``CHECKS``, ``EXPERT``).
+        module: The task module (:data:`TASK_MODULE_NAMES`).
     """
 
     name: str
@@ -38,6 +45,26 @@ class TaskSpec:
     def expert(self) -> ExpertConfig:
         """The scripted expert's settings for this task (the module's ``EXPERT``)."""
         return self.module.EXPERT
+
+    @property
+    def grasp_yaw_step(self) -> float:
+        """Grasp approach azimuths are multiples of this angle, rad (the module's
+        ``GRASP_YAW_STEP``: e.g. the faces of a polygonal object)."""
+        return float(self.module.GRASP_YAW_STEP)
+
+    @property
+    def situation_seed(self) -> int:
+        """The task's word in the seeds of its situation sets, ``[set base seed,
+        situation_seed]``: the module's ``SITUATION_SEED``, else :func:`name_seed` of its name.
+        Independent of the registry's order, so adding or reordering tasks changes no stored
+        set."""
+        return int(getattr(self.module, "SITUATION_SEED", name_seed(self.name)))
+
+    @property
+    def reference_f2(self) -> tuple[tuple[float, float], ...] | None:
+        """Published ``(d, f2)`` points to draw beside a fitted f2 curve (the module's optional
+        ``REFERENCE_F2``), or None."""
+        return getattr(self.module, "REFERENCE_F2", None)
 
     @property
     def ranges(self) -> SituationRanges:
@@ -59,12 +86,66 @@ class TaskSpec:
         return self.module.left_tcp_in_container(config or self.config)
 
 
-def _spec(module: ModuleType) -> TaskSpec:
+TASK_MODULE_NAMES = (
+    "NAME",
+    "default_config",
+    "container_geoms",
+    "object_geoms",
+    "object_in_container",
+    "grasp_in_object",
+    "left_tcp_in_container",
+    "CHECKS",
+    "EXPERT",
+    "GRASP_YAW_STEP",
+)
+"""What a task module must define (``docs/adding_a_task.md``); ``SITUATION_SEED`` and
+``REFERENCE_F2`` are optional (:class:`TaskSpec`)."""
+
+
+def name_seed(name: str) -> int:
+    """A stable seed word from a task's name (CRC-32 of its UTF-8 bytes): the situation seed of
+    a task whose module declares none."""
+    return zlib.crc32(name.encode())
+
+
+def task_spec(module: ModuleType) -> TaskSpec:
+    """The spec of task module ``module``.
+
+    Raises:
+        TypeError: the module lacks one of :data:`TASK_MODULE_NAMES` (all are named).
+    """
+    missing = [n for n in TASK_MODULE_NAMES if not hasattr(module, n)]
+    if missing:
+        raise TypeError(
+            f"task module {module.__name__} lacks {', '.join(missing)} "
+            f"(a task module defines {', '.join(TASK_MODULE_NAMES)}; docs/adding_a_task.md)"
+        )
     return TaskSpec(name=module.NAME, config=module.default_config(), module=module)
 
 
-TASKS: dict[str, TaskSpec] = {m.NAME: _spec(m) for m in (roller_on_holder, flower_in_vase)}
-"""Every task, by name."""
+def task_registry(modules: tuple[ModuleType, ...]) -> dict[str, TaskSpec]:
+    """``{name: spec}`` of the task modules, in their order.
+
+    Raises:
+        ValueError: two tasks share a name or a situation seed (their sets would coincide).
+    """
+    specs = [task_spec(m) for m in modules]
+    keys: list[tuple[str, list[object]]] = [
+        ("name", [s.name for s in specs]),
+        ("situation seed", [s.situation_seed for s in specs]),
+    ]
+    for kind, values in keys:
+        for i, value in enumerate(values):
+            if value in values[:i]:
+                first = specs[values.index(value)].name
+                raise ValueError(
+                    f"tasks {first} and {specs[i].name} have the same {kind} {value!r}"
+                )
+    return {s.name: s for s in specs}
+
+
+TASKS: dict[str, TaskSpec] = task_registry((roller_on_holder, flower_in_vase))
+"""Every task, by name: one line per task module."""
 
 
 def task_names() -> list[str]:

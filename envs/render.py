@@ -24,10 +24,14 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from envs.registry import get_task
 from envs.sim.plan import Plan
 from envs.sim.replanning import Replanner
+from envs.sim.task_env import make
 from envs.sim.trial import TrialConfig, run_trial
 from envs.sim.trial_outcome import TrialOutcome
+from envs.target_motion import second_situation
+from envs.validation import situation_frames
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
@@ -263,13 +267,11 @@ def render_trial(
     Returns:
         The outcome and the written paths.
     """
-    import envs
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     config = replace(config or TrialConfig(), stop_on_failure=False)
     plan_obj = plan if isinstance(plan, Plan) else Plan.from_trajectory(plan)
-    env = envs.make(task, situation)
+    env = make(task, situation)
     names = camera_names(env.model)
     missing = [c for c in cameras if c not in names]
     if missing or not cameras:
@@ -297,11 +299,8 @@ def render_trial(
         fast,
     )
     if overlay and situation.motion is not None:
-        from envs.target_motion import second_situation
-        from envs.validation import situation_frames
-
         recorder.fixed_frames.append(
-            situation_frames(envs.get_task(task), second_situation(situation))[1]
+            situation_frames(get_task(task), second_situation(situation))[1]
         )
     if replanner is not None and overlay:
         # Draw the latest re-generated plan, not the first one.

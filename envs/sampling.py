@@ -2,7 +2,7 @@
 
 A situation is valid when (:func:`check_situation`):
 
-1. every number lies in the task's :class:`~envs.tasks.common.SituationRanges`;
+1. every number lies in the task's :class:`~envs.sim.task_config.SituationRanges`;
 2. ``left_q`` is inside the left arm's joint ranges and puts the left TCP where it must be to
    hold the target container at frame 2 (within 2 mm / 0.02 rad);
 3. the right arm reaches the nominal grasp pose and the nominal place pose (mink IK on the
@@ -52,7 +52,7 @@ SITUATION_SETS: dict[str, tuple[int, int]] = {
     "validation": (4, 2000),
     "random20": (20, 3000),
 }
-"""Set name -> (size, base seed). The seed of a set is ``[base seed, task index]``."""
+"""Set name -> (size, base seed). The seed of a set is ``[base seed, the task's situation seed]`` (:func:`set_seed`)."""
 
 MAX_ATTEMPTS_PER_SITUATION = 100
 
@@ -312,8 +312,9 @@ def read_situation_file(path: Path) -> list[Situation]:
 
 
 def set_seed(task: str, name: str) -> list[int]:
-    """The seed words of set ``name`` of ``task``: ``[base seed, task index]``."""
-    return [SITUATION_SETS[name][1], task_names().index(task)]
+    """The seed words of set ``name`` of ``task``: ``[base seed, the task's situation seed]``
+    (``envs.registry.TaskSpec.situation_seed``, independent of the registry's order)."""
+    return [SITUATION_SETS[name][1], get_task(task).situation_seed]
 
 
 def generate_situation_sets(

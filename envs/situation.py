@@ -1,6 +1,9 @@
-"""A situation: where the source container stands and where the left hand holds the target.
+"""A situation: where the source container stands and where the left hand holds the target, and
+how the left arm moves the target during the transport in the moving scenario
+(:class:`TargetMotion`; its validity and sampling: ``envs.target_motion``).
 
-All in the right arm's base frame (= world), metres and radians.
+All in the right arm's base frame (= world), metres and radians. Value types only: this module
+imports nothing of the simulation, so every other module can import it.
 """
 
 from __future__ import annotations
@@ -10,19 +13,113 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from envs.errors import SituationError
-from envs.target_motion import TargetMotion
 
 
 def _floats(value: Any, n: int, name: str) -> tuple[float, ...]:
+    """``value`` as ``n`` finite floats; ``name`` (``Class.field``) names it in the error."""
     try:
         arr = np.asarray(value, dtype=np.float64).reshape(-1)
     except (TypeError, ValueError):
-        raise SituationError(f"Situation.{name} must be {n} numbers, got {value!r}.") from None
+        raise SituationError(f"{name} must be {n} numbers, got {value!r}.") from None
     if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise SituationError(f"Situation.{name} must be {n} finite numbers, got {value!r}.")
+        raise SituationError(f"{name} must be {n} finite numbers, got {value!r}.")
     return tuple(float(v) for v in arr)
+
+
+def _min_jerk(s: float) -> float:
+    """``envs.sim.plan.min_jerk`` for one Python float (numpy's array power rounds differently in
+    the last bit, and the stored moving-target trials depend on these bits)."""
+    s = min(max(s, 0.0), 1.0)
+    return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+
+
+def min_jerk_rate(s: float) -> float:
+    """``d/ds (10 s^3 - 15 s^4 + 6 s^5)`` on [0, 1] (0 outside)."""
+    if s <= 0.0 or s >= 1.0:
+        return 0.0
+    return 30.0 * s * s * (1.0 - s) ** 2
+
+
+@dataclass(frozen=True)
+class TargetMotion:
+    """The left arm's move of the target container (``envs.target_motion``: when it is valid,
+    how it is drawn).
+
+    Attributes:
+        target_position: (3,) frame 2 origin at the second pose, m.
+        target_tilt: Tilt of the container axis at the second pose, rad.
+        target_yaw: Azimuth of that tilt, rad.
+        left_q: (7,) left arm configuration holding the container at the second pose, rad.
+        delay_s: Start of the motion after the grasp, s.
+        duration_s: Duration of the motion, s.
+    """
+
+    target_position: tuple[float, float, float]
+    target_tilt: float
+    target_yaw: float
+    left_q: tuple[float, ...]
+    delay_s: float
+    duration_s: float
+
+    FIELDS = ("target_position", "target_tilt", "target_yaw", "left_q", "delay_s", "duration_s")
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self,
+            "target_position",
+            _floats(self.target_position, 3, "TargetMotion.target_position"),
+        )
+        object.__setattr__(self, "left_q", _floats(self.left_q, 7, "TargetMotion.left_q"))
+        for name in ("target_tilt", "target_yaw", "delay_s", "duration_s"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise SituationError(f"TargetMotion.{name} must be a finite number, got {value!r}.")
+            object.__setattr__(self, name, float(value))
+        if self.delay_s < 0.0 or self.duration_s <= 0.0:
+            raise SituationError(
+                f"TargetMotion needs delay_s >= 0 and duration_s > 0, got {self.delay_s} and "
+                f"{self.duration_s}."
+            )
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "target_position": list(self.target_position),
+            "target_tilt": self.target_tilt,
+            "target_yaw": self.target_yaw,
+            "left_q": list(self.left_q),
+            "delay_s": self.delay_s,
+            "duration_s": self.duration_s,
+        }
+
+    @classmethod
+    def from_dict(cls, data: Any) -> TargetMotion:
+        if not isinstance(data, dict):
+            raise SituationError(f"A target motion dict is needed, got {type(data).__name__}.")
+        missing = [k for k in cls.FIELDS if k not in data]
+        extra = sorted(set(data) - set(cls.FIELDS))
+        if missing or extra:
+            raise SituationError(
+                f"Target motion dict needs exactly the keys {list(cls.FIELDS)}; "
+                f"missing {missing}, unexpected {extra}."
+            )
+        return cls(**{k: data[k] for k in cls.FIELDS})
+
+    def fraction(self, since_grasp: float) -> float:
+        """Fraction s in [0, 1] of the motion's time elapsed ``since_grasp`` seconds after the
+        grasp."""
+        return min(max((since_grasp - self.delay_s) / self.duration_s, 0.0), 1.0)
+
+    def left_command(
+        self, q_start: NDArray[np.float64], since_grasp: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The left arm's joint target and its rate (7,), (7,) ``since_grasp`` s after the grasp,
+        starting from ``q_start`` (the situation's ``left_q``)."""
+        s = self.fraction(since_grasp)
+        dq = np.asarray(self.left_q) - q_start
+        return q_start + _min_jerk(s) * dq, (min_jerk_rate(s) / self.duration_s) * dq
 
 
 @dataclass(frozen=True)
@@ -51,11 +148,13 @@ class Situation:
     def __post_init__(self) -> None:
         if not isinstance(self.task, str) or not self.task:
             raise SituationError(f"Situation.task must be a task name, got {self.task!r}.")
-        object.__setattr__(self, "source_xy_yaw", _floats(self.source_xy_yaw, 3, "source_xy_yaw"))
         object.__setattr__(
-            self, "target_position", _floats(self.target_position, 3, "target_position")
+            self, "source_xy_yaw", _floats(self.source_xy_yaw, 3, "Situation.source_xy_yaw")
         )
-        object.__setattr__(self, "left_q", _floats(self.left_q, 7, "left_q"))
+        object.__setattr__(
+            self, "target_position", _floats(self.target_position, 3, "Situation.target_position")
+        )
+        object.__setattr__(self, "left_q", _floats(self.left_q, 7, "Situation.left_q"))
         for name in ("target_tilt", "target_yaw"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):

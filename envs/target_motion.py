@@ -35,17 +35,24 @@ Generator.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from envs.errors import SituationError
-
-if TYPE_CHECKING:
-    from envs.registry import TaskSpec
-    from envs.situation import Situation
+from envs.registry import TaskSpec, get_task
+from envs.sampling import check_situation, right_reach
+from envs.sim import scene
+from envs.sim.contacts import geom_label
+from envs.sim.poses import target_frame
+from envs.sim.reach import shared_ik, world_to_base
+from envs.sim.task_config import Range
+from envs.sim.task_env import TaskEnv
+from envs.situation import Situation, TargetMotion
+from envs.validation import left_tcp_target, situation_frames
+from fwmg.frames import Frame
 
 MAX_SHIFT_M = 0.15
 """Largest distance between the container's first and second frame-2 origins, m."""
@@ -67,106 +74,6 @@ MAX_DRAWS = 200
 """Draws :func:`sample_motion` makes before it gives up on a situation."""
 
 
-def _min_jerk(s: float) -> float:
-    """``envs.sim.plan.min_jerk`` for one Python float (numpy's array power rounds differently in
-    the last bit, and the stored moving-target trials depend on these bits)."""
-    s = min(max(s, 0.0), 1.0)
-    return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
-
-
-def min_jerk_rate(s: float) -> float:
-    """``d/ds (10 s^3 - 15 s^4 + 6 s^5)`` on [0, 1] (0 outside)."""
-    if s <= 0.0 or s >= 1.0:
-        return 0.0
-    return 30.0 * s * s * (1.0 - s) ** 2
-
-
-def _floats(value: Any, n: int, name: str) -> tuple[float, ...]:
-    try:
-        arr = np.asarray(value, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise SituationError(f"TargetMotion.{name} must be {n} numbers, got {value!r}.") from None
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
-        raise SituationError(f"TargetMotion.{name} must be {n} finite numbers, got {value!r}.")
-    return tuple(float(v) for v in arr)
-
-
-@dataclass(frozen=True)
-class TargetMotion:
-    """The left arm's move of the target container (see the module docstring).
-
-    Attributes:
-        target_position: (3,) frame 2 origin at the second pose, m.
-        target_tilt: Tilt of the container axis at the second pose, rad.
-        target_yaw: Azimuth of that tilt, rad.
-        left_q: (7,) left arm configuration holding the container at the second pose, rad.
-        delay_s: Start of the motion after the grasp, s.
-        duration_s: Duration of the motion, s.
-    """
-
-    target_position: tuple[float, float, float]
-    target_tilt: float
-    target_yaw: float
-    left_q: tuple[float, ...]
-    delay_s: float
-    duration_s: float
-
-    FIELDS = ("target_position", "target_tilt", "target_yaw", "left_q", "delay_s", "duration_s")
-
-    def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "target_position", _floats(self.target_position, 3, "target_position")
-        )
-        object.__setattr__(self, "left_q", _floats(self.left_q, 7, "left_q"))
-        for name in ("target_tilt", "target_yaw", "delay_s", "duration_s"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise SituationError(f"TargetMotion.{name} must be a finite number, got {value!r}.")
-            object.__setattr__(self, name, float(value))
-        if self.delay_s < 0.0 or self.duration_s <= 0.0:
-            raise SituationError(
-                f"TargetMotion needs delay_s >= 0 and duration_s > 0, got {self.delay_s} and "
-                f"{self.duration_s}."
-            )
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "target_position": list(self.target_position),
-            "target_tilt": self.target_tilt,
-            "target_yaw": self.target_yaw,
-            "left_q": list(self.left_q),
-            "delay_s": self.delay_s,
-            "duration_s": self.duration_s,
-        }
-
-    @classmethod
-    def from_dict(cls, data: Any) -> TargetMotion:
-        if not isinstance(data, dict):
-            raise SituationError(f"A target motion dict is needed, got {type(data).__name__}.")
-        missing = [k for k in cls.FIELDS if k not in data]
-        extra = sorted(set(data) - set(cls.FIELDS))
-        if missing or extra:
-            raise SituationError(
-                f"Target motion dict needs exactly the keys {list(cls.FIELDS)}; "
-                f"missing {missing}, unexpected {extra}."
-            )
-        return cls(**{k: data[k] for k in cls.FIELDS})
-
-    def fraction(self, since_grasp: float) -> float:
-        """Fraction s in [0, 1] of the motion's time elapsed ``since_grasp`` seconds after the
-        grasp."""
-        return min(max((since_grasp - self.delay_s) / self.duration_s, 0.0), 1.0)
-
-    def left_command(
-        self, q_start: NDArray[np.float64], since_grasp: float
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The left arm's joint target and its rate (7,), (7,) ``since_grasp`` s after the grasp,
-        starting from ``q_start`` (the situation's ``left_q``)."""
-        s = self.fraction(since_grasp)
-        dq = np.asarray(self.left_q) - q_start
-        return q_start + _min_jerk(s) * dq, (min_jerk_rate(s) / self.duration_s) * dq
-
-
 def second_situation(situation: Situation) -> Situation:
     """``situation`` with its motion's second pose in place of the first (no motion)."""
     motion = situation.motion
@@ -184,8 +91,6 @@ def second_situation(situation: Situation) -> Situation:
 
 def pose_change(situation: Situation) -> tuple[float, float]:
     """(shift in m, turn in rad) of frame 2 between the first and the second pose."""
-    from envs.registry import get_task
-    from envs.validation import situation_frames
 
     spec = get_task(situation.task)
     _, first = situation_frames(spec, replace(situation, motion=None))
@@ -199,13 +104,6 @@ def _sweep_contacts(situation: Situation) -> list[str]:
     """Penetrating contacts of the moving container or the left arm at the sweep check's
     instants (module docstring, rule 3)."""
     import mujoco
-
-    from envs.registry import get_task
-    from envs.sampling import right_reach
-    from envs.sim.contacts import geom_label
-    from envs.sim.task_env import TaskEnv
-    from envs.validation import situation_frames
-    from fwmg.frames import Frame
 
     motion = situation.motion
     assert motion is not None
@@ -258,8 +156,6 @@ def _sweep_contacts(situation: Situation) -> list[str]:
 def moving_spec(task: str) -> TaskSpec:
     """``task``'s spec with its target ranges widened by :data:`MAX_SHIFT_M` (position) and
     :data:`MAX_TURN_RAD` (tilt, yaw): where a second pose may lie; the arms' reach decides."""
-    from envs.registry import get_task
-    from envs.tasks.common import Range
 
     spec = get_task(task)
     r = spec.ranges
@@ -281,7 +177,6 @@ def moving_spec(task: str) -> TaskSpec:
 
 def check_motion(situation: Situation) -> None:
     """Raise :class:`SituationError` unless the situation's motion is valid (module docstring)."""
-    from envs.sampling import check_situation
 
     motion = situation.motion
     if motion is None:
@@ -319,11 +214,6 @@ def solve_left_q_near(
     Raises:
         SituationError: the IK does not converge there.
     """
-    from envs.registry import get_task
-    from envs.sim import scene
-    from envs.sim.reach import shared_ik, world_to_base
-    from envs.tasks.common import target_frame
-    from envs.validation import left_tcp_target
 
     spec = get_task(situation.task)
     frame2 = target_frame(position, tilt, yaw)

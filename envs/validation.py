@@ -11,9 +11,9 @@ import numpy as np
 from envs.errors import SituationError
 from envs.registry import TaskSpec
 from envs.sim import scene
+from envs.sim.poses import source_frame, target_frame
 from envs.sim.reach import shared_ik, world_to_base
 from envs.situation import Situation
-from envs.tasks.common import source_frame, target_frame
 from fwmg.frames import Frame
 
 LEFT_POSITION_TOLERANCE = 2e-3

@@ -71,6 +71,13 @@ def segment_factories(
     ]
 
 
+def learned_orientation(demos: list[Any]) -> Any:
+    """A ``fwmg.LearnedOrientation`` fitted on ``demos``, aligned by the paper's frame-weighted
+    position fit of the same demos (default parameters)."""
+    position = fwmg.FrameWeightedGenerator(orientation=None).fit(demos)
+    return fwmg.LearnedOrientation().fit(demos, position.relevance)
+
+
 @dataclass
 class FittedMotion:
     """A method fitted for execution, with what generating a full plan needs."""
@@ -93,8 +100,7 @@ class FittedMotion:
         if self._learned is None:
             split = self.demo_segments()
             self._learned = [
-                fwmg.LearnedOrientation().fit([s[k] for s in split])
-                for k in range(len(SEGMENT_FRAMES))
+                learned_orientation([s[k] for s in split]) for k in range(len(SEGMENT_FRAMES))
             ]
         return self._learned
 

@@ -132,7 +132,7 @@ def orientation_table(
 
 
 BASE_FRAME = Frame.identity()
-"""The right arm's base: the world frame (DESIGN 3)."""
+"""The right arm's base: the world frame (docs/design.md section 3)."""
 
 
 def _with_base(demo: Demonstration) -> Demonstration:

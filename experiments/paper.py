@@ -259,7 +259,11 @@ def moving_examples(
     ]
 
 
-def default_tasks() -> Sequence[str]:
-    import envs
+PAPER_TASKS = ("roller_on_holder", "flower_in_vase")
+"""The paper's two tasks, in its order: what ``fwmg paper`` runs, so that a task added to the
+registry joins ``fwmg evaluate --task all`` without changing the paper's results."""
 
-    return tuple(envs.task_names())
+
+def default_tasks() -> Sequence[str]:
+    """The tasks of ``fwmg paper``: :data:`PAPER_TASKS`."""
+    return PAPER_TASKS

@@ -23,8 +23,14 @@ from experiments.success_tables import PAPER_SUCCESS, SuccessSummary
 from experiments.table_format import ordered
 from fwmg.atomic_file import write_atomic
 
-RELEASED_CODE_F2 = ((0.2, 0.00), (0.4, 0.19), (0.6, 0.62), (0.8, 0.95), (1.0, 0.97))
-"""(d, f2) of the authors' released code fitted on their real flower data (DESIGN section 4)."""
+
+def reference_f2(task: str) -> tuple[tuple[float, float], ...] | None:
+    """The task's published f2 curve to draw beside ours (its module's ``REFERENCE_F2``), or
+    None (no such curve, or not a registered task)."""
+    import envs
+
+    return envs.get_task(task).reference_f2 if task in envs.task_names() else None
+
 
 METHOD_LABELS = {
     "fwmg": "frame-weighted",
@@ -104,9 +110,10 @@ def plot_relevance(
             ax.plot(d, phi[:, q], color="0.7", lw=0.8, label="RBFs Φ_q(d)" if q == 0 else None)
         ax.plot(d, f2, "C0", lw=2.2, label="f2(d) = Φ(d)ᵀw (frame 2)")
         ax.plot(d, 1 - f2, "C1", lw=1.2, ls="--", label="1 - f2(d) (frame 1)")
-        if "flower" in str(data["task"]):
-            ref = np.array(RELEASED_CODE_F2)
-            ax.plot(ref[:, 0], ref[:, 1], "kx", ms=8, label="authors' code, real flower data")
+        reference = reference_f2(str(data["task"]))
+        if reference is not None:
+            ref = np.array(reference)
+            ax.plot(ref[:, 0], ref[:, 1], "kx", ms=8, label="authors' code, real data")
         ax.text(0.02, 1.05, f"max |w_q| = {np.max(np.abs(w)):.3g}", fontsize=7)
         ax.set_ylim(-0.1, 1.12)
         ax.set_xlabel("progress index d")

@@ -1,4 +1,4 @@
-"""Fitting the relevance weights ``w`` (sect. 2.2 of the paper, DESIGN 2.4; K frames, 2.8).
+"""Fitting the relevance weights ``w`` (sect. 2.2 of the paper, docs/design.md 2.4; K frames, 2.8).
 
 The objective is the mean normalised DTW over all ordered pairs of demonstrations,
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import os
 import warnings
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,6 +38,7 @@ from fwmg.orientation import (
     frame_weighted_orientations,
     slerp_orientations,
 )
+from fwmg.orientation_fit import LearnedOrientation
 from fwmg.progress import progress_index
 from fwmg.reference import (
     DEFAULT_ROTATION_WEIGHT,
@@ -59,9 +60,6 @@ from fwmg.relevance import (
 )
 from fwmg.trajectory import Demonstration, Trajectory
 from fwmg.transform import situation_changes, transform_local_frames
-
-if TYPE_CHECKING:
-    from fwmg.orientation_fit import LearnedOrientation
 
 try:
     from typing import Self
@@ -184,8 +182,6 @@ class FrameWeightedGenerator:
         self._fit_relevance(self.demos)
         self.orientation_model = None
         if self.orientation == "learned" and all(d.orientations is not None for d in demos):
-            from fwmg.orientation_fit import LearnedOrientation
-
             self.orientation_model = LearnedOrientation(self.n_basis, self.spread).fit(
                 self.demos, self.relevance
             )
@@ -466,7 +462,5 @@ class FrameWeightedGenerator:
         if meta.get("diagnostics") is not None:
             model.diagnostics = FitDiagnostics.from_dict(meta["diagnostics"])
         if meta.get("orientation_model") is not None:
-            from fwmg.orientation_fit import LearnedOrientation
-
             model.orientation_model = LearnedOrientation.from_dict(meta["orientation_model"])
         return model

@@ -1,4 +1,4 @@
-"""Orientations of generated trajectories (DESIGN 2.7), unit quaternions in ``wxyz`` order.
+"""Orientations of generated trajectories (docs/design.md 2.7), unit quaternions in ``wxyz`` order.
 
 Two ways to orient a generated path:
 

@@ -248,24 +248,20 @@ class LearnedOrientation:
         self.diagnostics: FitDiagnostics | None = None
 
     def fit(
-        self, demos: Sequence[Demonstration], position_relevance: RelevanceFunction | None = None
+        self, demos: Sequence[Demonstration], position_relevance: RelevanceFunction
     ) -> LearnedOrientation:
         """Fit ``g`` on ``demos`` (with orientations), aligned by ``position_relevance``.
 
         Args:
             demos: At least 2 demos with orientations and the same ``K >= 2`` frames.
             position_relevance: ``d -> (T, K)`` of the position model whose transforms align
-                the pairs; None fits a :class:`fwmg.FrameWeightedGenerator` on ``demos``.
+                the pairs, e.g. ``FrameWeightedGenerator(orientation=None).fit(demos).relevance``
+                (``FrameWeightedGenerator(orientation="learned")`` fits both).
 
         Raises:
             FitError: fewer than 2 demos, or demos without orientations.
         """
         start = time.perf_counter()
-        if position_relevance is None:
-            from fwmg.generator import FrameWeightedGenerator
-
-            position = FrameWeightedGenerator(self.n_basis, self.spread, orientation=None)
-            position_relevance = position.fit(demos).relevance
         objective = OrientationObjective(demos, position_relevance, self.n_basis, self.spread)
         self.n_frames = objective.n_frames
         self.v, self.diagnostics = fit_on_grid(

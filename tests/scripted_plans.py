@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 
 import envs
+from envs.sim.poses import minimal_rotation, rot_z
 from envs.sim.trial import check_ik
-from envs.tasks.common import minimal_rotation, rot_z
 from fwmg.frames import Frame
 
 GRASP_ROTATIONS = tuple(k * math.pi / 8 for k in (0, 1, -1, 2, -2, 3, -3, 4, -4))

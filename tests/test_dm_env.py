@@ -45,7 +45,7 @@ class RollerOnHolderConformanceTest(_Conformance, absltest.TestCase):
     task = "roller_on_holder"
 
 
-@pytest.mark.parametrize("task", ["flower_in_vase", "roller_on_holder"])
+@pytest.mark.parametrize("task", envs.task_names())
 def test_the_far_action_sequence_reaches_the_end_of_an_episode(task: str) -> None:
     env = envs.dm_env_for(task, np.random.default_rng(0))
     time_step = env.reset()
@@ -169,7 +169,7 @@ def test_the_dm_control_viewer_runtime_drives_the_env() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", ["flower_in_vase", "roller_on_holder"])
+@pytest.mark.parametrize("task", envs.task_names())
 def test_scripted_plan_replayed_through_step_succeeds_as_in_run_trial(task: str) -> None:
     situation = envs.situation_set(task, "train")[0]
     plan = find_scripted_plan(task, situation)

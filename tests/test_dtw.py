@@ -19,7 +19,7 @@ from fwmg import (
 
 
 def brute_force_dtw(X: np.ndarray, Y: np.ndarray) -> float:
-    """DESIGN 2.5 literally, in pure Python: g(0,0) = c(0,0), symmetric2 steps, / (N + M)."""
+    """docs/design.md 2.5 literally, in pure Python: g(0,0) = c(0,0), symmetric2 steps, / (N + M)."""
     n, m = len(X), len(Y)
     g = [[math.inf] * m for _ in range(n)]
     for i in range(n):

@@ -9,7 +9,6 @@ import pytest
 import envs
 from envs.expert.planner import ExpertConfig, align_rotation, plan_expert
 from envs.sim.plan import quaternion_angle
-from envs.tasks.common import GRASP_YAW_STEP
 from fwmg import Frame
 
 TOP_DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z pointing down
@@ -56,7 +55,7 @@ def test_preferred_grasp_side_tilts_the_object_about_the_approach_axis(task: str
         tool_z = Frame.from_pose(position, quat).A[:, 2]
         tilt_axis = np.cross(source.A[:, 2], target.A[:, 2])
         cos = abs(tool_z @ tilt_axis) / np.linalg.norm(tilt_axis)
-        assert cos >= np.cos(GRASP_YAW_STEP / 2) - 1e-9
+        assert cos >= np.cos(envs.get_task(task).grasp_yaw_step / 2) - 1e-9
         assert tool_z @ np.array([*position[:2], 0.0]) > 0  # approaching from outside
 
 
@@ -124,8 +123,6 @@ def test_same_seed_same_plan_different_seeds_differ() -> None:
 
 # -- in simulation -------------------------------------------------------------------------
 
-TASKS = ("flower_in_vase", "roller_on_holder")
-
 
 @pytest.fixture(scope="module")
 def flower_runs():
@@ -180,7 +177,7 @@ def test_demos_differ_and_are_what_the_robot_did(flower_runs) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", envs.task_names())
 def test_expert_succeeds_in_95_percent_of_random_situations(task: str) -> None:
     import envs
     from envs.expert.run import run_expert

@@ -76,7 +76,7 @@ def test_unreachable_target_fails_with_a_trial_reason() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", ["flower_in_vase", "roller_on_holder"])
+@pytest.mark.parametrize("task", envs.task_names())
 def test_scripted_plan_replayed_through_step_succeeds_as_in_run_trial(task: str) -> None:
     situation = envs.situation_set(task, "train")[0]
     plan = find_scripted_plan(task, situation)

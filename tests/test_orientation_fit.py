@@ -65,7 +65,8 @@ def test_fit_beats_the_fixed_rules_on_validation(demos: list[Demonstration]) -> 
 def test_rigid_with_frame_k_where_its_orientation_relevance_is_one(
     demos: list[Demonstration],
 ) -> None:
-    lo = LearnedOrientation().fit(demos[:2])
+    position = FrameWeightedGenerator(orientation=None).fit(demos[:2])
+    lo = LearnedOrientation().fit(demos[:2], position.relevance)
     K = demos[0].n_frames
     ref, new = demos[0], demos[3].frames
     assert ref.orientations is not None

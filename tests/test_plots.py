@@ -7,12 +7,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import envs
+from envs.tasks import flower_in_vase
 from experiments.plots import (
     plot_error_vs_augmented,
     plot_error_vs_demos,
     plot_relevance,
     plot_success_bars,
     plot_trajectories_3d,
+    reference_f2,
 )
 from experiments.tables import summarise_trials
 
@@ -42,7 +45,7 @@ def test_success_bars(tmp_path: Path) -> None:
             "success": i < k,
             "reason": "x",
         }
-        for t in ("flower_in_vase", "roller_on_holder")
+        for t in envs.task_names()
         for m, k in (("fwmg", 7), ("tpgmm", 1), ("fixed-f2-0", 3))
         for i in range(10)
     ]
@@ -58,6 +61,12 @@ def test_relevance(tmp_path: Path) -> None:
         tmp_path / "r.npz", task="flower_in_vase", d=d, f2=np.clip(phi @ w, 0, 1), phi=phi, w=w
     )
     assert_nontrivial_png(plot_relevance([tmp_path / "r.npz"], tmp_path / "f5.png"))
+
+
+def test_relevance_figure_asks_the_task_for_its_published_curve() -> None:
+    assert reference_f2("flower_in_vase") == flower_in_vase.REFERENCE_F2
+    assert reference_f2("roller_on_holder") is None  # the paper published no roller curve
+    assert reference_f2("a_task_of_your_own") is None
 
 
 def test_trajectories_3d(tmp_path: Path) -> None:

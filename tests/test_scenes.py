@@ -9,8 +9,8 @@ import pytest
 import envs
 from envs.sampling import right_reach
 from envs.sim import scene
+from envs.sim.task_config import AnyTaskConfig
 from envs.sim.task_env import SceneIds, _initial_qpos_ctrl, build_spec
-from envs.tasks.common import AnyTaskConfig
 from fwmg.frames import Frame
 
 K = np.array([600.0, 600.0, 600.0, 600.0, 250.0, 150.0, 50.0])

@@ -52,14 +52,24 @@ def _alarms(env: envs.TaskEnv, lifted: bool, released: bool) -> np.ndarray:
 
 def _offending(task: str, env: envs.TaskEnv, lifted: bool, released: bool):
     return offending_contact(
-        env.model, env.data, env.ids, task, env.config, _alarms(env, lifted, released)
+        env.model,
+        env.data,
+        env.ids,
+        envs.get_task(task).checks,
+        env.config,
+        _alarms(env, lifted, released),
     )
 
 
 def _verdict_after_release(task: str, env: envs.TaskEnv) -> success.Verdict:
     """The task's verdict on the current state after a grasp, a lift-off and a release at 3 s."""
     return judge(
-        task, env.model, env.data, env.ids, ContactHistory(**GRASPED, release_time=3.0), env.config
+        envs.get_task(task).checks,
+        env.model,
+        env.data,
+        env.ids,
+        ContactHistory(**GRASPED, release_time=3.0),
+        env.config,
     )
 
 
@@ -87,9 +97,9 @@ def test_flower_placed_in_target_is_success() -> None:
     _place(env, _in_container(env, 1, rest.compose(Frame(np.eye(3), [0.0, 0.0, 0.003]))))
     _settle(env, 1.0)
     history = ContactHistory(**GRASPED, release_time=3.0)
-    assert judge(task, env.model, env.data, env.ids, history, env.config) == success.Verdict(
-        True, None
-    )
+    assert judge(
+        envs.get_task(task).checks, env.model, env.data, env.ids, history, env.config
+    ) == success.Verdict(True, None)
     assert flower_in_vase.success(env.model, env.data, env.ids, history, env.config).success
     # The same state with an incomplete history fails for the right reason.
     for kwargs, reason in [
@@ -98,7 +108,14 @@ def test_flower_placed_in_target_is_success() -> None:
         ({**GRASPED}, "not_placed"),
         ({**GRASPED, "lost_time": 2.5, "release_time": 3.0}, "dropped"),
     ]:
-        verdict = judge(task, env.model, env.data, env.ids, ContactHistory(**kwargs), env.config)
+        verdict = judge(
+            envs.get_task(task).checks,
+            env.model,
+            env.data,
+            env.ids,
+            ContactHistory(**kwargs),
+            env.config,
+        )
         assert verdict == success.Verdict(False, reason), kwargs
 
 

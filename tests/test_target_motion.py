@@ -26,7 +26,7 @@ from envs.target_motion import (
 )
 from envs.validation import situation_frames
 
-TASKS = ("flower_in_vase", "roller_on_holder")
+TASKS = envs.task_names()
 
 
 def test_static_situation_dicts_are_unchanged_and_motions_round_trip() -> None:

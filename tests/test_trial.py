@@ -28,7 +28,7 @@ def _scripted(task: str, index: int) -> tuple[envs.Plan, envs.TrialOutcome]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", ["flower_in_vase", "roller_on_holder"])
+@pytest.mark.parametrize("task", envs.task_names())
 @pytest.mark.parametrize("index", [0, 1])
 def test_scripted_plan_succeeds_in_train_situations(task: str, index: int) -> None:
     _, outcome = _scripted(task, index)

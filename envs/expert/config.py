@@ -60,7 +60,7 @@ class ExpertConfig:
         dt: Spacing of the plan's knots, s.
         grasp_rotations: Grasp sides to try, in order: rad about the object axis from the
             preferred side, ``env.grasp_pose()``'s
-            (``envs.tasks.common.grasp_approach_yaw``); multiples of 22.5 degrees suit
+            (``envs.sim.poses.grasp_approach_yaw``); multiples of 22.5 degrees suit
             both objects (the roller is a ring of 16 faces).
         ik_tolerance: Largest IK error (``envs.expert.check.check_plan``, m) of an acceptable plan.
         noise: Ranges of the variability.

@@ -98,7 +98,7 @@ def _unit(v: Vec) -> Vec:
 def align_rotation(a: Vec, b: Vec) -> Vec:
     """The smallest rotation (3, 3) taking unit direction ``a`` onto unit direction ``b``.
 
-    The same rotation as ``envs.tasks.common.minimal_rotation`` (and defined for opposite
+    The same rotation as ``envs.sim.poses.minimal_rotation`` (and defined for opposite
     directions), computed differently: the two differ in the last bits in most cases, and the
     expert's recorded demonstrations depend on these bits through the simulation, so this copy
     stays until a change may move recorded numbers (then use ``minimal_rotation``).

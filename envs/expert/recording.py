@@ -77,12 +77,12 @@ def dataset_situations(task: str, set_name: str, seed: int) -> list[Situation]:
     """The situations of ``set_name`` for ``task`` (``pool`` depends on ``seed``)."""
     if set_name not in DEMO_SETS:
         raise RecordingError(f"unknown demo set {set_name!r}; valid sets are {list(DEMO_SETS)}.")
-    import envs  # the package's public API; imported here as envs/__init__ may import this module
+    from envs.sampling import sample_situations, situation_set  # the simulator, where needed
 
     if set_name == "pool":
         rng = np.random.default_rng([seed, POOL_SALT])
-        return list(envs.sample_situations(task, POOL_SIZE, rng))
-    return list(envs.situation_set(task, set_name))
+        return list(sample_situations(task, POOL_SIZE, rng))
+    return list(situation_set(task, set_name))
 
 
 def _matches(record: DemoRecord, job: DemoJob) -> bool:

@@ -3,7 +3,7 @@
 Choosing the grasp side (:func:`run_expert`): the objects are symmetric about their axis, so
 the expert may take them from any side (in steps of 22.5 degrees, the roller's 16 faces). It
 prefers the side of ``env.grasp_pose()``, whose approach axis is the axis the object is tilted
-about on the way to the target (``envs.tasks.common.grasp_approach_yaw``: the flower then turns
+about on the way to the target (``envs.sim.poses.grasp_approach_yaw``: the flower then turns
 in the plane of the fingers instead of creeping in the grasp), tries the others in order of
 their distance from it (then
 all of them again, slower, if none works), and executes the first plan that the arm can

@@ -328,7 +328,7 @@ class Episode:
     def _record_contact(self) -> None:
         """After the screen raised an alarm: keep the first offending contact, if there is one."""
         contact = offending_contact(
-            self.model, self.data, self.ids, self.task, self.task_config, self.alarms
+            self.model, self.data, self.ids, self.checks, self.task_config, self.alarms
         )
         if contact is not None:
             self.contact = contact
@@ -372,7 +372,7 @@ class Episode:
     def judge(self) -> Verdict:
         """The success predicate on the current state and the history (``envs.sim.success.judge``)."""
         return judge(
-            self.task,
+            self.checks,
             self.model,
             self.data,
             self.ids,

@@ -24,7 +24,7 @@ from envs.package_data import PANDA_XML
 ARM_PREFIXES = ("right/", "left/")
 RIGHT_BASE_POS = np.array([0.0, 0.0, 0.0])
 LEFT_BASE_POS = np.array([0.06, -1.34, 0.05])
-"""Left arm base in the right base frame, m (DESIGN.md section 3); same orientation."""
+"""Left arm base in the right base frame, m (docs/design.md section 3); same orientation."""
 
 HOME_Q = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 """Franka's ready pose, rad; the right arm's configuration at reset."""

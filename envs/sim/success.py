@@ -1,7 +1,8 @@
 """Success machinery of every task: the contact history and the judge, plain functions of the
 model, the data, the scene ids (``envs.sim.task_env.SceneIds``) and the trial's contact history.
-Each task's own geometric tests (its :class:`TaskChecks`, ``CHECKS``) and predicate
-(``success``) live in its module, ``envs/tasks/<task>.py``; the terms below define them.
+Each task's own geometric tests (its :class:`TaskChecks`, ``CHECKS``), their definitions and
+its predicate (``success``) live in its module, ``envs/tasks/<task>.py``; the generic terms
+below use them.
 The contact classification they rest on (geom categories, touching, held) is ``envs.sim.contacts``.
 
 Terms (container frame ``C``: origin at the vase mouth / rod tip, z along the container axis out
@@ -20,18 +21,10 @@ current data, since the target moves with the left hand):
   close command.
 * **Lost**: after a grasp and before release, the object is not held for more than 0.1 s
   (``TrialConfig.lost_grace_s``) in a row while the gripper is commanded closed.
-* **Lift-off**: the first control tick after a grasp at which the object is out of the source:
-  flower: the stem's lower end (the flower frame's origin) is more than 5 mm
-  (``LIFT_CLEARANCE``) above the source rim, ``z_C > 0.005`` m; roller: the centre of the
-  roller's lower end face (the end face with the smaller ``z_C``) is more than 5 mm above the rod
-  tip.
+* **Lift-off**: the first control tick after a grasp at which the object is out of the source
+  (the task's ``out_of_source``: its lowest point more than ``LIFT_CLEARANCE``, 5 mm, beyond
+  the source's opening).
 * **Release**: the first open command after a grasp.
-* **Flower in cavity** (``envs.tasks.flower_in_vase.flower_in_cavity``): the stem's lower
-  end has ``-vase_height - 0.01 < z_C < -0.01`` m (at least 1 cm below the rim, not below
-  the vase) and a distance ``r_C`` from the vase axis below the inner radius (3.1 cm).
-* **Roller threaded** (``envs.tasks.roller_on_holder.roller_threaded``): the centre of the
-  roller's lower end face is more than 5 mm below the rod tip (``THREAD_DEPTH``) and less than
-  the hole radius (1.5 cm) from the rod axis, so the rod axis passes through the hole.
 
 Collisions (the first one ends the trial; its geoms, bodies, time, normal force and position
 are kept):
@@ -40,10 +33,8 @@ are kept):
   touches the source container after lift-off (before lift-off that is its resting contact).
 * ``collision_target``: the robot touches the target side at any time; the object touches the
   left arm at any time; or the object touches the target container before release, except when
-  it is inside the target, which is its resting contact during placement: flower: the flower is
-  in the cavity and the contact point is inside the cavity too (``r_C <= inner radius +
-  wall / 2`` and ``z_C < -0.003`` m: inner wall or floor, not the rim top or the outer wall);
-  roller: the roller is threaded. After release every object-target contact is resting contact.
+  it is inside the target, which is its resting contact during placement (the task's
+  ``target_contact_allowed``). After release every object-target contact is resting contact.
 * ``self_collision``: two links of one arm touch (right or left arm; links joined directly by a
   joint never collide, see ``assets/panda/panda.xml``), as on the real robot, whose links would
   hit each other.
@@ -52,10 +43,8 @@ Outcome at the end of the trial (``judge``; each task module's ``success``):
 
 * success: a grasp, then lift-off, then release happened, with no collision and no loss, and at
   the final check (after the retreat and 1 s of settling, so at least 1 s after release) the
-  object is placed: flower: in the target cavity; roller: threaded on the target rod with its
-  lower end face at least 2 cm (``MIN_DEPTH``) below the rod tip; in both, the object
-  touches the target container (it rests on it), is not held, and its speed is below 0.05 m/s
-  (``REST_SPEED``).
+  object is placed (the task's ``placed``), touches the target container (it rests on it), is
+  not held, and its speed is below 0.05 m/s (``REST_SPEED``).
 * otherwise, in this order: the collision's reason; ``grasp_failed`` (no grasp, or no lift-off);
   ``dropped`` (lost after lift-off); ``not_placed`` (no release, or not placed at the check).
   The trial itself reports ``ik_failed``, ``unstable_sim`` and ``timeout`` (``envs.sim.trial``), and
@@ -85,8 +74,8 @@ from envs.sim.contacts import (
 )
 
 if TYPE_CHECKING:
+    from envs.sim.task_config import AnyTaskConfig
     from envs.sim.task_env import SceneIds
-    from envs.tasks.common import AnyTaskConfig
 
 FAILURE_REASONS = (
     "ik_failed",
@@ -189,29 +178,22 @@ class TaskChecks:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-def task_checks(task: str) -> TaskChecks:
-    """The checks of the registered task ``task`` (its module's ``CHECKS``)."""
-    from envs.registry import get_task  # the task modules import this module
-
-    return get_task(task).checks
-
-
 def offending_contact(
     model: mujoco.MjModel,
     data: mujoco.MjData,
     ids: SceneIds,
-    task: str,
+    checks: TaskChecks,
     config: AnyTaskConfig,
     alarms: NDArray[np.int8],
 ) -> ContactEvent | None:
-    """The first offending contact in the current data, given the phase's ``alarm_matrix``."""
+    """The first offending contact in the current data, given the phase's ``alarm_matrix`` and
+    the task's ``checks`` (its ``CHECKS``)."""
     if data.ncon == 0:
         return None
     g = data.contact.geom
     kinds = alarms[g[:, 0], g[:, 1]]
     if not kinds.any():
         return None
-    checks = task_checks(task)
     for index in np.flatnonzero(kinds):
         i = int(index)
         kind = int(kinds[i])
@@ -226,7 +208,7 @@ def offending_contact(
 
 
 def judge(
-    task: str,
+    checks: TaskChecks,
     model: mujoco.MjModel,
     data: mujoco.MjData,
     ids: SceneIds,
@@ -234,7 +216,8 @@ def judge(
     config: AnyTaskConfig,
     categories: NDArray[np.intp] | None = None,
 ) -> Verdict:
-    """The outcome from the history and the final state (see the module docstring)."""
+    """The outcome from the history and the final state of a task whose checks are ``checks``
+    (its ``CHECKS``; see the module docstring)."""
     if history.first_offending is not None:
         return Verdict(False, history.first_offending.reason)
     if history.grasp_time is None:
@@ -248,7 +231,7 @@ def judge(
     cats = geom_categories(model, ids) if categories is None else categories
     speed = float(np.linalg.norm(data.qvel[ids.object_dof : ids.object_dof + 3]))
     placed = (
-        task_checks(task).placed(model, data, ids, config)
+        checks.placed(model, data, ids, config)
         and object_touches_target(model, data, cats)
         and not is_held(model, data, cats)
         and speed < REST_SPEED

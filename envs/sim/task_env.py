@@ -19,14 +19,10 @@ from numpy.typing import NDArray
 from envs.errors import SituationError
 from envs.registry import TaskSpec, get_task
 from envs.sim import scene
+from envs.sim.geoms import add_geoms
+from envs.sim.poses import frame_from, grasp_approach_yaw, minimal_rotation
+from envs.sim.task_config import AnyTaskConfig
 from envs.situation import Situation
-from envs.tasks.common import (
-    AnyTaskConfig,
-    add_geoms,
-    frame_from,
-    grasp_approach_yaw,
-    minimal_rotation,
-)
 from envs.validation import check_left_q, check_ranges, situation_frames
 from fwmg.frames import Frame
 
@@ -296,12 +292,12 @@ class TaskEnv:
 
         A side grasp (fingers closing across the object, TCP x along its axis) approaching along
         the axis the object is tilted about on its way to the target, from outside
-        (``envs.tasks.common.grasp_approach_yaw``).
+        (``envs.sim.poses.grasp_approach_yaw``, in steps of the task's ``GRASP_YAW_STEP``).
         """
         source, target = self.frames
         rest = source.compose(self.task.object_in_container(self.config))
         centre = rest.compose(self.task.grasp_in_object(0.0, self.config)).b
-        yaw = grasp_approach_yaw(source, target, centre)
+        yaw = grasp_approach_yaw(source, target, centre, self.task.grasp_yaw_step)
         return rest.compose(self.task.grasp_in_object(yaw, self.config))
 
     def place_frame(self) -> Frame:

@@ -45,14 +45,15 @@ from envs.sim.control import ControlConfig, ReachMonitor
 from envs.sim.episode import Episode
 from envs.sim.plan import Plan, TimingConfig, min_jerk, quaternion_angle
 from envs.sim.replanning import OnlineCommand, Replanner
+from envs.sim.task_env import make
 from envs.sim.trial_outcome import TrialOutcome, log_from_rows
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
     from envs.sim.plan import TimedPlan
+    from envs.sim.task_config import AnyTaskConfig
     from envs.sim.task_env import TaskEnv
     from envs.situation import Situation
-    from envs.tasks.common import AnyTaskConfig
 
 Observer = Callable[[mujoco.MjModel, mujoco.MjData, float], None]
 """Called after every control tick with (model, data, time); used by ``render_trial``."""
@@ -168,11 +169,9 @@ class _Trial:
         env: TaskEnv | None = None,
         replanner: Replanner | None = None,
     ):
-        import envs  # the package API (make); imported late as envs/__init__ imports this module
-
         self.task = task
         self.config = config
-        self.env = env if env is not None else envs.make(task, situation)
+        self.env = env if env is not None else make(task, situation)
         self.task_config = self.env.config
         control = trial_control(config, self.task_config)
         self.control = control

@@ -6,6 +6,18 @@ Vase (source on the table, target in the left hand, identical): a hollow cylinde
 (a small box, as florists use, so the flower stands upright on the vase floor) and a head.
 Frame origin ``C`` at the centre of the vase mouth, z up the vase axis. The right hand grasps
 the stem from the side a few centimetres below the head; the left hand grips the vase body.
+
+Success (the generic terms are ``envs.sim.success``'s; frame ``C`` of the source or target):
+
+* **Lift-off** (``out_of_source``): the stem's lower end (the flower frame's origin) is more
+  than 5 mm (``LIFT_CLEARANCE``) above the source rim, ``z_C > 0.005`` m.
+* **In cavity** (:func:`flower_in_cavity`): the stem's lower end has ``-vase_height - 0.01 <
+  z_C < -0.01`` m (at least 1 cm below the rim, not below the vase) and a distance ``r_C`` from
+  the vase axis below the inner radius (3.1 cm).
+* **Resting contact in the target** before release (``target_contact_allowed``): the flower is
+  in the cavity and the contact point is inside the cavity too (``r_C <= inner radius + wall /
+  2`` and ``z_C < -0.003`` m: inner wall or floor, not the rim top or the outer wall).
+* **Placed** (``placed``): the flower is in the target's cavity.
 """
 
 from __future__ import annotations
@@ -53,7 +65,7 @@ CENTRE_RGBA = (0.95, 0.8, 0.2, 1.0)
 
 
 def _default_ranges() -> SituationRanges:
-    # Target: the real set-up's vase range (DESIGN.md section 3), unchanged; about 62 % of the
+    # Target: the real set-up's vase range (docs/design.md section 3), unchanged; about 62 % of the
     # uniform draws pass the reachability and collision checks (the rest: the left arm cannot
     # hold the vase, or the right arm cannot place with 3 cm to spare, about equally often).
     return situation_ranges(target_z=Range(0.07, 0.39))
@@ -205,7 +217,7 @@ def grasp_in_object(config: FlowerInVaseConfig, approach_yaw: float) -> Frame:
     """Nominal TCP pose in the flower frame: side grasp on the stem below the head.
 
     ``approach_yaw``: azimuth of the approach in the object frame (see
-    ``envs.tasks.common.grasp_approach_yaw``).
+    ``envs.sim.poses.grasp_approach_yaw``).
     """
     R = side_grasp(approach_yaw, config.grasp_axis_sign)
     return frame_from(R, [0.0, 0.0, config.grasp_height])
@@ -283,8 +295,21 @@ def success(
     history: ContactHistory,
     config: FlowerInVaseConfig,
 ) -> Verdict:
-    """Flower-in-vase success predicate (``envs.sim.success``'s docstring)."""
-    return judge(NAME, model, data, ids, history, config)
+    """Flower-in-vase success predicate (this module's docstring, ``envs.sim.success.judge``)."""
+    return judge(CHECKS, model, data, ids, history, config)
+
+
+GRASP_YAW_STEP = math.pi / 8
+"""Grasp approach azimuths in multiples of 22.5 deg (the round stem needs none; the step the
+benchmark's results were made with)."""
+
+REFERENCE_F2 = ((0.2, 0.00), (0.4, 0.19), (0.6, 0.62), (0.8, 0.95), (1.0, 0.97))
+"""(d, f2) of the authors' released code fitted on their real flower data (docs/design.md,
+the numbers compared against): drawn beside ours in the relevance-weight figure."""
+
+SITUATION_SEED = 1
+"""The task's word in its situation sets' seeds (``envs.registry.TaskSpec.situation_seed``): its
+place in the registry when the stored sets were drawn, kept so that they stay as they are."""
 
 
 # The scripted expert's settings -------------------------------------------------------------

@@ -5,6 +5,18 @@ Holder (source on the table, target in the left hand, identical): a square base 
 vertical rod. Roller: a tube (ring of 16 boxes). Frame origin ``C`` at the rod tip, z up the rod.
 The right hand grasps the roller from the side across its outer diameter at mid-height, the
 fingers closing on two opposite flat faces of the ring; the left hand grips the base block.
+
+Success (the generic terms are ``envs.sim.success``'s; frame ``C`` of the source or target):
+
+* **Lift-off** (``out_of_source``): the centre of the roller's lower end face (the end face
+  with the smaller ``z_C``) is more than 5 mm (``LIFT_CLEARANCE``) above the rod tip.
+* **Threaded** (:func:`roller_threaded`): the centre of the roller's lower end face is more than
+  5 mm below the rod tip (``THREAD_DEPTH``) and less than the hole radius (1.5 cm) from the rod
+  axis, so the rod axis passes through the hole.
+* **Resting contact in the target** before release (``target_contact_allowed``): the roller is
+  threaded on the target rod.
+* **Placed** (``placed``): threaded with its lower end face at least 2 cm (``MIN_DEPTH``) below
+  the rod tip.
 """
 
 from __future__ import annotations
@@ -59,7 +71,7 @@ FOOT_RADIUS = 0.003
 
 
 def _default_ranges() -> SituationRanges:
-    # Target: the real vase range (DESIGN.md section 3) for x, y and tilt; z is for the rod tip,
+    # Target: the real vase range (docs/design.md section 3) for x, y and tilt; z is for the rod tip,
     # which stands 17.5 cm above the left hand's grip on the base (the vase mouth: 7 cm), so the
     # range is shifted up by 10 cm and capped at 0.42 m: below 0.17 m the held holder meets the
     # table or the left arm cannot hold it (measured: 7 % of draws valid at z < 0.15 m). About
@@ -187,7 +199,7 @@ def grasp_in_object(config: RollerOnHolderConfig, approach_yaw: float) -> Frame:
     """Nominal TCP pose in the roller frame: side grasp at mid-height across the diameter.
 
     ``approach_yaw``: azimuth of the approach in the object frame (see
-    ``envs.tasks.common.grasp_approach_yaw``).
+    ``envs.sim.poses.grasp_approach_yaw``).
     """
     R = side_grasp(approach_yaw, config.grasp_axis_sign)
     return frame_from(R, [0.0, 0.0, 0.0])
@@ -268,8 +280,17 @@ def success(
     history: ContactHistory,
     config: RollerOnHolderConfig,
 ) -> Verdict:
-    """Roller-on-holder success predicate (``envs.sim.success``'s docstring)."""
-    return judge(NAME, model, data, ids, history, config)
+    """Roller-on-holder success predicate (this module's docstring, ``envs.sim.success.judge``)."""
+    return judge(CHECKS, model, data, ids, history, config)
+
+
+GRASP_YAW_STEP = math.pi / 8
+"""Grasp approach azimuths in multiples of 22.5 deg: the pads stay on two opposite faces of the
+roller's 16-sided ring."""
+
+SITUATION_SEED = 0
+"""The task's word in its situation sets' seeds (``envs.registry.TaskSpec.situation_seed``): its
+place in the registry when the stored sets were drawn, kept so that they stay as they are."""
 
 
 # The scripted expert's settings -------------------------------------------------------------

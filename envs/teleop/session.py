@@ -22,6 +22,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from envs.sampling import sample_situations
+from envs.sim.task_env import make
 from envs.teleop.keymap import (
     DEFAULT_SPEED_LEVEL,
     KEY_BINDINGS,
@@ -121,13 +123,12 @@ class TeleopController:
 
     def reset(self, situation: Situation | None = None) -> None:
         """Build the scene of a new situation (sampled if None); discard any recording."""
-        import envs
         from envs.sim.control import ArmIK, ControlConfig, arms_impedance
 
         if situation is None:
-            situation = envs.sample_situations(self.task, 1, self.rng)[0]
+            situation = sample_situations(self.task, 1, self.rng)[0]
         self.situation = situation
-        env = envs.make(self.task, situation)
+        env = make(self.task, situation)
         p0, q0 = env.tcp_pose()
         add_mocap_target(env.spec, p0, q0)
         env.rebuild()

@@ -1,4 +1,4 @@
-"""``fwmg paper``: regenerate the paper's tables, figures and videos (DESIGN section 4)."""
+"""``fwmg paper``: regenerate the paper's tables, figures and videos (docs/design.md section 4)."""
 
 from __future__ import annotations
 
@@ -27,7 +27,12 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "success study. --tasks and --methods are accepted as before. Everything goes into "
         "--out; a rerun reuses what is there.",
     )
-    p.add_argument("--task", default=None, help="task name, comma list, or all (default all)")
+    p.add_argument(
+        "--task",
+        default=None,
+        help="task name, comma list, or all (default: the paper's tasks, "
+        "experiments.paper.PAPER_TASKS)",
+    )
     cliargs.add_method(p, several=True)
     for plural in ("--tasks", "--methods"):  # the spellings before --task/--method
         p.add_argument(plural, dest=f"{plural[2:]}_plural", default=None, help=argparse.SUPPRESS)
@@ -74,7 +79,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from experiments.paper import PaperConfig, run_paper
+    from experiments.paper import PAPER_TASKS, PaperConfig, run_paper
     from experiments.protocol import PAPER_METHODS
     from experiments.report import CONFIG_FILE, build_report
 
@@ -87,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         for f in build_report(out):
             print(f)
         return 0
-    tasks = cliargs.resolve_tasks(_singular(args, "task"))
+    tasks = cliargs.resolve_tasks(_singular(args, "task"), default=PAPER_TASKS)
     methods = cliargs.resolve_methods(_singular(args, "method"), default=PAPER_METHODS)
     params = cliargs.method_params(args)
     cliargs.check_method_params(methods, params, tasks[0])
