@@ -4,6 +4,7 @@ partition of unity, determinism, TP-GMM through the same Demonstration."""
 from __future__ import annotations
 
 import json
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +18,29 @@ from fwmg.quaternion import rotations_to_wxyz
 from fwmg.relevance import frame_relevances, progress_grid, rbf_basis
 from fwmg.synthetic import make_synthetic_frame_demos
 from fwmg.transform import transform_trajectory, transform_trajectory_frames
+from tools.lock_digest import locked_versions
 
 GOLDEN = Path(__file__).parent / "data" / "golden_two_frame.json"
+
+LOCKED_NUMERICS = all(metadata.version(n) == locked_versions().get(n) for n in ("numpy", "scipy"))
+"""The golden numbers were made with the locked numpy and scipy, and agree to 1e-10 there. Under
+other versions (another Python's wheels: numpy 2.4 needs Python >= 3.11) SLSQP takes another path
+through the ill-conditioned RBF basis (condition number ~7e7), so the weights ``w`` themselves
+move (3e-8 relative seen on 3.10) while what they decide, ``f2`` and the motions, agree to 1e-6."""
+CLOSE = 1e-10 if LOCKED_NUMERICS else 1e-6
+
+
+def assert_same_fit(model: FrameWeightedGenerator, ref: dict) -> None:
+    """``w``, objective and iteration count as the golden fit (bit-level under the locked
+    numerics; through ``f2`` on a dense grid and the objective otherwise)."""
+    assert model.diagnostics is not None and model.w is not None
+    if LOCKED_NUMERICS:
+        np.testing.assert_allclose(model.w, ref["w"], rtol=0, atol=1e-10)
+        assert model.diagnostics.iterations == ref.get("iterations", model.diagnostics.iterations)
+    d = np.linspace(0.0, 1.0, 1001)
+    basis = rbf_basis(d, model.w.shape[0], model.spread)
+    np.testing.assert_allclose(basis @ model.w, basis @ np.asarray(ref["w"]), rtol=0, atol=CLOSE)
+    assert abs(model.diagnostics.objective - ref["objective"]) < CLOSE
 
 
 def random_frame(rng: np.random.Generator, scale: float = 1.0) -> Frame:
@@ -49,16 +71,13 @@ def test_two_frames_is_exactly_the_previous_two_frame_method(
     ref = golden[f"seed{seed}_n{n}"]
     demos = fwmg.make_synthetic_demos(n + 2, np.random.default_rng(seed))
     model = FrameWeightedGenerator().fit(demos[:n])
-    assert model.diagnostics is not None
     assert model.w is not None and model.w.shape == (10,)
-    np.testing.assert_allclose(model.w, ref["w"], rtol=0, atol=1e-10)
-    assert abs(model.diagnostics.objective - ref["objective"]) < 1e-10
-    assert model.diagnostics.iterations == ref["iterations"]
+    assert_same_fit(model, ref)
     for demo, expected in zip(demos[n:], ref["generated"]):
-        np.testing.assert_allclose(model.generate(demo.frames).positions, expected, atol=1e-10)
+        np.testing.assert_allclose(model.generate(demo.frames).positions, expected, atol=CLOSE)
     for demo, expected in zip(demos[n:], ref["frame_weighted"]):
         Q = model.generate(demo.frames, orientation="frame-weighted").orientations
-        np.testing.assert_allclose(Q, expected, atol=1e-10)
+        np.testing.assert_allclose(Q, expected, atol=CLOSE)
 
 
 def test_fwmg_synthetic_numbers_are_unchanged(golden: dict) -> None:
@@ -66,11 +85,9 @@ def test_fwmg_synthetic_numbers_are_unchanged(golden: dict) -> None:
     ref = golden["synthetic_cli"]
     demos = fwmg.make_synthetic_demos(6, np.random.default_rng(0), n_points=110)
     model = FrameWeightedGenerator().fit(demos[:2])
-    assert model.diagnostics is not None
-    np.testing.assert_allclose(model.w, ref["w"], rtol=0, atol=1e-10)
-    assert abs(model.diagnostics.objective - ref["objective"]) < 1e-10
+    assert_same_fit(model, ref)
     errors = [fwmg.dtw_distance(d.positions, model.generate(d.frames).positions) for d in demos[2:]]
-    np.testing.assert_allclose(errors, ref["validation"], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(errors, ref["validation"], rtol=0, atol=CLOSE)
 
 
 @pytest.mark.parametrize("seed", range(5))
