@@ -16,7 +16,6 @@ and the error helpers, and each study is one short function.
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 import os
@@ -26,7 +25,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from experiments.demos import load_demonstrations
 from experiments.jdtw_tables import TABLE1_METHODS
@@ -34,6 +32,7 @@ from experiments.motion import fit_segment_model, fit_transport, generate_transp
 from experiments.results import ResultsStore, Row, save_npz_atomic, write_json_atomic
 from experiments.revision import code_revision, dependency_versions
 from experiments.segments import transport_segment
+from experiments.training_sets import combinations_from_pool, frame2_offset, training_pairs
 from experiments.trial_spec import spawn_key
 from fwmg import method_settings
 
@@ -53,11 +52,6 @@ N_PAIRS = 10
 
 N_AUGMENTATION_SEEDS = 5
 """Augmentation seeds per training pair for augmented TP-GMM in Table 1's intervals."""
-
-PAIR_DISTANCE = 0.18
-"""The paper's real training pair: frame 2 seen from frame 1 differs by 0.18 m. Table 1's
-training pairs are the pool pairs nearest this distance (``envs.sampling``'s protocol pair is
-drawn 0.15-0.21 m apart)."""
 
 N_DEMOS_METHODS = ("fwmg", "tpgmm")
 """Methods of Fig. 7a."""
@@ -297,24 +291,6 @@ def _table1(block: AnalysisBlock) -> list[Row]:
     return rows
 
 
-def frame2_offset(demo: Demonstration) -> NDArray[np.float64]:
-    """(3,) frame 2's origin seen from frame 1 in a two-frame (transport) demo, m."""
-    f1, f2 = demo.frames
-    return np.asarray(f1.A.T @ (f2.b - f1.b))
-
-
-def training_pairs(
-    demos: Sequence[Demonstration], count: int, distance: float = PAIR_DISTANCE
-) -> list[tuple[int, int]]:
-    """The ``count`` pairs of ``demos`` (transport segments) whose frame-2 offsets
-    (:func:`frame2_offset`) differ by nearest ``distance``, nearest first (ties by index): pairs
-    like the protocol's, two demonstrations by one person."""
-    offsets = [frame2_offset(d) for d in demos]
-    pairs = list(itertools.combinations(range(len(demos)), 2))
-    gap = {p: abs(float(np.linalg.norm(offsets[p[0]] - offsets[p[1]])) - distance) for p in pairs}
-    return sorted(pairs, key=lambda p: (gap[p], p))[:count]
-
-
 def _table1_pairs(block: AnalysisBlock) -> list[Row]:
     """Table 1 over training pairs from the pool (one block per pair index in ``n_values``):
     each pair validated on the protocol's validation demos; augmented TP-GMM with
@@ -365,19 +341,6 @@ def _save_relevance(block: AnalysisBlock, model: Any) -> None:
             "w": np.asarray(model.w, dtype=np.float64),
         },
     )
-
-
-def combinations_from_pool(
-    pool_size: int, n: int, count: int, rng: np.random.Generator
-) -> list[tuple[int, ...]]:
-    """``count`` distinct ``n``-subsets of ``range(pool_size)`` (all of them if fewer exist)."""
-    total = math.comb(pool_size, n)
-    if total <= count:
-        return list(itertools.combinations(range(pool_size), n))
-    chosen: set[tuple[int, ...]] = set()
-    while len(chosen) < count:
-        chosen.add(tuple(sorted(int(i) for i in rng.choice(pool_size, size=n, replace=False))))
-    return sorted(chosen)
 
 
 def _validation_error(

@@ -28,7 +28,8 @@ from fwmg.errors import (
     SingleDemoWarning,
     UnknownMethodError,
 )
-from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_on_grid, fit_relevance_weights
+from fwmg.fit import PairwiseObjective, fit_on_grid, fit_relevance_weights
+from fwmg.fit_diagnostics import FitDiagnostics
 from fwmg.frames import Frame
 from fwmg.framogen import FramogenDemos, load_framogen_demo, load_framogen_flower
 from fwmg.generator import FrameWeightedGenerator

@@ -39,7 +39,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
@@ -47,7 +47,9 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from fwmg.dtw import _dtw_distance, _dtw_gradient_y
-from fwmg.errors import FitError, FwmgError, InvalidDemonstrationError
+from fwmg.errors import FitError, FwmgError
+from fwmg.fit_diagnostics import FitDiagnostics
+from fwmg.method_protocol import check_frame_weighted_demos
 from fwmg.progress import progress_index
 from fwmg.relevance import (
     DEFAULT_N_BASIS,
@@ -56,7 +58,7 @@ from fwmg.relevance import (
     progress_grid,
     rbf_basis,
 )
-from fwmg.trajectory import Demonstration, check_same_frame_count
+from fwmg.trajectory import Demonstration
 from fwmg.transform import SituationChange, situation_changes, transform_local_frames
 
 try:
@@ -91,44 +93,6 @@ RelevanceFunction = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
 
 @dataclass(frozen=True)
-class FitDiagnostics:
-    """What the fit did.
-
-    Attributes:
-        objective: Exact mean normalised DTW over the ordered pairs at the returned ``w``.
-        initial_objective: The same at the initial ``w``.
-        iterations: SLSQP iterations.
-        n_evaluations: Objective (with gradient) evaluations.
-        time_s: Wall time of the fit, seconds.
-        success: SLSQP's success flag.
-        message: SLSQP's exit message.
-        n_pairs: Number of ordered pairs ``M (M-1)``.
-        max_constraint_violation: Largest violation of ``f_k >= 0`` (every frame's) on the
-            grid; with two frames, of ``0 <= f2 <= 1``.
-        basis_rank: Number of singular values of the grid basis kept (see the module
-            docstring); None for fits without a basis (the fixed ablations).
-    """
-
-    objective: float
-    initial_objective: float
-    iterations: int
-    n_evaluations: int
-    time_s: float
-    success: bool
-    message: str
-    n_pairs: int
-    max_constraint_violation: float
-    basis_rank: int | None = None
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> FitDiagnostics:
-        return cls(**{k: data[k] for k in cls.__dataclass_fields__ if k in data})
-
-
-@dataclass(frozen=True)
 class _Pair:
     """Demo ``k`` (the reference) reproduced in demo ``i``'s situation."""
 
@@ -137,42 +101,6 @@ class _Pair:
     basis: NDArray[np.float64]  # (T_k, Q) Phi(d_k)
     changes: list[SituationChange]  # K - 1, one per frame k >= 2
     target: NDArray[np.float64]  # (T_i, 3) demo i, world
-
-
-def check_frame_weighted_demos(demos: Sequence[Demonstration], minimum: int = 2) -> int:
-    """The common number of frames ``K >= 2`` of at least ``minimum`` Demonstrations.
-
-    Raises:
-        FitError: fewer than ``minimum`` demos.
-        InvalidDemonstrationError: not Demonstrations, different frame counts, or fewer
-            than 2 frames.
-    """
-    if len(demos) < minimum:
-        raise FitError(
-            f"fitting needs at least {minimum} demonstrations (one ordered pair), got {len(demos)}."
-        )
-    for i, demo in enumerate(demos):
-        if not isinstance(demo, Demonstration):
-            raise InvalidDemonstrationError(
-                f"demos[{i}] is {type(demo).__name__}; expected fwmg.Demonstration."
-            )
-    n_frames = check_same_frame_count(demos)
-    if n_frames < 2:
-        raise InvalidDemonstrationError(
-            f"frame-weighted fitting needs demonstrations with at least 2 frames (frame 1 the "
-            f"base, then the others), got {n_frames}."
-        )
-    return n_frames
-
-
-def check_two_frame_demos(demos: Sequence[Demonstration], minimum: int = 2) -> None:
-    """Raise unless ``demos`` are at least ``minimum`` Demonstrations with exactly 2 frames."""
-    n_frames = check_frame_weighted_demos(demos, minimum)
-    if n_frames != 2:
-        raise InvalidDemonstrationError(
-            f"this method needs demonstrations with exactly 2 frames, got {n_frames}; "
-            "split multi-frame demos into segments first (fwmg.split_at_gripper_events)."
-        )
 
 
 def _as_rows(w: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -6,9 +6,7 @@ the rest (:mod:`fwmg.relevance`). Generate: a reference demonstration is transfo
 new situation with the relevances at its progress index (:mod:`fwmg.transform`), its
 orientations following :mod:`fwmg.orientation` (or a fitted
 :class:`fwmg.LearnedOrientation`). The reference rules and the situation distance they use are
-:mod:`fwmg.reference` (re-exported here); this module keeps the method class (about 450
-lines: its fit, relevances, generation and persistence share the fitted state, so they stay
-together).
+:mod:`fwmg.reference` (re-exported here), its model files :mod:`fwmg.generator_file`.
 """
 
 from __future__ import annotations
@@ -21,16 +19,12 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fwmg.errors import FwmgError, ModelFileError, NotFittedError
-from fwmg.fit import (
-    FitDiagnostics,
-    PairwiseObjective,
-    _as_rows,
-    check_frame_weighted_demos,
-    fit_relevance_weights,
-)
+from fwmg.errors import FwmgError, NotFittedError
+from fwmg.fit import PairwiseObjective, _as_rows, fit_relevance_weights
+from fwmg.fit_diagnostics import FitDiagnostics
 from fwmg.frames import Frame
-from fwmg.model_io import demonstration_from_state, demonstration_state, load_state, save_state
+from fwmg.generator_file import MODEL_KIND, MODEL_VERSION, load_generator, save_generator
+from fwmg.method_protocol import check_frame_weighted_demos
 from fwmg.orientation import (
     OrientationMode,
     blended_orientations,
@@ -46,9 +40,11 @@ from fwmg.reference import (
     Pose,
     ReferenceRule,
     check_frames,
+    check_reference_index,
     check_reference_rule,
     frames_in_frame1,
-    pose_distance,
+    reference_distances,
+    reference_order,
     situation_distance,
 )
 from fwmg.relevance import (
@@ -82,9 +78,6 @@ __all__ = [
     "check_reference_rule",
     "situation_distance",
 ]
-
-MODEL_KIND = "fwmg.FrameWeightedGenerator"
-MODEL_VERSION = 1
 
 
 class FrameWeightedGenerator:
@@ -281,15 +274,7 @@ class FrameWeightedGenerator:
         """
         self._check_fitted()
         new = frames_in_frame1(check_frames(frames, self.n_frames))
-        return np.array(
-            [
-                sum(
-                    pose_distance(A, b, A_new, b_new, self.rotation_weight)
-                    for (A, b), (A_new, b_new) in zip(local, new)
-                )
-                for local in self._frames_local
-            ]
-        )
+        return reference_distances(self._frames_local, new, self.rotation_weight)
 
     def select_reference(self, frames: Sequence[Frame]) -> int:
         """Index of the training demo that the :attr:`reference` rule picks for ``frames``.
@@ -303,11 +288,7 @@ class FrameWeightedGenerator:
     def reference_order(self, frames: Sequence[Frame]) -> list[int]:
         """Every training demo index, the :attr:`reference` rule's choice first, then the
         others nearest first (:meth:`reference_distances`; ties by index)."""
-        distances = self.reference_distances(frames)
-        order = [int(i) for i in np.argsort(distances, kind="stable")]
-        rule = check_reference_rule(self.reference, len(self.demos))
-        preferred = order[0] if rule == "nearest" else 0 if rule == "first" else int(rule)
-        return [preferred, *(i for i in order if i != preferred)]
+        return reference_order(self.reference_distances(frames), self.reference)
 
     def generate(
         self,
@@ -378,16 +359,7 @@ class FrameWeightedGenerator:
         )
 
     def _check_reference(self, reference: int) -> int:
-        n = len(self.demos)
-        if isinstance(reference, bool) or not isinstance(reference, (int, np.integer)):
-            raise FwmgError(
-                f"reference must be None or a demo index in 0..{n - 1}, got {reference!r}."
-            )
-        if not 0 <= int(reference) < n:
-            raise FwmgError(
-                f"reference {reference} is out of range; valid demo indices: 0..{n - 1}."
-            )
-        return int(reference)
+        return check_reference_index(reference, len(self.demos))
 
     # -- persistence ---------------------------------------------------------------------
 
@@ -411,29 +383,8 @@ class FrameWeightedGenerator:
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Save the fitted model (parameters, ``w``, diagnostics, training demos) to a
-        ``.npz`` or ``.json`` file, atomically and without pickle."""
-        self._check_fitted()
-        arrays: dict[str, NDArray[Any]] = {}
-        demo_meta = []
-        for i, demo in enumerate(self.demos):
-            demo_arrays, meta = demonstration_state(demo, f"demo{i}_")
-            arrays.update(demo_arrays)
-            demo_meta.append(meta)
-        if self.w is not None:
-            arrays["w"] = self.w
-        header = {
-            "kind": MODEL_KIND,
-            "class": type(self).__name__,
-            "version": MODEL_VERSION,
-            "params": self._params(),
-            "n_demos": len(self.demos),
-            "demo_metadata": demo_meta,
-            "diagnostics": None if self.diagnostics is None else self.diagnostics.to_dict(),
-            "orientation_model": (
-                None if self.orientation_model is None else self.orientation_model.to_dict()
-            ),
-        }
-        save_state(path, arrays, header)
+        ``.npz`` or ``.json`` file, atomically and without pickle (``fwmg.generator_file``)."""
+        save_generator(self, path)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Self:
@@ -442,25 +393,4 @@ class FrameWeightedGenerator:
         Raises:
             ModelFileError: missing, corrupt, or not a frame-weighted generator file.
         """
-        arrays, meta = load_state(path)
-        if meta.get("kind") != MODEL_KIND or meta.get("version") != MODEL_VERSION:
-            raise ModelFileError(
-                f"{path} is not a {MODEL_KIND} file of version {MODEL_VERSION} "
-                f"(kind={meta.get('kind')!r}, version={meta.get('version')!r})."
-            )
-        try:
-            model = cls(**meta["params"])
-            demos = [
-                demonstration_from_state(arrays, f"demo{i}_", meta["demo_metadata"][i])
-                for i in range(int(meta["n_demos"]))
-            ]
-        except (KeyError, TypeError, IndexError) as exc:
-            raise ModelFileError(f"{path} has an incomplete header: {exc}") from None
-        model._set_demos(demos)
-        if "w" in arrays:
-            model.w = np.asarray(arrays["w"], dtype=np.float64)
-        if meta.get("diagnostics") is not None:
-            model.diagnostics = FitDiagnostics.from_dict(meta["diagnostics"])
-        if meta.get("orientation_model") is not None:
-            model.orientation_model = LearnedOrientation.from_dict(meta["orientation_model"])
-        return model
+        return load_generator(cls, path)

@@ -11,7 +11,7 @@ import numpy as np
 
 from fwmg.errors import FitError, InvalidDemonstrationError
 from fwmg.frames import Frame
-from fwmg.trajectory import Demonstration, Trajectory
+from fwmg.trajectory import Demonstration, Trajectory, check_same_frame_count
 
 if TYPE_CHECKING:
     from typing_extensions import Self
@@ -102,3 +102,39 @@ def method_settings(model: Any) -> dict[str, Any]:
     """
     settings = getattr(model, "settings", None)
     return dict(settings()) if callable(settings) else {}
+
+
+def check_frame_weighted_demos(demos: Sequence[Demonstration], minimum: int = 2) -> int:
+    """The common number of frames ``K >= 2`` of at least ``minimum`` Demonstrations.
+
+    Raises:
+        FitError: fewer than ``minimum`` demos.
+        InvalidDemonstrationError: not Demonstrations, different frame counts, or fewer
+            than 2 frames.
+    """
+    if len(demos) < minimum:
+        raise FitError(
+            f"fitting needs at least {minimum} demonstrations (one ordered pair), got {len(demos)}."
+        )
+    for i, demo in enumerate(demos):
+        if not isinstance(demo, Demonstration):
+            raise InvalidDemonstrationError(
+                f"demos[{i}] is {type(demo).__name__}; expected fwmg.Demonstration."
+            )
+    n_frames = check_same_frame_count(demos)
+    if n_frames < 2:
+        raise InvalidDemonstrationError(
+            f"frame-weighted fitting needs demonstrations with at least 2 frames (frame 1 the "
+            f"base, then the others), got {n_frames}."
+        )
+    return n_frames
+
+
+def check_two_frame_demos(demos: Sequence[Demonstration], minimum: int = 2) -> None:
+    """Raise unless ``demos`` are at least ``minimum`` Demonstrations with exactly 2 frames."""
+    n_frames = check_frame_weighted_demos(demos, minimum)
+    if n_frames != 2:
+        raise InvalidDemonstrationError(
+            f"this method needs demonstrations with exactly 2 frames, got {n_frames}; "
+            "split multi-frame demos into segments first (fwmg.split_at_gripper_events)."
+        )

@@ -106,3 +106,20 @@ def demonstration_from_state(
         )
     except KeyError as exc:
         raise ModelFileError(f"model file lacks the array {exc} of a demonstration.") from None
+
+
+def load_model_state(
+    path: str | os.PathLike[str], kind: str, version: int
+) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
+    """:func:`load_state` of a model file whose header names ``kind`` and ``version``.
+
+    Raises:
+        ModelFileError: missing, corrupt, or another kind or version of model file.
+    """
+    arrays, meta = load_state(path)
+    if meta.get("kind") != kind or meta.get("version") != version:
+        raise ModelFileError(
+            f"{path} is not a {kind} file of version {version} "
+            f"(kind={meta.get('kind')!r}, version={meta.get('version')!r})."
+        )
+    return arrays, meta

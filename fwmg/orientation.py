@@ -35,7 +35,8 @@ from fwmg.quaternion import continuous, wxyz_from_rotations
 from fwmg.quaternion import quaternion_multiply as quaternion_multiply  # re-exported
 from fwmg.quaternion import rotations_from_wxyz as rotations_from_wxyz  # re-exported
 from fwmg.quaternion import rotations_to_wxyz as rotations_to_wxyz  # re-exported
-from fwmg.trajectory import Demonstration
+from fwmg.reference import DEFAULT_ROTATION_WEIGHT, situation_distance
+from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration
 from fwmg.transform import situation_change, situation_changes, weighted_rotations
 
 if TYPE_CHECKING:
@@ -325,3 +326,26 @@ def orientation_rule(name: str) -> OrientationRule:
             f"unknown orientation rule {name!r}; valid rules: {', '.join(ORIENTATION_RULES)}."
         )
     return _RULES[name]
+
+
+def nearest_demo_slerp(
+    demos: Sequence[Demonstration],
+    frames: Sequence[Frame],
+    positions: NDArray[np.float64],
+    s: NDArray[np.float64],
+) -> NDArray[np.float64] | None:
+    """The paper's orientation rule for a method that generates positions only: the grasp
+    orientation of the demo nearest to the new situation ``frames``
+    (:func:`fwmg.reference.situation_distance`), slerped over the generated path's progress
+    index (``s`` where the path is shorter than ``MIN_PATH_LENGTH``), (N, 4) ``wxyz``; None when
+    a demo has no orientations."""
+    if any(d.orientations is None for d in demos):
+        return None
+    frames = list(frames)
+    reference = min(
+        demos, key=lambda d: situation_distance(d.frames, frames, DEFAULT_ROTATION_WEIGHT)
+    )
+    length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum())
+    progress = progress_index(positions) if length > MIN_PATH_LENGTH else s
+    assert reference.orientations is not None
+    return slerp_orientations(reference.orientations, reference.frames, frames, progress)

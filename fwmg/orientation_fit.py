@@ -47,14 +47,10 @@ from scipy.spatial.transform import Rotation
 
 from fwmg.dtw import dtw_path
 from fwmg.errors import FitError, InvalidTrajectoryError, NotFittedError
-from fwmg.fit import (
-    FitDiagnostics,
-    RelevanceFunction,
-    _as_rows,
-    check_frame_weighted_demos,
-    fit_on_grid,
-)
+from fwmg.fit import RelevanceFunction, _as_rows, fit_on_grid
+from fwmg.fit_diagnostics import FitDiagnostics
 from fwmg.frames import Frame
+from fwmg.method_protocol import check_frame_weighted_demos
 from fwmg.orientation import blended_orientations
 from fwmg.progress import progress_index
 from fwmg.quaternion import rotations_from_wxyz, rotations_to_wxyz

@@ -93,3 +93,39 @@ def pose_distance(
     cos_angle = 0.5 * (float(np.trace(A_a.T @ A_b)) - 1.0)
     angle = float(np.arccos(np.clip(cos_angle, -1.0, 1.0)))
     return float(np.linalg.norm(b_a - b_b)) + rotation_weight * angle
+
+
+def reference_distances(
+    demo_frames: Sequence[list[Pose]], new_frames: list[Pose], rotation_weight: float
+) -> NDArray[np.float64]:
+    """Distance (M,) from a new situation to each training demo's, both as the poses of their
+    frames in frame 1 (:func:`frames_in_frame1`): the sum over frames of :func:`pose_distance`."""
+    return np.array(
+        [
+            sum(
+                pose_distance(A, b, A_new, b_new, rotation_weight)
+                for (A, b), (A_new, b_new) in zip(local, new_frames)
+            )
+            for local in demo_frames
+        ]
+    )
+
+
+def reference_order(distances: NDArray[np.float64], rule: object) -> list[int]:
+    """Every demo index, the reference ``rule``'s choice first (``nearest``: the smallest of
+    ``distances``, ties to the lowest index; ``first``: 0; an index: itself), then the others
+    nearest first."""
+    order = [int(i) for i in np.argsort(distances, kind="stable")]
+    checked = check_reference_rule(rule, len(distances))
+    preferred = order[0] if checked == "nearest" else 0 if checked == "first" else int(checked)
+    return [preferred, *(i for i in order if i != preferred)]
+
+
+def check_reference_index(reference: object, n_demos: int) -> int:
+    """``reference`` as a demo index in ``0..n_demos - 1``; :class:`fwmg.FwmgError` otherwise."""
+    n = n_demos
+    if isinstance(reference, bool) or not isinstance(reference, (int, np.integer)):
+        raise FwmgError(f"reference must be None or a demo index in 0..{n - 1}, got {reference!r}.")
+    if not 0 <= int(reference) < n:
+        raise FwmgError(f"reference {reference} is out of range; valid demo indices: 0..{n - 1}.")
+    return int(reference)

@@ -1,8 +1,8 @@
-"""Dependencies run one way: no import cycle between the modules of ``fwmg``, ``envs`` and
-``experiments`` (imports inside functions included: they used to hide cycles), no module
-importing its own top-level package, and the generic simulation (``envs/sim/``) and situations
-never importing a task module, the expert, teleoperation or the wrappers. Read from the source
-(``ast``), so the test needs neither MuJoCo nor a display."""
+"""Dependencies run one way and modules stay small: no import cycle between the modules of
+``fwmg``, ``envs`` and ``experiments`` (imports inside functions included: they used to hide
+cycles), no module importing its own top-level package, the generic simulation (``envs/sim/``)
+and situations never importing a task module, the expert, teleoperation or the wrappers, and no
+module over 400 lines. Read from the source (``ast``): no MuJoCo, no display needed."""
 
 from __future__ import annotations
 
@@ -143,3 +143,16 @@ def test_the_generic_simulation_imports_no_task_module() -> None:
         if name.startswith(TASK_SIDE)
     ]
     assert found == []
+
+
+MAX_LINES = 400
+"""The project's rule: one concept per module, no module over 400 lines."""
+
+
+def test_no_module_is_over_400_lines() -> None:
+    long = {
+        name: n
+        for name, path in MODULES.items()
+        if (n := len(path.read_text().splitlines())) > MAX_LINES
+    }
+    assert long == {}, f"split by concept: {long}"

@@ -354,7 +354,7 @@ def test_example_videos_one_success_and_one_failure_per_method_and_task(
 
 
 def test_training_pairs_are_the_pool_pairs_nearest_the_papers_distance() -> None:
-    from experiments.analysis import frame2_offset, training_pairs
+    from experiments.training_sets import frame2_offset, training_pairs
     from fwmg.synthetic import make_synthetic_demos
 
     demos = make_synthetic_demos(6, np.random.default_rng(4))

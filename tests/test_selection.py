@@ -129,7 +129,7 @@ def test_explicit_parameters_bypass_tuning(
     def fail(*args: object, **kwargs: object) -> None:
         raise AssertionError("tuning ran for explicit parameters")
 
-    monkeypatch.setattr(fwmg.baselines.tpgmm, "select_parameters", fail)
+    monkeypatch.setattr(fwmg.baselines.tpgmm_settings, "select_parameters", fail)
     model = make_method("tpgmm", n_components=6, reg=1e-6).fit(demos[:2])
     assert isinstance(model, TPGMM)
     assert model.selection is None

@@ -16,7 +16,7 @@ from fwmg import (
     NotFittedError,
     Trajectory,
 )
-from fwmg.baselines.tpgmm import gaussian_mixture_regression, product_of_gaussians, task_parameters
+from fwmg.baselines.gmr import gaussian_mixture_regression, product_of_gaussians, task_parameters
 from fwmg.generator import situation_distance
 
 

@@ -15,7 +15,6 @@ IK failures and instability always end it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import mink
@@ -36,33 +35,11 @@ from envs.sim.contacts import (
 )
 from envs.sim.control import ArmIK, ControlConfig, ReachMonitor, arms_impedance
 from envs.sim.success import GRASP_TIMEOUT_S, ContactHistory, Verdict, judge, offending_contact
+from envs.sim.trial_outcome import EpisodeRows
 
 if TYPE_CHECKING:
     from envs.sim.task_env import TaskEnv
     from envs.sim.trial import TrialConfig
-
-
-@dataclass(frozen=True, eq=False)
-class EpisodeRows:
-    """Raw per-tick copies of the first ``rows`` ticks (the state at the start of each tick).
-
-    Attributes:
-        time: (K,) simulation time, s.
-        qpos: (K, nq) full ``qpos``.
-        tcp_pos: (K, 3) right TCP position, world.
-        tcp_mat: (K, 9) right TCP rotation matrix, row-major.
-        gripper_cmd: (K,) gripper command of the tick, 0 open / 1 closed.
-        target_pos: (K, 3) commanded TCP position (NaN for joint commands).
-        target_quat: (K, 4) commanded TCP orientation, wxyz (NaN for joint commands).
-    """
-
-    time: NDArray[np.float64]
-    qpos: NDArray[np.float64]
-    tcp_pos: NDArray[np.float64]
-    tcp_mat: NDArray[np.float64]
-    gripper_cmd: NDArray[np.float64]
-    target_pos: NDArray[np.float64]
-    target_quat: NDArray[np.float64]
 
 
 class Episode:

@@ -11,7 +11,6 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from envs.sim.contacts import ContactEvent
-from envs.sim.episode import EpisodeRows
 from fwmg.quaternion import WXYZ_FROM_XYZW, continuous, normalise
 
 if TYPE_CHECKING:
@@ -139,6 +138,29 @@ class TrialOutcome:
             for timing in ("latency_median_ms", "latency_p99_ms"):
                 d.get("replan", {}).pop(timing, None)
         return a == b
+
+
+@dataclass(frozen=True, eq=False)
+class EpisodeRows:
+    """Raw per-tick copies of the first ``rows`` ticks (the state at the start of each tick).
+
+    Attributes:
+        time: (K,) simulation time, s.
+        qpos: (K, nq) full ``qpos``.
+        tcp_pos: (K, 3) right TCP position, world.
+        tcp_mat: (K, 9) right TCP rotation matrix, row-major.
+        gripper_cmd: (K,) gripper command of the tick, 0 open / 1 closed.
+        target_pos: (K, 3) commanded TCP position (NaN for joint commands).
+        target_quat: (K, 4) commanded TCP orientation, wxyz (NaN for joint commands).
+    """
+
+    time: NDArray[np.float64]
+    qpos: NDArray[np.float64]
+    tcp_pos: NDArray[np.float64]
+    tcp_mat: NDArray[np.float64]
+    gripper_cmd: NDArray[np.float64]
+    target_pos: NDArray[np.float64]
+    target_quat: NDArray[np.float64]
 
 
 def log_from_rows(rows: EpisodeRows, ids: SceneIds) -> TrialLog:

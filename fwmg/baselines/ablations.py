@@ -25,7 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fwmg.errors import FitError, InvalidDemonstrationError, NotFittedError
-from fwmg.fit import F2Function, FitDiagnostics, PairwiseObjective
+from fwmg.fit import F2Function, PairwiseObjective
+from fwmg.fit_diagnostics import FitDiagnostics
 from fwmg.generator import FrameWeightedGenerator
 from fwmg.trajectory import Demonstration
 

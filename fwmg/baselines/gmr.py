@@ -36,6 +36,16 @@ def task_parameters(frames: Sequence[Frame]) -> tuple[NDArray[np.float64], NDArr
     return A, b
 
 
+def world_gaussians(
+    frames: Sequence[Frame], means: NDArray[np.float64], covariances: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Each component's per-frame Gaussians (means (K, F, 4), covariances (K, F, 4, 4), in the
+    frames' coordinates) in the world: ``A_j mu_kj + b_j`` and ``A_j Sigma_kj A_j^T``."""
+    A, b = task_parameters(frames)
+    means_world = np.einsum("fij,kfj->kfi", A, means) + b[None]
+    return means_world, np.einsum("fia,kfab,fjb->kfij", A, covariances, A)
+
+
 def product_of_gaussians(
     means: NDArray[np.float64], covariances: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -96,3 +106,29 @@ def gaussian_mixture_regression(
     cov = second - np.einsum("ti,tj->tij", mean, mean)
     cov = 0.5 * (cov + np.swapaxes(cov, -1, -2))
     return mean, cov
+
+
+def reproduce(
+    priors: NDArray[np.float64],
+    means_world: NDArray[np.float64],
+    covs_world: NDArray[np.float64],
+    s: NDArray[np.float64],
+    per_frame: bool = False,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mean path (N, 3) and covariances (N, 3, 3) at inputs ``s`` (N,) of a mixture whose
+    components have world Gaussians per frame: means (K, F, 4), covariances (K, F, 4, 4).
+
+    Default (the tutorial's TP-GMM): the product over frames of each component's Gaussians, then
+    GMR. ``per_frame`` (TP-GMR): GMR in each frame, then the product over frames of the
+    conditional Gaussians at each ``s``.
+    """
+    if not per_frame:
+        means, covs = product_of_gaussians(means_world, covs_world)
+        return gaussian_mixture_regression(priors, means, covs, s)
+    per = [
+        gaussian_mixture_regression(priors, means_world[:, j], covs_world[:, j], s)
+        for j in range(means_world.shape[1])
+    ]
+    return product_of_gaussians(
+        np.stack([m for m, _ in per], axis=1), np.stack([c for _, c in per], axis=1)
+    )

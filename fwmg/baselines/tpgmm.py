@@ -15,9 +15,9 @@ Reproduction in new frames: each component's per-frame Gaussian is mapped to the
 ``N(A_j mu_kj + b_j, A_j Sigma_kj A_j^T)``, the frames are fused by a product of Gaussians, and
 GMR conditions the fused mixture on ``s`` to give the mean path and its covariances.
 
-The EM fit is :mod:`fwmg.baselines.tpgmm_em`, the Gaussian products and GMR :mod:`fwmg.baselines.gmr`; this module
-keeps the method class (about 600 lines: its tuning, persistence and reproduction share the
-fitted state, so they stay together).
+The EM fit is :mod:`fwmg.baselines.tpgmm_em`, the Gaussian products and GMR
+:mod:`fwmg.baselines.gmr`, the settings and their cross-validated choice
+:mod:`fwmg.baselines.tpgmm_settings`, the model files :mod:`fwmg.baselines.tpgmm_file`.
 """
 
 from __future__ import annotations
@@ -26,83 +26,35 @@ import os
 import time as _time
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from fwmg.baselines.gmr import gaussian_mixture_regression, product_of_gaussians, task_parameters
+from fwmg.baselines.gmr import product_of_gaussians, reproduce, world_gaussians
 from fwmg.baselines.tpgmm_em import EMDiagnostics, fit_em
+from fwmg.baselines.tpgmm_file import load_tpgmm, save_tpgmm, tpgmm_params
+from fwmg.baselines.tpgmm_settings import (
+    AUTO,
+    DEFAULT_TUNING,
+    TPGMMTuning,
+    check_tpgmm_arguments,
+    select_tpgmm,
+)
 from fwmg.errors import (
-    FitError,
     InvalidDemonstrationError,
     InvalidTrajectoryError,
-    ModelFileError,
     NotFittedError,
     SingleDemoWarning,
 )
 from fwmg.frames import Frame
 from fwmg.method_protocol import check_demonstrations
-from fwmg.model_io import demonstration_from_state, demonstration_state, load_state, save_state
-from fwmg.orientation import slerp_orientations
-from fwmg.progress import progress_index
-from fwmg.reference import DEFAULT_ROTATION_WEIGHT, situation_distance
-from fwmg.selection import DEFAULT_MAX_FOLDS, Selection, select_parameters
-from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration, Trajectory
+from fwmg.orientation import nearest_demo_slerp
+from fwmg.selection import Selection
+from fwmg.trajectory import Demonstration, Trajectory
 
 if TYPE_CHECKING:
     from typing_extensions import Self
-
-AUTO = "auto"
-"""Value of ``n_components`` / ``reg`` meaning: choose it from the training demos."""
-
-MODEL_KIND = "fwmg-tpgmm"
-MODEL_VERSION = 1
-
-
-@dataclass(frozen=True)
-class TPGMMTuning:
-    """The grid and the cross-validation that choose TP-GMM's ``"auto"`` parameters.
-
-    The criterion is :func:`fwmg.selection.select_parameters` (mean held-out J_DTW, leave-one-
-    out for up to ``max_folds`` demos); see ``docs/baseline_tuning.md`` for why.
-
-    Attributes:
-        reg: candidate regularisations, (units of s and metres)^2, tried largest first (so a
-            tie goes to the smoother model).
-        n_components: candidate numbers of components, tried smallest first.
-        max_folds: at most this many folds (:func:`fwmg.selection.fold_indices`).
-        tol: EM tolerance of the candidate fits (per point; looser than the final fit's: an
-            early stop that changes the reproduced path by far less than the differences
-            between candidates, and keeps tuning near a second on 9 demos).
-    """
-
-    reg: tuple[float, ...] = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
-    n_components: tuple[int, ...] = (3, 4, 5, 6, 7, 8, 9, 10)
-    max_folds: int = DEFAULT_MAX_FOLDS
-    tol: float = 1e-4
-
-    def __post_init__(self) -> None:
-        if not self.reg or not all(np.isfinite(r) and r > 0 for r in self.reg):
-            raise FitError(f"tuning reg grid must be finite positive numbers, got {self.reg}.")
-        if not self.n_components or not all(int(k) >= 1 for k in self.n_components):
-            raise FitError(
-                f"tuning n_components grid must be positive integers, got {self.n_components}."
-            )
-        if int(self.max_folds) < 2:
-            raise FitError(f"tuning max_folds must be >= 2, got {self.max_folds}.")
-        if not (np.isfinite(self.tol) and self.tol >= 0):
-            raise FitError(f"tuning tol must be finite and >= 0, got {self.tol}.")
-
-    def candidates(self, n_components: int | str, reg: float | str) -> list[dict[str, int | float]]:
-        """Grid points, ``n_components`` outer, ``reg`` inner; a fixed value is kept fixed."""
-        ks = self.n_components if n_components == AUTO else (int(n_components),)
-        regs = self.reg if reg == AUTO else (float(reg),)
-        return [{"n_components": int(k), "reg": float(r)} for k in ks for r in regs]
-
-
-DEFAULT_TUNING = TPGMMTuning()
 
 
 class TPGMM:
@@ -168,26 +120,9 @@ class TPGMM:
         orientation: Literal["slerp"] | None = "slerp",
         tuning: TPGMMTuning = DEFAULT_TUNING,
     ) -> None:
-        if n_components != AUTO and (isinstance(n_components, str) or int(n_components) < 1):
-            raise FitError(
-                f"n_components must be a positive integer or 'auto', got {n_components!r}."
-            )
-        if reg != AUTO and (isinstance(reg, str) or not (np.isfinite(reg) and float(reg) > 0)):
-            raise FitError(f"reg must be a finite positive number or 'auto', got {reg!r}.")
-        if not isinstance(tuning, TPGMMTuning):
-            raise FitError(f"tuning must be a fwmg.TPGMMTuning, got {type(tuning).__name__}.")
-        if not (np.isfinite(tol) and tol >= 0):
-            raise FitError(f"tol must be finite and >= 0, got {tol}.")
-        if int(max_iter) < 0:
-            raise FitError(f"max_iter must be >= 0, got {max_iter}.")
-        if int(n_frames) < 1:
-            raise FitError(f"n_frames must be >= 1, got {n_frames}.")
-        if init not in ("kbins", "kmeans"):
-            raise FitError(f"init must be 'kbins' or 'kmeans', got {init!r}.")
-        if reproduction not in ("joint", "per-frame"):
-            raise FitError(f"reproduction must be 'joint' or 'per-frame', got {reproduction!r}.")
-        if orientation not in ("slerp", None):
-            raise FitError(f"orientation must be 'slerp' or None, got {orientation!r}.")
+        check_tpgmm_arguments(
+            n_components, reg, tuning, tol, max_iter, n_frames, init, reproduction, orientation
+        )
         self.n_components: int | Literal["auto"] = (
             AUTO if n_components == AUTO else int(n_components)
         )
@@ -340,35 +275,9 @@ class TPGMM:
         return self
 
     def select(self, demos: Sequence[Demonstration]) -> Selection:
-        """Choose the ``"auto"`` parameters on ``demos`` alone (does not fit this model).
-
-        Each candidate is this model with the candidate's ``n_components`` and ``reg``,
-        ``tuning.tol`` and no orientations (they do not enter J_DTW).
-        """
-        demos = check_demonstrations(demos, "TP-GMM", self.n_frames)
-        tuning = self.tuning
-
-        def build(params: dict[str, Any]) -> TPGMM:
-            return TPGMM(
-                n_components=int(params["n_components"]),
-                reg=float(params["reg"]),
-                tol=tuning.tol,
-                max_iter=self.max_iter,
-                n_frames=self.n_frames,
-                init=self.init,
-                seed=self.seed,
-                reproduction=self.reproduction,
-                orientation=None,
-            )
-
-        with warnings.catch_warnings():  # folds of two demos train on one, by design
-            warnings.simplefilter("ignore", SingleDemoWarning)
-            return select_parameters(
-                build,  # type: ignore[arg-type]
-                demos,
-                tuning.candidates(self.n_components, self.reg),
-                tuning.max_folds,
-            )
+        """Choose the ``"auto"`` parameters on ``demos`` alone (does not fit this model;
+        :func:`fwmg.baselines.tpgmm_settings.select_tpgmm`)."""
+        return select_tpgmm(self, demos, TPGMM)
 
     def _fit_em(self, demos: list[Demonstration], n_components: int, reg: float) -> None:
         """EM with ``n_components`` and ``reg`` on ``demos`` (:func:`fwmg.baselines.tpgmm_em.fit_em`);
@@ -395,59 +304,16 @@ class TPGMM:
         durations = [float(d.time[-1] - d.time[0]) for d in demos if d.time is not None]
         self._mean_duration = float(np.mean(durations)) if len(durations) == len(demos) else None
 
-    # -- persistence -------------------------------------------------------------------------
+    # -- persistence (fwmg.baselines.tpgmm_file) -------------------------------------------
 
     def _params(self) -> dict[str, Any]:
         """Constructor arguments, JSON-serialisable."""
-        t = self.tuning
-        return {
-            "n_components": self.n_components,
-            "reg": self.reg,
-            "tol": self.tol,
-            "max_iter": self.max_iter,
-            "n_frames": self.n_frames,
-            "init": self.init,
-            "seed": self.seed,
-            "reproduction": self.reproduction,
-            "orientation": self.orientation,
-            "tuning": {
-                "reg": list(t.reg),
-                "n_components": list(t.n_components),
-                "max_folds": t.max_folds,
-                "tol": t.tol,
-            },
-        }
+        return tpgmm_params(self)
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Save the fitted model (parameters, mixture, selection, training demos) to a ``.npz``
         or ``.json`` file, atomically and without pickle."""
-        self._require_fitted()
-        arrays: dict[str, NDArray[Any]] = {
-            "priors": self.priors,
-            "means": self.means,
-            "covariances": self.covariances,
-            "loglik_history": self.diagnostics.loglik_history,
-        }
-        demo_meta = []
-        for i, demo in enumerate(self._demos):
-            demo_arrays, meta = demonstration_state(demo, f"demo{i}_")
-            arrays.update(demo_arrays)
-            demo_meta.append(meta)
-        header = {
-            "kind": MODEL_KIND,
-            "version": MODEL_VERSION,
-            "params": self._params(),
-            "settings": self.settings(),
-            "selection": None if self._selection is None else self._selection.to_dict(),
-            "n_demos": len(self._demos),
-            "demo_metadata": demo_meta,
-            "diagnostics": {
-                "n_iter": self.diagnostics.n_iter,
-                "converged": self.diagnostics.converged,
-                "time_s": self.diagnostics.time_s,
-            },
-        }
-        save_state(path, arrays, header)
+        save_tpgmm(self, path)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Self:
@@ -456,50 +322,7 @@ class TPGMM:
         Raises:
             ModelFileError: missing, corrupt, or not a TP-GMM file of this version.
         """
-        arrays, meta = load_state(path)
-        if meta.get("kind") != MODEL_KIND or meta.get("version") != MODEL_VERSION:
-            raise ModelFileError(
-                f"{path} is not a {MODEL_KIND} file of version {MODEL_VERSION} "
-                f"(kind={meta.get('kind')!r}, version={meta.get('version')!r})."
-            )
-        try:
-            params = dict(meta["params"])
-            tuning = params.pop("tuning")
-            model = cls(
-                **params,
-                tuning=TPGMMTuning(
-                    reg=tuple(tuning["reg"]),
-                    n_components=tuple(tuning["n_components"]),
-                    max_folds=int(tuning["max_folds"]),
-                    tol=float(tuning["tol"]),
-                ),
-            )
-            demos = [
-                demonstration_from_state(arrays, f"demo{i}_", meta["demo_metadata"][i])
-                for i in range(int(meta["n_demos"]))
-            ]
-            settings = meta["settings"]
-            model._set_fitted(
-                demos,
-                np.asarray(arrays["priors"], dtype=np.float64),
-                np.asarray(arrays["means"], dtype=np.float64),
-                np.asarray(arrays["covariances"], dtype=np.float64),
-                int(settings["n_components"]),
-                float(settings["reg"]),
-            )
-            model._selection = (
-                None if meta["selection"] is None else Selection.from_dict(meta["selection"])
-            )
-            diag = meta["diagnostics"]
-            model._diagnostics = EMDiagnostics(
-                loglik_history=np.asarray(arrays["loglik_history"], dtype=np.float64),
-                n_iter=int(diag["n_iter"]),
-                converged=bool(diag["converged"]),
-                time_s=float(diag["time_s"]),
-            )
-        except (KeyError, TypeError, IndexError, ValueError) as exc:
-            raise ModelFileError(f"{path} has an incomplete header: {exc}") from None
-        return model
+        return load_tpgmm(cls, path)
 
     # -- reproduction ------------------------------------------------------------------------
 
@@ -514,10 +337,7 @@ class TPGMM:
                 f"generate needs exactly {self.n_frames} fwmg.Frame objects (the model's frames), "
                 f"got {len(frames)}: {[type(f).__name__ for f in frames]}."
             )
-        A, b = task_parameters(frames)
-        means_world = np.einsum("fij,kfj->kfi", A, self.means) + b[None]
-        covs_world = np.einsum("fia,kfab,fjb->kfij", A, self.covariances, A)
-        return means_world, covs_world
+        return world_gaussians(frames, self.means, self.covariances)
 
     def global_mixture(
         self, frames: Sequence[Frame]
@@ -558,19 +378,10 @@ class TPGMM:
         if n < 2:
             raise InvalidTrajectoryError(f"n_steps must be >= 2, got {n_steps}.")
         s = np.linspace(0.0, 1.0, n)
-        if self.reproduction == "joint":
-            priors, means, covs = self.global_mixture(frames)
-            positions, covariances = gaussian_mixture_regression(priors, means, covs, s)
-        else:
-            means_world, covs_world = self._frame_gaussians_world(frames)
-            per_frame = [
-                gaussian_mixture_regression(self.priors, means_world[:, j], covs_world[:, j], s)
-                for j in range(self.n_frames)
-            ]
-            positions, covariances = product_of_gaussians(
-                np.stack([m for m, _ in per_frame], axis=1),
-                np.stack([c for _, c in per_frame], axis=1),
-            )
+        means_world, covs_world = self._frame_gaussians_world(frames)
+        positions, covariances = reproduce(
+            self.priors, means_world, covs_world, s, per_frame=self.reproduction == "per-frame"
+        )
         duration = self._mean_duration
         return Trajectory(
             positions=positions,
@@ -583,18 +394,6 @@ class TPGMM:
         self, frames: Sequence[Frame], positions: NDArray[np.float64], s: NDArray[np.float64]
     ) -> NDArray[np.float64] | None:
         """The slerp orientation rule on the generated path, or None (see ``orientation``)."""
-        if (
-            self.orientation is None
-            or self.n_frames < 2  # the rule needs frames 1 and 2
-            or any(d.orientations is None for d in self._demos)
-        ):
+        if self.orientation is None or self.n_frames < 2:  # the rule needs frames 1 and 2
             return None
-        frames = list(frames)
-        reference = min(
-            self._demos,
-            key=lambda d: situation_distance(d.frames, frames, DEFAULT_ROTATION_WEIGHT),
-        )
-        length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum())
-        progress = progress_index(positions) if length > MIN_PATH_LENGTH else s
-        assert reference.orientations is not None
-        return slerp_orientations(reference.orientations, reference.frames, frames, progress)
+        return nearest_demo_slerp(self._demos, frames, positions, s)
