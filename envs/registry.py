@@ -2,7 +2,8 @@
 
 A task is one module of ``envs/tasks/`` (``docs/adding_a_task.md``) and one entry in the tuple
 of :data:`TASKS`; the module holds everything about the task (:data:`TASK_MODULE_NAMES`), so
-nothing else in the code names a task. The order of the tuple decides nothing but the order of
+nothing else in ``envs`` names a task (``experiments`` names the paper's two, with their
+published numbers: ``experiments.paper.PAPER_TASKS``). The order of the tuple decides nothing but the order of
 listings: each task's situation sets draw from its own seed (:attr:`TaskSpec.situation_seed`).
 """
 

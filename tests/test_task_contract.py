@@ -211,3 +211,27 @@ def test_fourth_task_sets_and_expert(
     pair = sampling.situation_set(task, "train")
     assert pair == sample_training_pair(task, np.random.default_rng(set_seed(task, "train")))
     check_expert_succeeds(task, pair[0])
+
+
+def test_fwmg_paper_runs_the_papers_tasks_only(
+    with_fourth_task: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A registered fourth task joins ``--task all`` but not ``fwmg paper``'s default."""
+    import experiments.paper
+    from experiments.cli.entry_point import main
+
+    class Ran(Exception):
+        pass
+
+    def run_paper(config: experiments.paper.PaperConfig, *args: object, **kwargs: object) -> None:
+        raise Ran(config.tasks)
+
+    monkeypatch.setattr(experiments.paper, "run_paper", run_paper)
+    with pytest.raises(Ran) as ran:
+        main(["paper", "--out", str(tmp_path / "p"), "--no-progress"])
+    assert (
+        ran.value.args[0] == experiments.paper.PAPER_TASKS == ("roller_on_holder", "flower_in_vase")
+    )
+    with pytest.raises(Ran) as ran:
+        main(["paper", "--task", "all", "--out", str(tmp_path / "p"), "--no-progress"])
+    assert with_fourth_task in ran.value.args[0]
