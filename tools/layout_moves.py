@@ -9,7 +9,10 @@
    ``results/`` (the stored results keep the names they were made with).
 
 Moves whose source is gone are skipped, so it can be rerun, and it can be run on a branch made
-before the layout commit to bring that branch's new code to the new paths before merging. A few
+before the layout commit to bring that branch's new code to the new paths before merging. Run it
+on code written before that commit only: two old modules became packages of the same name
+(``envs.expert``, ``experiments.cli``), so a later bare mention of those packages would be
+rewritten as if it named the old module. A few
 imports of the form ``from envs import scene`` are rewritten too (:data:`FROM_IMPORT`); anything
 the script cannot rewrite shows up as an import error in ``python -m mypy``.
 """
