@@ -1,7 +1,10 @@
 """Gymnasium environments of the tasks: ``gymnasium.make("fwmg/FlowerInVase-v0")``.
 
 One id per registered task (``fwmg/<TaskNameInCamelCase>-v0``), registered when ``envs`` is
-imported (``gymnasium.make("envs:fwmg/FlowerInVase-v0")`` imports it for you). Each step runs
+imported, as Gymnasium's convention has it: ``gymnasium.register_envs(envs)`` then
+``gymnasium.make("fwmg/FlowerInVase-v0")``, or ``gymnasium.make("envs:fwmg/FlowerInVase-v0")``
+(which imports ``envs`` for you). ``env.spec.max_episode_steps`` is the horizon in steps (300
+at the default 10 Hz). Each step runs
 ``ticks`` control ticks of an :class:`envs.episode.Episode`: the trial's own mink IK, joint
 impedance law and monitoring, so an episode fails for the same reasons a trial does.
 
@@ -40,6 +43,7 @@ import gymnasium
 import mujoco
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 from numpy.typing import NDArray
 
 from envs import scene
@@ -141,6 +145,9 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.step_dt}
         horizon = self.trial_config.horizon_s
         self.horizon_s = float(horizon if horizon is not None else self.spec_task.config.horizon_s)
+        self.horizon_ticks = math.floor(self.horizon_s / dt + 1e-9)
+        self.max_episode_steps = math.ceil(self.horizon_ticks / self.ticks)
+        """Steps until the env truncates itself at the horizon (``spec.max_episode_steps``)."""
         self.situation_pool = None if situations is None else situation_set(task, situations)
         self.obs_cameras = tuple(obs_cameras)
         self.image_size = (int(image_size[0]), int(image_size[1]))
@@ -187,6 +194,20 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         self.episode: Episode | None = None
         self._done = False
 
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The registered spec, with ``max_episode_steps`` this env's horizon in steps (it
+        depends on ``action_rate_hz``; the env truncates itself there, so no TimeLimit wrapper
+        is registered)."""
+        registered: EnvSpec | None = self.__dict__.get("_spec")
+        if registered is None or "max_episode_steps" not in self.__dict__:
+            return registered
+        return replace(registered, max_episode_steps=self.max_episode_steps)
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        self.__dict__["_spec"] = value
+
     def _check_cameras(self, env: TaskEnv) -> None:
         names = [env.model.camera(i).name for i in range(env.model.ncam)]
         wanted = [*self.obs_cameras, self.render_camera]
@@ -218,9 +239,8 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             self._close_renderers()
             self.task_env = make(self.task, situation)
         self.situation = situation
-        capacity = math.floor(self.horizon_s / self.control_config.control_dt + 1e-9)
         self.episode = Episode(
-            self.task, self.task_env, self.trial_config, self.control_config, capacity
+            self.task, self.task_env, self.trial_config, self.control_config, self.horizon_ticks
         )
         pos, quat = self.task_env.tcp_pose()
         self._pose = (pos, quat)

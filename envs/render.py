@@ -14,7 +14,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -168,8 +168,10 @@ class _Recorder:
         frame_sites: Sequence[int],
         tcp_site: int,
         fast: bool,
+        progress: Callable[[float], None] | None = None,
     ) -> None:
         _ensure_headless_gl()
+        self.progress = progress
         if fast:
             model.vis.quality.offsamples = 0
         self.renderer = mujoco.Renderer(model, height=height, width=width)
@@ -216,6 +218,8 @@ class _Recorder:
             self.writer.append_data(self.image(data, self.cameras[0]))
             self.n_frames += 1
             self.next_video_t += 1.0 / self.fps
+            if self.progress is not None:
+                self.progress(t)
         while self.key_times and t + 1e-9 >= self.key_times[0]:
             self.key_frame(data, f"t{self.key_times.pop(0):07.3f}")
 
@@ -238,6 +242,7 @@ def render_trial(
     n_key_frames: int = 4,
     fast: bool = True,
     replanner: Replanner | None = None,
+    progress: Callable[[float, float], None] | None = None,
 ) -> RenderResult:
     """Run a trial and film it: ``<out_dir>/<name>.mp4`` plus PNG key frames.
 
@@ -259,6 +264,8 @@ def render_trial(
         n_key_frames: Number of key frames per camera (>= 2).
         fast: No shadows, reflections or multisampling (software EGL renders ~10x faster).
         replanner: Online re-generation (``envs.replanning``), as for ``envs.run_trial``.
+        progress: Called at each video frame with (simulated time, expected end of the trial:
+            the timed plan and the settling hold), both s.
 
     Returns:
         The outcome and the written paths.
@@ -278,6 +285,7 @@ def render_trial(
     n_inner = max(0, n_key_frames - 2)
     key_times = [0.0, *np.linspace(0.0, timed.duration, n_inner + 2)[1:-1].tolist()]
     path_points = timed.positions if overlay else None
+    expected_end = timed.duration + config.settle_s
     video = out / f"{name}.mp4"
     tmp = out / f".{name}.tmp.mp4"
     writer = imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8)
@@ -295,6 +303,7 @@ def render_trial(
         (env.ids.source_site, env.ids.target_site),
         env.ids.right.tcp_site,
         fast,
+        None if progress is None else lambda t: progress(t, expected_end),
     )
     if overlay and situation.motion is not None:
         from envs.target_motion import second_situation

@@ -1,8 +1,9 @@
 """The ``fwmg`` console script: one subcommand per module in ``experiments.commands``.
 
 Exit codes: 0 done, 2 a bad argument or input (:class:`experiments.errors.UsageError`, and the
-project's own errors about inputs), 1 the system failed a write or read (disk full, ...), 130
-interrupted (Ctrl-C). None of them prints a traceback; warnings print as one line each.
+project's own errors about inputs), 1 the system failed a write or read (disk full, ...), 3 a
+method raised while fitting (:class:`experiments.errors.MethodFailedError`: a bug in the method),
+130 interrupted (Ctrl-C). None of them prints a traceback; warnings print as one line each.
 """
 
 from __future__ import annotations
@@ -11,14 +12,16 @@ import argparse
 import sys
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from experiments.commands import COMMANDS
-from experiments.errors import UsageError
+from experiments.errors import MethodFailedError, UsageError
 from fwmg.errors import FwmgError
 
 EXIT_USAGE = 2
 EXIT_SYSTEM = 1
+EXIT_METHOD_FAILED = 3
 EXIT_INTERRUPTED = 130
 """128 + SIGINT, what a shell reports for a command ended by Ctrl-C."""
 
@@ -45,7 +48,26 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         command.add_parser(sub)
+    for name, subparser in sub.choices.items():
+        raw = subparser.formatter_class is argparse.RawDescriptionHelpFormatter
+        subparser.formatter_class = RawDefaultsFormatter if raw else DefaultsFormatter
+        subparser.set_defaults(_parser=subparser, command=name)
     return parser
+
+
+class DefaultsFormatter(argparse.HelpFormatter):
+    """``--help`` shows each option's default (unless its text already says it)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        shown = "default" in text or action.default in (None, False, [], argparse.SUPPRESS)
+        if shown or not action.option_strings or "%(default)" in text:
+            return action.help
+        return f"{text} (default %(default)s)"
+
+
+class RawDefaultsFormatter(DefaultsFormatter, argparse.RawDescriptionHelpFormatter):
+    """:class:`DefaultsFormatter` keeping the description's and epilog's line breaks."""
 
 
 def interrupted_message(command: str) -> str:
@@ -60,19 +82,28 @@ def interrupted_message(command: str) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:  # the subcommand's usage, not the top-level one
+        args._parser.error(f"unrecognized arguments: {' '.join(unknown)}")
     prefix = f"fwmg {args.command}"
 
     def show_warning(message: Any, category: Any, *_: Any, **__: Any) -> None:
         print(f"{prefix}: warning: {message}", file=sys.stderr)
 
+    created = _missing_folders(getattr(args, "out", None))
     try:
         with warnings.catch_warnings():
             warnings.showwarning = show_warning
-            return int(args.func(args) or 0)
+            code = int(args.func(args) or 0)
+        if code == 0:
+            created = []
+        return code
     except (UsageError, FwmgError) as exc:
         print(f"{prefix}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except MethodFailedError as exc:
+        print(f"{prefix}: error: {exc}", file=sys.stderr)
+        return EXIT_METHOD_FAILED
     except KeyboardInterrupt:
         print(f"\n{interrupted_message(args.command)}", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -80,6 +111,31 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f" ({exc.filename})" if exc.filename else ""
         print(f"{prefix}: error: {exc.strerror or exc}{where}.", file=sys.stderr)
         return EXIT_SYSTEM
+    finally:
+        _remove_if_empty(created)
+
+
+def _missing_folders(out: str | None) -> list[Path]:
+    """The folders of ``--out`` (itself and its parents) that do not exist yet, deepest first:
+    a command that fails removes those it created and left empty."""
+    if out is None:
+        return []
+    missing = []
+    for folder in (Path(out), *Path(out).parents):
+        if folder.exists() or str(folder) in ("", "."):
+            break
+        missing.append(folder)
+    return missing
+
+
+def _remove_if_empty(folders: Sequence[Path]) -> None:
+    for folder in folders:
+        if not folder.is_dir():
+            continue  # never made (a file --out) or already gone
+        try:
+            folder.rmdir()  # only an empty folder goes
+        except OSError:
+            return
 
 
 if __name__ == "__main__":

@@ -24,11 +24,39 @@ def add_seed(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of every random choice (default 0)")
 
 
-def add_out(
-    p: argparse.ArgumentParser, default: str | None = DEFAULT_OUT, what: str = "output folder"
+OUT_RULE = "--out is a folder where a command writes several files, a file where it writes one"
+"""The one rule of ``--out``, said in every ``--help`` that has it."""
+
+
+def add_out_folder(
+    p: argparse.ArgumentParser,
+    default: str | None = DEFAULT_OUT,
+    what: str = "",
+    required: bool = False,
 ) -> None:
-    shown = f" (default {default})" if default is not None else ""
-    p.add_argument("--out", default=default, help=f"{what}{shown}")
+    """``--out FOLDER`` of a command that writes several files."""
+    shown = f"; default {default}" if default is not None else ""
+    p.add_argument(
+        "--out",
+        default=default,
+        required=required,
+        metavar="FOLDER",
+        help=f"output folder{what}{shown} ({OUT_RULE})",
+    )
+
+
+def add_out_file(
+    p: argparse.ArgumentParser, suffix: str, default: str | None = None, what: str = ""
+) -> None:
+    """``--out FILE`` of a command that writes one file (``suffix``: its kind, e.g. ``.npz``)."""
+    shown = f"; default {default}" if default is not None else ""
+    p.add_argument(
+        "--out",
+        default=default,
+        required=default is None,
+        metavar="FILE",
+        help=f"output {suffix} file{what}{shown} ({OUT_RULE})",
+    )
 
 
 def add_jobs(p: argparse.ArgumentParser) -> None:
@@ -144,15 +172,30 @@ def resolve_tasks(value: str | None, default: Sequence[str] | None = None) -> li
     return _resolve_names(value, default, task_names(), "task")
 
 
+def add_current_folder_to_path() -> None:
+    """Make a method module in the current folder importable, here and in the spawned workers
+    (which copy this ``sys.path``), without letting a project's own ``envs/`` or
+    ``experiments/`` there hide fwmg's: the folder that holds fwmg's packages is put first, and
+    the current folder goes last, as a fallback."""
+    import experiments
+
+    # fwmg, envs and experiments are installed side by side: their parent folder is one
+    root = str(Path(experiments.__file__).resolve().parent.parent)
+    if root in sys.path:
+        sys.path.remove(root)
+    sys.path.insert(0, root)
+    cwd = os.getcwd()
+    if cwd not in sys.path and "" not in sys.path:
+        sys.path.append(cwd)
+
+
 def _load_method(name: str) -> str:
     """``name`` after checking that it designates a method (import paths are imported)."""
     import fwmg
     from fwmg.methods import is_import_path
 
-    if is_import_path(name) and "" not in sys.path and os.getcwd() not in sys.path:
-        # as `python -m` would: a method module in the current folder is found (and the
-        # spawned workers, which copy this sys.path, find it too)
-        sys.path.insert(0, os.getcwd())
+    if is_import_path(name):
+        add_current_folder_to_path()
     try:
         fwmg.get_method_spec(name)
     except fwmg.UnknownMethodError as exc:
@@ -270,23 +313,24 @@ def resolve_demo_folder(
 ) -> list[str]:
     """The validated demo files of ``task`` in a ``--demos`` folder.
 
-    Looks in ``root/<task>/<set_name>``, ``root/<task>`` and ``root``, in that order, for a
-    folder with an ``index.json`` or ``.npz`` files. Every file is loaded and validated; a
-    corrupt one is named in the error.
+    ``root`` is a demos folder in the layout of :mod:`experiments.demos` (the files in
+    ``root/<task>/<set_name>``), or one such set folder itself (``index.json`` and ``.npz``
+    files). Every file is loaded and validated; a corrupt one is named in the error.
     """
     import fwmg
+    from experiments.demos import demo_set_folder
 
     base = Path(root)
     if not base.is_dir():
         raise UsageError(f"demo folder {str(base)!r} does not exist (--demos).")
-    for folder in (base / task / set_name, base / task, base):
+    for folder in (demo_set_folder(base, task, set_name), base):
         files = demo_files(folder, task, set_name) if folder.is_dir() else []
         if files:
             break
     else:
         raise UsageError(
-            f"no demos for {task!r} in {str(base)!r}: expected .npz demo files (and index.json) "
-            f"there or in {task}/{set_name}/; record some with "
+            f"no {set_name} demos of {task!r} in {str(base)!r}: a demos folder holds them in "
+            f"{task}/{set_name}/ (index.json + .npz files); record some with "
             f"`fwmg record --task {task} --set {set_name} --out {base}`."
         )
     for f in files:

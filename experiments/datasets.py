@@ -12,10 +12,12 @@ The file layout and its writer are :mod:`experiments.robomimic` (re-exported her
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -67,13 +69,14 @@ def training_demos(
     task: str, demos: str | Path | None = None, seed: int = 0, cache: str | Path | None = None
 ) -> tuple[str, ...]:
     """The training demo files of ``task``: from a ``--demos`` folder, else the protocol's
-    expert demos (recorded once into ``cache``, default ``results/demos``)."""
+    expert demos (recorded once into ``protocol_demo_root(cache, seed)``, default
+    ``results/demos``)."""
     from experiments import cliargs
-    from experiments.demos import record_protocol_demos
+    from experiments.demos import protocol_demo_root, record_protocol_demos
 
     if demos is not None:
         return tuple(cliargs.resolve_demo_folder(demos, task))
-    root = Path(cache) if cache is not None else Path(cliargs.DEFAULT_OUT) / "demos"
+    root = protocol_demo_root(cache if cache is not None else cliargs.DEFAULT_OUT, seed)
     return record_protocol_demos(task, root, seed, sets=("train",)).train
 
 
@@ -121,6 +124,54 @@ def choose_dataset_plan(
     return Plan.from_trajectory(chosen.trajectory), chosen
 
 
+_DATASET_ENVS: dict[tuple[str, tuple[str, ...], tuple[int, int]], TaskGymEnv] = {}
+"""The Gymnasium env of each (task, cameras, image size), built once per process."""
+
+
+def dataset_episode(
+    motion: FittedMotion,
+    i: int,
+    seed: int,
+    cameras: tuple[str, ...],
+    image_size: tuple[int, int],
+) -> tuple[EpisodeData, dict[str, Any]]:
+    """Demo ``i`` of a dataset: its situation and plan drawn from the generator seeded
+    ``spawn_key(seed, task, method, "dataset", i)``, replayed through the Gymnasium env.
+
+    Returns:
+        The episode and its attributes (situation, reason, detail, index, seed, plan fields).
+        Runs in any process: the same ``i`` gives the same episode everywhere.
+    """
+    import envs
+    from envs.gym_env import TaskGymEnv
+    from experiments.trial_spec import spawn_key
+
+    task, method = motion.spec.task, motion.spec.method
+    key = (task, cameras, image_size)
+    if key not in _DATASET_ENVS:
+        _DATASET_ENVS[key] = TaskGymEnv(task, obs_cameras=cameras, image_size=image_size)
+    rng = np.random.default_rng(spawn_key(seed, task, method, "dataset", i))
+    situation = envs.sample_situations(task, 1, rng)[0]
+    plan, chosen = choose_dataset_plan(motion, task, situation, rng)
+    episode, info = replay_plan(_DATASET_ENVS[key], plan, situation)
+    attrs = {
+        "situation": situation.to_dict(),
+        "reason": info["reason"] or "success",
+        "detail": info["detail"] or "",
+        "index": i,
+        "seed": seed,
+        **{k: v for k, v in chosen.row_fields().items() if v is not None},
+    }
+    return episode, attrs
+
+
+def close_dataset_envs() -> None:
+    """Close the envs :func:`dataset_episode` built in this process."""
+    for env in _DATASET_ENVS.values():
+        env.close()
+    _DATASET_ENVS.clear()
+
+
 def generate_dataset(
     task: str,
     method: str,
@@ -132,57 +183,53 @@ def generate_dataset(
     image_size: tuple[int, int] = (84, 84),
     progress: Callable[[int, int, int], None] | None = None,
     params: tuple[tuple[str, Any], ...] = (),
+    executor: Executor | None = None,
 ) -> GenerationReport:
     """Generate ``n`` demos of ``task`` with ``method`` (constructor arguments ``params``) into
     the robomimic file ``out``.
 
-    Demo ``i`` draws its situation and plan from the generator seeded ``spawn_key(seed, task,
-    method, "dataset", i)``: a rerun writes the same file.
+    Demo ``i`` is :func:`dataset_episode` ``i``: a rerun writes the same file, with or without
+    an ``executor`` (which runs the demos; they are written here, in order).
     """
-    import envs
-    from envs.gym_env import TaskGymEnv
     from experiments.motion import fit_segmented
-    from experiments.trial_spec import FitSpec, spawn_key
-
-    t0 = time.perf_counter()
+    from experiments.trial_spec import FitSpec
     from fwmg import method_origin
 
+    t0 = time.perf_counter()
     fit = FitSpec(task=task, method=method, demos=tuple(demo_files), seed=seed, params=params)
     motion = fit_segmented(fit)
     origin = method_origin(method)
     fit_time = time.perf_counter() - t0
     kwargs: dict[str, Any] = {"obs_cameras": list(cameras), "image_size": list(image_size)}
-    env = TaskGymEnv(task, obs_cameras=tuple(cameras), image_size=image_size)
     writer = RobomimicWriter(out, env_args(task, kwargs))
     reasons: dict[str, int] = {}
     succeeded = 0
+    run = functools.partial(
+        dataset_episode,
+        motion,
+        seed=seed,
+        cameras=tuple(cameras),
+        image_size=(image_size[0], image_size[1]),
+    )
+    episodes = map(run, range(n)) if executor is None else executor.map(run, range(n))
     try:
-        for i in range(n):
-            rng = np.random.default_rng(spawn_key(seed, task, method, "dataset", i))
-            situation = envs.sample_situations(task, 1, rng)[0]
-            plan, chosen = choose_dataset_plan(motion, task, situation, rng)
-            episode, info = replay_plan(env, plan, situation)
-            reason = info["reason"] or "success"
-            reasons[reason] = reasons.get(reason, 0) + 1
+        for i, (episode, attrs) in enumerate(episodes):
+            reasons[attrs["reason"]] = reasons.get(attrs["reason"], 0) + 1
             succeeded += int(episode.success)
             episode.attrs = {
-                "situation": situation.to_dict(),
-                "reason": reason,
-                "detail": info["detail"] or "",
+                **attrs,
                 "method": method,
                 "method_params": json.dumps(json_safe(dict(params)), sort_keys=True),
                 "method_import_path": origin.import_path,
                 "method_version": origin.version,
-                "index": i,
-                "seed": seed,
-                **{k: v for k, v in chosen.row_fields().items() if v is not None},
             }
             writer.add(episode)
             if progress is not None:
                 progress(i + 1, n, succeeded)
     finally:
         writer.close()
-        env.close()
+        if executor is None:
+            close_dataset_envs()
     return GenerationReport(
         task,
         method,
@@ -244,7 +291,12 @@ def export_demos(
     import fwmg
 
     writer = RobomimicWriter(
-        out, env_args(task, {"states": "q(7), gripper_width(1), object pose(7): recorded demos"})
+        out,
+        env_args(task, {}),
+        notes={
+            "states": "q (7), gripper width (1), object pose (7): recorded demos hold no "
+            "full MuJoCo state"
+        },
     )
     try:
         for path in files:

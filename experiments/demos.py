@@ -2,7 +2,15 @@
 
 Per task: 2 training demos, 4 validation demos (their situations are trials with ground truth)
 and a pool of demos for the "error vs number of demos" study, all recorded by the scripted
-expert and cached under ``<out>/demos/<task>/<set>/`` (``<set>-seed<N>`` for a seed N != 0).
+expert and cached in :func:`protocol_demo_root` (``<out>/demos``).
+
+**The demos layout**, the one every command writes and reads (docs/commands.md): a demos folder
+``DEMOS`` holds ``DEMOS/<task>/<set>/`` with ``index.json`` and one ``.npz`` per demo, ``<set>``
+one of train, validation, pool (``fwmg teleop`` saves into ``train``, its demos marked
+``teleop``). ``fwmg record --out DEMOS`` writes it, ``--demos DEMOS`` reads it (or a set folder
+``DEMOS/<task>/<set>`` itself), and ``evaluate``, ``paper``, ``render`` and ``dataset`` cache the
+protocol's demos in ``<out>/demos`` (``<out>/demos-seed<N>`` for ``--seed N`` != 0), which every
+``--demos`` takes as it is.
 """
 
 from __future__ import annotations
@@ -19,6 +27,17 @@ from fwmg import Demonstration
 
 DEMO_SETS = ("train", "validation", "pool")
 """The demo sets of a task, in recording order."""
+
+
+def demo_set_folder(root: str | Path, task: str, set_name: str) -> Path:
+    """``root/<task>/<set_name>``: where a demos folder keeps one task's demos of one set."""
+    return Path(root) / task / set_name
+
+
+def protocol_demo_root(out: str | Path, seed: int) -> Path:
+    """The demos folder in which a command with ``--out out --seed seed`` caches the protocol's
+    expert demos: ``out/demos`` (``out/demos-seed<N>`` for a seed N != 0: other demos)."""
+    return Path(out) / ("demos" if seed == 0 else f"demos-seed{seed}")
 
 
 @dataclass(frozen=True)
@@ -50,7 +69,8 @@ def record_protocol_demos(
     executor: Executor | None = None,
     progress: Callable[[str, int, int], None] | None = None,
 ) -> ProtocolDemos:
-    """Record (or reuse the cached) expert demos of ``task`` under ``demo_root/<task>/<set>``.
+    """Record (or reuse the cached) expert demos of ``task`` under ``demo_root/<task>/<set>``
+    (``demo_root`` is the demos folder of this ``seed``: :func:`protocol_demo_root`).
 
     With an executor, the sets are recorded concurrently (each set's demos are submitted to
     it from its own thread), so the workers never wait for a set to finish.
@@ -98,7 +118,7 @@ def record_demo_set(
     """Record (or reuse) one demo set of ``task``; return its files in set order."""
     from envs.recording import record_dataset
 
-    out = Path(demo_root) / task / (set_name if seed == 0 else f"{set_name}-seed{seed}")
+    out = demo_set_folder(demo_root, task, set_name)
     limit = pool_size if set_name == "pool" else None
     if limit is not None:
         # The pool is recorded in set order; only the missing head is recorded.

@@ -6,7 +6,8 @@ and settings, the seed,
 the segment layout (``SEGMENT_FRAMES``), the reference demos themselves (each demo file's bytes,
 base64, with its SHA-256), the transport model's weights, the package versions, and a SHA-256
 of all of it (``content_sha256``). Loading needs no demo files: it checks the checksum (a
-corrupted or edited file is refused), rebuilds the demos from the file and refits them
+corrupted or edited file is refused), refuses a model whose demo files, still at the paths it
+was fitted from (``demo_paths``), now differ from its demos, rebuilds the demos from the file and refits them
 deterministically, then checks that the refit's weights equal the saved ones (a different
 numpy / scipy giving a different fit is an error, not a silent change). Version-1 files (a
 recipe naming demo files by absolute path) are refused with a message to refit.
@@ -69,6 +70,7 @@ def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]
         "version": MODEL_VERSION,
         **spec.to_dict(),
         "demos": [Path(p).name for p in spec.demos],
+        "demo_paths": [str(Path(p).resolve()) for p in spec.demos],
         "demo_sha256": [sha256(p) for p in spec.demos],
         "demo_files": [base64.b64encode(Path(p).read_bytes()).decode() for p in spec.demos],
         "segment_frames": [list(f) for f in SEGMENT_FRAMES],
@@ -145,6 +147,7 @@ def load_fitted(path: str | Path) -> tuple[FitSpec, FittedMotion]:
     checked = _fit_spec(p, d)
     if not isinstance(d.get("demo_files"), list) or len(d["demo_files"]) != len(checked.demos):
         raise UsageError(f"{p}: not a complete model file: its embedded demos are missing.")
+    _check_named_demos(p, d)
     folder = Path(tempfile.mkdtemp(prefix="fwmg_model_"))
     files = []
     for name, digest, blob in zip(d["demos"], d["demo_sha256"], d["demo_files"]):
@@ -173,6 +176,21 @@ def load_fitted(path: str | Path) -> tuple[FitSpec, FittedMotion]:
                 f"{d.get('packages')}, now: {package_versions()})."
             )
     return spec, motion
+
+
+def _check_named_demos(p: Path, d: dict[str, Any]) -> None:
+    """Refuse a model whose demo files, still where it was fitted, now hold other demos: it
+    was made from other inputs (a moved model, whose files are gone, uses its embedded ones)."""
+    paths = d.get("demo_paths", [])
+    if not isinstance(paths, list) or len(paths) not in (0, len(d["demo_sha256"])):
+        raise UsageError(f"{p}: 'demo_paths' must list one path per demo.")
+    for path, digest in zip(paths, d["demo_sha256"]):
+        if Path(path).is_file() and sha256(path) != digest:
+            raise UsageError(
+                f"{p} was fitted on another version of {path} (its SHA-256 then: "
+                f"{digest[:12]}..., now: {sha256(path)[:12]}...): the demos changed since the "
+                "fit; fit again with `fwmg fit` on the demos as they are now."
+            )
 
 
 REQUIRED_FIELDS = ("task", "method", "demos", "demo_sha256", "seed")

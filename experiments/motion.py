@@ -20,10 +20,12 @@ from numpy.typing import NDArray
 
 import fwmg
 from experiments.demos import load_demonstrations
+from experiments.errors import MethodFailedError
 from experiments.segments import SEGMENT_FRAMES, segments, transport_segment
 from experiments.situations import SimSituationSampler
 from experiments.trial_spec import FitSpec, spawn_key
 from fwmg import Demonstration, Frame, Trajectory
+from fwmg.errors import FwmgError
 
 PAPER_METHODS = (
     "fwmg",
@@ -106,13 +108,26 @@ class FittedMotion:
 
 def fit_segmented(spec: FitSpec) -> FittedMotion:
     """Fit ``spec.method`` per segment on the demo files of ``spec`` (deterministic); the
-    methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos instead."""
+    methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos instead.
+
+    Raises:
+        MethodFailedError: the method's own ``fit`` raised (the project's errors about inputs
+            pass through).
+    """
     demos = load_demonstrations(spec.demos)
     if spec.method in WHOLE_DEMO_METHODS:
         method = make_method(spec.method, spec.task, spec.seed, (0, 1, 2), **dict(spec.params))
-        return FittedMotion(spec=spec, model=method.fit(demos), demos=demos)
-    factories = segment_factories(spec.method, spec.task, spec.seed, dict(spec.params))
-    model = fwmg.Segmented(factories, segment_frames=SEGMENT_FRAMES).fit(demos)
+    else:
+        factories = segment_factories(spec.method, spec.task, spec.seed, dict(spec.params))
+        method = fwmg.Segmented(factories, segment_frames=SEGMENT_FRAMES)
+    try:
+        model = method.fit(demos)
+    except FwmgError:
+        raise
+    except Exception as exc:
+        raise MethodFailedError(
+            f"fitting {spec.method} on {spec.task} failed: {type(exc).__name__}: {exc}"
+        ) from exc
     return FittedMotion(spec=spec, model=model, demos=demos)
 
 

@@ -29,10 +29,17 @@ from experiments.executors import make_process_pool
 from experiments.jdtw_tables import TABLE1_METHODS
 from experiments.method_params import Params
 from experiments.motion import PAPER_METHODS
-from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation, situation_label
+from experiments.pipeline import (
+    TRIALS_FILE,
+    check_fits,
+    evaluation_specs,
+    prepare_demos,
+    run_evaluation,
+    situation_label,
+)
 from experiments.plan_options import PlanOptions
 from experiments.report import CONFIG_FILE, TIMING_FILE, build_report
-from experiments.results import write_json_atomic
+from experiments.results import ResultsStore, write_json_atomic
 from experiments.revision import code_revision, dependency_versions
 from experiments.trial_spec import TrialSpec
 
@@ -156,7 +163,23 @@ def run_paper(
     progress: bool = True,
     max_trials: int | None = None,
 ) -> list[Path]:
-    """Regenerate the paper's tables, figures (and videos) into ``out``; return the files."""
+    """Regenerate the paper's tables, figures (and videos) into ``out``; return the files.
+
+    A second run on the same ``out`` is refused before any work (``ResultsLockedError``)."""
+    store = ResultsStore(out / TRIALS_FILE)
+    with store.lock():
+        return _run_paper(config, out, store, executor, jobs, progress, max_trials)
+
+
+def _run_paper(
+    config: PaperConfig,
+    out: Path,
+    store: ResultsStore,
+    executor: Executor | None,
+    jobs: int,
+    progress: bool,
+    max_trials: int | None,
+) -> list[Path]:
     timing: dict[str, float] = {}
     t_start = time.perf_counter()
     write_json_atomic(out / CONFIG_FILE, config.to_dict())
@@ -209,10 +232,17 @@ def run_paper(
                 config.method_params,
             )
         report = run_evaluation(
-            specs, out, executor=ex, jobs=jobs, max_trials=max_trials, progress=progress
+            specs,
+            out,
+            executor=ex,
+            jobs=jobs,
+            max_trials=max_trials,
+            progress=progress,
+            store=store,
         )
         timing["trials_s"] = time.perf_counter() - t0
         timing["trials"] = float(report.new)
+        check_fits(report)
 
         videos: list[Path] = []
         if config.video and report.remaining == 0:

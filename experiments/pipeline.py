@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.cliargs import resolve_demo_folder
-from experiments.demos import ProtocolDemos, record_protocol_demos
+from experiments.demos import ProtocolDemos, protocol_demo_root, record_protocol_demos
 from experiments.method_params import Params
 from experiments.plan_options import PlanOptions
 from experiments.results import ResultsStore, trial_key
@@ -50,7 +50,8 @@ def prepare_demos(
     progress: bool = True,
 ) -> ProtocolDemos:
     """The demo files of ``task``: training from ``demos_dir`` when given (validated), the rest
-    (and everything when it is not given) recorded by the scripted expert into ``out/demos``.
+    (and everything when it is not given) recorded by the scripted expert into
+    :func:`experiments.demos.protocol_demo_root` (``out/demos``).
 
     A ``demos_dir`` with ``<task>/validation`` or ``<task>/pool`` subfolders supplies those
     sets too.
@@ -66,7 +67,7 @@ def prepare_demos(
     recorded = (
         record_protocol_demos(
             task,
-            out / "demos",
+            protocol_demo_root(out, seed),
             seed,
             sets=missing,
             pool_size=pool_size,
@@ -130,18 +131,34 @@ def run_evaluation(
     max_trials: int | None = None,
     progress: bool = True,
     pipeline: Pipeline | None = None,
+    store: ResultsStore | None = None,
 ) -> RunReport:
-    """Run the trials not yet in ``out/trials.jsonl``."""
+    """Run the trials not yet in ``out/trials.jsonl`` (``store``: that file's store, when the
+    caller holds its lock already)."""
     return run_trials(
         specs,
         pipeline if pipeline is not None else SimPipeline(),
-        ResultsStore(out / TRIALS_FILE),
+        store if store is not None else ResultsStore(out / TRIALS_FILE),
         jobs=jobs,
         executor=executor,
         max_trials=max_trials,
         progress=progress,
         description="trials",
     )
+
+
+def check_fits(report: RunReport) -> None:
+    """Raise :class:`MethodFailedError` naming each (task, method) whose fit raised."""
+    from experiments.errors import MethodFailedError
+
+    errors = report.fit_errors()
+    if errors:
+        lines = "; ".join(f"{m} on {t}: {e}" for (t, m), e in sorted(errors.items()))
+        n = len(report.fit_failures)
+        raise MethodFailedError(
+            f"fitting failed, {lines} ({n} trial(s) not run; fix the method and rerun the same "
+            "command to run them)"
+        )
 
 
 def write_evaluation_tables(

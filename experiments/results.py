@@ -9,7 +9,9 @@ digest of the trial's inputs: training demo contents, method parameters and the 
 content), which is how a rerun skips exactly the work already done.
 
 A line that is not a valid row (a torn last line after a crash, or a corrupted one) is never
-deleted: :meth:`ResultsStore.repair` moves it to ``<name>.corrupt`` with its line number, warns
+deleted: :meth:`ResultsStore.repair` moves it to ``<name>.corrupt`` (one JSON object per line:
+file, line number, reason, and the line's ``text``, byte for byte: bytes that are not UTF-8
+come back with ``text.encode("utf-8", "surrogateescape")``), warns
 (:class:`CorruptRowWarning`) and the trial it held is rerun. One run at a time writes a store:
 :meth:`ResultsStore.lock` refuses a second one (:class:`ResultsLockedError`).
 """
@@ -115,6 +117,7 @@ class ResultsStore:
     ):
         self.path = Path(path)
         self.key = key
+        self._lock_depth = 0
 
     @property
     def corrupt_path(self) -> Path:
@@ -146,7 +149,7 @@ class ResultsStore:
                     self.key(row)
             except (ValueError, KeyError, TypeError) as exc:
                 reason = f"missing field {exc}" if isinstance(exc, KeyError) else str(exc)
-                bad.append(CorruptLine(number, raw.decode("utf-8", "replace"), reason[:200]))
+                bad.append(CorruptLine(number, _lossless_text(raw), reason[:200]))
                 continue
             rows.append(row)
         return rows, bad, bool(tail)
@@ -187,26 +190,54 @@ class ResultsStore:
     def lock(self) -> Iterator[None]:
         """Hold the store for one run; a second run on the same file is refused.
 
+        Re-entrant for this store object (a command takes it before any work, the runner
+        again); the lock file is removed when the outermost hold ends.
+
         Raises:
-            ResultsLockedError: another process holds the lock.
+            ResultsLockedError: another run (another process, or another store object on the
+                same file) holds the lock.
         """
+        if self._lock_depth:
+            self._lock_depth += 1
+            try:
+                yield
+            finally:
+                self._lock_depth -= 1
+            return
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o666)
+        fd = self._acquire_lock_file()
+        self._lock_depth = 1
         try:
+            yield
+        finally:
+            self._lock_depth = 0
+            with contextlib.suppress(FileNotFoundError):
+                self.lock_path.unlink()  # still holding it: a waiter re-checks the inode
+            os.close(fd)  # closing releases the flock
+
+    def _acquire_lock_file(self) -> int:
+        """The lock file opened and flocked, with this pid written in it."""
+        while True:
+            fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o666)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
                 holder = os.pread(fd, 64, 0).decode("ascii", "replace").strip() or "?"
+                os.close(fd)
                 raise ResultsLockedError(
                     f"{self.path} is being written by another fwmg run (pid {holder}); wait "
                     "for it to finish (then rerun this command to add what is missing) or "
                     "give another --out."
                 ) from None
-            os.ftruncate(fd, 0)
-            os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
-            yield
-        finally:
-            os.close(fd)  # closing releases the flock
+            try:
+                same = os.fstat(fd).st_ino == os.stat(self.lock_path).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                os.ftruncate(fd, 0)
+                os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+                return fd
+            os.close(fd)  # its holder removed it as we opened it: lock the new one
 
     def repair(self) -> list[CorruptLine]:
         """Move the lines that are not valid rows (and a torn last line) to
@@ -226,7 +257,7 @@ class ResultsStore:
             _, bad, torn = self._parse(data)
             if torn:
                 last = data.rfind(b"\n") + 1
-                tail = data[last:].decode("utf-8", "replace")
+                tail = _lossless_text(data[last:])
                 bad.append(
                     CorruptLine(data.count(b"\n") + 1, tail, "torn line (interrupted write)")
                 )
@@ -311,6 +342,12 @@ class ResultsStore:
                 return False
             fh.seek(-1, os.SEEK_END)
             return fh.read(1) != b"\n"
+
+
+def _lossless_text(raw: bytes) -> str:
+    """``raw`` as text that gives back exactly these bytes: bytes that are not UTF-8 become
+    lone surrogates (JSON ``\\udcXX``), ``text.encode("utf-8", "surrogateescape")`` undoes it."""
+    return raw.decode("utf-8", "surrogateescape")
 
 
 def _read_all(fd: int) -> bytes:

@@ -4,7 +4,9 @@ writer that files demos one by one (:class:`RobomimicWriter`).
 robomimic layout (robomimic.readthedocs.io, "Dataset Structure"), N samples per demo:
 
 * ``data`` attrs ``total`` (samples over the successful demos) and ``env_args`` (JSON:
-  ``env_name`` the Gymnasium id, ``type`` 2 = robomimic's gym env type, ``env_kwargs``).
+  ``env_name`` the Gymnasium id, ``type`` 2 = robomimic's gym env type, ``env_kwargs`` the
+  env constructor's arguments: ``gymnasium.make(env_name, **env_kwargs)`` rebuilds it), and
+  ``fwmg_notes`` (JSON: what the file's arrays hold, where a reader needs to know).
 * ``data/demo_<i>``: attrs ``num_samples`` = N, plus ``situation``, ``reason``, ``method``
   (JSON / strings); datasets ``obs/<key>`` (N, ...) and ``next_obs/<key>`` (the env's
   observation keys, images ``image_<camera>`` (N, H, W, 3) uint8 on request), ``actions``
@@ -75,10 +77,15 @@ class RobomimicWriter:
 
     Args:
         path: The ``.hdf5`` file (its folder is created; an existing file is replaced).
-        env_args: ``data.attrs["env_args"]`` (``env_name``, ``type``, ``env_kwargs``).
+        env_args: ``data.attrs["env_args"]`` (``env_name``, ``type``, ``env_kwargs``: exactly
+            the constructor's keyword arguments, ``gymnasium.make(env_name, **env_kwargs)``
+            rebuilds the env, as robomimic does).
+        notes: descriptions of the file's contents, JSON in ``data.attrs["fwmg_notes"]``.
     """
 
-    def __init__(self, path: str | Path, env_args: dict[str, Any]) -> None:
+    def __init__(
+        self, path: str | Path, env_args: dict[str, Any], notes: dict[str, str] | None = None
+    ) -> None:
         h5py = _h5py()
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -86,6 +93,8 @@ class RobomimicWriter:
         self.file = h5py.File(self._tmp, "w")
         self.data = self.file.create_group("data")
         self.data.attrs["env_args"] = json.dumps(env_args)
+        if notes:
+            self.data.attrs["fwmg_notes"] = json.dumps(notes)
         self.failed = self.file.create_group("failed")
         self.counts = {"data": 0, "failed": 0}
         self.total = 0

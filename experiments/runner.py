@@ -18,17 +18,18 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from tqdm import tqdm
 
-from experiments.errors import UsageError
+from experiments.errors import MethodFailedError, UsageError
 from experiments.executors import (
     DASK_CONNECT_TIMEOUT_S,
     DASK_PROTOCOLS,
@@ -74,7 +75,9 @@ WORKER_RETRIES = 2
 :data:`FAILURE_WORKER` row."""
 
 FAILURE_FIT = "fit_failed"
-"""Reason of a trial whose method could not be fitted."""
+"""Reason of a trial whose method raised while fitting: a bug in the method, not an outcome of
+the task. Such rows are not stored (a rerun after the fix runs them); :attr:`RunReport.fit_failures`
+holds them for the command to report."""
 FAILURE_EXCEPTION = "exception"
 """Reason of a trial that raised inside the pipeline (message in the row's ``error``)."""
 FAILURE_NAN = "nan"
@@ -98,6 +101,9 @@ def fit_model(pipeline: Pipeline, spec: FitSpec) -> Fitted:
             _MODEL_CACHE[key] = (pipeline.fit(spec), None, time.perf_counter() - t0)
         except UnknownMethodError:
             raise  # checked in the parent: this process cannot load it, no trial's failure
+        except MethodFailedError as exc:  # the method's own exception, as the method raised it
+            error = _error_text(exc.__cause__ or exc)
+            _MODEL_CACHE[key] = (None, error, time.perf_counter() - t0)
         except Exception as exc:
             _MODEL_CACHE[key] = (None, _error_text(exc), time.perf_counter() - t0)
     return _MODEL_CACHE[key]
@@ -167,13 +173,20 @@ class RunReport:
         rows: rows of every requested trial present in the store, sorted by key.
         new: number of trials run now.
         skipped: number already in the store.
-        remaining: requested trials still missing (non-zero after ``max_trials``).
+        remaining: requested trials still missing (non-zero after ``max_trials``, and for
+            the trials whose fit failed).
+        fit_failures: rows of the trials whose method raised while fitting (not stored).
     """
 
     rows: list[Row]
     new: int
     skipped: int
     remaining: int
+    fit_failures: list[Row] = field(default_factory=list)
+
+    def fit_errors(self) -> dict[tuple[str, str], str]:
+        """The error text of each (task, method) whose fit raised."""
+        return {(r["task"], r["method"]): str(r.get("error")) for r in self.fit_failures}
 
 
 def run_trials(
@@ -213,18 +226,24 @@ def run_trials(
             todo_now = todo[: max(0, max_trials)]
         else:
             todo_now = todo
+        if progress and not todo_now:
+            print(f"{description}: all {len(specs)} trials already done", file=sys.stderr)
         bar = tqdm(
             total=len(todo_now),
             desc=description,
             unit="trial",
-            disable=not progress,
+            disable=not progress or not todo_now,
             dynamic_ncols=True,
         )
         n_success = 0
+        fit_failures: list[Row] = []
 
         def record(row: Row) -> None:
             nonlocal n_success
-            store.append(row)
+            if row.get("reason") == FAILURE_FIT:
+                fit_failures.append(row)
+            else:
+                store.append(row)
             n_success += bool(row.get("success"))
             bar.update(1)
             bar.set_postfix(success=f"{n_success}/{bar.n}")
@@ -242,7 +261,11 @@ def run_trials(
         wanted = set(keys)
         rows = sort_rows(r for r in store.read() if trial_key(r) in wanted)
     return RunReport(
-        rows=rows, new=len(todo_now), skipped=skipped, remaining=len(specs) - len(rows)
+        rows=rows,
+        new=len(todo_now) - len(fit_failures),
+        skipped=skipped,
+        remaining=len(specs) - len(rows),
+        fit_failures=fit_failures,
     )
 
 

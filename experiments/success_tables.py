@@ -285,8 +285,10 @@ def write_paired_table(
     task_order: Sequence[str] = (),
     method_order: Sequence[str] = (),
 ) -> Path:
-    """Write ``<stem>.csv`` and ``<stem>.md`` of :func:`paired_tests`; return the .md path."""
-    records = paired_tests(rows, task_order=task_order, method_order=method_order)
+    """Write ``<stem>.csv`` and ``<stem>.md`` of :func:`paired_tests` (the .md says why when
+    there is nothing to pair); return the .md path."""
+    rows_list = list(rows)
+    records = paired_tests(rows_list, task_order=task_order, method_order=method_order)
     out = Path(out_dir)
     write_text_atomic(out / f"{stem}.csv", to_csv(records, PAIRED_COLUMNS))
     body = [
@@ -301,4 +303,24 @@ def write_paired_table(
         for r in records
     ]
     header = ["task", "plan rules", "methods", "successes", "only A / only B", "McNemar p"]
-    return write_text_atomic(out / f"{stem}.md", to_markdown(header, body))
+    text = to_markdown(header, body)
+    if not records:
+        text = nothing_to_pair(rows_list) + "\n"
+    return write_text_atomic(out / f"{stem}.md", text)
+
+
+def nothing_to_pair(rows: Sequence[Row], baseline: str = "fwmg") -> str:
+    """Why a paired table is empty: the methods that ran, and what a pair needs."""
+    methods = sorted({str(r["method"]) for r in rows})
+    ran = ", ".join(methods) if methods else "no method"
+    if baseline not in methods:
+        need = f"{baseline} did not run"
+    elif len(methods) == 1:
+        need = f"only {baseline} ran"
+    else:
+        need = "no other method ran on the same task, plan rules and situations"
+    return (
+        f"No paired tests: they compare {baseline} with each other method on the same "
+        f"situations, and {need} (methods here: {ran}). Run {baseline} and another method "
+        f"with the same --out, e.g. `--method {baseline},tpgmm`."
+    )

@@ -9,7 +9,7 @@ so that this stays a small part of the run.
 from __future__ import annotations
 
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, Future
 from pathlib import Path
 from typing import NamedTuple
@@ -46,6 +46,7 @@ def render_spec(
     fps: float = VIDEO_FPS,
     camera: str | None = None,
     n_key_frames: int = N_SHEET_FRAMES,
+    progress: Callable[[float, float], None] | None = None,
 ) -> RenderedTrial:
     """Re-run trial ``spec`` with rendering; write the MP4 to ``path`` and ``n_key_frames``
     PNG frames next to it. Runs in a worker.
@@ -53,6 +54,8 @@ def render_spec(
     Args:
         camera: the filming camera (``envs.render.camera_names``; default the first of
             ``envs.render.DEFAULT_CAMERAS``).
+        progress: ``envs.render.render_trial``'s (simulated time, expected end), in this
+            process only.
     """
     from envs.plan import Plan
     from envs.render import DEFAULT_CAMERAS, render_trial
@@ -77,6 +80,7 @@ def render_spec(
         cameras=(camera or DEFAULT_CAMERAS[0],),
         n_key_frames=n_key_frames,
         replanner=spec_replanner(motion, spec, chosen),
+        progress=progress,
     )
     return RenderedTrial(
         str(result.video),

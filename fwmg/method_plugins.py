@@ -14,7 +14,7 @@ from typing import Any
 
 from fwmg.errors import MethodImportError, UnknownMethodError
 from fwmg.method_protocol import Method
-from fwmg.method_registry import METHODS, LazyFactory, MethodSpec
+from fwmg.method_registry import METHODS, OPTIONAL_METHODS, LazyFactory, MethodSpec
 
 PLUGIN_GROUP = "fwmg.methods"
 """Entry-point group of methods in installed packages (name -> ``module:Class``)."""
@@ -147,6 +147,12 @@ def get_method_spec(name: str) -> MethodSpec:
     plugins = plugin_entry_points() if isinstance(name, str) else {}
     if name in plugins:
         return _load_entry_point(plugins[name])
+    if name in OPTIONAL_METHODS:
+        extra = OPTIONAL_METHODS[name]
+        raise UnknownMethodError(
+            f"method {name!r} needs the optional {extra!r} extra, which is not installed here: "
+            f"pip install 'fwmg[{extra}]' (or pip install -e '.[{extra}]' in a checkout)."
+        )
     raise UnknownMethodError(
         f"unknown method {name!r}; valid methods are {', '.join(method_names())}, or an import "
         "path package.module:ClassName of your own."

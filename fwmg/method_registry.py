@@ -61,6 +61,9 @@ def dmp_available() -> bool:
     )
 
 
+OPTIONAL_METHODS: dict[str, str] = {"dmp": "dmp"}
+"""Methods registered only when their optional extra is installed: name -> the extra."""
+
 METHODS: dict[str, MethodSpec] = {}
 """Registered methods by name; iterate it (or :func:`method_names`) rather than hard-coding."""
 

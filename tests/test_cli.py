@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from experiments.cli import EXIT_USAGE, main
+from experiments.cliargs import OUT_RULE
 from experiments.results import ResultsStore, without_timing
 
 TASK = "flower_in_vase"
@@ -22,7 +23,11 @@ def test_help_lists_common_options(command: str, capsys: pytest.CaptureFixture[s
         main([command, "--help"])
     assert exc.value.code == 0
     text = capsys.readouterr().out
-    assert "--seed" in text and "--out" in text
+    assert "--seed" in text
+    if command == "view":  # it writes nothing: no --out
+        assert "--out" not in text
+    else:
+        assert "--out" in text and " ".join(OUT_RULE.split()[:6]) in " ".join(text.split())
     if command in ("evaluate", "paper"):
         assert "--jobs" in text and "--scheduler" in text
 

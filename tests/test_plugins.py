@@ -303,7 +303,7 @@ def test_import_path_is_found_in_the_current_folder(monkeypatch: pytest.MonkeyPa
     monkeypatch.chdir(PLUGINS)
     try:
         assert cliargs.resolve_method(PLUGIN) == PLUGIN
-        assert sys.path[0] == str(PLUGINS)
+        assert sys.path[-1] == str(PLUGINS)  # last: a project's own envs/ never hides fwmg's
     finally:
         fwmg.method_plugins._LOADED.clear()
         sys.modules.pop("fwmg_replay_plugin", None)

@@ -163,15 +163,23 @@ def test_same_seed_same_rows_different_seed_different(tmp_path: Path) -> None:
 def test_exceptions_and_nan_become_failure_reasons(tmp_path: Path) -> None:
     specs = make_specs(methods=("good", "broken"))
     pipe = FakePipeline(raise_on=1, nan_on=2, fail_fit_method="broken")
-    report = run_trials(specs, pipe, ResultsStore(tmp_path / "t.jsonl"), progress=False)
-    assert report.remaining == 0
+    store = ResultsStore(tmp_path / "t.jsonl")
+    report = run_trials(specs, pipe, store, progress=False)
+    broken = [s for s in specs if s.method == "broken"]
+    assert report.remaining == len(broken)  # a fit that raised is a bug, not an outcome
     by = {(r["task"], r["method"], r["situation"]): r for r in report.rows}
     boom = by[("task_a", "good", 1)]
     assert not boom["success"] and boom["reason"] == FAILURE_EXCEPTION
     assert "boom in trial" in boom["error"]
     nan = by[("task_a", "good", 2)]
     assert not nan["success"] and nan["reason"] == FAILURE_NAN and nan["dtw"] is None
-    assert all(by[("task_b", "broken", i)]["reason"] == FAILURE_FIT for i in range(6))
+    failed = {(r["task"], r["method"], r["situation"]): r for r in report.fit_failures}
+    assert all(failed[("task_b", "broken", i)]["reason"] == FAILURE_FIT for i in range(6))
+    assert ("task_b", "broken") in report.fit_errors()
+    assert not any(r["method"] == "broken" for r in store.read())  # not stored: a rerun runs them
+    clear_model_cache()  # the fixed method, as a new run would load it
+    again = run_trials(specs, FakePipeline(), store, progress=False)
+    assert again.new == len(broken) and again.remaining == 0
 
 
 def test_model_fitted_once_per_process(tmp_path: Path) -> None:

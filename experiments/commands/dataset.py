@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import cast
 
 from experiments import cliargs
 from experiments.errors import UsageError
@@ -22,7 +23,14 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     p.add_argument("--task", required=True, help="task name (see `fwmg list`)")
     cliargs.add_method(p, default="fwmg")
-    p.add_argument("--n", type=int, required=True, help="number of situations to generate")
+    p.add_argument(
+        "--situations",
+        default=None,
+        metavar="N",
+        help="number of situations to generate, drawn in the task's ranges from --seed "
+        "(required; as `evaluate --situations N`)",
+    )
+    p.add_argument("--n", type=int, default=None, help=argparse.SUPPRESS)  # the older name
     p.add_argument(
         "--format",
         default="robomimic",
@@ -40,40 +48,83 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     p.add_argument("--image-size", type=int, default=84, help="image height = width (default 84)")
     cliargs.add_seed(p)
-    p.add_argument("--out", required=True, help="output .hdf5 file")
+    cliargs.add_out_file(p, ".hdf5")
+    cliargs.add_jobs(p)
     p.set_defaults(func=run)
 
 
+def situation_count(args: argparse.Namespace) -> int:
+    """``--situations N`` (or the older ``--n N``, with a note): a positive count."""
+    if args.n is not None:
+        if args.situations is not None:
+            raise UsageError("give --situations N only (--n is its older name).")
+        print("fwmg dataset: note: --n is now --situations N; --n still works.", file=sys.stderr)
+        value = str(args.n)
+    elif args.situations is None:
+        raise UsageError("give the number of situations to generate: --situations N.")
+    else:
+        value = args.situations
+    try:
+        n = int(value)
+    except ValueError:
+        raise UsageError(
+            f"--situations is a count of situations drawn in the task's ranges here, got "
+            f"{value!r} (stored sets such as random20 are for evaluate)."
+        ) from None
+    return cast(int, cliargs.positive(n, "--situations", allow_none=False))
+
+
 def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
     from experiments.datasets import check_format, generate_dataset, training_demos
+    from experiments.runner import make_process_pool
 
     task = cliargs.resolve_task(args.task)
     method = cliargs.resolve_method(args.method)
     params = cliargs.method_params(args)
     cliargs.check_method_params([method], params, task)
     check_format(args.format)
-    if args.n < 1:
-        raise UsageError(f"--n must be at least 1, got {args.n}.")
+    n = situation_count(args)
+    executor, jobs = cliargs.executor_from_args(args)
+    if args.demos is not None:
+        cliargs.resolve_demo_folder(args.demos, task)  # a bad folder fails before any output
     out = cliargs.writable_file(args.out)
     cameras = tuple(c for c in args.cameras.split(",") if c)
     demos = training_demos(task, args.demos, args.seed)
+    bar = tqdm(
+        total=n,
+        desc=f"{task} {method}",
+        unit="demo",
+        disable=not cliargs.progress_enabled(args),
+        dynamic_ncols=True,
+    )
 
     def progress(done: int, total: int, ok: int) -> None:
-        print(f"\r{task} {method}: {done}/{total} demos, {ok} successful", end="", file=sys.stderr)
+        bar.update(done - bar.n)
+        bar.set_postfix(success=f"{ok}/{done}")
 
-    report = generate_dataset(
-        task,
-        method,
-        demos,
-        args.n,
-        out,
-        seed=args.seed,
-        cameras=cameras,
-        image_size=(args.image_size, args.image_size),
-        progress=progress,
-        params=params,
-    )
-    print(file=sys.stderr)
+    own = executor is None and jobs > 1 and n > 1
+    if own:
+        executor = make_process_pool(min(jobs, n))
+    try:
+        report = generate_dataset(
+            task,
+            method,
+            demos,
+            n,
+            out,
+            seed=args.seed,
+            cameras=cameras,
+            image_size=(args.image_size, args.image_size),
+            progress=progress,
+            params=params,
+            executor=executor,
+        )
+    finally:
+        bar.close()
+        if own and executor is not None:
+            executor.shutdown(cancel_futures=True)
     print(
         f"{report.succeeded}/{report.attempted} successful ({100 * report.success_rate:.0f}%), "
         f"{report.seconds_per_100:.0f} s per 100 demos (fit {report.fit_time_s:.1f} s); "

@@ -5,9 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from typing import TYPE_CHECKING
 
 from experiments import cliargs, plan_args
 from experiments.errors import UsageError
+
+if TYPE_CHECKING:
+    from experiments.method_params import Params
+    from experiments.plan_options import PlanOptions
+    from experiments.results import ResultsStore
 
 CHART_FILE = "evaluation.png"
 """The success-rate chart written next to the tables."""
@@ -26,7 +32,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "test of fwmg against every other method on the same situations. --orientation and "
         "--reference take comma lists (every combination runs). Without --demos, the "
         "protocol's training and validation demos are recorded by the scripted expert and "
-        "cached in <out>/demos. --method also takes package.module:ClassName, a method of "
+        "cached in <out>/demos (<out>/demos-seed<N> for --seed N), a demos folder that every "
+        "--demos takes. --method also takes package.module:ClassName, a method of "
         "your own, with --method-param NAME=VALUE for its constructor.",
     )
     p.add_argument("--task", default="all", help="task name, comma list, or all (default all)")
@@ -44,23 +51,15 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     plan_args.add_plan_options(p, several=True, replan=True)
     plan_args.add_scenario(p)
     cliargs.add_seed(p)
-    cliargs.add_out(p, "results/evaluate")
+    cliargs.add_out_folder(p, "results/evaluate")
     cliargs.add_jobs(p)
     p.add_argument("--max-trials", type=int, default=None, help=argparse.SUPPRESS)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from experiments.pipeline import (
-        evaluation_specs,
-        prepare_demos,
-        run_evaluation,
-        write_evaluation_tables,
-        write_paired_tables,
-    )
-    from experiments.plots import plot_success_bars
-    from experiments.runner import make_process_pool, stop_executor
-    from experiments.tables import success_text
+    from experiments.pipeline import TRIALS_FILE
+    from experiments.results import ResultsStore
 
     tasks = cliargs.resolve_tasks(args.task)
     methods = cliargs.resolve_methods(args.method)
@@ -71,7 +70,58 @@ def run(args: argparse.Namespace) -> int:
     plan_options = plan_args.plan_options_list(args)  # bad rules fail before any recording
     if args.max_trials is not None and args.max_trials < 0:
         raise UsageError(f"--max-trials must be >= 0, got {args.max_trials}.")
+    if args.demos is not None:
+        for task in tasks:  # a bad demos folder fails before --out is made or locked
+            cliargs.resolve_demo_folder(args.demos, task)
     out = cliargs.writable_dir(args.out)
+    print(_what_runs(tasks, methods, which, len(plan_options), args), file=sys.stderr)
+    store = ResultsStore(out / TRIALS_FILE)
+    with store.lock():  # a busy --out is refused before any work
+        return _run(args, store, tasks, methods, params, which, plan_options)
+
+
+def _what_runs(
+    tasks: list[str], methods: list[str], which: str | int, variants: int, args: argparse.Namespace
+) -> str:
+    """What a run will do, said before it starts (a bare ``fwmg evaluate`` runs a lot)."""
+    from envs.sampling import situation_set
+
+    if isinstance(which, int):
+        per_task, named = which, f"sampled from --seed {args.seed}"
+    else:
+        per_task, named = len(situation_set(tasks[0], which)), which
+    n = len(tasks) * len(methods) * per_task * variants
+    rules = f" x {variants} plan-rule combinations" if variants > 1 else ""
+    return (
+        f"fwmg evaluate: {len(tasks)} task(s) ({', '.join(tasks)}) x {len(methods)} method(s) "
+        f"({', '.join(methods)}) x {per_task} situations ({named}){rules} = {n} trials into "
+        f"{args.out} (--task, --method and --situations choose)"
+    )
+
+
+def _run(
+    args: argparse.Namespace,
+    store: ResultsStore,
+    tasks: list[str],
+    methods: list[str],
+    params: Params,
+    which: str | int,
+    plan_options: list[PlanOptions],
+) -> int:
+    from experiments.demos import protocol_demo_root
+    from experiments.pipeline import (
+        check_fits,
+        evaluation_specs,
+        prepare_demos,
+        run_evaluation,
+        write_evaluation_tables,
+        write_paired_tables,
+    )
+    from experiments.plots import plot_success_bars
+    from experiments.runner import make_process_pool, stop_executor
+    from experiments.tables import success_text
+
+    out = store.path.parent
     executor, jobs = cliargs.executor_from_args(args)
     progress = cliargs.progress_enabled(args)
     t0 = time.perf_counter()
@@ -104,7 +154,13 @@ def run(args: argparse.Namespace) -> int:
                     plan_args.scenario(args),
                 )
         report = run_evaluation(
-            specs, out, executor=executor, jobs=jobs, max_trials=args.max_trials, progress=progress
+            specs,
+            out,
+            executor=executor,
+            jobs=jobs,
+            max_trials=args.max_trials,
+            progress=progress,
+            store=store,
         )
     except KeyboardInterrupt:
         if own:
@@ -113,6 +169,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if own and executor is not None:
             executor.shutdown(cancel_futures=True)
+    if not report.rows:
+        check_fits(report)  # nothing ran: no tables to write
     summaries = write_evaluation_tables(out, specs, task_order=tasks, method_order=methods)
     write_paired_tables(out, specs, task_order=tasks, method_order=methods)
     on = f"{which} sampled situations" if isinstance(which, int) else f"the {which} situations"
@@ -121,6 +179,10 @@ def run(args: argparse.Namespace) -> int:
     sys.stdout.write(success_text(summaries))
     written = ", ".join(str(out / f) for f in ("trials.jsonl", "evaluation.csv", "evaluation.md"))
     print(f"wrote {written}, {chart}, {out / 'paired.md'}")
+    if args.demos is None:
+        root = protocol_demo_root(out, args.seed)
+        print(f"demos recorded in {root} (every --demos takes it: fwmg fit --demos {root} ...)")
+    check_fits(report)
     return 0
 
 

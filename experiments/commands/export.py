@@ -19,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--task", required=True, help="task name (see `fwmg list`)")
     p.add_argument("--demos", required=True, help="folder of recorded demos")
     p.add_argument("--format", default="robomimic", help="dataset format: robomimic")
-    p.add_argument("--out", required=True, help="output .hdf5 file")
+    cliargs.add_out_file(p, ".hdf5")
     p.set_defaults(func=run)
 
 

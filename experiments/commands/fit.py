@@ -15,13 +15,17 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         description="Fit METHOD per segment (reach: start->source, transport: source->target) on "
         "the demos in --demos and save <out>/model.json, a portable model: method, parameters, "
         "settings, seed, segment layout, the demos themselves, the transport weights and the "
-        "package versions, with a checksum. `fwmg generate --model` needs only this file.",
+        "package versions, with a checksum. `fwmg generate --model` needs only this file. "
+        "Methods that can save themselves (fwmg) also get <out>/transport_<method>.npz: the "
+        "transport segment's model in the library's own format, for your own code without "
+        "this command line (fwmg.FrameWeightedGenerator.load(path)); model.json does not need "
+        "it. A model whose demo files change where they were is refused (fit again).",
     )
     p.add_argument("--task", required=True, help="task name")
     cliargs.add_method(p, required=True)
     p.add_argument("--demos", required=True, help="folder of training demos (index.json + .npz)")
     cliargs.add_seed(p)
-    cliargs.add_out(p, None, "output folder (default results/models/<task>_<method>)")
+    cliargs.add_out_folder(p, None, " (default results/models/<task>_<method>)")
     p.set_defaults(func=run)
 
 
@@ -39,4 +43,10 @@ def run(args: argparse.Namespace) -> int:
     spec = FitSpec(task=task, method=method, demos=tuple(files), seed=args.seed, params=params)
     path, _ = save_fitted(spec, out)
     print(f"fitted {method} on {len(files)} demos of {task}: {path}")
+    for transport in sorted(out.glob(f"transport_{method.replace(':', '.')}.npz")):
+        print(
+            f"  and {transport}: the transport segment's model alone, in the method's own "
+            "format (its class's load(path), e.g. fwmg.FrameWeightedGenerator.load), for your "
+            "own code; model.json does not need it"
+        )
     return 0

@@ -38,7 +38,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--plot", default=None, help="also write a 3-D plot to this PNG")
     plan_args.add_plan_options(p)
     cliargs.add_seed(p)
-    cliargs.add_out(p, "results/trajectory.npz", "output .npz file")
+    cliargs.add_out_file(p, ".npz", "results/trajectory.npz")
     p.set_defaults(func=run)
 
 

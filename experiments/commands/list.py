@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-METHOD_EXTRAS = {"dmp": "dmp"}
-"""Methods whose implementation needs an optional extra: ``pip install 'fwmg[<extra>]'``."""
-
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
@@ -39,8 +36,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {task:<20} gymnasium.make({envs.gym_id(task)!r})")
     print("methods:")
     available = set(fwmg.method_names())
-    for name in [*fwmg.method_names(), *(m for m in METHOD_EXTRAS if m not in available)]:
-        extra = METHOD_EXTRAS.get(name)
+    extras = fwmg.method_registry.OPTIONAL_METHODS
+    for name in [*fwmg.method_names(), *(m for m in extras if m not in available)]:
+        extra = extras.get(name)
         needs = f" [needs pip install 'fwmg[{extra}]']" if extra else ""
         missing = " (not installed)" if name not in available else ""
         try:

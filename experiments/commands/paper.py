@@ -66,7 +66,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     plan_args.add_plan_options(p)
     cliargs.add_seed(p)
-    cliargs.add_out(p, cliargs.DEFAULT_OUT)
+    cliargs.add_out_folder(p, cliargs.DEFAULT_OUT)
     cliargs.add_jobs(p)
     p.add_argument("--max-trials", type=int, default=None, help=argparse.SUPPRESS)
     p.set_defaults(func=run)

@@ -18,15 +18,21 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         description="Record the scripted expert's demonstrations of a task in simulation. "
         "train and validation use the fixed situation sets (2 and 4 demos); pool records 14 "
         "demos in situations sampled from --seed. Demo i uses the generator seeded "
-        "[seed, i]; a rerun keeps finished valid demos and records only the missing ones. "
+        "[seed, i]; they go to OUT/<task>/<set>/ (index.json + one .npz per demo). A rerun "
+        "keeps finished valid demos and records only the missing ones. "
         "--style direct (default) places every via-point in the task frames; base-avoiding "
         "adds a world-fixed detour around the robot's base (a third, hidden frame). Recording "
-        "into a folder that holds other tasks or sets adds to its index.json (they stay); the "
+        "into a folder that holds other demos adds to it (they stay); the "
         "same task and set with another --seed or --style is refused unless --overwrite.",
     )
     p.add_argument("--task", required=True, help="task name (roller_on_holder, flower_in_vase)")
     p.add_argument("--set", dest="set_name", required=True, choices=SETS, help="which demo set")
-    p.add_argument("--out", required=True, help="output directory (created if missing)")
+    cliargs.add_out_folder(
+        p,
+        None,
+        ", a demos folder: the demos go to FOLDER/<task>/<set>/, which every --demos reads",
+        required=True,
+    )
     p.add_argument("--seed", type=int, default=0, help="dataset seed (default 0)")
     p.add_argument(
         "--style",
@@ -49,12 +55,14 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 def run(args: argparse.Namespace) -> int:
     import envs
     from envs.recording import RecordingError, record_dataset
+    from experiments.demos import demo_set_folder
 
     if args.task not in envs.task_names():
         raise UsageError(f"unknown task {args.task!r}; valid tasks are {envs.task_names()}.")
     if args.limit is not None and args.limit < 0:
         raise UsageError(f"--limit must be >= 0, got {args.limit}.")
     cliargs.writable_dir(args.out)
+    folder = cliargs.writable_dir(demo_set_folder(args.out, args.task, args.set_name))
     executor, jobs = cliargs.executor_from_args(args)
     show = cliargs.progress_enabled(args)
 
@@ -66,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         entries = record_dataset(
             args.task,
             args.set_name,
-            args.out,
+            folder,
             args.seed,
             jobs=jobs,
             executor=executor,
@@ -81,5 +89,5 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--out {args.out!r} is not writable: {exc.strerror}.") from None
     if show:
         print(file=sys.stderr)
-    print(f"{len(entries)} demos in {args.out}")
+    print(f"{len(entries)} demos in {folder} (pass --demos {args.out} to the other commands)")
     return 0

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+from collections.abc import Callable, Iterator
 from concurrent.futures import Executor
 from pathlib import Path
 
@@ -47,7 +49,9 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     plan_args.add_plan_options(p, replan=True)
     plan_args.add_scenario(p)
     cliargs.add_seed(p)
-    cliargs.add_out(p, "results/videos/trial.mp4", "output .mp4 file")
+    cliargs.add_out_file(
+        p, ".mp4", "results/videos/trial.mp4", " (its PNG frames are written next to it)"
+    )
     cliargs.add_jobs(p)
     p.set_defaults(func=run)
 
@@ -108,6 +112,30 @@ def trial_spec_from_args(  # type: ignore[no-untyped-def]
     return specs[args.index]
 
 
+@contextlib.contextmanager
+def sim_time_bar(label: str, args: argparse.Namespace) -> Iterator[Callable[[float, float], None]]:
+    """A tqdm bar over the trial's simulated seconds (with its ETA), fed by the renderer."""
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=1.0,
+        desc=label,
+        unit="sim s",
+        disable=not cliargs.progress_enabled(args),
+        dynamic_ncols=True,
+        bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}]",
+    )
+
+    def update(t: float, end: float) -> None:
+        bar.total = max(end, t)
+        bar.update(t - bar.n)
+
+    try:
+        yield update
+    finally:
+        bar.close()
+
+
 def run(args: argparse.Namespace) -> int:
     import envs
     from envs.render import camera_names
@@ -130,7 +158,8 @@ def run(args: argparse.Namespace) -> int:
         )
     call = (str(Path(out)), width, height, args.fps, args.camera)
     if executor is None:  # one trial: run it here
-        rendered = render_spec(spec, *call)
+        with sim_time_bar(f"render {spec.task} {spec.method}", args) as progress:
+            rendered = render_spec(spec, *call, progress=progress)
     else:
         rendered = executor.submit(render_spec, spec, *call).result()
     outcome = "success" if rendered.success else f"failure ({rendered.reason})"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
+from experiments import cliargs
 from experiments.errors import UsageError
 
 if TYPE_CHECKING:
@@ -29,7 +30,12 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--task", default="flower_in_vase", help="task name (default flower_in_vase)")
-    p.add_argument("--out", default="demos/teleop", help="output directory (default demos/teleop)")
+    cliargs.add_out_folder(
+        p,
+        "demos",
+        ", a demos folder: the demos go to FOLDER/<task>/train/ (marked teleop), "
+        "which every --demos reads",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the situation sampler")
     p.add_argument(
         "--situation",
@@ -85,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
         run_headless,
         run_viewer,
     )
+    from experiments.demos import demo_set_folder
 
     if args.task not in envs.task_names():
         raise UsageError(f"unknown task {args.task!r}; valid tasks are {envs.task_names()}.")
@@ -95,11 +102,12 @@ def run(args: argparse.Namespace) -> int:
     except KeyScriptError as exc:
         raise UsageError(str(exc)) from None
     situation = _situation(args.task, args.situation)
+    folder = demo_set_folder(args.out, args.task, "train")
     log = None if args.log_events is None else EventLog(args.log_events)
 
     def make() -> TeleopController:
         controller = TeleopController(
-            args.task, args.out, seed=args.seed, situation=situation, on_event=log
+            args.task, folder, seed=args.seed, situation=situation, on_event=log
         )
         if presses is not None:
             controller.play(presses)

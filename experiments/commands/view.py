@@ -14,13 +14,14 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p = sub.add_parser(
         "view",
         help="replay a demo file or a trial in the interactive viewer",
-        description="Replay a recorded demo (--demo FILE) or a trial (--task, --method, "
+        description="Replay a recorded demo (`fwmg view FILE.npz`) or a trial (--task, --method, "
         "--situations, --index, as for `fwmg render`) in mujoco.viewer: the logged joint angles "
         "and object pose are played back at their recorded rate. Needs a display; use "
         "`fwmg render` for a headless video. --method also takes package.module:ClassName, with "
         "--method-param NAME=VALUE.",
     )
-    p.add_argument("--demo", default=None, help="demo .npz file to replay")
+    p.add_argument("demo_file", nargs="?", default=None, metavar="FILE", help="demo .npz to replay")
+    p.add_argument("--demo", default=None, help="the same, as an option")
     p.add_argument("--task", default=None, help="task name (trial replay)")
     cliargs.add_method(p)
     p.add_argument("--situations", default="random20", help="random20, validation, train or N")
@@ -35,7 +36,6 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     plan_args.add_plan_options(p)
     cliargs.add_seed(p)
-    cliargs.add_out(p, None, "unused (for a uniform interface)")
     p.set_defaults(func=run)
 
 
@@ -44,10 +44,22 @@ def has_display() -> bool:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.demo_file is not None:
+        if args.demo is not None and args.demo != args.demo_file:
+            raise UsageError("give the demo file once: FILE or --demo FILE.")
+        args.demo = args.demo_file
     if args.speed <= 0:
         raise UsageError(f"--speed must be positive, got {args.speed}.")
     if args.demo is None and (args.task is None or args.method is None):
-        raise UsageError("give --demo FILE, or --task and --method for a trial.")
+        raise UsageError("give a demo FILE, or --task and --method for a trial.")
+    record = None
+    if args.demo is not None:  # a bad file is named before the display is asked for
+        import fwmg
+
+        try:
+            record = fwmg.load_demo(args.demo)
+        except fwmg.DemoFileError as exc:
+            raise UsageError(str(exc)) from None
     if not has_display():
         raise UsageError(
             "fwmg view needs a display (DISPLAY or WAYLAND_DISPLAY is not set); on a headless "
@@ -55,13 +67,7 @@ def run(args: argparse.Namespace) -> int:
         )
     import envs
 
-    if args.demo is not None:
-        import fwmg
-
-        try:
-            record = fwmg.load_demo(args.demo)
-        except fwmg.DemoFileError as exc:
-            raise UsageError(str(exc)) from None
+    if record is not None:
         situation = envs.Situation.from_dict(record.metadata["situation"])
         task = record.metadata["task"]
         t, q, obj = record.time, record.joint_positions, record.object_poses

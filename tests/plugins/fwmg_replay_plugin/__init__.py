@@ -39,3 +39,15 @@ class NoFit:
 
     def generate(self, frames: Sequence[fwmg.Frame], rng: object = None) -> None:
         return None
+
+
+class BrokenFit:
+    """A method with a bug: its fit raises."""
+
+    def fit(self, demos: Sequence[fwmg.Demonstration]) -> BrokenFit:
+        raise RuntimeError(f"BrokenFit cannot learn from {len(demos)} demos")
+
+    def generate(
+        self, frames: Sequence[fwmg.Frame], rng: np.random.Generator | None = None
+    ) -> fwmg.Trajectory:
+        raise AssertionError("never fitted")
