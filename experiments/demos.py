@@ -116,7 +116,7 @@ def record_demo_set(
     progress: Callable[[str, int, int], None] | None = None,
 ) -> tuple[str, ...]:
     """Record (or reuse) one demo set of ``task``; return its files in set order."""
-    from envs.recording import record_dataset
+    from envs.expert.recording import record_dataset
 
     out = demo_set_folder(demo_root, task, set_name)
     limit = pool_size if set_name == "pool" else None

@@ -57,8 +57,8 @@ def render_spec(
         progress: ``envs.render.render_trial``'s (simulated time, expected end), in this
             process only.
     """
-    from envs.plan import Plan
     from envs.render import DEFAULT_CAMERAS, render_trial
+    from envs.sim.plan import Plan
 
     pipeline = SimPipeline()
     motion, error, _ = fit_model(pipeline, spec.fit)

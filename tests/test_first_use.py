@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import fwmg
-from experiments.cli import EXIT_USAGE, build_parser, main
+from experiments.cli.entry_point import EXIT_USAGE, build_parser, main
 from experiments.results import ResultsStore
 
 ROOT = Path(__file__).parent.parent
@@ -168,7 +168,7 @@ def test_spec_max_episode_steps_is_where_the_env_truncates() -> None:
     import gymnasium
 
     import envs
-    from envs.trial import TrialConfig
+    from envs.sim.trial import TrialConfig
 
     gymnasium.register_envs(envs)
     env = gymnasium.make("fwmg/FlowerInVase-v0", trial_config=TrialConfig(horizon_s=1.0))
@@ -303,7 +303,7 @@ def test_dataset_takes_situations_as_evaluate_does(
 
 
 def test_out_follows_one_rule_said_in_every_help(capsys: pytest.CaptureFixture[str]) -> None:
-    from experiments.cliargs import OUT_RULE
+    from experiments.cli.args import OUT_RULE
 
     files = {"generate", "dataset", "export", "render"}
     folders = {"evaluate", "fit", "paper", "record", "teleop"}
