@@ -160,7 +160,6 @@ def test_record_command_resumes_with_the_real_expert(tmp_path: Path) -> None:
     from envs.expert.recording import record_one
     from experiments.cli.entry_point import main
 
-    out = tmp_path / "train"
     args = [
         "record",
         "--task",
@@ -168,10 +167,11 @@ def test_record_command_resumes_with_the_real_expert(tmp_path: Path) -> None:
         "--set",
         "train",
         "--out",
-        str(out),
+        str(tmp_path),
         "--seed",
         "3",
     ]
+    out = tmp_path / "flower_in_vase" / "train"  # the demos layout: DEMOS/<task>/<set>
     assert main([*args, "--limit", "1"]) == 0  # interrupted after one demo
     first = out / "flower_in_vase_train_000.npz"
     before = first.read_bytes()

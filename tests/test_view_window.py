@@ -48,7 +48,7 @@ def _replay_in_a_window(args: list[str], log: Path) -> float:
 
 
 def test_view_replays_a_demo_in_a_window(train_demos: Path, tmp_path: Path) -> None:
-    demo = sorted(train_demos.glob("*.npz"))[0]
+    demo = sorted(train_demos.glob("*/train/*.npz"))[0]  # DEMOS/<task>/train/
     changed = _replay_in_a_window(["--demo", str(demo), "--speed", "4"], tmp_path / "view.log")
     assert changed > 0.002  # the window is alive: the replay moves the arm
 

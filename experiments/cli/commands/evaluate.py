@@ -12,7 +12,7 @@ from experiments.cli import plan_args
 from experiments.errors import UsageError
 
 if TYPE_CHECKING:
-    from experiments.method_params import Params
+    from experiments.cli.method_params import Params
     from experiments.plan_options import PlanOptions
     from experiments.results import ResultsStore
 
