@@ -177,10 +177,8 @@ def add_current_folder_to_path() -> None:
     (which copy this ``sys.path``), without letting a project's own ``envs/`` or
     ``experiments/`` there hide fwmg's: the folder that holds fwmg's packages is put first, and
     the current folder goes last, as a fallback."""
-    import experiments
-
     # fwmg, envs and experiments are installed side by side: their parent folder is one
-    root = str(Path(experiments.__file__).resolve().parent.parent)
+    root = str(Path(__file__).resolve().parents[2])  # <root>/experiments/cli/args.py
     if root in sys.path:
         sys.path.remove(root)
     sys.path.insert(0, root)
