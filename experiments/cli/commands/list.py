@@ -39,8 +39,9 @@ def run(args: argparse.Namespace) -> int:
     extras = fwmg.method_registry.OPTIONAL_METHODS
     for name in [*fwmg.method_names(), *(m for m in extras if m not in available)]:
         extra = extras.get(name)
-        needs = f" [needs pip install 'fwmg[{extra}]']" if extra else ""
-        missing = " (not installed)" if name not in available else ""
+        installed = name in available
+        needs = f" [extra {extra!r}]" if extra and installed else ""
+        missing = "" if installed else f" (not installed: pip install 'fwmg[{extra}]')"
         try:
             description = fwmg.get_method_spec(name).description if not missing else ""
         except fwmg.UnknownMethodError as exc:  # an installed entry point that does not load
