@@ -347,6 +347,19 @@ def test_a_method_without_its_extra_names_the_extra(
     assert code == EXIT_USAGE and "pip install 'fwmg[dmp]'" in err
 
 
+def test_list_says_installed_or_how_to_install_an_optional_method(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("movement_primitives", reason="needs the 'dmp' extra installed")
+    code, out, _ = run(["list"], capsys)
+    (line,) = [x for x in out.splitlines() if x.strip().startswith("dmp ")]
+    assert code == 0 and "[extra 'dmp']" in line and "not installed" not in line
+    monkeypatch.delitem(fwmg.method_registry.METHODS, "dmp", raising=False)
+    code, out, _ = run(["list"], capsys)
+    (line,) = [x for x in out.splitlines() if x.strip().startswith("dmp ")]
+    assert code == 0 and "(not installed: pip install 'fwmg[dmp]')" in line
+
+
 def test_an_unknown_flag_prints_the_subcommands_usage(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exc:
         main(["evaluate", "--no-such-flag", "3"])
