@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fwmg import ORIENTATION_RULES
+from fwmg.orientation_names import ORIENTATION_RULES
 
 REFERENCE_RULES = ("feasible", "nearest", "first")
 """Reference-demo rules of plans, the default first."""

@@ -11,12 +11,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from experiments.runner import spawn_key
-from fwmg import Frame
+from experiments.trial_spec import spawn_key
 
 if TYPE_CHECKING:
     from envs.situation import Situation
     from envs.task_env import TaskEnv
+    from fwmg import Frame
 
 SITUATION_SETS = ("random20", "validation", "train")
 """Named situation sets; an integer N means N situations sampled from the seed."""
@@ -31,6 +31,8 @@ def situation_from_dict(params: dict[str, Any]) -> Situation:
 
 def start_frame(env: TaskEnv) -> Frame:
     """The start frame (right TCP) of a freshly built or reset scene."""
+    from fwmg import Frame
+
     pos, quat = env.tcp_pose()
     return Frame.from_pose(pos, quat)
 

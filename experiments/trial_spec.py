@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -18,7 +18,9 @@ from experiments.identity import inputs_digest
 from experiments.results import Row, json_safe, trial_key
 from experiments.revision import dependency_versions
 from fwmg.errors import UnknownMethodError
-from fwmg.method_plugins import MethodOrigin
+
+if TYPE_CHECKING:
+    from fwmg.method_plugins import MethodOrigin
 
 
 @dataclass(frozen=True)

@@ -1,78 +1,176 @@
 """fwmg: frame-weighted motion generation, learning skills from few demonstrations.
 
-Pure numpy/scipy: nothing in this package imports MuJoCo.
+Pure numpy/scipy: nothing in this package imports MuJoCo. The names below are imported on first
+use (PEP 562), so ``import fwmg`` costs no more than numpy and a command line that only parses
+its arguments never loads scipy.optimize or numba.
 """
 
-from fwmg.ablations import FixedF2Generator, LinearF2Generator, SwitchF2Generator
-from fwmg.augment import AugmentedTPGMM, SituationSampler, perturbation_sampler
-from fwmg.demo_file import (
-    SCHEMA_VERSION,
-    DemoRecord,
-    load_demo,
-    load_demos,
-    save_demo,
-)
-from fwmg.dmp import DMPMethod
-from fwmg.dtw import DTWResult, dtw_distance, dtw_distance_and_gradient, dtw_path
-from fwmg.errors import (
-    DemoFileError,
-    FitError,
-    FwmgError,
-    InvalidDemonstrationError,
-    InvalidFrameError,
-    InvalidTrajectoryError,
-    MethodImportError,
-    ModelFileError,
-    NotFittedError,
-    SingleDemoWarning,
-    UnknownMethodError,
-)
-from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_on_grid, fit_relevance_weights
-from fwmg.frames import Frame
-from fwmg.framogen import FramogenDemos, load_framogen_demo, load_framogen_flower
-from fwmg.generator import FrameWeightedGenerator
-from fwmg.methods import (
-    METHODS,
-    PLUGIN_GROUP,
-    Method,
-    MethodOrigin,
-    MethodSpec,
-    ReferenceMethod,
-    get_method_spec,
-    load_method_path,
-    make_method,
-    method_names,
-    method_origin,
-    method_settings,
-    register_method,
-)
-from fwmg.orientation import (
-    ORIENTATION_MODES,
-    ORIENTATION_RULES,
-    OrientationMode,
-    OrientationRule,
-    blended_orientations,
-    frame_weighted_orientations,
-    orientation_rule,
-    slerp_orientations,
-)
-from fwmg.orientation_fit import LearnedOrientation, aligned_orientation_error
-from fwmg.preprocess import drop_close_points, resample_arc_length
-from fwmg.progress import progress_index
-from fwmg.reference import REFERENCE_RULES, check_reference_rule, situation_distance
-from fwmg.relevance import basis_centres, frame_relevances, progress_grid, rbf_basis
-from fwmg.segmentation import Segmented, gripper_events, split_at_gripper_events
-from fwmg.selection import Selection, cross_validation_scores, select_parameters
-from fwmg.synthetic import make_synthetic_demos, make_synthetic_frame_demos, synthetic_f2
-from fwmg.tpgmm import TPGMM, EMDiagnostics, TPGMMTuning
-from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD, Demonstration, Trajectory, gripper_closed
-from fwmg.transform import (
-    SituationChange,
-    situation_change,
-    situation_changes,
-    transform_trajectory,
-    transform_trajectory_frames,
-)
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+EXPORTS: dict[str, tuple[str, ...]] = {
+    "fwmg.ablations": ("FixedF2Generator", "LinearF2Generator", "SwitchF2Generator"),
+    "fwmg.augment": ("AugmentedTPGMM", "SituationSampler", "perturbation_sampler"),
+    "fwmg.demo_file": ("SCHEMA_VERSION", "DemoRecord", "load_demo", "load_demos", "save_demo"),
+    "fwmg.dmp": ("DMPMethod",),
+    "fwmg.dtw": ("DTWResult", "dtw_distance", "dtw_distance_and_gradient", "dtw_path"),
+    "fwmg.errors": (
+        "DemoFileError",
+        "FitError",
+        "FwmgError",
+        "InvalidDemonstrationError",
+        "InvalidFrameError",
+        "InvalidTrajectoryError",
+        "MethodImportError",
+        "ModelFileError",
+        "NotFittedError",
+        "SingleDemoWarning",
+        "UnknownMethodError",
+    ),
+    "fwmg.fit": ("FitDiagnostics", "PairwiseObjective", "fit_on_grid", "fit_relevance_weights"),
+    "fwmg.frames": ("Frame",),
+    "fwmg.framogen": ("FramogenDemos", "load_framogen_demo", "load_framogen_flower"),
+    "fwmg.generator": ("FrameWeightedGenerator",),
+    "fwmg.methods": (
+        "METHODS",
+        "PLUGIN_GROUP",
+        "Method",
+        "MethodOrigin",
+        "MethodSpec",
+        "ReferenceMethod",
+        "get_method_spec",
+        "load_method_path",
+        "make_method",
+        "method_names",
+        "method_origin",
+        "method_settings",
+        "register_method",
+    ),
+    "fwmg.orientation": (
+        "ORIENTATION_MODES",
+        "OrientationMode",
+        "OrientationRule",
+        "blended_orientations",
+        "frame_weighted_orientations",
+        "orientation_rule",
+        "slerp_orientations",
+    ),
+    "fwmg.orientation_names": ("ORIENTATION_RULES",),
+    "fwmg.orientation_fit": ("LearnedOrientation", "aligned_orientation_error"),
+    "fwmg.preprocess": ("drop_close_points", "resample_arc_length"),
+    "fwmg.progress": ("progress_index",),
+    "fwmg.reference": ("REFERENCE_RULES", "check_reference_rule", "situation_distance"),
+    "fwmg.relevance": ("basis_centres", "frame_relevances", "progress_grid", "rbf_basis"),
+    "fwmg.segmentation": ("Segmented", "gripper_events", "split_at_gripper_events"),
+    "fwmg.selection": ("Selection", "cross_validation_scores", "select_parameters"),
+    "fwmg.synthetic": ("make_synthetic_demos", "make_synthetic_frame_demos", "synthetic_f2"),
+    "fwmg.tpgmm": ("TPGMM", "EMDiagnostics", "TPGMMTuning"),
+    "fwmg.trajectory": (
+        "GRIPPER_CLOSED_THRESHOLD",
+        "Demonstration",
+        "Trajectory",
+        "gripper_closed",
+    ),
+    "fwmg.transform": (
+        "SituationChange",
+        "situation_change",
+        "situation_changes",
+        "transform_trajectory",
+        "transform_trajectory_frames",
+    ),
+}
+"""The public names, by the module that defines them (the imports under TYPE_CHECKING repeat
+them for type checkers; a test keeps the two equal)."""
+
+_MODULE_OF = {name: module for module, names in EXPORTS.items() for name in names}
+
+
+def __getattr__(name: str) -> Any:
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module 'fwmg' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_MODULE_OF})
+
+
+if TYPE_CHECKING:
+    from fwmg.ablations import FixedF2Generator, LinearF2Generator, SwitchF2Generator
+    from fwmg.augment import AugmentedTPGMM, SituationSampler, perturbation_sampler
+    from fwmg.demo_file import (
+        SCHEMA_VERSION,
+        DemoRecord,
+        load_demo,
+        load_demos,
+        save_demo,
+    )
+    from fwmg.dmp import DMPMethod
+    from fwmg.dtw import DTWResult, dtw_distance, dtw_distance_and_gradient, dtw_path
+    from fwmg.errors import (
+        DemoFileError,
+        FitError,
+        FwmgError,
+        InvalidDemonstrationError,
+        InvalidFrameError,
+        InvalidTrajectoryError,
+        MethodImportError,
+        ModelFileError,
+        NotFittedError,
+        SingleDemoWarning,
+        UnknownMethodError,
+    )
+    from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_on_grid, fit_relevance_weights
+    from fwmg.frames import Frame
+    from fwmg.framogen import FramogenDemos, load_framogen_demo, load_framogen_flower
+    from fwmg.generator import FrameWeightedGenerator
+    from fwmg.methods import (
+        METHODS,
+        PLUGIN_GROUP,
+        Method,
+        MethodOrigin,
+        MethodSpec,
+        ReferenceMethod,
+        get_method_spec,
+        load_method_path,
+        make_method,
+        method_names,
+        method_origin,
+        method_settings,
+        register_method,
+    )
+    from fwmg.orientation import (
+        ORIENTATION_MODES,
+        OrientationMode,
+        OrientationRule,
+        blended_orientations,
+        frame_weighted_orientations,
+        orientation_rule,
+        slerp_orientations,
+    )
+    from fwmg.orientation_fit import LearnedOrientation, aligned_orientation_error
+    from fwmg.orientation_names import ORIENTATION_RULES
+    from fwmg.preprocess import drop_close_points, resample_arc_length
+    from fwmg.progress import progress_index
+    from fwmg.reference import REFERENCE_RULES, check_reference_rule, situation_distance
+    from fwmg.relevance import basis_centres, frame_relevances, progress_grid, rbf_basis
+    from fwmg.segmentation import Segmented, gripper_events, split_at_gripper_events
+    from fwmg.selection import Selection, cross_validation_scores, select_parameters
+    from fwmg.synthetic import make_synthetic_demos, make_synthetic_frame_demos, synthetic_f2
+    from fwmg.tpgmm import TPGMM, EMDiagnostics, TPGMMTuning
+    from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD, Demonstration, Trajectory, gripper_closed
+    from fwmg.transform import (
+        SituationChange,
+        situation_change,
+        situation_changes,
+        transform_trajectory,
+        transform_trajectory_frames,
+    )
 
 __all__ = [
     "GRIPPER_CLOSED_THRESHOLD",

@@ -30,6 +30,7 @@ from scipy.spatial.transform import Rotation
 
 from fwmg.errors import FwmgError, InvalidTrajectoryError
 from fwmg.frames import Frame
+from fwmg.orientation_names import ORIENTATION_RULES as ORIENTATION_RULES  # re-exported
 from fwmg.progress import progress_index
 from fwmg.quaternion import continuous, wxyz_from_rotations
 from fwmg.quaternion import quaternion_multiply as quaternion_multiply  # re-exported
@@ -298,20 +299,6 @@ _RULES = {
         OrientationRule("learned", _learned_rule),
     )
 }
-
-ORIENTATION_RULES: tuple[str, ...] = tuple(_RULES)
-"""Orientation rules of generated motions, the default (``paced-slerp``) first.
-
-Every rule slerps from ``Â1 A1^T R_0`` to ``Â2 A2^T R_end`` (:func:`slerp_orientations`) of
-a reference segment demo; they differ in the schedule: ``slerp`` at the generated path's
-progress index ``d`` (the paper's), ``paced-slerp`` at the reference's rotation profile at the
-same progress (:func:`rotation_profile`: the hand turns when, along the path, the demonstrator
-turned, e.g. not during a straight insertion), ``authors`` by sample index
-(:func:`authors_schedule`). ``method`` keeps what the method generated (``slerp`` where it
-generated none). ``learned`` blends the frames' rigid predictions of the reference's
-orientation at the same progress ``d`` with relevances fitted on the demos' orientations
-(:class:`fwmg.LearnedOrientation`).
-"""
 
 
 def orientation_rule(name: str) -> OrientationRule:

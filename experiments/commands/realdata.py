@@ -25,14 +25,15 @@ import json
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 import fwmg
 from experiments.errors import UsageError
-from fwmg import Demonstration, Frame, Trajectory
-from fwmg.framogen import TRAINING_DEMOS, VALIDATION_DEMOS
+
+if TYPE_CHECKING:
+    from fwmg import Demonstration, Frame, Trajectory
 
 ANCHORS = {
     "fwmg first training": 0.0107,
@@ -47,7 +48,7 @@ AUTHORS_F2 = {0.2: 0.00, 0.4: 0.19, 0.6: 0.62, 0.8: 0.95, 1.0: 0.97}
 
 F2_PROGRESS = tuple(round(0.1 * i, 1) for i in range(11))
 
-Generate = Callable[[Sequence[Frame], int], Trajectory]
+Generate = Callable[[Sequence["Frame"], int], "Trajectory"]
 """``generate(frames, index)``: a method's motion for a situation, the ``index``-th trial."""
 
 
@@ -168,6 +169,8 @@ def _tpgmm_row(
 
 def evaluate(train: list[Demonstration], val: list[Demonstration], seed: int) -> dict[str, Any]:
     """Every figure ``fwmg realdata`` prints, as a JSON-serialisable dict."""
+    from fwmg.framogen import TRAINING_DEMOS, VALIDATION_DEMOS
+
     start = time.perf_counter()
     # make_method returns the Method protocol; "fwmg" is the frame-weighted generator, whose
     # diagnostics fit sets.

@@ -11,10 +11,18 @@ if TYPE_CHECKING:
     from envs.situation import Situation
 
 
-def _epilog() -> str:
-    from envs.teleop import KEY_SCRIPT_FORMAT, key_map_text
+KEYS_EPILOG = "keys: (the key map and the key script format)"
+"""The epilog's placeholder, replaced by the key map when the help is printed (the key map lives
+in ``envs``, which loads MuJoCo: not worth it for a parser that may never print it)."""
 
-    return "keys:\n" + key_map_text() + "\n\n" + KEY_SCRIPT_FORMAT
+
+class _KeyMapHelpFormatter(argparse.RawDescriptionHelpFormatter):
+    def add_text(self, text: str | None) -> None:
+        if text == KEYS_EPILOG:
+            from envs.teleop import KEY_SCRIPT_FORMAT, key_map_text
+
+            text = "keys:\n" + key_map_text() + "\n\n" + KEY_SCRIPT_FORMAT
+        super().add_text(text)
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -25,8 +33,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "target with the keys below (or drag it with the mouse), record, and save demos in the "
         "same file format as `fwmg record` (one .npz per demo plus index.json). Needs a display "
         "(or --headless with --keys).",
-        epilog=_epilog(),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=KEYS_EPILOG,
+        formatter_class=_KeyMapHelpFormatter,
     )
     p.add_argument("--task", default="flower_in_vase", help="task name (default flower_in_vase)")
     p.add_argument("--out", default="demos/teleop", help="output directory (default demos/teleop)")

@@ -1,0 +1,93 @@
+"""The command line answers at once: parsing arguments loads neither MuJoCo, matplotlib, numba
+nor the methods, and ``import fwmg`` defers every name to its first use."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import fwmg
+
+HEAVY = ("mujoco", "matplotlib", "numba", "scipy.optimize", "scipy.spatial", "envs", "gymnasium")
+"""What a command line that only parses its arguments must not import."""
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _imported_after(code: str) -> list[str]:
+    probe = f"{code}\nimport sys\nprint(sorted(m for m in {HEAVY!r} if m in sys.modules))\n"
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, cwd=ROOT
+    )
+    return list(ast.literal_eval(out.stdout.strip().splitlines()[-1]))
+
+
+def test_importing_the_cli_imports_nothing_heavy() -> None:
+    assert _imported_after("import experiments.cli") == []
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["--version"], ["--help"], ["evaluate", "--jobs", "x"], ["paper", "--help"], ["list", "x"]],
+)
+def test_parsing_arguments_imports_nothing_heavy(argv: list[str]) -> None:
+    code = (
+        "import contextlib, io\n"
+        "from experiments.cli import build_parser\n"
+        "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
+        "    try:\n"
+        f"        build_parser().parse_args({argv!r})\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+    )
+    assert _imported_after(code) == []
+
+
+def test_the_teleop_help_still_prints_the_key_map() -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "experiments.cli", "teleop", "--help"],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+    )
+    assert "key script (--keys FILE)" in out.stdout
+    assert "keys: (the key map" not in out.stdout
+
+
+def test_import_fwmg_is_lazy() -> None:
+    assert _imported_after("import fwmg") == []
+    assert _imported_after("import fwmg; fwmg.ORIENTATION_RULES; fwmg.FitError") == []
+
+
+def _type_checking_imports() -> dict[str, tuple[str, ...]]:
+    tree = ast.parse((ROOT / "fwmg" / "__init__.py").read_text())
+    block = next(n for n in tree.body if isinstance(n, ast.If))
+    imports: dict[str, tuple[str, ...]] = {}
+    for node in block.body:
+        assert isinstance(node, ast.ImportFrom) and node.module is not None
+        imports[node.module] = imports.get(node.module, ()) + tuple(a.name for a in node.names)
+    return imports
+
+
+def test_the_lazy_names_are_the_type_checked_ones_and_all_resolve() -> None:
+    assert _type_checking_imports() == fwmg.EXPORTS
+    names = [name for names in fwmg.EXPORTS.values() for name in names]
+    assert sorted(names) == sorted(fwmg.__all__)
+    for module, module_names in fwmg.EXPORTS.items():
+        defining = sys.modules.get(module) or __import__(module, fromlist=["_"])
+        for name in module_names:
+            assert getattr(fwmg, name) is getattr(defining, name)
+    assert set(fwmg.__all__) <= set(dir(fwmg))
+    with pytest.raises(AttributeError, match="no attribute 'nonexistent'"):
+        _ = fwmg.nonexistent  # type: ignore[attr-defined]
+
+
+def test_the_orientation_rule_names_name_the_rules() -> None:
+    from fwmg.orientation import _RULES
+
+    assert tuple(_RULES) == fwmg.ORIENTATION_RULES
