@@ -43,6 +43,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from envs import scene
+from envs.camera_renderer import CameraRenderer
 from envs.episode import Episode
 from envs.errors import EnvsError
 from envs.plan import Plan
@@ -146,7 +147,7 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         self.image_size = (int(image_size[0]), int(image_size[1]))
         self.render_camera = render_camera
         self.render_size = (int(render_size[0]), int(render_size[1]))
-        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._cameras = CameraRenderer()
 
         # A scene to read the layout from (joint limits, cameras); reset builds the real one.
         probe = make(task, situation_set(task, "train")[0])
@@ -215,7 +216,6 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         if self.task_env is not None and situation == self.situation:
             self.task_env.reset()
         else:
-            self._close_renderers()
             self.task_env = make(self.task, situation)
         self.situation = situation
         capacity = math.floor(self.horizon_s / self.control_config.control_dt + 1e-9)
@@ -326,30 +326,17 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         }
 
     def _image(self, camera: str, size: tuple[int, int]) -> NDArray[np.uint8]:
-        from envs.render import _ensure_headless_gl
-
         env = self.task_env
         assert env is not None
-        renderer = self._renderers.get(size)
-        if renderer is None:
-            _ensure_headless_gl()
-            renderer = mujoco.Renderer(env.model, height=size[0], width=size[1])
-            self._renderers[size] = renderer
-        renderer.update_scene(env.data, camera=camera)
-        return np.asarray(renderer.render(), dtype=np.uint8)
+        return self._cameras.image(env.model, env.data, camera, size)
 
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode != "rgb_array" or self.task_env is None:
             return None
         return self._image(self.render_camera, self.render_size)
 
-    def _close_renderers(self) -> None:
-        for renderer in self._renderers.values():
-            renderer.close()
-        self._renderers.clear()
-
     def close(self) -> None:
-        self._close_renderers()
+        self._cameras.close()
 
     # -- plans as actions -----------------------------------------------------------------------
 

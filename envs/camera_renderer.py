@@ -1,0 +1,127 @@
+"""Camera images of a changing scene from one ``mujoco.Renderer`` per image size.
+
+A Gymnasium env builds a new ``MjModel`` at every reset to a new situation (the objects' poses
+are part of the scene), but every situation of a task has the same meshes, textures and lights.
+Making a renderer costs seconds on software EGL (the GL context, the offscreen buffers, the
+shadow map), so :class:`CameraRenderer` makes one per image size, once, and rebinds it to each
+new model (a new ``MjvScene``, the same GL context and uploaded assets). Images are rendered
+``fast``: no shadows, reflections or multisampling (about 10x cheaper on software EGL, the same
+trade ``envs.render.render_trial`` makes for videos), and observation-sized images (at most
+:data:`SMALL_IMAGE_PX` a side) with coarser primitives: the scene is made of capsules, boxes and
+cylinders, whose triangles, not pixels, are what software EGL spends its time on at 84x84.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+FAST_TESSELLATION = (6, 3, 1)
+"""``vis.quality`` (numslices, numstacks, numquads) of fast observation-sized images (MuJoCo's
+default: 28, 16, 4): 16x fewer triangles; at 84x84 the mean difference is 4 grey levels, along
+curved edges (a 6-sided capsule is about 3 pixels a side there)."""
+
+SMALL_IMAGE_PX = 128
+"""Largest side, px, of an image rendered with :data:`FAST_TESSELLATION` (larger ones, e.g. a
+640x480 ``render()``, keep MuJoCo's tessellation)."""
+
+
+def _render_model(model: mujoco.MjModel, size: tuple[int, int], fast: bool) -> mujoco.MjModel:
+    """A copy of ``model`` with the visual settings of the images (the physics model keeps its
+    own): an offscreen buffer of the image size, and the fast quality settings."""
+    render_model = copy.copy(model)
+    render_model.vis.global_.offheight = max(size[0], 1)
+    render_model.vis.global_.offwidth = max(size[1], 1)
+    if fast:
+        quality = render_model.vis.quality
+        quality.offsamples = 0
+        quality.shadowsize = 0
+        if max(size) <= SMALL_IMAGE_PX:
+            quality.numslices, quality.numstacks, quality.numquads = FAST_TESSELLATION
+    return render_model
+
+
+def _assets(model: mujoco.MjModel) -> tuple[bytes, ...]:
+    """What a GL context holds of a model: textures, meshes, height fields, skins, visual
+    settings; two models with equal assets can share a renderer."""
+    arrays = (
+        model.tex_data,
+        model.tex_width,
+        model.tex_height,
+        model.mesh_vert,
+        model.mesh_face,
+        model.hfield_data,
+        model.skin_vert,
+    )
+    return (*(np.ascontiguousarray(a).tobytes() for a in arrays), str(model.vis.quality).encode())
+
+
+class _ReboundRenderer(mujoco.Renderer):
+    """A ``mujoco.Renderer`` that can move to another model with the same assets."""
+
+    def rebind(self, model: mujoco.MjModel) -> None:
+        # The renderer's model and scene are the only model-bound state besides the GL context
+        # (built from the assets, which are equal): test_camera_renderer checks the images are
+        # bit-identical to a fresh renderer's.
+        self._model = model
+        self._scene = mujoco.MjvScene(model=model, maxgeom=self.scene.maxgeom)
+
+
+class CameraRenderer:
+    """RGB images of named cameras; one renderer per image size, reused across models.
+
+    Args:
+        fast: no shadows, reflections or multisampling, coarser primitives (see the module).
+    """
+
+    def __init__(self, fast: bool = True) -> None:
+        self.fast = fast
+        self._renderers: dict[tuple[int, int], _ReboundRenderer] = {}
+        self._assets: dict[tuple[int, int], tuple[bytes, ...]] = {}
+        self._models: dict[tuple[int, int], tuple[mujoco.MjModel, mujoco.MjModel]] = {}
+        self.renderers_made = 0
+        """How many renderers this object has made (one per image size unless assets change)."""
+
+    def image(
+        self, model: mujoco.MjModel, data: mujoco.MjData, camera: str, size: tuple[int, int]
+    ) -> NDArray[np.uint8]:
+        """(H, W, 3) uint8 image of ``camera`` in ``data`` (of ``model``); ``size`` is (H, W)."""
+        renderer = self._renderer(model, size)
+        renderer.update_scene(data, camera=camera)
+        if self.fast:
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        return np.asarray(renderer.render(), dtype=np.uint8)
+
+    def _renderer(self, model: mujoco.MjModel, size: tuple[int, int]) -> _ReboundRenderer:
+        bound = self._models.get(size)
+        if bound is not None and bound[0] is model:
+            return self._renderers[size]
+        render_model = _render_model(model, size, self.fast)
+        assets = _assets(render_model)
+        renderer = self._renderers.get(size)
+        if renderer is not None and self._assets[size] == assets:
+            renderer.rebind(render_model)
+        else:
+            from envs.render import _ensure_headless_gl
+
+            if renderer is not None:
+                renderer.close()
+            _ensure_headless_gl()
+            renderer = _ReboundRenderer(render_model, height=size[0], width=size[1])
+            self._renderers[size] = renderer
+            self._assets[size] = assets
+            self.renderers_made += 1
+        self._models[size] = (model, render_model)
+        return renderer
+
+    def close(self) -> None:
+        """Free every renderer (and its GL context)."""
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
+        self._assets.clear()
+        self._models.clear()
