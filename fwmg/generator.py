@@ -54,6 +54,7 @@ from fwmg.relevance import (
     DEFAULT_N_BASIS,
     DEFAULT_SPREAD,
     _check_basis_parameters,
+    bound_relevances,
     frame_relevances,
     rbf_basis,
 )
@@ -241,7 +242,8 @@ class FrameWeightedGenerator:
             )
         d_arr = np.clip(d_arr, 0.0, 1.0)
         values = rbf_basis(d_arr.ravel(), self.n_basis, self.spread) @ _as_rows(self.w)[0]
-        return np.asarray(values.reshape(d_arr.shape))
+        # In [0, 1] between the constraint grid's points too (fwmg.relevance).
+        return np.asarray(np.clip(values, 0.0, 1.0).reshape(d_arr.shape))
 
     def weights(self, d: ArrayLike) -> NDArray[np.float64]:
         """Deprecated name of :meth:`f2_relevance` (``f2(d)``, not the basis weights ``w``)."""
@@ -268,7 +270,8 @@ class FrameWeightedGenerator:
             return np.stack([1.0 - f2, f2], axis=1)
         if self.w is None:
             raise NotFittedError("FrameWeightedGenerator.relevance needs fit(demos) first.")
-        return frame_relevances(rbf_basis(d_arr, self.n_basis, self.spread), _as_rows(self.w))
+        basis = rbf_basis(d_arr, self.n_basis, self.spread)
+        return bound_relevances(frame_relevances(basis, _as_rows(self.w)))
 
     # -- generation ----------------------------------------------------------------------
 

@@ -58,7 +58,13 @@ from fwmg.frames import Frame
 from fwmg.orientation import blended_orientations
 from fwmg.progress import progress_index
 from fwmg.quaternion import rotations_from_wxyz, rotations_to_wxyz
-from fwmg.relevance import DEFAULT_N_BASIS, DEFAULT_SPREAD, frame_relevances, rbf_basis
+from fwmg.relevance import (
+    DEFAULT_N_BASIS,
+    DEFAULT_SPREAD,
+    bound_relevances,
+    frame_relevances,
+    rbf_basis,
+)
 from fwmg.trajectory import Demonstration
 from fwmg.transform import situation_changes, transform_local_frames
 
@@ -284,7 +290,8 @@ class LearnedOrientation:
         if self.v is None:
             raise NotFittedError("LearnedOrientation.relevance needs fit(demos) first.")
         d_arr = np.atleast_1d(np.asarray(d, dtype=np.float64)).ravel()
-        return frame_relevances(rbf_basis(d_arr, self.n_basis, self.spread), _as_rows(self.v))
+        basis = rbf_basis(d_arr, self.n_basis, self.spread)
+        return bound_relevances(frame_relevances(basis, _as_rows(self.v)))
 
     def orientations(
         self,

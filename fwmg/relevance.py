@@ -9,6 +9,12 @@ the same basis and frame 1 takes the rest: ``f_k(d) = Phi(d)^T w_k`` and
 ``f_1(d) = 1 - sum_{k>=2} f_k(d)``, so the relevances sum to 1 at every ``d`` by construction;
 the fit imposes ``f_k >= 0`` for every ``k`` (frame 1's included) on a grid of ``d``. At
 ``K = 2`` that is ``0 <= f2 <= 1``, the paper's constraint.
+
+Between the grid's points the fitted sum of Gaussians can overshoot by a little (``f2`` dips to
+about -1e-5 next to a point where the constraint is active), so the fitted models bound what
+they evaluate (:func:`bound_relevances`): in [0, 1] at every ``d``, rows summing to 1. On the
+grid, where the fit holds the constraint, the bound changes nothing; the fit's objective is
+``J(w)`` of the unbounded sum (its gradient is exact there).
 """
 
 from __future__ import annotations
@@ -79,6 +85,23 @@ def frame_relevances(basis: NDArray[np.float64], W: NDArray[np.float64]) -> NDAr
             f"W must have shape (K - 1, {basis.shape[1]}) with K >= 2 frames, got {W.shape}."
         )
     others = np.stack([basis @ w_k for w_k in W], axis=1)  # (T, K - 1)
+    return np.concatenate([1.0 - others.sum(axis=1, keepdims=True), others], axis=1)
+
+
+def bound_relevances(F: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Relevances ``F`` (T, K) moved into [0, 1] with rows summing to 1.
+
+    Frames ``k >= 2`` are clipped at 0 and, where they then sum to more than 1, scaled down to
+    sum to 1; frame 1 takes the rest. Rows already in range are returned unchanged (bit for
+    bit); at ``K = 2`` this is ``f2 = clip(f2, 0, 1)``, ``f1 = 1 - f2``.
+    """
+    F = np.asarray(F, dtype=np.float64)
+    others = F[:, 1:]
+    if others.min(initial=0.0) >= 0.0 and others.sum(axis=1).max(initial=0.0) <= 1.0:
+        return F
+    others = np.maximum(others, 0.0)
+    total = others.sum(axis=1, keepdims=True)
+    others = np.where(total > 1.0, others / np.where(total > 1.0, total, 1.0), others)
     return np.concatenate([1.0 - others.sum(axis=1, keepdims=True), others], axis=1)
 
 

@@ -149,7 +149,9 @@ def test_k3_fit_relevance_is_a_partition_of_unity(demos3: list[Demonstration]) -
     np.testing.assert_allclose(F.sum(axis=1), 1.0, atol=1e-12)
     assert F.min() >= -1e-8
     assert model.relevance(0.3).shape == (1, 3)
-    np.testing.assert_allclose(F, frame_relevances(rbf_basis(d), model.w))
+    # Bounded at 0 where SLSQP left a violation of its tolerance (~1e-10) on the grid.
+    assert F.min() >= 0.0
+    np.testing.assert_allclose(F, frame_relevances(rbf_basis(d), model.w), rtol=1e-7, atol=1e-9)
     assert model.diagnostics is not None
     assert model.diagnostics.objective < 0.2 * model.diagnostics.initial_objective
     # Better than moving rigidly with any single frame, and than the two-frame model that
