@@ -172,16 +172,19 @@ def fit_em(
     priors, means, covs = m_step(X, XX, initial, None, reg)
     with np.errstate(divide="ignore"):
         log_lik = log_likelihoods(X, XX, means, covs, np.log(priors), reg)
-    history = [float(logsumexp(log_lik, axis=0).sum())]
+    # Each point's log-evidence (1, N) serves twice: the objective now, the E-step next.
+    log_evidence = logsumexp(log_lik, axis=0, keepdims=True)
+    history = [float(log_evidence.sum())]
     converged = False
     n_iter = 0
     while n_iter < max_iter:
-        resp = np.exp(log_lik - logsumexp(log_lik, axis=0, keepdims=True))
+        resp = np.exp(log_lik - log_evidence)
         priors, means, covs = m_step(X, XX, resp, (means, covs), reg)
         n_iter += 1
         with np.errstate(divide="ignore"):
             log_lik = log_likelihoods(X, XX, means, covs, np.log(priors), reg)
-        history.append(float(logsumexp(log_lik, axis=0).sum()))
+        log_evidence = logsumexp(log_lik, axis=0, keepdims=True)
+        history.append(float(log_evidence.sum()))
         if history[-1] - history[-2] < tol * N:
             converged = True
             break
