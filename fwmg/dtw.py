@@ -12,6 +12,11 @@ with ``c(i, j) = |x_i - y_j|``. An optional Sakoe-Chiba band restricts the cells
 to ``max(1, (1 + (M-1)/(N-1)) / 2)`` when smaller, the least radius that keeps a warping
 path for any lengths.
 
+The exact distance (no band) sweeps the anti-diagonals ``i + j = k``: each cell's three
+candidates lie on the two previous anti-diagonals, so a whole anti-diagonal is one loop without
+a carried dependency (the row sweep, kept for the band, has one along every row). Every cell
+is the same ``min`` of the same sums, so both sweeps give the same bits.
+
 For a fixed optimal warping path the distance is a weighted sum of point distances (weight 2
 on diagonal steps, 1 on the others and on the first cell), which gives its gradient with
 respect to the points of ``Y`` (:func:`dtw_distance_and_gradient`).
@@ -68,9 +73,87 @@ def _cost(X: NDArray[np.float64], Y: NDArray[np.float64], i: int, j: int) -> flo
     return math.sqrt(s)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _diagonal_costs(
+    Xt: NDArray[np.float64],
+    Yr: NDArray[np.float64],
+    lo: int,
+    hi: int,
+    k: int,
+    out: NDArray[np.float64],
+) -> None:
+    """``out[t] = c(lo + t, k - lo - t)`` along anti-diagonal ``k`` for ``t <= hi - lo``, from
+    ``Xt = X^T`` (D, N) and ``Yr = Y[::-1]^T`` (D, M); the squares add in :func:`_cost`'s
+    order."""
+    length = hi - lo + 1
+    shift = Yr.shape[1] - 1 - k  # column of y_{k - i} in Yr is shift + i
+    for t in range(length):
+        out[t] = 0.0
+    for d in range(Xt.shape[0]):
+        xs = Xt[d, lo : hi + 1]
+        ys = Yr[d, shift + lo : shift + hi + 1]
+        for t in range(length):
+            diff = xs[t] - ys[t]
+            out[t] += diff * diff
+    for t in range(length):
+        out[t] = math.sqrt(out[t])
+
+
+@numba.njit(cache=True, nogil=True)
+def _sweep_diagonals(
+    X: NDArray[np.float64], Y: NDArray[np.float64], steps: NDArray[np.uint8]
+) -> float:
+    """Exact ``g(N-1, M-1)`` by anti-diagonals; with ``steps`` of shape (N, M), also the step
+    into every cell as :func:`_dtw_steps` records it (ties: diagonal, then from ``(i-1, j)``)."""
+    n, m = X.shape[0], Y.shape[0]
+    record = steps.shape[0] == n
+    # g on anti-diagonals k - 2, k - 1 and k, at index i + 1; the cells next to each
+    # anti-diagonal's ends read as inf (index 0 always).
+    two_back = np.full(n + 2, np.inf)
+    one_back = np.full(n + 2, np.inf)
+    current = np.full(n + 2, np.inf)
+    Xt = np.ascontiguousarray(X.T)
+    Yr = np.ascontiguousarray(Y[::-1].T)
+    costs = np.empty(n)
+    _diagonal_costs(Xt, Yr, 0, 0, 0, costs)
+    one_back[1] = costs[0]
+    if record:
+        steps[0, 0] = 0
+    for k in range(1, n + m - 1):
+        lo, hi = max(0, k - m + 1), min(n - 1, k)
+        _diagonal_costs(Xt, Yr, lo, hi, k, costs)
+        diag = two_back[lo : hi + 1]  # g(i-1, j-1)
+        up = one_back[lo : hi + 1]  # g(i-1, j)
+        left = one_back[lo + 1 : hi + 2]  # g(i, j-1)
+        out = current[lo + 1 : hi + 2]
+        if record:
+            for t in range(hi - lo + 1):
+                c = costs[t]
+                best = diag[t] + 2.0 * c
+                step = 0
+                if up[t] + c < best:
+                    best = up[t] + c
+                    step = 1
+                if left[t] + c < best:
+                    best = left[t] + c
+                    step = 2
+                out[t] = best
+                steps[lo + t, k - lo - t] = step
+        else:
+            for t in range(hi - lo + 1):
+                c = costs[t]
+                out[t] = min(min(diag[t] + 2.0 * c, up[t] + c), left[t] + c)
+        current[lo] = np.inf
+        current[hi + 2] = np.inf
+        two_back, one_back, current = one_back, current, two_back
+    return float(one_back[n])
+
+
 @numba.njit(cache=True, nogil=True)
 def _dtw_distance(X: NDArray[np.float64], Y: NDArray[np.float64], radius: float) -> float:
     n, m = X.shape[0], Y.shape[0]
+    if radius < 0.0:
+        return _sweep_diagonals(X, Y, np.empty((0, 0), dtype=np.uint8)) / (n + m)
     lo, hi = _band_limits(n, m, radius)
     # Two rows with a sentinel column 0 (always inf) so no step needs a bounds test.
     prev = np.full(m + 1, np.inf)
@@ -113,8 +196,10 @@ def _dtw_steps(
     """``g(N-1, M-1)`` and the step into every reached cell: 0 diagonal, 1 from ``(i-1, j)``,
     2 from ``(i, j-1)``; ties prefer that order. Two float rows and one byte per cell."""
     n, m = X.shape[0], Y.shape[0]
-    lo, hi = _band_limits(n, m, radius)
     steps = np.empty((n, m), dtype=np.uint8)
+    if radius < 0.0:
+        return _sweep_diagonals(X, Y, steps), steps
+    lo, hi = _band_limits(n, m, radius)
     prev = np.full(m + 1, np.inf)  # column 0 is an inf sentinel
     cur = np.full(m + 1, np.inf)
     costs = np.empty(m)

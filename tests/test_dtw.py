@@ -151,3 +151,27 @@ def test_bad_input_raises(X: np.ndarray, Y: np.ndarray, message: str) -> None:
 def test_bad_band_raises(band: float) -> None:
     with pytest.raises(FwmgError, match="band"):
         dtw_distance(np.zeros((3, 3)), np.ones((3, 3)), band=band)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_anti_diagonal_sweep_gives_the_row_sweeps_bits_and_paths(seed: int) -> None:
+    # A band wider than both series is no band, but runs the row sweep: the exact distance's
+    # anti-diagonal sweep must give the same bits, and on ties (integer points) the same path.
+    rng = np.random.default_rng(seed)
+    n, m = (int(v) for v in rng.integers(1, 60, size=2))
+    for X, Y in [
+        (rng.normal(size=(n, 3)), rng.normal(size=(m, 3))),
+        (
+            rng.integers(0, 3, size=(n, 2)).astype(float),
+            rng.integers(0, 3, size=(m, 2)).astype(float),
+        ),
+    ]:
+        wide = float(n + m)
+        assert dtw_distance(X, Y) == dtw_distance(X, Y, band=wide)
+        exact, banded = dtw_path(X, Y), dtw_path(X, Y, band=wide)
+        np.testing.assert_array_equal(exact.path, banded.path)
+        np.testing.assert_array_equal(exact.weights, banded.weights)
+        value, grad = dtw_distance_and_gradient(X, Y)
+        value_banded, grad_banded = dtw_distance_and_gradient(X, Y, band=wide)
+        assert value == value_banded
+        np.testing.assert_array_equal(grad, grad_banded)
