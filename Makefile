@@ -25,15 +25,23 @@ lock: $(VENV_STAMP)
 check-lock: $(VENV_STAMP)
 	$(PY) -m tools.check_lock
 
+# The suite on both cores (pytest-xdist, 2 workers: the machine's cores; each test is one
+# process, so more workers only queue), then the tests marked serial alone (X windows, signals,
+# pools, timings). Each run prints its closing summary; either failing fails the target.
+TEST_WORKERS ?= 2
+PYTEST := MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest
+
 test: $(VENV_STAMP) check-lock
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 	$(PY) -m mypy
-	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest
+	$(PYTEST) -n $(TEST_WORKERS) -m "not serial"
+	$(PYTEST) -p no:xdist -m serial
 
 test-fast: $(VENV_STAMP)
 	$(PY) -m ruff check .
-	MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest -m "not slow"
+	$(PYTEST) -n $(TEST_WORKERS) -m "not slow and not serial"
+	$(PYTEST) -p no:xdist -m "serial and not slow"
 
 # The oldest and newest supported Pythons that pyenv has here (override: make test-pythons PYTHONS=...).
 PYENV_ROOT ?= $(HOME)/.pyenv

@@ -242,6 +242,7 @@ def test_case3_record_out_is_a_file_or_unwritable(
     assert rc == 2 and "not a writable folder" in err and "Traceback" not in err
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize(
     ("address", "expected"),
     [("nonsense:///x", "unknown protocol"), ("tcp://127.0.0.1:1", "cannot reach a Dask scheduler")],
@@ -292,6 +293,7 @@ def test_case3_bad_model_file(
 # -- case 4: Ctrl-C --------------------------------------------------------------------------
 
 
+@pytest.mark.serial
 def test_case4_ctrl_c_says_how_to_resume_and_exits_130(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -332,6 +334,7 @@ RUN_SCRIPT = textwrap.dedent(
 )
 
 
+@pytest.mark.serial
 def test_ctrl_c_in_a_pool_run_stops_at_once_and_the_rerun_completes(
     tmp_path: Path, demos: list[str]
 ) -> None:
@@ -462,6 +465,7 @@ def test_case7_render_with_demos_creates_no_results_folder(
 # -- the rest of the fault-injection suite ---------------------------------------------------
 
 
+@pytest.mark.serial
 def test_pool_worker_killed_mid_trial_is_rerun(tmp_path: Path, demos: list[str]) -> None:
     specs = make_specs(demos, n=6)
     pipeline = DataPipeline(kill_on=2, marker=str(tmp_path / "killed"))
@@ -563,6 +567,7 @@ APPEND_SCRIPT = textwrap.dedent(
 )
 
 
+@pytest.mark.serial
 def test_concurrent_writers_never_interleave(tmp_path: Path) -> None:
     path = tmp_path / "rows.jsonl"
     procs = [
@@ -620,6 +625,7 @@ def test_same_command_twice_gives_identical_rows_tables_and_demos(tmp_path: Path
     assert _demo_content(a / "demos") == _demo_content(b / "demos") != {}
 
 
+@pytest.mark.serial
 def test_pool_workers_exit_when_the_parent_is_killed(tmp_path: Path) -> None:
     """SIGKILL of the parent (no chance to clean up) must not leave workers computing."""
     script = tmp_path / "parent.py"

@@ -16,6 +16,8 @@ import envs
 from envs.teleop import KEY_BINDINGS, ROTATION_STEPS_DEG, TRANSLATION_STEPS
 from fwmg import load_demo
 
+pytestmark = pytest.mark.serial  # a real X window (Xvfb, xdotool): run alone
+
 TASK = "flower_in_vase"
 AXES = {"x": 0, "y": 1, "z": 2}
 ROTATION_AXES = {"pitch": 0, "yaw": 1, "roll": 2}

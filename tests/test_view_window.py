@@ -12,6 +12,8 @@ from xwindow import Command, screenshot, xvfb
 
 from experiments.cli import main
 
+pytestmark = pytest.mark.serial  # a real X window (Xvfb, xdotool): run alone
+
 TASK = "flower_in_vase"
 
 
