@@ -258,7 +258,10 @@ class PairwiseObjective:
         total = 0.0
         grad = np.zeros_like(W)
         for pair in self.pairs:
-            F = np.stack([pair.basis @ w_k for w_k in W], axis=1)  # (T_k, K - 1)
+            columns = [pair.basis @ w_k for w_k in W]
+            F = (
+                columns[0][:, None] if len(columns) == 1 else np.stack(columns, axis=1)
+            )  # (T_k, K-1)
             X_hat, jacobian = transform_local_frames(
                 pair.X_ref_local, pair.changes, F, with_jacobian=True
             )

@@ -140,49 +140,56 @@ def weighted_rotations(change: SituationChange, f2_values: NDArray[np.float64]) 
 
 def _cross(u: NDArray[np.float64], V: NDArray[np.float64]) -> NDArray[np.float64]:
     """``u x v_t`` for one vector ``u`` (3,) and a stack ``V`` (T, 3)."""
-    return np.stack(
-        [
-            u[1] * V[:, 2] - u[2] * V[:, 1],
-            u[2] * V[:, 0] - u[0] * V[:, 2],
-            u[0] * V[:, 1] - u[1] * V[:, 0],
-        ],
-        axis=1,
-    )
+    out = np.empty((V.shape[0], 3))  # filled column by column: np.stack costs more here
+    out[:, 0] = u[1] * V[:, 2] - u[2] * V[:, 1]
+    out[:, 1] = u[2] * V[:, 0] - u[0] * V[:, 2]
+    out[:, 2] = u[0] * V[:, 1] - u[1] * V[:, 0]
+    return out
 
 
-def _rotate(
-    rotvec: NDArray[np.float64], f2: NDArray[np.float64], V: NDArray[np.float64]
-) -> NDArray[np.float64]:
+RotationTerms = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None
+"""``(u, cos(f_t theta), sin(f_t theta))`` ((3,), (T, 1), (T, 1)) of ``exp(f_t theta u)``;
+None for a zero rotation. Computed once per frame and shared by the motion and its derivative."""
+
+
+def _rotation_terms(rotvec: NDArray[np.float64], f2: NDArray[np.float64]) -> RotationTerms:
+    theta = float(np.linalg.norm(rotvec))
+    if theta < 1e-15:
+        return None
+    phi = f2 * theta
+    return rotvec / theta, np.cos(phi)[:, None], np.sin(phi)[:, None]
+
+
+def _rotate(terms: RotationTerms, n: int, V: NDArray[np.float64]) -> NDArray[np.float64]:
     """``exp(f2_t rotvec) v_t`` by Rodrigues' formula, (T, 3); ``V`` (T, 3) or (3,).
 
     Same as ``weighted_rotations(change, f2).apply(V)`` to rounding, without scipy's
     per-call overhead (this is the fit's inner loop).
     """
-    theta = float(np.linalg.norm(rotvec))
-    V = np.broadcast_to(V, (f2.shape[0], 3))
-    if theta < 1e-15:
+    V = np.broadcast_to(V, (n, 3))
+    if terms is None:
         return np.array(V)
-    u = rotvec / theta
-    phi = f2 * theta
-    cos, sin = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    u, cos, sin = terms
     along = (V @ u)[:, None] * u[None, :]
     return np.asarray(V * cos + _cross(u, V) * sin + along * (1.0 - cos))
 
 
 def _partial_motion(
     X_local: NDArray[np.float64], change: SituationChange, f: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``P_k(x'_t)`` (T, 3) in frame-1 coordinates and ``T_t (x~_t - b̂k')`` (T, 3)."""
+) -> tuple[NDArray[np.float64], NDArray[np.float64], RotationTerms]:
+    """``P_k(x'_t)`` (T, 3) in frame-1 coordinates, ``T_t (x~_t - b̂k')`` (T, 3) and ``T_t``'s
+    terms."""
     x_tilde = X_local + f[:, None] * change.translation[None, :]  # (T, 3)
-    rotated = _rotate(change.rotvec, f, x_tilde - change.b2_new_local)  # T_t (x~ - b̂2')
-    return rotated + change.b2_new_local, rotated
+    terms = _rotation_terms(change.rotvec, f)
+    rotated = _rotate(terms, f.shape[0], x_tilde - change.b2_new_local)  # T_t (x~ - b̂2')
+    return rotated + change.b2_new_local, rotated, terms
 
 
 def _partial_motion_derivative(
-    change: SituationChange, f: NDArray[np.float64], rotated: NDArray[np.float64]
+    change: SituationChange, terms: RotationTerms, rotated: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """``d P_k(x'_t) / d f_k,t`` (T, 3) in frame-1 coordinates."""
-    return _cross(change.rotvec, rotated) + _rotate(change.rotvec, f, change.translation)
+    return _cross(change.rotvec, rotated) + _rotate(terms, rotated.shape[0], change.translation)
 
 
 def transform_local(
@@ -204,11 +211,11 @@ def transform_local(
         ``Â1 ([theta u]_x T_t (x~_t - b̂2') + T_t (b̂2' - b2'))``, using
         ``d/df exp(f theta u) = [theta u]_x exp(f theta u)``.
     """
-    x_hat_local, rotated = _partial_motion(X_local, change, f2_values)
+    x_hat_local, rotated, terms = _partial_motion(X_local, change, f2_values)
     world = x_hat_local @ change.A1_new.T + change.b1_new
     if not with_jacobian:
         return world, None
-    d_local = _partial_motion_derivative(change, f2_values, rotated)
+    d_local = _partial_motion_derivative(change, terms, rotated)
     return world, d_local @ change.A1_new.T
 
 
@@ -234,23 +241,21 @@ def transform_local_frames(
         is ``Â1 d P_k(x'_t) / d f_k,t`` (each frame's partial motion depends only on its own
         relevance, so the Jacobian is block-diagonal in ``k``).
     """
-    moved, rotated = _partial_motion(X_local, changes[0], relevances[:, 0])
-    partials = [(moved, rotated)]
+    moved, rotated, terms = _partial_motion(X_local, changes[0], relevances[:, 0])
+    partials = [(rotated, terms)]
     for j in range(1, len(changes)):
-        moved_j, rotated_j = _partial_motion(X_local, changes[j], relevances[:, j])
+        moved_j, rotated_j, terms_j = _partial_motion(X_local, changes[j], relevances[:, j])
         moved = moved + (moved_j - X_local)
-        partials.append((moved_j, rotated_j))
+        partials.append((rotated_j, terms_j))
     A1_new = changes[0].A1_new
     world = moved @ A1_new.T + changes[0].b1_new
     if not with_jacobian:
         return world, None
-    jacobian = np.stack(
-        [
-            _partial_motion_derivative(change, relevances[:, j], partials[j][1]) @ A1_new.T
-            for j, change in enumerate(changes)
-        ]
-    )
-    return world, jacobian
+    blocks = [
+        _partial_motion_derivative(change, partials[j][1], partials[j][0]) @ A1_new.T
+        for j, change in enumerate(changes)
+    ]
+    return world, blocks[0][None] if len(blocks) == 1 else np.stack(blocks)
 
 
 def transform_trajectory(

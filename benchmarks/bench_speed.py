@@ -1,0 +1,252 @@
+"""The speed table of issue 29: every row with its goal, each a ratio measured in this run.
+
+Run: ``.venv/bin/python benchmarks/bench_speed.py`` (``make bench`` runs it with the others;
+about 3 minutes). Rows:
+
+- ``make run`` and ``make test``: wall times too long to repeat here; the row shows the last
+  ``fwmg paper`` timing in ``--out`` (``results/paper_timing.json``) and leaves ``make test``
+  to its own run.
+- start-up: ``fwmg --version``, ``--help``, ``list`` and an argument error against
+  ``python -c "import numpy"``, interleaved, median of 5.
+- the Gymnasium step with one 84x84 camera against the same step without, and the image of
+  the renderer as it was (MuJoCo's defaults, shadows, 4x multisampling) against today's.
+- exact DTW 500x500 against dtaidistance's C, and against the base commit's kernel.
+- the frame-weighted fit, the base commit's code (:data:`BASE`, from git) against today's,
+  on the authors' flower pair with ``--framogen DIR``, else on 2 synthetic demos of 110 points.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = "b3668d8"
+"""The commit the speed work started from (requirements.lock): the "old" code of the fit."""
+
+
+def median_time(fn: Callable[[], object], repeats: int, inner: int = 1) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        times.append((time.perf_counter() - start) / inner)
+    return statistics.median(times)
+
+
+def interleaved(
+    first: Callable[[], object], second: Callable[[], object], repeats: int
+) -> tuple[float, float]:
+    """Median times of ``first`` and ``second`` called in turn (a loaded machine's load
+    changes more slowly than one call lasts, so both see the same)."""
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(repeats):
+        for fn, out in ((first, times[0]), (second, times[1])):
+            start = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - start)
+    return statistics.median(times[0]), statistics.median(times[1])
+
+
+def row(what: str, figure: str, goal: str, met: bool | None) -> None:
+    verdict = {True: "met", False: "NOT met", None: "-"}[met]
+    print(f"| {what} | {figure} | {goal} | {verdict} |", flush=True)
+
+
+def bench_make_run(out: Path) -> None:
+    timing = out / "paper_timing.json"
+    if not timing.exists():
+        row("`make run` (fwmg paper)", f"no {timing}", "<= 300 s, install excluded", None)
+        return
+    total = float(json.loads(timing.read_text())["total_s"])
+    row("`make run` (fwmg paper, last run)", f"{total:.0f} s", "<= 300 s", total <= 300.0)
+    row("`make test`", "not timed here (run `time make test`)", "<= 300 s", None)
+
+
+def bench_startup() -> None:
+    fwmg = [sys.executable, "-m", "experiments.cli"]
+    commands = {
+        "numpy": [sys.executable, "-c", "import numpy"],
+        "--version": [*fwmg, "--version"],
+        "--help": [*fwmg, "--help"],
+        "list": [*fwmg, "list"],
+        "argument error": [*fwmg, "evaluate", "--jobs", "x"],
+    }
+    times: dict[str, list[float]] = {name: [] for name in commands}
+    for _ in range(5):
+        for name, cmd in commands.items():
+            start = time.perf_counter()
+            subprocess.run(cmd, cwd=ROOT, capture_output=True, check=False)
+            times[name].append(time.perf_counter() - start)
+    numpy_s = statistics.median(times["numpy"])
+    for name in list(commands)[1:]:
+        ratio = statistics.median(times[name]) / numpy_s
+        row(f"`fwmg {name}` / `import numpy`", f"{ratio:.2f}x", "<= 2x", ratio <= 2.0)
+
+
+def bench_camera() -> None:
+    import gymnasium
+    import mujoco
+
+    import envs  # noqa: F401  (registers the ids)
+    from envs.render import _ensure_headless_gl
+
+    def step_time(cameras: tuple[str, ...]) -> tuple[float, Any]:
+        env = gymnasium.make("fwmg/FlowerInVase-v0", obs_cameras=cameras, image_size=(84, 84))
+        obs, _ = env.reset(seed=0)
+        hold = np.concatenate([obs["tcp_pos"], obs["tcp_quat"], [1.0]])
+        env.step(hold)
+        t = median_time(lambda: env.step(hold), repeats=9, inner=3)
+        return t, env
+
+    bare, env_bare = step_time(())
+    with_camera, env = step_time(("front",))
+    bare_again, _ = step_time(())
+    bare = min(bare, bare_again)
+    ratio = with_camera / bare
+    row(
+        "Gymnasium step with an 84x84 camera / without",
+        f"{ratio:.2f}x ({with_camera * 1e3:.1f} ms / {bare * 1e3:.1f} ms)",
+        "<= 1.5x",
+        ratio <= 1.5,
+    )
+    task_env = env.unwrapped.task_env
+    _ensure_headless_gl()
+    old = mujoco.Renderer(task_env.model, height=84, width=84)  # what every observation used
+
+    def old_image() -> None:
+        old.update_scene(task_env.data, camera="front")
+        old.render()
+
+    def new_image() -> None:
+        env.unwrapped._image("front", (84, 84))
+
+    old_image()
+    t_old, t_new = median_time(old_image, 5), median_time(new_image, 9, 3)
+    old.close()
+    row(
+        "84x84 camera image, renderer as it was / today's",
+        f"{t_old / t_new:.0f}x faster ({t_old * 1e3:.0f} ms -> {t_new * 1e3:.1f} ms)",
+        "(the camera's cost)",
+        None,
+    )
+    env.close()
+    env_bare.close()
+
+
+def old_module(path: str, name: str, replace: dict[str, str], folder: Path) -> ModuleType:
+    """``path`` at :data:`BASE` as module ``name`` (imports rewritten by ``replace``)."""
+    source = subprocess.run(
+        ["git", "show", f"{BASE}:{path}"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout
+    for old, new in replace.items():
+        source = source.replace(old, new)
+    file = folder / f"{name}.py"
+    file.write_text(source)
+    spec = importlib.util.spec_from_file_location(name, file)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def bench_dtw_and_fit(framogen: Path | None) -> None:
+    import fwmg
+    from fwmg.dtw import _dtw_distance
+
+    folder = Path(tempfile.mkdtemp(prefix="bench_speed_"))
+    try:
+        old_dtw = old_module("fwmg/dtw.py", "old_fwmg_dtw", {}, folder)
+        old_module("fwmg/transform.py", "old_fwmg_transform", {}, folder)
+        old_fit = old_module(
+            "fwmg/fit.py",
+            "old_fwmg_fit",
+            {
+                "from fwmg.dtw import": "from old_fwmg_dtw import",
+                "from fwmg.transform import": "from old_fwmg_transform import",
+            },
+            folder,
+        )
+    except subprocess.CalledProcessError:
+        old_dtw = old_fit = None
+    rng = np.random.default_rng(1)
+    X = np.ascontiguousarray(np.cumsum(rng.normal(size=(500, 3)), axis=0))
+    Y = np.ascontiguousarray(np.cumsum(rng.normal(size=(500, 3)), axis=0))
+    _dtw_distance(X, Y, -1.0)
+    try:
+        from dtaidistance import dtw_ndim
+
+        c_time = median_time(lambda: dtw_ndim.distance_fast(X, Y), 15, 10)
+    except ImportError:
+        c_time = None
+    ours = median_time(lambda: _dtw_distance(X, Y, -1.0), 15, 10)
+    if c_time is not None:
+        row(
+            "exact DTW 500x500 / dtaidistance C", f"{ours / c_time:.2f}x", "<= 1.0x", ours <= c_time
+        )
+    if old_dtw is not None:
+        old_dtw._dtw_distance(X, Y, -1.0)
+        before = median_time(lambda: old_dtw._dtw_distance(X, Y, -1.0), 15, 10)
+        same = old_dtw._dtw_distance(X, Y, -1.0) == _dtw_distance(X, Y, -1.0)
+        row(
+            f"exact DTW 500x500, {BASE} / today (same bits: {same})",
+            f"{before / ours:.2f}x faster",
+            "(DTW)",
+            None,
+        )
+
+    if framogen is not None:
+        demos = fwmg.load_framogen_flower(framogen).training
+        what = "the authors' flower pair"
+    else:
+        demos = fwmg.make_synthetic_demos(2, np.random.default_rng(0), n_points=110)
+        what = "2 synthetic demos of 110 points"
+    new_w, _ = fwmg.fit_relevance_weights(demos)
+    if old_fit is None:
+        new = median_time(lambda: fwmg.fit_relevance_weights(demos), 5)
+        row(f"frame-weighted fit on {what}", f"{new:.3f} s (no git: no old code)", "1.2x", None)
+        return
+    old_w, _ = old_fit.fit_relevance_weights(demos)
+    old, new = interleaved(
+        lambda: old_fit.fit_relevance_weights(demos), lambda: fwmg.fit_relevance_weights(demos), 9
+    )
+    identical = bool(np.array_equal(old_w, new_w))
+    row(
+        f"frame-weighted fit on {what}, {BASE} / today (same w: {identical})",
+        f"{old / new:.2f}x faster ({old:.3f} s -> {new:.3f} s)",
+        ">= 1.2x",
+        old / new >= 1.2,
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--out", type=Path, default=ROOT / "results", help="fwmg paper's --out")
+    parser.add_argument("--framogen", type=Path, default=None, help="FraMoGen clone (optional)")
+    args = parser.parse_args()
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    print("| what | figure | goal | |")
+    print("|---|---|---|---|")
+    bench_make_run(args.out)
+    bench_startup()
+    bench_camera()
+    bench_dtw_and_fit(args.framogen)
+
+
+if __name__ == "__main__":
+    main()
