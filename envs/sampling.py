@@ -2,7 +2,7 @@
 
 A situation is valid when (:func:`check_situation`):
 
-1. every number lies in the task's :class:`~envs.tasks.common.SituationRanges`;
+1. every number lies in the task's :class:`~envs.sim.task_config.SituationRanges`;
 2. ``left_q`` is inside the left arm's joint ranges and puts the left TCP where it must be to
    hold the target container at frame 2 (within 2 mm / 0.02 rad);
 3. the right arm reaches the nominal grasp pose and the nominal place pose (mink IK on the
@@ -35,14 +35,14 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from envs import scene
-from envs.contacts import geom_label
 from envs.errors import SituationError, UnknownSituationSetError
 from envs.package_data import SITUATIONS_DIR
-from envs.reach import IKResult, seed_grid, shared_ik, world_to_base
 from envs.registry import TaskSpec, get_task, task_names
+from envs.sim import scene
+from envs.sim.contacts import geom_label
+from envs.sim.reach import IKResult, seed_grid, shared_ik, world_to_base
+from envs.sim.task_env import TaskEnv
 from envs.situation import Situation
-from envs.task_env import TaskEnv
 from envs.validation import left_tcp_target, situation_frames
 from fwmg.atomic_file import write_text_atomic
 from fwmg.frames import Frame
@@ -52,7 +52,7 @@ SITUATION_SETS: dict[str, tuple[int, int]] = {
     "validation": (4, 2000),
     "random20": (20, 3000),
 }
-"""Set name -> (size, base seed). The seed of a set is ``[base seed, task index]``."""
+"""Set name -> (size, base seed). The seed of a set is ``[base seed, the task's situation seed]`` (:func:`set_seed`)."""
 
 MAX_ATTEMPTS_PER_SITUATION = 100
 
@@ -95,7 +95,7 @@ def right_reach(env: TaskEnv) -> dict[str, IKResult]:
     """Right-arm IK results for the nominal grasp and place poses of ``env``.
 
     Each is solved from the home configuration with the posture pulled towards home, the way
-    the trial's differential IK (``envs.control``) settles: a pose that is reachable only on
+    the trial's differential IK (``envs.sim.control``) settles: a pose that is reachable only on
     another branch of the arm (e.g. with joint 1 turned half a revolution) does not count. The
     pose moved :data:`REACH_MARGIN` further away from the shoulder must be reachable too (from
     the first solution): a tracking controller with centimetre errors needs that room. A result
@@ -312,8 +312,9 @@ def read_situation_file(path: Path) -> list[Situation]:
 
 
 def set_seed(task: str, name: str) -> list[int]:
-    """The seed words of set ``name`` of ``task``: ``[base seed, task index]``."""
-    return [SITUATION_SETS[name][1], task_names().index(task)]
+    """The seed words of set ``name`` of ``task``: ``[base seed, the task's situation seed]``
+    (``envs.registry.TaskSpec.situation_seed``, independent of the registry's order)."""
+    return [SITUATION_SETS[name][1], get_task(task).situation_seed]
 
 
 def generate_situation_sets(

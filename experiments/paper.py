@@ -24,10 +24,10 @@ from experiments.analysis import (
     AnalysisBlock,
     run_block,
 )
+from experiments.cli.method_params import Params
 from experiments.demos import ProtocolDemos
 from experiments.executors import make_process_pool
 from experiments.jdtw_tables import TABLE1_METHODS
-from experiments.method_params import Params
 from experiments.motion import PAPER_METHODS
 from experiments.pipeline import evaluation_specs, prepare_demos, run_evaluation, situation_label
 from experiments.plan_options import PlanOptions
@@ -259,7 +259,11 @@ def moving_examples(
     ]
 
 
-def default_tasks() -> Sequence[str]:
-    import envs
+PAPER_TASKS = ("roller_on_holder", "flower_in_vase")
+"""The paper's two tasks, in its order: what ``fwmg paper`` runs, so that a task added to the
+registry joins ``fwmg evaluate --task all`` without changing the paper's results."""
 
-    return tuple(envs.task_names())
+
+def default_tasks() -> Sequence[str]:
+    """The tasks of ``fwmg paper``: :data:`PAPER_TASKS`."""
+    return PAPER_TASKS

@@ -14,8 +14,8 @@ import numpy as np
 from experiments.trial_spec import spawn_key
 
 if TYPE_CHECKING:
+    from envs.sim.task_env import TaskEnv
     from envs.situation import Situation
-    from envs.task_env import TaskEnv
     from fwmg import Frame
 
 SITUATION_SETS = ("random20", "validation", "train")

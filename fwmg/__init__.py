@@ -11,10 +11,11 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 EXPORTS: dict[str, tuple[str, ...]] = {
-    "fwmg.ablations": ("FixedF2Generator", "LinearF2Generator", "SwitchF2Generator"),
-    "fwmg.augment": ("AugmentedTPGMM", "SituationSampler", "perturbation_sampler"),
+    "fwmg.baselines.ablations": ("FixedF2Generator", "LinearF2Generator", "SwitchF2Generator"),
+    "fwmg.baselines.augment": ("AugmentedTPGMM", "SituationSampler", "perturbation_sampler"),
+    "fwmg.baselines.dmp": ("DMPMethod",),
+    "fwmg.baselines.tpgmm": ("TPGMM", "EMDiagnostics", "TPGMMTuning"),
     "fwmg.demo_file": ("SCHEMA_VERSION", "DemoRecord", "load_demo", "load_demos", "save_demo"),
-    "fwmg.dmp": ("DMPMethod",),
     "fwmg.dtw": ("DTWResult", "dtw_distance", "dtw_distance_and_gradient", "dtw_path"),
     "fwmg.errors": (
         "DemoFileError",
@@ -29,7 +30,8 @@ EXPORTS: dict[str, tuple[str, ...]] = {
         "SingleDemoWarning",
         "UnknownMethodError",
     ),
-    "fwmg.fit": ("FitDiagnostics", "PairwiseObjective", "fit_on_grid", "fit_relevance_weights"),
+    "fwmg.fit": ("PairwiseObjective", "fit_on_grid", "fit_relevance_weights"),
+    "fwmg.fit_diagnostics": ("FitDiagnostics",),
     "fwmg.frames": ("Frame",),
     "fwmg.framogen": ("FramogenDemos", "load_framogen_demo", "load_framogen_flower"),
     "fwmg.generator": ("FrameWeightedGenerator",),
@@ -57,8 +59,8 @@ EXPORTS: dict[str, tuple[str, ...]] = {
         "orientation_rule",
         "slerp_orientations",
     ),
-    "fwmg.orientation_names": ("ORIENTATION_RULES",),
     "fwmg.orientation_fit": ("LearnedOrientation", "aligned_orientation_error"),
+    "fwmg.orientation_names": ("ORIENTATION_RULES",),
     "fwmg.preprocess": ("drop_close_points", "resample_arc_length"),
     "fwmg.progress": ("progress_index",),
     "fwmg.reference": ("REFERENCE_RULES", "check_reference_rule", "situation_distance"),
@@ -66,7 +68,6 @@ EXPORTS: dict[str, tuple[str, ...]] = {
     "fwmg.segmentation": ("Segmented", "gripper_events", "split_at_gripper_events"),
     "fwmg.selection": ("Selection", "cross_validation_scores", "select_parameters"),
     "fwmg.synthetic": ("make_synthetic_demos", "make_synthetic_frame_demos", "synthetic_f2"),
-    "fwmg.tpgmm": ("TPGMM", "EMDiagnostics", "TPGMMTuning"),
     "fwmg.trajectory": (
         "GRIPPER_CLOSED_THRESHOLD",
         "Demonstration",
@@ -101,16 +102,11 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:
-    from fwmg.ablations import FixedF2Generator, LinearF2Generator, SwitchF2Generator
-    from fwmg.augment import AugmentedTPGMM, SituationSampler, perturbation_sampler
-    from fwmg.demo_file import (
-        SCHEMA_VERSION,
-        DemoRecord,
-        load_demo,
-        load_demos,
-        save_demo,
-    )
-    from fwmg.dmp import DMPMethod
+    from fwmg.baselines.ablations import FixedF2Generator, LinearF2Generator, SwitchF2Generator
+    from fwmg.baselines.augment import AugmentedTPGMM, SituationSampler, perturbation_sampler
+    from fwmg.baselines.dmp import DMPMethod
+    from fwmg.baselines.tpgmm import TPGMM, EMDiagnostics, TPGMMTuning
+    from fwmg.demo_file import SCHEMA_VERSION, DemoRecord, load_demo, load_demos, save_demo
     from fwmg.dtw import DTWResult, dtw_distance, dtw_distance_and_gradient, dtw_path
     from fwmg.errors import (
         DemoFileError,
@@ -125,7 +121,8 @@ if TYPE_CHECKING:
         SingleDemoWarning,
         UnknownMethodError,
     )
-    from fwmg.fit import FitDiagnostics, PairwiseObjective, fit_on_grid, fit_relevance_weights
+    from fwmg.fit import PairwiseObjective, fit_on_grid, fit_relevance_weights
+    from fwmg.fit_diagnostics import FitDiagnostics
     from fwmg.frames import Frame
     from fwmg.framogen import FramogenDemos, load_framogen_demo, load_framogen_flower
     from fwmg.generator import FrameWeightedGenerator
@@ -162,7 +159,6 @@ if TYPE_CHECKING:
     from fwmg.segmentation import Segmented, gripper_events, split_at_gripper_events
     from fwmg.selection import Selection, cross_validation_scores, select_parameters
     from fwmg.synthetic import make_synthetic_demos, make_synthetic_frame_demos, synthetic_f2
-    from fwmg.tpgmm import TPGMM, EMDiagnostics, TPGMMTuning
     from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD, Demonstration, Trajectory, gripper_closed
     from fwmg.transform import (
         SituationChange,

@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 
 import envs
-from envs.expert import ExpertConfig, align_rotation, plan_expert
-from envs.plan import quaternion_angle
-from envs.tasks.common import GRASP_YAW_STEP
+from envs.expert.planner import ExpertConfig, align_rotation, plan_expert
+from envs.sim.plan import quaternion_angle
 from fwmg import Frame
 
 TOP_DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z pointing down
@@ -56,7 +55,7 @@ def test_preferred_grasp_side_tilts_the_object_about_the_approach_axis(task: str
         tool_z = Frame.from_pose(position, quat).A[:, 2]
         tilt_axis = np.cross(source.A[:, 2], target.A[:, 2])
         cos = abs(tool_z @ tilt_axis) / np.linalg.norm(tilt_axis)
-        assert cos >= np.cos(GRASP_YAW_STEP / 2) - 1e-9
+        assert cos >= np.cos(envs.get_task(task).grasp_yaw_step / 2) - 1e-9
         assert tool_z @ np.array([*position[:2], 0.0]) > 0  # approaching from outside
 
 
@@ -124,14 +123,12 @@ def test_same_seed_same_plan_different_seeds_differ() -> None:
 
 # -- in simulation -------------------------------------------------------------------------
 
-TASKS = ("flower_in_vase", "roller_on_holder")
-
 
 @pytest.fixture(scope="module")
 def flower_runs():
     """Two runs with the same seed and one with another, in the first training situation."""
     import envs
-    from envs.expert_run import run_expert
+    from envs.expert.run import run_expert
 
     situation = envs.situation_set("flower_in_vase", "train")[0]
     return [
@@ -180,10 +177,10 @@ def test_demos_differ_and_are_what_the_robot_did(flower_runs) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("task", envs.task_names())
 def test_expert_succeeds_in_95_percent_of_random_situations(task: str) -> None:
     import envs
-    from envs.expert_run import run_expert
+    from envs.expert.run import run_expert
 
     situations = envs.situation_set(task, "random20")
     failures = []

@@ -155,7 +155,7 @@ def test_report_counts_only_its_own_variant(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
     """``fwmg paper`` on 1 task, 2 situations, a small pool, no video: every file, every method."""
-    from experiments.cli import main
+    from experiments.cli.entry_point import main
 
     out = tmp_path / "results"
     argv = [
@@ -354,7 +354,7 @@ def test_example_videos_one_success_and_one_failure_per_method_and_task(
 
 
 def test_training_pairs_are_the_pool_pairs_nearest_the_papers_distance() -> None:
-    from experiments.analysis import frame2_offset, training_pairs
+    from experiments.training_sets import frame2_offset, training_pairs
     from fwmg.synthetic import make_synthetic_demos
 
     demos = make_synthetic_demos(6, np.random.default_rng(4))

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import envs
-from envs import scene
 from envs.sampling import (
     SITUATION_SETS,
     TRAIN_PAIR_DISTANCE,
@@ -17,12 +16,13 @@ from envs.sampling import (
     sample_training_pair,
     set_seed,
 )
+from envs.sim import scene
 
 TASKS = envs.task_names()
 
 
 def test_registry_is_explicit_and_unknown_names_list_the_valid_ones():
-    assert TASKS == ["roller_on_holder", "flower_in_vase"]
+    assert {"roller_on_holder", "flower_in_vase"} <= set(TASKS)
     assert list(envs.TASKS) == TASKS
     for name in TASKS:
         assert envs.get_task(name).name == name

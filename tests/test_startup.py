@@ -26,8 +26,8 @@ def _imported_after(code: str) -> list[str]:
     return list(ast.literal_eval(out.stdout.strip().splitlines()[-1]))
 
 
-def test_importing_the_cli_imports_nothing_heavy() -> None:
-    assert _imported_after("import experiments.cli") == []
+def test_importing_the_command_line_imports_nothing_heavy() -> None:
+    assert _imported_after("import experiments.cli.entry_point") == []
 
 
 @pytest.mark.parametrize(
@@ -37,7 +37,7 @@ def test_importing_the_cli_imports_nothing_heavy() -> None:
 def test_parsing_arguments_imports_nothing_heavy(argv: list[str]) -> None:
     code = (
         "import contextlib, io\n"
-        "from experiments.cli import build_parser\n"
+        "from experiments.cli.entry_point import build_parser\n"
         "with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):\n"
         "    try:\n"
         f"        build_parser().parse_args({argv!r})\n"

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from xwindow import Command, screenshot, xvfb
 
-from experiments.cli import main
+from experiments.cli.entry_point import main
 
 pytestmark = pytest.mark.serial  # a real X window (Xvfb, xdotool): run alone
 
