@@ -42,6 +42,11 @@ REPLAN_RULES = ("none", "online")
 REPLAN_RATE_HZ = 50.0
 """Rate of the ``online`` rule's re-generation, Hz (``envs.sim.replanning`` allows 20-100)."""
 
+SCENARIOS = ("static", "moving")
+"""Scenarios of the trials (``experiments.situations``): the target stays where it is, or the
+left arm moves it during the transport (``envs.target_motion``); the ``online`` re-generation
+is their default for ``moving``."""
+
 DEFAULT_ORIENTATION = ORIENTATION_RULES[0]
 DEFAULT_REFERENCE = REFERENCE_RULES[0]
 DEFAULT_REPLAN = REPLAN_RULES[0]

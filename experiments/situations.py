@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from experiments.plan_options import SCENARIOS
 from experiments.trial_spec import spawn_key
 
 if TYPE_CHECKING:
@@ -51,11 +52,6 @@ def situation_frames(task: str, situation: Situation, env: TaskEnv | None = None
     start = start_frame(envs.make(task, situation) if env is None else env)
     source, target = container_frames(envs.get_task(task), situation)
     return [start, source, target]
-
-
-SCENARIOS = ("static", "moving")
-"""Scenarios: the target stays where it is, or the left arm moves it during the transport
-(``envs.target_motion``)."""
 
 
 def scenario_label(situation_set: str, scenario: str) -> str:

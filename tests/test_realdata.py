@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from framogen_folder import write_folder
 
-from experiments.cli.commands.realdata import ANCHORS, AUTHORS_F2
 from experiments.cli.entry_point import EXIT_USAGE, main
+from experiments.realdata import ANCHORS, AUTHORS_F2
 
 REFERENCES = ["nearest", "first", "0", "1", "mean"]
 

@@ -12,7 +12,15 @@ import pytest
 
 import fwmg
 
-HEAVY = ("mujoco", "matplotlib", "numba", "scipy.optimize", "scipy.spatial", "envs", "gymnasium")
+HEAVY = (
+    "mujoco",
+    "matplotlib",
+    "numba",
+    "numpy",
+    "scipy",
+    "envs",
+    "gymnasium",
+)
 """What a command line that only parses its arguments must not import."""
 
 ROOT = Path(__file__).resolve().parents[1]

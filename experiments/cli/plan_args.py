@@ -1,6 +1,6 @@
 """Command-line arguments of the plans' rules and the scenario: ``--orientation``,
 ``--reference``, ``--replan`` (``experiments.plan_options``) and ``--scenario``
-(``experiments.situations``)."""
+(``experiments.plan_options``)."""
 
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ from experiments.plan_options import (
     ORIENTATION_RULES,
     REFERENCE_RULES,
     REPLAN_RULES,
+    SCENARIOS,
     PlanOptions,
 )
-from experiments.situations import SCENARIOS
 
 
 def add_plan_options(
@@ -58,7 +58,7 @@ def add_plan_options(
 
 
 def add_scenario(p: argparse.ArgumentParser) -> None:
-    """``--scenario``: ``static`` or ``moving`` (``experiments.situations.SCENARIOS``)."""
+    """``--scenario``: ``static`` or ``moving`` (``experiments.plan_options.SCENARIOS``)."""
     p.add_argument(
         "--scenario",
         default="static",

@@ -6,13 +6,14 @@ import argparse
 import functools
 import json
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from experiments.cli import args as cliargs
 from experiments.cli import plan_args
 from experiments.errors import UsageError
-from experiments.results import save_npz_atomic
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -44,6 +45,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from experiments.models import load_fitted
     from experiments.protocol import (
         choose_plan,
@@ -52,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
         situation_frames,
         situations_of,
     )
+    from experiments.results import save_npz_atomic
     from experiments.trial_spec import FitSpec, spawn_key
     from fwmg import method_origin
 

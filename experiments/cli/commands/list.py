@@ -31,8 +31,8 @@ def run(args: argparse.Namespace) -> int:
         REFERENCE_RULES,
         REPLAN_RATE_HZ,
         REPLAN_RULES,
+        SCENARIOS,
     )
-    from experiments.situations import SCENARIOS
 
     print("tasks:")
     for task in envs.task_names():

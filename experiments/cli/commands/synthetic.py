@@ -11,9 +11,6 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
-import fwmg
 from experiments.errors import UsageError
 
 N_TRAIN = 2
@@ -37,6 +34,10 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    import fwmg
+
     if args.n_validation < 1:
         raise UsageError(f"--n-validation must be >= 1, got {args.n_validation}.")
     if args.n_points < 10:
