@@ -105,18 +105,24 @@ def bench_camera() -> None:
     import envs  # noqa: F401  (registers the ids)
     from envs.render import _ensure_headless_gl
 
-    def step_time(cameras: tuple[str, ...]) -> tuple[float, Any]:
+    def make(cameras: tuple[str, ...]) -> tuple[Any, Any]:
         env = gymnasium.make("fwmg/FlowerInVase-v0", obs_cameras=cameras, image_size=(84, 84))
         obs, _ = env.reset(seed=0)
-        hold = np.concatenate([obs["tcp_pos"], obs["tcp_quat"], [1.0]])
-        env.step(hold)
-        t = median_time(lambda: env.step(hold), repeats=9, inner=3)
-        return t, env
+        return env, np.concatenate([obs["tcp_pos"], obs["tcp_quat"], [0.0]])  # gripper open
 
-    bare, env_bare = step_time(())
-    with_camera, env = step_time(("front",))
-    bare_again, _ = step_time(())
-    bare = min(bare, bare_again)
+    def step(env: Any, hold: Any) -> float:
+        start = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(hold)
+        elapsed = time.perf_counter() - start
+        if terminated or truncated:  # reset outside the timing
+            env.reset(seed=0)
+        return elapsed
+
+    # The two envs step in turn, so that both see the same load.
+    (env_bare, hold_bare), (env, hold) = make(()), make(("front",))
+    pairs = [(step(env_bare, hold_bare), step(env, hold)) for _ in range(40)][3:]
+    bare = statistics.median(p[0] for p in pairs)
+    with_camera = statistics.median(p[1] for p in pairs)
     ratio = with_camera / bare
     row(
         "Gymnasium step with an 84x84 camera / without",
