@@ -69,11 +69,11 @@ def row(what: str, figure: str, goal: str, met: bool | None) -> None:
 
 def bench_make_run(out: Path) -> None:
     timing = out / "paper_timing.json"
-    if not timing.exists():
+    if timing.exists():
+        total = float(json.loads(timing.read_text())["total_s"])
+        row("`make run` (fwmg paper, last run)", f"{total:.0f} s", "<= 300 s", total <= 300.0)
+    else:
         row("`make run` (fwmg paper)", f"no {timing}", "<= 300 s, install excluded", None)
-        return
-    total = float(json.loads(timing.read_text())["total_s"])
-    row("`make run` (fwmg paper, last run)", f"{total:.0f} s", "<= 300 s", total <= 300.0)
     row("`make test`", "not timed here (run `time make test`)", "<= 300 s", None)
 
 
