@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fwmg import ORIENTATION_RULES
+from fwmg.orientation_names import ORIENTATION_RULES
 
 REFERENCE_RULES = ("feasible", "nearest", "first")
 """Reference-demo rules of plans, the default first."""
@@ -41,6 +41,11 @@ REPLAN_RULES = ("none", "online")
 
 REPLAN_RATE_HZ = 50.0
 """Rate of the ``online`` rule's re-generation, Hz (``envs.sim.replanning`` allows 20-100)."""
+
+SCENARIOS = ("static", "moving")
+"""Scenarios of the trials (``experiments.situations``): the target stays where it is, or the
+left arm moves it during the transport (``envs.target_motion``); the ``online`` re-generation
+is their default for ``moving``."""
 
 DEFAULT_ORIENTATION = ORIENTATION_RULES[0]
 DEFAULT_REFERENCE = REFERENCE_RULES[0]
