@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 import fwmg
 from experiments.demos import load_demonstrations
+from experiments.errors import MethodFailedError
 from experiments.segments import (
     EXECUTION_SEGMENT_FRAMES,
     SEGMENT_FRAMES,
@@ -29,6 +30,7 @@ from experiments.segments import (
 from experiments.situations import SimSituationSampler
 from experiments.trial_spec import FitSpec, spawn_key
 from fwmg import Demonstration, Frame, Trajectory
+from fwmg.errors import FwmgError
 
 PAPER_METHODS = (
     "fwmg",
@@ -76,6 +78,13 @@ def segment_factories(
     ]
 
 
+def learned_orientation(demos: list[Any]) -> Any:
+    """A ``fwmg.LearnedOrientation`` fitted on ``demos``, aligned by the paper's frame-weighted
+    position fit of the same demos (default parameters)."""
+    position = fwmg.FrameWeightedGenerator(orientation=None).fit(demos)
+    return fwmg.LearnedOrientation().fit(demos, position.relevance)
+
+
 @dataclass
 class FittedMotion:
     """A method fitted for execution, with what generating a full plan needs."""
@@ -99,8 +108,7 @@ class FittedMotion:
         if self._learned is None:
             split = self.demo_segments()
             self._learned = [
-                fwmg.LearnedOrientation().fit([s[k] for s in split])
-                for k in range(len(SEGMENT_FRAMES))
+                learned_orientation([s[k] for s in split]) for k in range(len(SEGMENT_FRAMES))
             ]
         return self._learned
 
@@ -112,13 +120,26 @@ class FittedMotion:
 
 def fit_segmented(spec: FitSpec) -> FittedMotion:
     """Fit ``spec.method`` per segment on the demo files of ``spec`` (deterministic); the
-    methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos instead."""
+    methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos instead.
+
+    Raises:
+        MethodFailedError: the method's own ``fit`` raised (the project's errors about inputs
+            pass through).
+    """
     demos = load_demonstrations(spec.demos)
     if spec.method in WHOLE_DEMO_METHODS:
         method = make_method(spec.method, spec.task, spec.seed, (0, 1, 2), **dict(spec.params))
-        return FittedMotion(spec=spec, model=method.fit(demos), demos=demos)
-    factories = segment_factories(spec.method, spec.task, spec.seed, dict(spec.params))
-    model = fwmg.Segmented(factories, segment_frames=EXECUTION_SEGMENT_FRAMES).fit(demos)
+    else:
+        factories = segment_factories(spec.method, spec.task, spec.seed, dict(spec.params))
+        method = fwmg.Segmented(factories, segment_frames=EXECUTION_SEGMENT_FRAMES)
+    try:
+        model = method.fit(demos)
+    except FwmgError:
+        raise
+    except Exception as exc:
+        raise MethodFailedError(
+            f"fitting {spec.method} on {spec.task} failed: {type(exc).__name__}: {exc}"
+        ) from exc
     return FittedMotion(spec=spec, model=model, demos=demos)
 
 

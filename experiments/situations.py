@@ -11,12 +11,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from experiments.runner import spawn_key
-from fwmg import Frame
+from experiments.plan_options import SCENARIOS
+from experiments.trial_spec import spawn_key
 
 if TYPE_CHECKING:
     from envs.sim.task_env import TaskEnv
     from envs.situation import Situation
+    from fwmg import Frame
 
 SITUATION_SETS = ("random20", "validation", "train")
 """Named situation sets; an integer N means N situations sampled from the seed."""
@@ -31,6 +32,8 @@ def situation_from_dict(params: dict[str, Any]) -> Situation:
 
 def start_frame(env: TaskEnv) -> Frame:
     """The start frame (right TCP) of a freshly built or reset scene."""
+    from fwmg import Frame
+
     pos, quat = env.tcp_pose()
     return Frame.from_pose(pos, quat)
 
@@ -49,11 +52,6 @@ def situation_frames(task: str, situation: Situation, env: TaskEnv | None = None
     start = start_frame(envs.make(task, situation) if env is None else env)
     source, target = container_frames(envs.get_task(task), situation)
     return [start, source, target]
-
-
-SCENARIOS = ("static", "moving")
-"""Scenarios: the target stays where it is, or the left arm moves it during the transport
-(``envs.target_motion``)."""
 
 
 def scenario_label(situation_set: str, scenario: str) -> str:

@@ -54,7 +54,8 @@ def _situations_text(rows: Sequence[Row]) -> str:
 
 def _ranges(indices: set[int]) -> str:
     """``{0, 1, 2, 5}`` -> ``"0-2, 5"``."""
-    out, run = [], []
+    out: list[str] = []
+    run: list[int] = []
     for i in sorted(indices):
         if run and i != run[-1] + 1:
             out.append(f"{run[0]}-{run[-1]}" if len(run) > 1 else str(run[0]))

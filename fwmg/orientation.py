@@ -1,4 +1,4 @@
-"""Orientations of generated trajectories (DESIGN 2.7), unit quaternions in ``wxyz`` order.
+"""Orientations of generated trajectories (docs/design.md 2.7), unit quaternions in ``wxyz`` order.
 
 Two ways to orient a generated path:
 
@@ -30,12 +30,14 @@ from scipy.spatial.transform import Rotation
 
 from fwmg.errors import FwmgError, InvalidTrajectoryError
 from fwmg.frames import Frame
+from fwmg.orientation_names import ORIENTATION_RULES as ORIENTATION_RULES  # re-exported
 from fwmg.progress import progress_index
 from fwmg.quaternion import continuous, wxyz_from_rotations
 from fwmg.quaternion import quaternion_multiply as quaternion_multiply  # re-exported
 from fwmg.quaternion import rotations_from_wxyz as rotations_from_wxyz  # re-exported
 from fwmg.quaternion import rotations_to_wxyz as rotations_to_wxyz  # re-exported
-from fwmg.trajectory import Demonstration
+from fwmg.reference import DEFAULT_ROTATION_WEIGHT, situation_distance
+from fwmg.trajectory import MIN_PATH_LENGTH, Demonstration
 from fwmg.transform import situation_change, situation_changes, weighted_rotations
 
 if TYPE_CHECKING:
@@ -299,20 +301,6 @@ _RULES = {
     )
 }
 
-ORIENTATION_RULES: tuple[str, ...] = tuple(_RULES)
-"""Orientation rules of generated motions, the default (``paced-slerp``) first.
-
-Every rule slerps from ``Â1 A1^T R_0`` to ``Â2 A2^T R_end`` (:func:`slerp_orientations`) of
-a reference segment demo; they differ in the schedule: ``slerp`` at the generated path's
-progress index ``d`` (the paper's), ``paced-slerp`` at the reference's rotation profile at the
-same progress (:func:`rotation_profile`: the hand turns when, along the path, the demonstrator
-turned, e.g. not during a straight insertion), ``authors`` by sample index
-(:func:`authors_schedule`). ``method`` keeps what the method generated (``slerp`` where it
-generated none). ``learned`` blends the frames' rigid predictions of the reference's
-orientation at the same progress ``d`` with relevances fitted on the demos' orientations
-(:class:`fwmg.LearnedOrientation`).
-"""
-
 
 def orientation_rule(name: str) -> OrientationRule:
     """The orientation rule called ``name`` (one of :data:`ORIENTATION_RULES`).
@@ -325,3 +313,26 @@ def orientation_rule(name: str) -> OrientationRule:
             f"unknown orientation rule {name!r}; valid rules: {', '.join(ORIENTATION_RULES)}."
         )
     return _RULES[name]
+
+
+def nearest_demo_slerp(
+    demos: Sequence[Demonstration],
+    frames: Sequence[Frame],
+    positions: NDArray[np.float64],
+    s: NDArray[np.float64],
+) -> NDArray[np.float64] | None:
+    """The paper's orientation rule for a method that generates positions only: the grasp
+    orientation of the demo nearest to the new situation ``frames``
+    (:func:`fwmg.reference.situation_distance`), slerped over the generated path's progress
+    index (``s`` where the path is shorter than ``MIN_PATH_LENGTH``), (N, 4) ``wxyz``; None when
+    a demo has no orientations."""
+    if any(d.orientations is None for d in demos):
+        return None
+    frames = list(frames)
+    reference = min(
+        demos, key=lambda d: situation_distance(d.frames, frames, DEFAULT_ROTATION_WEIGHT)
+    )
+    length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum())
+    progress = progress_index(positions) if length > MIN_PATH_LENGTH else s
+    assert reference.orientations is not None
+    return slerp_orientations(reference.orientations, reference.frames, frames, progress)

@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import envs
-from envs.tasks.common import GeomDef
+from envs.sim.geoms import GeomDef
 from envs.tasks.symmetry import (
     AxialSymmetry,
     TaskSymmetry,

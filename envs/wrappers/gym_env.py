@@ -1,7 +1,10 @@
 """Gymnasium environments of the tasks: ``gymnasium.make("fwmg/FlowerInVase-v0")``.
 
 One id per registered task (``fwmg/<TaskNameInCamelCase>-v0``), registered when ``envs`` is
-imported (``gymnasium.make("envs:fwmg/FlowerInVase-v0")`` imports it for you). Each step runs
+imported, as Gymnasium's convention has it: ``gymnasium.register_envs(envs)`` then
+``gymnasium.make("fwmg/FlowerInVase-v0")``, or ``gymnasium.make("envs:fwmg/FlowerInVase-v0")``
+(which imports ``envs`` for you). ``env.spec.max_episode_steps`` is the horizon in steps (300
+at the default 10 Hz). Each step runs
 ``ticks`` control ticks of an :class:`envs.sim.episode.Episode`: the trial's own mink IK, joint
 impedance law and monitoring, so an episode fails for the same reasons a trial does.
 
@@ -40,8 +43,10 @@ import gymnasium
 import mujoco
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 from numpy.typing import NDArray
 
+from envs.camera_renderer import CameraRenderer
 from envs.errors import EnvsError
 from envs.registry import TASKS, get_task
 from envs.sampling import sample_situations, situation_set
@@ -141,12 +146,15 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.step_dt}
         horizon = self.trial_config.horizon_s
         self.horizon_s = float(horizon if horizon is not None else self.spec_task.config.horizon_s)
+        self.horizon_ticks = math.floor(self.horizon_s / dt + 1e-9)
+        self.max_episode_steps = math.ceil(self.horizon_ticks / self.ticks)
+        """Steps until the env truncates itself at the horizon (``spec.max_episode_steps``)."""
         self.situation_pool = None if situations is None else situation_set(task, situations)
         self.obs_cameras = tuple(obs_cameras)
         self.image_size = (int(image_size[0]), int(image_size[1]))
         self.render_camera = render_camera
         self.render_size = (int(render_size[0]), int(render_size[1]))
-        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._cameras = CameraRenderer()
 
         # A scene to read the layout from (joint limits, cameras); reset builds the real one.
         probe = make(task, situation_set(task, "train")[0])
@@ -187,6 +195,20 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         self.episode: Episode | None = None
         self._done = False
 
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The registered spec, with ``max_episode_steps`` this env's horizon in steps (it
+        depends on ``action_rate_hz``; the env truncates itself there, so no TimeLimit wrapper
+        is registered)."""
+        registered: EnvSpec | None = self.__dict__.get("_spec")
+        if registered is None or "max_episode_steps" not in self.__dict__:
+            return registered
+        return replace(registered, max_episode_steps=self.max_episode_steps)
+
+    @spec.setter
+    def spec(self, value: EnvSpec | None) -> None:
+        self.__dict__["_spec"] = value
+
     def _check_cameras(self, env: TaskEnv) -> None:
         names = [env.model.camera(i).name for i in range(env.model.ncam)]
         wanted = [*self.obs_cameras, self.render_camera]
@@ -215,12 +237,10 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         if self.task_env is not None and situation == self.situation:
             self.task_env.reset()
         else:
-            self._close_renderers()
             self.task_env = make(self.task, situation)
         self.situation = situation
-        capacity = math.floor(self.horizon_s / self.control_config.control_dt + 1e-9)
         self.episode = Episode(
-            self.task, self.task_env, self.trial_config, self.control_config, capacity
+            self.task, self.task_env, self.trial_config, self.control_config, self.horizon_ticks
         )
         pos, quat = self.task_env.tcp_pose()
         self._pose = (pos, quat)
@@ -326,30 +346,17 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         }
 
     def _image(self, camera: str, size: tuple[int, int]) -> NDArray[np.uint8]:
-        from envs.render import _ensure_headless_gl
-
         env = self.task_env
         assert env is not None
-        renderer = self._renderers.get(size)
-        if renderer is None:
-            _ensure_headless_gl()
-            renderer = mujoco.Renderer(env.model, height=size[0], width=size[1])
-            self._renderers[size] = renderer
-        renderer.update_scene(env.data, camera=camera)
-        return np.asarray(renderer.render(), dtype=np.uint8)
+        return self._cameras.image(env.model, env.data, camera, size)
 
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode != "rgb_array" or self.task_env is None:
             return None
         return self._image(self.render_camera, self.render_size)
 
-    def _close_renderers(self) -> None:
-        for renderer in self._renderers.values():
-            renderer.close()
-        self._renderers.clear()
-
     def close(self) -> None:
-        self._close_renderers()
+        self._cameras.close()
 
     # -- plans as actions -----------------------------------------------------------------------
 

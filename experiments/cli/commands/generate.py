@@ -5,13 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from experiments.cli import args as cliargs
 from experiments.cli import plan_args
 from experiments.errors import UsageError
-from experiments.results import save_npz_atomic
+
+if TYPE_CHECKING:
+    import numpy as np
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -38,11 +39,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--plot", default=None, help="also write a 3-D plot to this PNG")
     plan_args.add_plan_options(p)
     cliargs.add_seed(p)
-    cliargs.add_out(p, "results/trajectory.npz", "output .npz file")
+    cliargs.add_out_file(p, ".npz", "results/trajectory.npz")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from experiments.models import load_fitted
     from experiments.plan_rules import plan_check_for
     from experiments.protocol import (
@@ -51,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
         situation_frames,
         situations_of,
     )
+    from experiments.results import save_npz_atomic
     from experiments.trial_spec import FitSpec, spawn_key
     from fwmg import method_origin
 

@@ -5,16 +5,25 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
+from experiments.cli import args as cliargs
 from experiments.errors import UsageError
 
 if TYPE_CHECKING:
     from envs.situation import Situation
 
 
-def _epilog() -> str:
-    from envs.teleop import KEY_SCRIPT_FORMAT, key_map_text
+KEYS_EPILOG = "keys: (the key map and the key script format)"
+"""The epilog's placeholder, replaced by the key map when the help is printed (the key map lives
+in ``envs``, which loads MuJoCo: not worth it for a parser that may never print it)."""
 
-    return "keys:\n" + key_map_text() + "\n\n" + KEY_SCRIPT_FORMAT
+
+class _KeyMapHelpFormatter(argparse.RawDescriptionHelpFormatter):
+    def add_text(self, text: str | None) -> None:
+        if text == KEYS_EPILOG:
+            from envs.teleop import KEY_SCRIPT_FORMAT, key_map_text
+
+            text = "keys:\n" + key_map_text() + "\n\n" + KEY_SCRIPT_FORMAT
+        super().add_text(text)
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -25,11 +34,16 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "target with the keys below (or drag it with the mouse), record, and save demos in the "
         "same file format as `fwmg record` (one .npz per demo plus index.json). Needs a display "
         "(or --headless with --keys).",
-        epilog=_epilog(),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=KEYS_EPILOG,
+        formatter_class=_KeyMapHelpFormatter,
     )
     p.add_argument("--task", default="flower_in_vase", help="task name (default flower_in_vase)")
-    p.add_argument("--out", default="demos/teleop", help="output directory (default demos/teleop)")
+    cliargs.add_out_folder(
+        p,
+        "demos",
+        ", a demos folder: the demos go to FOLDER/<task>/train/ (marked teleop), "
+        "which every --demos reads",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the situation sampler")
     p.add_argument(
         "--situation",
@@ -85,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
         run_headless,
         run_viewer,
     )
+    from experiments.demos import demo_set_folder
 
     if args.task not in envs.task_names():
         raise UsageError(f"unknown task {args.task!r}; valid tasks are {envs.task_names()}.")
@@ -95,11 +110,12 @@ def run(args: argparse.Namespace) -> int:
     except KeyScriptError as exc:
         raise UsageError(str(exc)) from None
     situation = _situation(args.task, args.situation)
+    folder = demo_set_folder(args.out, args.task, "train")
     log = None if args.log_events is None else EventLog(args.log_events)
 
     def make() -> TeleopController:
         controller = TeleopController(
-            args.task, args.out, seed=args.seed, situation=situation, on_event=log
+            args.task, folder, seed=args.seed, situation=situation, on_event=log
         )
         if presses is not None:
             controller.play(presses)
