@@ -49,8 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     for command in COMMANDS:
         command.add_parser(sub)
     for name, subparser in sub.choices.items():
-        raw = subparser.formatter_class is argparse.RawDescriptionHelpFormatter
-        subparser.formatter_class = RawDefaultsFormatter if raw else DefaultsFormatter
+        subparser.formatter_class = with_defaults(subparser.formatter_class)
         subparser.set_defaults(_parser=subparser, command=name)
     return parser
 
@@ -66,8 +65,12 @@ class DefaultsFormatter(argparse.HelpFormatter):
         return f"{text} (default %(default)s)"
 
 
-class RawDefaultsFormatter(DefaultsFormatter, argparse.RawDescriptionHelpFormatter):
-    """:class:`DefaultsFormatter` keeping the description's and epilog's line breaks."""
+def with_defaults(formatter: type[argparse.HelpFormatter]) -> type[argparse.HelpFormatter]:
+    """``formatter`` (a subcommand's own: raw line breaks, teleop's key map) that also shows the
+    defaults, as :class:`DefaultsFormatter` does."""
+    if issubclass(formatter, DefaultsFormatter):
+        return formatter
+    return type(f"Defaults{formatter.__name__}", (DefaultsFormatter, formatter), {})
 
 
 def interrupted_message(command: str) -> str:
