@@ -65,7 +65,7 @@ class DefaultsFormatter(argparse.HelpFormatter):
         return f"{text} (default %(default)s)"
 
 
-def with_defaults(formatter: type[argparse.HelpFormatter]) -> type[argparse.HelpFormatter]:
+def with_defaults(formatter: Any) -> Any:  # argparse types it as a private protocol
     """``formatter`` (a subcommand's own: raw line breaks, teleop's key map) that also shows the
     defaults, as :class:`DefaultsFormatter` does."""
     if issubclass(formatter, DefaultsFormatter):
