@@ -6,7 +6,7 @@ protocol's two training demos (``results/demos`` if there, else recorded into a 
 folder), measures in one run:
 
 * generating the nearest references' plan (``generate_motion``);
-* one IK check of a plan (``envs.check_ik`` through ``plan_choice.ik_check``: the trial's IK over
+* one IK check of a plan (``envs.check_ik`` through ``plan_rules.ik_check``: the trial's IK over
   the plan, no physics), on the trial's own scene (built once, as in the pipeline);
 * choosing the plan under ``feasible`` (every candidate generated and checked until one
   passes), and how many plans that took;
@@ -31,8 +31,9 @@ import envs
 from envs.sim.plan import Plan
 from experiments.demos import dataset_files
 from experiments.motion import fit_segmented
-from experiments.plan_choice import choose_plan, generate_motion, ik_check
+from experiments.plan_choice import choose_plan, generate_motion
 from experiments.plan_options import PlanOptions
+from experiments.plan_rules import ik_check
 from experiments.situations import situation_frames
 from experiments.trial_spec import FitSpec
 

@@ -39,12 +39,26 @@ class ExpertModel:
         return []
 
 
+TRIAL_FIELDS = (
+    "success",
+    "reason",
+    "detail",
+    "contact",
+    "tracking_error",
+    "events",
+    "sim_time_s",
+    "plan_duration_s",
+    "build_time_s",
+    "stage",
+)
+"""Fields of ``TrialOutcome.to_dict()`` copied into a trial row."""
+
+
 def expert_trial(spec: TrialSpec) -> Row:
     """The expert's trial ``spec``: plan, check, execute (module docstring)."""
     from envs.expert.check import check_plan as check_expert_plan
     from envs.expert.run import run_expert
     from envs.sim.plan_check import PLAN_IK_TOLERANCE
-    from experiments.trial_pipeline import TRIAL_FIELDS  # it imports this module
 
     situation = situation_from_dict(spec.situation_params)
     rules = PlanOptions.from_variant(spec.variant).rules

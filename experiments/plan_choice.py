@@ -23,8 +23,7 @@ from fwmg import Demonstration, Frame, Trajectory
 from fwmg.trajectory import gripper_closed
 
 if TYPE_CHECKING:
-    from envs.sim.task_env import TaskEnv
-    from envs.situation import Situation
+    pass
 
 
 def release_dwell(demos: Sequence[Demonstration]) -> tuple[float, float]:
@@ -243,23 +242,6 @@ class ChosenPlan:
             "plans_checked": self.checked,
             "plan_feasible": self.feasible,
         }
-
-
-def ik_check(task: str, situation: Situation, env: TaskEnv | None = None) -> PlanCheck:
-    """The robot's own look before it moves: the trial's IK over the plan, without physics
-    or contacts (``envs.check_ik``); feasible when the trial would not report ``ik_failed``.
-    ``env``: an ``envs.make(task, situation)`` to use (reset before each check), or None."""
-    import envs
-    from envs.sim.plan import Plan
-
-    env = envs.make(task, situation) if env is None else env
-
-    def feasible(traj: Trajectory) -> bool:
-        env.reset()
-        failed_at, _ = envs.check_ik(task, situation, Plan.from_trajectory(traj), env=env)
-        return failed_at is None
-
-    return feasible
 
 
 def choose_plan(

@@ -1,4 +1,4 @@
-"""The ``shared`` plan rules (DESIGN.md section 6): candidates over the symmetric source's
+"""The ``shared`` plan rules (docs/design.md section 5): candidates over the symmetric source's
 equivalent frames and the reference demos, each consistent, and the one plan check.
 
 - **Symmetric frames.** The source body (the container on the table with the object in it)
@@ -112,6 +112,25 @@ def source_step(task: str) -> float:
     return source_yaw_step(envs.get_task(task).symmetry)
 
 
+def ik_check(
+    task: str, situation: Situation, env: TaskEnv | None = None
+) -> Callable[[Trajectory], bool]:
+    """The robot's own look before it moves: the trial's IK over the plan, without physics
+    or contacts (``envs.check_ik``); feasible when the trial would not report ``ik_failed``.
+    ``env``: an ``envs.make(task, situation)`` to use (reset before each check), or None."""
+    import envs
+    from envs.sim.plan import Plan
+
+    env = envs.make(task, situation) if env is None else env
+
+    def feasible(traj: Trajectory) -> bool:
+        env.reset()
+        failed_at, _ = envs.check_ik(task, situation, Plan.from_trajectory(traj), env=env)
+        return failed_at is None
+
+    return feasible
+
+
 def shared_check(env: TaskEnv) -> Callable[[Trajectory], float]:
     """The one plan check (``envs.sim.plan_check.check_plan``, no retreat: the plan withdraws by
     itself) in ``env`` (reset before each check): the fraction of the plan that passed."""
@@ -131,9 +150,8 @@ def plan_check_for(
 ) -> Callable[[], Callable[[Trajectory], bool | float]]:
     """The ``feasible`` rule's check under ``rules`` (made lazily, in ``env`` or a scene built
     for ``situation``): :func:`shared_check`, or for ``paper`` the trial's IK alone
-    (``experiments.plan_choice.ik_check``)."""
+    (:func:`ik_check`)."""
     import envs
-    from experiments.plan_choice import ik_check  # it imports this module
 
     def make() -> Callable[[Trajectory], bool | float]:
         scene = envs.make(task, situation) if env is None else env

@@ -44,11 +44,11 @@ from experiments.plan_choice import (
     PlanCheck,
     choose_plan,
     generate_motion,
-    ik_check,
     plan_candidates,
     release_dwell,
     with_release_dwell,
 )
+from experiments.plan_rules import ik_check
 from experiments.segments import (
     SEGMENT_FRAMES,
     TRANSPORT,

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from experiments.demos import load_demonstration
-from experiments.expert_method import EXPERT_METHOD, ExpertModel, expert_trial
+from experiments.expert_method import EXPERT_METHOD, TRIAL_FIELDS, ExpertModel, expert_trial
 from experiments.motion import FittedMotion, fit_segmented, jdtw
 from experiments.plan_choice import (
     ChosenPlan,
@@ -33,20 +33,6 @@ if TYPE_CHECKING:
     from envs.sim.task_env import TaskEnv
     from envs.sim.trial import TrialConfig
     from envs.situation import Situation
-
-TRIAL_FIELDS = (
-    "success",
-    "reason",
-    "detail",
-    "contact",
-    "tracking_error",
-    "events",
-    "sim_time_s",
-    "plan_duration_s",
-    "build_time_s",
-    "stage",
-)
-"""Fields of ``TrialOutcome.to_dict()`` copied into a trial row."""
 
 
 def choose_spec_plan(

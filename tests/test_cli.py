@@ -263,8 +263,8 @@ def test_feasible_reference_executes_a_plan_the_arm_can_follow(
 ) -> None:
     """Every method gets the same plan choice. In the first random20 situation whose nearest
     candidate the robot's IK check rejects and a later one passes, the nearest plan fails and the feasible rule
-    executes a later candidate that the check accepts (fwmg: other reference demos; augmented
-    TP-GMM: the demo its orientations come from)."""
+    executes a later candidate that the check accepts (another reference demo or, under the
+    shared rules, another equivalent yaw of the symmetric source)."""
     import envs
     from experiments.demos import dataset_files
     from experiments.plan_options import PlanOptions
@@ -286,10 +286,11 @@ def test_feasible_reference_executes_a_plan_the_arm_can_follow(
     feasible = pipeline.trial(motion, specs["feasible"][index])
     assert not nearest["success"] and nearest["plans_checked"] == 0
     assert feasible["plan_feasible"] is True and feasible["plans_checked"] >= 2
-    assert (feasible["reference"], feasible["orientation_reference"]) != (
-        nearest["reference"],
-        nearest["orientation_reference"],
-    )
+
+    def candidate(row: dict) -> tuple:  # the shared rules also turn the symmetric source
+        return row["reference"], row["orientation_reference"], row.get("source_turn_deg")
+
+    assert candidate(feasible) != candidate(nearest)
     assert feasible["reason"] != "ik_failed"
     if method == "tpgmm-augmented":
         assert feasible["reference"] is None and nearest["reference"] is None

@@ -9,8 +9,9 @@ from plan_replay import replay_dm, replay_gym
 
 import envs
 from envs.sim.plan import Plan
-from experiments.plan_choice import choose_plan, ik_check
+from experiments.plan_choice import choose_plan
 from experiments.plan_options import PlanOptions
+from experiments.plan_rules import ik_check
 from experiments.runner import FitSpec
 from experiments.situations import situation_frames
 from experiments.trial_pipeline import SimPipeline

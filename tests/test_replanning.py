@@ -13,8 +13,9 @@ from envs.moving_sets import moving_situation_set
 from envs.sim.plan import InvalidPlanError, Plan, TimingConfig, min_jerk
 from envs.sim.replanning import OnlineCommand, Replanner
 from envs.sim.trial import run_trial
-from experiments.plan_choice import choose_plan, ik_check
+from experiments.plan_choice import choose_plan
 from experiments.plan_options import PlanOptions
+from experiments.plan_rules import ik_check
 from experiments.runner import FitSpec
 from experiments.situations import situation_frames
 from experiments.trial_pipeline import SimPipeline, online_replanner

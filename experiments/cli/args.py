@@ -16,7 +16,6 @@ from pathlib import Path
 
 from experiments.cli.method_params import Params, parse_method_params
 from experiments.errors import UsageError
-from experiments.expert_method import EXPERT_METHOD
 
 DEFAULT_OUT = "results"
 
@@ -122,6 +121,7 @@ def check_method_params(methods: Sequence[str], params: Params, task: str) -> No
     before any trial, instead of as a failed fit in every trial."""
     if not params:
         return
+    from experiments.expert_method import EXPERT_METHOD
     from experiments.protocol import make_method
 
     for m in methods:
@@ -209,6 +209,8 @@ def resolve_methods(value: str | None, default: Sequence[str] | None = None) -> 
     methods); each ``M`` may be an import path ``package.module:ClassName``, or ``expert``
     (the scripted expert re-planned in each situation, ``experiments.expert_method``; not in
     ``all``). Unknown names and paths that cannot be loaded say what was wrong."""
+    from experiments.expert_method import EXPERT_METHOD  # its planner loads scipy: not at start-up
+
     if value is None:
         return list(default) if default is not None else method_names()
     names = method_names() if value == "all" else _split(value)
