@@ -13,7 +13,8 @@ weights), so that the benchmark is not circular. The plan, in the world frame:
    point is ``clearance`` (plus a random extra) beyond the container's opening: the lift is
    ``exit_depth + clearance``, ``exit_depth`` the depth of the object's lowest point below the
    opening at rest (from the object's collision geoms, :func:`exit_depth`).
-4. **Carry** along a cubic Bezier curve that leaves along ``z_s`` and arrives along the target
+4. **Carry** (over an obstacle, in a task with one: through a point above it in frame 3,
+   upright until there, ``_carry_over``) along a cubic Bezier curve that leaves along ``z_s`` and arrives along the target
    container's axis ``z_t`` (frame 2's z) at the pre-placement pose, ``exit_depth +
    clearance`` (plus a random extra) out along ``z_t`` from the placement pose, so the object
    is clear of the target before it goes in. The orientation slerps from the grasp
@@ -224,6 +225,7 @@ def plan_expert(
     rng: np.random.Generator,
     grasp_rotation: float = 0.0,
     max_duration: float | None = None,
+    obstacle: Frame | None = None,
 ) -> ExpertPlan:
     """Plan a whole demonstration (see the module docstring).
 
@@ -239,6 +241,10 @@ def plan_expert(
         grasp_rotation: rotation (rad) of the grasp about the source axis, relative to
             ``grasp_pose`` (the objects are symmetric about it): which side the hand takes.
         max_duration: longest plan, s (a longer one is uniformly sped up); None for no limit.
+        obstacle: frame 3 of a task with an obstacle (z up, x along a bar), or None: the carry
+            then passes through the over-point ``config.over_height`` (plus a random extra)
+            up the obstacle's z axis, crossing along its y axis, with the object kept in its
+            grasp orientation until there (module docstring, step 4).
 
     Returns:
         The timed plan and its via-points.
@@ -310,7 +316,10 @@ def plan_expert(
     )
     if config.carry_min_radius is not None:
         carry[1:3] += _outward_bulge(carry, config.carry_min_radius + rng.uniform(0.0, 0.05))
-    b.move(_curve(carry), q_grasp, q_place, speed, rot_rate, rotation_end=0.85)
+    if obstacle is None:
+        b.move(_curve(carry), q_grasp, q_place, speed, rot_rate, rotation_end=0.85)
+    else:
+        p_over = _carry_over(b, obstacle, carry, q_grasp, q_place, config, rng, speed, rot_rate)
     b.move(_line(p_preplace, p_place), q_place, q_place, 0.4 * speed, rot_rate)
     t_open = b.dwell(config.release_dwell_s * rng.uniform(*nz.dwell_scale), 0.0)
     if config.withdraw_distance > 0:
@@ -326,10 +335,49 @@ def plan_expert(
         "preplace": p_preplace,
         "place": p_place,
     }
+    if obstacle is not None:
+        via["over"] = p_over
     # A person in a hurry: a plan longer than max_duration is played faster.
     scale = 1.0 if max_duration is None else min(1.0, max_duration / b.t)
     events = (t_close * scale, t_open * scale)
     return ExpertPlan(b.plan(scale), via, q_grasp, q_place, events, grasp_rotation)
+
+
+OVER_TURN = 0.3
+"""Share of the carry's rotation done on the way up to the over-point of an obstacle."""
+
+
+def _carry_over(
+    b: _Builder,
+    obstacle: Frame,
+    carry: Vec,
+    q_grasp: Vec,
+    q_place: Vec,
+    config: ExpertConfig,
+    rng: np.random.Generator,
+    speed: float,
+    rot_rate: float,
+) -> Vec:
+    """The carry over an obstacle: two cubic Bezier curves through the over-point, a point of
+    frame 3 (``config.over_height`` plus up to ``noise.path_height`` up its z axis), crossed
+    along its y axis (the side facing the target first). The object turns only
+    :data:`OVER_TURN` of the way from the grasp to the placement orientation up to the
+    over-point (it stays nearly upright over the obstacle), the rest after it. ``carry``
+    (4, 3): the direct carry's control points (lift, two handles, pre-placement). Returns the
+    over-point (3,)."""
+    p_lift, p_preplace = carry[0], carry[3]
+    across = obstacle.A[:, 1]
+    if across @ (p_preplace - p_lift) < 0:
+        across = -across
+    height = config.over_height + rng.uniform(0.0, config.noise.path_height)
+    p_over = obstacle.b + height * obstacle.A[:, 2] + rng.normal(0.0, config.noise.via_point_std, 3)
+    handle = config.carry_handle * rng.uniform(0.8, 1.3)
+    first = np.array([p_lift, carry[1], p_over - handle * across, p_over])
+    second = np.array([p_over, p_over + handle * across, carry[2], p_preplace])
+    q_over = slerp(q_grasp[None], q_place[None], np.array([OVER_TURN]))[0]
+    b.move(_curve(first), q_grasp, q_over, speed, rot_rate)
+    b.move(_curve(second), q_over, q_place, speed, rot_rate, rotation_end=0.85)
+    return np.asarray(p_over)
 
 
 def exit_depth(env: TaskEnv) -> float:

@@ -69,8 +69,9 @@ def check_plan(env: TaskEnv, expert: ExpertPlan, ik_tolerance: float) -> PlanChe
     is the largest ``position + ORIENTATION_WEIGHT * angle`` (``inf`` if the QP fails).
     Collisions: every ``CHECK_EVERY`` ticks, the scene at ``q_d`` with the object carried
     rigidly between grasp and release, on a copy of the model whose robot geoms have a margin
-    of ``CLEARANCE_MARGIN``: the right arm against the source, the target and the left arm,
-    the object against the left arm, and the right arm against itself (overlap only). (The
+    of ``CLEARANCE_MARGIN``: the right arm against the source, the target, the left arm and
+    the obstacle (in a task with one), the object against the left arm and the obstacle, and
+    the right arm against itself (overlap only). (The
     object against the containers is left to the plan's geometry: it is inside them on
     purpose.) The check stops at the first IK error above ``ik_tolerance`` or the first
     near-collision.
@@ -103,6 +104,9 @@ def check_plan(env: TaskEnv, expert: ExpertPlan, ik_tolerance: float) -> PlanChe
     obj = set(ids.object_geoms.tolist())
     others = set(ids.source_geoms.tolist()) | set(ids.target_geoms.tolist())
     left = set(ids.left.arm_geoms.tolist()) - others  # the target hangs in the left hand
+    obstacle = set(ids.obstacle_geoms.tolist())
+    others |= obstacle
+    left |= obstacle  # the object must keep clear of the obstacle too
     # The object in the TCP frame at the grasp (it is carried rigidly from there).
     grasp = Frame.from_pose(expert.via_points["grasp"], expert.grasp_quat)
     a = ids.object_qpos

@@ -51,12 +51,12 @@ def moving_situation_set(task: str, name: str) -> list[Situation]:
 def generate_moving_sets(tasks: Iterable[str] | None = None) -> list[Path]:
     """Write the stored moving sets (:data:`MOVING_SETS`) atomically as JSON; returns paths."""
     from envs.registry import task_names
-    from envs.sampling import situation_set, write_situation_file
+    from envs.sampling import situation_set, task_seed_word, write_situation_file
 
     paths = []
     for task in tasks or task_names():
         for name, base in MOVING_SETS.items():
-            seed = [base, task_names().index(task)]
+            seed = [base, task_seed_word(task)]
             situations = with_motions(situation_set(task, name), seed)
             path = _moving_set_path(task, name)
             write_situation_file(path, task, f"{name}-moving", seed, situations)

@@ -8,7 +8,7 @@ from types import ModuleType
 from envs.errors import UnknownTaskError
 from envs.expert_config import ExpertConfig
 from envs.success import TaskChecks
-from envs.tasks import flower_in_vase, roller_on_holder
+from envs.tasks import cup_pour, flower_in_vase, flower_past_obstacle, roller_on_holder
 from envs.tasks.common import AnyTaskConfig, GeomDef, SituationRanges
 from fwmg.frames import Frame
 
@@ -63,8 +63,14 @@ def _spec(module: ModuleType) -> TaskSpec:
     return TaskSpec(name=module.NAME, config=module.default_config(), module=module)
 
 
-TASKS: dict[str, TaskSpec] = {m.NAME: _spec(m) for m in (roller_on_holder, flower_in_vase)}
-"""Every task, by name."""
+TASKS: dict[str, TaskSpec] = {
+    m.NAME: _spec(m) for m in (roller_on_holder, flower_in_vase, flower_past_obstacle, cup_pour)
+}
+"""Every task, by name (new tasks at the end: a task's stored sets do not depend on its place,
+``envs.sampling.set_seed``)."""
+
+PAPER_TASKS = (roller_on_holder.NAME, flower_in_vase.NAME)
+"""The paper's two tasks: ``fwmg paper``'s tables are theirs; the other tasks go beyond it."""
 
 
 def task_names() -> list[str]:

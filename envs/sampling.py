@@ -12,7 +12,9 @@ A situation is valid when (:func:`check_situation`):
 4. nothing collides at rest (the object's resting contact with the source excepted), with the
    right arm at its grasp configuration (gripper open), nor at its place configuration (object in
    the target, fingers on the object: those contacts and the object's resting contact with the
-   target excepted). A collision is a contact with penetration (``dist < 0``).
+   target excepted). A collision is a contact with penetration (``dist < 0``). In a task with an
+   obstacle, the right arm at both configurations, and after the trial's retreat from the place
+   pose, keeps :data:`envs.validation.OBSTACLE_CLEARANCE` from it.
 
 :func:`sample_situations` draws uniformly in the ranges, solves ``left_q`` with mink and keeps the
 draws that pass the checks: deterministic given the Generator. The fixed sets ``train`` (2),
@@ -43,7 +45,9 @@ from envs.reach import IKResult, seed_grid, shared_ik, world_to_base
 from envs.registry import TaskSpec, get_task, task_names
 from envs.situation import Situation
 from envs.task_env import TaskEnv
-from envs.validation import left_tcp_target, situation_frames
+from envs.tasks.common import source_frame, target_frame
+from envs.trial import TrialConfig
+from envs.validation import check_obstacle_clearance, left_tcp_target, situation_frames
 from fwmg.atomic_file import write_text_atomic
 from fwmg.frames import Frame
 
@@ -177,6 +181,7 @@ def check_situation(situation: Situation, spec: TaskSpec | None = None) -> None:
         raise SituationError(
             f"{spec.name}: collision with the right arm at the grasp pose: {'; '.join(grasp_contacts)}."
         )
+    check_obstacle_clearance(env, "grasp")
     place = env.place_frame()
     grasp = env.grasp_frame()
     obj_rest = env.frames[0].compose(spec.object_in_container())
@@ -192,6 +197,16 @@ def check_situation(situation: Situation, spec: TaskSpec | None = None) -> None:
         raise SituationError(
             f"{spec.name}: collision at the place pose: {'; '.join(place_contacts)}."
         )
+    check_obstacle_clearance(env, "place")
+    if len(env.ids.obstacle_geoms):
+        # And after the trial's retreat from the place pose (along the tool's -z axis).
+        back = Frame(place.A, place.b - TrialConfig().retreat_distance * place.A[:, 2])
+        retreat = shared_ik().solve(
+            world_to_base(back, scene.RIGHT_BASE_POS), reach["place"].q, scene.HOME_Q
+        )
+        env.data.qpos[r.qpos] = retreat.q
+        mujoco.mj_forward(env.model, env.data)
+        check_obstacle_clearance(env, "retreat")
     env.reset()
 
 
@@ -201,8 +216,12 @@ def make_situation(
     target_position: Iterable[float],
     target_tilt: float,
     target_yaw: float,
+    obstacle: Iterable[float] | None = None,
 ) -> Situation:
-    """A checked situation; ``left_q`` is solved with mink. Raises :class:`SituationError`."""
+    """A checked situation; ``left_q`` is solved with mink. Raises :class:`SituationError`.
+
+    ``obstacle``: (x, y, z, yaw) of the obstacle, for a task with one (``Situation.obstacle``).
+    """
     get_task(task)
     left_q = solve_left_q(task, target_position, target_tilt, target_yaw)
     situation = Situation(  # Situation checks the lengths
@@ -212,6 +231,9 @@ def make_situation(
         target_tilt,
         target_yaw,
         tuple(left_q),
+        obstacle=None
+        if obstacle is None
+        else cast("tuple[float, float, float, float]", tuple(obstacle)),
     )
     check_situation(situation)
     return situation
@@ -241,8 +263,15 @@ def sample_situations(task: str, n: int, rng: np.random.Generator) -> list[Situa
         source = (r.source_x.sample(rng), r.source_y.sample(rng), r.source_yaw.sample(rng))
         target = (r.target_x.sample(rng), r.target_y.sample(rng), r.target_z.sample(rng))
         tilt, yaw = r.target_tilt.sample(rng), r.target_yaw.sample(rng)
+        obstacle = None
+        if hasattr(spec.module, "sample_obstacle"):  # a task with an obstacle: drawn last
+            frames = (
+                source_frame(*source, scene.TABLE_TOP_Z + spec.config.opening_height),
+                target_frame(target, tilt, yaw),
+            )
+            obstacle = spec.module.sample_obstacle(spec.config, rng, *frames)
         try:
-            out.append(make_situation(task, source, target, tilt, yaw))
+            out.append(make_situation(task, source, target, tilt, yaw, obstacle))
         except SituationError:
             continue
     return out
@@ -312,8 +341,19 @@ def read_situation_file(path: Path) -> list[Situation]:
 
 
 def set_seed(task: str, name: str) -> list[int]:
-    """The seed words of set ``name`` of ``task``: ``[base seed, task index]``."""
-    return [SITUATION_SETS[name][1], task_names().index(task)]
+    """The seed words of set ``name`` of ``task``: ``[base seed, task word]``.
+
+    The task word is the task module's ``SITUATION_SEED`` (a new task declares one, from a
+    stable hash of its name, so that its place in the registry changes no stored set), else the
+    task's index in the registry (the paper's two tasks, whose stored sets predate the rule).
+    """
+    return [SITUATION_SETS[name][1], task_seed_word(task)]
+
+
+def task_seed_word(task: str) -> int:
+    """The task's word in its stored sets' seeds (see :func:`set_seed`)."""
+    word = getattr(get_task(task).module, "SITUATION_SEED", None)
+    return task_names().index(task) if word is None else int(word)
 
 
 def generate_situation_sets(

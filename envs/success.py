@@ -44,6 +44,8 @@ are kept):
   in the cavity and the contact point is inside the cavity too (``r_C <= inner radius +
   wall / 2`` and ``z_C < -0.003`` m: inner wall or floor, not the rim top or the outer wall);
   roller: the roller is threaded. After release every object-target contact is resting contact.
+* ``collision_obstacle``: in a task with an obstacle, the robot, the object, the target or the
+  left arm touches it at any time.
 * ``self_collision``: two links of one arm touch (right or left arm; links joined directly by a
   joint never collide, see ``assets/panda/panda.xml``), as on the real robot, whose links would
   hit each other.
@@ -98,6 +100,9 @@ FAILURE_REASONS = (
     "dropped",
     "unstable_sim",
     "timeout",
+    "collision_obstacle",
+    "spilled",
+    "not_poured",
 )
 """The closed set of failure reasons of a trial."""
 
@@ -181,12 +186,21 @@ class TaskChecks:
         target_contact_allowed: (model, data, ids, config, contact point (3,) world) -> an
             object-target contact before release is resting contact inside the target.
         placed: (model, data, ids, config) -> the object is placed in/on the target.
+        final: For a task whose object is not released (a pour): (model, data, ids, history,
+            config, categories) -> the :class:`Verdict` at the final check, taken by
+            :func:`judge` after the common terms (collision, grasp, lift-off, loss) instead of
+            release and placement; None for a pick-and-place task.
+        monitor: For a task with a condition to watch during the trial: (model, data, ids,
+            config) -> a per-episode callable ``(t) -> failure reason or None``, called by the
+            trial at every control tick (e.g. a spill); None for none.
     """
 
     out_of_source: Callable[..., bool]
     target_contact_allowed: Callable[..., bool]
     placed: Callable[..., bool]
     extra: dict[str, Any] = field(default_factory=dict)
+    final: Callable[..., Verdict] | None = None
+    monitor: Callable[..., Callable[[float], str | None]] | None = None
 
 
 def task_checks(task: str) -> TaskChecks:
@@ -243,12 +257,15 @@ def judge(
         return Verdict(False, "grasp_failed")
     if history.lost_time is not None:
         return Verdict(False, "dropped")
+    cats = geom_categories(model, ids) if categories is None else categories
+    checks = task_checks(task)
+    if checks.final is not None:
+        return checks.final(model, data, ids, history, config, cats)
     if history.release_time is None:
         return Verdict(False, "not_placed")
-    cats = geom_categories(model, ids) if categories is None else categories
     speed = float(np.linalg.norm(data.qvel[ids.object_dof : ids.object_dof + 3]))
     placed = (
-        task_checks(task).placed(model, data, ids, config)
+        checks.placed(model, data, ids, config)
         and object_touches_target(model, data, cats)
         and not is_held(model, data, cats)
         and speed < REST_SPEED

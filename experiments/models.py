@@ -28,7 +28,7 @@ from experiments.errors import UsageError
 from experiments.method_params import freeze
 from experiments.motion import FittedMotion, fit_segmented, fit_transport
 from experiments.results import write_json_atomic
-from experiments.segments import SEGMENT_FRAMES
+from experiments.segments import segment_frames_for
 from experiments.trial_spec import FitSpec
 from fwmg import method_origin, method_settings
 
@@ -71,7 +71,7 @@ def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]
         "demos": [Path(p).name for p in spec.demos],
         "demo_sha256": [sha256(p) for p in spec.demos],
         "demo_files": [base64.b64encode(Path(p).read_bytes()).decode() for p in spec.demos],
-        "segment_frames": [list(f) for f in SEGMENT_FRAMES],
+        "segment_frames": [list(f) for f in segment_frames_for(motion.demos[0].n_frames)],
         "packages": package_versions(),
         "method_origin": method_origin(spec.method).to_dict(),
         "fit_time_s": fit_time,

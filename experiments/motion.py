@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 import fwmg
 from experiments.demos import load_demonstrations
-from experiments.segments import SEGMENT_FRAMES, segments, transport_segment
+from experiments.segments import segment_frames_for, segments, transport_segment
 from experiments.situations import SimSituationSampler
 from experiments.trial_spec import FitSpec, spawn_key
 from fwmg import Demonstration, Frame, Trajectory
@@ -43,6 +43,9 @@ WHOLE_DEMO_METHODS = ("fwmg-direct",)
 SEEDED_METHODS = ("tpgmm-augmented",)
 """Methods whose fit draws random numbers; they get a seed derived from the run's seed."""
 
+FRAME_COUNT_METHODS = ("tpgmm", "tpgmm-augmented")
+"""Methods told how many frames a segment has (``n_frames``), where it is not two."""
+
 
 def make_method(
     name: str, task: str, seed: int, frame_indices: tuple[int, ...] = (1, 2), **overrides: Any
@@ -53,6 +56,8 @@ def make_method(
     derived from ``seed``, the task and the segment.
     """
     kwargs = dict(overrides)
+    if name in FRAME_COUNT_METHODS and len(frame_indices) != 2 and "n_frames" not in kwargs:
+        kwargs["n_frames"] = len(frame_indices)
     if name == "tpgmm-augmented" and "situation_sampler" not in kwargs:
         kwargs["situation_sampler"] = SimSituationSampler(task, frame_indices)
     if name in SEEDED_METHODS and "seed" not in kwargs:
@@ -61,13 +66,13 @@ def make_method(
 
 
 def segment_factories(
-    name: str, task: str, seed: int, params: dict[str, Any]
+    name: str, task: str, seed: int, params: dict[str, Any], n_frames: int = 3
 ) -> list[Callable[[], Any]]:
-    """One picklable factory per segment of :data:`SEGMENT_FRAMES` for ``fwmg.Segmented``:
-    :func:`make_method` wired for that segment's frames."""
+    """One picklable factory per segment (``segment_frames_for(n_frames)``) for
+    ``fwmg.Segmented``: :func:`make_method` wired for that segment's frames."""
     return [
         functools.partial(make_method, name, task, seed, tuple(frames), **params)
-        for frames in SEGMENT_FRAMES
+        for frames in segment_frames_for(n_frames)
     ]
 
 
@@ -93,8 +98,7 @@ class FittedMotion:
         if self._learned is None:
             split = self.demo_segments()
             self._learned = [
-                fwmg.LearnedOrientation().fit([s[k] for s in split])
-                for k in range(len(SEGMENT_FRAMES))
+                fwmg.LearnedOrientation().fit([s[k] for s in split]) for k in range(len(split[0]))
             ]
         return self._learned
 
@@ -108,11 +112,14 @@ def fit_segmented(spec: FitSpec) -> FittedMotion:
     """Fit ``spec.method`` per segment on the demo files of ``spec`` (deterministic); the
     methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos instead."""
     demos = load_demonstrations(spec.demos)
+    n_frames = demos[0].n_frames
     if spec.method in WHOLE_DEMO_METHODS:
-        method = make_method(spec.method, spec.task, spec.seed, (0, 1, 2), **dict(spec.params))
+        every = tuple(range(n_frames))
+        method = make_method(spec.method, spec.task, spec.seed, every, **dict(spec.params))
         return FittedMotion(spec=spec, model=method.fit(demos), demos=demos)
-    factories = segment_factories(spec.method, spec.task, spec.seed, dict(spec.params))
-    model = fwmg.Segmented(factories, segment_frames=SEGMENT_FRAMES).fit(demos)
+    factories = segment_factories(spec.method, spec.task, spec.seed, dict(spec.params), n_frames)
+    layout = segment_frames_for(n_frames)
+    model = fwmg.Segmented(factories, segment_frames=layout).fit(demos)
     return FittedMotion(spec=spec, model=model, demos=demos)
 
 
@@ -126,8 +133,10 @@ def fit_transport(
 def fit_segment_model(
     name: str, task: str, segments: Sequence[Demonstration], seed: int, **overrides: Any
 ) -> Any:
-    """``name`` fitted on transport segments (two frames: source, target) already split."""
-    return make_method(name, task, seed, (1, 2), **overrides).fit(list(segments))
+    """``name`` fitted on transport segments (frames source, target and any further ones)
+    already split."""
+    frames = segment_frames_for(segments[0].n_frames + 1)[1] if segments else (1, 2)
+    return make_method(name, task, seed, tuple(frames), **overrides).fit(list(segments))
 
 
 def generate_transport(

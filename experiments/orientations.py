@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 import fwmg
 from experiments.plan_options import DEFAULT_ORIENTATION
-from experiments.segments import SEGMENT_FRAMES, TRANSPORT, segment_slices
+from experiments.segments import SEGMENT_FRAMES, TRANSPORT, segment_frames_for, segment_slices
 from fwmg import Demonstration, Frame, Trajectory
 
 
@@ -71,10 +71,9 @@ def with_orientations(
     for k, part in enumerate(segment_slices(traj.gripper, n)):
         if part.stop - part.start == 0:
             continue
-        a, b = SEGMENT_FRAMES[k]
         Q[part] = orient.segment(
             split[ref][k],
-            [frames[a], frames[b]],
+            [frames[i] for i in segment_frames_for(len(frames))[k]],
             traj.positions[part],
             None if learned is None else learned[k],
         )

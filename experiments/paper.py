@@ -260,6 +260,8 @@ def moving_examples(
 
 
 def default_tasks() -> Sequence[str]:
-    import envs
+    """The paper's two tasks (``envs.registry.PAPER_TASKS``): the tasks beyond the paper
+    (``fwmg evaluate --task all`` runs them) stay out of its tables."""
+    from envs.registry import PAPER_TASKS
 
-    return tuple(envs.task_names())
+    return PAPER_TASKS

@@ -20,13 +20,25 @@ TRANSPORT = 1
 """Index of the transport-and-place segment (the paper's J_DTW is computed on it)."""
 
 
+def segment_frames_for(n_frames: int) -> list[tuple[int, ...]]:
+    """The segments' frame indices for demos with ``n_frames`` frames: :data:`SEGMENT_FRAMES`
+    for [start, source, target]; every further frame (a task's obstacle, frame index 3) is a
+    frame of the transport segment, which it shapes: ``[(0, 1), (1, 2, 3)]``."""
+    if n_frames <= 3:
+        return list(SEGMENT_FRAMES)
+    reach, transport = SEGMENT_FRAMES
+    return [reach, (*transport, *range(3, n_frames))]
+
+
 def segments(demo: Demonstration) -> list[Demonstration]:
-    """The reach and transport segments of a 3-frame demo (split at its gripper events)."""
-    return list(fwmg.split_at_gripper_events(demo, SEGMENT_FRAMES))
+    """The reach and transport segments of a demo (split at its gripper events; frames
+    :func:`segment_frames_for` its frame count)."""
+    return list(fwmg.split_at_gripper_events(demo, segment_frames_for(demo.n_frames)))
 
 
 def transport_segment(demo: Demonstration) -> Demonstration:
-    """The transport-and-place segment (frames source, target) of a 3-frame demo."""
+    """The transport-and-place segment (frames source, target, and any further frames) of a
+    demo."""
     return segments(demo)[TRANSPORT]
 
 

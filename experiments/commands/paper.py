@@ -26,7 +26,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "success study. --tasks and --methods are accepted as before. Everything goes into "
         "--out; a rerun reuses what is there.",
     )
-    p.add_argument("--task", default=None, help="task name, comma list, or all (default all)")
+    p.add_argument(
+        "--task",
+        default=None,
+        help="task name, comma list, or all (default all: the paper's two tasks)",
+    )
     cliargs.add_method(p, several=True)
     for plural in ("--tasks", "--methods"):  # the spellings before --task/--method
         p.add_argument(plural, dest=f"{plural[2:]}_plural", default=None, help=argparse.SUPPRESS)
@@ -86,7 +90,10 @@ def run(args: argparse.Namespace) -> int:
         for f in build_report(out):
             print(f)
         return 0
-    tasks = cliargs.resolve_tasks(_singular(args, "task"))
+    from experiments.paper import default_tasks
+
+    task = _singular(args, "task")  # "all": the paper's tasks (the others go beyond the paper)
+    tasks = cliargs.resolve_tasks(None if task == "all" else task, default=default_tasks())
     methods = cliargs.resolve_methods(_singular(args, "method"), default=PAPER_METHODS)
     params = cliargs.method_params(args)
     cliargs.check_method_params(methods, params, tasks[0])
