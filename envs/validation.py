@@ -11,11 +11,11 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from envs import scene
-from envs.contacts import geom_label
 from envs.errors import SituationError
-from envs.reach import shared_ik, world_to_base
 from envs.registry import TaskSpec
+from envs.sim import scene
+from envs.sim.contacts import geom_label
+from envs.sim.reach import shared_ik, world_to_base
 from envs.situation import Situation
 from envs.tasks.common import rot_z, source_frame, target_frame
 from fwmg.frames import Frame

@@ -13,10 +13,10 @@ import pytest
 from test_scenes import _rollout
 
 import envs
-from envs.contacts import alarm_matrix, geom_categories, pair_table
-from envs.expert import exit_depth, expert_config
-from envs.expert_pour import plan_pour
-from envs.success import ContactHistory, offending_contact
+from envs.expert.planner import exit_depth, expert_config
+from envs.expert.pour import plan_pour
+from envs.sim.contacts import alarm_matrix, geom_categories, pair_table
+from envs.sim.success import ContactHistory, offending_contact
 from envs.tasks import cup_pour as module
 from envs.tasks.common import rot_z
 from fwmg import Frame
@@ -197,9 +197,9 @@ def test_the_expert_carries_the_cup_upright_until_over_the_bowl() -> None:
 
 @pytest.mark.slow
 def test_the_expert_pours_and_a_slerp_to_the_pour_spills() -> None:
-    from envs.expert_run import run_expert
-    from envs.plan import Plan, slerp
-    from envs.trial import run_trial
+    from envs.expert.run import run_expert
+    from envs.sim.plan import Plan, slerp
+    from envs.sim.trial import run_trial
 
     situation = envs.situation_set(TASK, "train")[0]
     run = run_expert(TASK, situation, np.random.default_rng(0))

@@ -12,10 +12,10 @@ import pytest
 from test_scenes import _rollout
 
 import envs
-from envs.contacts import alarm_matrix, geom_categories, pair_table
-from envs.expert import exit_depth, expert_config, plan_expert
+from envs.expert.planner import exit_depth, expert_config, plan_expert
 from envs.sampling import set_seed
-from envs.success import offending_contact
+from envs.sim.contacts import alarm_matrix, geom_categories, pair_table
+from envs.sim.success import offending_contact
 from envs.tasks import flower_past_obstacle as module
 from envs.tasks.common import rot_z
 from experiments.segments import segment_frames_for, segments
@@ -144,7 +144,7 @@ def test_the_obstacle_is_a_frame_of_the_transport_segment() -> None:
 
 @pytest.mark.slow
 def test_the_expert_demonstrates_the_task() -> None:
-    from envs.expert_run import run_expert
+    from envs.expert.run import run_expert
 
     run = run_expert(TASK, _situation(), np.random.default_rng(0))
     assert run.outcome.success, run.outcome.detail

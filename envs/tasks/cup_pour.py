@@ -15,7 +15,7 @@ bowl's axis, mouth towards the bowl's -y. The cup has to stay upright until it i
 tilted on the way, the balls fall out beside it.
 
 Success (``final`` and ``monitor`` of :data:`CHECKS`, after the common terms of
-``envs.success``: grasp, lift-off, no collision, no loss):
+``envs.sim.success``: grasp, lift-off, no collision, no loss):
 
 * ``spilled``: before the pour starts, a ball is outside both the cup and the bowl. The pour
   starts at the first control tick at which the cup's mouth is over the bowl's opening (its
@@ -40,9 +40,9 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.contacts import is_held
-from envs.expert_config import ExpertConfig, ExpertNoise, PourPoses
-from envs.success import LIFT_CLEARANCE, ContactHistory, TaskChecks, Verdict, judge, site_frame
+from envs.expert.config import ExpertConfig, ExpertNoise, PourPoses
+from envs.sim.contacts import is_held
+from envs.sim.success import LIFT_CLEARANCE, ContactHistory, TaskChecks, Verdict, judge, site_frame
 from envs.tasks.common import (
     GeomDef,
     Range,
@@ -64,7 +64,7 @@ from envs.tasks.pouring import (
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
-    from envs.task_env import SceneIds
+    from envs.sim.task_env import SceneIds
 
 NAME = "cup_pour"
 
@@ -381,7 +381,7 @@ def placed(
 CHECKS = TaskChecks(
     out_of_source, target_contact_allowed, placed, final=final_verdict, monitor=spill_monitor
 )
-"""The geometric tests the trial's monitor and ``envs.success.judge`` use."""
+"""The geometric tests the trial's monitor and ``envs.sim.success.judge`` use."""
 
 
 def success(
@@ -398,15 +398,15 @@ def success(
 # The scripted expert's settings -------------------------------------------------------------
 
 EXPERT = ExpertConfig(clearance=0.03, noise=ExpertNoise(path_height=0.06), withdraw_distance=0.0)
-"""The pick-and-place defaults for the reach, grasp and lift; the pour is ``envs.expert_pour``."""
+"""The pick-and-place defaults for the reach, grasp and lift; the pour is ``envs.expert.pour``."""
 
 POUR_ANGLE_NOISE = math.radians(5.0)
 """The expert's pour angle varies by up to this much about :data:`POUR_ANGLE`."""
 
 
 def pour_poses(source: Frame, bowl: Frame, grasp: Frame, rng: np.random.Generator) -> PourPoses:
-    """The expert's pouring poses (``envs.expert_pour.PourGeometry``; a task module with
-    ``pour_poses`` is demonstrated by ``envs.expert_pour.plan_pour``), all in the bowl's frame:
+    """The expert's pouring poses (``envs.expert.pour.PourGeometry``; a task module with
+    ``pour_poses`` is demonstrated by ``envs.expert.pour.plan_pour``), all in the bowl's frame:
     the cup carried upright (turned about the vertical to line the tool's approach up with the
     bowl's x axis), the pour of :func:`pour_cup_pose` at an angle drawn about
     :data:`POUR_ANGLE`, the pre-pour pose :data:`PREPOUR_IN_BOWL` off it."""

@@ -13,7 +13,7 @@ height does not follow the containers, so the two task frames cannot tell how hi
 must go: a third frame (``fwmg-direct`` with every frame, or the obstacle as a frame of the
 transport segment) can.
 
-Success: as for the flower (``envs.success``), and no contact of the robot, the flower, the
+Success: as for the flower (``envs.sim.success``), and no contact of the robot, the flower, the
 target or the left arm with the bar at any time (``collision_obstacle``).
 """
 
@@ -26,8 +26,8 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from envs.expert_config import ExpertConfig
-from envs.success import ContactHistory, Verdict, judge
+from envs.expert.config import ExpertConfig
+from envs.sim.success import ContactHistory, Verdict, judge
 from envs.tasks import flower_in_vase as flower
 from envs.tasks.common import GeomDef, Range, SituationRanges, situation_ranges
 from envs.tasks.flower_in_vase import (
@@ -41,7 +41,7 @@ from envs.tasks.flower_in_vase import (
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
-    from envs.task_env import SceneIds
+    from envs.sim.task_env import SceneIds
 
 NAME = "flower_past_obstacle"
 
