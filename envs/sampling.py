@@ -293,20 +293,30 @@ def sample_training_pair(
 
     The first is drawn as by :func:`sample_situations`; then draws go on until one lands in the
     distance range from it (the paper's two training demos differ like two demonstrations by
-    one person, not like two random situations).
+    one person, not like two random situations). If none of ``max_draws`` valid draws does, the
+    first pair of those draws (the first excepted) in the range, in the order drawn.
 
     Raises:
-        SituationError: no such partner within ``max_draws`` valid draws.
+        SituationError: no such pair within ``max_draws`` valid draws.
     """
     first = sample_situations(task, 1, rng)[0]
     anchor = frame2_in_frame1(task, first)
     lo, hi = distance
+    drawn = [first]
     for _ in range(max_draws):
         candidate = sample_situations(task, 1, rng)[0]
         if lo <= float(np.linalg.norm(frame2_in_frame1(task, candidate) - anchor)) <= hi:
             return [first, candidate]
+        drawn.append(candidate)
+    # The first had no partner (it lies at the edge of the ranges): the first pair among the
+    # draws, in the order drawn (no further draws; the sets found by the rule above stay).
+    relative = [frame2_in_frame1(task, s) for s in drawn]
+    for j in range(1, len(drawn)):
+        for k in range(j + 1, len(drawn)):
+            if lo <= float(np.linalg.norm(relative[k] - relative[j])) <= hi:
+                return [drawn[j], drawn[k]]
     raise SituationError(
-        f"{task}: no second training situation {lo}-{hi} m from the first in "
+        f"{task}: no second training situation {lo}-{hi} m from the first (nor any pair) in "
         f"{max_draws} valid draws."
     )
 

@@ -108,22 +108,24 @@ def check_left_q(task: TaskSpec, s: Situation) -> None:
         )
 
 
-OBSTACLE_CLEARANCE = 0.12
-"""Least distance (m) of the right arm from the obstacle at its grasp and place configurations
-(a task with an obstacle): an arm that rests next to the bar would brush it on its way."""
+OBSTACLE_CLEARANCE = {"grasp": 0.08, "place": 0.12, "retreat": 0.12}
+"""Least distance (m) of the right arm from the obstacle (a task with an obstacle) at its grasp
+and place configurations and after the retreat from the place: an arm that rests next to the
+bar would brush it on its way; more room where the forearm reaches back over it."""
 
 
 def check_obstacle_clearance(env: TaskEnv, pose: str) -> None:
-    """Raise :class:`SituationError` if the right arm in ``env.data`` (kinematics current) is
-    nearer than :data:`OBSTACLE_CLEARANCE` to the obstacle."""
+    """Raise :class:`SituationError` if the right arm in ``env.data`` (kinematics current) at
+    ``pose`` is nearer than its :data:`OBSTACLE_CLEARANCE` to the obstacle."""
     ids = env.ids
+    clearance = OBSTACLE_CLEARANCE[pose]
     fromto = np.zeros(6)
     for o in ids.obstacle_geoms.tolist():
         for g in ids.right.arm_geoms.tolist():
-            d = mujoco.mj_geomDistance(env.model, env.data, g, o, OBSTACLE_CLEARANCE, fromto)
-            if d < OBSTACLE_CLEARANCE:
+            d = mujoco.mj_geomDistance(env.model, env.data, g, o, clearance, fromto)
+            if d < clearance:
                 raise SituationError(
                     f"{env.task.name}: the right arm at the {pose} pose is {d * 1e3:.0f} mm "
                     f"from the obstacle ({geom_label(env.model, g)}), less than "
-                    f"{OBSTACLE_CLEARANCE * 1e3:.0f} mm."
+                    f"{clearance * 1e3:.0f} mm."
                 )

@@ -86,6 +86,13 @@ class FittedMotion:
     _learned: list[Any] | None = None
     _segments: list[list[Demonstration]] | None = None
 
+    @property
+    def n_frames(self) -> int:
+        """The frames of the training demos (3, or 4 with an obstacle): a situation's first
+        ``n_frames`` frames are what the method sees (demos without the obstacle's frame give
+        the methods without it)."""
+        return self.demos[0].n_frames
+
     def demo_segments(self) -> list[list[Demonstration]]:
         """Each demo's segments (reach, transport), split on first use."""
         if self._segments is None:

@@ -64,7 +64,7 @@ def choose_spec_plan(
     env = envs.make(spec.task, situation) if env is None else env
     return choose_plan(
         model,
-        situation_frames(spec.task, situation, env),
+        situation_frames(spec.task, situation, env)[: model.n_frames],
         spec.rng(),
         PlanOptions.from_variant(spec.variant),
         functools.partial(ik_check, spec.task, situation, env),
@@ -84,11 +84,11 @@ def online_replanner(
     same numbers as the first plan's), at :data:`REPLAN_RATE_HZ`."""
     from envs.sim.replanning import Replanner
 
-    start, source = frames[0], frames[1]
+    start, source, others = frames[0], frames[1], list(frames[3:])
 
     def generate(frame2: Frame) -> Trajectory:
         return generate_motion(
-            model, [start, source, frame2], rng(), options.orientation, candidate
+            model, [start, source, frame2, *others], rng(), options.orientation, candidate
         )
 
     return Replanner(generate, REPLAN_RATE_HZ)
@@ -103,7 +103,7 @@ def spec_replanner(
     if options.replan != "online":
         return None
     situation = situation_from_dict(spec.situation_params)
-    frames = situation_frames(spec.task, situation, env)
+    frames = situation_frames(spec.task, situation, env)[: model.n_frames]
     return online_replanner(model, frames, chosen.candidate, options, spec.rng)
 
 

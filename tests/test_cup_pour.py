@@ -124,10 +124,12 @@ def test_the_final_check_needs_80_percent_in_the_bowl_and_the_cup_held(monkeypat
     _put_balls(env, _beside_the_coaster(env, n))
     assert module.final_verdict(m, d, ids, history, config, categories).reason == "not_poured"
     # One ball short of 80 % in the bowl, then exactly 80 %.
-    _put_balls(env, np.concatenate([_in_the_bowl(env, need - 1), _beside_the_coaster(env, n)]))
+    _put_balls(
+        env, np.concatenate([_in_the_bowl(env, need - 1), _beside_the_coaster(env, n - need + 1)])
+    )
     assert module.poured_share(config, m, d, ids) == pytest.approx((need - 1) / n)
     assert module.final_verdict(m, d, ids, history, config, categories).reason == "not_poured"
-    _put_balls(env, np.concatenate([_in_the_bowl(env, need), _beside_the_coaster(env, n)]))
+    _put_balls(env, np.concatenate([_in_the_bowl(env, need), _beside_the_coaster(env, n - need)]))
     verdict = module.final_verdict(m, d, ids, history, config, categories)
     assert verdict.success and verdict.reason is None
 
@@ -154,7 +156,7 @@ def test_the_pour_is_set_in_the_bowls_frame() -> None:
     mouth = pour.b + env.config.cup_height * pour.A[:, 2]
     np.testing.assert_allclose(bowl.to_local(mouth[None])[0], module.MOUTH_IN_BOWL, atol=1e-12)
     angle = math.acos(float(np.clip(pour.A[:, 2] @ bowl.A[:, 2], -1.0, 1.0)))
-    assert angle == pytest.approx(module.POUR_ANGLE, abs=1e-9)
+    assert angle == pytest.approx(module.POUR_ANGLE, abs=1e-6)  # the bowl x: IK residual
     assert pour.A[:, 2] @ bowl.A[:, 1] < 0  # mouth towards the bowl's -y
     # Turn the bowl and the cup's start about a vertical axis: the pour turns with them.
     turn = Frame(rot_z(0.4), np.array([0.3, -0.2, 0.0]))
@@ -184,8 +186,10 @@ def test_the_expert_carries_the_cup_upright_until_over_the_bowl() -> None:
     tcp_in_cup = Frame.from_pose(plan.via_points["grasp"], plan.grasp_quat).relative_to(cup)
     pre = plan.via_points["prepour"]
     k_pre = int(np.argmin(np.linalg.norm(p.positions - pre, axis=1)))
+    k_grasp = int(np.searchsorted(p.time, plan.events[0]))
+    assert k_pre > k_grasp + 100
     tilts = []
-    for q in p.orientations[: k_pre + 1]:
+    for q in p.orientations[k_grasp : k_pre + 1]:  # held from the grasp on
         axis = Frame.from_pose(np.zeros(3), q).compose(tcp_in_cup.inverse()).A[:, 2]
         tilts.append(math.degrees(math.acos(float(np.clip(axis[2], -1.0, 1.0)))))
     assert max(tilts) < 1.0
