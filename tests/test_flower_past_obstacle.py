@@ -51,7 +51,7 @@ def test_frame_3_is_the_bar_and_the_scene_rests_without_warnings() -> None:
     assert [w.number for w in env.data.warning] == [0] * len(env.data.warning)
     assert np.linalg.norm(env.object_pose()[0] - object0) < 1e-3
     # The bar stands between the source and the target, in the task's ranges.
-    values = module.obstacle_parameters(*env.frames, situation.obstacle)
+    values = module.obstacle_parameters(*env.frames[:2], situation.obstacle)
     assert module.obstacle_out_of_range(env.config, *env.frames[:2], situation.obstacle) == []
     assert values["obstacle_to_target"] >= module.MIN_TO_TARGET
 

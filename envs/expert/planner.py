@@ -370,7 +370,8 @@ def _carry_over(
     if across @ (p_preplace - p_lift) < 0:
         across = -across
     height = config.over_height + rng.uniform(0.0, config.noise.path_height)
-    p_over = obstacle.b + height * obstacle.A[:, 2] + rng.normal(0.0, config.noise.via_point_std, 3)
+    offset = np.array([0.0, 0.0, height]) + rng.normal(0.0, config.noise.via_point_std, 3)
+    p_over = obstacle.b + obstacle.A @ offset  # in frame 3, jitter included
     handle = config.carry_handle * rng.uniform(0.8, 1.3)
     first = np.array([p_lift, carry[1], p_over - handle * across, p_over])
     second = np.array([p_over, p_over + handle * across, carry[2], p_preplace])
