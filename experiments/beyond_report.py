@@ -5,8 +5,8 @@ For each task folder (``fwmg evaluate``'s ``trials.jsonl`` and ``experiments.exp
 McNemar test of each against ``fwmg`` (default variant) on the same situations, and the failures
 by stage, from each row's events (today's plan rules, no stage field in the rows):
 
-* **reach and grasp**: the trial ended before a grasp;
-* **transport**: after the grasp, before the final check (collisions, loss, spill, IK, ...);
+* **reach and grasp**: the trial ended before the lift-off (no grasp, or it slipped);
+* **transport**: after the lift-off, before the final check (collisions, loss, spill, IK, ...);
 * **final check**: ``not_placed`` / ``not_poured`` (and ``timeout``).
 
 Prints Markdown; writes nothing.
@@ -40,7 +40,7 @@ def stage(row: dict[str, Any]) -> str:
     if row.get("reason") in FINAL_REASONS:
         return "final check"
     events = row.get("events") or {}
-    return "transport" if events.get("grasp_time") is not None else "reach and grasp"
+    return "transport" if events.get("lift_off_time") is not None else "reach and grasp"
 
 
 def outcomes(folder: Path) -> dict[str, dict[int, dict[str, Any]]]:
