@@ -2,7 +2,7 @@
 
 A situation is valid when (:func:`check_situation`):
 
-1. every number lies in the task's :class:`~envs.tasks.common.SituationRanges`;
+1. every number lies in the task's :class:`~envs.sim.task_config.SituationRanges`;
 2. ``left_q`` is inside the left arm's joint ranges and puts the left TCP where it must be to
    hold the target container at frame 2 (within 2 mm / 0.02 rad);
 3. the right arm reaches the nominal grasp pose and the nominal place pose (mink IK on the
@@ -42,11 +42,11 @@ from envs.package_data import SITUATIONS_DIR
 from envs.registry import TaskSpec, get_task, task_names
 from envs.sim import scene
 from envs.sim.contacts import geom_label
+from envs.sim.poses import source_frame, target_frame
 from envs.sim.reach import IKResult, seed_grid, shared_ik, world_to_base
 from envs.sim.task_env import TaskEnv
 from envs.sim.trial import TrialConfig
 from envs.situation import Situation
-from envs.tasks.common import source_frame, target_frame
 from envs.validation import check_obstacle_clearance, left_tcp_target, situation_frames
 from fwmg.atomic_file import write_text_atomic
 from fwmg.frames import Frame
@@ -56,7 +56,7 @@ SITUATION_SETS: dict[str, tuple[int, int]] = {
     "validation": (4, 2000),
     "random20": (20, 3000),
 }
-"""Set name -> (size, base seed). The seed of a set is ``[base seed, task index]``."""
+"""Set name -> (size, base seed). The seed of a set is ``[base seed, the task's situation seed]`` (:func:`set_seed`)."""
 
 MAX_ATTEMPTS_PER_SITUATION = 100
 
@@ -351,19 +351,9 @@ def read_situation_file(path: Path) -> list[Situation]:
 
 
 def set_seed(task: str, name: str) -> list[int]:
-    """The seed words of set ``name`` of ``task``: ``[base seed, task word]``.
-
-    The task word is the task module's ``SITUATION_SEED`` (a new task declares one, from a
-    stable hash of its name, so that its place in the registry changes no stored set), else the
-    task's index in the registry (the paper's two tasks, whose stored sets predate the rule).
-    """
-    return [SITUATION_SETS[name][1], task_seed_word(task)]
-
-
-def task_seed_word(task: str) -> int:
-    """The task's word in its stored sets' seeds (see :func:`set_seed`)."""
-    word = getattr(get_task(task).module, "SITUATION_SEED", None)
-    return task_names().index(task) if word is None else int(word)
+    """The seed words of set ``name`` of ``task``: ``[base seed, the task's situation seed]``
+    (``envs.registry.TaskSpec.situation_seed``, independent of the registry's order)."""
+    return [SITUATION_SETS[name][1], get_task(task).situation_seed]
 
 
 def generate_situation_sets(

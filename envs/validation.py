@@ -15,9 +15,9 @@ from envs.errors import SituationError
 from envs.registry import TaskSpec
 from envs.sim import scene
 from envs.sim.contacts import geom_label
+from envs.sim.poses import rot_z, source_frame, target_frame
 from envs.sim.reach import shared_ik, world_to_base
 from envs.situation import Situation
-from envs.tasks.common import rot_z, source_frame, target_frame
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:

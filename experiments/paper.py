@@ -259,9 +259,11 @@ def moving_examples(
     ]
 
 
-def default_tasks() -> Sequence[str]:
-    """The paper's two tasks (``envs.registry.PAPER_TASKS``): the tasks beyond the paper
-    (``fwmg evaluate --task all`` runs them) stay out of its tables."""
-    from envs.registry import PAPER_TASKS
+PAPER_TASKS = ("roller_on_holder", "flower_in_vase")
+"""The paper's two tasks, in its order: what ``fwmg paper`` runs, so that a task added to the
+registry joins ``fwmg evaluate --task all`` without changing the paper's results."""
 
+
+def default_tasks() -> Sequence[str]:
+    """The tasks of ``fwmg paper``: :data:`PAPER_TASKS`."""
     return PAPER_TASKS

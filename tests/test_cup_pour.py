@@ -16,9 +16,9 @@ import envs
 from envs.expert.planner import exit_depth, expert_config
 from envs.expert.pour import plan_pour
 from envs.sim.contacts import alarm_matrix, geom_categories, pair_table
+from envs.sim.poses import rot_z
 from envs.sim.success import ContactHistory, offending_contact
 from envs.tasks import cup_pour as module
-from envs.tasks.common import rot_z
 from fwmg import Frame
 
 TASK = module.NAME
@@ -143,7 +143,7 @@ def test_the_cup_touching_the_bowl_is_collision_target() -> None:
     d.qpos[a + 3 : a + 7] = bowl.quat_wxyz
     mujoco.mj_forward(m, d)
     alarms = alarm_matrix(geom_categories(m, ids), pair_table(True, False))
-    contact = offending_contact(m, d, ids, TASK, env.config, alarms)
+    contact = offending_contact(m, d, ids, module.CHECKS, env.config, alarms)
     assert contact is not None and contact.reason == "collision_target"
 
 

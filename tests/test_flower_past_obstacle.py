@@ -15,9 +15,9 @@ import envs
 from envs.expert.planner import exit_depth, expert_config, plan_expert
 from envs.sampling import set_seed
 from envs.sim.contacts import alarm_matrix, geom_categories, pair_table
+from envs.sim.poses import rot_z
 from envs.sim.success import offending_contact
 from envs.tasks import flower_past_obstacle as module
-from envs.tasks.common import rot_z
 from experiments.segments import segment_frames_for, segments
 from fwmg import Demonstration, Frame
 
@@ -85,13 +85,13 @@ def test_the_flower_touching_the_bar_is_collision_obstacle() -> None:
     categories = geom_categories(m, ids)
     for lifted in (False, True):
         alarms = alarm_matrix(categories, pair_table(after_lift_off=lifted, after_release=False))
-        contact = offending_contact(m, d, ids, TASK, env.config, alarms)
+        contact = offending_contact(m, d, ids, module.CHECKS, env.config, alarms)
         assert contact is not None and contact.reason == "collision_obstacle"
         assert "obstacle/bar" in (contact.geom1, contact.geom2)
     # Without the touch, nothing offends at rest.
     env.reset()
     alarms = alarm_matrix(categories, pair_table(after_lift_off=False, after_release=False))
-    assert offending_contact(m, d, ids, TASK, env.config, alarms) is None
+    assert offending_contact(m, d, ids, module.CHECKS, env.config, alarms) is None
 
 
 def _plan(env: envs.TaskEnv, obstacle: Frame, seed: int = 3) -> dict[str, np.ndarray]:

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import envs
-from envs.registry import PAPER_TASKS
 from envs.sampling import (
     SITUATION_SETS,
     TRAIN_PAIR_DISTANCE,
@@ -18,14 +17,15 @@ from envs.sampling import (
     set_seed,
 )
 from envs.sim import scene
+from experiments.paper import PAPER_TASKS
 
 TASKS = envs.task_names()
 
 
 def test_registry_is_explicit_and_unknown_names_list_the_valid_ones():
-    # The paper's two tasks first (their stored sets' seeds are their indices), new ones after.
-    assert TASKS == ["roller_on_holder", "flower_in_vase", "flower_past_obstacle", "cup_pour"]
-    assert list(PAPER_TASKS) == TASKS[:2]
+    assert {"roller_on_holder", "flower_in_vase"} <= set(TASKS)
+    # The tasks beyond the paper after the paper's two (the order decides no seed).
+    assert TASKS[2:] == ["flower_past_obstacle", "cup_pour"]
     assert list(envs.TASKS) == TASKS
     for name in TASKS:
         assert envs.get_task(name).name == name

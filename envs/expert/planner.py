@@ -45,8 +45,7 @@ path heights, and random speed and dwell times. Each ``ExpertNoise`` field gives
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -54,8 +53,9 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from envs.expert.config import ExpertConfig
+from envs.expert.path import Builder, curve, line
 from envs.registry import get_task
-from envs.sim.plan import Plan, min_jerk, quaternion_angle, slerp
+from envs.sim.plan import Plan, slerp
 from fwmg.frames import Frame
 from fwmg.quaternion import rotations_from_wxyz, wxyz_from_matrix
 
@@ -99,7 +99,7 @@ def _unit(v: Vec) -> Vec:
 def align_rotation(a: Vec, b: Vec) -> Vec:
     """The smallest rotation (3, 3) taking unit direction ``a`` onto unit direction ``b``.
 
-    The same rotation as ``envs.tasks.common.minimal_rotation`` (and defined for opposite
+    The same rotation as ``envs.sim.poses.minimal_rotation`` (and defined for opposite
     directions), computed differently: the two differ in the last bits in most cases, and the
     expert's recorded demonstrations depend on these bits through the simulation, so this copy
     stays until a change may move recorded numbers (then use ``minimal_rotation``).
@@ -114,91 +114,6 @@ def align_rotation(a: Vec, b: Vec) -> Vec:
         perp = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
         return np.asarray(Rotation.from_rotvec(np.pi * _unit(perp)).as_matrix())
     return np.asarray(Rotation.from_rotvec(axis / s * np.arctan2(s, c)).as_matrix())
-
-
-def _bezier(P: Vec, u: Vec) -> Vec:
-    """Cubic Bezier curve with control points P (4, 3) at parameters u (M,) -> (M, 3)."""
-    u = u[:, None]
-    return np.asarray(
-        (1 - u) ** 3 * P[0] + 3 * (1 - u) ** 2 * u * P[1] + 3 * (1 - u) * u**2 * P[2] + u**3 * P[3]
-    )
-
-
-@dataclass
-class _Builder:
-    """Accumulates timed knots segment by segment."""
-
-    dt: float
-    time: list[float] = field(default_factory=list)
-    pos: list[Vec] = field(default_factory=list)
-    quat: list[Vec] = field(default_factory=list)
-    grip: list[float] = field(default_factory=list)
-
-    @property
-    def t(self) -> float:
-        return self.time[-1] if self.time else 0.0
-
-    def start(self, p: Vec, q: Vec, g: float) -> None:
-        self.time.append(0.0)
-        self.pos.append(p)
-        self.quat.append(q)
-        self.grip.append(g)
-
-    def move(
-        self,
-        curve: Callable[[Vec], Vec],
-        q0: Vec,
-        q1: Vec,
-        speed: float,
-        rotation_rate: float,
-        rotation_end: float = 1.0,
-    ) -> None:
-        """Min-jerk in arc length along ``curve(u)``, u in [0, 1]; slerp q0 -> q1.
-
-        The orientation completes its slerp at fraction ``rotation_end`` of the arc length.
-        """
-        u_dense = np.linspace(0.0, 1.0, 401)
-        pts = curve(u_dense)
-        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-        length = float(arc[-1])
-        angle = float(quaternion_angle(q0, q1))
-        duration = max(1.875 * length / speed, 1.875 * angle / rotation_rate, 0.2)
-        n = max(2, int(np.ceil(duration / self.dt)) + 1)
-        s = min_jerk(np.linspace(0.0, 1.0, n))[1:]
-        u = np.interp(s * length, arc, u_dense) if length > 0 else s
-        s_rot = np.clip(s / rotation_end, 0.0, 1.0)
-        quats = slerp(np.repeat(q0[None], len(s), 0), np.repeat(q1[None], len(s), 0), s_rot)
-        t0 = self.t
-        self.time.extend(t0 + np.linspace(0.0, duration, n)[1:])
-        self.pos.extend(curve(u))
-        self.quat.extend(quats)
-        self.grip.extend([self.grip[-1]] * len(s))
-
-    def dwell(self, duration: float, g: float) -> float:
-        """Hold the current pose for ``duration`` with command ``g``; return the event time."""
-        t_event = self.t + self.dt
-        for t in (t_event, self.t + duration):
-            self.time.append(t)
-            self.pos.append(self.pos[-1])
-            self.quat.append(self.quat[-1])
-            self.grip.append(g)
-        return t_event
-
-    def plan(self, time_scale: float = 1.0) -> Plan:
-        return Plan(
-            positions=np.array(self.pos),
-            orientations=np.array(self.quat),
-            gripper=np.array(self.grip),
-            time=np.array(self.time) * time_scale,
-        )
-
-
-def _line(a: Vec, b: Vec) -> Callable[[Vec], Vec]:
-    return lambda u: np.asarray(a + u[:, None] * (b - a))
-
-
-def _curve(P: Vec) -> Callable[[Vec], Vec]:
-    return lambda u: _bezier(P, u)
 
 
 def _outward_bulge(P: Vec, min_radius: float) -> Vec:
@@ -281,10 +196,10 @@ def plan_expert(
     # Come down behind the pre-grasp pose, then in along the tool axis: the hand stays clear
     # of the object (the flower's head) on its way to the grasp.
     p_approach = p_pregrasp - config.approach_distance * rng.uniform(1.0, 1.5) * tool_z + jitter()
-    b = _Builder(config.dt)
+    b = Builder(config.dt)
     b.start(p_start, q_start, 0.0)
     b.move(
-        _curve(
+        curve(
             np.array(
                 [
                     p_start,
@@ -300,10 +215,10 @@ def plan_expert(
         rot_rate,
         rotation_end=0.9,
     )
-    b.move(_line(p_approach, p_pregrasp), q_grasp, q_grasp, speed, rot_rate)
-    b.move(_line(p_pregrasp, p_grasp), q_grasp, q_grasp, 0.5 * speed, rot_rate)
+    b.move(line(p_approach, p_pregrasp), q_grasp, q_grasp, speed, rot_rate)
+    b.move(line(p_pregrasp, p_grasp), q_grasp, q_grasp, 0.5 * speed, rot_rate)
     t_close = b.dwell(config.grasp_dwell_s * rng.uniform(*nz.dwell_scale), 1.0)
-    b.move(_line(p_grasp, p_lift), q_grasp, q_grasp, 0.6 * speed, rot_rate)
+    b.move(line(p_grasp, p_lift), q_grasp, q_grasp, 0.6 * speed, rot_rate)
     height = rng.uniform(0.0, nz.path_height) * up
     handle = config.carry_handle * rng.uniform(0.8, 1.3)
     carry = np.array(
@@ -317,15 +232,15 @@ def plan_expert(
     if config.carry_min_radius is not None:
         carry[1:3] += _outward_bulge(carry, config.carry_min_radius + rng.uniform(0.0, 0.05))
     if obstacle is None:
-        b.move(_curve(carry), q_grasp, q_place, speed, rot_rate, rotation_end=0.85)
+        b.move(curve(carry), q_grasp, q_place, speed, rot_rate, rotation_end=0.85)
     else:
         p_over = _carry_over(b, obstacle, carry, q_grasp, q_place, config, rng, speed, rot_rate)
-    b.move(_line(p_preplace, p_place), q_place, q_place, 0.4 * speed, rot_rate)
+    b.move(line(p_preplace, p_place), q_place, q_place, 0.4 * speed, rot_rate)
     t_open = b.dwell(config.release_dwell_s * rng.uniform(*nz.dwell_scale), 0.0)
     if config.withdraw_distance > 0:
         withdraw = config.withdraw_distance * rng.uniform(1.0, 1.3)
         p_end = p_place + withdraw * z_t
-        b.move(_line(p_place, p_end), q_place, q_place, 0.5 * speed, rot_rate)
+        b.move(line(p_place, p_end), q_place, q_place, 0.5 * speed, rot_rate)
     via = {
         "start": p_start,
         "approach": p_approach,
@@ -348,7 +263,7 @@ OVER_TURN = 0.3
 
 
 def _carry_over(
-    b: _Builder,
+    b: Builder,
     obstacle: Frame,
     carry: Vec,
     q_grasp: Vec,
@@ -376,8 +291,8 @@ def _carry_over(
     first = np.array([p_lift, carry[1], p_over - handle * across, p_over])
     second = np.array([p_over, p_over + handle * across, carry[2], p_preplace])
     q_over = slerp(q_grasp[None], q_place[None], np.array([OVER_TURN]))[0]
-    b.move(_curve(first), q_grasp, q_over, speed, rot_rate)
-    b.move(_curve(second), q_over, q_place, speed, rot_rate, rotation_end=0.85)
+    b.move(curve(first), q_grasp, q_over, speed, rot_rate)
+    b.move(curve(second), q_over, q_place, speed, rot_rate, rotation_end=0.85)
     return np.asarray(p_over)
 
 

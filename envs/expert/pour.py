@@ -24,7 +24,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.expert.config import ExpertConfig, PourPoses
-from envs.expert.planner import ExpertPlan, _Builder, _curve, _line, plan_expert
+from envs.expert.path import Builder, curve, line
+from envs.expert.planner import ExpertPlan, plan_expert
 from fwmg.frames import Frame
 from fwmg.quaternion import wxyz_from_matrix
 
@@ -77,7 +78,7 @@ def plan_pour(
     p_lift, p_grasp = base.via_points["lift"], base.via_points["grasp"]
     after = np.flatnonzero(p.time > t_close)
     k = int(after[np.argmin(np.linalg.norm(p.positions[after] - p_lift, axis=1))])
-    b = _Builder(
+    b = Builder(
         config.dt,
         time=list(p.time[: k + 1]),
         pos=list(p.positions[: k + 1]),
@@ -97,13 +98,13 @@ def plan_pour(
     handle = config.carry_handle * rng.uniform(0.8, 1.3)
     height = rng.uniform(0.0, nz.path_height) * np.array([0.0, 0.0, 1.0])
     carry = np.array([p_lift, p_lift + handle * z_s + height, p_pre + handle * z_t + height, p_pre])
-    b.move(_curve(carry), q_grasp, q_carry, speed, rot_rate)
+    b.move(curve(carry), q_grasp, q_carry, speed, rot_rate)
     pour_rate = POUR_RATE * speed_scale
-    b.move(_line(p_pre, p_pour), q_carry, q_pour, speed, pour_rate)
+    b.move(line(p_pre, p_pour), q_carry, q_pour, speed, pour_rate)
     b.dwell(POUR_DWELL_S * rng.uniform(*nz.dwell_scale), 1.0)
-    b.move(_line(p_pour, p_pre), q_pour, q_carry, speed, pour_rate)
+    b.move(line(p_pour, p_pre), q_pour, q_carry, speed, pour_rate)
     p_end = p_pre + RISE * z_t
-    b.move(_line(p_pre, p_end), q_carry, q_carry, 0.5 * speed, rot_rate)
+    b.move(line(p_pre, p_end), q_carry, q_carry, 0.5 * speed, rot_rate)
     via = {
         **{name: base.via_points[name] for name in ("start", "approach", "pregrasp", "grasp")},
         "lift": p_lift,

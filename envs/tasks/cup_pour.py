@@ -1,13 +1,10 @@
 """Cup pour: take a cup of balls from a coaster on the table, pour them into the bowl in the
 left hand, turn the cup upright again. Orientation decides the outcome.
 
-Source (frame 1): a coaster, a flat disc on the table; frame origin ``C`` at the centre of its
-top face, z up. Object: a cup (16 wall boxes and a bottom disc; object frame at the centre of
-its bottom face, z up its axis) holding :data:`N_BALLS` small balls (free spheres, bodies
-``ball0`` ...). Target (frame 2): a bowl on a stem, the left hand gripping the stem; frame origin
-at the centre of the bowl's rim, z up its axis (``target_geoms``: the target differs from the
-source). The right hand grasps the cup from the side and keeps it closed to the end: nothing is
-released.
+Source (frame 1): a coaster, frame origin at its top face, z up. Object: a cup (object frame at
+its bottom face, z up its axis) of :data:`N_BALLS` balls (free bodies ``ball0`` ...). Target
+(frame 2, ``target_geoms``): a bowl on a stem in the left hand, origin at the rim's centre, z up
+its axis. The right hand grasps the cup from the side and never lets go.
 
 The pour is set in the bowl's frame (:func:`pour_cup_pose`): the cup's mouth over the bowl, the
 cup turned about the bowl's x axis (horizontal) so that its axis makes :data:`POUR_ANGLE` with the
@@ -24,9 +21,7 @@ Success (``final`` and ``monitor`` of :data:`CHECKS`, after the common terms of
 * at the final check (after the trial's retreat and 1 s of settling): the cup is still held
   (else ``dropped``) and at least 80 % of the balls (:data:`MIN_POURED`) are in the bowl (else
   ``not_poured``).
-* collisions as in every task: the cup touching the bowl, or the right arm touching the coaster,
-  the bowl or the left arm, is ``collision_target`` / ``collision_source`` (the cup never rests in
-  the bowl: no bowl contact of the cup is allowed).
+* collisions as in every task; the cup touching the bowl is ``collision_target`` (always).
 """
 
 from __future__ import annotations
@@ -42,22 +37,16 @@ from numpy.typing import NDArray
 
 from envs.expert.config import ExpertConfig, ExpertNoise, PourPoses
 from envs.sim.contacts import is_held
+from envs.sim.geoms import GeomDef, add_geoms
+from envs.sim.poses import frame_from
 from envs.sim.success import LIFT_CLEARANCE, ContactHistory, TaskChecks, Verdict, judge, site_frame
-from envs.tasks.common import (
-    GeomDef,
-    Range,
-    SituationRanges,
-    TaskConfig,
-    add_geoms,
-    frame_from,
-    left_hand_mount,
-    side_grasp,
-    situation_ranges,
-)
+from envs.sim.task_config import Range, SituationRanges, TaskConfig
+from envs.tasks.common import left_hand_mount, side_grasp, situation_ranges
 from envs.tasks.pouring import (
     ball_layers,
     in_cylinder,
     pour_cup_pose,
+    pouring_poses,
     upright_cup,
     vessel_geoms,
 )
@@ -68,9 +57,11 @@ if TYPE_CHECKING:
 
 NAME = "cup_pour"
 
+GRASP_YAW_STEP = math.pi / 8
+"""Grasp approach azimuths are multiples of 22.5 deg (the cup is round: any would do)."""
+
 SITUATION_SEED = 488770042
-"""Second word of the stored sets' seeds: the first 4 bytes (big-endian) of
-``sha256(NAME)`` (``envs.sampling.set_seed``)."""
+"""The stored sets' seed word: the first 4 bytes (big-endian) of ``sha256(NAME)``."""
 
 CUP_RGBA = (0.85, 0.85, 0.9, 1.0)
 BALL_RGBA = (0.95, 0.55, 0.1, 1.0)
@@ -82,22 +73,15 @@ N_BALLS = 15
 MIN_POURED = 0.8
 """Share of the balls that must end in the bowl."""
 POUR_ANGLE = math.radians(125.0)
-"""Angle between the cup's axis and the bowl's axis at the pour (the nominal; the expert varies
-it by +-5 degrees)."""
+"""Angle between the cup's axis and the bowl's axis at the pour (the expert's: +-5 deg)."""
 POUR_START_TILT = math.radians(45.0)
 """Tilt of the cup from the vertical from which, over the bowl, the pour has started."""
 
 
 def _default_ranges() -> SituationRanges:
-    # The bowl is held nearly level (tilt 0-20 deg: balls stay in a bowl tilted more only just),
-    # its rim 15-33 cm above the table.
+    # The bowl nearly level (tilt 0-20 deg), its rim 15-33 cm above the table.
     common = situation_ranges(target_z=Range(0.15, 0.33))
-    return SituationRanges(
-        **{
-            **common.named(),
-            "target_tilt": Range(0.0, math.radians(20.0)),
-        }
-    )
+    return SituationRanges(**{**common.named(), "target_tilt": Range(0.0, math.radians(20.0))})
 
 
 @dataclass(frozen=True)
@@ -392,7 +376,7 @@ def success(
     config: CupPourConfig,
 ) -> Verdict:
     """Cup-pour success predicate (module docstring); a spill is the trial's own verdict."""
-    return judge(NAME, model, data, ids, history, config)
+    return judge(CHECKS, model, data, ids, history, config)
 
 
 # The scripted expert's settings -------------------------------------------------------------
@@ -405,17 +389,10 @@ POUR_ANGLE_NOISE = math.radians(5.0)
 
 
 def pour_poses(source: Frame, bowl: Frame, grasp: Frame, rng: np.random.Generator) -> PourPoses:
-    """The expert's pouring poses (``envs.expert.pour.PourGeometry``; a task module with
-    ``pour_poses`` is demonstrated by ``envs.expert.pour.plan_pour``), all in the bowl's frame:
-    the cup carried upright (turned about the vertical to line the tool's approach up with the
-    bowl's x axis), the pour of :func:`pour_cup_pose` at an angle drawn about
-    :data:`POUR_ANGLE`, the pre-pour pose :data:`PREPOUR_IN_BOWL` off it."""
+    """The expert's pouring poses (``envs.expert.pour``; a task module with ``pour_poses`` is
+    demonstrated by pouring), all in the bowl's frame (``envs.tasks.pouring.pouring_poses``),
+    the angle drawn about :data:`POUR_ANGLE`."""
     config = default_config()
-    cup = source.compose(object_in_container(config))
-    tcp_in_cup = grasp.relative_to(cup)
-    upright = upright_cup(bowl, cup, tcp_in_cup)
     angle = POUR_ANGLE + rng.uniform(-POUR_ANGLE_NOISE, POUR_ANGLE_NOISE)
-    pour = pour_cup(bowl, upright, config, angle).compose(tcp_in_cup)
-    carry = upright @ tcp_in_cup.A
-    pre = Frame(carry, pour.b + bowl.A @ PREPOUR_IN_BOWL)
-    return PourPoses(carry=carry, pre_pour=pre, pour=pour)
+    cup = source.compose(object_in_container(config))
+    return pouring_poses(bowl, cup, grasp, angle, MOUTH_IN_BOWL, PREPOUR_IN_BOWL, config.cup_height)

@@ -27,11 +27,14 @@ import mujoco
 import numpy as np
 
 from envs.expert.config import ExpertConfig
+from envs.sim.geoms import GeomDef
 from envs.sim.success import ContactHistory, Verdict, judge
+from envs.sim.task_config import Range, SituationRanges
 from envs.tasks import flower_in_vase as flower
-from envs.tasks.common import GeomDef, Range, SituationRanges, situation_ranges
+from envs.tasks.common import situation_ranges
 from envs.tasks.flower_in_vase import (
     CHECKS,
+    GRASP_YAW_STEP,
     container_geoms,
     grasp_in_object,
     left_tcp_in_container,
@@ -57,6 +60,7 @@ MIN_TO_TARGET = 0.2
 __all__ = [
     "CHECKS",
     "EXPERT",
+    "GRASP_YAW_STEP",
     "NAME",
     "SITUATION_SEED",
     "FlowerPastObstacleConfig",
@@ -206,7 +210,7 @@ def success(
 ) -> Verdict:
     """Flower-past-obstacle success predicate: the flower's, and no obstacle contact (module
     docstring; an obstacle contact is the history's first offending contact)."""
-    return judge(NAME, model, data, ids, history, config)
+    return judge(CHECKS, model, data, ids, history, config)
 
 
 EXPERT = ExpertConfig(grasp_offset=-0.06, withdraw_distance=0.04, over_height=0.26)

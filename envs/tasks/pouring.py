@@ -12,7 +12,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.tasks.common import GeomDef, ring_of_boxes, rot_z
+from envs.expert.config import PourPoses
+from envs.sim.geoms import GeomDef
+from envs.sim.poses import rot_z
+from envs.tasks.common import ring_of_boxes
 from fwmg.frames import Frame
 
 
@@ -51,6 +54,27 @@ def pour_cup_pose(
     A = axis_rotation(bowl.A[:, 0], angle - now) @ upright
     mouth = bowl.to_world(np.asarray(mouth_in_bowl)[None])[0]
     return Frame(A, mouth - cup_height * A[:, 2])
+
+
+def pouring_poses(
+    bowl: Frame,
+    cup: Frame,
+    grasp: Frame,
+    angle: float,
+    mouth_in_bowl: NDArray[np.float64],
+    prepour_in_bowl: NDArray[np.float64],
+    cup_height: float,
+) -> PourPoses:
+    """The TCP's pouring poses (world) for a cup at ``cup`` grasped at ``grasp``: carried
+    upright (:func:`upright_cup`), poured (:func:`pour_cup_pose` at ``angle``), and before and
+    after the tilt ``prepour_in_bowl`` (bowl frame) off the pour, upright."""
+    tcp_in_cup = grasp.relative_to(cup)
+    upright = upright_cup(bowl, cup, tcp_in_cup)
+    pour = pour_cup_pose(bowl, upright, angle, mouth_in_bowl, cup_height).compose(tcp_in_cup)
+    carry = upright @ tcp_in_cup.A
+    return PourPoses(
+        carry=carry, pre_pour=Frame(carry, pour.b + bowl.A @ prepour_in_bowl), pour=pour
+    )
 
 
 def in_cylinder(

@@ -1,4 +1,4 @@
-"""``fwmg paper``: regenerate the paper's tables, figures and videos (DESIGN section 4)."""
+"""``fwmg paper``: regenerate the paper's tables, figures and videos (docs/design.md section 4)."""
 
 from __future__ import annotations
 
@@ -30,7 +30,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument(
         "--task",
         default=None,
-        help="task name, comma list, or all (default all: the paper's two tasks)",
+        help="task name, comma list, or all (default: the paper's tasks, "
+        "experiments.paper.PAPER_TASKS)",
     )
     cliargs.add_method(p, several=True)
     for plural in ("--tasks", "--methods"):  # the spellings before --task/--method
@@ -78,7 +79,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from experiments.paper import PaperConfig, run_paper
+    from experiments.paper import PAPER_TASKS, PaperConfig, run_paper
     from experiments.protocol import PAPER_METHODS
     from experiments.report import CONFIG_FILE, build_report
 
@@ -91,10 +92,7 @@ def run(args: argparse.Namespace) -> int:
         for f in build_report(out):
             print(f)
         return 0
-    from experiments.paper import default_tasks
-
-    task = _singular(args, "task")  # "all": the paper's tasks (the others go beyond the paper)
-    tasks = cliargs.resolve_tasks(None if task == "all" else task, default=default_tasks())
+    tasks = cliargs.resolve_tasks(_singular(args, "task"), default=PAPER_TASKS)
     methods = cliargs.resolve_methods(_singular(args, "method"), default=PAPER_METHODS)
     params = cliargs.method_params(args)
     cliargs.check_method_params(methods, params, tasks[0])
