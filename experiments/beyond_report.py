@@ -1,6 +1,7 @@
 """The tables of the tasks beyond the paper: ``python -m experiments.beyond_report DIR ...``.
 
-For each task folder (``fwmg evaluate``'s ``trials.jsonl`` and ``experiments.expert_ceiling``'s
+For each task folder (``fwmg evaluate``'s ``trials.jsonl``, with ``two_frames/trials.jsonl`` of
+the demos without the obstacle's frame where there is one, and ``experiments.expert_ceiling``'s
 ``expert.jsonl``): successes per method and plan variant with Wilson 95 % intervals, the exact
 McNemar test of each against ``fwmg`` (default variant) on the same situations, and the failures
 by stage, from each row's events (today's plan rules, no stage field in the rows):
@@ -48,6 +49,8 @@ def outcomes(folder: Path) -> dict[str, dict[int, dict[str, Any]]]:
     by: dict[str, dict[int, dict[str, Any]]] = {}
     for row in _rows(folder / "trials.jsonl"):
         by.setdefault(_label(row), {})[int(row["situation"])] = row
+    for row in _rows(folder / "two_frames" / "trials.jsonl"):  # the demos without frame 3
+        by.setdefault(_label(row) + ", two frames", {})[int(row["situation"])] = row
     for row in _rows(folder / "expert.jsonl"):
         by.setdefault("expert (ceiling)", {})[int(row["index"])] = row
     return by

@@ -22,13 +22,13 @@ situation = envs.situation_set(task, "random20")[index]
 run = run_expert(task, situation, np.random.default_rng(spawn_key(0, task, "expert", index)))
 name = f"{task}_expert_random20{index:03d}"
 expert = render_trial(
-    task, situation, run.plan.plan, out, name, cameras=(camera,), width=480, height=360
+    task, situation, run.plan.plan, out, name, cameras=(camera,), width=320, height=240, fps=10.0
 )
 fwmg_name = f"{task}_fwmg_random20{index:03d}"
 subprocess.run(
     ["fwmg", "render", "--task", task, "--method", "fwmg", "--situations", "random20",
      "--index", str(index), "--demos", "results/beyond_tasks/demos", "--out", str(out / f"{fwmg_name}.mp4"),
-     "--size", "480x360", "--camera", camera, "--jobs", "1", "--no-progress"],
+     "--size", "320x240", "--fps", "10", "--camera", camera, "--jobs", "1", "--no-progress"],
     check=True,
 )  # fmt: skip
 fwmg_frames = sorted(out.glob(f"{fwmg_name}*.png"))
