@@ -208,12 +208,16 @@ def test_the_expert_pours_and_a_slerp_to_the_pour_spills() -> None:
     situation = envs.situation_set(TASK, "train")[0]
     run = run_expert(TASK, situation, np.random.default_rng(0))
     assert run.outcome.success, run.outcome.detail
-    # The same path with the orientation slerped linearly from the grasp to the pour.
+    # The same path with the orientation slerped linearly from the grasp to the pour during
+    # the carry (tilted fully on arrival over the bowl): the balls fall out on the way.
     p = run.plan.plan
     k0 = int(np.searchsorted(p.time, run.plan.events[0]))
-    k1 = int(np.argmin(np.linalg.norm(p.positions - run.plan.via_points["pour"], axis=1)))
+    k_pre = int(np.argmin(np.linalg.norm(p.positions - run.plan.via_points["prepour"], axis=1)))
+    k_pour = int(np.argmin(np.linalg.norm(p.positions - run.plan.via_points["pour"], axis=1)))
     q = p.orientations.copy()
-    s = np.linspace(0.0, 1.0, k1 - k0 + 1)
-    q[k0 : k1 + 1] = slerp(np.repeat(q[k0][None], len(s), 0), np.repeat(q[k1][None], len(s), 0), s)
+    s = np.linspace(0.0, 1.0, k_pre - k0 + 1)
+    q_pour = np.repeat(q[k_pour][None], len(s), 0)
+    q[k0 : k_pre + 1] = slerp(np.repeat(q[k0][None], len(s), 0), q_pour, s)
+    q[k_pre : k_pour + 1] = q[k_pour]
     slerped = Plan(positions=p.positions, orientations=q, gripper=p.gripper, time=p.time)
     assert run_trial(TASK, situation, slerped).reason == "spilled"

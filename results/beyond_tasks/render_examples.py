@@ -4,6 +4,7 @@ results/beyond_tasks/render_examples.py TASK INDEX CAMERA``."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -31,10 +32,21 @@ subprocess.run(
      "--size", "320x240", "--fps", "10", "--camera", camera, "--jobs", "1", "--no-progress"],
     check=True,
 )  # fmt: skip
-fwmg_frames = sorted(out.glob(f"{fwmg_name}*.png"))
+
+
+def in_time(frames: list[Path]) -> list[Path]:
+    """Key frames in time order (``..._t<time>_...`` first, ``..._end_...`` last)."""
+    return sorted(frames, key=lambda p: ("_end_" in p.name, p.name))
+
+
+fwmg_frames = in_time(list(out.glob(f"{fwmg_name}*.png")))
+rows = [json.loads(line) for line in (out.parent / "trials.jsonl").read_text().splitlines()]
+fwmg_row = next(
+    r for r in rows if r["method"] == "fwmg" and not r["variant"] and r["situation"] == index
+)
 examples = [
-    (f"expert {expert.outcome.reason or 'success'}", expert.key_frames),
-    ("fwmg (see the video's outcome)", fwmg_frames),
+    (f"expert {expert.outcome.reason or 'success'}", in_time(list(expert.key_frames))),
+    (f"fwmg {fwmg_row['reason'] or 'success'}", fwmg_frames),
 ]
 print(
     plot_contact_sheet(examples, Path("results/beyond_tasks") / f"contact_sheet_{task}.png", task)
