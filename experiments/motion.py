@@ -20,10 +20,12 @@ from numpy.typing import NDArray
 
 import fwmg
 from experiments.demos import load_demonstrations
+from experiments.errors import MethodFailedError
 from experiments.segments import segment_frames_for, segments, transport_segment
 from experiments.situations import SimSituationSampler
 from experiments.trial_spec import FitSpec, spawn_key
 from fwmg import Demonstration, Frame, Trajectory
+from fwmg.errors import FwmgError
 
 PAPER_METHODS = (
     "fwmg",
@@ -124,16 +126,30 @@ class FittedMotion:
 
 def fit_segmented(spec: FitSpec) -> FittedMotion:
     """Fit ``spec.method`` per segment on the demo files of ``spec`` (deterministic); the
-    methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos instead."""
+    methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos instead.
+
+    Raises:
+        MethodFailedError: the method's own ``fit`` raised (the project's errors about inputs
+            pass through).
+    """
     demos = load_demonstrations(spec.demos)
     n_frames = demos[0].n_frames
     if spec.method in WHOLE_DEMO_METHODS:
         every = tuple(range(n_frames))
         method = make_method(spec.method, spec.task, spec.seed, every, **dict(spec.params))
-        return FittedMotion(spec=spec, model=method.fit(demos), demos=demos)
-    factories = segment_factories(spec.method, spec.task, spec.seed, dict(spec.params), n_frames)
-    layout = segment_frames_for(n_frames)
-    model = fwmg.Segmented(factories, segment_frames=layout).fit(demos)
+    else:
+        factories = segment_factories(
+            spec.method, spec.task, spec.seed, dict(spec.params), n_frames
+        )
+        method = fwmg.Segmented(factories, segment_frames=segment_frames_for(n_frames))
+    try:
+        model = method.fit(demos)
+    except FwmgError:
+        raise
+    except Exception as exc:
+        raise MethodFailedError(
+            f"fitting {spec.method} on {spec.task} failed: {type(exc).__name__}: {exc}"
+        ) from exc
     return FittedMotion(spec=spec, model=model, demos=demos)
 
 

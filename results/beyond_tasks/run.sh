@@ -9,7 +9,7 @@ set -e
 T=$1
 OUT=results/beyond_tasks/$T
 D=results/beyond_tasks/demos
-[ -f $D/$T/train/index.json ] || fwmg record --task $T --set train --out $D/$T/train --jobs 1
+[ -f $D/$T/train/index.json ] || fwmg record --task $T --set train --out $D --jobs 1
 export MUJOCO_GL=egl
 fwmg evaluate --task $T --method fwmg,fwmg-direct,tpgmm,tpgmm-augmented,dmp \
   --situations random20 --demos $D --out $OUT --jobs 1 --no-progress

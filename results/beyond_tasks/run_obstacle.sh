@@ -7,7 +7,7 @@ set -e
 T=flower_past_obstacle
 OUT=results/beyond_tasks/$T
 D=results/beyond_tasks/demos
-[ -f $D/$T/train/index.json ] || fwmg record --task $T --set train --out $D/$T/train --jobs 1
+[ -f $D/$T/train/index.json ] || fwmg record --task $T --set train --out $D --jobs 1
 python -m experiments.drop_frames $D/$T/train results/beyond_tasks/demos_two_frames/$T/train
 while [ ! -f envs/situations/${T}_random20.json ]; do sleep 10; done
 export MUJOCO_GL=egl
