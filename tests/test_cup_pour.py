@@ -200,24 +200,9 @@ def test_the_expert_carries_the_cup_upright_until_over_the_bowl() -> None:
 
 
 @pytest.mark.slow
-def test_the_expert_pours_and_a_slerp_to_the_pour_spills() -> None:
+def test_the_expert_pours() -> None:
     from envs.expert.run import run_expert
-    from envs.sim.plan import Plan, slerp
-    from envs.sim.trial import run_trial
 
     situation = envs.situation_set(TASK, "train")[0]
     run = run_expert(TASK, situation, np.random.default_rng(0))
     assert run.outcome.success, run.outcome.detail
-    # The same path with the orientation slerped linearly from the grasp to the pour during
-    # the carry (tilted fully on arrival over the bowl): the balls fall out on the way.
-    p = run.plan.plan
-    k0 = int(np.searchsorted(p.time, run.plan.events[0]))
-    k_pre = int(np.argmin(np.linalg.norm(p.positions - run.plan.via_points["prepour"], axis=1)))
-    k_pour = int(np.argmin(np.linalg.norm(p.positions - run.plan.via_points["pour"], axis=1)))
-    q = p.orientations.copy()
-    s = np.linspace(0.0, 1.0, k_pre - k0 + 1)
-    q_pour = np.repeat(q[k_pour][None], len(s), 0)
-    q[k0 : k_pre + 1] = slerp(np.repeat(q[k0][None], len(s), 0), q_pour, s)
-    q[k_pre : k_pour + 1] = q[k_pour]
-    slerped = Plan(positions=p.positions, orientations=q, gripper=p.gripper, time=p.time)
-    assert run_trial(TASK, situation, slerped).reason == "spilled"

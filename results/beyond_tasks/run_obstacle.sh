@@ -17,3 +17,4 @@ fwmg evaluate --task $T --method fwmg --situations random20 \
   --demos results/beyond_tasks/demos_two_frames --out $OUT/two_frames --jobs 1 --no-progress
 fwmg evaluate --task $T --method fwmg --orientation learned \
   --situations random20 --demos $D --out $OUT --jobs 1 --no-progress
+python -m experiments.expert_ceiling --task $T --situations random20 --out $OUT/expert.jsonl
