@@ -19,6 +19,7 @@ from envs.sim.geoms import GeomDef
 from envs.sim.success import TaskChecks
 from envs.sim.task_config import AnyTaskConfig, SituationRanges
 from envs.tasks import cup_pour, flower_in_vase, flower_past_obstacle, roller_on_holder
+from envs.tasks.symmetry import TaskSymmetry
 from fwmg.frames import Frame
 
 
@@ -46,6 +47,11 @@ class TaskSpec:
     def expert(self) -> ExpertConfig:
         """The scripted expert's settings for this task (the module's ``EXPERT``)."""
         return self.module.EXPERT
+
+    @property
+    def symmetry(self) -> TaskSymmetry:
+        """The rotational symmetries of its bodies (the module's ``SYMMETRY``)."""
+        return self.module.SYMMETRY
 
     @property
     def grasp_yaw_step(self) -> float:
@@ -98,6 +104,7 @@ TASK_MODULE_NAMES = (
     "CHECKS",
     "EXPERT",
     "GRASP_YAW_STEP",
+    "SYMMETRY",
 )
 """What a task module must define (``docs/adding_a_task.md``); ``SITUATION_SEED`` and
 ``REFERENCE_F2`` are optional (:class:`TaskSpec`)."""

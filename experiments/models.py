@@ -3,7 +3,7 @@
 The file holds everything generation needs: the method (a name or an import path
 ``package.module:ClassName``, with where its code came from: ``method_origin``), its parameters
 and settings, the seed,
-the segment layout (``SEGMENT_FRAMES``), the reference demos themselves (each demo file's bytes,
+the segment layout (``EXECUTION_SEGMENT_FRAMES``), the reference demos themselves (each demo file's bytes,
 base64, with its SHA-256), the transport model's weights, the package versions, and a SHA-256
 of all of it (``content_sha256``). Loading needs no demo files: it checks the checksum (a
 corrupted or edited file is refused), refuses a model whose demo files, still at the paths it
@@ -29,7 +29,7 @@ from experiments.demos import load_demonstrations
 from experiments.errors import UsageError
 from experiments.motion import FittedMotion, fit_segmented, fit_transport
 from experiments.results import write_json_atomic
-from experiments.segments import segment_frames_for
+from experiments.segments import demo_segment_frames
 from experiments.trial_spec import FitSpec
 from fwmg import method_origin, method_settings
 
@@ -73,7 +73,7 @@ def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]
         "demo_paths": [str(Path(p).resolve()) for p in spec.demos],
         "demo_sha256": [sha256(p) for p in spec.demos],
         "demo_files": [base64.b64encode(Path(p).read_bytes()).decode() for p in spec.demos],
-        "segment_frames": [list(f) for f in segment_frames_for(motion.demos[0].n_frames)],
+        "segment_frames": [list(f) for f in demo_segment_frames(motion.demos)],
         "packages": package_versions(),
         "method_origin": method_origin(spec.method).to_dict(),
         "fit_time_s": fit_time,

@@ -2,7 +2,7 @@
 
 - **Fitting for execution** (:func:`fit_segmented`): the method's full motion through
   ``fwmg.Segmented``, one method per segment (reach frames (start, source), transport frames
-  (source, target)); the methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos.
+  (source, target), withdrawal frames (target, target)); the methods of :data:`WHOLE_DEMO_METHODS` on the whole 3-frame demos.
 - **J_DTW** (the paper's metric, ``fwmg.dtw_distance`` on positions) is computed on the
   transport-and-place segment: methods are fitted on the training demos' transport segments
   (:func:`fit_transport`) and generate in a demo's (source, target) frames.
@@ -21,7 +21,13 @@ from numpy.typing import NDArray
 import fwmg
 from experiments.demos import load_demonstrations
 from experiments.errors import MethodFailedError
-from experiments.segments import segment_frames_for, segments, transport_segment
+from experiments.segments import (
+    demo_segment_frames,
+    execution_segment_frames_for,
+    segment_frames_for,
+    segments,
+    transport_segment,
+)
 from experiments.situations import SimSituationSampler
 from experiments.trial_spec import FitSpec, spawn_key
 from fwmg import Demonstration, Frame, Trajectory
@@ -68,13 +74,20 @@ def make_method(
 
 
 def segment_factories(
-    name: str, task: str, seed: int, params: dict[str, Any], n_frames: int = 3
+    name: str,
+    task: str,
+    seed: int,
+    params: dict[str, Any],
+    n_frames: int = 3,
+    withdrawal: bool = True,
 ) -> list[Callable[[], Any]]:
-    """One picklable factory per segment (``segment_frames_for(n_frames)``) for
+    """One picklable factory per segment of ``execution_segment_frames_for(n_frames,
+    withdrawal)``
+    (:data:`experiments.segments.EXECUTION_SEGMENT_FRAMES` for 3 frames) for
     ``fwmg.Segmented``: :func:`make_method` wired for that segment's frames."""
     return [
         functools.partial(make_method, name, task, seed, tuple(frames), **params)
-        for frames in segment_frames_for(n_frames)
+        for frames in execution_segment_frames_for(n_frames, withdrawal)
     ]
 
 
@@ -103,14 +116,15 @@ class FittedMotion:
         return self.demos[0].n_frames
 
     def demo_segments(self) -> list[list[Demonstration]]:
-        """Each demo's segments (reach, transport), split on first use."""
+        """Each demo's segments (reach, transport, withdrawal), split on first use."""
         if self._segments is None:
             self._segments = [segments(d) for d in self.demos]
         return self._segments
 
     def learned_orientations(self) -> list[Any]:
-        """One ``fwmg.LearnedOrientation`` per segment, fitted on the demos' segments (aligned
-        by the paper's frame-weighted fit of the segment, whatever the method), on first use."""
+        """One ``fwmg.LearnedOrientation`` per paper segment (reach, transport), fitted on the
+        demos' segments (aligned by the paper's frame-weighted fit of the segment, whatever the
+        method), on first use. (The withdrawal, in one frame, has nothing to blend.)"""
         if self._learned is None:
             split = self.demo_segments()
             self._learned = [
@@ -138,10 +152,11 @@ def fit_segmented(spec: FitSpec) -> FittedMotion:
         every = tuple(range(n_frames))
         method = make_method(spec.method, spec.task, spec.seed, every, **dict(spec.params))
     else:
+        layout = demo_segment_frames(demos)
         factories = segment_factories(
-            spec.method, spec.task, spec.seed, dict(spec.params), n_frames
+            spec.method, spec.task, spec.seed, dict(spec.params), n_frames, len(layout) > 2
         )
-        method = fwmg.Segmented(factories, segment_frames=segment_frames_for(n_frames))
+        method = fwmg.Segmented(factories, segment_frames=layout)
     try:
         model = method.fit(demos)
     except FwmgError:

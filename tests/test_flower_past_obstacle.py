@@ -137,8 +137,9 @@ def test_the_obstacle_is_a_frame_of_the_transport_segment() -> None:
         frames=frames,
         gripper=(t > 0.4).astype(float) * (t < 0.9),
     )
-    reach, transport = segments(demo)
+    reach, transport, withdrawal = segments(demo)
     assert len(reach.frames) == 2 and len(transport.frames) == 3
+    assert [f.b[0] for f in withdrawal.frames] == [2.0, 2.0]  # the target frame alone
     assert [f.b[0] for f in transport.frames] == [1.0, 2.0, 3.0]
 
 

@@ -41,3 +41,4 @@ success = flower.success
 CHECKS = flower.CHECKS
 EXPERT = flower.EXPERT
 GRASP_YAW_STEP = math.pi / 4
+SYMMETRY = flower.SYMMETRY  # the same vase (16 wall boxes) and flower, only its size differs

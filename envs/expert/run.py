@@ -36,6 +36,7 @@ from envs.expert.planner import (
 )
 from envs.expert.pour import plan_pour
 from envs.sampling import sample_situations
+from envs.sim.plan_check import PlanCheck
 from envs.sim.task_env import make
 from envs.sim.trial import TrialConfig, run_trial
 from envs.sim.trial_outcome import TrialLog, TrialOutcome
@@ -43,9 +44,13 @@ from fwmg.demo_file import DemoRecord
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
+    from envs.sim.task_env import TaskEnv
     from envs.situation import Situation
 
 Vec = NDArray[np.float64]
+
+PlanChecker = Callable[["TaskEnv", ExpertPlan], PlanCheck]
+"""How :func:`run_expert` checks a candidate plan in a scene (reset before each call)."""
 
 
 def _log_array(log: TrialLog | dict[str, ArrayLike], *names: str) -> Vec:
@@ -88,11 +93,14 @@ class ExpertFailedError(RuntimeError):
 
 @dataclass(frozen=True, eq=False)
 class ExpertRun:
-    """One attempt of the expert: its plan, the trial outcome, and the demo if it succeeded."""
+    """One attempt of the expert: its plan, the trial outcome, the demo if it succeeded, how
+    many candidate plans it checked and whether the executed one passed the check."""
 
     plan: ExpertPlan
     outcome: TrialOutcome
     record: DemoRecord | None
+    checked: int = 0
+    feasible: bool = False
 
 
 SECOND_ROUND_SLOWDOWN = 0.6
@@ -109,6 +117,8 @@ def run_expert(
     config: ExpertConfig | None = None,
     metadata: dict[str, Any] | None = None,
     style: str = DEFAULT_STYLE,
+    trial: TrialConfig | None = None,
+    check: PlanChecker | None = None,
 ) -> ExpertRun:
     """Plan one demo in ``situation``, execute it with ``envs.run_trial``; never raises on failure.
 
@@ -117,12 +127,16 @@ def run_expert(
     plan that the arm can follow without touching the containers or the left arm
     (:func:`check_plan`), or else the one that gets furthest. ``style``
     (:data:`EXPERT_STYLES`) picks the default ``config`` and is recorded in the demo.
+    ``trial``: the trial's settings, checked and executed (``TrialConfig()``: with the
+    trial's retreat, as the protocol's demos were recorded; ``envs.sim.trial.NO_RETREAT``: the
+    plan's own withdrawal is the end). ``check``: how a candidate plan is checked (default:
+    :func:`check_plan` at ``config.ik_tolerance`` under ``trial``, the recording standard).
     """
     config = config or expert_config(task, style)
     env = make(task, situation)
     frames = list(env.frames)
     depth = exit_depth(env)
-    trial = TrialConfig()
+    trial = TrialConfig() if trial is None else trial
     # Room in the task's horizon for the trial's retreat and settling, plus a margin.
     max_duration = (
         float(env.config.horizon_s) - trial.retreat_duration_s - trial.settle_s - HORIZON_MARGIN_S
@@ -138,6 +152,7 @@ def run_expert(
     # A pouring task (``pour_poses`` in its module) is demonstrated by pouring.
     pour_poses = getattr(env.task.module, "pour_poses", None)
     planner = plan_expert if pour_poses is None else partial(plan_pour, geometry=pour_poses)
+    checked, ok = 0, False
     for cfg, offset in candidates:
         candidate = planner(
             env.tcp_pose(),
@@ -151,14 +166,19 @@ def run_expert(
             max_duration=max_duration,
             obstacle=frames[2] if len(frames) > 2 else None,
         )
-        check = check_plan(env, candidate, config.ik_tolerance)
-        if best is None or check.progress > best[0]:
-            best = (check.progress, candidate)
-        if check.ok:
+        if check is None:
+            result = check_plan(env, candidate, config.ik_tolerance, trial)
+        else:
+            result = check(env, candidate)
+        checked += 1
+        if best is None or result.progress > best[0]:
+            best = (result.progress, candidate)
+        if result.ok:
+            ok = True
             break
     assert best is not None
     expert = best[1]
-    outcome = run_trial(task, situation, expert.plan, env=env)
+    outcome = run_trial(task, situation, expert.plan, config=trial, env=env)
     record = None
     if outcome.success:
         meta = {
@@ -175,7 +195,7 @@ def run_expert(
             **(metadata or {}),
         }
         record = demo_from_outcome(outcome, frames, expert.duration, meta)
-    return ExpertRun(expert, outcome, record)
+    return ExpertRun(expert, outcome, record, checked, ok)
 
 
 def record_expert_demo(

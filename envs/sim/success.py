@@ -25,6 +25,8 @@ current data, since the target moves with the left hand):
   (the task's ``out_of_source``: its lowest point more than ``LIFT_CLEARANCE``, 5 mm, beyond
   the source's opening).
 * **Release**: the first open command after a grasp.
+* **Placement begins** (``place_time``): the first control tick after lift-off at which the
+  object is no longer out of the target: the lift-off test read in the target's frame.
 
 Collisions (the first one ends the trial; its geoms, bodies, time, normal force and position
 are kept):
@@ -113,6 +115,8 @@ class ContactHistory:
         grasp_time: First time the object was held after a close command.
         lift_off_time: First time after the grasp the object was out of the source.
         release_time: First open command after the grasp.
+        place_time: First time after lift-off the object was in the target's opening (not out
+            of the target: the lift-off test read in the target's frame).
         lost_time: Time the object was lost from the grasp before release.
         first_offending: The first offending contact.
     """
@@ -122,12 +126,14 @@ class ContactHistory:
     release_time: float | None = None
     lost_time: float | None = None
     first_offending: ContactEvent | None = None
+    place_time: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
             "grasp_time": self.grasp_time,
             "lift_off_time": self.lift_off_time,
             "release_time": self.release_time,
+            "place_time": self.place_time,
             "lost_time": self.lost_time,
             "first_offending": None
             if self.first_offending is None
@@ -175,6 +181,8 @@ class TaskChecks:
         target_contact_allowed: (model, data, ids, config, contact point (3,) world) -> an
             object-target contact before release is resting contact inside the target.
         placed: (model, data, ids, config) -> the object is placed in/on the target.
+        in_target: (model, data, ids, config) -> the object has entered the target's opening
+            (the placement stage has begun); None: the stage is not told apart.
         final: For a task whose object is not released (a pour): (model, data, ids, history,
             config, categories) -> the :class:`Verdict` at the final check, taken by
             :func:`judge` after the common terms (collision, grasp, lift-off, loss) instead of
@@ -187,6 +195,7 @@ class TaskChecks:
     out_of_source: Callable[..., bool]
     target_contact_allowed: Callable[..., bool]
     placed: Callable[..., bool]
+    in_target: Callable[..., bool] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
     final: Callable[..., Verdict] | None = None
     monitor: Callable[..., Callable[[float], str | None]] | None = None

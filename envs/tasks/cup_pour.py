@@ -50,6 +50,7 @@ from envs.tasks.pouring import (
     upright_cup,
     vessel_geoms,
 )
+from envs.tasks.symmetry import AxialSymmetry, TaskSymmetry
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
@@ -63,10 +64,8 @@ GRASP_YAW_STEP = math.pi / 8
 SITUATION_SEED = 488770042
 """The stored sets' seed word: the first 4 bytes (big-endian) of ``sha256(NAME)``."""
 
-CUP_RGBA = (0.85, 0.85, 0.9, 1.0)
-BALL_RGBA = (0.95, 0.55, 0.1, 1.0)
-BOWL_RGBA = (0.2, 0.45, 0.7, 1.0)
-COASTER_RGBA = (0.35, 0.25, 0.2, 1.0)
+CUP_RGBA, BALL_RGBA = (0.85, 0.85, 0.9, 1.0), (0.95, 0.55, 0.1, 1.0)
+BOWL_RGBA, COASTER_RGBA = (0.2, 0.45, 0.7, 1.0), (0.35, 0.25, 0.2, 1.0)
 
 N_BALLS = 15
 """Balls in the cup: two layers of seven and one on top."""
@@ -383,6 +382,9 @@ def success(
 
 EXPERT = ExpertConfig(clearance=0.03, noise=ExpertNoise(path_height=0.06), withdraw_distance=0.0)
 """The pick-and-place defaults for the reach, grasp and lift; the pour is ``envs.expert.pour``."""
+
+SYMMETRY = TaskSymmetry(AxialSymmetry(None, "round coaster"), AxialSymmetry(16, "16 wall boxes"))
+"""The coaster and cup repeat every 22.5 deg (``envs.tasks.symmetry``; loose balls not counted)."""
 
 POUR_ANGLE_NOISE = math.radians(5.0)
 """The expert's pour angle varies by up to this much about :data:`POUR_ANGLE`."""

@@ -51,6 +51,7 @@ from envs.tasks.common import (
     side_grasp,
     situation_ranges,
 )
+from envs.tasks.symmetry import AxialSymmetry, TaskSymmetry
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
@@ -284,7 +285,14 @@ def placed(
     return flower_in_cavity(config, flower_foot(data, ids, ids.target_site))
 
 
-CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed)
+def in_target(
+    model: mujoco.MjModel, data: mujoco.MjData, ids: SceneIds, config: FlowerInVaseConfig
+) -> bool:
+    """Placement has begun: the stem's lower end is no longer out of the target vase."""
+    return not flower_out_of_vase(config, flower_foot(data, ids, ids.target_site))
+
+
+CHECKS = TaskChecks(out_of_source, target_contact_allowed, placed, in_target)
 """The geometric tests the trial's monitor and ``envs.sim.success.judge`` use."""
 
 
@@ -316,3 +324,10 @@ place in the registry when the stored sets were drawn, kept so that they stay as
 
 EXPERT = ExpertConfig(grasp_offset=-0.06, withdraw_distance=0.04)
 """Lower on the stem, nearer the flower's centre of mass: less twist in the grasp."""
+
+SYMMETRY = TaskSymmetry(
+    container=AxialSymmetry(16, "the vase's ring of 16 wall boxes"),
+    object=AxialSymmetry(4, "the square stem weight (stem and head are round)"),
+)
+"""The vase and the flower about their axes (``envs.tasks.symmetry``): the source vase with the
+flower in it looks the same every 90 degrees."""

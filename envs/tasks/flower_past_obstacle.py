@@ -63,6 +63,7 @@ __all__ = [
     "GRASP_YAW_STEP",
     "NAME",
     "SITUATION_SEED",
+    "SYMMETRY",
     "FlowerPastObstacleConfig",
     "container_geoms",
     "default_config",
@@ -216,3 +217,9 @@ def success(
 EXPERT = ExpertConfig(grasp_offset=-0.06, withdraw_distance=0.04, over_height=0.26)
 """The flower's settings; over the bar the hand is 26-34 cm above its axis: the stem's foot,
 about 19 cm below the hand (less as the flower starts to turn), clears it by 5 cm or more."""
+
+SYMMETRY = flower.SYMMETRY
+"""The flower-in-vase task's (``envs.tasks.flower_in_vase.SYMMETRY``): the source vase with the
+flower in it looks the same every 90 degrees. The bar is not rotationally symmetric about the
+source axis, but it is fixed in the world, not a part of the source body: turning the source
+frame does not move it, and its own frame (frame 3) is never varied."""
