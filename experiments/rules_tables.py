@@ -12,11 +12,10 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from experiments.results import Row, sort_rows
-from experiments.stats import mcnemar_exact
-from experiments.table_format import ordered, to_csv, to_markdown
+from experiments.paired_outcomes import outcomes_by, paired_counts, write_table_pair
+from experiments.results import Row
+from experiments.table_format import ordered, to_markdown
 from experiments.table_protocol import rows_protocol
-from fwmg.atomic_file import write_text_atomic
 
 RULES_COLUMNS = (
     "task",
@@ -42,11 +41,12 @@ def rules_tests(
     rows: Iterable[Row], task_order: Sequence[str] = (), method_order: Sequence[str] = ()
 ) -> list[dict[str, Any]]:
     """Per (task, method, other rules): ``shared`` vs ``paper`` on their common situations."""
-    outcome: dict[tuple[str, str, str, str], dict[tuple[str, int], bool]] = {}
-    for r in sort_rows(rows):
+
+    def key(r: Row) -> tuple[str, str, str, str]:
         base, rules = _split_rules(str(r.get("variant", "")))
-        key = (r["task"], r["method"], base, rules)
-        outcome.setdefault(key, {})[(r["situation_set"], int(r["situation"]))] = bool(r["success"])
+        return (r["task"], r["method"], base, rules)
+
+    outcome = outcomes_by(rows, key)
     tasks = ordered({k[0] for k in outcome}, task_order)
     methods = ordered({k[1] for k in outcome}, method_order)
     records = []
@@ -54,19 +54,18 @@ def rules_tests(
         a, b = outcome.get((t, m, v, "shared")), outcome.get((t, m, v, "paper"))
         if not a or not b:
             continue
-        common = sorted(set(a) & set(b))
-        test = mcnemar_exact([a[k] for k in common], [b[k] for k in common])
+        counts = paired_counts(a, b)
         records.append(
             {
                 "task": t,
                 "method": m,
                 "variant": v,
-                "situations": len(common),
-                "shared_successes": test.a_only + test.both,
-                "paper_successes": test.b_only + test.both,
-                "shared_only": test.a_only,
-                "paper_only": test.b_only,
-                "mcnemar_p": test.p_value,
+                "situations": counts["situations"],
+                "shared_successes": counts["a_successes"],
+                "paper_successes": counts["b_successes"],
+                "shared_only": counts["a_only"],
+                "paper_only": counts["b_only"],
+                "mcnemar_p": counts["mcnemar_p"],
             }
         )
     return records
@@ -83,8 +82,6 @@ def write_rules_table(
     """Write ``<stem>.csv`` and ``<stem>.md`` of :func:`rules_tests`; return the .md path."""
     rows = list(rows)
     records = rules_tests(rows, task_order, method_order)
-    out = Path(out_dir)
-    write_text_atomic(out / f"{stem}.csv", to_csv(records, RULES_COLUMNS))
     body = [
         [
             r["task"],
@@ -106,5 +103,5 @@ def write_rules_table(
         "only shared / only paper",
         "McNemar p",
     ]
-    text = rows_protocol(rows) if protocol is None else protocol
-    return write_text_atomic(out / f"{stem}.md", f"{text}\n\n{to_markdown(header, body)}")
+    intro = rows_protocol(rows) if protocol is None else protocol
+    return write_table_pair(out_dir, stem, records, RULES_COLUMNS, intro, to_markdown(header, body))

@@ -14,9 +14,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from experiments.paired_outcomes import outcomes_by, paired_counts, write_table_pair
 from experiments.results import Row, sort_rows
 from experiments.situations import is_moving
-from experiments.stats import mcnemar_exact, wilson_interval
+from experiments.stats import wilson_interval
 from experiments.table_format import fmt_number, fmt_percent, ordered, to_csv, to_markdown
 from experiments.table_protocol import rows_protocol
 from fwmg.atomic_file import write_text_atomic
@@ -266,10 +267,7 @@ def paired_tests(
 ) -> list[dict[str, Any]]:
     """Exact McNemar tests of ``baseline`` against every other method, per (task, variant),
     on the situations both ran (paired by situation set and index)."""
-    outcome: dict[tuple[str, str, str], dict[tuple[str, int], bool]] = {}
-    for r in sort_rows(rows):
-        key = (r["task"], r.get("variant", ""), r["method"])
-        outcome.setdefault(key, {})[(r["situation_set"], int(r["situation"]))] = bool(r["success"])
+    outcome = outcomes_by(rows, lambda r: (r["task"], r.get("variant", ""), r["method"]))
     tasks = ordered({t for t, _, _ in outcome}, task_order)
     methods = ordered({m for _, _, m in outcome}, method_order)
     records = []
@@ -281,20 +279,13 @@ def paired_tests(
             b = outcome.get((t, v, m))
             if m == baseline or not b:
                 continue
-            common = sorted(set(a) & set(b))
-            test = mcnemar_exact([a[k] for k in common], [b[k] for k in common])
             records.append(
                 {
                     "task": t,
                     "variant": v,
                     "method_a": baseline,
                     "method_b": m,
-                    "situations": len(common),
-                    "a_successes": test.a_only + test.both,
-                    "b_successes": test.b_only + test.both,
-                    "a_only": test.a_only,
-                    "b_only": test.b_only,
-                    "mcnemar_p": test.p_value,
+                    **paired_counts(a, b),
                 }
             )
     return records
@@ -313,8 +304,6 @@ def write_paired_table(
     :func:`write_success_tables`."""
     rows_list = list(rows)
     records = paired_tests(rows_list, task_order=task_order, method_order=method_order)
-    out = Path(out_dir)
-    write_text_atomic(out / f"{stem}.csv", to_csv(records, PAIRED_COLUMNS))
     body = [
         [
             r["task"],
@@ -331,7 +320,7 @@ def write_paired_table(
     if not records:
         text = nothing_to_pair(rows_list) + "\n"
     intro = rows_protocol(rows_list) if protocol is None else protocol
-    return write_text_atomic(out / f"{stem}.md", f"{intro}\n\n{text}")
+    return write_table_pair(out_dir, stem, records, PAIRED_COLUMNS, intro, text)
 
 
 def nothing_to_pair(rows: Sequence[Row], baseline: str = "fwmg") -> str:
