@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -137,12 +138,8 @@ def test_corrupt_demo_file_is_named(tmp_path: Path, capsys: pytest.CaptureFixtur
 
 
 @pytest.fixture(scope="module")
-def train_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from envs.expert.recording import record_dataset
-
-    root = tmp_path_factory.mktemp("demos")
-    record_dataset(TASK, "train", root / TASK / "train", seed=0)
-    return root
+def train_demos(train_demos_copy: Callable[[str], Path]) -> Path:
+    return train_demos_copy(TASK)
 
 
 def evaluate(out: Path, demos: Path, *extra: str) -> list[dict[str, object]]:

@@ -4,6 +4,7 @@ options and outcome, paper's singular spellings."""
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -91,12 +92,8 @@ def test_render_rejects_bad_options(
 
 
 @pytest.fixture(scope="module")
-def train_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from envs.expert.recording import record_dataset
-
-    root = tmp_path_factory.mktemp("demos")
-    record_dataset(TASK, "train", root / TASK / "train", seed=0)
-    return root
+def train_demos(train_demos_copy: Callable[[str], Path]) -> Path:
+    return train_demos_copy(TASK)
 
 
 @pytest.mark.slow

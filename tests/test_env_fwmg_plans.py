@@ -3,6 +3,9 @@ ends as it does through ``run_trial`` (the environments run the benchmark's own 
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
+
 import numpy as np
 import pytest
 from plan_replay import replay_dm, replay_gym
@@ -20,14 +23,12 @@ TASK = "flower_in_vase"
 
 
 @pytest.fixture(scope="module")
-def fwmg_plan(tmp_path_factory: pytest.TempPathFactory) -> tuple[envs.Situation, Plan]:
+def fwmg_plan(train_demos_copy: Callable[[str], Path]) -> tuple[envs.Situation, Plan]:
     """fwmg fitted on the expert's two training demos; its plan for random20 #0, where the
     trial succeeds."""
-    from envs.expert.recording import record_dataset
     from experiments.demos import dataset_files
 
-    folder = tmp_path_factory.mktemp("demos") / TASK / "train"
-    record_dataset(TASK, "train", folder, seed=0)
+    folder = train_demos_copy(TASK) / TASK / "train"
     motion = SimPipeline().fit(FitSpec(TASK, "fwmg", tuple(dataset_files(folder)), 0))
     situation = envs.situation_set(TASK, "random20")[0]
     chosen = choose_plan(

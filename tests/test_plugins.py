@@ -12,7 +12,7 @@ import json
 import os
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -183,12 +183,8 @@ def test_list_shows_installed_methods(installed: Path, capsys: pytest.CaptureFix
 
 
 @pytest.fixture(scope="module")
-def train_demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from envs.expert.recording import record_dataset
-
-    root = tmp_path_factory.mktemp("demos")
-    record_dataset(TASK, "train", root / TASK / "train", seed=0)
-    return root
+def train_demos(train_demos_copy: Callable[[str], Path]) -> Path:
+    return train_demos_copy(TASK)
 
 
 def shell(argv: list[str], *path: Path) -> subprocess.CompletedProcess[str]:

@@ -3,6 +3,7 @@ trial is deterministic, and every method can be replanned."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,7 @@ from envs.moving_sets import moving_situation_set
 from envs.sim.plan import InvalidPlanError, Plan, TimingConfig, min_jerk
 from envs.sim.replanning import OnlineCommand, Replanner
 from envs.sim.trial import run_trial
+from experiments.motion import FittedMotion
 from experiments.plan_choice import choose_plan
 from experiments.plan_options import PlanOptions
 from experiments.plan_rules import ik_check
@@ -130,19 +132,21 @@ def test_the_replanner_refuses_bad_rates_and_plans_that_change_their_timing() ->
 
 
 @pytest.fixture(scope="module")
-def demos(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, ...]:
-    from envs.expert.recording import record_dataset
+def demos(train_demos_copy: Callable[[str], Path]) -> tuple[str, ...]:
     from experiments.demos import dataset_files
 
-    folder = tmp_path_factory.mktemp("demos") / "flower_in_vase" / "train"
-    record_dataset("flower_in_vase", "train", folder, seed=0)
-    return tuple(dataset_files(folder))
+    return tuple(dataset_files(train_demos_copy("flower_in_vase") / "flower_in_vase" / "train"))
 
 
-def _online_trial(method: str, demos: tuple[str, ...], index: int) -> envs.TrialOutcome:
+def _online_trial(
+    method: str, demos: tuple[str, ...], index: int, motion: FittedMotion | None = None
+) -> envs.TrialOutcome:
+    """A trial replanned online in moving situation ``index``, with ``motion`` (fitted here on
+    ``demos`` when None, as the trial pool's workers do once per fit and reuse)."""
     task = "flower_in_vase"
     situation = moving_situation_set(task, "random20")[index]
-    motion = SimPipeline().fit(FitSpec(task, method, demos, 0))
+    if motion is None:
+        motion = SimPipeline().fit(FitSpec(task, method, demos, 0))
     frames = situation_frames(task, situation)
     options = PlanOptions(replan="online")
     chosen = choose_plan(
@@ -198,7 +202,7 @@ def test_every_method_can_be_replanned(method: str, demos: tuple[str, ...]) -> N
     release = int(np.flatnonzero(first.gripper == 1.0)[-1])
     shift = moved.positions[release] - first.positions[release]
     np.testing.assert_allclose(shift, [0.0, 0.1, 0.0], atol=0.02)
-    outcome = _online_trial(method, demos, 0)
+    outcome = _online_trial(method, demos, 0, motion)  # the same fit, not a second one
     assert outcome.replan is not None and outcome.replan["rate_hz"] == 50.0
 
 

@@ -1,0 +1,51 @@
+"""Fixtures shared by several test modules: what more than one slow test would rebuild.
+
+The expert's training demos of a task are recorded once per test session, into the session's
+temporary folder, shared by the xdist workers (:mod:`shared_cache`); each module then gets its
+own copy, so no test can change what another reads and every fitted model still comes from its
+module's own files, as when each module recorded them itself.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from shared_cache import session_cache
+
+TrainDemos = Callable[[str], Path]
+"""Takes a task name, gives a folder ``ROOT`` with ``ROOT/task/train`` holding the expert's two
+training demos of the task (seed 0, the default style), as ``fwmg record`` writes them."""
+
+
+def _record_train(task: str, folder: Path) -> None:
+    from envs.expert.recording import record_dataset
+
+    record_dataset(task, "train", folder / task / "train", seed=0)
+
+
+@pytest.fixture(scope="session")
+def recorded_train_demos(tmp_path_factory: pytest.TempPathFactory) -> TrainDemos:
+    """``recorded(task)``: the folder holding ``task``'s training demos, recorded once per
+    session. Read it through :func:`train_demos_copy`, never directly."""
+
+    def recorded(task: str) -> Path:
+        return session_cache(tmp_path_factory, f"train-demos-{task}-seed0", _record_train, task)
+
+    return recorded
+
+
+@pytest.fixture(scope="module")
+def train_demos_copy(
+    recorded_train_demos: TrainDemos, tmp_path_factory: pytest.TempPathFactory
+) -> TrainDemos:
+    """``copy(task)``: this module's own copy of the session's recording of ``task``."""
+
+    def copy(task: str) -> Path:
+        root = tmp_path_factory.mktemp("demos")
+        shutil.copytree(recorded_train_demos(task), root, dirs_exist_ok=True)
+        return root
+
+    return copy
