@@ -49,3 +49,14 @@ def train_demos_copy(
         return root
 
     return copy
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Modules holding a test marked ``longest`` first, the rest in collection order.
+
+    Under ``--dist worksteal`` the first worker starts the longest test at once and the other
+    workers share the rest and then take over its queue, so the run is not left waiting on
+    one long test started late. Whole modules move, so a module fixture is still built once.
+    """
+    first = {item.path for item in items if item.get_closest_marker("longest")}
+    items.sort(key=lambda item: item.path not in first)  # stable: the order within stays

@@ -153,6 +153,7 @@ def test_report_counts_only_its_own_variant(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.longest  # minutes: started first so that the parallel run does not wait on it
 def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
     """``fwmg paper`` on 1 task, 2 situations, a small pool, no video: every file, every method."""
     from experiments.cli.entry_point import main
