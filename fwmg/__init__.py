@@ -1,14 +1,16 @@
 """fwmg: frame-weighted motion generation, learning skills from few demonstrations.
 
 Pure numpy/scipy: nothing in this package imports MuJoCo. The names below are imported on first
-use (PEP 562), so ``import fwmg`` costs no more than numpy and a command line that only parses
-its arguments never loads scipy.optimize or numba.
+use (PEP 562), so ``import fwmg`` costs no more than numpy, a command line that only parses
+its arguments never loads scipy.optimize or numba, and listing the methods
+(:func:`method_names`, :func:`get_method_spec`) loads neither numpy nor scipy.
 """
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from fwmg.lazy_names import lazy_names
 
 EXPORTS: dict[str, tuple[str, ...]] = {
     "fwmg.baselines.ablations": ("FixedF2Generator", "LinearF2Generator", "SwitchF2Generator"),
@@ -35,21 +37,17 @@ EXPORTS: dict[str, tuple[str, ...]] = {
     "fwmg.frames": ("Frame",),
     "fwmg.framogen": ("FramogenDemos", "load_framogen_demo", "load_framogen_flower"),
     "fwmg.generator": ("FrameWeightedGenerator",),
-    "fwmg.methods": (
-        "METHODS",
+    "fwmg.method_plugins": (
         "PLUGIN_GROUP",
-        "Method",
         "MethodOrigin",
-        "MethodSpec",
-        "ReferenceMethod",
         "get_method_spec",
         "load_method_path",
         "make_method",
         "method_names",
         "method_origin",
-        "method_settings",
-        "register_method",
     ),
+    "fwmg.method_protocol": ("Method", "ReferenceMethod", "method_settings"),
+    "fwmg.method_registry": ("METHODS", "MethodSpec", "register_method"),
     "fwmg.orientation": (
         "ORIENTATION_MODES",
         "OrientationMode",
@@ -85,20 +83,7 @@ EXPORTS: dict[str, tuple[str, ...]] = {
 """The public names, by the module that defines them (the imports under TYPE_CHECKING repeat
 them for type checkers; a test keeps the two equal)."""
 
-_MODULE_OF = {name: module for module, names in EXPORTS.items() for name in names}
-
-
-def __getattr__(name: str) -> Any:
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module 'fwmg' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_MODULE_OF})
+__getattr__, __dir__ = lazy_names("fwmg", EXPORTS, globals())
 
 
 if TYPE_CHECKING:
@@ -126,21 +111,17 @@ if TYPE_CHECKING:
     from fwmg.frames import Frame
     from fwmg.framogen import FramogenDemos, load_framogen_demo, load_framogen_flower
     from fwmg.generator import FrameWeightedGenerator
-    from fwmg.methods import (
-        METHODS,
+    from fwmg.method_plugins import (
         PLUGIN_GROUP,
-        Method,
         MethodOrigin,
-        MethodSpec,
-        ReferenceMethod,
         get_method_spec,
         load_method_path,
         make_method,
         method_names,
         method_origin,
-        method_settings,
-        register_method,
     )
+    from fwmg.method_protocol import Method, ReferenceMethod, method_settings
+    from fwmg.method_registry import METHODS, MethodSpec, register_method
     from fwmg.orientation import (
         ORIENTATION_MODES,
         OrientationMode,

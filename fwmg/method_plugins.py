@@ -10,11 +10,13 @@ import importlib
 import importlib.metadata
 import inspect
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fwmg.errors import MethodImportError, UnknownMethodError
-from fwmg.method_protocol import Method
 from fwmg.method_registry import METHODS, OPTIONAL_METHODS, LazyFactory, MethodSpec
+
+if TYPE_CHECKING:  # the protocol needs numpy and scipy; listing the methods needs neither
+    from fwmg.method_protocol import Method
 
 PLUGIN_GROUP = "fwmg.methods"
 """Entry-point group of methods in installed packages (name -> ``module:Class``)."""

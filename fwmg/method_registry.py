@@ -8,12 +8,14 @@ import importlib
 import importlib.util
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fwmg.errors import FwmgError
-from fwmg.method_protocol import Method
 
-MethodFactory = Callable[..., Method]
+if TYPE_CHECKING:  # the protocol needs numpy and scipy; listing the methods needs neither
+    from fwmg.method_protocol import Method
+
+MethodFactory = Callable[..., "Method"]
 """Builds an unfitted method from keyword parameters."""
 
 
