@@ -9,8 +9,8 @@ import sys
 from collections.abc import Sequence
 
 from envs.moving_sets import generate_moving_sets
-from envs.registry import task_names
 from envs.sampling import SITUATION_SETS, generate_situation_sets
+from envs.task_list import task_names
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -15,11 +15,8 @@ import numpy as np
 
 from envs.sampling import read_situation_file
 from envs.situation import Situation
+from envs.stored_sets import MOVING_SETS
 from envs.target_motion import sample_motion
-
-MOVING_SETS: dict[str, int] = {"random20": 3500}
-"""Stored moving sets: the static set of that name with a motion per situation, drawn with the
-seed ``[base seed, task's situation seed, situation index]``."""
 
 
 def with_motions(situations: Sequence[Situation], seed: Sequence[int]) -> list[Situation]:
@@ -50,8 +47,9 @@ def moving_situation_set(task: str, name: str) -> list[Situation]:
 
 def generate_moving_sets(tasks: Iterable[str] | None = None) -> list[Path]:
     """Write the stored moving sets (:data:`MOVING_SETS`) atomically as JSON; returns paths."""
-    from envs.registry import get_task, task_names
+    from envs.registry import get_task
     from envs.sampling import situation_set, write_situation_file
+    from envs.task_list import task_names
 
     paths = []
     for task in tasks or task_names():

@@ -1,24 +1,26 @@
 """The explicit task registry: tests, CLI and experiments iterate over :data:`TASKS`.
 
 A task is one module of ``envs/tasks/`` (``docs/adding_a_task.md``) and one entry in the tuple
-of :data:`TASKS`; the module holds everything about the task (:data:`TASK_MODULE_NAMES`), so
-nothing else in ``envs`` names a task (``experiments`` names the paper's two, with their
-published numbers: ``experiments.paper.PAPER_TASKS``). The order of the tuple decides nothing but the order of
-listings: each task's situation sets draw from its own seed (:attr:`TaskSpec.situation_seed`).
-"""
+:data:`envs.task_list.TASK_NAMES` (the names, known without importing the modules); :data:`TASKS`
+imports the module of each name. The module holds everything about the task
+(:data:`TASK_MODULE_NAMES`), so nothing else in ``envs`` names a task (``experiments`` names the
+paper's two, with their published numbers: ``experiments.paper.PAPER_TASKS``). The order of the
+tuple decides nothing but the order of listings: each task's situation sets draw from its own
+seed (:attr:`TaskSpec.situation_seed`)."""
 
 from __future__ import annotations
 
+import importlib
 import zlib
+from collections.abc import Iterable
 from dataclasses import dataclass
 from types import ModuleType
 
-from envs.errors import UnknownTaskError
 from envs.expert.config import ExpertConfig
 from envs.sim.geoms import GeomDef
 from envs.sim.success import TaskChecks
 from envs.sim.task_config import AnyTaskConfig, SituationRanges
-from envs.tasks import flower_in_vase, roller_on_holder
+from envs.task_list import TASK_NAMES, unknown_task
 from envs.tasks.symmetry import TaskSymmetry
 from fwmg.frames import Frame
 
@@ -152,12 +154,26 @@ def task_registry(modules: tuple[ModuleType, ...]) -> dict[str, TaskSpec]:
     return {s.name: s for s in specs}
 
 
-TASKS: dict[str, TaskSpec] = task_registry((roller_on_holder, flower_in_vase))
-"""Every task, by name: one line per task module."""
+def task_modules(names: Iterable[str]) -> tuple[ModuleType, ...]:
+    """The task modules ``envs.tasks.<name>`` of ``names``, in their order.
+
+    Raises:
+        TypeError: a module's ``NAME`` is not the name it is listed under.
+    """
+    modules = []
+    for name in names:
+        module = importlib.import_module(f"envs.tasks.{name}")
+        if getattr(module, "NAME", name) != name:
+            raise TypeError(
+                f"task module {module.__name__} has NAME {module.NAME!r}, not the name "
+                f"{name!r} it is listed under (envs.task_list.TASK_NAMES): the two must agree"
+            )
+        modules.append(module)
+    return tuple(modules)
 
 
-def task_names() -> list[str]:
-    return list(TASKS)
+TASKS: dict[str, TaskSpec] = task_registry(task_modules(TASK_NAMES))
+"""Every task, by name: the modules of :data:`envs.task_list.TASK_NAMES`, in its order."""
 
 
 def get_task(name: str) -> TaskSpec:
@@ -165,6 +181,4 @@ def get_task(name: str) -> TaskSpec:
     try:
         return TASKS[name]
     except (KeyError, TypeError):
-        raise UnknownTaskError(
-            f"Unknown task {name!r}; registered tasks: {', '.join(sorted(TASKS))}."
-        ) from None
+        raise unknown_task(name, TASKS) from None

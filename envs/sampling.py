@@ -37,22 +37,17 @@ from numpy.typing import NDArray
 
 from envs.errors import SituationError, UnknownSituationSetError
 from envs.package_data import SITUATIONS_DIR
-from envs.registry import TaskSpec, get_task, task_names
+from envs.registry import TaskSpec, get_task
 from envs.sim import scene
 from envs.sim.contacts import geom_label
 from envs.sim.reach import IKResult, seed_grid, shared_ik, world_to_base
 from envs.sim.task_env import TaskEnv
 from envs.situation import Situation
+from envs.stored_sets import SITUATION_SETS
+from envs.task_list import task_names
 from envs.validation import left_tcp_target, situation_frames
 from fwmg.atomic_file import write_text_atomic
 from fwmg.frames import Frame
-
-SITUATION_SETS: dict[str, tuple[int, int]] = {
-    "train": (2, 1000),
-    "validation": (4, 2000),
-    "random20": (20, 3000),
-}
-"""Set name -> (size, base seed). The seed of a set is ``[base seed, the task's situation seed]`` (:func:`set_seed`)."""
 
 MAX_ATTEMPTS_PER_SITUATION = 100
 

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 import warnings
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -30,6 +34,69 @@ def test_env_checker_passes(env_id: str) -> None:
 def test_every_task_has_an_id() -> None:
     assert envs.GYM_IDS == [envs.gym_id(t) for t in envs.task_names()]
     assert envs.gym_id("flower_in_vase") == "fwmg/FlowerInVase-v0"
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+REGISTERED = (
+    "import gymnasium, json, sys\n"
+    "ids = [i for i in gymnasium.registry if i.startswith('fwmg/')]\n"
+    "specs = [[gymnasium.spec(i).entry_point, gymnasium.spec(i).kwargs] for i in ids]\n"
+    "hooks = [type(f).__name__ for f in sys.meta_path if 'Register' in type(f).__name__]\n"
+    "loader = type(gymnasium.__loader__).__name__, type(gymnasium.__spec__.loader).__name__\n"
+    "print(json.dumps([ids, specs, hooks, loader]))\n"
+)
+"""Prints the fwmg ids Gymnasium knows, their specs, the hooks left in ``sys.meta_path`` and
+the loader Gymnasium's module keeps."""
+
+
+def _registered_after(code: str) -> list[object]:
+    run = subprocess.run(
+        [sys.executable, "-c", code + REGISTERED],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+    )
+    return list(json.loads(run.stdout.splitlines()[-1]))
+
+
+@pytest.mark.parametrize(
+    "imports",
+    [
+        "import gymnasium, envs\n",
+        "import envs, sys\nassert 'gymnasium' not in sys.modules\nimport gymnasium\n",
+        "import envs\nimport gymnasium.envs.registration\n",
+    ],
+    ids=["gymnasium first", "envs first", "a submodule of gymnasium first"],
+)
+def test_the_ids_are_registered_in_either_import_order(imports: str) -> None:
+    ids, specs, hooks, loader = _registered_after(imports)
+    assert ids == envs.GYM_IDS
+    tasks = [{"task": t} for t in envs.task_names()]
+    assert specs == [["envs.wrappers.gym_env:TaskGymEnv", kwargs] for kwargs in tasks]
+    assert hooks == [] and loader == ["SourceFileLoader", "SourceFileLoader"]
+
+
+def test_a_gymnasium_import_that_fails_registers_on_the_retry(tmp_path: Path) -> None:
+    broken = tmp_path / "gymnasium"
+    broken.mkdir()
+    (broken / "__init__.py").write_text("raise ImportError('broken gymnasium')\n")
+    code = (
+        "import importlib, sys\n"
+        "import envs\n"
+        f"sys.path.insert(0, {str(tmp_path)!r})\n"
+        "try:\n"
+        "    import gymnasium\n"
+        "except ImportError as exc:\n"
+        "    assert str(exc) == 'broken gymnasium', exc\n"
+        "else:\n"
+        "    raise AssertionError('the broken gymnasium imported')\n"
+        "sys.path.pop(0)\n"
+        "importlib.invalidate_caches()\n"
+    )
+    ids, _, hooks, _ = _registered_after(code)
+    assert ids == envs.GYM_IDS and hooks == []
 
 
 def test_seeded_reset_draws_the_same_situation_and_seeds_differ() -> None:

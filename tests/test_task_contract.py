@@ -1,7 +1,7 @@
 """The task contract: what every registered task satisfies (``docs/adding_a_task.md``), one test
 per rule, parametrized over ``envs.task_names()`` so that a new task is tested without an edit
 here. The last tests add a fourth task the way a newcomer does (one module,
-``tests/wide_vase_task.py``, and one entry in the registry's tuple) and run the contract on it.
+``tests/wide_vase_task.py``, and one entry in the tuple of task names) and run the contract on it.
 
 Each task keeps its own predicate tests (``test_success.py``); these check the interface.
 """
@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import sys
 import types
 from pathlib import Path
 
@@ -21,6 +22,7 @@ import wide_vase_task
 
 import envs
 import envs.registry as registry
+import envs.task_list as task_list
 from envs.expert.config import ExpertConfig
 from envs.moving_sets import MOVING_SETS
 from envs.package_data import SITUATIONS_DIR
@@ -162,6 +164,23 @@ def test_a_task_module_missing_a_name_is_refused_by_name() -> None:
         registry.task_spec(incomplete)
 
 
+def test_the_registry_is_the_task_list() -> None:
+    """The registry holds the modules of ``TASK_NAMES``, in its order: the light list that
+    ``fwmg list`` and the Gymnasium ids read is the registry's."""
+    assert list(registry.TASKS) == list(task_list.TASK_NAMES) == envs.task_names()
+    assert registry.task_modules(task_list.TASK_NAMES) == (roller_on_holder, flower_in_vase)
+
+
+def test_a_task_module_whose_name_is_not_its_listed_name_is_refused(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    renamed = types.ModuleType("envs.tasks.cup_on_saucer")
+    renamed.NAME = "saucer_under_cup"  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "envs.tasks.cup_on_saucer", renamed)
+    with pytest.raises(TypeError, match="NAME 'saucer_under_cup', not the name 'cup_on_saucer'"):
+        registry.task_modules(("flower_in_vase", "cup_on_saucer"))
+
+
 def test_two_tasks_with_one_name_or_seed_are_refused() -> None:
     with pytest.raises(ValueError, match="flower_in_vase and flower_in_vase have the same name"):
         registry.task_registry((flower_in_vase, flower_in_vase))
@@ -178,9 +197,12 @@ def test_two_tasks_with_one_name_or_seed_are_refused() -> None:
 
 @pytest.fixture
 def with_fourth_task(monkeypatch: pytest.MonkeyPatch) -> str:
-    """The registry with ``wide_vase_task`` added: the one line a newcomer writes."""
+    """The registry with ``wide_vase_task`` added: the one name a newcomer adds to
+    ``envs.task_list.TASK_NAMES``, and the registry built as it would then be (the module lives
+    in ``tests/``, not ``envs/tasks/``, so it is handed to ``task_registry`` directly)."""
     tasks = registry.task_registry((roller_on_holder, flower_in_vase, wide_vase_task))
     monkeypatch.setattr(registry, "TASKS", tasks)
+    monkeypatch.setattr(task_list, "TASK_NAMES", (*task_list.TASK_NAMES, wide_vase_task.NAME))
     return wide_vase_task.NAME
 
 

@@ -1,8 +1,9 @@
 """A fourth task, added the way ``docs/adding_a_task.md`` says: this one module plus one entry in
-the registry's tuple, nothing else. ``tests/test_task_contract.py`` registers it (the line
-``task_registry((roller_on_holder, flower_in_vase, wide_vase_task))``) and runs the task
-contract on it; it is not in ``envs.registry.TASKS``, so the benchmark's tasks and their
-stored sets stay as they are.
+the tuple of task names (``envs.task_list.TASK_NAMES``), nothing else.
+``tests/test_task_contract.py`` registers it (its name added to ``TASK_NAMES`` and
+``task_registry((roller_on_holder, flower_in_vase, wide_vase_task))``, since it lives in
+``tests/``) and runs the task contract on it; it is not in ``envs.registry.TASKS``, so the
+benchmark's tasks and their stored sets stay as they are.
 
 Flower in a wide vase: the flower of ``flower_in_vase`` into a lower, wider vase (7.6 cm outer
 diameter, 11 cm tall), so the task reuses that module's geometry and success tests with its own

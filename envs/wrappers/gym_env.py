@@ -1,7 +1,8 @@
 """Gymnasium environments of the tasks: ``gymnasium.make("fwmg/FlowerInVase-v0")``.
 
 One id per registered task (``fwmg/<TaskNameInCamelCase>-v0``), registered when ``envs`` is
-imported, as Gymnasium's convention has it: ``gymnasium.register_envs(envs)`` then
+imported (:mod:`envs.wrappers.gym_ids`, without loading this module), as Gymnasium's convention
+has it: ``gymnasium.register_envs(envs)`` then
 ``gymnasium.make("fwmg/FlowerInVase-v0")``, or ``gymnasium.make("envs:fwmg/FlowerInVase-v0")``
 (which imports ``envs`` for you). ``env.spec.max_episode_steps`` is the horizon in steps (300
 at the default 10 Hz). Each step runs
@@ -48,7 +49,7 @@ from numpy.typing import NDArray
 
 from envs.camera_renderer import CameraRenderer
 from envs.errors import EnvsError
-from envs.registry import TASKS, get_task
+from envs.registry import get_task
 from envs.sampling import sample_situations, situation_set
 from envs.sim import scene
 from envs.sim.episode import Episode
@@ -68,25 +69,6 @@ ACTION_RATE_HZ = 10.0
 WORKSPACE_LOW = np.array([-1.0, -1.6, -0.3])
 WORKSPACE_HIGH = np.array([1.2, 1.0, 1.5])
 """Bounds of the TCP position action, m, world (both tables and the left hand's reach)."""
-
-
-def gym_id(task: str) -> str:
-    """``fwmg/FlowerInVase-v0`` for ``flower_in_vase``."""
-    get_task(task)
-    return "fwmg/" + "".join(w.capitalize() for w in task.split("_")) + "-v0"
-
-
-def register_envs() -> list[str]:
-    """Register one Gymnasium id per task (idempotent); returns the ids."""
-    ids = []
-    for task in TASKS:
-        env_id = gym_id(task)
-        if env_id not in gymnasium.registry:
-            gymnasium.register(
-                id=env_id, entry_point="envs.wrappers.gym_env:TaskGymEnv", kwargs={"task": task}
-            )
-        ids.append(env_id)
-    return ids
 
 
 POSITION_BOUND = 5.0
