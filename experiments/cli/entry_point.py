@@ -38,13 +38,31 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
+class VersionAction(argparse.Action):
+    """``--version``: prints ``fwmg <version>`` and exits, reading the installed metadata only
+    then (argparse's own action wants the text when the parser is built, for every command)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS) -> None:
+        super().__init__(
+            option_strings,
+            dest=dest,
+            default=argparse.SUPPRESS,
+            nargs=0,
+            help="show program's version number and exit",
+        )
+
+    def __call__(self, parser: argparse.ArgumentParser, *_: Any) -> None:
+        print(f"fwmg {_version()}")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="fwmg",
         description="Frame-weighted motion generation: learn bimanual Panda skills from two "
         "demonstrations and evaluate them headless in MuJoCo.",
     )
-    parser.add_argument("--version", action="version", version=f"fwmg {_version()}")
+    parser.add_argument("--version", action=VersionAction)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         command.add_parser(sub)

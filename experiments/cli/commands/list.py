@@ -30,14 +30,16 @@ def run(args: argparse.Namespace) -> int:
         REPLAN_RULES,
         SCENARIOS,
     )
+    from fwmg.method_registry import OPTIONAL_METHODS
 
     print("tasks:")
     for task in envs.task_names():
         print(f"  {task:<20} gymnasium.make({envs.gym_id(task)!r})")
     print("methods:")
-    available = set(fwmg.method_names())
-    extras = fwmg.method_registry.OPTIONAL_METHODS
-    for name in [*fwmg.method_names(), *(m for m in extras if m not in available)]:
+    names = fwmg.method_names()  # reads every installed package's entry points: once
+    available = set(names)
+    extras = OPTIONAL_METHODS
+    for name in [*names, *(m for m in extras if m not in available)]:
         extra = extras.get(name)
         installed = name in available
         needs = f" [extra {extra!r}]" if extra and installed else ""
