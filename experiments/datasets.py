@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from experiments.errors import UsageError
+from experiments.dataset_formats import FORMATS, check_format
 from experiments.results import json_safe
 from experiments.robomimic import EpisodeData, RobomimicWriter, env_args
 
@@ -37,9 +37,6 @@ if TYPE_CHECKING:
     from experiments.motion import FittedMotion
     from experiments.plan_choice import ChosenPlan
     from fwmg.demo_file import DemoRecord
-
-FORMATS = ("robomimic",)
-"""Dataset formats written. LeRobot is left out: see docs/datasets.md."""
 
 
 def _state(env: TaskGymEnv) -> NDArray[np.float64]:
@@ -326,17 +323,6 @@ def step_dt_of(task: str) -> float:
 
     control_dt = float(envs.get_task(task).config.control_dt)
     return max(1, round(1.0 / (ACTION_RATE_HZ * control_dt))) * control_dt
-
-
-def check_format(value: str) -> str:
-    if value == "lerobot":
-        raise UsageError(
-            "the LeRobot format is not written: the lerobot library does not install in this "
-            "project's CI (see docs/datasets.md); valid formats: " + ", ".join(FORMATS) + "."
-        )
-    if value not in FORMATS:
-        raise UsageError(f"unknown format {value!r}; valid formats: {', '.join(FORMATS)}.")
-    return value
 
 
 __all__ = [

@@ -25,7 +25,16 @@ HEAVY = (
 )
 """What a command line that only parses its arguments must not import."""
 
-SIMULATION = ("mujoco", "mink", "scipy", "matplotlib", "numba", "gymnasium", "envs.registry")
+NOT_IN_A_LISTING = (
+    "mujoco",
+    "mink",
+    "scipy",
+    "matplotlib",
+    "numba",
+    "gymnasium",
+    "envs.registry",
+    "numpy",
+)
 """What ``fwmg list`` and the light names of ``envs`` (task names, Gymnasium ids, set names)
 must not import."""
 
@@ -61,14 +70,14 @@ def test_parsing_arguments_imports_nothing_heavy(argv: list[str]) -> None:
     assert _imported_after(code) == []
 
 
-def test_fwmg_list_loads_no_simulation_and_lists_the_registry() -> None:
+def test_fwmg_list_loads_neither_simulation_nor_numpy_and_lists_the_registry() -> None:
     code = (
         "import contextlib, io, json, sys\n"
         "from experiments.cli.entry_point import main\n"
         "out = io.StringIO()\n"
         "with contextlib.redirect_stdout(out):\n"
         "    code = main(['list'])\n"
-        f"print(json.dumps([code, out.getvalue(), [m for m in {SIMULATION!r} if m in sys.modules]]))\n"
+        f"print(json.dumps([code, out.getvalue(), [m for m in {NOT_IN_A_LISTING!r} if m in sys.modules]]))\n"
     )
     run = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
@@ -87,13 +96,13 @@ def test_fwmg_list_loads_no_simulation_and_lists_the_registry() -> None:
     assert f"(moving: {', '.join(MOVING_SETS)} stored" in listing
 
 
-def test_the_light_names_of_envs_load_no_simulation() -> None:
+def test_the_light_names_of_envs_load_neither_simulation_nor_numpy() -> None:
     code = (
         "import envs\n"
         "envs.task_names(), envs.gym_id('flower_in_vase'), envs.GYM_IDS\n"
         "envs.SITUATION_SETS, envs.MOVING_SETS, envs.UnknownTaskError\n"
     )
-    assert _imported_after(code, (*SIMULATION, "numpy")) == []
+    assert _imported_after(code, NOT_IN_A_LISTING) == []
 
 
 def test_the_teleop_help_still_prints_the_key_map() -> None:

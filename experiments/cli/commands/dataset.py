@@ -77,7 +77,8 @@ def situation_count(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from experiments.datasets import check_format, generate_dataset, training_demos
+    from experiments.dataset_formats import check_format
+    from experiments.datasets import generate_dataset, training_demos
     from experiments.runner import make_process_pool
 
     task = cliargs.resolve_task(args.task)

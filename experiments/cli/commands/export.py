@@ -24,7 +24,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from experiments.datasets import check_format, export_demos, step_dt_of
+    from experiments.dataset_formats import check_format
+    from experiments.datasets import export_demos, step_dt_of
 
     task = cliargs.resolve_task(args.task)
     check_format(args.format)

@@ -20,7 +20,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 def run(args: argparse.Namespace) -> int:
     import envs
     import fwmg
-    from experiments.datasets import FORMATS
+    from experiments.dataset_formats import FORMATS
     from experiments.plan_options import (
         DEFAULT_ORIENTATION,
         DEFAULT_REFERENCE,
