@@ -6,7 +6,8 @@ imports the module of each name. The module holds everything about the task
 (:data:`TASK_MODULE_NAMES`), so nothing else in ``envs`` names a task (``experiments`` names the
 paper's two, with their published numbers: ``experiments.paper.PAPER_TASKS``). The order of the
 tuple decides nothing but the order of listings: each task's situation sets draw from its own
-seed (:attr:`TaskSpec.situation_seed`)."""
+seed (:attr:`TaskSpec.situation_seed`).
+"""
 
 from __future__ import annotations
 

@@ -2,12 +2,15 @@
 ``fwmg``, ``envs`` and ``experiments`` (imports inside functions included: they used to hide
 cycles), no module importing its own top-level package, the generic simulation (``envs/sim/``)
 and situations never importing a task module, the expert, teleoperation or the wrappers, and no
-module over 400 lines. Read from the source (``ast``): no MuJoCo, no display needed."""
+module over 400 lines. Read from the source (``ast``, and the light list of task names that the
+registry imports by name): no MuJoCo, no display needed."""
 
 from __future__ import annotations
 
 import ast
 from pathlib import Path
+
+from envs.task_list import TASK_NAMES
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("fwmg", "envs", "experiments")
@@ -70,6 +73,8 @@ def _graph() -> dict[str, set[str]]:
             # importing a module runs its packages' __init__ first: not an edge of its own
             if target and target != module and not module.startswith(f"{target}."):
                 graph[module].add(target)
+    # The registry imports the task modules by name (importlib): its edges all the same.
+    graph["envs.registry"] |= {f"envs.tasks.{name}" for name in TASK_NAMES}
     return graph
 
 
@@ -117,6 +122,10 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 def test_the_cycle_finder_finds_a_cycle() -> None:
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_the_registry_imports_the_listed_task_modules() -> None:
+    assert {"envs.tasks.flower_in_vase", "envs.tasks.roller_on_holder"} <= _graph()["envs.registry"]
 
 
 def test_no_import_cycles() -> None:
