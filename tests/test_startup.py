@@ -96,6 +96,18 @@ def test_fwmg_list_loads_neither_simulation_nor_numpy_and_lists_the_registry() -
     assert f"(moving: {', '.join(MOVING_SETS)} stored" in listing
 
 
+def test_an_unknown_task_is_refused_before_the_simulation_loads() -> None:
+    code = (
+        "import contextlib, io\n"
+        "from experiments.cli.entry_point import main\n"
+        "err = io.StringIO()\n"
+        "with contextlib.redirect_stderr(err):\n"
+        "    assert main(['evaluate', '--task', 'nope']) == 2\n"
+        "assert \"unknown task 'nope'; valid tasks are\" in err.getvalue(), err.getvalue()\n"
+    )
+    assert _imported_after(code, NOT_IN_A_LISTING) == []
+
+
 def test_the_light_names_of_envs_load_neither_simulation_nor_numpy() -> None:
     code = (
         "import envs\n"

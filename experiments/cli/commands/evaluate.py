@@ -61,9 +61,6 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    from experiments.pipeline import TRIALS_FILE
-    from experiments.results import ResultsStore
-
     tasks = cliargs.resolve_tasks(args.task)
     methods = cliargs.resolve_methods(args.method)
     params = cliargs.method_params(args)
@@ -76,6 +73,9 @@ def run(args: argparse.Namespace) -> int:
     if args.demos is not None:
         for task in tasks:  # a bad demos folder fails before --out is made or locked
             cliargs.resolve_demo_folder(args.demos, task)
+    from experiments.pipeline import TRIALS_FILE  # after the checks: it loads the simulation
+    from experiments.results import ResultsStore
+
     out = cliargs.writable_dir(args.out)
     print(_what_runs(tasks, methods, which, len(plan_options), args), file=sys.stderr)
     store = ResultsStore(out / TRIALS_FILE)
