@@ -96,6 +96,27 @@ def test_fwmg_list_loads_neither_simulation_nor_numpy_and_lists_the_registry() -
     assert f"(moving: {', '.join(MOVING_SETS)} stored" in listing
 
 
+def test_a_reader_that_stops_reading_gets_no_traceback_and_no_error() -> None:
+    """``fwmg list | head``: the pipe's read end is closed before the command writes, so its
+    first write fails; the command says nothing and exits 141 (128 + SIGPIPE)."""
+    import os
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "experiments.cli", "list"],
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=120,
+        )
+    finally:
+        os.close(write_end)
+    assert done.returncode == 141
+    assert done.stderr == ""
+
+
 def test_an_unknown_task_is_refused_before_the_simulation_loads() -> None:
     code = (
         "import contextlib, io\n"

@@ -9,6 +9,7 @@ method raised while fitting (:class:`experiments.errors.MethodFailedError`: a bu
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -24,6 +25,8 @@ EXIT_SYSTEM = 1
 EXIT_METHOD_FAILED = 3
 EXIT_INTERRUPTED = 130
 """128 + SIGINT, what a shell reports for a command ended by Ctrl-C."""
+EXIT_PIPE_CLOSED = 141
+"""128 + SIGPIPE, what a shell reports for a command whose reader stopped reading (``| head``)."""
 
 RESUMABLE = ("evaluate", "paper", "record")
 """Subcommands whose rerun continues where an interrupted run stopped."""
@@ -128,6 +131,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"\n{interrupted_message(args.command)}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # the reader stopped reading: say nothing; the interpreter's own flush of stdout at exit
+        # would fail again, so stdout goes to the null device (the Python docs' recipe)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_PIPE_CLOSED
     except OSError as exc:
         where = f" ({exc.filename})" if exc.filename else ""
         print(f"{prefix}: error: {exc.strerror or exc}{where}.", file=sys.stderr)

@@ -6,7 +6,8 @@ situations sampled from seed 0, and writes, each file opening with its protocol:
 evaluation.md/.csv (every method under both rule sets), paired.md/.csv (fwmg against every
 other method, per rule set), rules_paired.md/.csv (each method, shared against paper) and
 headline.md (per task and method: shared, paper, their McNemar p, and fwmg against the method
-under the shared rules)."""
+under the shared rules), coverage.md (the situations each method ran under each rule set) and
+outcomes.csv (one line per trial: enough to recompute every table here)."""
 
 import json
 import sys
@@ -19,7 +20,7 @@ from experiments.table_protocol import rows_protocol
 from experiments.tables import write_paired_table, write_success_tables
 from fwmg.atomic_file import write_text_atomic
 
-REVISION = "afdd67112a31"
+REVISION = "ed0c54a61c2b"
 ORDER = [
     "expert",
     "fwmg",
@@ -53,7 +54,9 @@ def headline(rows: list[dict], out: Path, protocol: str) -> Path:
     summaries = {(s.task, s.method, s.variant): s for s in summarise_trials(rows, TASKS, ORDER)}
     rules = {(r["task"], r["method"]): r for r in rules_tests(rows, TASKS, ORDER)}
     versus = {
-        (r["task"], r["method_b"]): r for r in paired_tests(rows, "fwmg", TASKS, ORDER) if not r["variant"]
+        (r["task"], r["method_b"]): r
+        for r in paired_tests(rows, "fwmg", TASKS, ORDER)
+        if not r["variant"]
     }
     body = []
     for t in TASKS:
@@ -75,8 +78,12 @@ def headline(rows: list[dict], out: Path, protocol: str) -> Path:
                     cell(new),
                     new.stages_text() if new else "-",
                     cell(old),
-                    "-" if r is None else f"{r['shared_only']} / {r['paper_only']}, p = {r['mcnemar_p']:.2g}",
-                    "-" if v is None else f"{v['a_only']} / {v['b_only']}, p = {v['mcnemar_p']:.2g}",
+                    "-"
+                    if r is None
+                    else f"{r['shared_only']} / {r['paper_only']}, p = {r['mcnemar_p']:.2g}",
+                    "-"
+                    if v is None
+                    else f"{v['a_only']} / {v['b_only']}, p = {v['mcnemar_p']:.2g}",
                 ]
             )
     header = [
@@ -91,6 +98,60 @@ def headline(rows: list[dict], out: Path, protocol: str) -> Path:
     return write_text_atomic(out / "headline.md", f"{protocol}\n\n{to_markdown(header, body)}")
 
 
+OUTCOME_COLUMNS = [
+    "task",
+    "method",
+    "variant",
+    "situation",
+    "success",
+    "reason",
+    "stage",
+    "plans_checked",
+    "plan_feasible",
+    "source_turn_deg",
+    "yaw_offset_deg",
+]
+
+
+def outcomes(rows: list[dict], out: Path) -> Path:
+    """One line per trial, sorted: task, method, rule set, situation and what happened."""
+    from experiments.table_format import to_csv
+
+    key = lambda r: (TASKS.index(r["task"]), ORDER.index(r["method"]), r["variant"], r["situation"])  # noqa: E731
+    records = [{c: r.get(c) for c in OUTCOME_COLUMNS} for r in sorted(rows, key=key)]
+    return write_text_atomic(out / "outcomes.csv", to_csv(records, OUTCOME_COLUMNS))
+
+
+def _ranges(indices: list[int]) -> str:
+    """``[0, 1, 2, 5]`` as ``0-2, 5``."""
+    out, start = [], None
+    for i, k in enumerate(indices):
+        if start is None:
+            start = k
+        if i + 1 == len(indices) or indices[i + 1] != k + 1:
+            out.append(f"{start}" if start == k else f"{start}-{k}")
+            start = None
+    return ", ".join(out)
+
+
+def coverage(rows: list[dict], out: Path, protocol: str) -> Path:
+    """The situations each (task, method, rule set) ran."""
+    ran: dict[tuple[str, str, str], list[int]] = {}
+    for r in rows:
+        ran.setdefault((r["task"], r["method"], r["variant"] or "shared"), []).append(
+            r["situation"]
+        )
+    body = [
+        [t, m, v, str(len(ran[(t, m, v)])), _ranges(sorted(ran[(t, m, v)]))]
+        for t in TASKS
+        for m in ORDER
+        for v in ("shared", "paper")
+        if (t, m, v) in ran
+    ]
+    header = ["task", "method", "plan rules", "situations", "which (of the 200)"]
+    return write_text_atomic(out / "coverage.md", f"{protocol}\n\n{to_markdown(header, body)}")
+
+
 if __name__ == "__main__":
     with open(sys.argv[1]) as f:
         rows = [r for r in map(json.loads, f) if wanted(r)]
@@ -100,3 +161,5 @@ if __name__ == "__main__":
     write_paired_table(rows, out, "paired", TASKS, ORDER, protocol)
     write_rules_table(rows, out, "rules_paired", TASKS, ORDER, protocol)
     headline(rows, out, protocol)
+    coverage(rows, out, protocol)
+    outcomes(rows, out)
