@@ -152,6 +152,41 @@ def coverage(rows: list[dict], out: Path, protocol: str) -> Path:
     return write_text_atomic(out / "coverage.md", f"{protocol}\n\n{to_markdown(header, body)}")
 
 
+NAMES = {
+    "expert": "scripted expert (ceiling)",
+    "fwmg": "frame-weighted (fwmg)",
+    "tpgmm-augmented": "augmented TP-GMM",
+    "tpgmm": "TP-GMM",
+    "fixed-f2-0": "f2 = 0",
+    "fixed-f2-1": "f2 = 1",
+    "linear-f2": "linear f2",
+    "switch-f2": "switch f2 (MimicGen-like)",
+    "dmp": "DMP",
+    "fwmg-direct": "fwmg-direct (K = 3, one segment)",
+}
+
+
+def front_page(rows: list[dict], out: Path) -> Path:
+    """The README's table: per method and task, the shared rules' success with its Wilson
+    interval, the paper rules' on the same situations beside it."""
+    summaries = {(s.task, s.method, s.variant): s for s in summarise_trials(rows, TASKS, ORDER)}
+
+    def cell(t: str, m: str) -> str:
+        new, old = summaries.get((t, m, "")), summaries.get((t, m, "paper"))
+        if new is None:
+            return "not run"
+        text = f"{new.successes}/{new.trials} = {fmt_percent(new.rate)} [{fmt_percent(new.low)}, {fmt_percent(new.high)}]"
+        return text + (f" ({old.successes}/{old.trials})" if old is not None else "")
+
+    body = [
+        [NAMES[m], cell(TASKS[0], m), cell(TASKS[1], m)]
+        for m in ORDER
+        if any((t, m, "") in summaries for t in TASKS)
+    ]
+    header = ["method", "flower: shared rules (paper rules)", "roller: shared rules (paper rules)"]
+    return write_text_atomic(out / "front_page.md", to_markdown(header, body) + "\n")
+
+
 if __name__ == "__main__":
     with open(sys.argv[1]) as f:
         rows = [r for r in map(json.loads, f) if wanted(r)]
@@ -163,3 +198,4 @@ if __name__ == "__main__":
     headline(rows, out, protocol)
     coverage(rows, out, protocol)
     outcomes(rows, out)
+    front_page(rows, out)

@@ -1,0 +1,75 @@
+"""The 200-situation runs of results/situations200 in priority order (the same trials as
+`fwmg evaluate --task all --method M --situations 200 --seed 0 --plan-rules R --jobs 2`),
+situations sampled once per task and cached, trials run in groups so that the most important
+ones finish first. Run from the frozen tree: PYTHONPATH=<tree> python driver.py OUT."""
+
+import functools
+import json
+import sys
+import time
+from pathlib import Path
+
+import experiments.pipeline as pipeline
+from experiments.executors import make_process_pool
+from experiments.plan_options import PlanOptions
+
+
+def main() -> None:
+    out = Path(sys.argv[1])
+    out.mkdir(parents=True, exist_ok=True)
+    sample = pipeline.situations_of
+
+    @functools.cache
+    def situations_of(task, which, seed, scenario="static"):
+        import envs
+
+        cache = out / f".situations_{task}_{which}_{seed}_{scenario}.json"
+        if cache.exists():
+            return [envs.Situation.from_dict(d) for d in json.loads(cache.read_text())]
+        got = sample(task, which, seed, scenario)
+        cache.write_text(json.dumps([x.to_dict() for x in got]))
+        return got
+
+    pipeline.situations_of = situations_of
+    tasks = ["flower_in_vase", "roller_on_holder"]
+    shared, paper = PlanOptions(), PlanOptions(rules="paper")
+    rest = ["fixed-f2-0", "fixed-f2-1", "linear-f2", "switch-f2", "dmp", "fwmg-direct"]
+    lo, hi = range(0, 100), range(100, 200)
+    everything = range(0, 200)
+    others = ["tpgmm", *rest]
+    groups = [
+        (["fwmg", "tpgmm-augmented"], [shared], everything),
+        (["expert"], [shared], lo),
+        (["fwmg", "tpgmm-augmented"], [paper], everything),
+        (others, [shared], lo),
+        (["expert"], [shared], hi),
+        (others, [paper], lo),
+        (others, [shared], hi),
+        (others, [paper], hi),
+    ]
+    demos = {t: pipeline.prepare_demos(t, out, 0, sets=("train",), progress=False) for t in tasks}
+    pool = make_process_pool(2)
+    try:
+        for methods, options, chunk in groups:
+            t0 = time.time()
+            specs = [
+                s
+                for t in tasks
+                for o in options
+                for s in pipeline.evaluation_specs(t, methods, 200, demos[t], 0, o)
+                if s.situation in chunk
+            ]
+            label = f"{methods} {[o.rules for o in options]} {chunk}"
+            print(f"=== {time.strftime('%T')} {label}: {len(specs)} trials", flush=True)
+            report = pipeline.run_evaluation(specs, out, executor=pool, jobs=2, progress=False)
+            print(
+                f"=== {time.strftime('%T')} done: {report.new} new, {report.skipped} skipped,"
+                f" {time.time() - t0:.0f} s",
+                flush=True,
+            )
+    finally:
+        pool.shutdown(cancel_futures=True)
+
+
+if __name__ == "__main__":
+    main()
