@@ -18,7 +18,7 @@ from envs.expert.config import ExpertConfig
 from envs.sim.geoms import GeomDef
 from envs.sim.success import TaskChecks
 from envs.sim.task_config import AnyTaskConfig, SituationRanges
-from envs.tasks import flower_in_vase, roller_on_holder
+from envs.tasks import cup_pour, flower_in_vase, flower_past_obstacle, roller_on_holder
 from envs.tasks.symmetry import TaskSymmetry
 from fwmg.frames import Frame
 
@@ -152,7 +152,9 @@ def task_registry(modules: tuple[ModuleType, ...]) -> dict[str, TaskSpec]:
     return {s.name: s for s in specs}
 
 
-TASKS: dict[str, TaskSpec] = task_registry((roller_on_holder, flower_in_vase))
+TASKS: dict[str, TaskSpec] = task_registry(
+    (roller_on_holder, flower_in_vase, flower_past_obstacle, cup_pour)
+)
 """Every task, by name: one line per task module."""
 
 

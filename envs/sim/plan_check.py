@@ -4,8 +4,8 @@
 the trial's retreat when its ``TrialConfig`` has one) through the trial's own differential IK
 (``envs.sim.episode.Episode``'s, open loop on ``q_d``), with no physics, and tests the clearance of
 the desired configurations along the whole schedule, the withdrawal or retreat included:
-the right arm against its own links, the left arm, the source and the target, and the carried
-object against the left arm. Its IK tolerance (:data:`PLAN_IK_TOLERANCE`) is the trial's own
+the right arm against its own links, the left arm, the source, the target and the obstacle (in
+a task with one), and the carried object against the left arm and the obstacle. Its IK tolerance (:data:`PLAN_IK_TOLERANCE`) is the trial's own
 reach rule. ``envs.expert.run`` uses it to choose a grasp side, the plan
 rules (``experiments.plan_rules``) to choose among a method's candidate plans.
 """
@@ -118,9 +118,9 @@ def check_plan(
     IK: the trial's own differential IK, from the arm's current configuration. Collisions:
     every ``CHECK_EVERY`` ticks, the scene at ``q_d`` with the object carried rigidly between
     the close and the open command, on a copy of the model whose robot and object geoms have
-    a margin of ``CLEARANCE_MARGIN``: the right arm against the source, the target and the
-    left arm, the object against the left arm, and the right arm against itself (overlap
-    only). (The object against the containers is left to the plan's geometry: it is inside
+    a margin of ``CLEARANCE_MARGIN``: the right arm against the source, the target, the left
+    arm and the obstacle (in a task with one), the object against the left arm and the
+    obstacle, and the right arm against itself (overlap only). (The object against the containers is left to the plan's geometry: it is inside
     them on purpose.) The check stops at the first IK error above ``ik_tolerance`` or the
     first near-collision (or, with ``ik_tolerance`` None, where the trial would report
     ``ik_failed``). ``ik_error`` is the largest ``position + ORIENTATION_WEIGHT * angle`` seen.
@@ -150,6 +150,9 @@ def check_plan(
     obj = set(ids.object_geoms.tolist())
     others = set(ids.source_geoms.tolist()) | set(ids.target_geoms.tolist())
     left = set(ids.left.arm_geoms.tolist()) - others  # the target hangs in the left hand
+    obstacle = set(ids.obstacle_geoms.tolist())
+    others |= obstacle
+    left |= obstacle  # the object must keep clear of the obstacle too
     a = ids.object_qpos
     rest = Frame.from_pose(data.qpos[a : a + 3], data.qpos[a + 3 : a + 7])
     # The object in the TCP frame at the grasp (it is carried rigidly from there).

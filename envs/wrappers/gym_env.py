@@ -16,7 +16,8 @@ impedance law and monitoring, so an episode fails for the same reasons a trial d
 * **Observation** (``Dict``): ``robot_q`` (7,), ``robot_qd`` (7,), ``tcp_pos`` (3,),
   ``tcp_quat`` (4,) wxyz, ``gripper_width`` (1,), ``object_pos`` (3,), ``object_quat`` (4,),
   ``frame1_pos`` / ``frame1_quat`` (source container) and ``frame2_pos`` / ``frame2_quat``
-  (target container), all world frame, float64; plus ``image_<camera>`` (H, W, 3) uint8 for each
+  (target container), all world frame, float64; ``frame3_pos`` / ``frame3_quat`` (the obstacle)
+  in a task with one; plus ``image_<camera>`` (H, W, 3) uint8 for each
   of ``obs_cameras`` at ``image_size`` (H, W).
 * **Reward** 1.0 on the step that succeeds, else 0.0. **terminated** on success (the
   predicate ``envs.sim.success.judge`` holds at least ``TrialConfig.settle_s`` after the release) or
@@ -185,6 +186,9 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             "frame2_pos": _box((3,)),
             "frame2_quat": _box((4,), -1.0, 1.0),
         }
+        if len(probe.frames) > 2:  # a task with an obstacle: frame 3
+            obs["frame3_pos"] = _box((3,))
+            obs["frame3_quat"] = _box((4,), -1.0, 1.0)
         h, w = self.image_size
         for cam in self.obs_cameras:
             obs[f"image_{cam}"] = spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
@@ -324,6 +328,9 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             "frame2_pos": frames[1].b.copy(),
             "frame2_quat": np.asarray(frames[1].quat_wxyz, dtype=np.float64),
         }
+        if len(frames) > 2:
+            obs["frame3_pos"] = np.clip(frames[2].b, -POSITION_BOUND, POSITION_BOUND)
+            obs["frame3_quat"] = np.asarray(frames[2].quat_wxyz, dtype=np.float64)
         obs["robot_q"] = np.clip(obs["robot_q"], self.joint_low, self.joint_high)
         obs["robot_qd"] = np.clip(obs["robot_qd"], -self.qd_bound, self.qd_bound)
         for key in ("tcp_pos", "object_pos", "frame1_pos", "frame2_pos"):
