@@ -206,3 +206,60 @@ def test_the_expert_pours() -> None:
     situation = envs.situation_set(TASK, "train")[0]
     run = run_expert(TASK, situation, np.random.default_rng(0))
     assert run.outcome.success, run.outcome.detail
+
+
+def test_the_flipped_pour_turns_the_wrist_the_other_way() -> None:
+    """``flip``: the tool's approach axis along the bowl's x the other way (the farther turn
+    about the vertical), so the same pour of the cup turns the wrist's last joint (about the
+    tool's z) the other way."""
+    env = _env()
+    source, bowl = env.frames
+    cup = source.compose(module.object_in_container(env.config))
+    grasp = env.grasp_frame()
+    tcp_in_cup = grasp.relative_to(cup)
+    poses = [
+        module.pour_poses(source, bowl, grasp, np.random.default_rng(0), f) for f in (False, True)
+    ]
+    z_tool = [p.carry[:, 2] for p in poses]
+    for z in z_tool:
+        assert abs(z @ bowl.A[:, 0]) == pytest.approx(1.0, abs=1e-6)  # along the bowl's x
+    assert z_tool[0] @ z_tool[1] == pytest.approx(-1.0, abs=1e-6)
+    # The nearer turn first.
+    turns = [math.acos(float(np.clip(z @ grasp.A[:, 2], -1.0, 1.0))) for z in z_tool]
+    assert turns[0] <= turns[1]
+    for p in poses:  # the cup, upright while carried, and at the same tilt at the pour
+        cup_carry = p.carry @ tcp_in_cup.A.T
+        assert cup_carry[2, 2] == pytest.approx(1.0, abs=1e-6)
+        cup_pour = p.pour.A @ tcp_in_cup.A.T
+        angle = math.acos(float(np.clip(cup_pour[:, 2] @ bowl.A[:, 2], -1.0, 1.0)))
+        assert angle == pytest.approx(module.POUR_ANGLE, abs=module.POUR_ANGLE_NOISE + 1e-9)
+    # The tilt from the carry to the pour, about the tool's z: opposite signs.
+    signs = []
+    for p in poses:
+        rel = p.carry.T @ p.pour.A  # the pour in the carried tool frame
+        signs.append(np.sign(rel[1, 0] - rel[0, 1]))
+    assert signs[0] == -signs[1] != 0
+
+
+@pytest.mark.slow
+def test_a_pour_against_the_wrist_limit_fails_and_the_flipped_one_is_chosen() -> None:
+    """A situation whose nearer turn pours against joint 7's limit: the IK cannot follow that
+    pour (``ik_failed``, caught by the plan check); the expert takes the flipped pour."""
+    from envs.expert.check import check_plan
+    from envs.expert.run import run_expert
+
+    situation = envs.situation_set(TASK, "random20")[2]
+    env = envs.make(TASK, situation)
+    source, bowl = env.frames
+    config = expert_config(TASK)
+    results = []
+    for flip in (False, True):
+        env.reset()
+        plan = plan_pour(
+            env.tcp_pose(), env.grasp_pose(), source, bowl, exit_depth(env), config,
+            np.random.default_rng(1), geometry=module.pour_poses, flip=flip,
+        )  # fmt: skip
+        results.append(check_plan(env, plan, None))
+    assert not results[0].ok and results[0].collision is None  # the IK, not a collision
+    run = run_expert(TASK, situation, np.random.default_rng(1))
+    assert run.outcome.success, run.outcome.detail

@@ -150,3 +150,37 @@ def test_the_expert_demonstrates_the_task() -> None:
     run = run_expert(TASK, _situation(), np.random.default_rng(0))
     assert run.outcome.success, run.outcome.detail
     assert run.record is not None and len(run.record.frames) == 4
+
+
+@pytest.mark.slow
+def test_the_plan_check_keeps_the_forearm_off_the_shoulder(monkeypatch: pytest.MonkeyPatch) -> None:
+    """In the first training situation the expert's preferred side folds the elbow to its
+    limit on the approach, the forearm (link 5) touching the shoulder (link 1) at the desired
+    configuration: overlap alone lets the plan pass, the trial then ends in
+    ``self_collision``; the task's self-clearance (``PLAN_SELF_CLEARANCE``) catches it."""
+    from envs.expert.check import check_plan
+    from envs.expert.run import HORIZON_MARGIN_S
+    from envs.sim.trial import TrialConfig
+
+    situation = _situation()
+    env = envs.make(TASK, situation)
+    source, target, bar = env.frames
+    trial = TrialConfig()
+    config = expert_config(TASK)
+    horizon = env.config.horizon_s - trial.retreat_duration_s - trial.settle_s - HORIZON_MARGIN_S
+    plan = plan_expert(
+        env.tcp_pose(), env.grasp_pose(), source, target, exit_depth(env), config,
+        np.random.default_rng(0), 0.0, max_duration=horizon, obstacle=bar,
+    )  # fmt: skip
+    assert env.task.self_clearance
+    caught = check_plan(env, plan, config.ik_tolerance, trial)
+    assert caught.collision is not None and "right/link1" in caught.collision
+    assert "right/link5" in caught.collision
+    monkeypatch.setattr(module, "PLAN_SELF_CLEARANCE", False)
+    env.reset()
+    assert check_plan(env, plan, config.ik_tolerance, trial).ok
+    env.reset()
+    outcome = envs.run_trial(TASK, situation, plan.plan, env=env)
+    assert outcome.reason == "self_collision"
+    assert outcome.contact is not None
+    assert {outcome.contact.body1, outcome.contact.body2} == {"right/link1", "right/link5"}

@@ -32,8 +32,13 @@ from fwmg.quaternion import wxyz_from_matrix
 Vec = NDArray[np.float64]
 
 
-PourGeometry = Callable[[Frame, Frame, Frame, np.random.Generator], PourPoses]
-"""(source, target, grasp TCP pose, rng) -> the pouring poses (the task's rule, in frame 2)."""
+PourGeometry = Callable[[Frame, Frame, Frame, np.random.Generator, bool], PourPoses]
+"""(source, target, grasp TCP pose, rng, flip) -> the pouring poses (the task's rule, in frame
+2; ``flip``: the hand on the other side of the cup over the bowl, the wrist turning the other
+way, ``envs.tasks.pouring.upright_cup``)."""
+
+POUR_SIDES = (False, True)
+"""The ``flip`` values ``envs.expert.run.run_expert`` tries for each grasp side, in order."""
 
 POUR_RATE = 0.8
 """Nominal rotation rate of the tilt and the turn back, rad/s."""
@@ -61,9 +66,10 @@ def plan_pour(
     obstacle: Frame | None = None,
     *,
     geometry: PourGeometry,
+    flip: bool = False,
 ) -> ExpertPlan:
     """Plan a pouring demonstration (module docstring); arguments as
-    ``envs.expert.planner.plan_expert``'s, plus the task's ``geometry``.
+    ``envs.expert.planner.plan_expert``'s, plus the task's ``geometry`` and its ``flip``.
 
     The reach, grasp and lift are ``plan_expert``'s own knots up to the end of the lift (its
     random draws included); events are (close time, ``inf``: no release).
@@ -86,7 +92,7 @@ def plan_pour(
         grip=list(p.gripper[: k + 1]),
     )
     q_grasp = base.grasp_quat
-    poses = geometry(source, target, Frame.from_pose(p_grasp, q_grasp), rng)
+    poses = geometry(source, target, Frame.from_pose(p_grasp, q_grasp), rng, flip)
     q_carry = _quat_near(poses.carry, q_grasp)
     q_pour = _quat_near(poses.pour.A, q_carry)
     speed_scale = rng.uniform(*nz.speed_scale)

@@ -34,7 +34,7 @@ from envs.expert.planner import (
     expert_config,
     plan_expert,
 )
-from envs.expert.pour import plan_pour
+from envs.expert.pour import POUR_SIDES, plan_pour
 from envs.sampling import sample_situations
 from envs.sim.plan_check import PlanCheck
 from envs.sim.task_env import make
@@ -148,12 +148,22 @@ def run_expert(
         speed=config.speed * SECOND_ROUND_SLOWDOWN,
         rotation_rate=config.rotation_rate * SECOND_ROUND_SLOWDOWN,
     )
-    candidates = [(c, offset) for c in (config, slow) for offset in config.grasp_rotations]
-    # A pouring task (``pour_poses`` in its module) is demonstrated by pouring.
+    # A pouring task (``pour_poses`` in its module) is demonstrated by pouring, each grasp
+    # side with the wrist turning one way, then the other (``envs.expert.pour.POUR_SIDES``).
     pour_poses = getattr(env.task.module, "pour_poses", None)
-    planner = plan_expert if pour_poses is None else partial(plan_pour, geometry=pour_poses)
+    planners: list[Callable[..., ExpertPlan]] = (
+        [plan_expert]
+        if pour_poses is None
+        else [partial(plan_pour, geometry=pour_poses, flip=flip) for flip in POUR_SIDES]
+    )
+    candidates = [
+        (c, offset, planner)
+        for c in (config, slow)
+        for offset in config.grasp_rotations
+        for planner in planners
+    ]
     checked, ok = 0, False
-    for cfg, offset in candidates:
+    for cfg, offset, planner in candidates:
         candidate = planner(
             env.tcp_pose(),
             env.grasp_pose(),

@@ -70,6 +70,22 @@ CLEARANCE_MARGIN = 0.004
 CHECK_EVERY = 5
 """Control ticks between two collision checks of :func:`check_plan`."""
 
+CLOSE_LINKS = 2
+"""Links at most this many joints apart along the arm (the wrist's, which a margin would flag
+at rest) count as touching only on overlap in :func:`check_plan`'s self-clearance rule."""
+
+
+def _link_depths(model: mujoco.MjModel, geoms: NDArray[np.intp]) -> dict[int, int]:
+    """{geom: depth of its body in the kinematic tree} for ``geoms`` (one serial arm, so the
+    depth difference of two links is the number of joints between them)."""
+    depths = {}
+    for g in geoms.tolist():
+        body, depth = int(model.geom_bodyid[g]), 0
+        while body:
+            body, depth = int(model.body_parentid[body]), depth + 1
+        depths[int(g)] = depth
+    return depths
+
 
 def gripper_events(plan: Plan, trial: TrialConfig) -> tuple[float, float] | None:
     """Times (s) of the timed plan's first close command and of the first open command after
@@ -115,6 +131,11 @@ def check_plan(
             which it is carried; None: the commanded pose at the plan's close command
             (:func:`commanded_grasp`).
 
+    The right arm's own links: overlap counts; so does coming within ``CLEARANCE_MARGIN`` for
+    links more than :data:`CLOSE_LINKS` joints apart, in a task whose spec asks for it
+    (``envs.registry.TaskSpec.self_clearance``: the IK may pin a joint at its limit with the
+    links just touching, and the arm, lagging the IK, then hits itself).
+
     IK: the trial's own differential IK, from the arm's current configuration. Collisions:
     every ``CHECK_EVERY`` ticks, the scene at ``q_d`` with the object carried rigidly between
     the close and the open command, on a copy of the model whose robot and object geoms have
@@ -147,6 +168,7 @@ def check_plan(
     mujoco.mj_forward(model, data)
     tcp_site = ids.right.tcp_site
     robot = set(ids.right.arm_geoms.tolist())
+    depth = _link_depths(model, ids.right.arm_geoms) if env.task.self_clearance else None
     obj = set(ids.object_geoms.tolist())
     others = set(ids.source_geoms.tolist()) | set(ids.target_geoms.tolist())
     left = set(ids.left.arm_geoms.tolist()) - others  # the target hangs in the left hand
@@ -183,8 +205,11 @@ def check_plan(
         mujoco.mj_forward(model, data)
         for c in data.contact[: data.ncon]:
             g1, g2 = int(c.geom[0]), int(c.geom[1])
-            # Own links: only a real overlap (the margin would flag the wrist's close links).
-            own = g1 in robot and g2 in robot and c.dist < 0
+            # Own links: a real overlap (the margin would flag the wrist's close links), or
+            # the margin between links further apart where the task asks for it.
+            own = g1 in robot and g2 in robot
+            if own and c.dist >= 0:
+                own = depth is not None and abs(depth[g1] - depth[g2]) > CLOSE_LINKS
             for x, y in ((g1, g2), (g2, g1)):
                 if own or (x in robot and (y in others or y in left)) or (x in obj and y in left):
                     where = (

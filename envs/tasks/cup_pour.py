@@ -343,14 +343,9 @@ def out_of_source(
     return bool((b - frame[0]) @ frame[1][:, 2] > LIFT_CLEARANCE)
 
 
-def target_contact_allowed(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    ids: SceneIds,
-    config: CupPourConfig,
-    point: NDArray[np.float64],
-) -> bool:
-    """The cup never rests in the bowl: no cup-bowl contact is allowed."""
+def target_contact_allowed(*_: object) -> bool:
+    """(model, data, ids, config, point) -> False: the cup never rests in the bowl, no cup-bowl
+    contact is allowed."""
     return False
 
 
@@ -383,6 +378,9 @@ def success(
 EXPERT = ExpertConfig(clearance=0.03, noise=ExpertNoise(path_height=0.06), withdraw_distance=0.0)
 """The pick-and-place defaults for the reach, grasp and lift; the pour is ``envs.expert.pour``."""
 
+PLAN_SELF_CLEARANCE = True
+"""The plan check keeps the right arm's links apart by its margin (``envs.registry.TaskSpec``)."""
+
 SYMMETRY = TaskSymmetry(AxialSymmetry(None, "round coaster"), AxialSymmetry(16, "16 wall boxes"))
 """The coaster and cup repeat every 22.5 deg (``envs.tasks.symmetry``; loose balls not counted)."""
 
@@ -390,11 +388,13 @@ POUR_ANGLE_NOISE = math.radians(5.0)
 """The expert's pour angle varies by up to this much about :data:`POUR_ANGLE`."""
 
 
-def pour_poses(source: Frame, bowl: Frame, grasp: Frame, rng: np.random.Generator) -> PourPoses:
-    """The expert's pouring poses (``envs.expert.pour``; a task module with ``pour_poses`` is
-    demonstrated by pouring), all in the bowl's frame (``envs.tasks.pouring.pouring_poses``),
-    the angle drawn about :data:`POUR_ANGLE`."""
+def pour_poses(
+    source: Frame, bowl: Frame, grasp: Frame, rng: np.random.Generator, flip: bool = False
+) -> PourPoses:
+    """The expert's pouring poses (``envs.expert.pour``: a task with ``pour_poses`` pours), in
+    the bowl's frame (``envs.tasks.pouring.pouring_poses``), the angle about :data:`POUR_ANGLE`."""
     config = default_config()
     angle = POUR_ANGLE + rng.uniform(-POUR_ANGLE_NOISE, POUR_ANGLE_NOISE)
     cup = source.compose(object_in_container(config))
-    return pouring_poses(bowl, cup, grasp, angle, MOUTH_IN_BOWL, PREPOUR_IN_BOWL, config.cup_height)
+    mouth, prepour = MOUTH_IN_BOWL, PREPOUR_IN_BOWL
+    return pouring_poses(bowl, cup, grasp, angle, mouth, prepour, config.cup_height, flip)

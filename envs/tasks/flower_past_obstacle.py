@@ -62,6 +62,7 @@ __all__ = [
     "EXPERT",
     "GRASP_YAW_STEP",
     "NAME",
+    "PLAN_SELF_CLEARANCE",
     "SITUATION_SEED",
     "SYMMETRY",
     "FlowerPastObstacleConfig",
@@ -217,6 +218,10 @@ def success(
 EXPERT = ExpertConfig(grasp_offset=-0.06, withdraw_distance=0.04, over_height=0.26)
 """The flower's settings; over the bar the hand is 26-34 cm above its axis: the stem's foot,
 about 19 cm below the hand (less as the flower starts to turn), clears it by 5 cm or more."""
+
+PLAN_SELF_CLEARANCE = True
+"""The plan check keeps the right arm's links apart by its margin (``envs.registry.TaskSpec``):
+near the source, the approach folds the elbow to its limit, the forearm brushing the shoulder."""
 
 SYMMETRY = flower.SYMMETRY
 """The flower-in-vase task's (``envs.tasks.flower_in_vase.SYMMETRY``): the source vase with the

@@ -26,17 +26,23 @@ def axis_rotation(axis: NDArray[np.float64], angle: float) -> NDArray[np.float64
     return np.asarray(np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K)
 
 
-def upright_cup(bowl: Frame, cup: Frame, tcp_in_cup: Frame) -> NDArray[np.float64]:
+def upright_cup(
+    bowl: Frame, cup: Frame, tcp_in_cup: Frame, flip: bool = False
+) -> NDArray[np.float64]:
     """(3, 3) the cup's orientation carried to the bowl: ``cup`` (upright) turned about the
-    vertical so that the tool's approach axis (z) lies along the bowl's x axis (either sign,
-    the nearer): the pour is then a turn about the approach axis, the wrist's last joint."""
+    vertical so that the tool's approach axis (z) lies along the bowl's x axis (either sign:
+    the nearer turn, or with ``flip`` the farther): the pour is then a turn about the approach
+    axis, the wrist's last joint, one way or, flipped, the other (room before its limit)."""
     z_tool = (cup.A @ tcp_in_cup.A)[:, 2]
     x_bowl = bowl.A[:, 0]
-    turns = [
-        math.atan2(np.cross(z_tool, target)[2], float(z_tool[:2] @ target[:2]))
-        for target in (x_bowl, -x_bowl)
-    ]
-    return np.asarray(rot_z(min(turns, key=abs)) @ cup.A)
+    turns = sorted(
+        (
+            math.atan2(np.cross(z_tool, target)[2], float(z_tool[:2] @ target[:2]))
+            for target in (x_bowl, -x_bowl)
+        ),
+        key=abs,
+    )
+    return np.asarray(rot_z(turns[int(flip)]) @ cup.A)
 
 
 def pour_cup_pose(
@@ -64,12 +70,14 @@ def pouring_poses(
     mouth_in_bowl: NDArray[np.float64],
     prepour_in_bowl: NDArray[np.float64],
     cup_height: float,
+    flip: bool = False,
 ) -> PourPoses:
     """The TCP's pouring poses (world) for a cup at ``cup`` grasped at ``grasp``: carried
-    upright (:func:`upright_cup`), poured (:func:`pour_cup_pose` at ``angle``), and before and
-    after the tilt ``prepour_in_bowl`` (bowl frame) off the pour, upright."""
+    upright (:func:`upright_cup`, ``flip`` as there), poured (:func:`pour_cup_pose` at
+    ``angle``), and before and after the tilt ``prepour_in_bowl`` (bowl frame) off the pour,
+    upright."""
     tcp_in_cup = grasp.relative_to(cup)
-    upright = upright_cup(bowl, cup, tcp_in_cup)
+    upright = upright_cup(bowl, cup, tcp_in_cup, flip)
     pour = pour_cup_pose(bowl, upright, angle, mouth_in_bowl, cup_height).compose(tcp_in_cup)
     carry = upright @ tcp_in_cup.A
     return PourPoses(

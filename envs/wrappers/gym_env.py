@@ -20,7 +20,8 @@ impedance law and monitoring, so an episode fails for the same reasons a trial d
   in a task with one; plus ``image_<camera>`` (H, W, 3) uint8 for each
   of ``obs_cameras`` at ``image_size`` (H, W).
 * **Reward** 1.0 on the step that succeeds, else 0.0. **terminated** on success (the
-  predicate ``envs.sim.success.judge`` holds at least ``TrialConfig.settle_s`` after the release) or
+  predicate ``envs.sim.success.judge`` holds at least ``TrialConfig.settle_s`` after the release,
+  or in a task that keeps its object, a pour, after the task's ``placed`` first holds) or
   on a failure reason (``envs.sim.success.FAILURE_REASONS``: IK failure, grasp failed, collisions,
   self-collision, dropped, unstable simulation); **truncated** at the task's horizon (30 s),
   with ``info["reason"] = "timeout"``. ``info`` holds ``reason``, ``detail``, ``success``,
@@ -198,6 +199,7 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         self.situation: Situation | None = None
         self.episode: Episode | None = None
         self._done = False
+        self._placed_at: float | None = None
 
     @property
     def spec(self) -> EnvSpec | None:
@@ -250,6 +252,7 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         self._pose = (pos, quat)
         self._joints = self.episode.q_right.copy()
         self._done = False
+        self._placed_at = None
         return self._observation(), self._info(success=False)
 
     def step(
@@ -286,9 +289,9 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             self._joints = q1
         success = False
         terminated = ep.ended
-        history = ep.history
-        if not terminated and history.release_time is not None:
-            if ep.ticks * ep.dt - history.release_time >= self.trial_config.settle_s:
+        done_at = None if terminated else self._done_at(ep)
+        if done_at is not None:
+            if ep.ticks * ep.dt - done_at >= self.trial_config.settle_s:
                 mujoco.mj_forward(ep.model, ep.data)
                 success = ep.judge().success
                 terminated = success
@@ -304,6 +307,17 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             truncated,
             self._info(success),
         )
+
+    def _done_at(self, ep: Episode) -> float | None:
+        """When the task's work was done (s), or None: the release; in a task that keeps its
+        object (a pour, ``TaskChecks.final``), the end of the first step at which the task's
+        ``placed`` holds (the trial judges such a task at the plan's end, which a policy has
+        not)."""
+        if ep.checks.final is None:
+            return ep.history.release_time
+        if self._placed_at is None and ep.checks.placed(ep.model, ep.data, ep.ids, ep.task_config):
+            self._placed_at = ep.ticks * ep.dt
+        return self._placed_at
 
     # -- observation, info, rendering ----------------------------------------------------------
 
