@@ -171,8 +171,7 @@ def write_evaluation_tables(
     method_order: Sequence[str] = (),
 ) -> list[SuccessSummary]:
     """Tables of the trials ``specs`` read back from ``out/trials.jsonl``."""
-    rows = _rows_of(out, specs)
-    protocol = rows_protocol(rows, _demo_names(specs))
+    rows, protocol = _rows_with_protocol(out, specs)
     return write_success_tables(rows, out, stem, task_order, method_order, protocol)
 
 
@@ -184,8 +183,7 @@ def write_paired_tables(
     method_order: Sequence[str] = (),
 ) -> Path:
     """``<stem>.md``/``.csv``: exact McNemar tests of fwmg against the other methods."""
-    rows = _rows_of(out, specs)
-    protocol = rows_protocol(rows, _demo_names(specs))
+    rows, protocol = _rows_with_protocol(out, specs)
     return write_paired_table(rows, out, stem, task_order, method_order, protocol)
 
 
@@ -198,14 +196,19 @@ def write_rules_tables(
 ) -> Path:
     """``<stem>.md``/``.csv``: each method under the ``shared`` against the ``paper`` plan
     rules on the same situations (exact McNemar, ``experiments.rules_tables``)."""
-    rows = _rows_of(out, specs)
-    protocol = rows_protocol(rows, _demo_names(specs))
+    rows, protocol = _rows_with_protocol(out, specs)
     return write_rules_table(rows, out, stem, task_order, method_order, protocol)
 
 
 def _demo_names(specs: Sequence[TrialSpec]) -> dict[str, list[str]]:
     """The training demo files' names per task."""
     return {s.task: [Path(p).name for p in s.fit.demos] for s in specs}
+
+
+def _rows_with_protocol(out: Path, specs: Sequence[TrialSpec]) -> tuple[list[dict[str, Any]], str]:
+    """The rows of ``specs`` in ``out/trials.jsonl`` and the protocol paragraph of their tables."""
+    rows = _rows_of(out, specs)
+    return rows, rows_protocol(rows, _demo_names(specs))
 
 
 def _rows_of(out: Path, specs: Sequence[TrialSpec]) -> list[dict[str, Any]]:

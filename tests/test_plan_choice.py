@@ -3,6 +3,7 @@ feasible-reference choice (with a stand-in check here; the robot's IK check in t
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -61,14 +62,7 @@ def with_orientations(demo: Demonstration, rng: np.random.Generator) -> Demonstr
     ends = Rotation.from_rotvec(rng.normal(0, 0.5, (2, 3)))
     R = Slerp([0, 1], ends)(np.linspace(0, 1, len(demo)))
     quat = np.roll(R.as_quat(), 1, axis=1)
-    return Demonstration(
-        positions=demo.positions,
-        frames=demo.frames,
-        orientations=quat,
-        gripper=demo.gripper,
-        time=demo.time,
-        metadata=demo.metadata,
-    )
+    return dataclasses.replace(demo, orientations=quat)
 
 
 @pytest.fixture(scope="module")

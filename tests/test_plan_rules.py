@@ -4,6 +4,7 @@ failure (envs.sim.failure_stage)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -75,14 +76,7 @@ def _oriented_demo(rng: np.random.Generator, side: float) -> Demonstration:
         ]
     )
     quat = np.roll(Rotation.from_matrix(R).as_quat(), 1, axis=1)
-    return Demonstration(
-        positions=demo.positions,
-        frames=demo.frames,
-        orientations=quat,
-        gripper=demo.gripper,
-        time=demo.time,
-        metadata=demo.metadata,
-    )
+    return dataclasses.replace(demo, orientations=quat)
 
 
 @pytest.fixture(scope="module")

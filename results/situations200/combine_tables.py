@@ -13,6 +13,7 @@ import json
 import sys
 from pathlib import Path
 
+from experiments.motion import PAPER_METHODS
 from experiments.rules_tables import rules_tests, write_rules_table
 from experiments.success_tables import paired_tests, summarise_trials
 from experiments.table_format import fmt_percent, to_markdown
@@ -21,18 +22,7 @@ from experiments.tables import write_paired_table, write_success_tables
 from fwmg.atomic_file import write_text_atomic
 
 REVISION = "ed0c54a61c2b"
-ORDER = [
-    "expert",
-    "fwmg",
-    "tpgmm-augmented",
-    "tpgmm",
-    "fixed-f2-0",
-    "fixed-f2-1",
-    "linear-f2",
-    "switch-f2",
-    "dmp",
-    "fwmg-direct",
-]
+ORDER = ["expert", *PAPER_METHODS, "dmp", "fwmg-direct"]
 TASKS = ["flower_in_vase", "roller_on_holder"]
 DEMOS = {
     t: [f"{t}_train_000.npz", f"{t}_train_001.npz"] for t in TASKS
