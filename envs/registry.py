@@ -71,6 +71,14 @@ class TaskSpec:
         return int(getattr(self.module, "SITUATION_SEED", name_seed(self.name)))
 
     @property
+    def self_clearance(self) -> bool:
+        """Whether the plan check keeps the right arm's links apart by its margin, not only
+        out of overlap (the module's optional ``PLAN_SELF_CLEARANCE``; ``envs.sim.plan_check``).
+        The paper's two tasks keep overlap only, so that their recorded demos and rows stay
+        as they were."""
+        return bool(getattr(self.module, "PLAN_SELF_CLEARANCE", False))
+
+    @property
     def reference_f2(self) -> tuple[tuple[float, float], ...] | None:
         """Published ``(d, f2)`` points to draw beside a fitted f2 curve (the module's optional
         ``REFERENCE_F2``), or None."""
@@ -109,8 +117,8 @@ TASK_MODULE_NAMES = (
     "GRASP_YAW_STEP",
     "SYMMETRY",
 )
-"""What a task module must define (``docs/adding_a_task.md``); ``SITUATION_SEED`` and
-``REFERENCE_F2`` are optional (:class:`TaskSpec`)."""
+"""What a task module must define (``docs/adding_a_task.md``); ``SITUATION_SEED``,
+``REFERENCE_F2`` and ``PLAN_SELF_CLEARANCE`` are optional (:class:`TaskSpec`)."""
 
 
 def name_seed(name: str) -> int:

@@ -12,7 +12,9 @@ A situation is valid when (:func:`check_situation`):
 4. nothing collides at rest (the object's resting contact with the source excepted), with the
    right arm at its grasp configuration (gripper open), nor at its place configuration (object in
    the target, fingers on the object: those contacts and the object's resting contact with the
-   target excepted). A collision is a contact with penetration (``dist < 0``).
+   target excepted). A collision is a contact with penetration (``dist < 0``). In a task with an
+   obstacle, the right arm at both configurations, and after the trial's retreat from the place
+   pose, keeps :data:`envs.validation.OBSTACLE_CLEARANCE` from it.
 
 :func:`sample_situations` draws uniformly in the ranges, solves ``left_q`` with mink and keeps the
 draws that pass the checks: deterministic given the Generator. The fixed sets ``train`` (2),
@@ -40,12 +42,14 @@ from envs.package_data import SITUATIONS_DIR
 from envs.registry import TaskSpec, get_task
 from envs.sim import scene
 from envs.sim.contacts import geom_label
+from envs.sim.poses import source_frame, target_frame
 from envs.sim.reach import IKResult, seed_grid, shared_ik, world_to_base
 from envs.sim.task_env import TaskEnv
+from envs.sim.trial import TrialConfig
 from envs.situation import Situation
 from envs.stored_sets import SITUATION_SETS
 from envs.task_list import task_names
-from envs.validation import left_tcp_target, situation_frames
+from envs.validation import check_obstacle_clearance, left_tcp_target, situation_frames
 from fwmg.atomic_file import write_text_atomic
 from fwmg.frames import Frame
 
@@ -172,6 +176,7 @@ def check_situation(situation: Situation, spec: TaskSpec | None = None) -> None:
         raise SituationError(
             f"{spec.name}: collision with the right arm at the grasp pose: {'; '.join(grasp_contacts)}."
         )
+    check_obstacle_clearance(env, "grasp")
     place = env.place_frame()
     grasp = env.grasp_frame()
     obj_rest = env.frames[0].compose(spec.object_in_container())
@@ -187,6 +192,16 @@ def check_situation(situation: Situation, spec: TaskSpec | None = None) -> None:
         raise SituationError(
             f"{spec.name}: collision at the place pose: {'; '.join(place_contacts)}."
         )
+    check_obstacle_clearance(env, "place")
+    if len(env.ids.obstacle_geoms):
+        # And after the trial's retreat from the place pose (along the tool's -z axis).
+        back = Frame(place.A, place.b - TrialConfig().retreat_distance * place.A[:, 2])
+        retreat = shared_ik().solve(
+            world_to_base(back, scene.RIGHT_BASE_POS), reach["place"].q, scene.HOME_Q
+        )
+        env.data.qpos[r.qpos] = retreat.q
+        mujoco.mj_forward(env.model, env.data)
+        check_obstacle_clearance(env, "retreat")
     env.reset()
 
 
@@ -196,8 +211,12 @@ def make_situation(
     target_position: Iterable[float],
     target_tilt: float,
     target_yaw: float,
+    obstacle: Iterable[float] | None = None,
 ) -> Situation:
-    """A checked situation; ``left_q`` is solved with mink. Raises :class:`SituationError`."""
+    """A checked situation; ``left_q`` is solved with mink. Raises :class:`SituationError`.
+
+    ``obstacle``: (x, y, z, yaw) of the obstacle, for a task with one (``Situation.obstacle``).
+    """
     get_task(task)
     left_q = solve_left_q(task, target_position, target_tilt, target_yaw)
     situation = Situation(  # Situation checks the lengths
@@ -207,6 +226,9 @@ def make_situation(
         target_tilt,
         target_yaw,
         tuple(left_q),
+        obstacle=None
+        if obstacle is None
+        else cast("tuple[float, float, float, float]", tuple(obstacle)),
     )
     check_situation(situation)
     return situation
@@ -236,8 +258,15 @@ def sample_situations(task: str, n: int, rng: np.random.Generator) -> list[Situa
         source = (r.source_x.sample(rng), r.source_y.sample(rng), r.source_yaw.sample(rng))
         target = (r.target_x.sample(rng), r.target_y.sample(rng), r.target_z.sample(rng))
         tilt, yaw = r.target_tilt.sample(rng), r.target_yaw.sample(rng)
+        obstacle = None
+        if hasattr(spec.module, "sample_obstacle"):  # a task with an obstacle: drawn last
+            frames = (
+                source_frame(*source, scene.TABLE_TOP_Z + spec.config.opening_height),
+                target_frame(target, tilt, yaw),
+            )
+            obstacle = spec.module.sample_obstacle(spec.config, rng, *frames)
         try:
-            out.append(make_situation(task, source, target, tilt, yaw))
+            out.append(make_situation(task, source, target, tilt, yaw, obstacle))
         except SituationError:
             continue
     return out
@@ -259,20 +288,30 @@ def sample_training_pair(
 
     The first is drawn as by :func:`sample_situations`; then draws go on until one lands in the
     distance range from it (the paper's two training demos differ like two demonstrations by
-    one person, not like two random situations).
+    one person, not like two random situations). If none of ``max_draws`` valid draws does, the
+    first pair of those draws (the first excepted) in the range, in the order drawn.
 
     Raises:
-        SituationError: no such partner within ``max_draws`` valid draws.
+        SituationError: no such pair within ``max_draws`` valid draws.
     """
     first = sample_situations(task, 1, rng)[0]
     anchor = frame2_in_frame1(task, first)
     lo, hi = distance
+    drawn = [first]
     for _ in range(max_draws):
         candidate = sample_situations(task, 1, rng)[0]
         if lo <= float(np.linalg.norm(frame2_in_frame1(task, candidate) - anchor)) <= hi:
             return [first, candidate]
+        drawn.append(candidate)
+    # The first had no partner (it lies at the edge of the ranges): the first pair among the
+    # draws, in the order drawn (no further draws; the sets found by the rule above stay).
+    relative = [frame2_in_frame1(task, s) for s in drawn]
+    for j in range(1, len(drawn)):
+        for k in range(j + 1, len(drawn)):
+            if lo <= float(np.linalg.norm(relative[k] - relative[j])) <= hi:
+                return [drawn[j], drawn[k]]
     raise SituationError(
-        f"{task}: no second training situation {lo}-{hi} m from the first in "
+        f"{task}: no second training situation {lo}-{hi} m from the first (nor any pair) in "
         f"{max_draws} valid draws."
     )
 

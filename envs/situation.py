@@ -135,6 +135,9 @@ class Situation:
         left_q: (7,) left arm joint configuration that holds the target there (mink IK), rad.
         motion: How the left arm moves the target during the transport (the ``moving``
             scenario, ``envs.target_motion``), or None: the target stays where it is.
+        obstacle: (4,) pose of the task's obstacle (x, y, z of its frame origin in m, yaw about
+            the vertical in rad), for tasks with an obstacle (``obstacle_geoms`` in the task
+            module); None for the others.
     """
 
     task: str
@@ -144,6 +147,7 @@ class Situation:
     target_yaw: float
     left_q: tuple[float, ...]
     motion: TargetMotion | None = None
+    obstacle: tuple[float, float, float, float] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.task, str) or not self.task:
@@ -160,6 +164,8 @@ class Situation:
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise SituationError(f"Situation.{name} must be a finite number, got {value!r}.")
             object.__setattr__(self, name, float(value))
+        if self.obstacle is not None:
+            object.__setattr__(self, "obstacle", _floats(self.obstacle, 4, "obstacle"))
         if self.motion is not None and not isinstance(self.motion, TargetMotion):
             raise SituationError(
                 f"Situation.motion must be a TargetMotion or None, got {type(self.motion).__name__}."
@@ -177,6 +183,8 @@ class Situation:
         }
         if self.motion is not None:  # static situations keep their dicts (and identities)
             out["motion"] = self.motion.to_dict()
+        if self.obstacle is not None:  # so do the tasks without an obstacle
+            out["obstacle"] = list(self.obstacle)
         return out
 
     @classmethod
@@ -185,14 +193,15 @@ class Situation:
         if not isinstance(data, dict):
             raise SituationError(f"A situation dict is needed, got {type(data).__name__}.")
         missing = [k for k in keys if k not in data]
-        extra = sorted(set(data) - set(keys) - {"motion"})
+        extra = sorted(set(data) - set(keys) - {"motion", "obstacle"})
         if missing or extra:
             raise SituationError(
                 f"Situation dict needs exactly the keys {list(keys)} (and optionally "
-                f"'motion'); missing {missing}, unexpected {extra}."
+                f"'motion', 'obstacle'); missing {missing}, unexpected {extra}."
             )
         motion = data.get("motion")
         return cls(
             **{k: data[k] for k in keys},
             motion=None if motion is None else TargetMotion.from_dict(motion),
+            obstacle=data.get("obstacle"),
         )

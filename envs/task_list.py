@@ -12,7 +12,12 @@ from collections.abc import Iterable
 
 from envs.errors import UnknownTaskError
 
-TASK_NAMES: tuple[str, ...] = ("roller_on_holder", "flower_in_vase")
+TASK_NAMES: tuple[str, ...] = (
+    "roller_on_holder",
+    "flower_in_vase",
+    "flower_past_obstacle",
+    "cup_pour",
+)
 """Every task, by name, in listing order (``docs/adding_a_task.md``): the order decides
 nothing but the order of listings."""
 

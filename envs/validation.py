@@ -6,15 +6,22 @@ reachability and the collision checks.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+import mujoco
 import numpy as np
 
 from envs.errors import SituationError
 from envs.registry import TaskSpec
 from envs.sim import scene
-from envs.sim.poses import source_frame, target_frame
+from envs.sim.contacts import geom_label
+from envs.sim.poses import rot_z, source_frame, target_frame
 from envs.sim.reach import shared_ik, world_to_base
 from envs.situation import Situation
 from fwmg.frames import Frame
+
+if TYPE_CHECKING:
+    from envs.task_env import TaskEnv
 
 LEFT_POSITION_TOLERANCE = 2e-3
 """How far the left TCP at ``left_q`` may be from where it must hold the target, m."""
@@ -28,6 +35,15 @@ def situation_frames(task: TaskSpec, situation: Situation) -> tuple[Frame, Frame
     source = source_frame(x, y, yaw, scene.TABLE_TOP_Z + task.config.opening_height)
     target = target_frame(situation.target_position, situation.target_tilt, situation.target_yaw)
     return source, target
+
+
+def obstacle_frame(situation: Situation) -> Frame | None:
+    """Frame 3, the obstacle, in the world from ``situation.obstacle`` (x, y, z, yaw): origin
+    at (x, y, z), rotated by yaw about the vertical; None in a situation without one."""
+    if situation.obstacle is None:
+        return None
+    x, y, z, yaw = situation.obstacle
+    return Frame(rot_z(yaw), np.array([x, y, z]))
 
 
 def left_tcp_target(task: TaskSpec, target: Frame) -> Frame:
@@ -56,6 +72,15 @@ def check_ranges(task: TaskSpec, s: Situation) -> None:
         for name, r in task.ranges.named().items()
         if not r.contains(values[name])
     ]
+    has_obstacle = hasattr(task.module, "obstacle_geoms")
+    if has_obstacle and s.obstacle is None:
+        bad.append("obstacle missing (the task has an obstacle)")
+    elif not has_obstacle and s.obstacle is not None:
+        bad.append("obstacle given (the task has none)")
+    elif s.obstacle is not None:
+        bad.extend(
+            task.module.obstacle_out_of_range(task.config, *situation_frames(task, s), s.obstacle)
+        )
     if bad:
         raise SituationError(f"{task.name}: situation outside the task's ranges: {'; '.join(bad)}.")
 
@@ -81,3 +106,26 @@ def check_left_q(task: TaskSpec, s: Situation) -> None:
             f"{dp * 1e3:.1f} mm / {da:.3f} rad off (tolerance {LEFT_POSITION_TOLERANCE * 1e3:g} mm"
             f" / {LEFT_ORIENTATION_TOLERANCE:g} rad); solve it with envs.solve_left_q."
         )
+
+
+OBSTACLE_CLEARANCE = {"grasp": 0.08, "place": 0.12, "retreat": 0.12}
+"""Least distance (m) of the right arm from the obstacle (a task with an obstacle) at its grasp
+and place configurations and after the retreat from the place: an arm that rests next to the
+bar would brush it on its way; more room where the forearm reaches back over it."""
+
+
+def check_obstacle_clearance(env: TaskEnv, pose: str) -> None:
+    """Raise :class:`SituationError` if the right arm in ``env.data`` (kinematics current) at
+    ``pose`` is nearer than its :data:`OBSTACLE_CLEARANCE` to the obstacle."""
+    ids = env.ids
+    clearance = OBSTACLE_CLEARANCE[pose]
+    fromto = np.zeros(6)
+    for o in ids.obstacle_geoms.tolist():
+        for g in ids.right.arm_geoms.tolist():
+            d = mujoco.mj_geomDistance(env.model, env.data, g, o, clearance, fromto)
+            if d < clearance:
+                raise SituationError(
+                    f"{env.task.name}: the right arm at the {pose} pose is {d * 1e3:.0f} mm "
+                    f"from the obstacle ({geom_label(env.model, g)}), less than "
+                    f"{clearance * 1e3:.0f} mm."
+                )

@@ -29,7 +29,7 @@ from experiments.demos import load_demonstrations
 from experiments.errors import UsageError
 from experiments.motion import FittedMotion, fit_segmented, fit_transport
 from experiments.results import write_json_atomic
-from experiments.segments import EXECUTION_SEGMENT_FRAMES
+from experiments.segments import demo_segment_frames
 from experiments.trial_spec import FitSpec
 from fwmg import method_origin, method_settings
 
@@ -73,7 +73,7 @@ def save_fitted(spec: FitSpec, out_dir: str | Path) -> tuple[Path, FittedMotion]
         "demo_paths": [str(Path(p).resolve()) for p in spec.demos],
         "demo_sha256": [sha256(p) for p in spec.demos],
         "demo_files": [base64.b64encode(Path(p).read_bytes()).decode() for p in spec.demos],
-        "segment_frames": [list(f) for f in EXECUTION_SEGMENT_FRAMES],
+        "segment_frames": [list(f) for f in demo_segment_frames(motion.demos)],
         "packages": package_versions(),
         "method_origin": method_origin(spec.method).to_dict(),
         "fit_time_s": fit_time,

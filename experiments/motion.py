@@ -22,8 +22,9 @@ import fwmg
 from experiments.demos import load_demonstrations
 from experiments.errors import MethodFailedError
 from experiments.segments import (
-    EXECUTION_SEGMENT_FRAMES,
-    SEGMENT_FRAMES,
+    demo_segment_frames,
+    execution_segment_frames_for,
+    segment_frames_for,
     segments,
     transport_segment,
 )
@@ -50,6 +51,9 @@ WHOLE_DEMO_METHODS = ("fwmg-direct",)
 SEEDED_METHODS = ("tpgmm-augmented",)
 """Methods whose fit draws random numbers; they get a seed derived from the run's seed."""
 
+FRAME_COUNT_METHODS = ("tpgmm", "tpgmm-augmented")
+"""Methods told how many frames a segment has (``n_frames``), where it is not two."""
+
 
 def make_method(
     name: str, task: str, seed: int, frame_indices: tuple[int, ...] = (1, 2), **overrides: Any
@@ -60,6 +64,8 @@ def make_method(
     derived from ``seed``, the task and the segment.
     """
     kwargs = dict(overrides)
+    if name in FRAME_COUNT_METHODS and len(frame_indices) != 2 and "n_frames" not in kwargs:
+        kwargs["n_frames"] = len(frame_indices)
     if name == "tpgmm-augmented" and "situation_sampler" not in kwargs:
         kwargs["situation_sampler"] = SimSituationSampler(task, frame_indices)
     if name in SEEDED_METHODS and "seed" not in kwargs:
@@ -68,13 +74,20 @@ def make_method(
 
 
 def segment_factories(
-    name: str, task: str, seed: int, params: dict[str, Any]
+    name: str,
+    task: str,
+    seed: int,
+    params: dict[str, Any],
+    n_frames: int = 3,
+    withdrawal: bool = True,
 ) -> list[Callable[[], Any]]:
-    """One picklable factory per segment of :data:`EXECUTION_SEGMENT_FRAMES` for
+    """One picklable factory per segment of ``execution_segment_frames_for(n_frames,
+    withdrawal)``
+    (:data:`experiments.segments.EXECUTION_SEGMENT_FRAMES` for 3 frames) for
     ``fwmg.Segmented``: :func:`make_method` wired for that segment's frames."""
     return [
         functools.partial(make_method, name, task, seed, tuple(frames), **params)
-        for frames in EXECUTION_SEGMENT_FRAMES
+        for frames in execution_segment_frames_for(n_frames, withdrawal)
     ]
 
 
@@ -95,6 +108,13 @@ class FittedMotion:
     _learned: list[Any] | None = None
     _segments: list[list[Demonstration]] | None = None
 
+    @property
+    def n_frames(self) -> int:
+        """The frames of the training demos (3, or 4 with an obstacle): a situation's first
+        ``n_frames`` frames are what the method sees (demos without the obstacle's frame give
+        the methods without it)."""
+        return self.demos[0].n_frames
+
     def demo_segments(self) -> list[list[Demonstration]]:
         """Each demo's segments (reach, transport, withdrawal), split on first use."""
         if self._segments is None:
@@ -108,7 +128,7 @@ class FittedMotion:
         if self._learned is None:
             split = self.demo_segments()
             self._learned = [
-                learned_orientation([s[k] for s in split]) for k in range(len(SEGMENT_FRAMES))
+                learned_orientation([s[k] for s in split]) for k in range(len(split[0]))
             ]
         return self._learned
 
@@ -127,11 +147,16 @@ def fit_segmented(spec: FitSpec) -> FittedMotion:
             pass through).
     """
     demos = load_demonstrations(spec.demos)
+    n_frames = demos[0].n_frames
     if spec.method in WHOLE_DEMO_METHODS:
-        method = make_method(spec.method, spec.task, spec.seed, (0, 1, 2), **dict(spec.params))
+        every = tuple(range(n_frames))
+        method = make_method(spec.method, spec.task, spec.seed, every, **dict(spec.params))
     else:
-        factories = segment_factories(spec.method, spec.task, spec.seed, dict(spec.params))
-        method = fwmg.Segmented(factories, segment_frames=EXECUTION_SEGMENT_FRAMES)
+        layout = demo_segment_frames(demos)
+        factories = segment_factories(
+            spec.method, spec.task, spec.seed, dict(spec.params), n_frames, len(layout) > 2
+        )
+        method = fwmg.Segmented(factories, segment_frames=layout)
     try:
         model = method.fit(demos)
     except FwmgError:
@@ -153,8 +178,10 @@ def fit_transport(
 def fit_segment_model(
     name: str, task: str, segments: Sequence[Demonstration], seed: int, **overrides: Any
 ) -> Any:
-    """``name`` fitted on transport segments (two frames: source, target) already split."""
-    return make_method(name, task, seed, (1, 2), **overrides).fit(list(segments))
+    """``name`` fitted on transport segments (frames source, target and any further ones)
+    already split."""
+    frames = segment_frames_for(segments[0].n_frames + 1)[1] if segments else (1, 2)
+    return make_method(name, task, seed, tuple(frames), **overrides).fit(list(segments))
 
 
 def generate_transport(

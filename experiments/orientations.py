@@ -15,7 +15,12 @@ from numpy.typing import NDArray
 
 import fwmg
 from experiments.plan_options import DEFAULT_ORIENTATION
-from experiments.segments import EXECUTION_SEGMENT_FRAMES, TRANSPORT, segment_slices
+from experiments.segments import (
+    EXECUTION_SEGMENT_FRAMES,
+    TRANSPORT,
+    execution_segment_frames_for,
+    segment_slices,
+)
 from fwmg import Demonstration, Frame, Trajectory
 
 
@@ -75,12 +80,12 @@ def with_orientations(
     for k, part in enumerate(segment_slices(traj.gripper, n, 3 if withdrawal else 2)):
         if part.stop - part.start == 0:
             continue
-        a, b = EXECUTION_SEGMENT_FRAMES[k]
+        indices = execution_segment_frames_for(len(frames))[k]
         fitted = None if learned is None or k >= len(learned) else learned[k]
         segment = orient.segment
         if orient.name == "learned" and fitted is None:
             segment = fwmg.orientation_rule("slerp").segment
-        Q[part] = segment(split[ref][k], [frames[a], frames[b]], traj.positions[part], fitted)
+        Q[part] = segment(split[ref][k], [frames[i] for i in indices], traj.positions[part], fitted)
     return Trajectory(
         positions=traj.positions,
         orientations=Q,

@@ -9,6 +9,8 @@ trial's fixed retreat, the ``shared`` ones all three (``experiments.plan_rules``
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -31,15 +33,49 @@ WITHDRAWAL = 2
 """Index of the withdrawal segment in :data:`EXECUTION_SEGMENT_FRAMES`."""
 
 
+def segment_frames_for(n_frames: int) -> list[tuple[int, ...]]:
+    """The paper's segments' frame indices for demos with ``n_frames`` frames:
+    :data:`SEGMENT_FRAMES` for [start, source, target]; every further frame (a task's
+    obstacle, frame index 3) is a frame of the transport segment, which it shapes:
+    ``[(0, 1), (1, 2, 3)]``."""
+    if n_frames <= 3:
+        return list(SEGMENT_FRAMES)
+    reach, transport = SEGMENT_FRAMES
+    return [reach, (*transport, *range(3, n_frames))]
+
+
+def execution_segment_frames_for(n_frames: int, withdrawal: bool = True) -> list[tuple[int, ...]]:
+    """The execution segments' frame indices for demos with ``n_frames`` frames:
+    :func:`segment_frames_for` and, with ``withdrawal``, the withdrawal (target, target), i.e.
+    :data:`EXECUTION_SEGMENT_FRAMES` for 3 frames. Demos that never release the object (a
+    pour, :func:`has_release`) have no withdrawal segment."""
+    paper = segment_frames_for(n_frames)
+    return [*paper, EXECUTION_SEGMENT_FRAMES[WITHDRAWAL]] if withdrawal else paper
+
+
+def has_release(demo: Demonstration) -> bool:
+    """The demo opens the gripper again after closing it (a pick-and-place, not a pour): it
+    has a withdrawal segment."""
+    return demo.gripper is not None and len(fwmg.gripper_events(demo.gripper)) >= 2
+
+
+def demo_segment_frames(demos: Sequence[Demonstration]) -> list[tuple[int, ...]]:
+    """:func:`execution_segment_frames_for` the demos (their frame count; a withdrawal when
+    every one of them releases the object)."""
+    return execution_segment_frames_for(demos[0].n_frames, all(has_release(d) for d in demos))
+
+
 def segments(demo: Demonstration) -> list[Demonstration]:
-    """The reach, transport and withdrawal segments of a 3-frame demo (split at its gripper
-    events; the first two are the paper's, whatever follows the release is the third)."""
-    return list(fwmg.split_at_gripper_events(demo, EXECUTION_SEGMENT_FRAMES))
+    """The reach, transport and withdrawal segments of a demo (split at its gripper events;
+    the first two are the paper's, whatever follows the release is the third; frames
+    :func:`demo_segment_frames`: no withdrawal for a demo that never releases)."""
+    return list(fwmg.split_at_gripper_events(demo, demo_segment_frames([demo])))
 
 
 def transport_segment(demo: Demonstration) -> Demonstration:
-    """The transport-and-place segment (frames source, target) of a 3-frame demo."""
-    return list(fwmg.split_at_gripper_events(demo, SEGMENT_FRAMES))[TRANSPORT]
+    """The transport-and-place segment (frames source, target, and any further frames) of a
+    demo."""
+    return list(fwmg.split_at_gripper_events(demo, segment_frames_for(demo.n_frames)))[TRANSPORT]
 
 
 def segment_slices(gripper: NDArray[np.float64] | None, n: int, count: int = 2) -> list[slice]:

@@ -39,7 +39,8 @@ def start_frame(env: TaskEnv) -> Frame:
 
 
 def situation_frames(task: str, situation: Situation, env: TaskEnv | None = None) -> list[Frame]:
-    """[start (TCP at t=0), source (frame 1), target (frame 2)] of a situation.
+    """[start (TCP at t=0), source (frame 1), target (frame 2)] of a situation, then the
+    obstacle (frame 3) in a task with one.
 
     Source and target come from the situation's numbers (``envs.validation.situation_frames``),
     which is what the scene is built from. The start frame is read from ``env``, the scene of
@@ -47,11 +48,20 @@ def situation_frames(task: str, situation: Situation, env: TaskEnv | None = None
     right arm starts at the same home pose in every situation, bit for bit).
     """
     import envs
-    from envs.validation import situation_frames as container_frames
 
     start = start_frame(envs.make(task, situation) if env is None else env)
+    return [start, *_task_frames(task, situation)]
+
+
+def _task_frames(task: str, situation: Situation) -> list[Frame]:
+    """[source, target] (and the obstacle) of a situation, from its numbers."""
+    import envs
+    from envs.validation import obstacle_frame
+    from envs.validation import situation_frames as container_frames
+
+    obstacle = obstacle_frame(situation)
     source, target = container_frames(envs.get_task(task), situation)
-    return [start, source, target]
+    return [source, target] if obstacle is None else [source, target, obstacle]
 
 
 def scenario_label(situation_set: str, scenario: str) -> str:
@@ -99,6 +109,7 @@ class SimSituationSampler:
 
     Draws a situation with ``envs.sample_situations`` (reachable, collision-free, seeded by the
     generator passed in) and returns the frames ``frame_indices`` of [start, source, target]
+    (and the obstacle, index 3, in a task with one)
     (the scene is built only when the start frame, index 0, is asked for).
     """
 
@@ -107,10 +118,8 @@ class SimSituationSampler:
 
     def __call__(self, rng: np.random.Generator) -> list[Frame]:
         import envs
-        from envs.validation import situation_frames as container_frames
 
         situation = envs.sample_situations(self.task, 1, rng)[0]
-        source, target = container_frames(envs.get_task(self.task), situation)
         start = start_frame(envs.make(self.task, situation)) if 0 in self.frame_indices else None
-        frames = [start, source, target]
+        frames = [start, *_task_frames(self.task, situation)]
         return [f for f in (frames[i] for i in self.frame_indices) if f is not None]

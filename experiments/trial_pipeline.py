@@ -53,7 +53,11 @@ def choose_spec_plan(
     options = PlanOptions.from_variant(spec.variant)
     check = plan_check_for(options.rules, spec.task, situation, env)
     return choose_plan(
-        model, situation_frames(spec.task, situation, env), spec.rng(), options, check
+        model,
+        situation_frames(spec.task, situation, env)[: model.n_frames],
+        spec.rng(),
+        options,
+        check,
     )
 
 
@@ -70,11 +74,11 @@ def online_replanner(
     same numbers as the first plan's), at :data:`REPLAN_RATE_HZ`."""
     from envs.sim.replanning import Replanner
 
-    start, source = frames[0], frames[1]
+    start, source, others = frames[0], frames[1], list(frames[3:])
 
     def generate(frame2: Frame) -> Trajectory:
         return generate_motion(
-            model, [start, source, frame2], rng(), options.orientation, candidate
+            model, [start, source, frame2, *others], rng(), options.orientation, candidate
         )
 
     return Replanner(generate, REPLAN_RATE_HZ)
@@ -94,7 +98,7 @@ def spec_replanner(
     if options.replan != "online":
         return None
     situation = situation_from_dict(spec.situation_params)
-    frames = situation_frames(spec.task, situation, env)
+    frames = situation_frames(spec.task, situation, env)[: model.n_frames]
     return online_replanner(model, frames, chosen.candidate, options, spec.rng)
 
 

@@ -14,7 +14,8 @@ key                    shape       meaning
 ``joint_positions``    (T, 7)      right arm joint angles, radians
 ``object_poses``       (T, 7)      carried object: position (3) + ``wxyz`` quaternion (4)
 ``frames``             (3, 4, 4)   homogeneous transforms: start TCP pose, source
-                                   container (frame 1), target container (frame 2)
+                                   container (frame 1), target container (frame 2);
+                                   (4, 4, 4) with the obstacle (frame 3) of a task with one
 ``metadata``           (1,)        a JSON object as a unicode string array
 =====================  ==========  ===================================================
 
@@ -51,6 +52,14 @@ DEMO_SOURCES = ("scripted", "teleop")
 
 FRAME_NAMES = ("start", "source", "target")
 """The three frames of a demo file, in order: start TCP pose, frame 1, frame 2."""
+OBSTACLE_FRAME_NAMES = (*FRAME_NAMES, "obstacle")
+"""The frames of a demo of a task with an obstacle: the three, then frame 3, the obstacle."""
+
+
+def _frame_names(n: int) -> tuple[str, ...]:
+    """The frame names of a demo with ``n`` frames (3, or 4 with an obstacle)."""
+    return OBSTACLE_FRAME_NAMES if n == len(OBSTACLE_FRAME_NAMES) else FRAME_NAMES
+
 
 REQUIRED_METADATA = ("task", "source")
 
@@ -113,7 +122,8 @@ class DemoRecord:
         joint_positions: (T, 7) right arm joint angles, radians.
         object_poses: (T, 7) carried object position + ``wxyz`` quaternion.
         frames: ``[start, source, target]``: the TCP pose at ``t = 0``, frame 1 (source
-            container) and frame 2 (target container).
+            container) and frame 2 (target container); ``obstacle`` (frame 3) appended in a
+            task with an obstacle.
         metadata: JSON-serialisable dict with at least ``task`` and ``source``
             (``"scripted"`` or ``"teleop"``).
 
@@ -150,9 +160,11 @@ class DemoRecord:
         _check_unit_quaternions("tcp_orientations", arrays["tcp_orientations"])
         _check_unit_quaternions("object_poses[:, 3:]", arrays["object_poses"][:, 3:])
         frames = list(self.frames)
-        if len(frames) != len(FRAME_NAMES) or not all(isinstance(f, Frame) for f in frames):
+        names = _frame_names(len(frames))
+        if len(frames) != len(names) or not all(isinstance(f, Frame) for f in frames):
             raise DemoFileError(
-                f"frames must be {len(FRAME_NAMES)} fwmg.Frame objects {list(FRAME_NAMES)}, "
+                f"frames must be {len(FRAME_NAMES)} fwmg.Frame objects {list(FRAME_NAMES)} "
+                f"(or {len(OBSTACLE_FRAME_NAMES)}, {list(OBSTACLE_FRAME_NAMES)}), "
                 f"got {[type(f).__name__ for f in frames]}."
             )
         metadata = dict(self.metadata)
@@ -273,12 +285,13 @@ def _decode_metadata(raw: NDArray[Any]) -> dict[str, Any]:
 
 
 def _decode_frames(raw: NDArray[Any]) -> list[Frame]:
-    if raw.shape != (len(FRAME_NAMES), 4, 4):
+    names = _frame_names(raw.shape[0] if raw.ndim else 0)
+    if raw.shape != (len(names), 4, 4):
         raise DemoFileError(
-            f"frames must have shape ({len(FRAME_NAMES)}, 4, 4) for {list(FRAME_NAMES)}, got {raw.shape}."
+            f"frames must have shape ({len(names)}, 4, 4) for {list(names)}, got {raw.shape}."
         )
     frames = []
-    for name, T in zip(FRAME_NAMES, np.asarray(raw, dtype=np.float64), strict=True):
+    for name, T in zip(names, np.asarray(raw, dtype=np.float64), strict=True):
         if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0]):
             raise DemoFileError(f"frame {name!r} is not a homogeneous transform (last row {T[3]}).")
         try:

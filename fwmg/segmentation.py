@@ -58,33 +58,38 @@ def gripper_events(gripper: NDArray[np.float64]) -> NDArray[np.intp]:
 
 
 def _check_segment_frames(
-    segment_frames: Sequence[tuple[int, int]], n_frames: int | None = None
-) -> tuple[tuple[int, int], ...]:
-    pairs = tuple((int(a), int(b)) for a, b in segment_frames)
+    segment_frames: Sequence[Sequence[int]], n_frames: int | None = None
+) -> tuple[tuple[int, ...], ...]:
+    pairs = tuple(tuple(int(i) for i in frames) for frames in segment_frames)
     if not pairs:
         raise FwmgError("segment_frames must list at least one (frame 1, frame 2) index pair.")
-    for a, b in pairs:
-        if n_frames is not None and not (0 <= a < n_frames and 0 <= b < n_frames):
+    for frames in pairs:
+        if len(frames) < 2:
+            raise FwmgError(
+                f"a segment needs at least two frames (its frame 1, frame 2, ...), got {frames}."
+            )
+        if n_frames is not None and not all(0 <= i < n_frames for i in frames):
             raise InvalidDemonstrationError(
-                f"segment frames ({a}, {b}) are out of range for demos with {n_frames} frames "
+                f"segment frames {frames} are out of range for demos with {n_frames} frames "
                 f"(valid indices 0..{n_frames - 1})."
             )
     return pairs
 
 
 def split_at_gripper_events(
-    demo: Demonstration, segment_frames: Sequence[tuple[int, int]] = DEFAULT_SEGMENT_FRAMES
+    demo: Demonstration, segment_frames: Sequence[Sequence[int]] = DEFAULT_SEGMENT_FRAMES
 ) -> list[Demonstration]:
-    """Cut a multi-frame demonstration into two-frame segments at its gripper events.
+    """Cut a multi-frame demonstration into segments (two frames or more) at its gripper events.
 
     Segment ``k`` runs from gripper event ``k-1`` (the first point for ``k = 0``) to event
     ``k`` inclusive (the last point when the demo has no event ``k``), with frames
-    ``(demo.frames[a_k], demo.frames[b_k])``. Per-point arrays are sliced alike;
+    ``[demo.frames[i] for i in segment_frames[k]]`` (e.g. ``(a_k, b_k)``, or ``(a_k, b_k, c_k)``
+    for a segment with a third frame such as an obstacle). Per-point arrays are sliced alike;
     ``metadata`` gains ``"segment": k``.
 
     Args:
         demo: A demonstration with a gripper command.
-        segment_frames: The frame index pair of each segment, in order.
+        segment_frames: The frame indices of each segment (at least two), in order.
 
     Returns:
         One Demonstration per segment.
@@ -109,7 +114,7 @@ def split_at_gripper_events(
     if len(bounds) == len(pairs):
         bounds.append(last)
     segments = []
-    for k, (a, b) in enumerate(pairs):
+    for k, indices in enumerate(pairs):
         start, end = bounds[k], bounds[k + 1]
         window = slice(start, end + 1)
         positions = demo.positions[window]
@@ -122,7 +127,7 @@ def split_at_gripper_events(
         segments.append(
             Demonstration(
                 positions=positions,
-                frames=[demo.frames[a], demo.frames[b]],
+                frames=[demo.frames[i] for i in indices],
                 orientations=None if demo.orientations is None else demo.orientations[window],
                 gripper=demo.gripper[window],
                 time=None if demo.time is None else demo.time[window],
@@ -149,7 +154,7 @@ class Segmented:
             ``fit(demos) -> self`` and ``generate(frames, rng=None) -> Trajectory`` (e.g.
             ``fwmg.FrameWeightedGenerator`` or ``fwmg.TPGMM``); or a sequence of such
             factories, one per segment (segment ``k``'s method is ``method_factory[k]()``).
-        segment_frames: The frame index pair of each segment (default reach ``(0, 1)`` and
+        segment_frames: The frame indices of each segment, two or more (default reach ``(0, 1)`` and
             transport ``(1, 2)``).
         blend_fraction: Joins: each later segment is shifted so it starts where the previous
             one ended, the offset fading out linearly over this fraction of its arc length.
@@ -169,7 +174,7 @@ class Segmented:
     def __init__(
         self,
         method_factory: Callable[[], _SegmentMethod] | Sequence[Callable[[], _SegmentMethod]],
-        segment_frames: Sequence[tuple[int, int]] = DEFAULT_SEGMENT_FRAMES,
+        segment_frames: Sequence[Sequence[int]] = DEFAULT_SEGMENT_FRAMES,
         blend_fraction: float = 0.25,
     ) -> None:
         if not 0.0 <= blend_fraction <= 1.0:
@@ -228,12 +233,12 @@ class Segmented:
         frames = self._check_frames(frames)
         distances, chosen = [], []
         n = len(self.methods) if segments is None else segments
-        for method, (a, b) in zip(self.methods[:n], self.segment_frames[:n]):
+        for method, indices in zip(self.methods[:n], self.segment_frames[:n]):
             if not isinstance(method, ReferenceMethod):
                 return []
-            pair = [frames[a], frames[b]]
-            distances.append(np.asarray(method.reference_distances(pair), dtype=np.float64))
-            chosen.append(int(method.select_reference(pair)))
+            own = [frames[i] for i in indices]
+            distances.append(np.asarray(method.reference_distances(own), dtype=np.float64))
+            chosen.append(int(method.select_reference(own)))
         nearest = tuple(chosen)
         others = sorted(
             (c for c in itertools.product(*(range(len(d)) for d in distances)) if c != nearest),
@@ -284,8 +289,8 @@ class Segmented:
         frames = self._check_frames(frames)
         kwargs = self._check_references(references)
         return [
-            method.generate([frames[a], frames[b]], rng=rng, **kw)
-            for method, (a, b), kw in zip(self.methods, self.segment_frames, kwargs)
+            method.generate([frames[i] for i in indices], rng=rng, **kw)
+            for method, indices, kw in zip(self.methods, self.segment_frames, kwargs)
         ]
 
     def generate(

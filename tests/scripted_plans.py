@@ -8,8 +8,8 @@ pose 20 cm out along the target axis ``z_t`` with the orientation ``R_align R_gr
 via-points out along the two axes, insert along ``-z_t`` to ``PLACE_HEIGHT`` above the resting
 placement, open. The grasp may be rotated about the source axis (both objects are symmetric
 about it). ``find_scripted_plan`` searches the rotations and via-points: candidates the trial's
-IK can follow (``envs.sim.trial.check_ik``) are run until one succeeds (else the scripted expert's
-plan is used).
+IK can follow (``envs.sim.trial.check_ik``) are run until one succeeds (else, and for a pour or a
+task with an obstacle, the scripted expert's plan is used).
 """
 
 from __future__ import annotations
@@ -87,7 +87,12 @@ def find_scripted_plan(task: str, situation: Any, max_trials: int = 4) -> envs.P
     frames and the nominal grasp) is returned instead."""
     env = envs.make(task, situation)
     runs = 0
+    # A pour (the object kept) or a carry past an obstacle (a third frame) is not a straight
+    # pick-and-place: the expert's plan.
+    scriptable = len(env.frames) == 2 and env.task.checks.final is None
     for carry_handle, rotation in itertools.product(CARRY_HANDLES, GRASP_ROTATIONS):
+        if not scriptable:
+            break
         env.reset()
         plan = scripted_plan(env, rotation, carry_handle)
         failed_at, _ = check_ik(task, situation, plan, env=env)

@@ -50,7 +50,7 @@ def test_preferred_grasp_side_tilts_the_object_about_the_approach_axis(task: str
     within half a grasp step of the tilt axis ``z_s x z_t``, on the side away from the base."""
     for situation in envs.sample_situations(task, 10, np.random.default_rng(0)):
         env = envs.make(task, situation)
-        source, target = env.frames
+        source, target = env.frames[:2]
         position, quat = env.grasp_pose()
         tool_z = Frame.from_pose(position, quat).A[:, 2]
         tilt_axis = np.cross(source.A[:, 2], target.A[:, 2])

@@ -19,7 +19,7 @@ import envs
 from envs.errors import EnvsError
 
 
-@pytest.mark.parametrize("env_id", ["fwmg/FlowerInVase-v0", "fwmg/RollerOnHolder-v0"])
+@pytest.mark.parametrize("env_id", envs.GYM_IDS)
 def test_env_checker_passes(env_id: str) -> None:
     env = gymnasium.make(env_id)
     with warnings.catch_warnings():
@@ -28,6 +28,11 @@ def test_env_checker_passes(env_id: str) -> None:
         check_env(env.unwrapped)  # raises on any violation of the Gymnasium API
     observation, _ = env.reset(seed=0)
     assert env.observation_space.contains(observation)
+    # A task with an obstacle observes it (frame 3); the others have two frames.
+    has_obstacle = len(env.unwrapped.task_env.frames) > 2
+    assert ("frame3_pos" in observation) == has_obstacle
+    if has_obstacle:
+        assert np.allclose(observation["frame3_pos"], env.unwrapped.task_env.frames[2].b)
     env.close()
 
 

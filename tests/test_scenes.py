@@ -101,7 +101,7 @@ def test_scene_layout_names_and_ids(task):
         assert len(getattr(ids, group)) > 0
     assert len(ids.right.pad_geoms) == 2 and len(ids.right.hand_geoms) > 0
     # Frames: sites at reset; z axes along the containers; source upright.
-    f1, f2 = env.frames
+    f1, f2 = env.frames[:2]
     np.testing.assert_allclose(f1.A[:, 2], [0, 0, 1], atol=1e-12)
     tilt = np.arccos(f2.A[2, 2])
     assert abs(tilt - env.situation.target_tilt) < 2e-2
@@ -208,11 +208,15 @@ def test_gripper_holds_the_object_while_the_hand_accelerates(task):
     assert [w.number for w in d.warning] == [0] * len(d.warning)
 
 
-@pytest.mark.parametrize("task", TASKS)
+PICK_AND_PLACE = [t for t in TASKS if not hasattr(envs.get_task(t).module, "place_frame")]
+"""The tasks whose place pose is the grasp carried into the target (a pour has its own)."""
+
+
+@pytest.mark.parametrize("task", PICK_AND_PLACE)
 def test_grasp_and_place_poses_are_side_grasps_aligned_with_the_containers(task):
     for situation in envs.situation_set(task, "validation"):
         env = envs.make(task, situation)
-        source, target = env.frames
+        source, target = env.frames[:2]
         grasp, place = env.grasp_frame(), env.place_frame()
         # TCP x along the object's axis, approach (TCP z) horizontal and across it.
         assert abs(abs(grasp.A[:, 0] @ source.A[:, 2]) - 1) < 1e-9

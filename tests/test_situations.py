@@ -17,16 +17,21 @@ from envs.sampling import (
     set_seed,
 )
 from envs.sim import scene
+from experiments.paper import PAPER_TASKS
 
 TASKS = envs.task_names()
 
 
 def test_registry_is_explicit_and_unknown_names_list_the_valid_ones():
     assert {"roller_on_holder", "flower_in_vase"} <= set(TASKS)
+    # The tasks beyond the paper after the paper's two (the order decides no seed).
+    assert TASKS[2:] == ["flower_past_obstacle", "cup_pour"]
     assert list(envs.TASKS) == TASKS
     for name in TASKS:
         assert envs.get_task(name).name == name
-    with pytest.raises(envs.UnknownTaskError, match="flower_in_vase, roller_on_holder"):
+    with pytest.raises(
+        envs.UnknownTaskError, match=r"cup_pour, flower_in_vase, .*roller_on_holder"
+    ):
         envs.get_task("vase_in_flower")
 
 
@@ -40,9 +45,11 @@ def test_config_is_frozen_and_complete(task):
     assert 0 < config.object_width < scene.GRIPPER_OPEN
     assert 0 < config.left_gripper_width < scene.GRIPPER_OPEN
     r = config.ranges
-    assert np.isclose(r.target_tilt.low, np.radians(30)) and np.isclose(
-        r.target_tilt.high, np.radians(45)
-    )
+    if task in PAPER_TASKS:  # the real set-up's range; a pour needs a nearly level bowl
+        assert np.isclose(r.target_tilt.low, np.radians(30)) and np.isclose(
+            r.target_tilt.high, np.radians(45)
+        )
+    assert 0.0 <= r.target_tilt.low <= r.target_tilt.high < np.pi / 2
     assert r.target_y.low == -0.70 and r.target_y.high == -0.55
 
 

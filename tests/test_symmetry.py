@@ -66,15 +66,23 @@ def test_declared_symmetry_maps_the_geometry_onto_itself(task: str) -> None:
         (sym.container, spec.container_geoms()),
         (sym.object, spec.object_geoms()),
     ):
-        assert body.order is not None
+        if body.order is None:  # a body of revolution: any turn maps it
+            assert all(_maps_onto_itself(geoms, turn) for turn in (0.37, 1.0, 2.9))
+            continue
         assert _maps_onto_itself(geoms, 2 * math.pi / body.order)
         # and the declaration is the largest such order: half the step does not map it
         assert not _maps_onto_itself(geoms, math.pi / body.order)
 
 
+SOURCE_STEPS = {"cup_pour": math.pi / 8}
+"""The source body's step where it is not a quarter turn (the cup: 16 wall boxes on a round
+coaster)."""
+
+
 @pytest.mark.parametrize("task", envs.task_names())
 def test_the_source_body_repeats_every_quarter_turn(task: str) -> None:
-    assert source_yaw_step(envs.get_task(task).symmetry) == pytest.approx(math.pi / 2)
+    expected = SOURCE_STEPS.get(task, math.pi / 2)
+    assert source_yaw_step(envs.get_task(task).symmetry) == pytest.approx(expected)
 
 
 def test_combined_orders_and_bodies_of_revolution() -> None:

@@ -29,7 +29,7 @@ from envs.package_data import SITUATIONS_DIR
 from envs.sampling import SITUATION_SETS, sample_training_pair, set_seed
 from envs.sim import scene
 from envs.sim.success import TaskChecks
-from envs.tasks import flower_in_vase, roller_on_holder
+from envs.tasks import cup_pour, flower_in_vase, flower_past_obstacle, roller_on_holder
 
 TASKS = envs.task_names()
 
@@ -168,7 +168,8 @@ def test_the_registry_is_the_task_list() -> None:
     """The registry holds the modules of ``TASK_NAMES``, in its order: the light list that
     ``fwmg list`` and the Gymnasium ids read is the registry's."""
     assert list(registry.TASKS) == list(task_list.TASK_NAMES) == envs.task_names()
-    assert registry.task_modules(task_list.TASK_NAMES) == (roller_on_holder, flower_in_vase)
+    expected = (roller_on_holder, flower_in_vase, flower_past_obstacle, cup_pour)
+    assert registry.task_modules(task_list.TASK_NAMES) == expected
 
 
 def test_a_task_module_whose_name_is_not_its_listed_name_is_refused(

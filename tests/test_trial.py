@@ -9,6 +9,7 @@ import pytest
 from scripted_plans import find_scripted_plan
 
 import envs
+from envs.registry import get_task
 from envs.sim.trial import TrialConfig
 from fwmg.demo_file import DemoRecord
 from fwmg.frames import Frame
@@ -35,9 +36,13 @@ def test_scripted_plan_succeeds_in_train_situations(task: str, index: int) -> No
     assert outcome.success, (outcome.reason, outcome.detail)
     assert outcome.reason is None and outcome.contact is None
     events = outcome.events
-    assert events["grasp_time"] < events["lift_off_time"] < events["release_time"]
     assert outcome.tracking_error["rms_m"] < 0.01
     assert outcome.sim_time_s == pytest.approx(outcome.log.time[-1])
+    if get_task(task).checks.final is not None:  # a pour: grasped, lifted, never released
+        assert events["grasp_time"] < events["lift_off_time"]
+        assert events["release_time"] is None
+        return
+    assert events["grasp_time"] < events["lift_off_time"] < events["release_time"]
     # Retreat (0.8 s) and settling (1 s) follow the plan.
     assert outcome.sim_time_s >= outcome.plan_duration_s + 1.8 - 0.02
 

@@ -10,6 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
+
+from fwmg.frames import Frame
 
 
 @dataclass(frozen=True)
@@ -64,6 +67,8 @@ class ExpertConfig:
             both objects (the roller is a ring of 16 faces).
         ik_tolerance: Largest IK error (``envs.expert.check.check_plan``, m) of an acceptable plan.
         noise: Ranges of the variability.
+        over_height: In a task with an obstacle: height of the carry's over-point above the
+            obstacle frame's origin, along its z axis, m (plus up to ``noise.path_height``).
     """
 
     approach_distance: float = 0.08
@@ -83,3 +88,21 @@ class ExpertConfig:
     )
     ik_tolerance: float = 0.008
     noise: ExpertNoise = field(default_factory=ExpertNoise)
+    over_height: float = 0.3
+
+
+@dataclass(frozen=True)
+class PourPoses:
+    """A pouring task's poses of the TCP (world), for ``envs.expert_pour.plan_pour``: each
+    task module with a ``pour_poses(source, target, grasp, rng) -> PourPoses`` is demonstrated
+    by pouring.
+
+    Attributes:
+        carry: (3, 3) TCP orientation while carrying (the object upright).
+        pre_pour: TCP pose before and after the tilt.
+        pour: TCP pose at the pour.
+    """
+
+    carry: NDArray[np.float64]
+    pre_pour: Frame
+    pour: Frame

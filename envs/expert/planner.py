@@ -13,7 +13,8 @@ weights), so that the benchmark is not circular. The plan, in the world frame:
    point is ``clearance`` (plus a random extra) beyond the container's opening: the lift is
    ``exit_depth + clearance``, ``exit_depth`` the depth of the object's lowest point below the
    opening at rest (from the object's collision geoms, :func:`exit_depth`).
-4. **Carry** along a cubic Bezier curve that leaves along ``z_s`` and arrives along the target
+4. **Carry** (over an obstacle, in a task with one: through a point above it in frame 3,
+   upright until there, ``_carry_over``) along a cubic Bezier curve that leaves along ``z_s`` and arrives along the target
    container's axis ``z_t`` (frame 2's z) at the pre-placement pose, ``exit_depth +
    clearance`` (plus a random extra) out along ``z_t`` from the placement pose, so the object
    is clear of the target before it goes in. The orientation slerps from the grasp
@@ -44,8 +45,7 @@ path heights, and random speed and dwell times. Each ``ExpertNoise`` field gives
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -53,8 +53,9 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from envs.expert.config import ExpertConfig
+from envs.expert.path import Builder, curve, line
 from envs.registry import get_task
-from envs.sim.plan import Plan, min_jerk, quaternion_angle, slerp
+from envs.sim.plan import Plan, slerp
 from fwmg.frames import Frame
 from fwmg.quaternion import rotations_from_wxyz, wxyz_from_matrix
 
@@ -115,91 +116,6 @@ def align_rotation(a: Vec, b: Vec) -> Vec:
     return np.asarray(Rotation.from_rotvec(axis / s * np.arctan2(s, c)).as_matrix())
 
 
-def _bezier(P: Vec, u: Vec) -> Vec:
-    """Cubic Bezier curve with control points P (4, 3) at parameters u (M,) -> (M, 3)."""
-    u = u[:, None]
-    return np.asarray(
-        (1 - u) ** 3 * P[0] + 3 * (1 - u) ** 2 * u * P[1] + 3 * (1 - u) * u**2 * P[2] + u**3 * P[3]
-    )
-
-
-@dataclass
-class _Builder:
-    """Accumulates timed knots segment by segment."""
-
-    dt: float
-    time: list[float] = field(default_factory=list)
-    pos: list[Vec] = field(default_factory=list)
-    quat: list[Vec] = field(default_factory=list)
-    grip: list[float] = field(default_factory=list)
-
-    @property
-    def t(self) -> float:
-        return self.time[-1] if self.time else 0.0
-
-    def start(self, p: Vec, q: Vec, g: float) -> None:
-        self.time.append(0.0)
-        self.pos.append(p)
-        self.quat.append(q)
-        self.grip.append(g)
-
-    def move(
-        self,
-        curve: Callable[[Vec], Vec],
-        q0: Vec,
-        q1: Vec,
-        speed: float,
-        rotation_rate: float,
-        rotation_end: float = 1.0,
-    ) -> None:
-        """Min-jerk in arc length along ``curve(u)``, u in [0, 1]; slerp q0 -> q1.
-
-        The orientation completes its slerp at fraction ``rotation_end`` of the arc length.
-        """
-        u_dense = np.linspace(0.0, 1.0, 401)
-        pts = curve(u_dense)
-        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-        length = float(arc[-1])
-        angle = float(quaternion_angle(q0, q1))
-        duration = max(1.875 * length / speed, 1.875 * angle / rotation_rate, 0.2)
-        n = max(2, int(np.ceil(duration / self.dt)) + 1)
-        s = min_jerk(np.linspace(0.0, 1.0, n))[1:]
-        u = np.interp(s * length, arc, u_dense) if length > 0 else s
-        s_rot = np.clip(s / rotation_end, 0.0, 1.0)
-        quats = slerp(np.repeat(q0[None], len(s), 0), np.repeat(q1[None], len(s), 0), s_rot)
-        t0 = self.t
-        self.time.extend(t0 + np.linspace(0.0, duration, n)[1:])
-        self.pos.extend(curve(u))
-        self.quat.extend(quats)
-        self.grip.extend([self.grip[-1]] * len(s))
-
-    def dwell(self, duration: float, g: float) -> float:
-        """Hold the current pose for ``duration`` with command ``g``; return the event time."""
-        t_event = self.t + self.dt
-        for t in (t_event, self.t + duration):
-            self.time.append(t)
-            self.pos.append(self.pos[-1])
-            self.quat.append(self.quat[-1])
-            self.grip.append(g)
-        return t_event
-
-    def plan(self, time_scale: float = 1.0) -> Plan:
-        return Plan(
-            positions=np.array(self.pos),
-            orientations=np.array(self.quat),
-            gripper=np.array(self.grip),
-            time=np.array(self.time) * time_scale,
-        )
-
-
-def _line(a: Vec, b: Vec) -> Callable[[Vec], Vec]:
-    return lambda u: np.asarray(a + u[:, None] * (b - a))
-
-
-def _curve(P: Vec) -> Callable[[Vec], Vec]:
-    return lambda u: _bezier(P, u)
-
-
 def _outward_bulge(P: Vec, min_radius: float) -> Vec:
     """Offset (3,) for the inner control points of the cubic Bezier ``P`` (4, 3) that puts the
     curve's midpoint at least ``min_radius`` from the right arm's base axis (the world z axis),
@@ -224,6 +140,7 @@ def plan_expert(
     rng: np.random.Generator,
     grasp_rotation: float = 0.0,
     max_duration: float | None = None,
+    obstacle: Frame | None = None,
 ) -> ExpertPlan:
     """Plan a whole demonstration (see the module docstring).
 
@@ -239,6 +156,10 @@ def plan_expert(
         grasp_rotation: rotation (rad) of the grasp about the source axis, relative to
             ``grasp_pose`` (the objects are symmetric about it): which side the hand takes.
         max_duration: longest plan, s (a longer one is uniformly sped up); None for no limit.
+        obstacle: frame 3 of a task with an obstacle (z up, x along a bar), or None: the carry
+            then passes through the over-point ``config.over_height`` (plus a random extra)
+            up the obstacle's z axis, crossing along its y axis, with the object kept in its
+            grasp orientation until there (module docstring, step 4).
 
     Returns:
         The timed plan and its via-points.
@@ -275,10 +196,10 @@ def plan_expert(
     # Come down behind the pre-grasp pose, then in along the tool axis: the hand stays clear
     # of the object (the flower's head) on its way to the grasp.
     p_approach = p_pregrasp - config.approach_distance * rng.uniform(1.0, 1.5) * tool_z + jitter()
-    b = _Builder(config.dt)
+    b = Builder(config.dt)
     b.start(p_start, q_start, 0.0)
     b.move(
-        _curve(
+        curve(
             np.array(
                 [
                     p_start,
@@ -294,10 +215,10 @@ def plan_expert(
         rot_rate,
         rotation_end=0.9,
     )
-    b.move(_line(p_approach, p_pregrasp), q_grasp, q_grasp, speed, rot_rate)
-    b.move(_line(p_pregrasp, p_grasp), q_grasp, q_grasp, 0.5 * speed, rot_rate)
+    b.move(line(p_approach, p_pregrasp), q_grasp, q_grasp, speed, rot_rate)
+    b.move(line(p_pregrasp, p_grasp), q_grasp, q_grasp, 0.5 * speed, rot_rate)
     t_close = b.dwell(config.grasp_dwell_s * rng.uniform(*nz.dwell_scale), 1.0)
-    b.move(_line(p_grasp, p_lift), q_grasp, q_grasp, 0.6 * speed, rot_rate)
+    b.move(line(p_grasp, p_lift), q_grasp, q_grasp, 0.6 * speed, rot_rate)
     height = rng.uniform(0.0, nz.path_height) * up
     handle = config.carry_handle * rng.uniform(0.8, 1.3)
     carry = np.array(
@@ -310,13 +231,16 @@ def plan_expert(
     )
     if config.carry_min_radius is not None:
         carry[1:3] += _outward_bulge(carry, config.carry_min_radius + rng.uniform(0.0, 0.05))
-    b.move(_curve(carry), q_grasp, q_place, speed, rot_rate, rotation_end=0.85)
-    b.move(_line(p_preplace, p_place), q_place, q_place, 0.4 * speed, rot_rate)
+    if obstacle is None:
+        b.move(curve(carry), q_grasp, q_place, speed, rot_rate, rotation_end=0.85)
+    else:
+        p_over = _carry_over(b, obstacle, carry, q_grasp, q_place, config, rng, speed, rot_rate)
+    b.move(line(p_preplace, p_place), q_place, q_place, 0.4 * speed, rot_rate)
     t_open = b.dwell(config.release_dwell_s * rng.uniform(*nz.dwell_scale), 0.0)
     if config.withdraw_distance > 0:
         withdraw = config.withdraw_distance * rng.uniform(1.0, 1.3)
         p_end = p_place + withdraw * z_t
-        b.move(_line(p_place, p_end), q_place, q_place, 0.5 * speed, rot_rate)
+        b.move(line(p_place, p_end), q_place, q_place, 0.5 * speed, rot_rate)
     via = {
         "start": p_start,
         "approach": p_approach,
@@ -326,10 +250,50 @@ def plan_expert(
         "preplace": p_preplace,
         "place": p_place,
     }
+    if obstacle is not None:
+        via["over"] = p_over
     # A person in a hurry: a plan longer than max_duration is played faster.
     scale = 1.0 if max_duration is None else min(1.0, max_duration / b.t)
     events = (t_close * scale, t_open * scale)
     return ExpertPlan(b.plan(scale), via, q_grasp, q_place, events, grasp_rotation)
+
+
+OVER_TURN = 0.3
+"""Share of the carry's rotation done on the way up to the over-point of an obstacle."""
+
+
+def _carry_over(
+    b: Builder,
+    obstacle: Frame,
+    carry: Vec,
+    q_grasp: Vec,
+    q_place: Vec,
+    config: ExpertConfig,
+    rng: np.random.Generator,
+    speed: float,
+    rot_rate: float,
+) -> Vec:
+    """The carry over an obstacle: two cubic Bezier curves through the over-point, a point of
+    frame 3 (``config.over_height`` plus up to ``noise.path_height`` up its z axis), crossed
+    along its y axis (the side facing the target first). The object turns only
+    :data:`OVER_TURN` of the way from the grasp to the placement orientation up to the
+    over-point (it stays nearly upright over the obstacle), the rest after it. ``carry``
+    (4, 3): the direct carry's control points (lift, two handles, pre-placement). Returns the
+    over-point (3,)."""
+    p_lift, p_preplace = carry[0], carry[3]
+    across = obstacle.A[:, 1]
+    if across @ (p_preplace - p_lift) < 0:
+        across = -across
+    height = config.over_height + rng.uniform(0.0, config.noise.path_height)
+    offset = np.array([0.0, 0.0, height]) + rng.normal(0.0, config.noise.via_point_std, 3)
+    p_over = obstacle.b + obstacle.A @ offset  # in frame 3, jitter included
+    handle = config.carry_handle * rng.uniform(0.8, 1.3)
+    first = np.array([p_lift, carry[1], p_over - handle * across, p_over])
+    second = np.array([p_over, p_over + handle * across, carry[2], p_preplace])
+    q_over = slerp(q_grasp[None], q_place[None], np.array([OVER_TURN]))[0]
+    b.move(curve(first), q_grasp, q_over, speed, rot_rate)
+    b.move(curve(second), q_over, q_place, speed, rot_rate, rotation_end=0.85)
+    return np.asarray(p_over)
 
 
 def exit_depth(env: TaskEnv) -> float:

@@ -14,9 +14,11 @@ is then run once; its outcome is the expert's.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -32,6 +34,7 @@ from envs.expert.planner import (
     expert_config,
     plan_expert,
 )
+from envs.expert.pour import POUR_SIDES, plan_pour, pour_turns
 from envs.sampling import sample_situations
 from envs.sim.plan_check import PlanCheck
 from envs.sim.task_env import make
@@ -145,10 +148,32 @@ def run_expert(
         speed=config.speed * SECOND_ROUND_SLOWDOWN,
         rotation_rate=config.rotation_rate * SECOND_ROUND_SLOWDOWN,
     )
-    candidates = [(c, offset) for c in (config, slow) for offset in config.grasp_rotations]
+    # A pouring task (``pour_poses`` in its module) is demonstrated by pouring, each grasp
+    # side with the wrist turning one way, then the other (``envs.expert.pour.POUR_SIDES``);
+    # only if no side and speed can pour the first way, with the bowl's frame turned
+    # (``envs.expert.pour.POUR_TURNS``).
+    pour_poses = getattr(env.task.module, "pour_poses", None)
+    planner_rounds: list[list[Callable[..., ExpertPlan]]] = (
+        [[plan_expert]]
+        if pour_poses is None
+        else [
+            [
+                partial(plan_pour, geometry=pour_poses, flip=flip, bowl_turn=turn)
+                for flip in POUR_SIDES
+            ]
+            for turn in pour_turns(env.task.symmetry.container)
+        ]
+    )
+    candidates = [
+        (c, offset, planner)
+        for planners in planner_rounds
+        for c in (config, slow)
+        for offset in config.grasp_rotations
+        for planner in planners
+    ]
     checked, ok = 0, False
-    for cfg, offset in candidates:
-        candidate = plan_expert(
+    for cfg, offset, planner in candidates:
+        candidate = planner(
             env.tcp_pose(),
             env.grasp_pose(),
             frames[0],
@@ -158,6 +183,7 @@ def run_expert(
             rng,
             offset,
             max_duration=max_duration,
+            obstacle=frames[2] if len(frames) > 2 else None,
         )
         if check is None:
             result = check_plan(env, candidate, config.ik_tolerance, trial)
@@ -181,7 +207,7 @@ def run_expert(
             "style": check_style(style),
             "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "expert": {
-                "events": list(expert.events),
+                "events": [e if math.isfinite(e) else None for e in expert.events],
                 "via_points": {k: v.tolist() for k, v in expert.via_points.items()},
                 "grasp_rotation": expert.grasp_rotation,
             },

@@ -24,8 +24,8 @@ CONTACT_FORCE_MIN = 0.01
 """Normal force (N) from which a contact within the margin counts as touching."""
 
 # Geom categories of the contact table.
-OTHER, ROBOT, FINGER_L, FINGER_R, OBJECT, SOURCE, TARGET, LEFT_ARM = range(8)
-N_CATEGORIES = 8
+OTHER, ROBOT, FINGER_L, FINGER_R, OBJECT, SOURCE, TARGET, LEFT_ARM, OBSTACLE = range(9)
+N_CATEGORIES = 9
 CATEGORY_NAMES = (
     "other",
     "robot",
@@ -35,10 +35,13 @@ CATEGORY_NAMES = (
     "source",
     "target",
     "left arm",
+    "obstacle",
 )
 
 # Contact kinds (values of the pair table).
-IGNORE, GRIP, ROBOT_SOURCE, ROBOT_TARGET, OBJECT_SOURCE, OBJECT_TARGET, SELF = range(7)
+IGNORE, GRIP, ROBOT_SOURCE, ROBOT_TARGET, OBJECT_SOURCE, OBJECT_TARGET, SELF, OBSTACLE_HIT = range(
+    8
+)
 
 KIND_REASONS = {
     ROBOT_SOURCE: "collision_source",
@@ -46,6 +49,7 @@ KIND_REASONS = {
     ROBOT_TARGET: "collision_target",
     OBJECT_TARGET: "collision_target",
     SELF: "self_collision",
+    OBSTACLE_HIT: "collision_obstacle",
 }
 """The failure reason of each offending contact kind."""
 
@@ -60,7 +64,8 @@ class ContactEvent:
         time: Simulation time, s.
         normal_force: Normal force from ``mj_contactForce``, N.
         position: (3,) contact point, world frame.
-        reason: ``collision_source``, ``collision_target`` or ``self_collision``.
+        reason: ``collision_source``, ``collision_target``, ``self_collision`` or
+            ``collision_obstacle``.
     """
 
     geom1: str
@@ -96,6 +101,7 @@ def geom_categories(model: mujoco.MjModel, ids: SceneIds) -> NDArray[np.intp]:
     cat[ids.object_geoms] = OBJECT
     cat[ids.source_geoms] = SOURCE
     cat[ids.target_geoms] = TARGET
+    cat[ids.obstacle_geoms] = OBSTACLE
     return cat
 
 
@@ -119,6 +125,8 @@ def pair_table(after_lift_off: bool, after_release: bool) -> NDArray[np.intp]:
     put(OBJECT, LEFT_ARM, ROBOT_TARGET)
     for a, b in ((ROBOT, ROBOT), (ROBOT, FINGER_L), (ROBOT, FINGER_R), (LEFT_ARM, LEFT_ARM)):
         put(a, b, SELF)
+    for moving in (ROBOT, FINGER_L, FINGER_R, OBJECT, TARGET, LEFT_ARM):
+        put(moving, OBSTACLE, OBSTACLE_HIT)
     if after_lift_off:
         put(OBJECT, SOURCE, OBJECT_SOURCE)
     if not after_release:

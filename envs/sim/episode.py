@@ -103,6 +103,9 @@ class Episode:
         self.motion = env.situation.motion
         self.categories = geom_categories(m, ids)
         self.checks = get_task(task).checks
+        # A task's own watch during the trial (e.g. a pour's spill), or None.
+        monitor = self.checks.monitor
+        self.task_monitor = None if monitor is None else monitor(m, d, ids, self.task_config)
 
         # Per tick only raw copies are logged (cheap); logs are derived from them.
         n = capacity + 1
@@ -136,6 +139,9 @@ class Episode:
         self.prev_cmd = -1.0
         self.ended = False
         self.slow_squared = 0.99 * config.max_joint_speed**2
+        # The speed check covers the arms and the object; loose bodies (a pour's balls, added
+        # after the object) roll faster than any joint turns.
+        self.n_checked_dofs = ids.object_dof + 6
         # Views into the data (its buffers never move): fewer binding calls per tick.
         tcp = ids.right.tcp_site
         self._site_pos, self._site_mat = d.site_xpos[tcp], d.site_xmat[tcp]
@@ -234,6 +240,10 @@ class Episode:
         self._log(gripper, *(pose if pose is not None else (None, None)))
         self.ticks = k + 1
         self._gripper(t, gripper)
+        if self.task_monitor is not None and self.reason is None:
+            watched = self.task_monitor(t)
+            if watched is not None:
+                self.reason, self.detail = watched, f"{watched} at t = {t:.3f} s"
         if self.reason is not None and cfg.stop_on_failure:
             self.ended = True
             return False
@@ -325,7 +335,7 @@ class Episode:
         # Instability: MuJoCo resets the data on a bad acceleration (time jumps back), or the
         # state is not finite / too fast (a NaN fails the comparisons). |qvel|^2 well below the
         # squared limit bounds every joint speed: the max is then not needed.
-        qvel = d.qvel
+        qvel = d.qvel[: self.n_checked_dofs]
         if not d.time > t or (
             not float(qvel @ qvel) < self.slow_squared
             and not float(np.abs(qvel).max()) <= cfg.max_joint_speed

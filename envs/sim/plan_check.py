@@ -4,8 +4,8 @@
 the trial's retreat when its ``TrialConfig`` has one) through the trial's own differential IK
 (``envs.sim.episode.Episode``'s, open loop on ``q_d``), with no physics, and tests the clearance of
 the desired configurations along the whole schedule, the withdrawal or retreat included:
-the right arm against its own links, the left arm, the source and the target, and the carried
-object against the left arm. Its IK tolerance (:data:`PLAN_IK_TOLERANCE`) is the trial's own
+the right arm against its own links, the left arm, the source, the target and the obstacle (in
+a task with one), and the carried object against the left arm and the obstacle. Its IK tolerance (:data:`PLAN_IK_TOLERANCE`) is the trial's own
 reach rule. ``envs.expert.run`` uses it to choose a grasp side, the plan
 rules (``experiments.plan_rules``) to choose among a method's candidate plans.
 """
@@ -70,6 +70,22 @@ CLEARANCE_MARGIN = 0.004
 CHECK_EVERY = 5
 """Control ticks between two collision checks of :func:`check_plan`."""
 
+CLOSE_LINKS = 2
+"""Links at most this many joints apart along the arm (the wrist's, which a margin would flag
+at rest) count as touching only on overlap in :func:`check_plan`'s self-clearance rule."""
+
+
+def _link_depths(model: mujoco.MjModel, geoms: NDArray[np.intp]) -> dict[int, int]:
+    """{geom: depth of its body in the kinematic tree} for ``geoms`` (one serial arm, so the
+    depth difference of two links is the number of joints between them)."""
+    depths = {}
+    for g in geoms.tolist():
+        body, depth = int(model.geom_bodyid[g]), 0
+        while body:
+            body, depth = int(model.body_parentid[body]), depth + 1
+        depths[int(g)] = depth
+    return depths
+
 
 def gripper_events(plan: Plan, trial: TrialConfig) -> tuple[float, float] | None:
     """Times (s) of the timed plan's first close command and of the first open command after
@@ -115,12 +131,17 @@ def check_plan(
             which it is carried; None: the commanded pose at the plan's close command
             (:func:`commanded_grasp`).
 
+    The right arm's own links: overlap counts; so does coming within ``CLEARANCE_MARGIN`` for
+    links more than :data:`CLOSE_LINKS` joints apart, in a task whose spec asks for it
+    (``envs.registry.TaskSpec.self_clearance``: the IK may pin a joint at its limit with the
+    links just touching, and the arm, lagging the IK, then hits itself).
+
     IK: the trial's own differential IK, from the arm's current configuration. Collisions:
     every ``CHECK_EVERY`` ticks, the scene at ``q_d`` with the object carried rigidly between
     the close and the open command, on a copy of the model whose robot and object geoms have
-    a margin of ``CLEARANCE_MARGIN``: the right arm against the source, the target and the
-    left arm, the object against the left arm, and the right arm against itself (overlap
-    only). (The object against the containers is left to the plan's geometry: it is inside
+    a margin of ``CLEARANCE_MARGIN``: the right arm against the source, the target, the left
+    arm and the obstacle (in a task with one), the object against the left arm and the
+    obstacle, and the right arm against itself (overlap only). (The object against the containers is left to the plan's geometry: it is inside
     them on purpose.) The check stops at the first IK error above ``ik_tolerance`` or the
     first near-collision (or, with ``ik_tolerance`` None, where the trial would report
     ``ik_failed``). ``ik_error`` is the largest ``position + ORIENTATION_WEIGHT * angle`` seen.
@@ -147,9 +168,13 @@ def check_plan(
     mujoco.mj_forward(model, data)
     tcp_site = ids.right.tcp_site
     robot = set(ids.right.arm_geoms.tolist())
+    depth = _link_depths(model, ids.right.arm_geoms) if env.task.self_clearance else None
     obj = set(ids.object_geoms.tolist())
     others = set(ids.source_geoms.tolist()) | set(ids.target_geoms.tolist())
     left = set(ids.left.arm_geoms.tolist()) - others  # the target hangs in the left hand
+    obstacle = set(ids.obstacle_geoms.tolist())
+    others |= obstacle
+    left |= obstacle  # the object must keep clear of the obstacle too
     a = ids.object_qpos
     rest = Frame.from_pose(data.qpos[a : a + 3], data.qpos[a + 3 : a + 7])
     # The object in the TCP frame at the grasp (it is carried rigidly from there).
@@ -180,8 +205,11 @@ def check_plan(
         mujoco.mj_forward(model, data)
         for c in data.contact[: data.ncon]:
             g1, g2 = int(c.geom[0]), int(c.geom[1])
-            # Own links: only a real overlap (the margin would flag the wrist's close links).
-            own = g1 in robot and g2 in robot and c.dist < 0
+            # Own links: a real overlap (the margin would flag the wrist's close links), or
+            # the margin between links further apart where the task asks for it.
+            own = g1 in robot and g2 in robot
+            if own and c.dist >= 0:
+                own = depth is not None and abs(depth[g1] - depth[g2]) > CLOSE_LINKS
             for x, y in ((g1, g2), (g2, g1)):
                 if own or (x in robot and (y in others or y in left)) or (x in obj and y in left):
                     where = (

@@ -37,6 +37,8 @@ are kept):
   left arm at any time; or the object touches the target container before release, except when
   it is inside the target, which is its resting contact during placement (the task's
   ``target_contact_allowed``). After release every object-target contact is resting contact.
+* ``collision_obstacle``: in a task with an obstacle, the robot, the object, the target or the
+  left arm touches it at any time.
 * ``self_collision``: two links of one arm touch (right or left arm; links joined directly by a
   joint never collide, see ``assets/panda/panda.xml``), as on the real robot, whose links would
   hit each other.
@@ -89,6 +91,9 @@ FAILURE_REASONS = (
     "dropped",
     "unstable_sim",
     "timeout",
+    "collision_obstacle",
+    "spilled",
+    "not_poured",
 )
 """The closed set of failure reasons of a trial."""
 
@@ -178,6 +183,13 @@ class TaskChecks:
         placed: (model, data, ids, config) -> the object is placed in/on the target.
         in_target: (model, data, ids, config) -> the object has entered the target's opening
             (the placement stage has begun); None: the stage is not told apart.
+        final: For a task whose object is not released (a pour): (model, data, ids, history,
+            config, categories) -> the :class:`Verdict` at the final check, taken by
+            :func:`judge` after the common terms (collision, grasp, lift-off, loss) instead of
+            release and placement; None for a pick-and-place task.
+        monitor: For a task with a condition to watch during the trial: (model, data, ids,
+            config) -> a per-episode callable ``(t) -> failure reason or None``, called by the
+            trial at every control tick (e.g. a spill); None for none.
     """
 
     out_of_source: Callable[..., bool]
@@ -185,6 +197,8 @@ class TaskChecks:
     placed: Callable[..., bool]
     in_target: Callable[..., bool] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    final: Callable[..., Verdict] | None = None
+    monitor: Callable[..., Callable[[float], str | None]] | None = None
 
 
 def offending_contact(
@@ -235,9 +249,11 @@ def judge(
         return Verdict(False, "grasp_failed")
     if history.lost_time is not None:
         return Verdict(False, "dropped")
+    cats = geom_categories(model, ids) if categories is None else categories
+    if checks.final is not None:
+        return checks.final(model, data, ids, history, config, cats)
     if history.release_time is None:
         return Verdict(False, "not_placed")
-    cats = geom_categories(model, ids) if categories is None else categories
     speed = float(np.linalg.norm(data.qvel[ids.object_dof : ids.object_dof + 3]))
     placed = (
         checks.placed(model, data, ids, config)

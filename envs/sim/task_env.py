@@ -5,7 +5,11 @@ Bodies added to the bimanual scene: ``source`` (static, on the right table, fram
 ``target_frame``) and ``object`` (free joint ``object/joint``). Geom names are prefixed
 ``source/``, ``target/`` and ``object/``. The model's keyframe ``initial`` holds the reset state:
 right arm at :data:`envs.sim.scene.HOME_Q` with the gripper open, left arm at ``situation.left_q``
-with the fingers on the target container, the object at rest in the source.
+with the fingers on the target container, the object at rest in the source. A task whose target
+differs from its source gives ``target_geoms``; one with loose bodies (the balls of a pour) adds
+them with ``add_loose_bodies``. A task with an
+obstacle (``obstacle_geoms`` in its module, the pose in ``situation.obstacle``) adds the static
+body ``obstacle`` (frame-3 site ``obstacle_frame``, geoms prefixed ``obstacle/``).
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ from envs.sim.geoms import add_geoms
 from envs.sim.poses import frame_from, grasp_approach_yaw, minimal_rotation
 from envs.sim.task_config import AnyTaskConfig
 from envs.situation import Situation
-from envs.validation import check_left_q, check_ranges, situation_frames
+from envs.validation import check_left_q, check_ranges, obstacle_frame, situation_frames
 from fwmg.frames import Frame
 
 TCP_IN_HAND = frame_from(np.eye(3), [0.0, 0.0, 0.1034])
@@ -116,10 +120,13 @@ class SceneIds:
     target_body: int
     target_geoms: NDArray[np.int64]
     target_site: int
+    obstacle_geoms: NDArray[np.int64]  # empty without an obstacle
+    obstacle_site: int  # -1 without an obstacle
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> SceneIds:
         joint = model.joint("object/joint")
+        has_obstacle = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "obstacle") >= 0
         return cls(
             right=ArmIds.of(model, "right/"),
             left=ArmIds.of(model, "left/"),
@@ -133,6 +140,10 @@ class SceneIds:
             target_body=int(model.body("target").id),
             target_geoms=_body_geoms(model, ("target",)),
             target_site=int(model.site("target_frame").id),
+            obstacle_geoms=_body_geoms(model, ("obstacle",))
+            if has_obstacle
+            else np.zeros(0, dtype=np.int64),
+            obstacle_site=int(model.site("obstacle_frame").id) if has_obstacle else -1,
         )
 
 
@@ -147,6 +158,13 @@ def build_spec(
     config = config or task.config
     spec = scene.build_scene_spec(config.physics_dt)
     frame1, frame2 = situation_frames(task, situation)
+    obstacle_pose = obstacle_frame(situation)
+    if obstacle_pose is not None:
+        obstacle = spec.worldbody.add_body(
+            name="obstacle", pos=obstacle_pose.b.tolist(), quat=obstacle_pose.quat_wxyz
+        )
+        add_geoms(obstacle, "obstacle/", task.module.obstacle_geoms(config))
+        _add_frame_site(obstacle, "obstacle_frame")
 
     source = spec.worldbody.add_body(name="source", pos=frame1.b.tolist(), quat=frame1.quat_wxyz)
     add_geoms(source, "source/", task.container_geoms(config))
@@ -157,7 +175,8 @@ def build_spec(
     target = spec.body("left/hand").add_body(
         name="target", pos=container_in_hand.b.tolist(), quat=container_in_hand.quat_wxyz
     )
-    add_geoms(target, "target/", task.container_geoms(config))
+    target_geoms = getattr(task.module, "target_geoms", None)  # a target unlike the source
+    add_geoms(target, "target/", (target_geoms or task.container_geoms)(config))
     _add_frame_site(target, "target_frame")
     for finger in ("left/left_finger", "left/right_finger"):
         spec.add_exclude(bodyname1=finger, bodyname2="target")
@@ -166,6 +185,9 @@ def build_spec(
     obj = spec.worldbody.add_body(name="object", pos=rest.b.tolist(), quat=rest.quat_wxyz)
     obj.add_freejoint(name="object/joint")
     add_geoms(obj, "object/", task.object_geoms(config))
+    add_loose = getattr(task.module, "add_loose_bodies", None)
+    if add_loose is not None:  # e.g. the balls in a cup, at rest in the object at ``rest``
+        add_loose(spec.worldbody, config, rest)
 
     target_cam_pos = frame2.b + np.array([0.55, 0.45, 0.35])
     spec.worldbody.add_camera(
@@ -207,7 +229,7 @@ class TaskEnv:
         ids: Cached joint, actuator, site and geom ids (:class:`SceneIds`).
         frames: [frame 1 (source), frame 2 (target)] as ``fwmg.Frame``: the container sites at
             reset (frame 2 differs from the situation's nominal numbers by the left IK's
-            residual, well under 1 mm).
+            residual, well under 1 mm); then frame 3, the obstacle, in a task with one.
     """
 
     def __init__(
@@ -272,11 +294,12 @@ class TaskEnv:
         return pos, quat
 
     def current_frames(self) -> list[Frame]:
-        """[frame 1, frame 2] from the container sites in the current ``data``."""
-        return [
-            Frame(self.data.site_xmat[s].reshape(3, 3), self.data.site_xpos[s])
-            for s in (self.ids.source_site, self.ids.target_site)
-        ]
+        """[frame 1, frame 2] from the container sites in the current ``data`` (and frame 3
+        from the obstacle's site in a task with an obstacle)."""
+        sites = [self.ids.source_site, self.ids.target_site]
+        if self.ids.obstacle_site >= 0:
+            sites.append(self.ids.obstacle_site)
+        return [Frame(self.data.site_xmat[s].reshape(3, 3), self.data.site_xpos[s]) for s in sites]
 
     def gripper_width(self) -> float:
         """Opening between the right pads (sum of the two finger positions), m."""
@@ -294,7 +317,7 @@ class TaskEnv:
         the axis the object is tilted about on its way to the target, from outside
         (``envs.sim.poses.grasp_approach_yaw``, in steps of the task's ``GRASP_YAW_STEP``).
         """
-        source, target = self.frames
+        source, target = self.frames[:2]
         rest = source.compose(self.task.object_in_container(self.config))
         centre = rest.compose(self.task.grasp_in_object(0.0, self.config)).b
         yaw = grasp_approach_yaw(source, target, centre, self.task.grasp_yaw_step)
@@ -306,9 +329,15 @@ class TaskEnv:
         The grasp pose moved by the smallest rotation that turns the source axis onto the target
         axis (both containers are symmetric about their axis), so that the object rests in the
         target as it rested in the source: ``p = b_2 + R (p_grasp - b_1)``, ``A = R A_grasp``.
+        A task whose object is not placed (a pour) gives its own, ``place_frame(config,
+        frames, grasp)`` in its module (e.g. the pouring pose).
         """
-        source, target = self.frames
+        source, target = self.frames[:2]
         grasp = self.grasp_frame()
+        own = getattr(self.task.module, "place_frame", None)
+        if own is not None:
+            placed: Frame = own(self.config, self.frames, grasp)
+            return placed
         R = minimal_rotation(source.A[:, 2], target.A[:, 2])
         return Frame(R @ grasp.A, target.b + R @ (grasp.b - source.b))
 

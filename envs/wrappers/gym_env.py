@@ -17,10 +17,12 @@ impedance law and monitoring, so an episode fails for the same reasons a trial d
 * **Observation** (``Dict``): ``robot_q`` (7,), ``robot_qd`` (7,), ``tcp_pos`` (3,),
   ``tcp_quat`` (4,) wxyz, ``gripper_width`` (1,), ``object_pos`` (3,), ``object_quat`` (4,),
   ``frame1_pos`` / ``frame1_quat`` (source container) and ``frame2_pos`` / ``frame2_quat``
-  (target container), all world frame, float64; plus ``image_<camera>`` (H, W, 3) uint8 for each
+  (target container), all world frame, float64; ``frame3_pos`` / ``frame3_quat`` (the obstacle)
+  in a task with one; plus ``image_<camera>`` (H, W, 3) uint8 for each
   of ``obs_cameras`` at ``image_size`` (H, W).
 * **Reward** 1.0 on the step that succeeds, else 0.0. **terminated** on success (the
-  predicate ``envs.sim.success.judge`` holds at least ``TrialConfig.settle_s`` after the release) or
+  predicate ``envs.sim.success.judge`` holds at least ``TrialConfig.settle_s`` after the release,
+  or in a task that keeps its object, a pour, after the task's ``placed`` first holds) or
   on a failure reason (``envs.sim.success.FAILURE_REASONS``: IK failure, grasp failed, collisions,
   self-collision, dropped, unstable simulation); **truncated** at the task's horizon (30 s),
   with ``info["reason"] = "timeout"``. ``info`` holds ``reason``, ``detail``, ``success``,
@@ -167,6 +169,9 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             "frame2_pos": _box((3,)),
             "frame2_quat": _box((4,), -1.0, 1.0),
         }
+        if len(probe.frames) > 2:  # a task with an obstacle: frame 3
+            obs["frame3_pos"] = _box((3,))
+            obs["frame3_quat"] = _box((4,), -1.0, 1.0)
         h, w = self.image_size
         for cam in self.obs_cameras:
             obs[f"image_{cam}"] = spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
@@ -176,6 +181,7 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         self.situation: Situation | None = None
         self.episode: Episode | None = None
         self._done = False
+        self._placed_at: float | None = None
 
     @property
     def spec(self) -> EnvSpec | None:
@@ -228,6 +234,7 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
         self._pose = (pos, quat)
         self._joints = self.episode.q_right.copy()
         self._done = False
+        self._placed_at = None
         return self._observation(), self._info(success=False)
 
     def step(
@@ -264,9 +271,9 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             self._joints = q1
         success = False
         terminated = ep.ended
-        history = ep.history
-        if not terminated and history.release_time is not None:
-            if ep.ticks * ep.dt - history.release_time >= self.trial_config.settle_s:
+        done_at = None if terminated else self._done_at(ep)
+        if done_at is not None:
+            if ep.ticks * ep.dt - done_at >= self.trial_config.settle_s:
                 mujoco.mj_forward(ep.model, ep.data)
                 success = ep.judge().success
                 terminated = success
@@ -282,6 +289,17 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             truncated,
             self._info(success),
         )
+
+    def _done_at(self, ep: Episode) -> float | None:
+        """When the task's work was done (s), or None: the release; in a task that keeps its
+        object (a pour, ``TaskChecks.final``), the end of the first step at which the task's
+        ``placed`` holds (the trial judges such a task at the plan's end, which a policy has
+        not)."""
+        if ep.checks.final is None:
+            return ep.history.release_time
+        if self._placed_at is None and ep.checks.placed(ep.model, ep.data, ep.ids, ep.task_config):
+            self._placed_at = ep.ticks * ep.dt
+        return self._placed_at
 
     # -- observation, info, rendering ----------------------------------------------------------
 
@@ -306,6 +324,9 @@ class TaskGymEnv(gymnasium.Env[dict[str, NDArray[Any]], NDArray[np.float64]]):
             "frame2_pos": frames[1].b.copy(),
             "frame2_quat": np.asarray(frames[1].quat_wxyz, dtype=np.float64),
         }
+        if len(frames) > 2:
+            obs["frame3_pos"] = np.clip(frames[2].b, -POSITION_BOUND, POSITION_BOUND)
+            obs["frame3_quat"] = np.asarray(frames[2].quat_wxyz, dtype=np.float64)
         obs["robot_q"] = np.clip(obs["robot_q"], self.joint_low, self.joint_high)
         obs["robot_qd"] = np.clip(obs["robot_qd"], -self.qd_bound, self.qd_bound)
         for key in ("tcp_pos", "object_pos", "frame1_pos", "frame2_pos"):

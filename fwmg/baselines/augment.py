@@ -78,7 +78,7 @@ class AugmentedTPGMM:
             demos in :meth:`fit`.
         model: the (unfitted) method fitted on the union; default :class:`fwmg.TPGMM` with
             the parameters below.
-        n_components, reg, tol, max_iter, reproduction, orientation, tuning: passed to
+        n_components, reg, tol, max_iter, reproduction, orientation, tuning, n_frames: passed to
             :class:`fwmg.TPGMM` when ``model`` is None. With ``"auto"`` TP-GMM chooses them
             on its own training set, the demos plus the generated ones (all made from the
             demos), by cross-validation (``selection``).
@@ -104,6 +104,7 @@ class AugmentedTPGMM:
         orientation: Literal["slerp"] | None = "slerp",
         seed: int = 0,
         tuning: TPGMMTuning = DEFAULT_TUNING,
+        n_frames: int = 2,
     ) -> None:
         if int(n_total) < 1:
             raise FitError(f"n_total must be >= 1, got {n_total}.")
@@ -123,6 +124,7 @@ class AugmentedTPGMM:
                 orientation=orientation,
                 seed=seed,
                 tuning=tuning,
+                n_frames=n_frames,
             )
         )
         self.synthetic_demos: list[Demonstration] = []

@@ -1,0 +1,154 @@
+"""What pouring tasks share: the cup's orientations on the way to a bowl and at the pour, both
+set in the bowl's frame, and the test of which points lie in a cylinder (a ball in a cup or a
+bowl). Frames as ``envs.tasks.common``'s; a cup frame has its origin at the centre of the cup's
+bottom face and z up its axis, a bowl frame its origin at the centre of the rim and z up its
+axis (its x axis horizontal, ``envs.tasks.common.target_frame``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from envs.expert.config import PourPoses
+from envs.sim.geoms import GeomDef
+from envs.sim.poses import rot_z
+from envs.tasks.common import ring_of_boxes
+from fwmg.frames import Frame
+
+
+def axis_rotation(axis: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
+    """(3, 3) rotation by ``angle`` (rad) about ``axis`` (3,) (Rodrigues)."""
+    k = axis / np.linalg.norm(axis)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.asarray(np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K)
+
+
+def upright_cup(
+    bowl: Frame, cup: Frame, tcp_in_cup: Frame, flip: bool = False
+) -> NDArray[np.float64]:
+    """(3, 3) the cup's orientation carried to the bowl: ``cup`` (upright) turned about the
+    vertical so that the tool's approach axis (z) lies along the bowl's x axis (either sign:
+    the nearer turn, or with ``flip`` the farther): the pour is then a turn about the approach
+    axis, the wrist's last joint, one way or, flipped, the other (room before its limit)."""
+    z_tool = (cup.A @ tcp_in_cup.A)[:, 2]
+    x_bowl = bowl.A[:, 0]
+    turns = sorted(
+        (
+            math.atan2(np.cross(z_tool, target)[2], float(z_tool[:2] @ target[:2]))
+            for target in (x_bowl, -x_bowl)
+        ),
+        key=abs,
+    )
+    return np.asarray(rot_z(turns[int(flip)]) @ cup.A)
+
+
+def pour_cup_pose(
+    bowl: Frame,
+    upright: NDArray[np.float64],
+    angle: float,
+    mouth_in_bowl: NDArray[np.float64],
+    cup_height: float,
+) -> Frame:
+    """The cup's pose (world) at the pour: ``upright`` (3, 3) turned about the bowl's x axis
+    until the cup's axis makes ``angle`` (rad) with the bowl's, mouth towards the bowl's -y,
+    the centre of the mouth (``cup_height`` up the cup's axis) at ``mouth_in_bowl`` (3,)."""
+    local = bowl.A.T @ upright[:, 2]
+    now = math.atan2(-local[1], local[2])  # the axis's angle from the bowl's z towards -y
+    A = axis_rotation(bowl.A[:, 0], angle - now) @ upright
+    mouth = bowl.to_world(np.asarray(mouth_in_bowl)[None])[0]
+    return Frame(A, mouth - cup_height * A[:, 2])
+
+
+def pouring_poses(
+    bowl: Frame,
+    cup: Frame,
+    grasp: Frame,
+    angle: float,
+    mouth_in_bowl: NDArray[np.float64],
+    prepour_in_bowl: NDArray[np.float64],
+    cup_height: float,
+    flip: bool = False,
+) -> PourPoses:
+    """The TCP's pouring poses (world) for a cup at ``cup`` grasped at ``grasp``: carried
+    upright (:func:`upright_cup`, ``flip`` as there), poured (:func:`pour_cup_pose` at
+    ``angle``), and before and after the tilt ``prepour_in_bowl`` (bowl frame) off the pour,
+    upright."""
+    tcp_in_cup = grasp.relative_to(cup)
+    upright = upright_cup(bowl, cup, tcp_in_cup, flip)
+    pour = pour_cup_pose(bowl, upright, angle, mouth_in_bowl, cup_height).compose(tcp_in_cup)
+    carry = upright @ tcp_in_cup.A
+    return PourPoses(
+        carry=carry, pre_pour=Frame(carry, pour.b + bowl.A @ prepour_in_bowl), pour=pour
+    )
+
+
+def in_cylinder(
+    frame: tuple[NDArray[np.float64], NDArray[np.float64]],
+    points: NDArray[np.float64],
+    radius: float,
+    z_low: float,
+    z_high: float,
+) -> NDArray[np.bool_]:
+    """(n,) whether each point (world, (n, 3)) lies in the cylinder about the z axis of
+    ``frame`` (origin (3,), rotation (3, 3)) of ``radius`` between heights ``z_low`` and
+    ``z_high`` (m)."""
+    b, A = frame
+    local = (points - b) @ A
+    r = np.hypot(local[:, 0], local[:, 1])
+    return np.asarray((r < radius) & (local[:, 2] > z_low) & (local[:, 2] < z_high))
+
+
+def vessel_geoms(
+    inner_radius: float,
+    wall: float,
+    z_base: float,
+    z_rim: float,
+    bottom: float,
+    segments: int,
+    rgba: tuple[float, float, float, float],
+    mass: float,
+    wall_share: float = 0.8,
+) -> list[GeomDef]:
+    """An open vessel about the z axis (m, kg): a wall of ``segments`` boxes from ``z_base`` up
+    to the rim at ``z_rim``, and a bottom disc ``bottom`` thick inside it at its base (its
+    floor at ``z_base + bottom``); ``wall_share`` of ``mass`` in the wall."""
+    geoms = ring_of_boxes(
+        "wall",
+        inner_radius,
+        inner_radius + wall,
+        z_base,
+        z_rim,
+        segments,
+        rgba,
+        mass * wall_share,
+    )
+    geoms.append(
+        GeomDef(
+            name="bottom",
+            type="cylinder",
+            size=(inner_radius + 0.001, bottom / 2),
+            pos=(0.0, 0.0, z_base + bottom / 2),
+            rgba=rgba,
+            mass=mass * (1.0 - wall_share),
+        )
+    )
+    return geoms
+
+
+def ball_layers(n: int, radius: float, floor: float) -> NDArray[np.float64]:
+    """(n, 3) centres of ``n`` balls of ``radius`` stacked on a floor at height ``floor`` about
+    the z axis: layers of a centre ball and a ring of six, 0.5 mm apart (m)."""
+    ring = 2 * radius + 0.0005
+    layer = [(0.0, 0.0)] + [
+        (ring * math.cos(k * math.pi / 3), ring * math.sin(k * math.pi / 3)) for k in range(6)
+    ]
+    layers = -(-n // len(layer))
+    centres = [
+        (x, y, floor + radius + 0.0005 + k * (2 * radius + 0.001))
+        for k in range(layers)
+        for x, y in layer
+    ]
+    return np.array(centres[:n])

@@ -1,0 +1,265 @@
+"""cup_pour: the scene and its balls, the pour set in the bowl's frame, the expert's upright
+carry, and each way to fail: a spill before the pour, balls poured outside the bowl, a dropped
+cup, the cup touching the bowl."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from test_scenes import _rollout
+
+import envs
+from envs.expert.planner import exit_depth, expert_config
+from envs.expert.pour import plan_pour
+from envs.sim.contacts import alarm_matrix, geom_categories, pair_table
+from envs.sim.poses import rot_z
+from envs.sim.success import ContactHistory, offending_contact
+from envs.tasks import cup_pour as module
+from fwmg import Frame
+
+TASK = module.NAME
+
+
+def _env() -> envs.TaskEnv:
+    return envs.make(TASK, envs.situation_set(TASK, "train")[0])
+
+
+def _ball_qpos(env: envs.TaskEnv, i: int) -> int:
+    return int(env.model.joint(f"ball{i}/joint").qposadr[0])
+
+
+def _put_balls(env: envs.TaskEnv, points: np.ndarray) -> None:
+    """Balls 0.. len(points)-1 to the world points (n, 3), at rest; kinematics current."""
+    for i, p in enumerate(points):
+        a = _ball_qpos(env, i)
+        env.data.qpos[a : a + 3] = p
+    env.data.qvel[:] = 0.0
+    mujoco.mj_forward(env.model, env.data)
+
+
+def _beside_the_coaster(env: envs.TaskEnv, n: int) -> np.ndarray:
+    source = env.frames[0]
+    return np.array([source.b + np.array([0.12, 0.03 * k - 0.2, 0.01]) for k in range(n)])
+
+
+def _in_the_bowl(env: envs.TaskEnv, n: int) -> np.ndarray:
+    bowl = env.frames[1]
+    r, ring = env.config.ball_radius, 0.02
+    local = [
+        (ring * math.cos(k), ring * math.sin(k), -env.config.bowl_depth + r + 0.015 * (k // 6))
+        for k in range(n)
+    ]
+    return bowl.to_world(np.array(local))
+
+
+def test_seed_word_is_a_hash_of_the_name() -> None:
+    word = int.from_bytes(hashlib.sha256(TASK.encode()).digest()[:4], "big")
+    assert module.SITUATION_SEED == word
+
+
+def test_balls_rest_in_the_cup_and_the_scene_steps_without_warnings() -> None:
+    env = _env()
+    m, d, ids, config = env.model, env.data, env.ids, env.config
+    balls = module._ball_bodies(m)
+    assert len(balls) == module.N_BALLS and 15 <= module.N_BALLS <= 30
+    watch = module.spill_monitor(m, d, ids, config)
+    qpos = _rollout(env, 0.5)
+    assert np.all(np.isfinite(qpos))
+    assert [w.number for w in d.warning] == [0] * len(d.warning)
+    assert module.balls_in_cup(config, d, ids, d.xpos[balls]).all()
+    assert not module.balls_in_bowl(config, d, ids, d.xpos[balls]).any()
+    assert watch(0.5) is None
+    # No ball sinks into the cup's bottom or wall (no tunnelling at rest).
+    local = Frame(d.xmat[ids.object_body].reshape(3, 3), d.xpos[ids.object_body]).to_local(
+        d.xpos[balls]
+    )
+    assert local[:, 2].min() > config.cup_bottom + config.ball_radius - 1e-3
+    assert np.hypot(local[:, 0], local[:, 1]).max() < config.cup_inner_radius - 0.006
+
+
+def test_a_ball_outside_cup_and_bowl_before_the_pour_is_a_spill() -> None:
+    env = _env()
+    watch = module.spill_monitor(env.model, env.data, env.ids, env.config)
+    assert watch(0.0) is None
+    _put_balls(env, _beside_the_coaster(env, 1))
+    assert watch(0.01) == "spilled"
+
+
+def _cup_at_the_pour(env: envs.TaskEnv) -> None:
+    source, bowl = env.frames
+    cup = source.compose(module.object_in_container(env.config))
+    grasp = env.grasp_frame()
+    pour = module.pour_cup(bowl, module.upright_cup(bowl, cup, grasp.relative_to(cup)), env.config)
+    a = env.ids.object_qpos
+    env.data.qpos[a : a + 3] = pour.b
+    env.data.qpos[a + 3 : a + 7] = pour.quat_wxyz
+    mujoco.mj_forward(env.model, env.data)
+
+
+def test_once_the_pour_has_started_balls_in_the_air_are_no_spill() -> None:
+    env = _env()
+    watch = module.spill_monitor(env.model, env.data, env.ids, env.config)
+    _cup_at_the_pour(env)
+    assert module.pour_started(env.config, env.data, env.ids)
+    assert watch(0.0) is None
+    _put_balls(env, _beside_the_coaster(env, 3))
+    assert watch(0.01) is None
+
+
+def test_the_final_check_needs_80_percent_in_the_bowl_and_the_cup_held(monkeypatch) -> None:
+    env = _env()
+    m, d, ids, config = env.model, env.data, env.ids, env.config
+    categories = geom_categories(m, ids)
+    history = ContactHistory()
+    n = module.N_BALLS
+    need = math.ceil(module.MIN_POURED * n)
+    # Not held (the right hand is open at home): the cup was dropped.
+    assert module.final_verdict(m, d, ids, history, config, categories).reason == "dropped"
+    monkeypatch.setattr(module, "is_held", lambda *args: True)
+    # Poured beside the bowl: all on the table.
+    _put_balls(env, _beside_the_coaster(env, n))
+    assert module.final_verdict(m, d, ids, history, config, categories).reason == "not_poured"
+    # One ball short of 80 % in the bowl, then exactly 80 %.
+    _put_balls(
+        env, np.concatenate([_in_the_bowl(env, need - 1), _beside_the_coaster(env, n - need + 1)])
+    )
+    assert module.poured_share(config, m, d, ids) == pytest.approx((need - 1) / n)
+    assert module.final_verdict(m, d, ids, history, config, categories).reason == "not_poured"
+    _put_balls(env, np.concatenate([_in_the_bowl(env, need), _beside_the_coaster(env, n - need)]))
+    verdict = module.final_verdict(m, d, ids, history, config, categories)
+    assert verdict.success and verdict.reason is None
+
+
+def test_the_cup_touching_the_bowl_is_collision_target() -> None:
+    env = _env()
+    m, d, ids = env.model, env.data, env.ids
+    bowl = env.frames[1]
+    a = ids.object_qpos
+    d.qpos[a : a + 3] = bowl.to_world(np.array([[env.config.bowl_inner_radius, 0.0, -0.04]]))[0]
+    d.qpos[a + 3 : a + 7] = bowl.quat_wxyz
+    mujoco.mj_forward(m, d)
+    alarms = alarm_matrix(geom_categories(m, ids), pair_table(True, False))
+    contact = offending_contact(m, d, ids, module.CHECKS, env.config, alarms)
+    assert contact is not None and contact.reason == "collision_target"
+
+
+def test_the_pour_is_set_in_the_bowls_frame() -> None:
+    env = _env()
+    source, bowl = env.frames
+    cup = source.compose(module.object_in_container(env.config))
+    tcp_in_cup = env.grasp_frame().relative_to(cup)
+    pour = module.pour_cup(bowl, module.upright_cup(bowl, cup, tcp_in_cup), env.config)
+    mouth = pour.b + env.config.cup_height * pour.A[:, 2]
+    np.testing.assert_allclose(bowl.to_local(mouth[None])[0], module.MOUTH_IN_BOWL, atol=1e-12)
+    angle = math.acos(float(np.clip(pour.A[:, 2] @ bowl.A[:, 2], -1.0, 1.0)))
+    assert angle == pytest.approx(module.POUR_ANGLE, abs=1e-6)  # the bowl x: IK residual
+    assert pour.A[:, 2] @ bowl.A[:, 1] < 0  # mouth towards the bowl's -y
+    # Turn the bowl and the cup's start about a vertical axis: the pour turns with them.
+    turn = Frame(rot_z(0.4), np.array([0.3, -0.2, 0.0]))
+    bowl2, cup2 = turn.compose(bowl), turn.compose(cup)
+    pour2 = module.pour_cup(bowl2, module.upright_cup(bowl2, cup2, tcp_in_cup), env.config)
+    assert pour2.relative_to(bowl2).allclose(pour.relative_to(bowl), atol=1e-9)
+
+
+def test_the_expert_carries_the_cup_upright_until_over_the_bowl() -> None:
+    env = _env()
+    source, bowl = env.frames
+    rng = np.random.default_rng(1)
+    plan = plan_pour(
+        env.tcp_pose(),
+        env.grasp_pose(),
+        source,
+        bowl,
+        exit_depth(env),
+        expert_config(TASK),
+        rng,
+        geometry=module.pour_poses,
+    )
+    p = plan.plan
+    assert p.gripper is not None and p.time is not None and math.isinf(plan.events[1])
+    assert p.gripper[-1] == 1.0  # nothing released
+    cup = source.compose(module.object_in_container(env.config))
+    tcp_in_cup = Frame.from_pose(plan.via_points["grasp"], plan.grasp_quat).relative_to(cup)
+    pre = plan.via_points["prepour"]
+    k_pre = int(np.argmin(np.linalg.norm(p.positions - pre, axis=1)))
+    k_grasp = int(np.searchsorted(p.time, plan.events[0]))
+    assert k_pre > k_grasp + 100
+    tilts = []
+    for q in p.orientations[k_grasp : k_pre + 1]:  # held from the grasp on
+        axis = Frame.from_pose(np.zeros(3), q).compose(tcp_in_cup.inverse()).A[:, 2]
+        tilts.append(math.degrees(math.acos(float(np.clip(axis[2], -1.0, 1.0)))))
+    assert max(tilts) < 1.0
+    # The pour's via-point is the task's pose in the bowl frame (up to the expert's jitter).
+    offset = bowl.to_local(plan.via_points["pour"][None])[0]
+    nominal = bowl.to_local(env.place_frame().b[None])[0]
+    assert np.linalg.norm(offset - nominal) < 0.05
+
+
+@pytest.mark.slow
+def test_the_expert_pours() -> None:
+    from envs.expert.run import run_expert
+
+    situation = envs.situation_set(TASK, "train")[0]
+    run = run_expert(TASK, situation, np.random.default_rng(0))
+    assert run.outcome.success, run.outcome.detail
+
+
+def test_the_flipped_pour_turns_the_wrist_the_other_way() -> None:
+    """``flip``: the tool's approach axis along the bowl's x the other way (the farther turn
+    about the vertical), so the same pour of the cup turns the wrist's last joint (about the
+    tool's z) the other way."""
+    env = _env()
+    source, bowl = env.frames
+    cup = source.compose(module.object_in_container(env.config))
+    grasp = env.grasp_frame()
+    tcp_in_cup = grasp.relative_to(cup)
+    poses = [
+        module.pour_poses(source, bowl, grasp, np.random.default_rng(0), f) for f in (False, True)
+    ]
+    z_tool = [p.carry[:, 2] for p in poses]
+    for z in z_tool:
+        assert abs(z @ bowl.A[:, 0]) == pytest.approx(1.0, abs=1e-6)  # along the bowl's x
+    assert z_tool[0] @ z_tool[1] == pytest.approx(-1.0, abs=1e-6)
+    # The nearer turn first.
+    turns = [math.acos(float(np.clip(z @ grasp.A[:, 2], -1.0, 1.0))) for z in z_tool]
+    assert turns[0] <= turns[1]
+    for p in poses:  # the cup, upright while carried, and at the same tilt at the pour
+        cup_carry = p.carry @ tcp_in_cup.A.T
+        assert cup_carry[2, 2] == pytest.approx(1.0, abs=1e-6)
+        cup_pour = p.pour.A @ tcp_in_cup.A.T
+        angle = math.acos(float(np.clip(cup_pour[:, 2] @ bowl.A[:, 2], -1.0, 1.0)))
+        assert angle == pytest.approx(module.POUR_ANGLE, abs=module.POUR_ANGLE_NOISE + 1e-9)
+    # The tilt from the carry to the pour, about the tool's z: opposite signs.
+    signs = []
+    for p in poses:
+        rel = p.carry.T @ p.pour.A  # the pour in the carried tool frame
+        signs.append(np.sign(rel[1, 0] - rel[0, 1]))
+    assert signs[0] == -signs[1] != 0
+
+
+@pytest.mark.slow
+def test_a_pour_against_the_wrist_limit_fails_and_the_flipped_one_is_chosen() -> None:
+    """A situation whose nearer turn pours against joint 7's limit: the IK cannot follow that
+    pour (``ik_failed``, caught by the plan check); the expert takes the flipped pour."""
+    from envs.expert.check import check_plan
+    from envs.expert.run import run_expert
+
+    situation = envs.situation_set(TASK, "random20")[2]
+    env = envs.make(TASK, situation)
+    source, bowl = env.frames
+    config = expert_config(TASK)
+    results = []
+    for flip in (False, True):
+        env.reset()
+        plan = plan_pour(
+            env.tcp_pose(), env.grasp_pose(), source, bowl, exit_depth(env), config,
+            np.random.default_rng(1), geometry=module.pour_poses, flip=flip,
+        )  # fmt: skip
+        results.append(check_plan(env, plan, None))
+    assert not results[0].ok and results[0].collision is None  # the IK, not a collision
+    run = run_expert(TASK, situation, np.random.default_rng(1))
+    assert run.outcome.success, run.outcome.detail
