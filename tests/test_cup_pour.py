@@ -263,3 +263,34 @@ def test_a_pour_against_the_wrist_limit_fails_and_the_flipped_one_is_chosen() ->
     assert not results[0].ok and results[0].collision is None  # the IK, not a collision
     run = run_expert(TASK, situation, np.random.default_rng(1))
     assert run.outcome.success, run.outcome.detail
+
+
+def test_pour_turns_are_the_bowls_symmetries() -> None:
+    from envs.expert.pour import POUR_TURNS, pour_turns
+    from envs.tasks.symmetry import AxialSymmetry
+
+    assert pour_turns(module.SYMMETRY.container) == POUR_TURNS  # 16 wall boxes: every quarter
+    assert pour_turns(AxialSymmetry(None)) == POUR_TURNS
+    assert pour_turns(AxialSymmetry(2)) == (0.0, np.pi)
+    assert pour_turns(AxialSymmetry(1)) == (0.0,)
+
+
+@pytest.mark.slow
+def test_where_no_side_pours_the_first_way_the_expert_pours_in_the_turned_bowl_frame(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """In random20 situation 8 no grasp side, pour side or speed pours towards the bowl's -y
+    (the IK cannot follow any: ``ik_failed`` at the tilt); the bowl looks the same turned by
+    90 degrees, and there the expert pours."""
+    import envs.expert.pour as pour
+    from envs.expert.run import run_expert
+
+    situation = envs.situation_set(TASK, "random20")[8]
+    with monkeypatch.context() as patch:
+        patch.setattr(pour, "POUR_TURNS", (0.0,))
+        first_way = run_expert(TASK, situation, np.random.default_rng([0, 8]))
+    assert not first_way.feasible and first_way.outcome.reason == "ik_failed"
+    assert first_way.checked == 64
+    run = run_expert(TASK, situation, np.random.default_rng([0, 8]))
+    assert run.feasible and run.outcome.success, run.outcome.detail
+    assert run.checked > 64  # after every candidate of the first way

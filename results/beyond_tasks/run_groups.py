@@ -1,0 +1,79 @@
+"""The runs of results/beyond_tasks in priority order: the same trials as `run.sh` (the same
+specs, the same rows), with each task's 200 situations sampled once and one process pool, so
+that the rows the issue asks for finish first. Run from the frozen tree:
+`PYTHONPATH=<tree> MUJOCO_GL=egl python results/beyond_tasks/run_groups.py OUT`."""
+
+import functools
+import json
+import sys
+import time
+from pathlib import Path
+
+import experiments.pipeline as pipeline
+from experiments.drop_frames import drop_frames
+from experiments.executors import make_process_pool
+from experiments.plan_options import PlanOptions
+
+OBSTACLE, CUP = "flower_past_obstacle", "cup_pour"
+DEFAULT, LEARNED = PlanOptions(), PlanOptions(orientation="learned")
+OTHERS = ["fwmg-direct", "tpgmm", "tpgmm-augmented", "dmp"]
+GROUPS = [  # (task, methods, plan options, two frames), most important first
+    (OBSTACLE, ["expert", "fwmg", *OTHERS], DEFAULT, False),
+    (OBSTACLE, ["fwmg"], LEARNED, False),
+    (OBSTACLE, ["fwmg"], DEFAULT, True),
+    (CUP, ["expert", "fwmg"], DEFAULT, False),
+    (CUP, ["fwmg"], LEARNED, False),
+    (CUP, ["fwmg-direct", "tpgmm-augmented"], DEFAULT, False),
+    (CUP, ["tpgmm", "dmp"], DEFAULT, False),
+    (CUP, OTHERS, LEARNED, False),
+    (OBSTACLE, OTHERS, LEARNED, False),
+]
+
+
+def main() -> None:
+    out = Path(sys.argv[1])
+    out.mkdir(parents=True, exist_ok=True)
+    sample = pipeline.situations_of
+
+    @functools.cache
+    def situations_of(task, which, seed, scenario="static"):  # type: ignore[no-untyped-def]
+        import envs
+
+        cache = out / f".situations_{task}_{which}_{seed}_{scenario}.json"
+        if cache.exists():
+            return [envs.Situation.from_dict(d) for d in json.loads(cache.read_text())]
+        got = sample(task, which, seed, scenario)
+        cache.write_text(json.dumps([x.to_dict() for x in got]))
+        return got
+
+    pipeline.situations_of = situations_of
+    demos = {
+        t: pipeline.prepare_demos(t, out, 0, sets=("train",), progress=False) for t in (OBSTACLE, CUP)
+    }
+    two = out / "demos_two_frames" / OBSTACLE / "train"
+    if not (two / "index.json").exists():
+        drop_frames(out / "demos" / OBSTACLE / "train", two, keep=3)
+    two_demos = pipeline.prepare_demos(
+        OBSTACLE, out, 0, demos_dir=str(out / "demos_two_frames"), sets=("train",), progress=False
+    )
+    pool = make_process_pool(2)
+    try:
+        for task, methods, options, two_frames in GROUPS:
+            t0 = time.time()
+            given = two_demos if two_frames else demos[task]
+            specs = pipeline.evaluation_specs(task, methods, 200, given, 0, options)
+            where = out / "two_frames" if two_frames else out
+            label = f"{task} {methods} {options.variant or 'defaults'}{' two frames' * two_frames}"
+            print(f"=== {time.strftime('%T')} {label}: {len(specs)} trials", flush=True)
+            report = pipeline.run_evaluation(specs, where, executor=pool, jobs=2, progress=False)
+            print(
+                f"=== {time.strftime('%T')} done: {report.new} new, {report.skipped} skipped,"
+                f" {time.time() - t0:.0f} s",
+                flush=True,
+            )
+    finally:
+        pool.shutdown(cancel_futures=True)
+
+
+if __name__ == "__main__":
+    main()
