@@ -65,7 +65,7 @@ def test_ranges_reject_a_bar_out_of_place_or_missing() -> None:
         envs.make(TASK, dataclasses.replace(situation, obstacle=(x, y, z, yaw + 0.8)))
     # A bar at or above the target's opening: the forearm reaching into the vase would cross it.
     opening = envs.make(TASK, situation).frames[1].b[2]
-    with pytest.raises(envs.SituationError, match="above the bar, less than 0.03 m"):
+    with pytest.raises(envs.SituationError, match=r"above the bar, less than 0\.03 m"):
         envs.make(TASK, dataclasses.replace(situation, obstacle=(x, y, opening - 0.02, yaw)))
     with pytest.raises(envs.SituationError, match="obstacle missing"):
         envs.make(TASK, dataclasses.replace(situation, obstacle=None))
