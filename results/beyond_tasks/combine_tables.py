@@ -107,7 +107,12 @@ def outcomes(rows: list[dict], two_frames: list[dict], out: Path) -> Path:
     every = rows + [{**r, "method": TWO_FRAMES} for r in two_frames]
     order = [*ORDER, TWO_FRAMES]
     every.sort(
-        key=lambda r: (TASKS.index(r["task"]), order.index(r["method"]), r["variant"], r["situation"])
+        key=lambda r: (
+            TASKS.index(r["task"]),
+            order.index(r["method"]),
+            r["variant"],
+            r["situation"],
+        )
     )
     records = [{c: r.get(c) for c in OUTCOME_COLUMNS} for r in every]
     return write_text_atomic(out / "outcomes.csv", to_csv(records, OUTCOME_COLUMNS))

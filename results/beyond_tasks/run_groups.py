@@ -17,16 +17,17 @@ from experiments.plan_options import PlanOptions
 OBSTACLE, CUP = "flower_past_obstacle", "cup_pour"
 DEFAULT, LEARNED = PlanOptions(), PlanOptions(orientation="learned")
 OTHERS = ["fwmg-direct", "tpgmm", "tpgmm-augmented", "dmp"]
-GROUPS = [  # (task, methods, plan options, two frames), most important first
-    (OBSTACLE, ["expert", "fwmg", *OTHERS], DEFAULT, False),
-    (OBSTACLE, ["fwmg"], LEARNED, False),
-    (OBSTACLE, ["fwmg"], DEFAULT, True),
-    (CUP, ["expert", "fwmg"], DEFAULT, False),
-    (CUP, ["fwmg"], LEARNED, False),
-    (CUP, ["fwmg-direct", "tpgmm-augmented"], DEFAULT, False),
-    (CUP, ["tpgmm", "dmp"], DEFAULT, False),
-    (CUP, OTHERS, LEARNED, False),
-    (OBSTACLE, OTHERS, LEARNED, False),
+FIRST, SECOND, ALL = range(0, 100), range(100, 200), range(0, 200)
+GROUPS = [  # (task, methods, plan options, two frames, situations), most important first
+    (OBSTACLE, ["expert", "fwmg", *OTHERS], DEFAULT, False, ALL),
+    (OBSTACLE, ["fwmg"], LEARNED, False, ALL),
+    (OBSTACLE, ["fwmg"], DEFAULT, True, ALL),
+    (CUP, ["expert", "fwmg"], DEFAULT, False, ALL),
+    (CUP, ["fwmg"], LEARNED, False, ALL),
+    (CUP, OTHERS, DEFAULT, False, FIRST),
+    (CUP, OTHERS, DEFAULT, False, SECOND),
+    (CUP, OTHERS, LEARNED, False, ALL),
+    (OBSTACLE, OTHERS, LEARNED, False, ALL),
 ]
 
 
@@ -48,7 +49,8 @@ def main() -> None:
 
     pipeline.situations_of = situations_of
     demos = {
-        t: pipeline.prepare_demos(t, out, 0, sets=("train",), progress=False) for t in (OBSTACLE, CUP)
+        t: pipeline.prepare_demos(t, out, 0, sets=("train",), progress=False)
+        for t in (OBSTACLE, CUP)
     }
     two = out / "demos_two_frames" / OBSTACLE / "train"
     if not (two / "index.json").exists():
@@ -58,12 +60,16 @@ def main() -> None:
     )
     pool = make_process_pool(2)
     try:
-        for task, methods, options, two_frames in GROUPS:
+        for task, methods, options, two_frames, chunk in GROUPS:
             t0 = time.time()
             given = two_demos if two_frames else demos[task]
-            specs = pipeline.evaluation_specs(task, methods, 200, given, 0, options)
+            every = pipeline.evaluation_specs(task, methods, 200, given, 0, options)
+            specs = [s for s in every if s.situation in chunk]
             where = out / "two_frames" if two_frames else out
-            label = f"{task} {methods} {options.variant or 'defaults'}{' two frames' * two_frames}"
+            label = (
+                f"{task} {methods} {options.variant or 'defaults'}{' two frames' * two_frames}"
+                f" situations {chunk.start}-{chunk.stop - 1}"
+            )
             print(f"=== {time.strftime('%T')} {label}: {len(specs)} trials", flush=True)
             report = pipeline.run_evaluation(specs, where, executor=pool, jobs=2, progress=False)
             print(
