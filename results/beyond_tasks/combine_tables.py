@@ -7,7 +7,8 @@ frame), keeps the rows of code revision REVISION on the 200 situations sampled f
 writes, each file opening with its protocol: evaluation.md/.csv (the success tables of
 `fwmg evaluate`, the first failure by stage included), headline.md (per task: every method and
 orientation rule, and the two-frame fwmg, with Wilson 95 % intervals, the exact McNemar test
-against fwmg with its defaults on the same situations, and the first failure by stage) and
+against fwmg with its defaults and against fwmg under the same orientation rule, each on the
+situations both ran, and the first failure by stage) and
 outcomes.csv (one line per trial: enough to recompute every table here)."""
 
 import json
@@ -48,6 +49,16 @@ def interval(successes: int, trials: int, low: float, high: float) -> str:
     return f"{successes}/{trials} = {fmt_percent(rate)} [{fmt_percent(low)}, {fmt_percent(high)}]"
 
 
+def versus(outcome: dict, s: object, this: dict, variant: str) -> str:
+    """The McNemar test of a summary's trials (``this``) against fwmg under ``variant``, on the
+    situations both ran; "-" for fwmg itself or when fwmg has no such rows."""
+    base = outcome.get((s.task, "fwmg", variant))  # type: ignore[attr-defined]
+    if not base or (s.method, s.variant) == ("fwmg", variant):  # type: ignore[attr-defined]
+        return "-"
+    c = paired_counts(this, base)
+    return f"{c['a_only']} / {c['b_only']} of {c['situations']}, p = {c['mcnemar_p']:.2g}"
+
+
 def headline(rows: list[dict], two_frames: list[dict], out: Path, protocol: str) -> Path:
     """Per task: each (method, orientation rule) and the two-frame fwmg against fwmg."""
     relabelled = [{**r, "method": TWO_FRAMES} for r in two_frames]
@@ -57,19 +68,16 @@ def headline(rows: list[dict], two_frames: list[dict], out: Path, protocol: str)
     outcome = outcomes_by(every, lambda r: (r["task"], r["method"], r.get("variant", "")))
     body = []
     for s in summaries:
-        base = outcome.get((s.task, "fwmg", ""))
         this = outcome[(s.task, s.method, s.variant)]
-        versus = "-"
-        if base and (s.method, s.variant) != ("fwmg", ""):
-            c = paired_counts(this, base)
-            versus = f"{c['a_only']} / {c['b_only']}, p = {c['mcnemar_p']:.2g}"
+
         body.append(
             [
                 s.task,
                 s.method,
-                s.variant or "paced-slerp",
+                "its own" if s.method == "expert" else s.variant or "paced-slerp",
                 interval(s.successes, s.trials, s.low, s.high),
-                versus,
+                versus(outcome, s, this, ""),
+                versus(outcome, s, this, s.variant) if s.variant else "-",
                 s.stages_text() or "-",
             ]
         )
@@ -79,6 +87,7 @@ def headline(rows: list[dict], two_frames: list[dict], out: Path, protocol: str)
         "orientation",
         "success, Wilson 95%",
         "against fwmg: only it / only fwmg, McNemar",
+        "against fwmg with the same orientation rule",
         "first failure by stage",
     ]
     note = (

@@ -24,9 +24,14 @@ GROUPS = [  # (task, methods, plan options, two frames, situations), most import
     (OBSTACLE, ["fwmg"], DEFAULT, True, ALL),
     (CUP, ["expert", "fwmg"], DEFAULT, False, ALL),
     (CUP, ["fwmg"], LEARNED, False, ALL),
-    (CUP, OTHERS, DEFAULT, False, FIRST),
+    (CUP, ["fwmg-direct", "dmp"], DEFAULT, False, FIRST),
+    (CUP, ["tpgmm-augmented"], LEARNED, False, FIRST),
+    (CUP, ["tpgmm-augmented"], DEFAULT, False, FIRST),
+    (CUP, ["fwmg-direct"], LEARNED, False, FIRST),
+    (CUP, ["tpgmm"], DEFAULT, False, FIRST),
+    (CUP, ["tpgmm", "dmp"], LEARNED, False, FIRST),
     (CUP, OTHERS, DEFAULT, False, SECOND),
-    (CUP, OTHERS, LEARNED, False, ALL),
+    (CUP, OTHERS, LEARNED, False, SECOND),
     (OBSTACLE, OTHERS, LEARNED, False, ALL),
 ]
 
