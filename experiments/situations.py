@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from experiments.plan_options import SCENARIOS
+from experiments.situation_cache import SampledSetKey, cached_situations
 from experiments.trial_spec import spawn_key
 
 if TYPE_CHECKING:
@@ -77,30 +78,40 @@ def is_moving(situation_set: str) -> bool:
 def situations_of(
     task: str, which: str | int, seed: int, scenario: str = "static"
 ) -> list[Situation]:
-    """The situations of a named set, or ``which`` situations sampled from ``seed``.
+    """The situations of a named set, or ``which`` situations sampled from ``seed`` (cached on
+    disk by ``experiments.situation_cache``).
 
     ``scenario`` ``moving``: the stored moving variant of the set, or the sampled static
     situations each with a target motion drawn from ``seed`` (the same first poses as the
     static ones, so the two scenarios pair up).
     """
     import envs
-    from envs.moving_sets import moving_situation_set, with_motions
+    from envs.moving_sets import moving_situation_set
 
     if scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(SCENARIOS)}.")
     if isinstance(which, int):
-        static = list(
-            envs.sample_situations(
-                task, which, np.random.default_rng(spawn_key(seed, task, "situations"))
-            )
+        envs.get_task(task)  # a clear error before the task's name makes a cache path
+        return cached_situations(
+            SampledSetKey(task, which, seed, scenario),
+            lambda: _sampled(task, which, seed, scenario),
         )
-        if scenario == "static":
-            return static
-        words = spawn_key(seed, task, "motions").generate_state(2)
-        return with_motions(static, [int(w) for w in words])
     if scenario == "moving":
         return moving_situation_set(task, which)
     return list(envs.situation_set(task, which))
+
+
+def _sampled(task: str, count: int, seed: int, scenario: str) -> list[Situation]:
+    """``count`` situations of ``task`` sampled from ``seed``; in the ``moving`` scenario the
+    (cached) static ones each with a target motion."""
+    import envs
+    from envs.moving_sets import with_motions
+
+    if scenario == "moving":
+        words = spawn_key(seed, task, "motions").generate_state(2)
+        return with_motions(situations_of(task, count, seed), [int(w) for w in words])
+    rng = np.random.default_rng(spawn_key(seed, task, "situations"))
+    return list(envs.sample_situations(task, count, rng))
 
 
 @dataclass(frozen=True)

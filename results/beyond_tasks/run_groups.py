@@ -3,8 +3,6 @@ specs, the same rows), with each task's 200 situations sampled once and one proc
 that the rows the issue asks for finish first. Run from the frozen tree:
 `PYTHONPATH=<tree> MUJOCO_GL=egl python results/beyond_tasks/run_groups.py OUT`."""
 
-import functools
-import json
 import sys
 import time
 from pathlib import Path
@@ -39,20 +37,6 @@ GROUPS = [  # (task, methods, plan options, two frames, situations), most import
 def main() -> None:
     out = Path(sys.argv[1])
     out.mkdir(parents=True, exist_ok=True)
-    sample = pipeline.situations_of
-
-    @functools.cache
-    def situations_of(task, which, seed, scenario="static"):  # type: ignore[no-untyped-def]
-        import envs
-
-        cache = out / f".situations_{task}_{which}_{seed}_{scenario}.json"
-        if cache.exists():
-            return [envs.Situation.from_dict(d) for d in json.loads(cache.read_text())]
-        got = sample(task, which, seed, scenario)
-        cache.write_text(json.dumps([x.to_dict() for x in got]))
-        return got
-
-    pipeline.situations_of = situations_of
     demos = {
         t: pipeline.prepare_demos(t, out, 0, sets=("train",), progress=False)
         for t in (OBSTACLE, CUP)

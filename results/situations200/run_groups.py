@@ -3,8 +3,6 @@
 situations sampled once per task and cached, trials run in groups so that the most important
 ones finish first. Run from the frozen tree: PYTHONPATH=<tree> python driver.py OUT."""
 
-import functools
-import json
 import sys
 import time
 from pathlib import Path
@@ -17,20 +15,6 @@ from experiments.plan_options import PlanOptions
 def main() -> None:
     out = Path(sys.argv[1])
     out.mkdir(parents=True, exist_ok=True)
-    sample = pipeline.situations_of
-
-    @functools.cache
-    def situations_of(task, which, seed, scenario="static"):
-        import envs
-
-        cache = out / f".situations_{task}_{which}_{seed}_{scenario}.json"
-        if cache.exists():
-            return [envs.Situation.from_dict(d) for d in json.loads(cache.read_text())]
-        got = sample(task, which, seed, scenario)
-        cache.write_text(json.dumps([x.to_dict() for x in got]))
-        return got
-
-    pipeline.situations_of = situations_of
     tasks = ["flower_in_vase", "roller_on_holder"]
     shared, paper = PlanOptions(), PlanOptions(rules="paper")
     rest = ["fixed-f2-0", "fixed-f2-1", "linear-f2", "switch-f2", "dmp", "fwmg-direct"]
