@@ -1,6 +1,7 @@
 """The runs of results/beyond_tasks in priority order: the same trials as `run.sh` (the same
-specs, the same rows), with each task's 200 situations sampled once and one process pool, so
-that the rows the issue asks for finish first. Run from the frozen tree:
+specs, the same rows), with each task's 200 situations sampled once (the pipeline caches them,
+`experiments.situation_cache`) and one process pool, so that the rows the issue asks for
+finish first. Run from the frozen tree:
 `PYTHONPATH=<tree> MUJOCO_GL=egl python results/beyond_tasks/run_groups.py OUT`."""
 
 import sys

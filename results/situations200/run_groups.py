@@ -1,7 +1,8 @@
 """The 200-situation runs of results/situations200 in priority order (the same trials as
 `fwmg evaluate --task all --method M --situations 200 --seed 0 --plan-rules R --jobs 2`),
-situations sampled once per task and cached, trials run in groups so that the most important
-ones finish first. Run from the frozen tree: PYTHONPATH=<tree> python driver.py OUT."""
+situations sampled once per task (the pipeline caches them, `experiments.situation_cache`),
+trials run in groups so that the most important ones finish first. Run from the frozen tree:
+PYTHONPATH=<tree> python driver.py OUT."""
 
 import sys
 import time
