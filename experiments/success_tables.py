@@ -245,6 +245,48 @@ def write_success_tables(
     return summaries
 
 
+OUTCOME_COLUMNS = (
+    "task",
+    "method",
+    "variant",
+    "situation",
+    "success",
+    "reason",
+    "stage",
+    "plans_checked",
+    "plan_feasible",
+)
+"""The columns of :func:`write_outcomes`: which trial, and what happened in it."""
+
+
+def write_outcomes(
+    rows: Iterable[Row],
+    out_dir: str | Path,
+    task_order: Sequence[str] = (),
+    method_order: Sequence[str] = (),
+    columns: Sequence[str] = OUTCOME_COLUMNS,
+    stem: str = "outcomes",
+) -> Path:
+    """Write ``<stem>.csv`` into ``out_dir``: one line per trial of ``rows`` with its
+    ``columns`` (a field a row lacks is an empty cell), sorted by task and method (those in
+    ``task_order``/``method_order`` first, in that order, then the rest by name), plan-rule
+    variant and situation; return its path. Enough to recompute a run's success and paired
+    tables without its ``trials.jsonl``."""
+    rows = list(rows)
+    tasks = ordered({str(r["task"]) for r in rows}, task_order)
+    methods = ordered({str(r["method"]) for r in rows}, method_order)
+    rows.sort(
+        key=lambda r: (
+            tasks.index(str(r["task"])),
+            methods.index(str(r["method"])),
+            r.get("variant", ""),
+            r["situation"],
+        )
+    )
+    records = [{c: r.get(c) for c in columns} for r in rows]
+    return write_text_atomic(Path(out_dir) / f"{stem}.csv", to_csv(records, columns))
+
+
 PAIRED_COLUMNS = (
     "task",
     "variant",

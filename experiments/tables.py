@@ -23,6 +23,7 @@ from experiments.jdtw_tables import (
 )
 from experiments.results import ResultsStore, Row
 from experiments.success_tables import (
+    OUTCOME_COLUMNS,
     PAIRED_COLUMNS,
     PAPER_SUCCESS,
     STRICT_IK_ERROR,
@@ -34,12 +35,14 @@ from experiments.success_tables import (
     success_records,
     success_text,
     summarise_trials,
+    write_outcomes,
     write_paired_table,
     write_success_tables,
 )
 from experiments.table_format import to_csv, to_markdown
 
 __all__ = [
+    "OUTCOME_COLUMNS",
     "PAIRED_COLUMNS",
     "PAPER_SUCCESS",
     "PAPER_TABLE1",
@@ -62,6 +65,7 @@ __all__ = [
     "table1_label",
     "to_csv",
     "to_markdown",
+    "write_outcomes",
     "write_paired_table",
     "write_success_tables",
     "write_table1",

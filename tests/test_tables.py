@@ -11,9 +11,11 @@ import numpy as np
 import pytest
 
 from experiments.tables import (
+    OUTCOME_COLUMNS,
     PAPER_TABLE1,
     summarise_trials,
     table1,
+    write_outcomes,
     write_success_tables,
     write_table1,
 )
@@ -69,6 +71,56 @@ def test_success_csv_and_markdown(tmp_path: Path) -> None:
     assert float(fw["success_rate"]) == 0.7 and float(fw["paper_success_rate"]) == 0.7
     md = (tmp_path / "success.md").read_text()
     assert "| flower_in_vase | fwmg | 14/20 | 70% | [48%, 85%] | 0/20 | 70% |" in md
+
+
+def _outcome_row(task: str, method: str, variant: str, situation: int, **extra: object) -> dict:
+    ok = situation % 2 == 0
+    return {
+        "task": task,
+        "method": method,
+        "variant": variant,
+        "situation_set": "sampled200",
+        "situation": situation,
+        "success": ok,
+        "reason": None if ok else "grasp_failed",
+        "stage": None if ok else "grasp",
+        "plans_checked": 3,
+        "plan_feasible": True,
+        "wall_time_s": random.random(),
+        **extra,
+    }
+
+
+def test_outcomes_list_every_trial_in_table_order_whatever_the_row_order(tmp_path: Path) -> None:
+    rows = [
+        _outcome_row("roller_on_holder", "tpgmm", "", 1),
+        _outcome_row("flower_in_vase", "fwmg", "paper", 0),
+        _outcome_row("flower_in_vase", "dmp", "", 10, yaw_offset_deg=90.0),
+        _outcome_row("flower_in_vase", "fwmg", "", 10),
+        _outcome_row("flower_in_vase", "fwmg", "", 9),
+        _outcome_row("flower_in_vase", "another", "", 0),
+        _outcome_row("cup_pour", "fwmg", "", 0),
+    ]
+    del rows[0]["plans_checked"]  # a field a row lacks is an empty cell
+    expected = (
+        "task,method,variant,situation,success,reason,stage,plans_checked,plan_feasible\n"
+        "flower_in_vase,fwmg,,9,False,grasp_failed,grasp,3,True\n"
+        "flower_in_vase,fwmg,,10,True,,,3,True\n"  # situations as numbers: 9 before 10
+        "flower_in_vase,fwmg,paper,0,True,,,3,True\n"
+        "flower_in_vase,another,,0,True,,,3,True\n"  # methods not in the order: by name
+        "flower_in_vase,dmp,,10,True,,,3,True\n"
+        "cup_pour,fwmg,,0,True,,,3,True\n"  # tasks not in the order: by name
+        "roller_on_holder,tpgmm,,1,False,grasp_failed,grasp,,True\n"
+    )
+    for order in (rows, rows[::-1], sorted(rows, key=lambda r: r["wall_time_s"])):
+        path = write_outcomes(order, tmp_path, ["flower_in_vase"], ["fwmg"])
+        assert path == tmp_path / "outcomes.csv" and path.read_text() == expected
+    extra = write_outcomes(
+        rows, tmp_path, stem="more", columns=[*OUTCOME_COLUMNS, "yaw_offset_deg"]
+    )
+    lines = extra.read_text().splitlines()
+    assert lines[0].endswith(",plan_feasible,yaw_offset_deg")
+    assert "flower_in_vase,dmp,,10,True,,,3,True,90.0" in lines and lines[1].startswith("cup_pour")
 
 
 def test_plan_variants_are_summarised_apart_and_labelled(tmp_path: Path) -> None:

@@ -17,9 +17,9 @@ from pathlib import Path
 
 from experiments.paired_outcomes import outcomes_by, paired_counts
 from experiments.success_tables import summarise_trials
-from experiments.table_format import fmt_percent, to_csv, to_markdown
+from experiments.table_format import fmt_percent, to_markdown
 from experiments.table_protocol import rows_protocol
-from experiments.tables import write_success_tables
+from experiments.tables import write_outcomes, write_success_tables
 from fwmg.atomic_file import write_text_atomic
 
 REVISION = "48ccecf3a803"
@@ -44,6 +44,11 @@ def read(path: Path) -> list[dict]:
     ]
 
 
+def relabelled(two_frames: list[dict]) -> list[dict]:
+    """The two-frame fwmg's rows under their own method label, :data:`TWO_FRAMES`."""
+    return [{**r, "method": TWO_FRAMES} for r in two_frames]
+
+
 def interval(successes: int, trials: int, low: float, high: float) -> str:
     rate = successes / trials if trials else 0.0
     return f"{successes}/{trials} = {fmt_percent(rate)} [{fmt_percent(low)}, {fmt_percent(high)}]"
@@ -61,10 +66,8 @@ def versus(outcome: dict, s: object, this: dict, variant: str) -> str:
 
 def headline(rows: list[dict], two_frames: list[dict], out: Path, protocol: str) -> Path:
     """Per task: each (method, orientation rule) and the two-frame fwmg against fwmg."""
-    relabelled = [{**r, "method": TWO_FRAMES} for r in two_frames]
-    every = rows + relabelled
-    order = [*ORDER, TWO_FRAMES]
-    summaries = summarise_trials(every, TASKS, order)
+    every = rows + relabelled(two_frames)
+    summaries = summarise_trials(every, TASKS, [*ORDER, TWO_FRAMES])
     outcome = outcomes_by(every, lambda r: (r["task"], r["method"], r.get("variant", "")))
     body = []
     for s in summaries:
@@ -98,35 +101,6 @@ def headline(rows: list[dict], two_frames: list[dict], out: Path, protocol: str)
     return write_text_atomic(out / "headline.md", text)
 
 
-OUTCOME_COLUMNS = [
-    "task",
-    "method",
-    "variant",
-    "situation",
-    "success",
-    "reason",
-    "stage",
-    "plans_checked",
-    "plan_feasible",
-]
-
-
-def outcomes(rows: list[dict], two_frames: list[dict], out: Path) -> Path:
-    """One line per trial, sorted by task, method, orientation rule and situation."""
-    every = rows + [{**r, "method": TWO_FRAMES} for r in two_frames]
-    order = [*ORDER, TWO_FRAMES]
-    every.sort(
-        key=lambda r: (
-            TASKS.index(r["task"]),
-            order.index(r["method"]),
-            r["variant"],
-            r["situation"],
-        )
-    )
-    records = [{c: r.get(c) for c in OUTCOME_COLUMNS} for r in every]
-    return write_text_atomic(out / "outcomes.csv", to_csv(records, OUTCOME_COLUMNS))
-
-
 if __name__ == "__main__":
     source, out = Path(sys.argv[1]), Path(sys.argv[2])
     rows = read(source / "trials.jsonl")
@@ -134,4 +108,4 @@ if __name__ == "__main__":
     protocol = rows_protocol(rows, DEMOS)
     write_success_tables(rows, out, "evaluation", TASKS, ORDER, protocol)
     headline(rows, two_frames, out, protocol)
-    outcomes(rows, two_frames, out)
+    write_outcomes(rows + relabelled(two_frames), out, TASKS, [*ORDER, TWO_FRAMES])

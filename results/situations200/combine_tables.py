@@ -18,7 +18,8 @@ from experiments.rules_tables import rules_tests, write_rules_table
 from experiments.success_tables import paired_tests, summarise_trials
 from experiments.table_format import fmt_percent, to_markdown
 from experiments.table_protocol import rows_protocol
-from experiments.tables import write_paired_table, write_success_tables
+from experiments.tables import OUTCOME_COLUMNS as BASE_OUTCOME_COLUMNS
+from experiments.tables import write_outcomes, write_paired_table, write_success_tables
 from fwmg.atomic_file import write_text_atomic
 
 REVISION = "ed0c54a61c2b"
@@ -88,28 +89,8 @@ def headline(rows: list[dict], out: Path, protocol: str) -> Path:
     return write_text_atomic(out / "headline.md", f"{protocol}\n\n{to_markdown(header, body)}")
 
 
-OUTCOME_COLUMNS = [
-    "task",
-    "method",
-    "variant",
-    "situation",
-    "success",
-    "reason",
-    "stage",
-    "plans_checked",
-    "plan_feasible",
-    "source_turn_deg",
-    "yaw_offset_deg",
-]
-
-
-def outcomes(rows: list[dict], out: Path) -> Path:
-    """One line per trial, sorted: task, method, rule set, situation and what happened."""
-    from experiments.table_format import to_csv
-
-    key = lambda r: (TASKS.index(r["task"]), ORDER.index(r["method"]), r["variant"], r["situation"])  # noqa: E731
-    records = [{c: r.get(c) for c in OUTCOME_COLUMNS} for r in sorted(rows, key=key)]
-    return write_text_atomic(out / "outcomes.csv", to_csv(records, OUTCOME_COLUMNS))
+OUTCOME_COLUMNS = [*BASE_OUTCOME_COLUMNS, "source_turn_deg", "yaw_offset_deg"]
+"""The common columns and how far each plan turned the source and the grasp's yaw."""
 
 
 def _ranges(indices: list[int]) -> str:
@@ -187,5 +168,5 @@ if __name__ == "__main__":
     write_rules_table(rows, out, "rules_paired", TASKS, ORDER, protocol)
     headline(rows, out, protocol)
     coverage(rows, out, protocol)
-    outcomes(rows, out)
+    write_outcomes(rows, out, TASKS, ORDER, OUTCOME_COLUMNS)
     front_page(rows, out)
