@@ -52,12 +52,15 @@ def train_demos_copy(
 
 
 @pytest.fixture(autouse=True)
-def own_situation_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def own_situation_cache(
+    tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """Every test caches sampled situation sets (``experiments.situation_cache``) in its own
-    folder: never in the user's cache, and no test reads a set another test's changes made."""
+    folder, outside its ``tmp_path``: never in the user's cache, and no test reads a set that
+    another test's changes made."""
     from experiments.situation_cache import CACHE_DIR_VARIABLE
 
-    monkeypatch.setenv(CACHE_DIR_VARIABLE, str(tmp_path / "fwmg-cache"))
+    monkeypatch.setenv(CACHE_DIR_VARIABLE, str(tmp_path_factory.mktemp("fwmg-cache")))
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

@@ -138,10 +138,10 @@ def test_an_unwritable_cache_only_costs_the_sampling(
     assert draws == [1, 1]
 
 
-def test_an_unknown_task_fails_before_the_cache(tmp_path: Path) -> None:
+def test_an_unknown_task_fails_before_the_cache() -> None:
     with pytest.raises(envs.UnknownTaskError, match="flower_in_vase"):
         situations_of("../vase", 2, 0)
-    assert not cache_root().exists()
+    assert not any(cache_root().rglob("*"))
 
 
 def test_the_cache_folder_follows_the_environment(
