@@ -1,14 +1,16 @@
-"""The ``shared`` plan rules (docs/design.md section 5): candidates over the symmetric source's
-equivalent frames and the reference demos, each consistent, and the one plan check.
+"""The ``shared`` plan rules (docs/design.md section 5): candidates over the source frame's turns
+to other grasp sides and the reference demos, each consistent, and the one plan check.
 
-- **Symmetric frames.** The source body (the container on the table with the object in it)
-  repeats every ``step`` about its axis (``envs.tasks.symmetry``, declared by each task module: 90
-  degrees for both tasks), so its frame is one of the equivalent frames ``S Rz(k step)``. For
-  a reference demo, the turns ``k step`` of the situation's source frame are ordered by how
-  near the turned frame's yaw comes to the demo's source yaw (both measured in the world, the
-  right arm's base frame, in which every situation's start frame is the same), ties in the
-  order 0, +step, -step, ...; at most :data:`MAX_TURNS` of them (a body of revolution gets
-  the demo's own yaw and then +90, -90 and 180 degrees from it).
+- **Grasp sides.** The hand may take the object from any side of its grip (the round stem, the
+  roller's 16 faces, the cup's 16 walls: ``envs.tasks.symmetry``, declared by each task module),
+  so the source frame's yaw about its axis carries no meaning for the task: a turn of it by a
+  multiple of ``step`` (``envs.tasks.symmetry.grasp_turn_step``, 22.5 degrees for the three
+  tasks, the scripted expert's grasp sides) gives the same grasp at another side. For a
+  reference demo, the turns ``k step`` of the situation's source frame are ordered by how near
+  the turned frame's yaw comes to the demo's source yaw (both measured in the world, the right
+  arm's base frame, in which every situation's start frame is the same), ties in the order 0,
+  +step, -step, ...; the :data:`MAX_TURNS` nearest are tried (half a turn of sides, centred on
+  the demo's; a body of revolution with step 0 gets the demo's own yaw and quarter turns).
 - **References.** The demos are ordered by the distance between the target's position seen
   from the source frame (turned to the demo's nearest yaw) in the new situation and in the
   demo, nearest first, ties by index: the same order for every method.
@@ -24,6 +26,10 @@ equivalent frames and the reference demos, each consistent, and the one plan che
   trial's IK within 8 mm and the clearance of the desired configurations along the whole plan,
   withdrawal included) on each candidate in order and executes the first that passes, else the
   one checked furthest (ties to the earlier).
+
+The grid of sides was a quarter turn (the source body's own symmetry, ``source_yaw_step``)
+until the failure analysis of docs/benchmark.md: on the development situations the demo's own
+side failed the reach and the quarter turns the place, where a side in between passes both.
 """
 
 from __future__ import annotations
@@ -41,8 +47,9 @@ if TYPE_CHECKING:
     from envs.sim.trial import TrialConfig
     from envs.situation import Situation
 
-MAX_TURNS = 4
-"""Equivalent source frames tried per reference demo."""
+MAX_TURNS = 8
+"""Source turns tried per reference demo: 8 sides of 22.5 degrees, half a turn around the demo's
+own side (the quarter turns' rule tried 4: 0, +-90 and 180 degrees)."""
 
 
 def world_yaw(frame: Frame) -> float:
@@ -105,11 +112,12 @@ def shared_order(
 
 
 def source_step(task: str) -> float:
-    """The task's declared source symmetry step (rad; ``envs.tasks.symmetry.source_yaw_step``)."""
+    """The step (rad) of the source turns: the task's grasp sides
+    (``envs.tasks.symmetry.grasp_turn_step``)."""
     import envs
-    from envs.tasks.symmetry import source_yaw_step
+    from envs.tasks.symmetry import grasp_turn_step
 
-    return source_yaw_step(envs.get_task(task).symmetry)
+    return grasp_turn_step(envs.get_task(task).symmetry)
 
 
 def ik_check(

@@ -16,7 +16,7 @@ from envs.sim.failure_stage import STAGES, failure_stage, row_stage
 from experiments.motion import FittedMotion
 from experiments.plan_choice import choose_plan, generate_motion, plan_candidates
 from experiments.plan_options import PlanOptions
-from experiments.plan_rules import shared_order, source_turns, world_yaw, wrap
+from experiments.plan_rules import MAX_TURNS, shared_order, source_turns, world_yaw, wrap
 from experiments.runner import FitSpec
 from experiments.segments import EXECUTION_SEGMENT_FRAMES
 from fwmg import Demonstration, Frame, FrameWeightedGenerator, Segmented, Trajectory
@@ -120,7 +120,7 @@ def test_every_shared_candidate_grasps_as_its_reach_reference(
     motion = fitted(demos, factory)
     frames = pick_place_demo(np.random.default_rng(30)).frames
     candidates = plan_candidates(motion, frames, "shared")
-    assert len(candidates) == 8
+    assert len(candidates) == 2 * MAX_TURNS  # two demos, each with its nearest grasp sides
     rng = np.random.default_rng(0)
     for c in candidates:
         if c.segments is not None:
@@ -196,7 +196,8 @@ def test_feasible_executes_the_first_passing_else_the_furthest(
     frames = pick_place_demo(np.random.default_rng(33)).frames
     rng = np.random.default_rng(0)
     candidates = plan_candidates(motion, frames, "shared")
-    progress = {c: p for c, p in zip(candidates, [0.2, 0.5, 0.9, 0.1, 0.9, 0.0, 0.3, 0.4])}
+    scores = [0.2, 0.5, 0.9, 0.1, 0.9, 0.0, 0.3, 0.4] * 2
+    progress = {c: p for c, p in zip(candidates, scores, strict=True)}
     plans = {
         c: generate_motion(motion, frames, rng, candidate=c).positions.tobytes() for c in candidates
     }
@@ -210,7 +211,7 @@ def test_feasible_executes_the_first_passing_else_the_furthest(
 
     chosen = choose_plan(motion, frames, rng, SHARED, check)
     assert chosen.candidate == candidates[2] and chosen.feasible is False
-    assert chosen.checked == 8
+    assert chosen.checked == len(candidates)
     progress[candidates[5]] = 1.0
     chosen = choose_plan(motion, frames, rng, SHARED, check)
     assert chosen.candidate == candidates[5] and chosen.feasible and chosen.checked == 6
@@ -295,3 +296,16 @@ def test_the_expert_row_replans_in_the_situation_under_either_rule_set() -> None
     extra = {k: r["sim_time_s"] - r["plan_duration_s"] for k, r in rows.items()}
     assert extra["shared"] == pytest.approx(1.0, abs=0.03)
     assert extra["paper"] == pytest.approx(1.8, abs=0.03)
+
+
+def test_the_grasp_side_turns_are_the_half_turn_nearest_the_demo() -> None:
+    """At the 22.5-degree step the 8 turns tried lie within a quarter turn of the demo's yaw
+    (half a turn of sides), nearest first, every one a multiple of the step."""
+    step = math.pi / 8
+    turns = source_turns(_yaw_frame(0.0), _yaw_frame(math.radians(30.0)), step)
+    assert len(turns) == MAX_TURNS == 8
+    degrees = [round(math.degrees(t), 6) for t in turns]
+    assert degrees[:3] == [22.5, 45.0, 0.0]
+    assert all(abs(math.remainder(t, step)) < 1e-12 for t in turns)
+    distances = [abs(wrap(t - math.radians(30.0))) for t in turns]
+    assert distances == sorted(distances) and max(distances) <= math.pi / 2 + 1e-9

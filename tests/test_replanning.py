@@ -201,7 +201,8 @@ def test_every_method_can_be_replanned(method: str, demos: tuple[str, ...]) -> N
     np.testing.assert_array_equal(moved.gripper, first.gripper)
     release = int(np.flatnonzero(first.gripper == 1.0)[-1])
     shift = moved.positions[release] - first.positions[release]
-    np.testing.assert_allclose(shift, [0.0, 0.1, 0.0], atol=0.02)
+    # within 2.5 cm: TP-GMM's release follows frame 2 only as far as its source frame lets it
+    np.testing.assert_allclose(shift, [0.0, 0.1, 0.0], atol=0.025)
     outcome = _online_trial(method, demos, 0, motion)  # the same fit, not a second one
     assert outcome.replan is not None and outcome.replan["rate_hz"] == 50.0
 
