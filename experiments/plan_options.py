@@ -25,8 +25,8 @@
 
 - **Plan rules** (:data:`PLAN_RULES`, ``experiments.plan_rules``): ``shared`` (default): a
   candidate is one reference demo for every segment (positions and orientations from it) and
-  one turn of the source frame to another side of the object's grip (``envs.tasks.symmetry``,
-  22.5 degrees, the expert's grasp sides), nearest the reference demo's yaw first; the plan goes on with the generated withdrawal after the
+  one turn of the source frame to another grasp side of the object (the task's
+  ``GRASP_YAW_STEP``, 22.5 degrees, the expert's), nearest the reference demo's yaw first; the plan goes on with the generated withdrawal after the
   release; ``feasible`` checks candidates with the one plan check of the expert and every
   method (``envs.sim.plan_check``: IK at 8 mm and clearance along the whole plan). ``paper``: the
   rules before them: candidates of one reference per segment with the transport reference's

@@ -1,11 +1,14 @@
 """The ``shared`` plan rules (docs/design.md section 5): candidates over the source frame's turns
 to other grasp sides and the reference demos, each consistent, and the one plan check.
 
-- **Grasp sides.** The hand may take the object from any side of its grip (the round stem, the
-  roller's 16 faces, the cup's 16 walls: ``envs.tasks.symmetry``, declared by each task module),
-  so the source frame's yaw about its axis carries no meaning for the task: a turn of it by a
-  multiple of ``step`` (``envs.tasks.symmetry.grasp_turn_step``, 22.5 degrees for the three
-  tasks, the scripted expert's grasp sides) gives the same grasp at another side. For a
+- **Grasp sides.** The hand may take the object from any of its sides (the round stem, the
+  roller's 16 faces, the cup's 16 walls), so the source frame's yaw about its axis carries no
+  meaning for the task: a turn of it by a multiple of ``step`` (the task module's
+  ``GRASP_YAW_STEP``, 22.5 degrees for every task: the sides the scripted expert grasps from,
+  checked against the grasped geometry by a test) gives the same grasp at another side. The
+  rest of the source body need not repeat at that step (the square stem weight, the holder's
+  square base): nothing the hand does depends on it, and the check tests the clearance of
+  everything it passes. For a
   reference demo, the turns ``k step`` of the situation's source frame are ordered by how near
   the turned frame's yaw comes to the demo's source yaw (both measured in the world, the right
   arm's base frame, in which every situation's start frame is the same), ties in the order 0,
@@ -27,7 +30,8 @@ to other grasp sides and the reference demos, each consistent, and the one plan 
   withdrawal included) on each candidate in order and executes the first that passes, else the
   one checked furthest (ties to the earlier).
 
-The grid of sides was a quarter turn (the source body's own symmetry, ``source_yaw_step``)
+The grid of sides was a quarter turn (the source body's own symmetry,
+``envs.tasks.symmetry.source_yaw_step``)
 until the failure analysis of docs/benchmark.md: on the development situations the demo's own
 side failed the reach and the quarter turns the place, where a side in between passes both.
 """
@@ -112,12 +116,10 @@ def shared_order(
 
 
 def source_step(task: str) -> float:
-    """The step (rad) of the source turns: the task's grasp sides
-    (``envs.tasks.symmetry.grasp_turn_step``)."""
+    """The step (rad) of the source turns: the task's grasp sides (``GRASP_YAW_STEP``)."""
     import envs
-    from envs.tasks.symmetry import grasp_turn_step
 
-    return grasp_turn_step(envs.get_task(task).symmetry)
+    return envs.get_task(task).grasp_yaw_step
 
 
 def ik_check(

@@ -14,7 +14,8 @@ from experiments.results import Row
 
 RULES_TEXT = {
     "shared": "`shared` (one reference demo per candidate for positions and orientations, the "
-    "symmetric source's equivalent yaws, the generated withdrawal, the one plan check: the "
+    "source frame turned to the object's grasp sides, the generated withdrawal, the one plan "
+    "check: the "
     "trial's own IK rule and clearance along the whole plan)",
     "paper": "`paper` (one reference per segment, orientations from the transport reference, "
     "the source yaw as given, a fixed 8 cm retreat along the tool axis, an IK-only check)",

@@ -12,14 +12,13 @@ import envs
 from envs.expert.config import ExpertConfig
 from envs.sim.geoms import GeomDef
 from envs.tasks.symmetry import (
-    GRASP_SIDE_STEP,
     AxialSymmetry,
     TaskSymmetry,
     combined,
-    grasp_turn_step,
     rotated_about_axis,
     source_yaw_step,
 )
+from experiments.plan_rules import source_step
 from fwmg.frames import Frame
 
 # A box's own symmetries: a quarter turn about z swaps its x and y sizes, so compare boxes by
@@ -94,47 +93,37 @@ GRIP_PARTS = {
     "flower_past_obstacle": "stem",
     "cup_pour": "wall",
 }
-"""The object geoms the fingers close on, by name prefix (what ``SYMMETRY.grip`` describes)."""
+"""The object geoms the fingers close on, by name prefix."""
 
 
 @pytest.mark.parametrize("task", envs.task_names())
-def test_declared_grip_maps_the_grasped_geoms_onto_themselves(task: str) -> None:
+def test_the_grasped_geoms_repeat_at_the_grasp_step(task: str) -> None:
+    """The plan rules turn the source frame by the task's ``GRASP_YAW_STEP`` (another grasp
+    side): the part the fingers close on maps onto itself at that step, and every one of the
+    expert's grasp sides is a multiple of it."""
     spec = envs.get_task(task)
-    grip = spec.symmetry.grip
+    step = spec.grasp_yaw_step
+    assert step == pytest.approx(math.pi / 8)  # 22.5 degrees for every task today
     geoms = [g for g in spec.object_geoms() if g.name.startswith(GRIP_PARTS[task])]
     assert geoms
-    if grip.order is None:
-        assert all(_maps_onto_itself(geoms, turn) for turn in (0.37, 1.0, 2.9))
-    else:
-        assert _maps_onto_itself(geoms, 2 * math.pi / grip.order)
-        assert not _maps_onto_itself(geoms, math.pi / grip.order)
-
-
-@pytest.mark.parametrize("task", envs.task_names())
-def test_the_grasp_sides_are_the_experts_and_the_grip_repeats_at_them(task: str) -> None:
-    """The plan rules turn the source by the task's grasp-side step: every one of the expert's
-    grasp sides is a multiple of it, and the object's own symmetry is one of its multiples
-    (a turn of the body is a turn of the grip)."""
-    sym = envs.get_task(task).symmetry
-    step = grasp_turn_step(sym)
-    assert step == pytest.approx(math.pi / 8)  # 22.5 degrees for every task today
+    assert _maps_onto_itself(geoms, step) and _maps_onto_itself(geoms, 5 * step)
     for side in ExpertConfig().grasp_rotations:
         assert abs(math.remainder(side, step)) < 1e-12
-    if sym.object.order is not None and sym.grip.order is not None:
-        assert sym.grip.order % sym.object.order == 0
-    free = AxialSymmetry(None)
-    assert grasp_turn_step(TaskSymmetry(free, free, grip=free)) == GRASP_SIDE_STEP
-    assert grasp_turn_step(TaskSymmetry(free, free, grip=AxialSymmetry(4))) == pytest.approx(
-        math.pi / 2
-    )
+    assert source_step(task) == step
+
+
+def test_a_ring_of_faces_does_not_repeat_at_half_the_step() -> None:
+    """The grip test can fail: the roller's 16 faces do not map at 11.25 degrees."""
+    spec = envs.get_task("roller_on_holder")
+    ring = [g for g in spec.object_geoms() if g.name.startswith("ring")]
+    assert not _maps_onto_itself(ring, spec.grasp_yaw_step / 2)
 
 
 def test_combined_orders_and_bodies_of_revolution() -> None:
     assert combined(AxialSymmetry(16), AxialSymmetry(4)).order == 4
     assert combined(AxialSymmetry(None), AxialSymmetry(6)).order == 6
     assert combined(AxialSymmetry(None), AxialSymmetry(None)).order is None
-    free = AxialSymmetry(None)
-    assert source_yaw_step(TaskSymmetry(free, free, grip=free)) == 0.0
+    assert source_yaw_step(TaskSymmetry(AxialSymmetry(None), AxialSymmetry(None))) == 0.0
     with pytest.raises(ValueError, match="positive int"):
         AxialSymmetry(0)
 

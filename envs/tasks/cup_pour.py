@@ -381,11 +381,7 @@ EXPERT = ExpertConfig(clearance=0.03, noise=ExpertNoise(path_height=0.06), withd
 PLAN_SELF_CLEARANCE = True
 """The plan check keeps the right arm's links apart by its margin (``envs.registry.TaskSpec``)."""
 
-SYMMETRY = TaskSymmetry(
-    AxialSymmetry(None, "round coaster"),
-    AxialSymmetry(16, "16 wall boxes"),
-    grip=AxialSymmetry(16, "the cup's 16 wall boxes"),
-)
+SYMMETRY = TaskSymmetry(AxialSymmetry(None, "round coaster"), AxialSymmetry(16, "16 wall boxes"))
 """The coaster and cup repeat every 22.5 deg (``envs.tasks.symmetry``; loose balls not counted)."""
 
 POUR_ANGLE_NOISE = math.radians(5.0)

@@ -328,7 +328,6 @@ EXPERT = ExpertConfig(grasp_offset=-0.06, withdraw_distance=0.04)
 SYMMETRY = TaskSymmetry(
     container=AxialSymmetry(16, "the vase's ring of 16 wall boxes"),
     object=AxialSymmetry(4, "the square stem weight (stem and head are round)"),
-    grip=AxialSymmetry(None, "the round stem"),
 )
 """The vase and the flower about their axes (``envs.tasks.symmetry``): the source vase with the
-flower in it looks the same every 90 degrees; the hand may take the round stem from any side."""
+flower in it looks the same every 90 degrees."""

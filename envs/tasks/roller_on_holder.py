@@ -309,7 +309,6 @@ EXPERT = ExpertConfig(grasp_offset=0.03, withdraw_distance=0.06)
 SYMMETRY = TaskSymmetry(
     container=AxialSymmetry(4, "the holder's square base (the rod is round)"),
     object=AxialSymmetry(4, "the roller's four feet (its ring has 16 faces)"),
-    grip=AxialSymmetry(16, "the roller's ring of 16 faces"),
 )
 """The holder and the roller about their axes (``envs.tasks.symmetry``): the source holder with the
-roller on it looks the same every 90 degrees; the hand may take the ring at any of its faces."""
+roller on it looks the same every 90 degrees."""

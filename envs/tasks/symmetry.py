@@ -3,12 +3,9 @@
 A container standing on the table and the object resting in it look the same after some
 rotations about the container's axis (frame 1's z): the vase (a ring of 16 wall boxes), the
 holder (a square base and a round rod), the stem (round, with a square stem weight) and the
-roller (a ring of 16 faces on four feet). The part of the object the fingers close on, its
-grip (the round stem, the roller's ring), repeats more often: the hand may take the object
-from any of its sides. The yaw of the frame a situation gives the source then carries no
-meaning for the task: ``experiments.plan_rules`` turns it by the grip's step
-(:func:`grasp_turn_step`) for every method alike, and the scripted expert's grasp sides are
-the same turns.
+roller (a ring of 16 faces on four feet). The frame a situation gives such a body is then one
+of a set of equivalent frames, ``frame @ Rz(k * step)``, and its yaw carries no physical
+meaning: ``experiments.plan_rules`` chooses among the equivalent frames for every method alike.
 
 Each task module declares its :data:`SYMMETRY` (a :class:`TaskSymmetry`); ``tests`` check the
 declaration against the geometry (every collision geom maps onto one of the same shape).
@@ -60,8 +57,6 @@ class TaskSymmetry:
     Attributes:
         container: Each container (source and target are the same shape), about its axis.
         object: The carried object, about its axis (the container's axis when it rests in it).
-        grip: The part of the object the fingers close on, about the object's axis: the sides
-            from which the hand may take the object (:func:`grasp_turn_step`).
 
     The target's frame is not varied: the left hand holds the target at a fixed pose in that
     frame (``left_tcp_in_container``), so the target with the hand holding it has no symmetry.
@@ -69,30 +64,11 @@ class TaskSymmetry:
 
     container: AxialSymmetry
     object: AxialSymmetry
-    grip: AxialSymmetry
 
     @property
     def source(self) -> AxialSymmetry:
         """The source container with the object resting in it (what the reach sees)."""
         return combined(self.container, self.object)
-
-
-GRASP_SIDE_STEP = math.pi / 8
-"""The grid of grasp sides (rad) for a grip of revolution: the scripted expert's grasp sides
-(``envs.expert.config.ExpertConfig.grasp_rotations``, multiples of 22.5 degrees)."""
-
-
-def grasp_turn_step(symmetry: TaskSymmetry) -> float:
-    """Step (rad) between the sides from which the hand may take the object: a turn of the
-    source frame by a multiple of it about the source axis gives the same grasp at another
-    side of the grip (``symmetry.grip``), :data:`GRASP_SIDE_STEP` for a grip of revolution.
-
-    The rest of the source body need not repeat at that step (the flower's square stem weight,
-    the holder's square base): nothing the hand does depends on it, and the plan check tests
-    the clearance of everything it passes. The plan rules turn the source by this step.
-    """
-    order = symmetry.grip.order
-    return GRASP_SIDE_STEP if order is None else 2.0 * math.pi / order
 
 
 def source_yaw_step(symmetry: TaskSymmetry) -> float:

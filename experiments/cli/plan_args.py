@@ -42,8 +42,8 @@ def add_plan_options(
         default=DEFAULT_PLAN_RULES,
         choices=None if several else PLAN_RULES,
         help="rule set of every method's plans (and the expert's): shared (default; one "
-        "reference demo per candidate for positions and orientations, the symmetric source's "
-        "equivalent yaws, the generated withdrawal, the one plan check of IK and clearance) or "
+        "reference demo per candidate for positions and orientations, the source frame turned "
+        "to the object's grasp sides, the generated withdrawal, the one plan check of IK and clearance) or "
         "paper (the rules before: per-segment references with the transport's orientations, "
         "the source's yaw as given, a fixed 8 cm retreat, an IK-only check)",
     )
