@@ -22,7 +22,7 @@ from pathlib import Path
 from experiments.motion import PAPER_METHODS
 from experiments.paired_outcomes import outcomes_by, paired_counts, write_table_pair
 from experiments.rules_tables import rules_tests, write_rules_table
-from experiments.success_tables import paired_tests, summarise_trials
+from experiments.success_tables import PAIRED_COLUMNS, paired_tests, summarise_trials
 from experiments.table_format import fmt_percent, to_markdown
 from experiments.table_protocol import rows_protocol
 from experiments.tables import OUTCOME_COLUMNS as BASE_OUTCOME_COLUMNS
@@ -84,16 +84,7 @@ def sides_tests(rows: list[dict]) -> list[dict]:
     return records
 
 
-SIDES_COLUMNS = [
-    "task",
-    "method",
-    "situations",
-    "a_successes",
-    "b_successes",
-    "a_only",
-    "b_only",
-    "mcnemar_p",
-]
+SIDES_COLUMNS = ["task", "method", *PAIRED_COLUMNS[PAIRED_COLUMNS.index("situations") :]]
 
 
 def write_sides_table(rows: list[dict], out: Path, protocol: str) -> Path:
