@@ -27,7 +27,8 @@ check-lock: $(VENV_STAMP)
 
 # The suite on both cores (pytest-xdist, 2 workers: the machine's cores; each test is one
 # process, so more workers only queue), then the tests marked serial alone (X windows, signals,
-# pools, timings). Each run prints its closing summary; either failing fails the target.
+# pools, timings). Each run prints its closing summary (the first also its 15 slowest tests);
+# either failing fails the target.
 # worksteal: each worker starts on half of the tests, the longest first (tests/conftest.py),
 # and an idle worker takes over the other's remaining tests, so neither waits on the other.
 TEST_WORKERS ?= 2
@@ -37,7 +38,7 @@ test: $(VENV_STAMP) check-lock
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 	$(PY) -m mypy
-	$(PYTEST) -n $(TEST_WORKERS) --dist worksteal -m "not serial"
+	$(PYTEST) -n $(TEST_WORKERS) --dist worksteal -m "not serial" --durations=15
 	$(PYTEST) -p no:xdist -m serial
 
 test-fast: $(VENV_STAMP)
