@@ -1,8 +1,14 @@
 """The 200-situation runs of results/situations200 in priority order (the same trials as
-`fwmg evaluate --task all --method M --situations 200 --seed 0 --plan-rules R --jobs 2`),
-situations sampled once per task (the pipeline caches them, `experiments.situation_cache`),
-trials run in groups so that the most important ones finish first. Run from the frozen tree:
-PYTHONPATH=<tree> python driver.py OUT."""
+`fwmg evaluate --task flower_in_vase,roller_on_holder --method M --situations 200 --seed 0
+--plan-rules R --jobs 2`), situations sampled once per task (the pipeline caches them,
+`experiments.situation_cache`), trials run in groups so that the most important ones finish
+first. Run from the frozen tree: PYTHONPATH=<tree> python run_groups.py OUT [previous].
+
+Without `previous`: the shared rules' rows of every learner (commit 3818c40, the grasp sides),
+the groups this folder's README describes. With `previous`: every group of the previous run
+(commit fa9f7cd: the expert, and every method under the shared rules with the quarter turns
+and under the paper rules).
+"""
 
 import sys
 import time
@@ -32,6 +38,15 @@ def main() -> None:
         (others, [shared], hi),
         (others, [paper], hi),
     ]
+    if len(sys.argv) < 3:  # this revision's run: the learners under the shared rules
+        weak = ["tpgmm", "fixed-f2-1", "linear-f2", "dmp", "fixed-f2-0"]
+        groups = [
+            (["fwmg", "tpgmm-augmented"], [shared], everything),
+            (["fwmg-direct"], [shared], everything),
+            (["switch-f2"], [shared], everything),
+            *[([m], [shared], lo) for m in weak],
+            *[([m], [shared], hi) for m in weak],
+        ]
     demos = {t: pipeline.prepare_demos(t, out, 0, sets=("train",), progress=False) for t in tasks}
     pool = make_process_pool(2)
     try:
