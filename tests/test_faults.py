@@ -344,7 +344,8 @@ def test_ctrl_c_in_a_pool_run_stops_at_once_and_the_rerun_completes(
         [PYTHON, "-c", script], env=_env(), stderr=subprocess.PIPE, text=True, cwd=tmp_path
     )
     deadline = time.time() + 300  # generous: a loaded 2-core machine took over 60 s for 2 rows
-    while time.time() < deadline and not (out.exists() and out.read_text().count("\n") >= 2):
+    # two distinct stored rows (the store's own reading: a line count can see a row twice)
+    while time.time() < deadline and not (out.exists() and len(stored(out)) >= 2):
         time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     t0 = time.time()
