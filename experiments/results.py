@@ -318,7 +318,8 @@ class ResultsStore:
 
         A torn last line left by a crash is first moved aside (:meth:`repair`). If the write
         fails half-way (e.g. the disk is full), the file is cut back to its previous end and
-        the error raised: the rows already there stay intact.
+        the error raised: the rows already there stay intact. An interrupt (Ctrl-C) after the
+        rows are written whole, during the fsync, keeps them: they are complete lines.
         """
         text = "".join(
             json.dumps(json_safe(r), sort_keys=True, allow_nan=False) + "\n" for r in rows
@@ -327,12 +328,15 @@ class ResultsStore:
             self.repair()
         with self._exclusive() as fd:
             size = os.fstat(fd).st_size
+            written = False
             try:
                 _write_all(fd, text.encode("utf-8"))
+                written = True
                 os.fsync(fd)
-            except BaseException:
-                with contextlib.suppress(OSError):
-                    os.ftruncate(fd, size)
+            except BaseException as exc:
+                if not written or isinstance(exc, OSError):
+                    with contextlib.suppress(OSError):
+                        os.ftruncate(fd, size)
                 raise
 
     def _has_torn_tail(self) -> bool:

@@ -104,3 +104,25 @@ def test_atomic_json_leaves_no_temp_files(tmp_path: Path) -> None:
     write_json_atomic(tmp_path / "x.json", {"v": np.float32(0.5), "n": math.inf})
     assert json.loads((tmp_path / "x.json").read_text()) == {"n": None, "v": 0.5}
     assert [p.name for p in tmp_path.iterdir()] == ["x.json"]
+
+
+@pytest.mark.parametrize(("error", "kept"), [(KeyboardInterrupt, 2), (OSError, 1)])
+def test_an_interrupt_during_the_fsync_keeps_the_whole_row_an_io_error_cuts_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, error: type[BaseException], kept: int
+) -> None:
+    """Ctrl-C after a row is written whole (during its fsync) keeps it; a failing fsync (the
+    disk) cuts the file back to its previous end."""
+    import experiments.results as results
+
+    store = results.ResultsStore(tmp_path / "trials.jsonl")
+    store.append({"a": 1})
+
+    def fsync(fd: int) -> None:
+        raise error()
+
+    monkeypatch.setattr(results.os, "fsync", fsync)
+    with pytest.raises(error):
+        store.append({"a": 2})
+    monkeypatch.undo()
+    lines = store.path.read_text().splitlines()
+    assert [json.loads(line)["a"] for line in lines] == [1, 2][:kept]
