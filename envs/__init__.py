@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from envs.errors import EnvsError, SituationError, UnknownSituationSetError, UnknownTaskError
-from envs.stored_sets import MOVING_SETS, SITUATION_SETS
+from envs.stored_sets import MOVING_SETS, SAMPLED_SETS, SITUATION_SETS
 from envs.task_list import task_names
 from envs.wrappers.gym_ids import gym_id, register_envs, register_when_imported
 from fwmg.lazy_names import lazy_names
@@ -33,9 +33,10 @@ EXPORTS: dict[str, tuple[str, ...]] = {
         "generate_situation_sets",
         "make_situation",
         "sample_situations",
-        "situation_set",
+        "sampled_rng",
         "solve_left_q",
     ),
+    "envs.situation_files": ("situation_set", "stored_sample"),
     "envs.sim.contacts": ("ContactEvent",),
     "envs.sim.control": ("ControlConfig",),
     "envs.sim.episode": ("Episode",),
@@ -71,7 +72,7 @@ if TYPE_CHECKING:
         generate_situation_sets,
         make_situation,
         sample_situations,
-        situation_set,
+        sampled_rng,
         solve_left_q,
     )
     from envs.sim.contacts import ContactEvent
@@ -84,6 +85,7 @@ if TYPE_CHECKING:
     from envs.sim.trial import TrialConfig, check_ik, run_trial
     from envs.sim.trial_outcome import TrialLog, TrialOutcome
     from envs.situation import Situation, TargetMotion
+    from envs.situation_files import situation_set, stored_sample
     from envs.target_motion import check_motion, sample_motion
     from envs.wrappers.dm_env import TaskDmEnv as TaskDmEnv
     from envs.wrappers.dm_env import dm_env_for as dm_env_for
@@ -95,6 +97,7 @@ __all__ = [
     "FAILURE_REASONS",
     "GYM_IDS",
     "MOVING_SETS",
+    "SAMPLED_SETS",
     "SITUATION_SETS",
     "TASKS",
     "ContactEvent",
@@ -134,7 +137,9 @@ __all__ = [
     "run_trial",
     "sample_motion",
     "sample_situations",
+    "sampled_rng",
     "situation_set",
     "solve_left_q",
+    "stored_sample",
     "task_names",
 ]

@@ -9,7 +9,7 @@ import sys
 from collections.abc import Sequence
 
 from envs.moving_sets import generate_moving_sets
-from envs.sampling import SITUATION_SETS, generate_situation_sets
+from envs.sampling import SAMPLED_SETS, SITUATION_SETS, generate_situation_sets
 from envs.task_list import task_names
 
 
@@ -26,12 +26,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "sets",
         nargs="*",
         metavar="SET",
-        help=f"sets to write (default: {', '.join(SITUATION_SETS)})",
+        help=f"sets to write (default: {', '.join([*SITUATION_SETS, *SAMPLED_SETS])})",
     )
     args = parser.parse_args(argv)
-    unknown = [name for name in args.sets if name not in SITUATION_SETS]
+    valid = [*SITUATION_SETS, *SAMPLED_SETS]
+    unknown = [name for name in args.sets if name not in valid]
     if unknown:
-        parser.error(f"unknown set {', '.join(unknown)}; sets: {', '.join(SITUATION_SETS)}")
+        parser.error(f"unknown set {', '.join(unknown)}; sets: {', '.join(valid)}")
     for path in generate_situation_sets(tasks=args.task, names=args.sets or None):
         print(path)
     for path in generate_moving_sets(tasks=args.task):  # from the stored static sets

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from envs.sampling import read_situation_file
 from envs.situation import Situation
+from envs.situation_files import read_situation_file
 from envs.stored_sets import MOVING_SETS
 from envs.target_motion import sample_motion
 
@@ -48,7 +48,7 @@ def moving_situation_set(task: str, name: str) -> list[Situation]:
 def generate_moving_sets(tasks: Iterable[str] | None = None) -> list[Path]:
     """Write the stored moving sets (:data:`MOVING_SETS`) atomically as JSON; returns paths."""
     from envs.registry import get_task
-    from envs.sampling import situation_set, write_situation_file
+    from envs.situation_files import situation_set, write_situation_file
     from envs.task_list import task_names
 
     paths = []

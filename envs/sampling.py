@@ -19,7 +19,8 @@ A situation is valid when (:func:`check_situation`):
 :func:`sample_situations` draws uniformly in the ranges, solves ``left_q`` with mink and keeps the
 draws that pass the checks: deterministic given the Generator. The fixed sets ``train`` (2),
 ``validation`` (4) and ``random20`` (20) come from fixed seeds and are stored as JSON in
-``envs/situations/``; ``python -m envs.make_situation_sets`` regenerates them. The ``train``
+``envs/situations/``, and so is ``sampled200``, the 200 that ``sample_situations`` draws from
+seed 0 (:func:`stored_sample`); ``python -m envs.make_situation_sets`` regenerates them. The ``train``
 pair is drawn like two demonstrations by one person (:func:`sample_training_pair`): its frame-2
 origins seen from frame 1 lie :data:`TRAIN_PAIR_DISTANCE` apart, as in the paper's real pair
 (0.18 m), not anywhere in the ranges.
@@ -28,17 +29,15 @@ origins seen from frame 1 lie :data:`TRAIN_PAIR_DISTANCE` apart, as in the paper
 from __future__ import annotations
 
 import dataclasses
-import json
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, cast
+from typing import cast
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from envs.errors import SituationError, UnknownSituationSetError
-from envs.package_data import SITUATIONS_DIR
+from envs.errors import SituationError
 from envs.registry import TaskSpec, get_task
 from envs.sim import scene
 from envs.sim.contacts import geom_label
@@ -47,11 +46,17 @@ from envs.sim.reach import IKResult, seed_grid, shared_ik, world_to_base
 from envs.sim.task_env import TaskEnv
 from envs.sim.trial import TrialConfig
 from envs.situation import Situation
-from envs.stored_sets import SITUATION_SETS
+from envs.situation_files import set_path, set_seed, write_situation_file
+from envs.stored_sets import SAMPLED_SETS, SITUATION_SETS
 from envs.task_list import task_names
-from envs.validation import check_obstacle_clearance, left_tcp_target, situation_frames
-from fwmg.atomic_file import write_text_atomic
+from envs.validation import (
+    check_obstacle_clearance,
+    check_ranges,
+    left_tcp_target,
+    situation_frames,
+)
 from fwmg.frames import Frame
+from fwmg.seeds import spawn_key
 
 MAX_ATTEMPTS_PER_SITUATION = 100
 
@@ -217,19 +222,21 @@ def make_situation(
 
     ``obstacle``: (x, y, z, yaw) of the obstacle, for a task with one (``Situation.obstacle``).
     """
-    get_task(task)
-    left_q = solve_left_q(task, target_position, target_tilt, target_yaw)
+    spec = get_task(task)
     situation = Situation(  # Situation checks the lengths
         task,
         cast("tuple[float, float, float]", tuple(source_xy_yaw)),
         cast("tuple[float, float, float]", tuple(target_position)),
         target_tilt,
         target_yaw,
-        tuple(left_q),
+        tuple(scene.HOME_Q),
         obstacle=None
         if obstacle is None
         else cast("tuple[float, float, float, float]", tuple(obstacle)),
     )
+    check_ranges(spec, situation)  # before the left arm's IK: the cheap rejections first
+    left_q = solve_left_q(task, target_position, target_tilt, target_yaw)
+    situation = dataclasses.replace(situation, left_q=tuple(left_q))
     check_situation(situation)
     return situation
 
@@ -316,70 +323,32 @@ def sample_training_pair(
     )
 
 
-def _set_path(task: str, name: str) -> Path:
-    return SITUATIONS_DIR / f"{task}_{name}.json"
-
-
-def situation_set(task: str, name: str) -> list[Situation]:
-    """The stored situation set ``name`` (``train``, ``validation``, ``random20``) of ``task``."""
-    get_task(task)
-    if name not in SITUATION_SETS:
-        raise UnknownSituationSetError(
-            f"Unknown situation set {name!r}; stored sets: {', '.join(SITUATION_SETS)}."
-        )
-    return read_situation_file(_set_path(task, name))
-
-
-def read_situation_file(path: Path) -> list[Situation]:
-    """The situations of a stored set's JSON file.
-
-    Raises:
-        SituationError: the file is missing or not JSON (regenerate the sets).
-    """
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise SituationError(
-            f"Cannot read situation set {path}: {exc}; regenerate with `python -m envs.make_situation_sets`."
-        ) from None
-    return [Situation.from_dict(d) for d in data["situations"]]
-
-
-def set_seed(task: str, name: str) -> list[int]:
-    """The seed words of set ``name`` of ``task``: ``[base seed, the task's situation seed]``
-    (``envs.registry.TaskSpec.situation_seed``, independent of the registry's order)."""
-    return [SITUATION_SETS[name][1], get_task(task).situation_seed]
+def sampled_rng(task: str, seed: int) -> np.random.Generator:
+    """The stream from which ``N situations sampled from seed`` are drawn (``fwmg evaluate
+    --situations N --seed seed``): ``spawn_key(seed, task, "situations")``."""
+    return np.random.default_rng(spawn_key(seed, task, "situations"))
 
 
 def generate_situation_sets(
     tasks: Iterable[str] | None = None, names: Iterable[str] | None = None
 ) -> list[Path]:
-    """Sample the fixed sets ``names`` (default all) from their seeds and write them
-    atomically as JSON; returns paths. ``train`` is :func:`sample_training_pair`."""
+    """Sample the fixed sets ``names`` (default all: :data:`SITUATION_SETS`, then
+    :data:`SAMPLED_SETS`) from their seeds and write them atomically as JSON; returns paths.
+    ``train`` is :func:`sample_training_pair`."""
     paths = []
     for task in tasks or task_names():
-        for name in names or SITUATION_SETS:
-            size = SITUATION_SETS[name][0]
-            seed = set_seed(task, name)
-            rng = np.random.default_rng(seed)
+        for name in names or (*SITUATION_SETS, *SAMPLED_SETS):
+            if name in SAMPLED_SETS:
+                size, base = SAMPLED_SETS[name]
+                seed, rng = [base], sampled_rng(task, base)
+            else:
+                size, seed = SITUATION_SETS[name][0], set_seed(task, name)
+                rng = np.random.default_rng(seed)
             if name == "train":
                 situations = sample_training_pair(task, rng)
             else:
                 situations = sample_situations(task, size, rng)
-            path = _set_path(task, name)
+            path = set_path(task, name)
             write_situation_file(path, task, name, seed, situations)
             paths.append(path)
     return paths
-
-
-def write_situation_file(
-    path: Path, task: str, name: str, seed: list[int], situations: Sequence[Situation]
-) -> None:
-    """Write a stored set's JSON file atomically (task, set name, seed, situations)."""
-    payload: dict[str, Any] = {
-        "task": task,
-        "set": name,
-        "seed": seed,
-        "situations": [s.to_dict() for s in situations],
-    }
-    write_text_atomic(path, json.dumps(payload, indent=1) + "\n")

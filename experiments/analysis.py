@@ -33,8 +33,8 @@ from experiments.results import ResultsStore, Row, save_npz_atomic, write_json_a
 from experiments.revision import code_revision, dependency_versions
 from experiments.segments import transport_segment
 from experiments.training_sets import combinations_from_pool, frame2_offset, training_pairs
-from experiments.trial_spec import spawn_key
 from fwmg import method_settings
+from fwmg.seeds import spawn_key
 
 if TYPE_CHECKING:
     from fwmg import Demonstration, Frame

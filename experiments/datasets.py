@@ -144,7 +144,7 @@ def dataset_episode(
     """
     import envs
     from envs.wrappers.gym_env import TaskGymEnv
-    from experiments.trial_spec import spawn_key
+    from fwmg.seeds import spawn_key
 
     task, method = motion.spec.task, motion.spec.method
     key = (task, cameras, image_size)

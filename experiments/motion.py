@@ -29,9 +29,10 @@ from experiments.segments import (
     transport_segment,
 )
 from experiments.situations import SimSituationSampler
-from experiments.trial_spec import FitSpec, spawn_key
+from experiments.trial_spec import FitSpec
 from fwmg import Demonstration, Frame, Trajectory
 from fwmg.errors import FwmgError
+from fwmg.seeds import spawn_key
 
 PAPER_METHODS = (
     "fwmg",

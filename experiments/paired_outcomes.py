@@ -42,6 +42,18 @@ def paired_counts(a: Outcomes, b: Outcomes) -> dict[str, Any]:
     }
 
 
+def paired_cells(counts: dict[str, Any]) -> list[str]:
+    """The Markdown cells of :func:`paired_counts`: a's successes, b's (each over the common
+    situations), the discordant pairs ``a only / b only`` and the McNemar p."""
+    n = counts["situations"]
+    return [
+        f"{counts['a_successes']}/{n}",
+        f"{counts['b_successes']}/{n}",
+        f"{counts['a_only']} / {counts['b_only']}",
+        f"{counts['mcnemar_p']:.2g}",
+    ]
+
+
 def write_table_pair(
     out_dir: str | Path,
     stem: str,

@@ -41,8 +41,9 @@ from experiments.executors import (
     stop_executor,
 )
 from experiments.results import ResultsStore, Row, json_safe, sort_rows, trial_key
-from experiments.trial_spec import FitSpec, Pipeline, TrialSpec, spawn_key
+from experiments.trial_spec import FitSpec, Pipeline, TrialSpec
 from fwmg.errors import UnknownMethodError
+from fwmg.seeds import spawn_key
 
 __all__ = [
     "DASK_CONNECT_TIMEOUT_S",

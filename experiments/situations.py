@@ -13,7 +13,7 @@ import numpy as np
 
 from experiments.plan_options import SCENARIOS
 from experiments.situation_cache import SampledSetKey, cached_situations
-from experiments.trial_spec import spawn_key
+from fwmg.seeds import spawn_key
 
 if TYPE_CHECKING:
     from envs.sim.task_env import TaskEnv
@@ -92,6 +92,9 @@ def situations_of(
         raise ValueError(f"unknown scenario {scenario!r}; valid: {', '.join(SCENARIOS)}.")
     if isinstance(which, int):
         envs.get_task(task)  # a clear error before the task's name makes a cache path
+        stored = envs.stored_sample(task, which, seed) if scenario == "static" else None
+        if stored is not None:  # the protocol's 200 ship with the package
+            return stored
         return cached_situations(
             SampledSetKey(task, which, seed, scenario),
             lambda: _sampled(task, which, seed, scenario),
@@ -110,8 +113,7 @@ def _sampled(task: str, count: int, seed: int, scenario: str) -> list[Situation]
     if scenario == "moving":
         words = spawn_key(seed, task, "motions").generate_state(2)
         return with_motions(situations_of(task, count, seed), [int(w) for w in words])
-    rng = np.random.default_rng(spawn_key(seed, task, "situations"))
-    return list(envs.sample_situations(task, count, rng))
+    return list(envs.sample_situations(task, count, envs.sampled_rng(task, seed)))
 
 
 @dataclass(frozen=True)

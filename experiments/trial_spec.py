@@ -1,5 +1,5 @@
 """What a trial is: :class:`FitSpec` (the model to fit), :class:`TrialSpec` (one trial, and its
-identity in the results store), :func:`spawn_key` (independent random streams from names) and the
+identity in the results store), :func:`spawn_key` (independent random streams from names, ``fwmg.seeds``) and the
 :class:`Pipeline` protocol that fits and runs them.
 
 The specs are frozen, hashable and picklable: the runner (:mod:`experiments.runner`) ships them
@@ -8,7 +8,6 @@ to worker processes and keys its model cache and results by them.
 
 from __future__ import annotations
 
-import zlib
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -18,6 +17,7 @@ from experiments.identity import inputs_digest
 from experiments.results import Row, json_safe, trial_key
 from experiments.revision import dependency_versions
 from fwmg.errors import UnknownMethodError
+from fwmg.seeds import spawn_key
 
 if TYPE_CHECKING:
     from fwmg.method_plugins import MethodOrigin
@@ -141,14 +141,6 @@ def _method_origin(name: str) -> MethodOrigin | None:
         if is_import_path(name):
             raise
         return None
-
-
-def spawn_key(seed: int, *names: Any) -> np.random.SeedSequence:
-    """A seed sequence from ``seed`` and stable hashes of ``names`` (independent streams)."""
-    words = [int(seed) & 0xFFFFFFFF]
-    for n in names:
-        words.append(zlib.crc32(str(n).encode()) if not isinstance(n, int) else int(n) & 0xFFFFFFFF)
-    return np.random.SeedSequence(words)
 
 
 class Pipeline(Protocol):

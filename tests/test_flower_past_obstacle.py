@@ -13,10 +13,10 @@ from test_scenes import _rollout
 
 import envs
 from envs.expert.planner import exit_depth, expert_config, plan_expert
-from envs.sampling import set_seed
 from envs.sim.contacts import alarm_matrix, geom_categories, pair_table
 from envs.sim.poses import rot_z
 from envs.sim.success import offending_contact
+from envs.situation_files import set_seed
 from envs.tasks import flower_past_obstacle as module
 from experiments.segments import segment_frames_for, segments
 from fwmg import Demonstration, Frame

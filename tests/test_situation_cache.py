@@ -14,7 +14,7 @@ import envs.moving_sets
 from experiments import revision, situation_cache
 from experiments.situation_cache import SampledSetKey, cache_root
 from experiments.situations import situations_of
-from experiments.trial_spec import spawn_key
+from fwmg.seeds import spawn_key
 
 SAMPLE = envs.sample_situations  # the sampler itself, whatever a test puts in its place
 TASK = "flower_in_vase"  # the quickest to sample; the cache does not look at the task's content
@@ -155,3 +155,14 @@ def test_the_cache_folder_follows_the_environment(
     monkeypatch.delenv("XDG_CACHE_HOME")
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
     assert cache_root() == tmp_path / "home" / ".cache" / "fwmg"
+
+
+def test_the_protocols_200_are_read_from_the_package_not_sampled_nor_cached(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    _refuse_to_sample(monkeypatch)
+    for count, seed in envs.SAMPLED_SETS.values():
+        got = situations_of(TASK, count, seed)
+        assert len(got) == count and got == envs.stored_sample(TASK, count, seed)
+        assert not SampledSetKey(TASK, count, seed, "static").path().exists()
+    assert envs.stored_sample(TASK, 200, 1) is None and envs.stored_sample(TASK, 199, 0) is None

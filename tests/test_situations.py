@@ -9,14 +9,10 @@ import numpy as np
 import pytest
 
 import envs
-from envs.sampling import (
-    SITUATION_SETS,
-    TRAIN_PAIR_DISTANCE,
-    frame2_in_frame1,
-    sample_training_pair,
-    set_seed,
-)
+from envs.sampling import TRAIN_PAIR_DISTANCE, frame2_in_frame1, sample_training_pair
 from envs.sim import scene
+from envs.situation_files import set_seed
+from envs.stored_sets import SAMPLED_SETS, SITUATION_SETS
 from experiments.paper import PAPER_TASKS
 
 TASKS = envs.task_names()
@@ -107,6 +103,28 @@ def test_stored_train_set_is_what_its_seed_generates(task):
         np.testing.assert_allclose(s.source_xy_yaw, t.source_xy_yaw, atol=1e-12)
         np.testing.assert_allclose(s.target_position, t.target_position, atol=1e-12)
         np.testing.assert_allclose(s.left_q, t.left_q, atol=1e-9)
+
+
+SAMPLED_HEAD = 6
+"""Situations of a stored sampled set compared with a fresh sample (its head: the sampler keeps
+its draws in order, so the first k of 200 are what sampling k gives)."""
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_stored_sampled_sets_hold_what_their_seed_samples(task):
+    for name, (count, seed) in SAMPLED_SETS.items():
+        stored = envs.stored_sample(task, count, seed)
+        assert stored is not None, name
+        assert len(stored) == count == len(set(stored))
+        assert all(s.task == task for s in stored)
+        fresh = envs.sample_situations(task, SAMPLED_HEAD, envs.sampled_rng(task, seed))
+        for s, t in zip(fresh, stored[:SAMPLED_HEAD], strict=True):
+            np.testing.assert_allclose(s.source_xy_yaw, t.source_xy_yaw, atol=1e-12)
+            np.testing.assert_allclose(s.target_position, t.target_position, atol=1e-12)
+            np.testing.assert_allclose(s.left_q, t.left_q, atol=1e-9)
+            assert (s.obstacle is None) == (t.obstacle is None)
+            if s.obstacle is not None:
+                np.testing.assert_allclose(s.obstacle, t.obstacle, atol=1e-12)
 
 
 @pytest.mark.parametrize("task", TASKS)

@@ -88,7 +88,7 @@ def test_fwmg_list_loads_neither_simulation_nor_numpy_and_lists_the_registry() -
     import envs
     from envs.moving_sets import MOVING_SETS
     from envs.registry import TASKS
-    from envs.sampling import SITUATION_SETS
+    from envs.stored_sets import SITUATION_SETS
 
     tasks = "".join(f"  {t:<20} gymnasium.make({envs.gym_id(t)!r})\n" for t in TASKS)
     assert listing.startswith(f"tasks:\n{tasks}methods:\n")

@@ -26,9 +26,11 @@ import envs.task_list as task_list
 from envs.expert.config import ExpertConfig
 from envs.moving_sets import MOVING_SETS
 from envs.package_data import SITUATIONS_DIR
-from envs.sampling import SITUATION_SETS, sample_training_pair, set_seed
+from envs.sampling import sample_training_pair
 from envs.sim import scene
 from envs.sim.success import TaskChecks
+from envs.situation_files import set_seed
+from envs.stored_sets import SITUATION_SETS
 from envs.tasks import cup_pour, flower_in_vase, flower_past_obstacle, roller_on_holder
 
 TASKS = envs.task_names()

@@ -77,7 +77,8 @@ def dataset_situations(task: str, set_name: str, seed: int) -> list[Situation]:
     """The situations of ``set_name`` for ``task`` (``pool`` depends on ``seed``)."""
     if set_name not in DEMO_SETS:
         raise RecordingError(f"unknown demo set {set_name!r}; valid sets are {list(DEMO_SETS)}.")
-    from envs.sampling import sample_situations, situation_set  # the simulator, where needed
+    from envs.sampling import sample_situations  # the simulator, where needed
+    from envs.situation_files import situation_set
 
     if set_name == "pool":
         rng = np.random.default_rng([seed, POOL_SALT])

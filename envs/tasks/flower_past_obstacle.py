@@ -50,7 +50,7 @@ NAME = "flower_past_obstacle"
 
 SITUATION_SEED = 3324614338
 """Second word of the stored sets' seeds: the first 4 bytes (big-endian) of
-``sha256(NAME)`` (``envs.sampling.set_seed``)."""
+``sha256(NAME)`` (``envs.situation_files.set_seed``)."""
 
 BAR_RGBA = (0.55, 0.55, 0.6, 1.0)
 

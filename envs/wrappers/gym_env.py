@@ -52,13 +52,14 @@ from numpy.typing import NDArray
 from envs.camera_renderer import CameraRenderer
 from envs.errors import EnvsError
 from envs.registry import get_task
-from envs.sampling import sample_situations, situation_set
+from envs.sampling import sample_situations
 from envs.sim import scene
 from envs.sim.episode import Episode
 from envs.sim.plan import Plan
 from envs.sim.task_env import TaskEnv, make
 from envs.sim.trial import TrialConfig, schedule_plan, trial_control
 from envs.situation import Situation
+from envs.situation_files import situation_set
 from fwmg.quaternion import slerp_pair
 from fwmg.trajectory import GRIPPER_CLOSED_THRESHOLD
 

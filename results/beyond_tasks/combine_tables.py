@@ -1,5 +1,5 @@
 """Tables of results/beyond_tasks from the rows of its runs (run.sh, README.md):
-`python results/beyond_tasks/combine_tables.py ROWS_DIR results/beyond_tasks`.
+`python results/beyond_tasks/combine_tables.py ROWS_DIR results/beyond_tasks [NOW_DIR]`.
 
 Reads ROWS_DIR/trials.jsonl (every method, both orientation rules, the expert) and
 ROWS_DIR/two_frames/trials.jsonl (fwmg on the obstacle task's demos without the obstacle's
@@ -8,21 +8,26 @@ writes, each file opening with its protocol: evaluation.md/.csv (the success tab
 `fwmg evaluate`, the first failure by stage included), headline.md (per task: every method and
 orientation rule, and the two-frame fwmg, with Wilson 95 % intervals, the exact McNemar test
 against fwmg with its defaults and against fwmg under the same orientation rule, each on the
-situations both ran, and the first failure by stage) and
-outcomes.csv (one line per trial: enough to recompute every table here)."""
+situations both ran, and the first failure by stage),
+outcomes.csv (one line per trial: enough to recompute every table here) and, given NOW_DIR
+(the rows of `run_groups.py NOW_DIR --current-rules`), sides_paired.md/.csv: each of those rows under today's
+shared rules against the report's, paired."""
 
 import json
 import sys
 from pathlib import Path
 
-from experiments.paired_outcomes import outcomes_by, paired_counts
-from experiments.success_tables import summarise_trials
+from experiments.paired_outcomes import outcomes_by, paired_cells, paired_counts, write_table_pair
+from experiments.success_tables import PAIRED_COLUMNS, summarise_trials
 from experiments.table_format import fmt_percent, to_markdown
 from experiments.table_protocol import rows_protocol
 from experiments.tables import write_outcomes, write_success_tables
 from fwmg.atomic_file import write_text_atomic
 
 REVISION = "48ccecf3a803"
+CURRENT = "67e51529c2af"
+"""The code revision of the rows under today's shared rules (`run_groups.py OUT --current-rules`, commit
+b0b00d2): the source frame turned to the object's grasp sides, 22.5 degrees, 8 per demo."""
 TASKS = ["cup_pour", "flower_past_obstacle"]
 ORDER = ["expert", "fwmg", "fwmg-direct", "tpgmm-augmented", "tpgmm", "dmp"]
 TWO_FRAMES = "fwmg, two frames"
@@ -30,7 +35,8 @@ TWO_FRAMES = "fwmg, two frames"
 DEMOS = {t: [f"{t}_train_000.npz", f"{t}_train_001.npz"] for t in TASKS}
 
 
-def read(path: Path) -> list[dict]:
+def read(path: Path, revision: str = REVISION) -> list[dict]:
+    """The rows of ``path`` of code revision ``revision`` on the 200 situations of seed 0."""
     if not path.exists():
         return []
     with open(path) as f:
@@ -40,7 +46,7 @@ def read(path: Path) -> list[dict]:
         for r in rows
         if r.get("situation_set") == "sampled200"
         and r.get("seed") == 0
-        and r.get("code_revision") == REVISION
+        and r.get("code_revision") == revision
     ]
 
 
@@ -101,6 +107,58 @@ def headline(rows: list[dict], two_frames: list[dict], out: Path, protocol: str)
     return write_text_atomic(out / "headline.md", text)
 
 
+SIDES_COLUMNS = [
+    "task",
+    "method",
+    "orientation",
+    *PAIRED_COLUMNS[PAIRED_COLUMNS.index("situations") :],
+]
+
+
+def _orientation(record: dict) -> str:
+    return "its own" if record["method"] == "expert" else record["orientation"]
+
+
+def sides_paired(report: list[dict], current: list[dict], out: Path, protocol: str) -> Path:
+    """Per (task, method, orientation rule) run under both: today's rules (a) against the
+    report's (b), exact McNemar on the same situations."""
+    key = lambda r: (r["task"], r["method"], r.get("variant", ""))  # noqa: E731
+    before, now = outcomes_by(report, key), outcomes_by(current, key)
+    records = [
+        {
+            "task": k[0],
+            "method": k[1],
+            "orientation": k[2] or "paced-slerp",
+            **paired_counts(a, before[k]),
+        }
+        for k, a in sorted(
+            now.items(), key=lambda kv: (kv[0][0], [*ORDER, TWO_FRAMES].index(kv[0][1]))
+        )
+        if k in before
+    ]
+    body = [[r["task"], r["method"], _orientation(r), *paired_cells(r)] for r in records]
+    header = [
+        "task",
+        "method",
+        "orientation",
+        "today's rules (grasp sides, 8 turns)",
+        "the report's rules",
+        "only today / only the report",
+        "McNemar p",
+    ]
+    intro = (
+        f"{protocol}\nToday's rules: the rows of code revision `{CURRENT}` "
+        "(`run_groups.py OUT --current-rules`), the same situations and demos (their arrays identical to the "
+        "report's): the shared rules with the source frame turned to the object's grasp sides, "
+        "22.5 degrees, the 8 nearest each demo's yaw. The report's rules: code revision "
+        f"`{REVISION}`, quarter turns on flower_past_obstacle, 4 turns of 22.5 degrees on "
+        "cup_pour."
+    )
+    return write_table_pair(
+        out, "sides_paired", records, SIDES_COLUMNS, intro, to_markdown(header, body)
+    )
+
+
 if __name__ == "__main__":
     source, out = Path(sys.argv[1]), Path(sys.argv[2])
     rows = read(source / "trials.jsonl")
@@ -109,3 +167,8 @@ if __name__ == "__main__":
     write_success_tables(rows, out, "evaluation", TASKS, ORDER, protocol)
     headline(rows, two_frames, out, protocol)
     write_outcomes(rows + relabelled(two_frames), out, TASKS, [*ORDER, TWO_FRAMES])
+    if len(sys.argv) > 3:  # the rows under today's rules (run_groups.py --current-rules)
+        now = Path(sys.argv[3])
+        current = read(now / "trials.jsonl", CURRENT)
+        current += relabelled(read(now / "two_frames" / "trials.jsonl", CURRENT))
+        sides_paired(rows + relabelled(two_frames), current, out, protocol)

@@ -2,7 +2,14 @@
 specs, the same rows), with each task's 200 situations sampled once (the pipeline caches them,
 `experiments.situation_cache`) and one process pool, so that the rows the issue asks for
 finish first. Run from the frozen tree:
-`PYTHONPATH=<tree> MUJOCO_GL=egl python results/beyond_tasks/run_groups.py OUT`."""
+`PYTHONPATH=<tree> MUJOCO_GL=egl python results/beyond_tasks/run_groups.py OUT`.
+
+`run_groups.py OUT --current-rules`: the headline rows again (:data:`CURRENT_GROUPS`) from a
+tree at today's shared plan rules (the source frame turned to the object's grasp sides, 8 turns
+per demo), on the same 200 situations and demos, for `sides_paired.md`: on
+`flower_past_obstacle` the expert, fwmg, fwmg with the paper's two frames, fwmg-direct and
+augmented TP-GMM; on `cup_pour` the expert and fwmg with the learned orientation (the only
+fwmg that pours)."""
 
 import sys
 import time
@@ -33,6 +40,13 @@ GROUPS = [  # (task, methods, plan options, two frames, situations), most import
     (CUP, OTHERS, LEARNED, False, SECOND),
     (OBSTACLE, OTHERS, LEARNED, False, ALL),
 ]
+CURRENT_GROUPS = [
+    (OBSTACLE, ["expert", "fwmg"], DEFAULT, False, ALL),
+    (OBSTACLE, ["fwmg"], DEFAULT, True, ALL),
+    (CUP, ["expert"], DEFAULT, False, ALL),
+    (CUP, ["fwmg"], LEARNED, False, ALL),
+    (OBSTACLE, ["fwmg-direct", "tpgmm-augmented"], DEFAULT, False, ALL),
+]
 
 
 def main() -> None:
@@ -50,7 +64,8 @@ def main() -> None:
     )
     pool = make_process_pool(2)
     try:
-        for task, methods, options, two_frames, chunk in GROUPS:
+        groups = CURRENT_GROUPS if sys.argv[2:] == ["--current-rules"] else GROUPS
+        for task, methods, options, two_frames, chunk in groups:
             t0 = time.time()
             given = two_demos if two_frames else demos[task]
             every = pipeline.evaluation_specs(task, methods, 200, given, 0, options)

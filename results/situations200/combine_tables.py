@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from experiments.motion import PAPER_METHODS
-from experiments.paired_outcomes import outcomes_by, paired_counts, write_table_pair
+from experiments.paired_outcomes import outcomes_by, paired_cells, paired_counts, write_table_pair
 from experiments.rules_tables import rules_tests, write_rules_table
 from experiments.success_tables import PAIRED_COLUMNS, paired_tests, summarise_trials
 from experiments.table_format import fmt_percent, to_markdown
@@ -89,17 +89,7 @@ SIDES_COLUMNS = ["task", "method", *PAIRED_COLUMNS[PAIRED_COLUMNS.index("situati
 
 def write_sides_table(rows: list[dict], out: Path, protocol: str) -> Path:
     records = sides_tests(rows)
-    body = [
-        [
-            r["task"],
-            r["method"],
-            f"{r['a_successes']}/{r['situations']}",
-            f"{r['b_successes']}/{r['situations']}",
-            f"{r['a_only']} / {r['b_only']}",
-            f"{r['mcnemar_p']:.2g}",
-        ]
-        for r in records
-    ]
+    body = [[r["task"], r["method"], *paired_cells(r)] for r in records]
     header = [
         "task",
         "method",

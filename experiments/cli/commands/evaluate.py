@@ -87,7 +87,7 @@ def _what_runs(
     tasks: list[str], methods: list[str], which: str | int, variants: int, args: argparse.Namespace
 ) -> str:
     """What a run will do, said before it starts (a bare ``fwmg evaluate`` runs a lot)."""
-    from envs.sampling import situation_set
+    from envs.situation_files import situation_set
 
     if isinstance(which, int):
         per_task, named = which, f"sampled from --seed {args.seed}"

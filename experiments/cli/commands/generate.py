@@ -55,8 +55,9 @@ def run(args: argparse.Namespace) -> int:
         situations_of,
     )
     from experiments.results import save_npz_atomic
-    from experiments.trial_spec import FitSpec, spawn_key
+    from experiments.trial_spec import FitSpec
     from fwmg import method_origin
+    from fwmg.seeds import spawn_key
 
     out = cliargs.writable_file(args.out)
     if args.plot:
