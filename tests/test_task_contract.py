@@ -228,12 +228,13 @@ def test_fourth_task_sets_and_expert(
     """Its stored sets are written like the others' (here into a temporary folder) and the
     expert demonstrates it."""
     import envs.sampling as sampling
+    import envs.situation_files as situation_files
 
     task = with_fourth_task
-    monkeypatch.setattr(sampling, "SITUATIONS_DIR", tmp_path)
+    monkeypatch.setattr(situation_files, "SITUATIONS_DIR", tmp_path)
     paths = sampling.generate_situation_sets(tasks=[task], names=["train"])
     assert [p.name for p in paths] == [f"{task}_train.json"]
-    pair = sampling.situation_set(task, "train")
+    pair = situation_files.situation_set(task, "train")
     assert pair == sample_training_pair(task, np.random.default_rng(set_seed(task, "train")))
     check_expert_succeeds(task, pair[0])
 
