@@ -67,9 +67,15 @@ def _ranges(indices: set[int]) -> str:
     return ", ".join(out)
 
 
-def rows_protocol(rows: Iterable[Row], demos: Mapping[str, Sequence[str]] | None = None) -> str:
+def rows_protocol(
+    rows: Iterable[Row],
+    demos: Mapping[str, Sequence[str]] | None = None,
+    variants_text: Mapping[str, str] | None = None,
+) -> str:
     """The protocol of a success table of ``rows``: tasks and methods, training demos (file
-    names per task, when ``demos`` gives them), situations and their seed, plan rules."""
+    names per task, when ``demos`` gives them), situations and their seed, plan rules (those
+    of a variant that ``variants_text`` describes in its words, e.g. a relabelled earlier
+    revision's rules)."""
     rows = list(rows)
     tasks = sorted({str(r["task"]) for r in rows})
     methods = sorted({str(r["method"]) for r in rows})
@@ -96,7 +102,8 @@ def rows_protocol(rows: Iterable[Row], demos: Mapping[str, Sequence[str]] | None
         )
     for v in variants:
         tag = f"rows marked `[{v}]`" if v else "rows without a mark"
-        lines.append(f"Plan rules of {tag}: {variant_text(v)}.")
+        text = (variants_text or {}).get(v) or f"{variant_text(v)}."
+        lines.append(f"Plan rules of {tag}: {text}")
     lines.append(
         "First failure by stage: reach, grasp, lift, transport, place, withdrawal "
         "(`envs.sim.failure_stage`)."

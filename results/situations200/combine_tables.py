@@ -34,10 +34,9 @@ PREVIOUS = "ed0c54a61c2b"
 QUARTER = "quarter-turns"
 """The mark of the previous shared rules' rows (the source body's quarter turns)."""
 QUARTER_TEXT = (
-    "Plan rules of rows marked `[quarter-turns]`: the shared rules before the grasp sides "
-    "(commit fa9f7cd, code revision `ed0c54a61c2b`): the source frame turned by the source "
-    "body's quarter turns (0, +-90, 180 degrees), 4 per demo; otherwise as the rows without a "
-    "mark."
+    "the shared rules before the grasp sides (commit fa9f7cd, code revision `ed0c54a61c2b`): "
+    "the source frame turned by the source body's quarter turns (0, +-90, 180 degrees), 4 per "
+    "demo; otherwise as the rows without a mark."
 )
 ORDER = ["expert", *PAPER_METHODS, "dmp", "fwmg-direct"]
 TASKS = ["flower_in_vase", "roller_on_holder"]
@@ -243,7 +242,7 @@ if __name__ == "__main__":
     new, old = (read_rows(p) for p in sys.argv[1:3])
     rows = combined_rows(new, old)
     out = Path(sys.argv[3])
-    protocol = f"{rows_protocol(rows, DEMOS)}\n{QUARTER_TEXT}"
+    protocol = rows_protocol(rows, DEMOS, {QUARTER: QUARTER_TEXT})
     write_success_tables(rows, out, "evaluation", TASKS, ORDER, protocol)
     write_paired_table(rows, out, "paired", TASKS, ORDER, protocol)
     write_rules_table(rows, out, "rules_paired", TASKS, ORDER, protocol)
