@@ -244,7 +244,11 @@ def test_the_flipped_pour_turns_the_wrist_the_other_way() -> None:
 @pytest.mark.slow
 def test_a_pour_against_the_wrist_limit_fails_and_the_flipped_one_is_chosen() -> None:
     """A situation whose nearer turn pours against joint 7's limit: the IK cannot follow that
-    pour (``ik_failed``, caught by the plan check); the expert takes the flipped pour."""
+    pour (``ik_failed``, caught by the plan check); the expert takes the flipped pour, and its
+    arm follows it. Whether 80 % of the balls then land is not asked here: the same plan pours
+    47 % of them under OpenBLAS's Haswell kernel and 100 % under its Sandybridge kernel (the
+    IK's last bits move the cup's lip, the balls amplify it); the expert's 95 % test asks it
+    over 20 situations."""
     from envs.expert.check import check_plan
     from envs.expert.run import run_expert
 
@@ -252,17 +256,21 @@ def test_a_pour_against_the_wrist_limit_fails_and_the_flipped_one_is_chosen() ->
     env = envs.make(TASK, situation)
     source, bowl = env.frames
     config = expert_config(TASK)
-    results = []
+    results, plans = [], []
     for flip in (False, True):
         env.reset()
         plan = plan_pour(
             env.tcp_pose(), env.grasp_pose(), source, bowl, exit_depth(env), config,
             np.random.default_rng(1), geometry=module.pour_poses, flip=flip,
         )  # fmt: skip
+        plans.append(plan)
         results.append(check_plan(env, plan, None))
     assert not results[0].ok and results[0].collision is None  # the IK, not a collision
     run = run_expert(TASK, situation, np.random.default_rng(1))
-    assert run.outcome.success, run.outcome.detail
+    assert run.feasible
+    pour_axis = [Frame.from_pose(np.zeros(3), p.place_quat).A[:, 2] for p in (*plans, run.plan)]
+    assert pour_axis[2] @ pour_axis[1] > 0.99 > -0.99 > pour_axis[2] @ pour_axis[0]  # flipped
+    assert run.outcome.reason not in ("ik_failed", "self_collision"), run.outcome.detail
 
 
 def test_pour_turns_are_the_bowls_symmetries() -> None:

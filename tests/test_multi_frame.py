@@ -4,7 +4,6 @@ partition of unity, determinism, TP-GMM through the same Demonstration."""
 from __future__ import annotations
 
 import json
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -18,29 +17,36 @@ from fwmg.quaternion import rotations_to_wxyz
 from fwmg.relevance import frame_relevances, progress_grid, rbf_basis
 from fwmg.synthetic import make_synthetic_frame_demos
 from fwmg.transform import transform_trajectory, transform_trajectory_frames
-from tools.lock_digest import locked_versions
+from tools.golden_two_frame import numerics
 
 GOLDEN = Path(__file__).parent / "data" / "golden_two_frame.json"
 
-LOCKED_NUMERICS = all(metadata.version(n) == locked_versions().get(n) for n in ("numpy", "scipy"))
-"""The golden numbers were made with the locked numpy and scipy, and agree to 1e-10 there. Under
-other versions (another Python's wheels: numpy 2.4 needs Python >= 3.11) SLSQP takes another path
-through the ill-conditioned RBF basis (condition number ~7e7), so the weights ``w`` themselves
-move (3e-8 relative seen on 3.10) while what they decide, ``f2`` and the motions, agree to 1e-6."""
-CLOSE = 1e-10 if LOCKED_NUMERICS else 1e-6
+SAME_NUMERICS = numerics() == json.loads(GOLDEN.read_text())["numerics"]
+"""The golden numbers repeat to 1e-10 under the numerics they were made under (numpy, scipy, the
+OpenBLAS kernel, the SIMD level: ``tools/golden_two_frame.py``). Elsewhere SLSQP takes another path
+through the ill-conditioned RBF basis (condition number ~7e7) and stops at another point of the
+same flat valley: the weights ``w`` move by up to 0.8 % (SkylakeX against Haswell kernels), while
+``f2`` moved by at most 8.1e-5, the objective by 0.1 % and the motions by 8e-6 m (measured against
+the Sandybridge and Nehalem kernels, ``OPENBLAS_CORETYPE``): the tolerances below are 5-10x that."""
+CLOSE = 1e-10
+F2_CLOSE = CLOSE if SAME_NUMERICS else 5e-4
+OBJECTIVE_RTOL = CLOSE if SAME_NUMERICS else 1e-2
+MOTION_CLOSE = CLOSE if SAME_NUMERICS else 1e-4
 
 
 def assert_same_fit(model: FrameWeightedGenerator, ref: dict) -> None:
-    """``w``, objective and iteration count as the golden fit (bit-level under the locked
-    numerics; through ``f2`` on a dense grid and the objective otherwise)."""
+    """``w``, objective and iteration count as the golden fit (bit-level under its numerics;
+    through ``f2`` on a dense grid and the objective otherwise)."""
     assert model.diagnostics is not None and model.w is not None
-    if LOCKED_NUMERICS:
-        np.testing.assert_allclose(model.w, ref["w"], rtol=0, atol=1e-10)
+    if SAME_NUMERICS:
+        np.testing.assert_allclose(model.w, ref["w"], rtol=0, atol=CLOSE)
         assert model.diagnostics.iterations == ref.get("iterations", model.diagnostics.iterations)
     d = np.linspace(0.0, 1.0, 1001)
     basis = rbf_basis(d, model.w.shape[0], model.spread)
-    np.testing.assert_allclose(basis @ model.w, basis @ np.asarray(ref["w"]), rtol=0, atol=CLOSE)
-    assert abs(model.diagnostics.objective - ref["objective"]) < CLOSE
+    np.testing.assert_allclose(basis @ model.w, basis @ np.asarray(ref["w"]), rtol=0, atol=F2_CLOSE)
+    assert model.diagnostics.objective == pytest.approx(
+        ref["objective"], rel=OBJECTIVE_RTOL, abs=CLOSE
+    )
 
 
 def random_frame(rng: np.random.Generator, scale: float = 1.0) -> Frame:
@@ -67,27 +73,29 @@ def golden() -> dict:
 def test_two_frames_is_exactly_the_previous_two_frame_method(
     golden: dict, seed: int, n: int
 ) -> None:
-    """Same w, objective, iterations and generated motions as the pre-K-frame code."""
+    """Same w, objective, iterations and generated motions as the pre-K-frame code (to 1e-10
+    under the golden's numerics, else within :data:`F2_CLOSE` and :data:`MOTION_CLOSE`)."""
     ref = golden[f"seed{seed}_n{n}"]
     demos = fwmg.make_synthetic_demos(n + 2, np.random.default_rng(seed))
     model = FrameWeightedGenerator().fit(demos[:n])
     assert model.w is not None and model.w.shape == (10,)
     assert_same_fit(model, ref)
     for demo, expected in zip(demos[n:], ref["generated"]):
-        np.testing.assert_allclose(model.generate(demo.frames).positions, expected, atol=CLOSE)
+        positions = model.generate(demo.frames).positions
+        np.testing.assert_allclose(positions, expected, atol=MOTION_CLOSE)
     for demo, expected in zip(demos[n:], ref["frame_weighted"]):
         Q = model.generate(demo.frames, orientation="frame-weighted").orientations
-        np.testing.assert_allclose(Q, expected, atol=CLOSE)
+        np.testing.assert_allclose(Q, expected, atol=MOTION_CLOSE)
 
 
 def test_fwmg_synthetic_numbers_are_unchanged(golden: dict) -> None:
-    """What ``fwmg synthetic`` (seed 0) computes, to 1e-10."""
+    """What ``fwmg synthetic`` (seed 0) computes, to 1e-10 under the golden's numerics."""
     ref = golden["synthetic_cli"]
     demos = fwmg.make_synthetic_demos(6, np.random.default_rng(0), n_points=110)
     model = FrameWeightedGenerator().fit(demos[:2])
     assert_same_fit(model, ref)
     errors = [fwmg.dtw_distance(d.positions, model.generate(d.frames).positions) for d in demos[2:]]
-    np.testing.assert_allclose(errors, ref["validation"], rtol=0, atol=CLOSE)
+    np.testing.assert_allclose(errors, ref["validation"], rtol=OBJECTIVE_RTOL, atol=CLOSE)
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -144,7 +144,7 @@ def test_reaching_into_the_base_column_is_self_collision() -> None:
     situation = envs.situation_set(task, "train")[0]
     env = envs.make(task, situation)
     p0, q0 = env.tcp_pose()
-    plan = envs.Plan(np.array([p0, [0.12, 0.0, 0.15]]), np.array([q0, q0]), np.zeros(2))
+    plan = envs.Plan(np.array([p0, [0.15, 0.0, 0.1]]), np.array([q0, q0]), np.zeros(2))
     outcome = envs.run_trial(task, situation, plan, env=env)
     assert outcome.reason == "self_collision"
     contact = outcome.contact
