@@ -9,8 +9,10 @@ instead of reusing rows computed by other code; with the code unchanged it resum
 outside these (e.g. a method registered from your own package) is not hashed.
 
 The revision also covers the versions of the packages that decide the numbers
-(:data:`RESULT_PACKAGES`: the simulator, the IK and the numerics): a row made under another
-MuJoCo or mink version is stale and rerun. Rows and configs record them as ``versions``.
+(:data:`RESULT_PACKAGES`: the simulator, the IK and the numerics) and the machine's numerics
+(:func:`numerics`: the OpenBLAS kernel and the SIMD level numpy runs): a row made under another
+MuJoCo or mink version, or on a CPU whose kernels round otherwise, is stale and rerun. Rows and
+configs record them as ``versions``.
 """
 
 from __future__ import annotations
@@ -54,14 +56,38 @@ def _source_files() -> list[tuple[Path, Path]]:
 
 @functools.cache
 def dependency_versions() -> dict[str, str]:
-    """``{distribution: version}`` of :data:`RESULT_PACKAGES` ("not installed" where absent)."""
+    """``{distribution: version}`` of :data:`RESULT_PACKAGES` ("not installed" where absent),
+    then :func:`numerics`."""
     versions = {}
     for name in RESULT_PACKAGES:
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
-    return versions
+    return {**versions, **numerics()}
+
+
+@functools.cache
+def numerics() -> dict[str, str]:
+    """The machine's side of the last bits: ``blas_kernel``, the OpenBLAS kernel numpy runs
+    (``Haswell``, ``SkylakeX``, ...; ``none`` without OpenBLAS), and ``simd``, the highest x86
+    level numpy's own loops dispatch to (``X86_V3`` = AVX2, ``X86_V4`` = AVX-512; ``none``
+    elsewhere). The same plan pours 47 % of the cup's balls under one kernel and 100 % under
+    another, so they decide outcomes as the versions do."""
+    import numpy as np
+    from threadpoolctl import threadpool_info
+
+    np.ones((2, 2)) @ np.ones((2, 2))  # numpy's BLAS is loaded
+    blas = [i for i in threadpool_info() if i.get("user_api") == "blas"]
+    try:
+        from numpy._core._multiarray_umath import __cpu_features__
+    except ImportError:  # pragma: no cover - numpy < 2
+        from numpy.core._multiarray_umath import __cpu_features__  # type: ignore[no-redef]
+    levels = sorted(k for k, on in __cpu_features__.items() if on and k.startswith("X86_V"))
+    return {
+        "blas_kernel": str(blas[0].get("architecture", "none")) if blas else "none",
+        "simd": levels[-1] if levels else "none",
+    }
 
 
 @functools.cache

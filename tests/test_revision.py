@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import json
+import os
+import platform
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -75,10 +80,11 @@ def test_protocol_trials_and_paper_config_carry_the_revision() -> None:
 def test_another_mujoco_or_mink_version_makes_a_new_revision(
     tree: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A row made under another simulator or IK version is stale: the revision changes."""
+    """A row made under another simulator or IK version, or another BLAS kernel or SIMD level,
+    is stale: the revision changes."""
     first = hash_now()
     real = revision.dependency_versions.__wrapped__()  # type: ignore[attr-defined]
-    assert set(real) == {"mujoco", "mink", "numpy", "scipy"}
+    assert set(real) == {"mujoco", "mink", "numpy", "scipy", "blas_kernel", "simd"}
     assert all(v != "not installed" for v in real.values())
     for name in real:
         other = {**real, name: real[name] + ".post1"}
@@ -86,3 +92,24 @@ def test_another_mujoco_or_mink_version_makes_a_new_revision(
         assert hash_now() != first, name
     monkeypatch.setattr(revision, "dependency_versions", lambda: real)
     assert hash_now() == first
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="OpenBLAS's x86 kernels")
+def test_another_blas_kernel_is_another_revision() -> None:
+    """The same code and versions under two OpenBLAS kernels (``OPENBLAS_CORETYPE``, both
+    available on every x86-64 CPU): two kernels named, two revisions."""
+    script = (
+        "import json; from experiments import revision; "
+        "print(json.dumps([revision.numerics(), revision.code_revision()]))"
+    )
+    seen = {}
+    for kernel in ("Nehalem", "Sandybridge"):
+        env = {**os.environ, "OPENBLAS_CORETYPE": kernel}
+        out = subprocess.run(
+            [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+        )
+        numerics, code = json.loads(out.stdout)
+        assert numerics["blas_kernel"] == kernel
+        assert numerics["simd"].startswith("X86_V")
+        seen[kernel] = code
+    assert seen["Nehalem"] != seen["Sandybridge"]

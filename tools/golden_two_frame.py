@@ -15,32 +15,28 @@ Remake on this machine from the old code (a worktree of f5bfd4c, run with this v
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import sys
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+REVISION = Path(__file__).resolve().parents[1] / "experiments" / "revision.py"
 CASES = {"seed42_n4": (42, 4), "seed0_n2": (0, 2), "seed7_n3": (7, 3)}
 """Golden key: (seed of the synthetic demos, number fitted); two more demos are generated."""
 
 
 def numerics() -> dict[str, str]:
-    """What decides the last bits of the fit: numpy's and scipy's versions, the OpenBLAS
-    kernel numpy runs (``Haswell``, ``SkylakeX``, ...) and the highest x86 SIMD level numpy's
-    own loops dispatch to."""
-    import numpy as np
-    from numpy._core._multiarray_umath import __cpu_features__
-    from threadpoolctl import threadpool_info
-
-    blas = [i for i in threadpool_info() if i.get("user_api") == "blas"]
-    levels = sorted(k for k, on in __cpu_features__.items() if on and k.startswith("X86_V"))
-    return {
-        "numpy": np.__version__,
-        "scipy": metadata.version("scipy"),
-        "blas_kernel": str(blas[0].get("architecture")) if blas else "none",
-        "simd": levels[-1] if levels else "none",
-    }
+    """What decides the last bits of the fit: numpy's and scipy's versions and the machine's
+    numerics (``experiments.revision.numerics``, loaded from this tree's file, as the ``fwmg``
+    imported may be another tree's)."""
+    spec = importlib.util.spec_from_file_location("_revision", REVISION)
+    assert spec is not None and spec.loader is not None
+    revision = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(revision)
+    machine: dict[str, str] = revision.numerics()
+    return {n: metadata.version(n) for n in ("numpy", "scipy")} | machine
 
 
 def golden_numbers() -> dict[str, Any]:
