@@ -137,6 +137,37 @@ def test_driving_the_hand_into_the_source_vase_is_collision_source() -> None:
     assert outcome.to_dict()["contact"]["reason"] == "collision_source"
 
 
+def test_a_reused_scene_is_reset_and_must_be_the_trials_situation() -> None:
+    """A trial on an env that an earlier trial left at its end starts from the situation's
+    start all the same (before, the second self-collision came 6 ms later and a third, after
+    another plan, 2 s later); an env of another situation is refused, not run."""
+    task = "flower_in_vase"
+    situation = envs.situation_set(task, "train")[0]
+    env = envs.make(task, situation)
+    p0, q0 = env.tcp_pose()
+
+    def reach(target: list[float], scene: envs.TaskEnv | None) -> dict:
+        plan = envs.Plan(np.array([p0, target]), np.array([q0, q0]), np.zeros(2))
+        outcome = envs.run_trial(task, situation, plan, env=scene).to_dict(include_log=False)
+        return {k: v for k, v in outcome.items() if not k.endswith("time_s") or k == "sim_time_s"}
+
+    fresh = reach([0.15, 0.0, 0.1], None)
+    assert fresh["reason"] == "self_collision"
+    assert reach([0.15, 0.0, 0.1], env) == fresh
+    reach([0.15, 0.0, 0.05], env)
+    assert reach([0.15, 0.0, 0.1], env) == fresh
+    other = envs.make(task, envs.situation_set(task, "train")[1])
+    with pytest.raises(envs.SituationError, match="another situation"):
+        reach([0.15, 0.0, 0.1], other)
+    with pytest.raises(envs.SituationError, match="another situation"):
+        envs.check_ik(
+            "roller_on_holder",
+            situation,
+            envs.Plan(np.array([p0]), np.array([q0]), np.zeros(1)),
+            env=env,
+        )
+
+
 def test_reaching_into_the_base_column_is_self_collision() -> None:
     """A plan that takes the hand down beside the robot's own base: the arm folds and link5
     runs into link1 (no obstacle avoidance; the trial reports what the plan did)."""

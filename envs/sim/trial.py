@@ -42,6 +42,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from envs.errors import SituationError
 from envs.sim.control import ControlConfig, ReachMonitor
 from envs.sim.episode import Episode
 from envs.sim.plan import Plan, TimingConfig, min_jerk, quaternion_angle
@@ -179,7 +180,7 @@ class _Trial:
     ):
         self.task = task
         self.config = config
-        self.env = env if env is not None else make(task, situation)
+        self.env = make(task, situation) if env is None else _reset_scene(env, task, situation)
         self.task_config = self.env.config
         control = trial_control(config, self.task_config)
         self.control = control
@@ -325,6 +326,18 @@ def check_ik(
     return _Trial(task, situation, _plan_from(plan), config or TrialConfig(), env=env).ik_dry_run()
 
 
+def _reset_scene(env: TaskEnv, task: str, situation: Situation) -> TaskEnv:
+    """``env`` back at its start, after checking that it is the scene of ``situation``: a
+    trial on a scene left where an earlier trial ended would start from that end."""
+    if env.task.name != task or env.situation != situation:
+        raise SituationError(
+            f"the env given to the trial is a scene of {env.task.name!r} in another situation "
+            f"than the trial's ({task!r}): pass envs.make({task!r}, situation) or env=None."
+        )
+    env.reset()
+    return env
+
+
 def run_trial(
     task: str,
     situation: Situation,
@@ -342,7 +355,7 @@ def run_trial(
         plan: A ``Plan`` or a ``fwmg.Trajectory``-like object (``Plan.from_trajectory``).
         config: Trial settings (defaults: ``TrialConfig()``).
         observer: Called after every control tick with (model, data, time).
-        env: A freshly made or reset ``envs.make(task, situation)`` to reuse (optional).
+        env: An ``envs.make(task, situation)`` to reuse (optional); the trial resets it first.
         replanner: Re-generate the plan online from the observed target frame
             (``envs.sim.replanning``); None executes ``plan`` open loop.
 
