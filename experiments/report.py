@@ -8,11 +8,12 @@ figures (PNG) next to them, and ``summary.md`` that gathers them, with the video
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from experiments import plots
-from experiments.results import ResultsStore
+from experiments.results import ResultsStore, Row
 from experiments.tables import read_rows, write_success_tables, write_table1
 from fwmg.atomic_file import write_text_atomic
 
@@ -44,12 +45,20 @@ def _analysis_rows(out: Path, study: str) -> list[dict[str, Any]]:
     return rows
 
 
-def videos_section(out: Path, tasks: list[str], methods: list[str], label: str) -> list[str]:
+def videos_section(
+    out: Path, tasks: list[str], methods: list[str], label: str, trials: Sequence[Row]
+) -> list[str]:
     """Markdown lines listing, per task, each method's example videos and the contact sheet
-    (files of ``out/videos`` written by :func:`experiments.videos.render_examples`)."""
-    from experiments.videos import MOVING_LABEL, contact_sheet_name
+    (files of ``out/videos`` written by :func:`experiments.videos.render_examples`): the
+    examples that ``trials`` pick (:func:`experiments.videos.pick_examples`), not videos of
+    earlier runs left in the folder."""
+    from experiments.videos import MOVING_LABEL, contact_sheet_name, pick_examples, trial_video_name
 
     folder = out / "videos"
+    picked = {
+        trial_video_name(r["task"], r["method"], kind, r["situation_set"], r["situation"])
+        for r, kind in pick_examples(trials, tasks)
+    }
     lines = ["## Example videos (one success and one failure per method, by task)", ""]
     for task in tasks:
         lines += [f"### {task}", ""]
@@ -61,6 +70,8 @@ def videos_section(out: Path, tasks: list[str], methods: list[str], label: str) 
             stem = f"{task}_{m.replace(':', '.')}"
             for kind in ("success", "failure"):
                 for v in sorted(folder.glob(f"{stem}_{kind}_{label}*.mp4")):
+                    if v.name not in picked:
+                        continue
                     lines.append(f"- {m}, {kind}: [videos/{v.name}](videos/{v.name})")
                     found = True
         for v in sorted(folder.glob(f"{task}_*_{MOVING_LABEL}_*.mp4")):
@@ -141,7 +152,7 @@ def build_report(out: str | Path) -> list[Path]:
         *(f"![{f}]({f})" for f in (*FIGURE_FILES, *(figure6_file(t) for t in tasks))),
         "",
     ]
-    lines += videos_section(out, tasks, methods, label)
+    lines += videos_section(out, tasks, methods, label, trials)
     if not t1:
         lines.append("(Table 1 is empty: no analysis rows were found.)")
     written.append(write_text_atomic(out / "summary.md", "\n".join(lines) + "\n"))

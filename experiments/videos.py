@@ -123,8 +123,13 @@ def pick_examples(rows: Sequence[Row], task_order: Sequence[str] = ()) -> list[t
 
 def video_name(spec: TrialSpec, kind: str) -> str:
     """File name of an example video: task, method (``:`` as ``.``), kind, trial."""
-    method = spec.method.replace(":", ".")
-    return f"{spec.task}_{method}_{kind}_{spec.situation_set}{spec.situation:03d}.mp4"
+    return trial_video_name(spec.task, spec.method, kind, spec.situation_set, spec.situation)
+
+
+def trial_video_name(task: str, method: str, kind: str, situation_set: str, index: int) -> str:
+    """:func:`video_name` of a trial given by its fields (a row's ``task``, ``method``,
+    ``situation_set`` and ``situation``)."""
+    return f"{task}_{method.replace(':', '.')}_{kind}_{situation_set}{index:03d}.mp4"
 
 
 def contact_sheet_name(task: str) -> str:

@@ -347,11 +347,23 @@ def test_example_videos_one_success_and_one_failure_per_method_and_task(
         sheet = tmp_path / videos.contact_sheet_name(task)
         assert sheet in files
         assert_nontrivial_png(sheet)
-    lines = "\n".join(videos_section(tmp_path, [TASK, other], ["fwmg", "tpgmm"], "random20"))
+    stale = tmp_path / "videos" / f"{TASK}_fwmg_failure_random20002.mp4"  # an earlier run's
+    stale.write_bytes(b"mp4")
+    tasks, methods = [TASK, other], ["fwmg", "tpgmm"]
+    lines = "\n".join(videos_section(tmp_path, tasks, methods, "random20", rows))
     flower = lines[lines.index(f"### {TASK}") : lines.index(f"### {other}")]
     assert f"videos/{TASK}_fwmg_success_random20001.mp4" in flower
+    assert f"videos/{TASK}_fwmg_failure_random20003.mp4" in flower
+    assert stale.name not in flower  # listed only while the rows pick it
     assert f"](contact_sheet_{TASK}.png)" in flower
     assert other not in flower.replace(f"### {other}", "")
+    rows_then = [{**r, "success": False} if r["situation"] == 1 else r for r in rows]
+    assert stale.name not in "\n".join(
+        videos_section(tmp_path, tasks, methods, "random20", rows_then)
+    )
+    fail = {"success": False, "reason": "grasp_failed"}
+    rows_then = [{**r, **fail} if r["situation"] == 2 else r for r in rows]
+    assert stale.name in "\n".join(videos_section(tmp_path, tasks, methods, "random20", rows_then))
 
 
 def test_training_pairs_are_the_pool_pairs_nearest_the_papers_distance() -> None:
@@ -395,5 +407,5 @@ def test_the_paper_films_a_moving_target_trial_per_task(
     monkeypatch.setattr("experiments.plots.plot_contact_sheet", lambda ex, path, task: path)
     files = videos.render_examples(tmp_path, [], [], extra=extra)
     assert files[0].name == f"{TASK}_fwmg_online-moving_random20-moving000.mp4"
-    lines = "\n".join(videos_section(tmp_path, [TASK], ["fwmg"], "random20"))
+    lines = "\n".join(videos_section(tmp_path, [TASK], ["fwmg"], "random20", []))
     assert "moving target, re-generated online: [videos/" in lines
