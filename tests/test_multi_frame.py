@@ -25,9 +25,10 @@ SAME_NUMERICS = numerics() == json.loads(GOLDEN.read_text())["numerics"]
 """The golden numbers repeat to 1e-10 under the numerics they were made under (numpy, scipy, the
 OpenBLAS kernel, the SIMD level: ``tools/golden_two_frame.py``). Elsewhere SLSQP takes another path
 through the ill-conditioned RBF basis (condition number ~7e7) and stops at another point of the
-same flat valley: the weights ``w`` move by up to 0.8 % (SkylakeX against Haswell kernels), while
-``f2`` moved by at most 8.1e-5, the objective by 0.1 % and the motions by 8e-6 m (measured against
-the Sandybridge and Nehalem kernels, ``OPENBLAS_CORETYPE``): the tolerances below are 5-10x that."""
+same flat valley: the weights ``w`` move by up to 0.8 % (the earlier machine's kernel against
+Haswell), while ``f2`` moved by at most 8.1e-5, the objective by 0.1 % and the motions by 8e-6 m
+(measured against the Sandybridge and Nehalem kernels, ``OPENBLAS_CORETYPE``): the tolerances
+below are 5-10x that."""
 CLOSE = 1e-10
 F2_CLOSE = CLOSE if SAME_NUMERICS else 5e-4
 OBJECTIVE_RTOL = CLOSE if SAME_NUMERICS else 1e-2

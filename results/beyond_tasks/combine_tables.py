@@ -11,8 +11,13 @@ against fwmg with its defaults and against fwmg under the same orientation rule,
 situations both ran, and the first failure by stage),
 outcomes.csv (one line per trial: enough to recompute every table here) and, given NOW_DIR
 (the rows of `run_groups.py NOW_DIR --current-rules`), sides_paired.md/.csv: each of those rows under today's
-shared rules against the report's, paired."""
+shared rules against the report's, paired.
 
+`combine_tables.py --paired-only results/beyond_tasks NOW_DIR`: sides_paired.md/.csv alone, the
+report's side read from the committed outcomes.csv (for when the report's rows are gone), today's
+from NOW_DIR's rows of the one code revision they hold."""
+
+import csv
 import json
 import sys
 from pathlib import Path
@@ -119,9 +124,35 @@ def _orientation(record: dict) -> str:
     return "its own" if record["method"] == "expert" else record["orientation"]
 
 
-def sides_paired(report: list[dict], current: list[dict], out: Path, protocol: str) -> Path:
+def report_outcomes(path: Path) -> list[dict]:
+    """The report's trials as rows (task, method, variant, situation, success) from its
+    ``outcomes.csv``."""
+    with open(path, newline="") as f:
+        return [
+            {**r, "situation_set": "sampled200", "seed": 0, "situation": int(r["situation"]),
+             "success": r["success"] == "True"}
+            for r in csv.DictReader(f)
+        ]  # fmt: skip
+
+
+def only_revision(rows: list[dict]) -> str:
+    revisions = sorted({str(r.get("code_revision")) for r in rows})
+    if len(revisions) != 1:
+        raise SystemExit(f"expected the rows of one code revision, found {revisions}")
+    return revisions[0]
+
+
+def sides_paired(
+    report: list[dict],
+    current: list[dict],
+    out: Path,
+    protocol: str,
+    current_text: str = f"the rows of code revision `{CURRENT}` (`run_groups.py OUT "
+    "--current-rules`), the same situations and demos (their arrays identical to the report's)",
+) -> Path:
     """Per (task, method, orientation rule) run under both: today's rules (a) against the
-    report's (b), exact McNemar on the same situations."""
+    report's (b), exact McNemar on the same situations; ``current_text`` says what the rows of
+    today's rules are."""
     key = lambda r: (r["task"], r["method"], r.get("variant", ""))  # noqa: E731
     before, now = outcomes_by(report, key), outcomes_by(current, key)
     records = [
@@ -147,9 +178,8 @@ def sides_paired(report: list[dict], current: list[dict], out: Path, protocol: s
         "McNemar p",
     ]
     intro = (
-        f"{protocol}\nToday's rules: the rows of code revision `{CURRENT}` "
-        "(`run_groups.py OUT --current-rules`), the same situations and demos (their arrays identical to the "
-        "report's): the shared rules with the source frame turned to the object's grasp sides, "
+        f"{protocol}\nToday's rules: {current_text}: "
+        "the shared rules with the source frame turned to the object's grasp sides, "
         "22.5 degrees, the 8 nearest each demo's yaw. The report's rules: code revision "
         f"`{REVISION}`, quarter turns on flower_past_obstacle, 4 turns of 22.5 degrees on "
         "cup_pour."
@@ -159,7 +189,27 @@ def sides_paired(report: list[dict], current: list[dict], out: Path, protocol: s
     )
 
 
+def paired_only(out: Path, now: Path) -> Path:
+    """sides_paired from the committed outcomes.csv and NOW_DIR's rows (module docstring)."""
+    current = [json.loads(x) for x in (now / "trials.jsonl").read_text().splitlines() if x]
+    revision = only_revision(current)
+    current = read(now / "trials.jsonl", revision)
+    current += relabelled(read(now / "two_frames" / "trials.jsonl", revision))
+    kernel = current[0].get("versions", {}).get("blas_kernel", "not recorded")
+    text = (
+        f"the rows of code revision `{revision}` (`run_groups.py OUT --current-rules`, OpenBLAS "
+        f"kernel {kernel}), the same 200 situations, the demos recorded anew by the expert from "
+        "the same seed (the report's demo files are gone; its rows came from the earlier "
+        "sessions' machine, kernel not recorded)"
+    )
+    protocol = rows_protocol(current, {t: DEMOS[t] for t in sorted({r["task"] for r in current})})
+    return sides_paired(report_outcomes(out / "outcomes.csv"), current, out, protocol, text)
+
+
 if __name__ == "__main__":
+    if sys.argv[1] == "--paired-only":
+        print(paired_only(Path(sys.argv[2]), Path(sys.argv[3])))
+        sys.exit(0)
     source, out = Path(sys.argv[1]), Path(sys.argv[2])
     rows = read(source / "trials.jsonl")
     two_frames = read(source / "two_frames" / "trials.jsonl")
