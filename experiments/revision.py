@@ -74,15 +74,13 @@ def numerics() -> dict[str, str]:
     level numpy's own loops dispatch to (``X86_V3`` = AVX2, ``X86_V4`` = AVX-512; ``none``
     elsewhere). The same plan pours 47 % of the cup's balls under one kernel and 100 % under
     another, so they decide outcomes as the versions do."""
-    import numpy as np
     from threadpoolctl import threadpool_info
 
-    np.ones((2, 2)) @ np.ones((2, 2))  # numpy's BLAS is loaded
-    blas = [i for i in threadpool_info() if i.get("user_api") == "blas"]
-    try:
+    try:  # importing numpy loads its BLAS, which threadpool_info then finds
         from numpy._core._multiarray_umath import __cpu_features__
     except ImportError:  # pragma: no cover - numpy < 2
         from numpy.core._multiarray_umath import __cpu_features__  # type: ignore[no-redef]
+    blas = [i for i in threadpool_info() if i.get("user_api") == "blas"]
     levels = sorted(k for k, on in __cpu_features__.items() if on and k.startswith("X86_V"))
     return {
         "blas_kernel": str(blas[0].get("architecture", "none")) if blas else "none",

@@ -269,7 +269,8 @@ def test_a_pour_against_the_wrist_limit_fails_and_the_flipped_one_is_chosen() ->
     run = run_expert(TASK, situation, np.random.default_rng(1))
     assert run.feasible
     pour_axis = [Frame.from_pose(np.zeros(3), p.place_quat).A[:, 2] for p in (*plans, run.plan)]
-    assert pour_axis[2] @ pour_axis[1] > 0.99 > -0.99 > pour_axis[2] @ pour_axis[0]  # flipped
+    assert pour_axis[2] @ pour_axis[1] > 0.99  # the flipped pour's tool axis
+    assert pour_axis[2] @ pour_axis[0] < -0.99  # not the nearer turn's
     assert run.outcome.reason not in ("ik_failed", "self_collision"), run.outcome.detail
 
 
