@@ -79,6 +79,15 @@ class TaskSpec:
         return bool(getattr(self.module, "PLAN_SELF_CLEARANCE", False))
 
     @property
+    def place_holds_orientation(self) -> bool:
+        """Whether the place is an insertion that keeps the hand's orientation from the object's
+        entry into the target (the module's optional ``PLACE_HOLDS_ORIENTATION``): the shared
+        plan rules then key the orientations on the demos' orientation at their place event,
+        not on what the arm, giving way to the contact, recorded after it
+        (``experiments.orientations.held_after``)."""
+        return bool(getattr(self.module, "PLACE_HOLDS_ORIENTATION", False))
+
+    @property
     def reference_f2(self) -> tuple[tuple[float, float], ...] | None:
         """Published ``(d, f2)`` points to draw beside a fitted f2 curve (the module's optional
         ``REFERENCE_F2``), or None."""

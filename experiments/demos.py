@@ -179,3 +179,12 @@ def load_demonstration(path: str) -> Demonstration:
 def load_demonstrations(paths: Sequence[str]) -> list[Demonstration]:
     """:func:`load_demonstration` of every path, in order."""
     return [load_demonstration(str(p)) for p in paths]
+
+
+@functools.lru_cache(maxsize=256)
+def demo_place_time(path: str) -> float | None:
+    """When the object of the demo file at ``path`` entered the target (s, the demo's clock;
+    ``envs.sim.demo_events.recorded_place_time``), or None where it cannot tell."""
+    from envs.sim.demo_events import recorded_place_time
+
+    return recorded_place_time(fwmg.load_demo(path))

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from experiments.plan_options import PlanOptions
+from experiments.plan_options import SHARED_RULES, PlanOptions
 from experiments.plan_rules import trial_config
 from experiments.results import Row
 from experiments.situations import situation_from_dict
@@ -64,7 +64,7 @@ def expert_trial(spec: TrialSpec) -> Row:
     rules = PlanOptions.from_variant(spec.variant).rules
     trial = trial_config(rules)
     check = None  # paper: the expert's own check, as when it records the demos
-    if rules == "shared":
+    if rules in SHARED_RULES:
 
         def check(env: TaskEnv, plan: ExpertPlan) -> PlanCheck:
             env.reset()

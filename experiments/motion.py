@@ -12,15 +12,16 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 import fwmg
-from experiments.demos import load_demonstrations
+from experiments.demos import demo_place_time, load_demonstrations
 from experiments.errors import MethodFailedError
+from experiments.orientations import held_after
 from experiments.segments import (
     demo_segment_frames,
     execution_segment_frames_for,
@@ -101,13 +102,19 @@ def learned_orientation(demos: list[Any]) -> Any:
 
 @dataclass
 class FittedMotion:
-    """A method fitted for execution, with what generating a full plan needs."""
+    """A method fitted for execution, with what generating a full plan needs.
+
+    ``place_times``: when each demo's object entered the target (``experiments.demos.
+    demo_place_time``), None to read them from ``spec.demos`` on first use (demos given without
+    their files get none).
+    """
 
     spec: FitSpec
     model: Any
     demos: list[Demonstration]
-    _learned: list[Any] | None = None
-    _segments: list[list[Demonstration]] | None = None
+    place_times: list[float | None] | None = None
+    _learned: dict[bool, list[Any]] = field(default_factory=dict)
+    _segments: dict[bool, list[list[Demonstration]]] = field(default_factory=dict)
 
     @property
     def n_frames(self) -> int:
@@ -116,22 +123,48 @@ class FittedMotion:
         the methods without it)."""
         return self.demos[0].n_frames
 
-    def demo_segments(self) -> list[list[Demonstration]]:
-        """Each demo's segments (reach, transport, withdrawal), split on first use."""
-        if self._segments is None:
-            self._segments = [segments(d) for d in self.demos]
-        return self._segments
+    def holds_entry(self) -> bool:
+        """Whether the task's place keeps the hand's orientation from the object's entry into
+        the target (``envs.registry.TaskSpec.place_holds_orientation``)."""
+        import envs
 
-    def learned_orientations(self) -> list[Any]:
+        return envs.get_task(self.spec.task).place_holds_orientation
+
+    def demo_place_times(self) -> list[float | None]:
+        """When each demo's object entered the target (None where it cannot be told)."""
+        if self.place_times is None:
+            files = self.spec.demos
+            self.place_times = (
+                [demo_place_time(str(p)) for p in files]
+                if len(files) == len(self.demos)
+                else [None] * len(self.demos)
+            )
+        return self.place_times
+
+    def demo_segments(self, held: bool = False) -> list[list[Demonstration]]:
+        """Each demo's segments (reach, transport, withdrawal), split on first use; ``held``
+        (the shared plan rules, in a task whose place holds the orientation): with each demo's
+        orientation from its place event on (:func:`~experiments.orientations.held_after`)."""
+        held = held and self.holds_entry()
+        if held not in self._segments:
+            demos = self.demos
+            if held:
+                demos = [held_after(d, t) for d, t in zip(demos, self.demo_place_times())]
+            self._segments[held] = [segments(d) for d in demos]
+        return self._segments[held]
+
+    def learned_orientations(self, held: bool = False) -> list[Any]:
         """One ``fwmg.LearnedOrientation`` per paper segment (reach, transport), fitted on the
-        demos' segments (aligned by the paper's frame-weighted fit of the segment, whatever the
-        method), on first use. (The withdrawal, in one frame, has nothing to blend.)"""
-        if self._learned is None:
-            split = self.demo_segments()
-            self._learned = [
+        demos' segments (:meth:`demo_segments` with ``held``; aligned by the paper's
+        frame-weighted fit of the segment, whatever the method), on first use. (The
+        withdrawal, in one frame, has nothing to blend.)"""
+        held = held and self.holds_entry()
+        if held not in self._learned:
+            split = self.demo_segments(held)
+            self._learned[held] = [
                 learned_orientation([s[k] for s in split]) for k in range(len(split[0]))
             ]
-        return self._learned
+        return self._learned[held]
 
     def settings(self) -> list[dict[str, Any]]:
         """Each segment method's chosen settings (``fwmg.method_settings``, e.g. TP-GMM's

@@ -7,6 +7,7 @@ the method generated.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
@@ -37,6 +38,21 @@ def orientation_reference_order(
     target = rel(frames)
     distances = [float(np.linalg.norm(rel(d.frames) - target)) for d in demos]
     return [int(i) for i in np.argsort(distances, kind="stable")]
+
+
+def held_after(demo: Demonstration, time: float | None) -> Demonstration:
+    """``demo`` with its orientation at ``time`` (its first point at or after it) kept to the
+    end: an insertion's orientation from the object's entry into the target (the shared plan
+    rules, ``envs.registry.TaskSpec.place_holds_orientation``). Unchanged without a time, time
+    stamps or orientations, or when ``time`` is after its last point."""
+    if time is None or demo.time is None or demo.orientations is None:
+        return demo
+    k = int(np.searchsorted(demo.time, time, side="left"))
+    if k >= len(demo):
+        return demo
+    held = np.array(demo.orientations, dtype=np.float64)
+    held[k:] = held[k]
+    return dataclasses.replace(demo, orientations=held)
 
 
 def with_orientations(

@@ -16,7 +16,7 @@ import numpy as np
 import fwmg
 from experiments.motion import FittedMotion
 from experiments.orientations import orientation_reference_order, with_orientations
-from experiments.plan_options import DEFAULT_ORIENTATION, PlanOptions
+from experiments.plan_options import DEFAULT_ORIENTATION, SHARED_RULES, PlanOptions
 from experiments.plan_rules import shared_order, source_step, turned_source
 from experiments.segments import SEGMENT_FRAMES, TRANSPORT
 from fwmg import Demonstration, Frame, Trajectory
@@ -76,6 +76,9 @@ class PlanCandidate:
         yaw_offset: the turned source's yaw minus the orientation demo's source yaw (rad).
         withdrawal: the plan goes on with the generated withdrawal (``shared`` rules); else
             it ends at the release with the demos' hold (``paper`` rules).
+        entry_hold: the orientations come from the demos held from their place event on
+            (``shared`` rules, in a task whose place holds the orientation:
+            ``FittedMotion.demo_segments``).
     """
 
     segments: tuple[int, ...] | None
@@ -83,6 +86,7 @@ class PlanCandidate:
     source_turn: float | None = None
     yaw_offset: float | None = None
     withdrawal: bool = False
+    entry_hold: bool = False
 
     @property
     def is_first(self) -> bool:
@@ -112,19 +116,22 @@ def plan_candidates(
     """Every method's candidate plans under ``rules``, in the order they are tried.
 
     ``shared`` (``experiments.plan_rules``): one demo and one equivalent source frame per
-    candidate, the same order for every method. ``paper``: for the frame-weighted family the
+    candidate, the same order for every method, its orientations held from the demos' place
+    event on where the task's place holds them (``release-orientation``: never). ``paper``: for
+    the frame-weighted family the
     choices of one reference demo per paper segment (``fwmg.Segmented.reference_candidates``),
     orientations from the transport reference; for every other method the demo its
     orientations come from (:func:`orientation_reference_order` in the transport frames).
     """
     per_segment = getattr(motion.model, "reference_candidates", None)
     segmented = isinstance(motion.model, fwmg.Segmented)
-    if rules == "shared":
+    if rules in SHARED_RULES:
         choices = [] if per_segment is None else list(per_segment(list(frames)))
         n = len(choices[0]) if choices else 0
         shared = shared_order(motion.demos, frames, source_step(motion.spec.task))
+        hold = rules == "shared"
         return [
-            PlanCandidate((r,) * n if n else None, r, turn, offset, withdrawal=True)
+            PlanCandidate((r,) * n if n else None, r, turn, offset, True, hold)
             for r, turn, offset in shared
         ]
     if per_segment is not None and segmented:
@@ -195,11 +202,12 @@ def generate_motion(
         traj = motion.model.generate(list(frames), rng=rng, references=references)
     if not candidate.withdrawal and isinstance(motion.model, fwmg.Segmented):
         traj = until_release(traj)
-    learned = motion.learned_orientations() if orientation == "learned" else None
+    held = candidate.entry_hold
+    learned = motion.learned_orientations(held) if orientation == "learned" else None
     traj = with_orientations(
         traj,
         frames,
-        motion.demo_segments(),
+        motion.demo_segments(held),
         orientation,
         candidate.orientation,
         learned,

@@ -28,7 +28,11 @@
   one turn of the source frame to another grasp side of the object (the task's
   ``GRASP_YAW_STEP``, 22.5 degrees, the expert's), nearest the reference demo's yaw first; the plan goes on with the generated withdrawal after the
   release; ``feasible`` checks candidates with the one plan check of the expert and every
-  method (``envs.sim.plan_check``: IK at 8 mm and clearance along the whole plan). ``paper``: the
+  method (``envs.sim.plan_check``: IK at 8 mm and clearance along the whole plan); in a task
+  whose place is an insertion (``envs.registry.TaskSpec.place_holds_orientation``) the
+  orientations come from each demo held from its place event on (the object's entry into the
+  target), not from what the arm recorded while the contact pushed it.
+  ``release-orientation``: the shared rules without that hold. ``paper``: the
   rules before them: candidates of one reference per segment with the transport reference's
   orientations, the situation's source frame as given, the plan ending at the release, the
   trial's fixed 8 cm retreat along the tool axis, and ``feasible`` by the IK alone.
@@ -49,9 +53,14 @@ REFERENCE_RULES = ("feasible", "nearest", "first")
 REPLAN_RULES = ("none", "online")
 """Re-generation rules of plans, the default first."""
 
-PLAN_RULES = ("shared", "paper")
+PLAN_RULES = ("shared", "release-orientation", "paper")
 """Rule sets of candidates, checks and withdrawal (``experiments.plan_rules``), the default
 first."""
+
+SHARED_RULES = ("shared", "release-orientation")
+"""The rule sets with the shared candidates, check and withdrawal: ``release-orientation`` is
+``shared`` without the entry hold (the orientations keyed on the demos' release, as the shared
+rules were before it)."""
 
 REPLAN_RATE_HZ = 50.0
 """Rate of the ``online`` rule's re-generation, Hz (``envs.sim.replanning`` allows 20-100)."""

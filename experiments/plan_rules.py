@@ -23,6 +23,13 @@ to other grasp sides and the reference demos, each consistent, and the one plan 
   takes its reference demo (methods that transform one) and its orientations from the
   candidate's demo: positions and orientations never come from two demos. A rotated approach
   that no demo performed comes after every demo-like one.
+- **The insertion's orientation.** In a task whose place is an insertion along the target's
+  axis (``envs.registry.TaskSpec.place_holds_orientation``), every segment's orientations come
+  from the candidate's demo with its orientation at its place event (the object's entry into
+  the target, ``envs.sim.demo_events``) kept to the end: after the entry the demo records the
+  arm giving way to the contact (the roller's demo 0 tilts the hand by 3.3 degrees), which a
+  plan would otherwise command before the object is in. ``release-orientation`` keeps the
+  rules without it.
 - **Withdrawal.** The plan goes on after the release with the withdrawal segment the method
   generates in the target frame; the trial adds no retreat (``envs.sim.trial.NO_RETREAT``).
 - **Check.** ``feasible`` runs :func:`envs.sim.plan_check.check_plan` (the expert's check: the
@@ -44,6 +51,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from experiments.plan_options import SHARED_RULES
 from fwmg import Demonstration, Frame, Trajectory
 
 if TYPE_CHECKING:
@@ -165,7 +173,7 @@ def plan_check_for(
 
     def make() -> Callable[[Trajectory], bool | float]:
         scene = envs.make(task, situation) if env is None else env
-        return shared_check(scene) if rules == "shared" else ik_check(task, situation, scene)
+        return shared_check(scene) if rules in SHARED_RULES else ik_check(task, situation, scene)
 
     return make
 
@@ -175,4 +183,4 @@ def trial_config(rules: str) -> TrialConfig:
     by themselves), the fixed retreat for ``paper`` ones."""
     from envs.sim.trial import NO_RETREAT, TrialConfig
 
-    return NO_RETREAT if rules == "shared" else TrialConfig()
+    return NO_RETREAT if rules in SHARED_RULES else TrialConfig()

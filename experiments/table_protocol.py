@@ -14,9 +14,12 @@ from experiments.results import Row
 
 RULES_TEXT = {
     "shared": "`shared` (one reference demo per candidate for positions and orientations, the "
-    "source frame turned to the object's grasp sides, the generated withdrawal, the one plan "
+    "source frame turned to the object's grasp sides, an insertion's orientation held from the "
+    "demos' entry into the target, the generated withdrawal, the one plan "
     "check: the "
     "trial's own IK rule and clearance along the whole plan)",
+    "release-orientation": "`release-orientation` (the `shared` rules with the orientations "
+    "keyed on the demos' release, not held from their entry into the target)",
     "paper": "`paper` (one reference per segment, orientations from the transport reference, "
     "the source yaw as given, a fixed 8 cm retreat along the tool axis, an IK-only check)",
 }

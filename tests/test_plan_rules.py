@@ -226,6 +226,64 @@ def test_feasible_executes_the_first_passing_else_the_furthest(
     )
 
 
+def _tilted_after(demo: Demonstration, k: int, degrees: float) -> Demonstration:
+    """``demo`` with its hand tilted from point ``k`` on, by up to ``degrees`` about the
+    target's x axis at the end: the arm giving way to a contact inside the target."""
+    assert demo.orientations is not None
+    n = len(demo)
+    angle = np.zeros(n)
+    angle[k:] = np.linspace(0.0, math.radians(degrees), n - k)
+    tilt = Rotation.from_rotvec(angle[:, None] * demo.frames[2].A[:, 0][None, :])
+    R = tilt * rotations_from_wxyz(demo.orientations)
+    return dataclasses.replace(demo, orientations=np.roll(R.as_quat(), 1, axis=1))
+
+
+def _in_target(demo_or_plan: Demonstration | Trajectory, k: int, target: Frame) -> np.ndarray:
+    assert demo_or_plan.orientations is not None
+    return np.asarray(target.A.T @ rotations_from_wxyz(demo_or_plan.orientations[k]).as_matrix())
+
+
+def test_an_insertion_keeps_the_orientation_of_the_demos_entry(
+    demos: list[Demonstration],
+) -> None:
+    """The shared rules key a held place on each demo's orientation at its place event: the
+    plan ends (release and withdrawal) at the reference's entry orientation in the target
+    frame, not at the tilt the demo recorded after it; ``release-orientation`` keeps the
+    tilt. The reach is the same under both."""
+    n_reach = int(np.flatnonzero(gripper_closed(demos[0].gripper))[0])  # type: ignore[arg-type]
+    entry = n_reach + 10 + 29 + 3  # three points into the descent into the target
+    tilted = [_tilted_after(d, entry, 4.0) for d in demos]
+    assert tilted[0].time is not None
+    times: list[float | None] = [float(d.time[entry]) for d in tilted]  # type: ignore[index]
+    spec = FitSpec(task="roller_on_holder", method="fwmg", demos=(), seed=0)
+    model = Segmented(FrameWeightedGenerator, segment_frames=EXECUTION_SEGMENT_FRAMES).fit(tilted)
+    motion = FittedMotion(spec=spec, model=model, demos=tilted, place_times=times)
+    frames = pick_place_demo(np.random.default_rng(34)).frames
+    held = plan_candidates(motion, frames, "shared")[0]
+    kept = plan_candidates(motion, frames, "release-orientation")[0]
+    assert held.entry_hold and not kept.entry_hold and held.orientation == kept.orientation
+    a = generate_motion(motion, frames, np.random.default_rng(0), candidate=held)
+    b = generate_motion(motion, frames, np.random.default_rng(0), candidate=kept)
+    demo = tilted[held.orientation]
+    at_entry = _in_target(demo, entry, demo.frames[2])
+    at_release = _in_target(demo, len(demo) - 7, demo.frames[2])  # its first open point
+    assert _angle(at_entry, at_release) > math.radians(1.5)
+    assert a.gripper is not None
+    release = int(np.flatnonzero(a.gripper[1:] < a.gripper[:-1])[0]) + 1
+    for k in (release, len(a) - 1):
+        assert _angle(_in_target(a, k, frames[2]), at_entry) < 1e-9
+    assert _angle(_in_target(b, release, frames[2]), at_release) < 1e-9
+    assert a.orientations is not None and b.orientations is not None
+    np.testing.assert_array_equal(a.orientations[:n_reach], b.orientations[:n_reach])
+    np.testing.assert_array_equal(a.positions, b.positions)
+    # a task whose place is not an insertion (the pour) keeps the demos' orientations
+    pour = dataclasses.replace(motion, spec=dataclasses.replace(spec, task="cup_pour"))
+    pour = FittedMotion(spec=pour.spec, model=model, demos=tilted, place_times=times)
+    c = generate_motion(pour, frames, np.random.default_rng(0), candidate=held)
+    assert c.orientations is not None
+    np.testing.assert_array_equal(c.orientations, b.orientations)
+
+
 EVENTS = {
     "grasp_time": 5.0,
     "lift_off_time": 6.0,

@@ -311,6 +311,10 @@ GRASP_YAW_STEP = math.pi / 8
 """Grasp approach azimuths in multiples of 22.5 deg (the round stem needs none; the step the
 benchmark's results were made with)."""
 
+PLACE_HOLDS_ORIENTATION = True
+"""The place is an insertion (the stem slides down the vase's axis): the shared plan rules keep
+the hand's orientation from the stem's entry into the vase (``envs.registry.TaskSpec``)."""
+
 REFERENCE_F2 = ((0.2, 0.00), (0.4, 0.19), (0.6, 0.62), (0.8, 0.95), (1.0, 0.97))
 """(d, f2) of the authors' released code fitted on their real flower data (docs/design.md,
 the numbers compared against): drawn beside ours in the relevance-weight figure."""

@@ -70,6 +70,7 @@ __all__ = [
     "GRASP_YAW_STEP",
     "MIN_OPENING_ABOVE_BAR",
     "NAME",
+    "PLACE_HOLDS_ORIENTATION",
     "PLAN_SELF_CLEARANCE",
     "SITUATION_SEED",
     "SYMMETRY",
@@ -235,6 +236,9 @@ def success(
 EXPERT = ExpertConfig(grasp_offset=-0.06, withdraw_distance=0.04, over_height=0.26)
 """The flower's settings; over the bar the hand is 26-34 cm above its axis: the stem's foot,
 about 19 cm below the hand (less as the flower starts to turn), clears it by 5 cm or more."""
+
+PLACE_HOLDS_ORIENTATION = flower.PLACE_HOLDS_ORIENTATION
+"""The flower's insertion: the hand keeps its orientation from the stem's entry into the vase."""
 
 PLAN_SELF_CLEARANCE = True
 """The plan check keeps the right arm's links apart by its margin (``envs.registry.TaskSpec``):

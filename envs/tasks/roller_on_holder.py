@@ -296,6 +296,13 @@ GRASP_YAW_STEP = math.pi / 8
 """Grasp approach azimuths in multiples of 22.5 deg: the pads stay on two opposite faces of the
 roller's 16-sided ring."""
 
+PLACE_HOLDS_ORIENTATION = True
+"""The place is an insertion (the roller slides down the rod): the shared plan rules keep the
+hand's orientation from the roller's entry onto the rod (``envs.registry.TaskSpec``). The
+protocol's demo 0 tilts the hand by 3.3 degrees after the entry, the arm giving way to the
+ring's contact with the rod; a plan keyed on its release turns the ring by as much before
+it threads (docs/benchmark.md)."""
+
 SITUATION_SEED = 0
 """The task's word in its situation sets' seeds (``envs.registry.TaskSpec.situation_seed``): its
 place in the registry when the stored sets were drawn, kept so that they stay as they are."""

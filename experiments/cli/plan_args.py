@@ -43,8 +43,11 @@ def add_plan_options(
         choices=None if several else PLAN_RULES,
         help="rule set of every method's plans (and the expert's): shared (default; one "
         "reference demo per candidate for positions and orientations, the source frame turned "
-        "to the object's grasp sides, the generated withdrawal, the one plan check of IK and clearance) or "
-        "paper (the rules before: per-segment references with the transport's orientations, "
+        "to the object's grasp sides, an insertion's orientation held from the demos' entry "
+        "into the target, the generated withdrawal, the one plan check of IK and clearance), "
+        "release-orientation (the shared rules without that hold: the orientations keyed on the "
+        "demos' release) or paper (the rules before: per-segment references with the "
+        "transport's orientations, "
         "the source's yaw as given, a fixed 8 cm retreat, an IK-only check)",
     )
     p.add_argument(

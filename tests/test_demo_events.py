@@ -1,0 +1,83 @@
+"""When a recorded demo's object entered the target (envs.sim.demo_events), against a brute-force
+reading of the recorded poses, and the records it cannot tell."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import TrainDemos
+from scipy.spatial.transform import Rotation
+
+import fwmg
+from envs.sim.demo_events import recorded_place_time
+from envs.sim.success import LIFT_CLEARANCE
+from envs.tasks.roller_on_holder import default_config
+from experiments.demos import demo_place_time
+
+TASK = "roller_on_holder"
+
+
+@pytest.fixture(scope="module")
+def demo_files(train_demos_copy: TrainDemos) -> list[Path]:
+    return sorted((train_demos_copy(TASK) / TASK / "train").glob("*.npz"))
+
+
+def _lower_end_heights(record: fwmg.DemoRecord, frame: fwmg.Frame) -> np.ndarray:
+    """(T,) the height of the roller's lower end face's centre along ``frame``'s axis, from
+    the recorded poses (the roller's axis is its body z)."""
+    half = default_config().roller_length / 2
+    pos = record.object_poses[:, :3]
+    axis = Rotation.from_quat(record.object_poses[:, [4, 5, 6, 3]]).as_matrix()[:, :, 2]
+    ends = np.stack([pos + half * axis, pos - half * axis], axis=1)  # (T, 2, 3)
+    z = (ends - frame.b) @ frame.A[:, 2]
+    return np.asarray(z.min(axis=1))
+
+
+def test_the_place_time_is_the_first_entry_after_lift_off(demo_files: list[Path]) -> None:
+    """Brute force: the first sample after the close with the lower end 5 mm above the source's
+    rod tip (lift-off), then the first after it within 5 mm of the target's rod tip."""
+    assert len(demo_files) == 2
+    for path in demo_files:
+        record = fwmg.load_demo(path)
+        source, target = record.frames[1], record.frames[2]
+        closed = int(np.flatnonzero(record.gripper_command > 0.5)[0])
+        above_source = _lower_end_heights(record, source) > LIFT_CLEARANCE
+        lift = closed + int(np.argmax(above_source[closed:]))
+        entered = _lower_end_heights(record, target) <= LIFT_CLEARANCE
+        entry = lift + 1 + int(np.argmax(entered[lift + 1 :]))
+        assert entered[entry]
+        t = recorded_place_time(record)
+        assert t == record.time[entry]
+        release = float(record.metadata["expert"]["events"][1])
+        assert record.time[closed] < t < release
+        assert demo_place_time(str(path)) == t
+
+
+def test_a_record_that_cannot_tell_has_no_place_time(demo_files: list[Path]) -> None:
+    record = fwmg.load_demo(demo_files[0])
+    t = recorded_place_time(record)
+    assert t is not None
+    # teleop-like metadata: no situation to replay the poses in
+    meta = {k: v for k, v in record.metadata.items() if k != "situation"}
+    assert recorded_place_time(dataclasses.replace(record, metadata=meta)) is None
+    # cut before the entry: the object never enters
+    k = int(np.searchsorted(record.time, t))
+    cut = {
+        name: getattr(record, name)[:k]
+        for name in (
+            "time",
+            "tcp_positions",
+            "tcp_orientations",
+            "gripper_command",
+            "gripper_width",
+            "joint_positions",
+            "object_poses",
+        )
+    }
+    assert recorded_place_time(dataclasses.replace(record, **cut)) is None
+    # never closed: no grasp to start from
+    opened = dataclasses.replace(record, gripper_command=np.zeros_like(record.gripper_command))
+    assert recorded_place_time(opened) is None
