@@ -127,7 +127,8 @@ TASK_MODULE_NAMES = (
     "SYMMETRY",
 )
 """What a task module must define (``docs/adding_a_task.md``); ``SITUATION_SEED``,
-``REFERENCE_F2`` and ``PLAN_SELF_CLEARANCE`` are optional (:class:`TaskSpec`)."""
+``REFERENCE_F2``, ``PLAN_SELF_CLEARANCE`` and ``PLACE_HOLDS_ORIENTATION`` are optional
+(:class:`TaskSpec`)."""
 
 
 def name_seed(name: str) -> int:

@@ -1,7 +1,8 @@
-"""Each method under the two plan rule sets (``experiments.plan_rules``), paired on the same
-situations: exact McNemar tests of ``shared`` against ``paper``.
+"""Each method under the plan rule sets (``experiments.plan_rules``), paired on the same
+situations: exact McNemar tests of ``shared`` against each other rule set (``paper``,
+``release-orientation``).
 
-Rows of a variant with the ``paper`` rule pair with the rows of the same variant without it
+Rows of a variant with another rule set pair with the rows of the same variant without it
 (same task, method, situation set and index). Nothing here runs a trial.
 """
 
@@ -13,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments.paired_outcomes import outcomes_by, paired_counts, write_table_pair
+from experiments.plan_options import DEFAULT_PLAN_RULES, PLAN_RULES
 from experiments.results import Row
 from experiments.table_format import ordered, to_markdown
 from experiments.table_protocol import rows_protocol
@@ -21,11 +23,12 @@ RULES_COLUMNS = (
     "task",
     "method",
     "variant",
+    "rules",
     "situations",
     "shared_successes",
-    "paper_successes",
+    "other_successes",
     "shared_only",
-    "paper_only",
+    "other_only",
     "mcnemar_p",
 )
 
@@ -33,14 +36,15 @@ RULES_COLUMNS = (
 def _split_rules(variant: str) -> tuple[str, str]:
     """(the variant without its plan rule set, the rule set)."""
     parts = [p for p in variant.split("+") if p]
-    rules = "paper" if "paper" in parts else "shared"
-    return "+".join(p for p in parts if p != "paper"), rules
+    rules = next((p for p in parts if p in PLAN_RULES), DEFAULT_PLAN_RULES)
+    return "+".join(p for p in parts if p != rules), rules
 
 
 def rules_tests(
     rows: Iterable[Row], task_order: Sequence[str] = (), method_order: Sequence[str] = ()
 ) -> list[dict[str, Any]]:
-    """Per (task, method, other rules): ``shared`` vs ``paper`` on their common situations."""
+    """Per (task, method, other parts of the variant, other rule set): ``shared`` against that
+    rule set on their common situations."""
 
     def key(r: Row) -> tuple[str, str, str, str]:
         base, rules = _split_rules(str(r.get("variant", "")))
@@ -50,8 +54,10 @@ def rules_tests(
     tasks = ordered({k[0] for k in outcome}, task_order)
     methods = ordered({k[1] for k in outcome}, method_order)
     records = []
-    for t, m, v in itertools.product(tasks, methods, sorted({k[2] for k in outcome})):
-        a, b = outcome.get((t, m, v, "shared")), outcome.get((t, m, v, "paper"))
+    others = [r for r in PLAN_RULES if r != DEFAULT_PLAN_RULES]
+    variants = sorted({k[2] for k in outcome})
+    for t, m, v, rules in itertools.product(tasks, methods, variants, others):
+        a, b = outcome.get((t, m, v, DEFAULT_PLAN_RULES)), outcome.get((t, m, v, rules))
         if not a or not b:
             continue
         counts = paired_counts(a, b)
@@ -60,11 +66,12 @@ def rules_tests(
                 "task": t,
                 "method": m,
                 "variant": v,
+                "rules": rules,
                 "situations": counts["situations"],
                 "shared_successes": counts["a_successes"],
-                "paper_successes": counts["b_successes"],
+                "other_successes": counts["b_successes"],
                 "shared_only": counts["a_only"],
-                "paper_only": counts["b_only"],
+                "other_only": counts["b_only"],
                 "mcnemar_p": counts["mcnemar_p"],
             }
         )
@@ -87,9 +94,10 @@ def write_rules_table(
             r["task"],
             r["method"],
             r["variant"] or "defaults",
+            f"`{r['rules']}`",
             f"{r['shared_successes']}/{r['situations']}",
-            f"{r['paper_successes']}/{r['situations']}",
-            f"{r['shared_only']} / {r['paper_only']}",
+            f"{r['other_successes']}/{r['situations']}",
+            f"{r['shared_only']} / {r['other_only']}",
             f"{r['mcnemar_p']:.2g}",
         ]
         for r in records
@@ -97,10 +105,11 @@ def write_rules_table(
     header = [
         "task",
         "method",
-        "other rules",
+        "other options",
+        "rule set",
         "shared",
-        "paper",
-        "only shared / only paper",
+        "that rule set",
+        "only shared / only that set",
         "McNemar p",
     ]
     intro = rows_protocol(rows) if protocol is None else protocol

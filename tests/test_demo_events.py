@@ -12,6 +12,7 @@ from conftest import TrainDemos
 from scipy.spatial.transform import Rotation
 
 import fwmg
+from envs.moving_sets import moving_situation_set
 from envs.sim.demo_events import recorded_place_time
 from envs.sim.success import LIFT_CLEARANCE
 from envs.tasks.roller_on_holder import default_config
@@ -56,6 +57,23 @@ def test_the_place_time_is_the_first_entry_after_lift_off(demo_files: list[Path]
         assert demo_place_time(str(path)) == t
 
 
+def test_the_place_time_is_the_trials_own_to_within_a_tick() -> None:
+    """The expert's trial and the demo recorded from it: the replay finds the trial's place
+    event, at most one control tick early (the monitor reads the poses a physics step
+    earlier)."""
+    import envs
+    from envs.expert.run import run_expert
+
+    task = "flower_in_vase"
+    run = run_expert(task, envs.situation_set(task, "train")[0], np.random.default_rng(0))
+    assert run.outcome.success and run.record is not None
+    trial = run.outcome.events["place_time"]
+    replay = recorded_place_time(run.record)
+    assert replay is not None and trial is not None
+    tick = envs.get_task(task).config.control_dt
+    assert -1e-9 <= trial - replay <= tick + 1e-9
+
+
 def test_a_record_that_cannot_tell_has_no_place_time(demo_files: list[Path]) -> None:
     record = fwmg.load_demo(demo_files[0])
     t = recorded_place_time(record)
@@ -78,6 +96,15 @@ def test_a_record_that_cannot_tell_has_no_place_time(demo_files: list[Path]) -> 
         )
     }
     assert recorded_place_time(dataclasses.replace(record, **cut)) is None
+    # released before it entered: the monitor stops at the release
+    command = record.gripper_command.copy()
+    command[k - 5 :] = 0.0
+    assert recorded_place_time(dataclasses.replace(record, gripper_command=command)) is None
+    # a moving target: its poses during the transport are not in the record
+    moving = moving_situation_set(TASK, "random20")[0]
+    assert moving.motion is not None
+    meta = {**record.metadata, "situation": moving.to_dict()}
+    assert recorded_place_time(dataclasses.replace(record, metadata=meta)) is None
     # never closed: no grasp to start from
     opened = dataclasses.replace(record, gripper_command=np.zeros_like(record.gripper_command))
     assert recorded_place_time(opened) is None

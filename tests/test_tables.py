@@ -274,12 +274,51 @@ def test_rules_table_pairs_each_method_under_the_two_rule_sets(tmp_path: Path) -
 
     records = {r["method"]: r for r in rules_tests(_staged_rows())}
     fwmg = records["fwmg"]
-    assert (fwmg["situations"], fwmg["shared_successes"], fwmg["paper_successes"]) == (4, 2, 1)
-    assert (fwmg["shared_only"], fwmg["paper_only"]) == (2, 1)
+    assert (fwmg["situations"], fwmg["shared_successes"], fwmg["other_successes"]) == (4, 2, 1)
+    assert (fwmg["rules"], fwmg["shared_only"], fwmg["other_only"]) == ("paper", 2, 1)
     assert fwmg["mcnemar_p"] == pytest.approx(1.0)
-    assert records["expert"]["shared_successes"] == records["expert"]["paper_successes"] == 4
+    assert records["expert"]["shared_successes"] == records["expert"]["other_successes"] == 4
     md = write_rules_table(_staged_rows(), tmp_path).read_text()
-    assert md.startswith("Protocol:") and "| roller_on_holder | fwmg | defaults | 2/4 | 1/4 |" in md
+    assert md.startswith("Protocol:")
+    assert "| roller_on_holder | fwmg | defaults | `paper` | 2/4 | 1/4 |" in md
+
+
+def test_rules_table_pairs_the_shared_rules_with_each_other_rule_set() -> None:
+    """Rows of ``release-orientation`` (and of it with another option) pair with the shared
+    rows of the same options, as ``paper`` rows do."""
+    from experiments.rules_tables import rules_tests
+
+    def rows(variant: str, successes: list[bool]) -> list[dict]:
+        return [
+            {
+                "task": "roller_on_holder",
+                "method": "fwmg",
+                "situation_set": "sampled200",
+                "situation": i,
+                "seed": 0,
+                "variant": variant,
+                "success": s,
+            }
+            for i, s in enumerate(successes)
+        ]
+
+    staged = [
+        *rows("", [True, True, True, False]),
+        *rows("release-orientation", [True, False, False, False]),
+        *rows("paper", [False, False, False, False]),
+        *rows("slerp", [True, True, False, False]),
+        *rows("slerp+release-orientation", [False, True, False, False]),
+    ]
+    found = {(r["variant"], r["rules"]): r for r in rules_tests(staged)}
+    assert set(found) == {
+        ("", "release-orientation"),
+        ("", "paper"),
+        ("slerp", "release-orientation"),
+    }
+    held = found[("", "release-orientation")]
+    assert (held["shared_successes"], held["other_successes"]) == (3, 1)
+    assert (held["shared_only"], held["other_only"]) == (2, 0)
+    assert (found[("slerp", "release-orientation")]["shared_only"]) == 1
 
 
 def test_table1_states_its_pairs_and_augmentation_seeds(tmp_path: Path) -> None:

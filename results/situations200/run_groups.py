@@ -52,9 +52,9 @@ def main() -> None:
             (["fwmg"], [release], everything, roller),
             (["switch-f2", "fwmg-direct"], [shared], everything, roller),
             (["switch-f2", "fwmg-direct"], [shared], everything, flower),
+            *[([m], [shared], lo, tasks) for m in weak],
             (["expert"], [shared], everything, tasks),
             (["fwmg"], [release], everything, flower),
-            *[([m], [shared], lo, tasks) for m in weak],
         ]
     elif not mode:  # the grasp-side run: the learners under the shared rules
         weak = ["tpgmm", "fixed-f2-1", "linear-f2", "dmp", "fixed-f2-0"]
