@@ -107,7 +107,9 @@ def headline(rows: list[dict], out: Path, protocol: str) -> Path:
     and fwmg vs the method under the shared rules."""
     summaries = {(s.task, s.method, s.variant): s for s in summarise_trials(rows, TASKS, ORDER)}
     rules = {
-        (r["task"], r["method"]): r for r in rules_tests(rows, TASKS, ORDER) if not r["variant"]
+        (r["task"], r["method"]): r
+        for r in rules_tests(rows, TASKS, ORDER)
+        if not r["variant"] and r["rules"] == "paper"
     }
     sides = {(r["task"], r["method"]): r for r in sides_tests(rows)}
     versus = {
@@ -142,7 +144,7 @@ def headline(rows: list[dict], out: Path, protocol: str) -> Path:
                     cell(old),
                     "-"
                     if r is None
-                    else f"{r['shared_only']} / {r['paper_only']}, p = {r['mcnemar_p']:.2g}",
+                    else f"{r['shared_only']} / {r['other_only']}, p = {r['mcnemar_p']:.2g}",
                     "-"
                     if v is None
                     else f"{v['a_only']} / {v['b_only']}, p = {v['mcnemar_p']:.2g}",

@@ -87,6 +87,13 @@ def hold_paired(now: list[dict], before: list[dict], out: Path, protocol: str) -
             continue
         rules = "shared" if k[2] == "" else f"{k[2]} (this machine)"
         records.append({"task": k[0], "method": k[1], "rules": rules, **paired_counts(today[k], b)})
+    for k in sorted(today, key=_order):  # both rule sets on this machine
+        b = today.get((k[0], k[1], RELEASE))
+        if k[2] == "" and b is not None:
+            counts = paired_counts(today[k], b)
+            records.append(
+                {"task": k[0], "method": k[1], "rules": f"shared against {RELEASE}", **counts}
+            )
     body = [[r["task"], r["method"], r["rules"], *paired_cells(r)] for r in records]
     header = [
         "task",
@@ -101,15 +108,44 @@ def hold_paired(now: list[dict], before: list[dict], out: Path, protocol: str) -
         f"Haswell). Before: the committed rows without a mark in outcomes.csv, code revision "
         f"`{BEFORE}` on another CPU: the grasp-side rules that `--plan-rules {RELEASE}` keeps. "
         f"The `{RELEASE} (this machine)` rows rerun those rules here: what the machine alone "
-        "changes."
+        f"changes; the `shared against {RELEASE}` rows pair the two rule sets on this machine "
+        "(the second column is then this machine's)."
     )
     return write_table_pair(out, "hold_paired", records, COLUMNS, intro, to_markdown(header, body))
 
 
-def hold_headline(now: list[dict], out: Path, protocol: str) -> Path:
+def committed_expert(path: Path) -> list[dict]:
+    """The committed expert rows (its plans do not use the demos, so no rule of today's
+    changes them; another CPU), as rows of today's shared rules."""
+    with path.open(newline="") as f:
+        return [
+            {
+                "task": r["task"],
+                "method": "expert",
+                "variant": "",
+                "situation_set": "sampled200",
+                "situation": int(r["situation"]),
+                "seed": 0,
+                "success": r["success"] == "True",
+                "reason": r["reason"] or None,
+                "stage": r["stage"] or None,
+            }
+            for r in csv.DictReader(f)
+            if r["variant"] == "" and r["method"] == "expert"
+        ]
+
+
+def hold_headline(now: list[dict], out: Path, protocol: str, expert: list[dict]) -> Path:
     """Today's shared rules: successes with Wilson 95 % intervals, the first failure by stage,
-    and frame-weighted against each method (exact McNemar, common situations)."""
+    and frame-weighted against each method (exact McNemar, common situations); the committed
+    ``expert`` rows where this run has none of its own."""
     shared = [r for r in now if r.get("variant", "") == ""]
+    if not any(r["method"] == "expert" for r in shared):
+        shared += expert
+        protocol += (
+            f"\nThe `expert` rows are the committed ones (code revision `{BEFORE}`, another CPU): "
+            "its plans do not use the demos, so the entry hold does not change them."
+        )
     by = outcomes_by(shared, lambda r: (r["task"], r["method"]))
     summaries = {(s.task, s.method): s for s in summarise_trials(shared)}
     lines = [protocol, ""]
@@ -146,7 +182,7 @@ def main() -> None:
     before = committed_rows(out / "outcomes.csv")
     protocol = rows_protocol(now, DEMOS)
     print(hold_paired(now, before, out, protocol))
-    print(hold_headline(now, out, protocol))
+    print(hold_headline(now, out, protocol, committed_expert(out / "outcomes.csv")))
     columns = [*OUTCOME_COLUMNS, "source_turn_deg", "yaw_offset_deg"]
     print(write_outcomes(now, out, TASKS, ORDER, columns, stem="hold_outcomes"))
 
