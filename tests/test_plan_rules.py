@@ -277,8 +277,8 @@ def test_an_insertion_keeps_the_orientation_of_the_demos_entry(
     np.testing.assert_array_equal(a.orientations[:n_reach], b.orientations[:n_reach])
     np.testing.assert_array_equal(a.positions, b.positions)
     # a task whose place is not an insertion (the pour) keeps the demos' orientations
-    pour = dataclasses.replace(motion, spec=dataclasses.replace(spec, task="cup_pour"))
-    pour = FittedMotion(spec=pour.spec, model=model, demos=tilted, place_times=times)
+    pour_spec = dataclasses.replace(spec, task="cup_pour")
+    pour = FittedMotion(spec=pour_spec, model=model, demos=tilted, place_times=times)
     c = generate_motion(pour, frames, np.random.default_rng(0), candidate=held)
     assert c.orientations is not None
     np.testing.assert_array_equal(c.orientations, b.orientations)
