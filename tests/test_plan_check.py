@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import copy
+
+import mujoco
 import numpy as np
 import pytest
 
@@ -9,7 +12,15 @@ import envs
 from envs.expert.check import check_plan as check_expert_plan
 from envs.expert.planner import exit_depth, expert_config, plan_expert
 from envs.sim.plan import Plan
-from envs.sim.plan_check import PLAN_IK_TOLERANCE, check_plan, commanded_grasp
+from envs.sim.plan_check import (
+    CLEARANCE_MARGIN,
+    CLOSE_LINKS,
+    PLAN_IK_TOLERANCE,
+    _ClearanceRules,
+    _link_depths,
+    check_plan,
+    commanded_grasp,
+)
 from envs.sim.trial import NO_RETREAT, TrialConfig, schedule_plan
 
 TASK = "flower_in_vase"
@@ -99,3 +110,49 @@ def test_a_withdrawal_into_the_left_hand_fails_the_check(scene) -> None:  # type
     release_fraction = expert.events[1] / bad.timed(NO_RETREAT.timing).duration
     assert result.progress > release_fraction
     assert result.collision is not None or result.ik_error > PLAN_IK_TOLERANCE
+
+
+def _brute_force_violation(model, data, ids, self_clearance):  # type: ignore[no-untyped-def]
+    """The clearance rule read contact by contact, in contact order, both orders of each."""
+    robot = set(ids.right.arm_geoms.tolist())
+    depth = _link_depths(model, ids.right.arm_geoms) if self_clearance else None
+    obj = set(ids.object_geoms.tolist())
+    containers = set(ids.source_geoms.tolist()) | set(ids.target_geoms.tolist())
+    obstacle = set(ids.obstacle_geoms.tolist())
+    left = (set(ids.left.arm_geoms.tolist()) - containers) | obstacle
+    others = containers | obstacle
+    for i in range(data.ncon):
+        g1, g2 = (int(g) for g in data.contact.geom[i])
+        own = g1 in robot and g2 in robot
+        if own and data.contact.dist[i] >= 0:
+            own = depth is not None and abs(depth[g1] - depth[g2]) > CLOSE_LINKS
+        for x, y in ((g1, g2), (g2, g1)):
+            if own or (x in robot and (y in others or y in left)) or (x in obj and y in left):
+                return x, y
+    return None
+
+
+@pytest.mark.parametrize("task", ["flower_in_vase", "flower_past_obstacle"])
+@pytest.mark.parametrize("self_clearance", [False, True])
+def test_the_clearance_tables_match_a_contact_by_contact_reading(task, self_clearance) -> None:  # type: ignore[no-untyped-def]
+    """The vectorised rule of the check finds the same first counting contact, in the same
+    order, as reading the contacts one by one, over random arm poses (many touch something)."""
+    env = envs.make(task, envs.situation_set(task, "random20")[0])
+    ids = env.ids
+    model = copy.deepcopy(env.model)
+    model.geom_margin[ids.right.arm_geoms] = CLEARANCE_MARGIN
+    model.geom_margin[ids.object_geoms] = CLEARANCE_MARGIN
+    data = mujoco.MjData(model)
+    data.qpos[:] = env.data.qpos
+    rules = _ClearanceRules(model, ids, self_clearance)
+    rng = np.random.default_rng(3)
+    low, high = model.jnt_range[:, 0], model.jnt_range[:, 1]
+    arm_joints = [int(model.dof_jntid[d]) for d in ids.right.dof]
+    found = 0
+    for _ in range(300):
+        data.qpos[ids.right.qpos] = rng.uniform(low[arm_joints], high[arm_joints])
+        mujoco.mj_forward(model, data)
+        expected = _brute_force_violation(model, data, ids, self_clearance)
+        assert rules.first_violation(data) == expected
+        found += expected is not None
+    assert 30 < found < 300  # both verdicts are exercised

@@ -31,7 +31,7 @@ from envs.sim.trial import TrialConfig, schedule_plan, trial_control
 from fwmg.frames import Frame
 
 if TYPE_CHECKING:
-    from envs.sim.task_env import TaskEnv
+    from envs.sim.task_env import SceneIds, TaskEnv
 
 
 @dataclass(frozen=True)
@@ -167,14 +167,7 @@ def check_plan(
     data.qpos[:] = env.data.qpos
     mujoco.mj_forward(model, data)
     tcp_site = ids.right.tcp_site
-    robot = set(ids.right.arm_geoms.tolist())
-    depth = _link_depths(model, ids.right.arm_geoms) if env.task.self_clearance else None
-    obj = set(ids.object_geoms.tolist())
-    others = set(ids.source_geoms.tolist()) | set(ids.target_geoms.tolist())
-    left = set(ids.left.arm_geoms.tolist()) - others  # the target hangs in the left hand
-    obstacle = set(ids.obstacle_geoms.tolist())
-    others |= obstacle
-    left |= obstacle  # the object must keep clear of the obstacle too
+    rules = _ClearanceRules(model, ids, env.task.self_clearance)
     a = ids.object_qpos
     rest = Frame.from_pose(data.qpos[a : a + 3], data.qpos[a + 3 : a + 7])
     # The object in the TCP frame at the grasp (it is carried rigidly from there).
@@ -203,20 +196,71 @@ def check_plan(
             data.qpos[a : a + 3] = carried.b
             data.qpos[a + 3 : a + 7] = carried.quat_wxyz
         mujoco.mj_forward(model, data)
-        for c in data.contact[: data.ncon]:
-            g1, g2 = int(c.geom[0]), int(c.geom[1])
-            # Own links: a real overlap (the margin would flag the wrist's close links), or
-            # the margin between links further apart where the task asks for it.
-            own = g1 in robot and g2 in robot
-            if own and c.dist >= 0:
-                own = depth is not None and abs(depth[g1] - depth[g2]) > CLOSE_LINKS
-            for x, y in ((g1, g2), (g2, g1)):
-                if own or (x in robot and (y in others or y in left)) or (x in obj and y in left):
-                    where = (
-                        f"{geom_label(model, x)} near {geom_label(model, y)} at t = {t[k]:.2f} s"
-                    )
-                    return PlanCheck(worst, where, k / len(t))
+        pair = rules.first_violation(data)
+        if pair is not None:
+            x, y = pair
+            where = f"{geom_label(model, x)} near {geom_label(model, y)} at t = {t[k]:.2f} s"
+            return PlanCheck(worst, where, k / len(t))
     return PlanCheck(worst, None, 1.0)
+
+
+class _ClearanceRules:
+    """Which contacts of :func:`check_plan`'s margin model count, as geom lookup tables.
+
+    A contact ``(x, y)`` counts when both are right-arm links that overlap (or, in a task
+    with self-clearance, come within the margin while more than :data:`CLOSE_LINKS` joints
+    apart: the margin alone would flag the wrist's close links), when ``x`` is a right-arm
+    link and ``y`` a container, the left arm or the obstacle, or when ``x`` is the carried
+    object and ``y`` the left arm or the obstacle; both orders of a contact are tried.
+    """
+
+    def __init__(self, model: mujoco.MjModel, ids: SceneIds, self_clearance: bool) -> None:
+        n = model.ngeom
+        self.robot = _member(n, ids.right.arm_geoms)
+        self.obj = _member(n, ids.object_geoms)
+        obstacle = _member(n, ids.obstacle_geoms)
+        containers = _member(n, ids.source_geoms) | _member(n, ids.target_geoms)
+        # The target hangs in the left hand: its geoms are containers, not the left arm.
+        left = (_member(n, ids.left.arm_geoms) & ~containers) | obstacle
+        self.robot_hits = containers | obstacle | left
+        self.object_hits = left
+        self.depth: NDArray[np.intp] | None = None
+        if self_clearance:
+            self.depth = np.zeros(n, dtype=np.intp)
+            for g, d in _link_depths(model, ids.right.arm_geoms).items():
+                self.depth[g] = d
+
+    def first_violation(self, data: mujoco.MjData) -> tuple[int, int] | None:
+        """The first counting contact of ``data`` as (x, y) in the order it counts, or None."""
+        if data.ncon == 0:
+            return None
+        geoms = data.contact.geom[: data.ncon]
+        g1, g2 = geoms[:, 0], geoms[:, 1]
+        own = self.robot[g1] & self.robot[g2]
+        apart = data.contact.dist[: data.ncon] >= 0
+        if self.depth is None:
+            own &= ~apart
+        else:
+            own &= ~apart | (np.abs(self.depth[g1] - self.depth[g2]) > CLOSE_LINKS)
+        forward = (
+            own | (self.robot[g1] & self.robot_hits[g2]) | (self.obj[g1] & self.object_hits[g2])
+        )
+        backward = (
+            own | (self.robot[g2] & self.robot_hits[g1]) | (self.obj[g2] & self.object_hits[g1])
+        )
+        hits = np.flatnonzero(forward | backward)
+        if hits.size == 0:
+            return None
+        i = int(hits[0])
+        a, b = int(g1[i]), int(g2[i])
+        return (a, b) if forward[i] else (b, a)
+
+
+def _member(n: int, geoms: NDArray[np.intp]) -> NDArray[np.bool_]:
+    """(n,) True at ``geoms``."""
+    out = np.zeros(n, dtype=bool)
+    out[geoms] = True
+    return out
 
 
 def _with_retreat(
