@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import copy
-
 import mujoco
 import numpy as np
 import pytest
@@ -19,6 +17,7 @@ from envs.sim.plan_check import (
     _ClearanceRules,
     _link_depths,
     check_plan,
+    clearance_model,
     commanded_grasp,
 )
 from envs.sim.trial import NO_RETREAT, TrialConfig, schedule_plan
@@ -139,11 +138,8 @@ def test_the_clearance_tables_match_a_contact_by_contact_reading(task, self_clea
     order, as reading the contacts one by one, over random arm poses (many touch something)."""
     env = envs.make(task, envs.situation_set(task, "random20")[0])
     ids = env.ids
-    model = copy.deepcopy(env.model)
-    model.geom_margin[ids.right.arm_geoms] = CLEARANCE_MARGIN
-    model.geom_margin[ids.object_geoms] = CLEARANCE_MARGIN
-    data = mujoco.MjData(model)
-    data.qpos[:] = env.data.qpos
+    model, data = clearance_model(env)
+    assert np.all(model.geom_margin[ids.right.arm_geoms] == CLEARANCE_MARGIN)
     rules = _ClearanceRules(model, ids, self_clearance)
     rng = np.random.default_rng(3)
     low, high = model.jnt_range[:, 0], model.jnt_range[:, 1]

@@ -160,11 +160,7 @@ def check_plan(
     grasp = commanded_grasp(plan, trial) if grasp is None else grasp
 
     ids = env.ids
-    model = copy.deepcopy(env.model)
-    model.geom_margin[ids.right.arm_geoms] = CLEARANCE_MARGIN
-    model.geom_margin[ids.object_geoms] = CLEARANCE_MARGIN
-    data = mujoco.MjData(model)
-    data.qpos[:] = env.data.qpos
+    model, data = clearance_model(env)
     mujoco.mj_forward(model, data)
     tcp_site = ids.right.tcp_site
     rules = _ClearanceRules(model, ids, env.task.self_clearance)
@@ -202,6 +198,18 @@ def check_plan(
             where = f"{geom_label(model, x)} near {geom_label(model, y)} at t = {t[k]:.2f} s"
             return PlanCheck(worst, where, k / len(t))
     return PlanCheck(worst, None, 1.0)
+
+
+def clearance_model(env: TaskEnv) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """A copy of ``env``'s model whose right-arm and object geoms have the margin
+    :data:`CLEARANCE_MARGIN`, and its data at ``env``'s configuration (not yet forwarded)."""
+    ids = env.ids
+    model = copy.deepcopy(env.model)
+    model.geom_margin[ids.right.arm_geoms] = CLEARANCE_MARGIN
+    model.geom_margin[ids.object_geoms] = CLEARANCE_MARGIN
+    data = mujoco.MjData(model)
+    data.qpos[:] = env.data.qpos
+    return model, data
 
 
 class _ClearanceRules:
