@@ -76,6 +76,8 @@ def test_unknown_method_lists_valid_ones(
         (["evaluate", "--task", TASK, "--jobs", "0"], "--jobs must be a positive integer"),
         (["paper", "--tasks", TASK, "--pool-size", "0"], "--pool-size must be a positive integer"),
         (["paper", "--tasks", TASK, "--combinations", "-1"], "--combinations must be a positive"),
+        (["paper", "--tasks", TASK, "--pairs", "0"], "--pairs must be a positive integer"),
+        (["paper", "--augmentation-seeds", "-2"], "--augmentation-seeds must be a positive"),
     ],
 )
 def test_zero_or_negative_counts(

@@ -155,7 +155,8 @@ def test_report_counts_only_its_own_variant(tmp_path: Path) -> None:
 @pytest.mark.slow
 @pytest.mark.longest  # minutes: started first so that the parallel run does not wait on it
 def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
-    """``fwmg paper`` on 1 task, 2 situations, a small pool, no video: every file, every method."""
+    """``fwmg paper`` on 1 task, 2 situations, a small pool, one training pair with one
+    augmentation seed, no video: every file, every method."""
     from experiments.cli.entry_point import main
 
     out = tmp_path / "results"
@@ -170,6 +171,10 @@ def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
         "--combinations",
         "1",
         "--repeats",
+        "1",
+        "--pairs",
+        "1",
+        "--augmentation-seeds",
         "1",
         "--n-augmented",
         "0,3",
@@ -200,6 +205,9 @@ def test_paper_end_to_end_tiny(tmp_path: Path) -> None:
     table1 = (out / "table1.md").read_text()
     for m in ("fwmg", "tpgmm-augmented", "tpgmm"):
         assert f"| {m} |" in table1
+    config = json.loads((out / CONFIG_FILE).read_text())
+    assert (config["pairs"], config["augmentation_seeds"]) == (1, 1)
+    assert "Pairs: 1 training pairs" in table1 and "1 augmentation seeds per pair" in table1
 
 
 def write_fake_demos(folder: Path, n: int, rng: np.random.Generator) -> list[str]:

@@ -60,6 +60,18 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="seeds per number of augmented demos (Fig. 7b; default 2)",
     )
     p.add_argument(
+        "--pairs",
+        type=int,
+        default=None,
+        help="training pairs from the pool for Table 1's intervals (default 10)",
+    )
+    p.add_argument(
+        "--augmentation-seeds",
+        type=int,
+        default=None,
+        help="augmented TP-GMM seeds per training pair in Table 1 (default 5)",
+    )
+    p.add_argument(
         "--n-augmented",
         default=None,
         help="numbers of augmented demos of Fig. 7b, comma list (default 0,1,2,3,5,7,10)",
@@ -111,7 +123,10 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.demos is not None and not Path(args.demos).is_dir():
         raise UsageError(f"demo folder {args.demos!r} does not exist (--demos).")
-    from experiments.analysis import N_AUGMENTED
+    from experiments.analysis import N_AUGMENTATION_SEEDS, N_AUGMENTED, N_PAIRS
+
+    pairs = cliargs.positive(args.pairs, "--pairs", allow_none=True)
+    seeds = cliargs.positive(args.augmentation_seeds, "--augmentation-seeds", allow_none=True)
 
     n_augmented: tuple[int, ...] = N_AUGMENTED
     if args.n_augmented is not None:
@@ -132,6 +147,8 @@ def run(args: argparse.Namespace) -> int:
         pool_size=pool_size,
         combinations=combinations,
         repeats=repeats,
+        pairs=N_PAIRS if pairs is None else pairs,
+        augmentation_seeds=N_AUGMENTATION_SEEDS if seeds is None else seeds,
         n_augmented=n_augmented,
         video=not args.no_video,
         plan=plan_args.plan_options(args),
