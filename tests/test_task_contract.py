@@ -39,7 +39,7 @@ REST_SECONDS = 0.5
 """How long the scene is held at rest in the scene check, s."""
 
 
-def check_module(task: str) -> None:
+def assert_module_contract(task: str) -> None:
     """The module defines the contract's names, its config is frozen and sensible."""
     spec = envs.get_task(task)
     for name in registry.TASK_MODULE_NAMES:
@@ -57,7 +57,7 @@ def check_module(task: str) -> None:
     assert spec.container_geoms() and spec.object_geoms()
 
 
-def check_scene_rests(task: str, situation: envs.Situation) -> None:
+def assert_scene_rests(task: str, situation: envs.Situation) -> None:
     """The scene compiles in ``situation`` and, held at its reset state, steps without MuJoCo
     warnings with the object at rest in the source (within 3 mm)."""
     env = envs.make(task, situation)
@@ -76,7 +76,7 @@ def check_scene_rests(task: str, situation: envs.Situation) -> None:
     assert np.all(np.isfinite(d.qpos)) and np.linalg.norm(obj1 - obj0) < 3e-3
 
 
-def check_sampling(task: str) -> list[envs.Situation]:
+def assert_sampling_is_valid(task: str) -> list[envs.Situation]:
     """Sampling is deterministic under a seed, and its situations pass the task's checks."""
     a = envs.sample_situations(task, 2, np.random.default_rng(7))
     assert a == envs.sample_situations(task, 2, np.random.default_rng(7))
@@ -86,7 +86,7 @@ def check_sampling(task: str) -> list[envs.Situation]:
     return a
 
 
-def check_seeds(task: str) -> None:
+def assert_seeds_are_the_tasks_own(task: str) -> None:
     """Every stored set's seed is ``[set base seed, the task's situation seed]``: the same with
     the registry in any order."""
     spec = envs.get_task(task)
@@ -96,7 +96,7 @@ def check_seeds(task: str) -> None:
     assert spec.situation_seed == (registry.name_seed(task) if default is None else default)
 
 
-def check_expert_succeeds(task: str, situation: envs.Situation) -> None:
+def assert_expert_succeeds(task: str, situation: envs.Situation) -> None:
     """The scripted expert demonstrates the task in ``situation`` without a collision."""
     from envs.expert.run import run_expert
 
@@ -110,22 +110,22 @@ def check_expert_succeeds(task: str, situation: envs.Situation) -> None:
 
 @pytest.mark.parametrize("task", TASKS)
 def test_module_defines_the_contract(task: str) -> None:
-    check_module(task)
+    assert_module_contract(task)
 
 
 @pytest.mark.parametrize("task", TASKS)
 def test_scene_rests_in_the_first_training_situation(task: str) -> None:
-    check_scene_rests(task, envs.situation_set(task, "train")[0])
+    assert_scene_rests(task, envs.situation_set(task, "train")[0])
 
 
 @pytest.mark.parametrize("task", TASKS)
 def test_sampling_is_deterministic_and_valid(task: str) -> None:
-    check_sampling(task)
+    assert_sampling_is_valid(task)
 
 
 @pytest.mark.parametrize("task", TASKS)
 def test_seeds_are_the_tasks_own(task: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    check_seeds(task)
+    assert_seeds_are_the_tasks_own(task)
     before = {name: set_seed(task, name) for name in SITUATION_SETS}
     monkeypatch.setattr(registry, "TASKS", dict(reversed(list(registry.TASKS.items()))))
     assert {name: set_seed(task, name) for name in SITUATION_SETS} == before
@@ -148,7 +148,7 @@ def test_stored_sets_exist_with_their_seeds(task: str) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("task", TASKS)
 def test_expert_succeeds_in_the_first_training_situation(task: str) -> None:
-    check_expert_succeeds(task, envs.situation_set(task, "train")[0])
+    assert_expert_succeeds(task, envs.situation_set(task, "train")[0])
 
 
 def test_paper_tasks_keep_their_seeds() -> None:
@@ -212,13 +212,13 @@ def with_fourth_task(monkeypatch: pytest.MonkeyPatch) -> str:
 def test_fourth_task_keeps_the_contract(with_fourth_task: str) -> None:
     task = with_fourth_task
     assert task in envs.task_names()
-    check_module(task)
-    check_seeds(task)
+    assert_module_contract(task)
+    assert_seeds_are_the_tasks_own(task)
     assert envs.get_task(task).situation_seed == registry.name_seed(task)
     for other, word in (("roller_on_holder", 0), ("flower_in_vase", 1)):  # unchanged by the add
         assert envs.get_task(other).situation_seed == word
-    situations = check_sampling(task)
-    check_scene_rests(task, situations[0])
+    situations = assert_sampling_is_valid(task)
+    assert_scene_rests(task, situations[0])
 
 
 @pytest.mark.slow
@@ -236,7 +236,7 @@ def test_fourth_task_sets_and_expert(
     assert [p.name for p in paths] == [f"{task}_train.json"]
     pair = situation_files.situation_set(task, "train")
     assert pair == sample_training_pair(task, np.random.default_rng(set_seed(task, "train")))
-    check_expert_succeeds(task, pair[0])
+    assert_expert_succeeds(task, pair[0])
 
 
 def test_fwmg_paper_runs_the_papers_tasks_only(
