@@ -144,14 +144,21 @@ def draw_frame(
         )
 
 
+PATH_LINE_PX = 2.0
+"""Width of the planned path's polyline, pixels."""
+
+
 def draw_path(scene: mujoco.MjvScene, points: NDArray[np.float64], max_segments: int = 150) -> None:
-    """The planned TCP path (N, 3) as a polyline of thin capsules (subsampled)."""
+    """The planned TCP path (N, 3) as a polyline of GL lines (subsampled).
+
+    Lines, not thin capsules: a capsule is about a thousand triangles at MuJoCo's default
+    tessellation, and 150 of them tripled the cost of a 320x240 frame on software EGL."""
     if len(points) < 2:
         return
     idx = np.unique(np.linspace(0, len(points) - 1, min(len(points), max_segments + 1)).astype(int))
     for a, b in zip(points[idx[:-1]], points[idx[1:]]):
         if np.linalg.norm(b - a) > 1e-6:
-            _add_segment(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.002, a, b, PATH_RGBA)
+            _add_segment(scene, mujoco.mjtGeom.mjGEOM_LINE, PATH_LINE_PX, a, b, PATH_RGBA)
 
 
 class _Recorder:

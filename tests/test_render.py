@@ -55,3 +55,32 @@ def test_unknown_camera_is_reported(tmp_path) -> None:
     plan = envs.Plan(p, np.tile([0.0, 1.0, 0.0, 0.0], (2, 1)), np.zeros(2))
     with pytest.raises(ValueError, match="the scene has"):
         envs.render_trial(task, situation, plan, tmp_path, cameras=("nope",))
+
+
+def test_the_planned_path_is_drawn_as_lines_where_it_projects() -> None:
+    """The overlay's path is at most ``max_segments`` GL lines, and it colours the pixels
+    where it passes in front of the camera (a bare frame there has no such orange)."""
+    import mujoco
+
+    from envs.render import PATH_RGBA, _ensure_headless_gl, draw_path
+
+    env = envs.make("flower_in_vase", envs.situation_set("flower_in_vase", "random20")[0])
+    _ensure_headless_gl()
+    renderer = mujoco.Renderer(env.model, 120, 160)
+    start = env.tcp_pose()[0]
+    s = np.linspace(0.0, 1.0, 400)[:, None]
+    path = start + s * np.array([0.3, 0.3, -0.1])
+    images = []
+    for overlay in (False, True):
+        renderer.update_scene(env.data, camera="front")
+        before = renderer.scene.ngeom
+        if overlay:
+            draw_path(renderer.scene, path, max_segments=40)
+            added = renderer.scene.geoms[before : renderer.scene.ngeom]
+            assert len(added) == 40
+            assert all(g.type == mujoco.mjtGeom.mjGEOM_LINE for g in added)
+        images.append(renderer.render().astype(float))
+    renderer.close()
+    orange = np.asarray(PATH_RGBA[:3]) * 255
+    near = [np.linalg.norm(img - orange, axis=-1) < 60 for img in images]
+    assert not near[0].any() and near[1].sum() > 20
