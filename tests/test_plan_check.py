@@ -19,6 +19,7 @@ from envs.sim.plan_check import (
     check_plan,
     clearance_model,
     commanded_grasp,
+    detect_contacts,
 )
 from envs.sim.trial import NO_RETREAT, TrialConfig, schedule_plan
 
@@ -147,7 +148,11 @@ def test_the_clearance_tables_match_a_contact_by_contact_reading(task, self_clea
     found = 0
     for _ in range(300):
         data.qpos[ids.right.qpos] = rng.uniform(low[arm_joints], high[arm_joints])
-        mujoco.mj_forward(model, data)
+        detect_contacts(model, data)
+        contacts = (data.contact.geom.copy(), data.contact.dist.copy())
+        mujoco.mj_forward(model, data)  # the full forward pass finds the same contacts
+        assert np.array_equal(contacts[0], data.contact.geom)
+        assert np.array_equal(contacts[1], data.contact.dist)
         expected = _brute_force_violation(model, data, ids, self_clearance)
         assert rules.first_violation(data) == expected
         found += expected is not None

@@ -191,7 +191,7 @@ def check_plan(
             carried = tcp.compose(object_in_tcp)
             data.qpos[a : a + 3] = carried.b
             data.qpos[a + 3 : a + 7] = carried.quat_wxyz
-        mujoco.mj_forward(model, data)
+        detect_contacts(model, data)
         pair = rules.first_violation(data)
         if pair is not None:
             x, y = pair
@@ -210,6 +210,13 @@ def clearance_model(env: TaskEnv) -> tuple[mujoco.MjModel, mujoco.MjData]:
     data = mujoco.MjData(model)
     data.qpos[:] = env.data.qpos
     return model, data
+
+
+def detect_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """``data.contact`` at ``data.qpos``: the two stages of ``mj_forward`` that make it (the
+    poses, then collision detection), without the dynamics the check does not read."""
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_collision(model, data)
 
 
 class _ClearanceRules:
