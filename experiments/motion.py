@@ -106,7 +106,8 @@ class FittedMotion:
 
     ``place_times``: when each demo's object entered the target (``experiments.demos.
     demo_place_time``), None to read them from ``spec.demos`` on first use (demos given without
-    their files get none).
+    their files get none; :func:`fit_segmented` reads them at the fit in a task that holds the
+    entry, so that a motion outlives its demo files).
     """
 
     spec: FitSpec
@@ -199,7 +200,10 @@ def fit_segmented(spec: FitSpec) -> FittedMotion:
         raise MethodFailedError(
             f"fitting {spec.method} on {spec.task} failed: {type(exc).__name__}: {exc}"
         ) from exc
-    return FittedMotion(spec=spec, model=model, demos=demos)
+    motion = FittedMotion(spec=spec, model=model, demos=demos)
+    if motion.holds_entry():
+        motion.demo_place_times()  # read now, while the demo files are there
+    return motion
 
 
 def fit_transport(

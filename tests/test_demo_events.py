@@ -108,3 +108,34 @@ def test_a_record_that_cannot_tell_has_no_place_time(demo_files: list[Path]) -> 
     # never closed: no grasp to start from
     opened = dataclasses.replace(record, gripper_command=np.zeros_like(record.gripper_command))
     assert recorded_place_time(opened) is None
+
+
+def test_a_fitted_motion_keeps_its_place_times_when_its_demo_files_are_gone(
+    demo_files: list[Path], tmp_path: Path
+) -> None:
+    """The fit reads the place events while the files are there: a motion fitted on a copy of
+    the demos generates the same held plan after the copy is deleted."""
+    import shutil
+
+    from envs import situation_set
+    from experiments.motion import fit_segmented
+    from experiments.plan_choice import generate_motion
+    from experiments.situations import situation_frames
+    from experiments.trial_spec import FitSpec
+
+    copies = []
+    for path in demo_files:
+        copies.append(tmp_path / path.name)
+        shutil.copy(path, copies[-1])
+    spec = FitSpec(task=TASK, method="fwmg", demos=tuple(str(p) for p in copies), seed=0)
+    kept = fit_segmented(dataclasses.replace(spec, demos=tuple(str(p) for p in demo_files)))
+    motion = fit_segmented(spec)
+    for path in copies:
+        path.unlink()
+    assert motion.place_times == [demo_place_time(str(p)) for p in demo_files]
+    assert all(t is not None for t in motion.place_times)
+    frames = situation_frames(TASK, situation_set(TASK, "random20")[0])
+    ours = generate_motion(motion, frames, np.random.default_rng(0))
+    theirs = generate_motion(kept, frames, np.random.default_rng(0))
+    np.testing.assert_array_equal(ours.positions, theirs.positions)
+    np.testing.assert_array_equal(ours.orientations, theirs.orientations)
