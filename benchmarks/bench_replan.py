@@ -94,7 +94,7 @@ def main() -> None:
                     kwargs = {} if ref is None else {"reference": ref}
                     for frame2 in observed_frames(task, situation, rate):
                         t0 = time.perf_counter()
-                        segment.generate([frames[1], frame2], **kwargs)
+                        segment.generate([frames[1], frame2, *frames[3:]], **kwargs)
                         seg_times.append(time.perf_counter() - t0)
                         t0 = time.perf_counter()
                         replan(frame2)
