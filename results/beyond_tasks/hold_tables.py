@@ -79,7 +79,7 @@ def hold_paired(now: list[dict], before: list[dict], out: Path, protocol: str) -
     today, then = outcomes_by(now, key), outcomes_by(before, key)
     records = [
         {"task": TASK, "method": k[0], "orientation": k[1], **paired_counts(today[k], then[k])}
-        for k in sorted(today, key=lambda k: (ORDER.index(k[0]), k[1]))
+        for k in sorted(today, key=lambda k: (ORDER.index(k[0]), k[1] != "paced-slerp"))
         if k in then
     ]
     body = [[r["method"], r["orientation"], *paired_cells(r)] for r in records]
@@ -128,7 +128,7 @@ def hold_headline(now: list[dict], expert: list[dict], out: Path, protocol: str)
     by = outcomes_by(rows, key)
     summaries = {(s.method, s.variant): s for s in summarise_trials(rows)}
     body = []
-    for k in sorted(by, key=lambda k: (ORDER.index(k[0]), k[1])):
+    for k in sorted(by, key=lambda k: (ORDER.index(k[0]), k[1] != "paced-slerp")):
         outcome = by[k]
         n, wins = len(outcome), sum(outcome.values())
         ci = wilson_interval(wins, n)
