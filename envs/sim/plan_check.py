@@ -232,13 +232,14 @@ class _ClearanceRules:
     def __init__(self, model: mujoco.MjModel, ids: SceneIds, self_clearance: bool) -> None:
         n = model.ngeom
         self.robot = _member(n, ids.right.arm_geoms)
-        self.obj = _member(n, ids.object_geoms)
+        obj = _member(n, ids.object_geoms)
         obstacle = _member(n, ids.obstacle_geoms)
         containers = _member(n, ids.source_geoms) | _member(n, ids.target_geoms)
         # The target hangs in the left hand: its geoms are containers, not the left arm.
         left = (_member(n, ids.left.arm_geoms) & ~containers) | obstacle
-        self.robot_hits = containers | obstacle | left
-        self.object_hits = left
+        # counts[x, y]: x a right-arm link and y a container, the left arm or the obstacle,
+        # or x the carried object and y the left arm or the obstacle.
+        self.counts = np.outer(self.robot, containers | left) | np.outer(obj, left)
         self.depth: NDArray[np.intp] | None = None
         if self_clearance:
             self.depth = np.zeros(n, dtype=np.intp)
@@ -257,13 +258,8 @@ class _ClearanceRules:
             own &= ~apart
         else:
             own &= ~apart | (np.abs(self.depth[g1] - self.depth[g2]) > CLOSE_LINKS)
-        forward = (
-            own | (self.robot[g1] & self.robot_hits[g2]) | (self.obj[g1] & self.object_hits[g2])
-        )
-        backward = (
-            own | (self.robot[g2] & self.robot_hits[g1]) | (self.obj[g2] & self.object_hits[g1])
-        )
-        hits = np.flatnonzero(forward | backward)
+        forward = own | self.counts[g1, g2]
+        hits = np.flatnonzero(forward | self.counts[g2, g1])
         if hits.size == 0:
             return None
         i = int(hits[0])

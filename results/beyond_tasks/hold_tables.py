@@ -15,9 +15,10 @@ situations both ran, the first failure by stage; the expert's rows are the repor
 use no demos) and hold_outcomes.csv (one line per trial of both rule sets: enough to recompute
 both tables)."""
 
-import csv
 import sys
 from pathlib import Path
+
+from combine_tables import TWO_FRAMES, report_outcomes
 
 from experiments.paired_outcomes import outcomes_by, paired_cells, paired_counts, write_table_pair
 from experiments.stats import wilson_interval
@@ -32,7 +33,6 @@ REVISION = "8907c0532fb7"
 BEFORE = "25d71c05e67e"
 REPORT = "48ccecf3a803"
 RELEASE = "release-orientation"
-TWO_FRAMES = "fwmg, two frames"
 ORDER = ["expert", "fwmg", TWO_FRAMES, "fwmg-direct", "tpgmm-augmented", "tpgmm", "dmp"]
 DEMOS = {TASK: [f"{TASK}_train_000.npz", f"{TASK}_train_001.npz"]}
 COLUMNS = ["task", "method", "orientation", *PAIRED_COLUMNS[4:]]
@@ -102,22 +102,11 @@ def hold_paired(now: list[dict], before: list[dict], out: Path, protocol: str) -
 def report_expert(path: Path) -> list[dict]:
     """The report's expert rows (outcomes.csv): its plans use no demos, so the hold does not
     change them."""
-    with path.open(newline="") as f:
-        return [
-            {
-                "task": TASK,
-                "method": "expert",
-                "variant": "",
-                "situation_set": "sampled200",
-                "situation": int(r["situation"]),
-                "seed": 0,
-                "success": r["success"] == "True",
-                "reason": r["reason"] or None,
-                "stage": r["stage"] or None,
-            }
-            for r in csv.DictReader(f)
-            if r["task"] == TASK and r["method"] == "expert" and r["variant"] == ""
-        ]
+    return [
+        {**r, "reason": r["reason"] or None, "stage": r["stage"] or None}
+        for r in report_outcomes(path)
+        if r["task"] == TASK and r["method"] == "expert" and r["variant"] == ""
+    ]
 
 
 def hold_headline(now: list[dict], expert: list[dict], out: Path, protocol: str) -> Path:
