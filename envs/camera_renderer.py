@@ -8,7 +8,8 @@ new model (a new ``MjvScene``, the same GL context and uploaded assets). Images 
 ``fast``: no shadows, reflections or multisampling (about 10x cheaper on software EGL, the same
 trade ``envs.render.render_trial`` makes for videos), and observation-sized images (at most
 :data:`SMALL_IMAGE_PX` a side) with coarser primitives: the scene is made of capsules, boxes and
-cylinders, whose triangles, not pixels, are what software EGL spends its time on at 84x84.
+cylinders, whose triangles, not pixels, are what software EGL spends its time on at 84x84, and
+the floor's grid of quads is coarser (:data:`FAST_PLANE_GRID_M`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,12 @@ FAST_TESSELLATION = (6, 3, 1)
 """``vis.quality`` (numslices, numstacks, numquads) of fast observation-sized images (MuJoCo's
 default: 28, 16, 4): 16x fewer triangles; at 84x84 the mean difference is 4 grey levels, along
 curved edges (a 6-sided capsule is about 3 pixels a side there)."""
+
+FAST_PLANE_GRID_M = 0.25
+"""Grid spacing, m, of planes in fast observation-sized images. MuJoCo draws a plane as a grid of
+quads ``size[2]`` apart (for per-vertex lighting); the floor's 5 cm make 14,400 quads, half the
+cost of an 84x84 image on software EGL. At 25 cm (576 quads) the mean difference is 0.15 grey
+levels at 84x84 (the floor's lighting, `benchmarks/bench_speed.py` times it)."""
 
 SMALL_IMAGE_PX = 128
 """Largest side, px, of an image rendered with :data:`FAST_TESSELLATION` (larger ones, e.g. a
@@ -41,6 +48,9 @@ def _render_model(model: mujoco.MjModel, size: tuple[int, int], fast: bool) -> m
         quality.shadowsize = 0
         if max(size) <= SMALL_IMAGE_PX:
             quality.numslices, quality.numstacks, quality.numquads = FAST_TESSELLATION
+            planes = render_model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE
+            grid = render_model.geom_size[planes, 2]
+            render_model.geom_size[planes, 2] = np.maximum(grid, FAST_PLANE_GRID_M)
     return render_model
 
 
