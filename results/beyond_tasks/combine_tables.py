@@ -125,12 +125,13 @@ def _orientation(record: dict) -> str:
 
 
 def report_outcomes(path: Path) -> list[dict]:
-    """The report's trials as rows (task, method, variant, situation, success) from its
-    ``outcomes.csv``."""
+    """The report's trials as rows (task, method, variant, situation, success, reason, stage)
+    from its ``outcomes.csv``; an empty reason or stage is None, as in a trial row."""
     with open(path, newline="") as f:
         return [
             {**r, "situation_set": "sampled200", "seed": 0, "situation": int(r["situation"]),
-             "success": r["success"] == "True"}
+             "success": r["success"] == "True", "reason": r["reason"] or None,
+             "stage": r["stage"] or None}
             for r in csv.DictReader(f)
         ]  # fmt: skip
 

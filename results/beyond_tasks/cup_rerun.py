@@ -44,6 +44,7 @@ COLUMNS = [
     "fwmg_only",
     "method_only",
     "fwmg_mcnemar_p",
+    "fwmg_situations",
 ]
 DEMOS = {TASK: [f"{TASK}_train_000.npz", f"{TASK}_train_001.npz"]}
 
@@ -129,7 +130,7 @@ def main() -> None:
     if not new:
         raise SystemExit(f"{new_dir}: no learned {TASK} rows of code revision {REVISION}")
     report = [
-        {**r, "reason": r["reason"] or None, "stage": r["stage"] or None}
+        r
         for r in report_outcomes(out / "outcomes.csv")
         if r["task"] == TASK and r["variant"] == LEARNED
     ]
@@ -140,7 +141,7 @@ def main() -> None:
         "report's rows (outcomes.csv) came from another machine. `outcome differs`: success, "
         "reason or stage not the same as the report's trial."
     )
-    write_text_atomic(out / "cup_rerun.csv", to_csv(rows, [*COLUMNS, "fwmg_situations"]))
+    write_text_atomic(out / "cup_rerun.csv", to_csv(rows, COLUMNS))
     print(write_text_atomic(out / "cup_rerun.md", f"{intro}\n\n{markdown(rows)}"))
     print(write_outcomes(new, out, [TASK], ORDER, stem="cup_rerun_outcomes"))
 

@@ -103,7 +103,7 @@ def report_expert(path: Path) -> list[dict]:
     """The report's expert rows (outcomes.csv): its plans use no demos, so the hold does not
     change them."""
     return [
-        {**r, "reason": r["reason"] or None, "stage": r["stage"] or None}
+        r
         for r in report_outcomes(path)
         if r["task"] == TASK and r["method"] == "expert" and r["variant"] == ""
     ]
