@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+from types import SimpleNamespace
 
 import mujoco
 import numpy as np
@@ -16,9 +17,11 @@ import envs
 from envs.expert.planner import exit_depth, expert_config
 from envs.expert.pour import plan_pour
 from envs.sim.contacts import alarm_matrix, geom_categories, pair_table
+from envs.sim.geoms import add_geoms
 from envs.sim.poses import rot_z
 from envs.sim.success import ContactHistory, offending_contact
 from envs.tasks import cup_pour as module
+from envs.tasks.pouring import balls_in_a_cone, flared_lining
 from fwmg import Frame
 
 TASK = module.NAME
@@ -73,12 +76,15 @@ def test_balls_rest_in_the_cup_and_the_scene_steps_without_warnings() -> None:
     assert module.balls_in_cup(config, d, ids, d.xpos[balls]).all()
     assert not module.balls_in_bowl(config, d, ids, d.xpos[balls]).any()
     assert watch(0.5) is None
-    # No ball sinks into the cup's bottom or wall (no tunnelling at rest).
+    # No ball sinks into the inside's floor or its flared wall (no tunnelling at rest).
     local = Frame(d.xmat[ids.object_body].reshape(3, 3), d.xpos[ids.object_body]).to_local(
         d.xpos[balls]
     )
-    assert local[:, 2].min() > config.cup_bottom + config.ball_radius - 1e-3
-    assert np.hypot(local[:, 0], local[:, 1]).max() < config.cup_inner_radius - 0.006
+    r, rho, z = config.ball_radius, np.hypot(local[:, 0], local[:, 1]), local[:, 2]
+    assert z.min() > config.cup_floor + r - 1e-3
+    wall = config.cup_floor_radius + (z - config.cup_floor) * math.tan(config.cup_flare)
+    assert ((wall - rho) * math.cos(config.cup_flare)).min() > r - 1e-3
+    assert z.max() < config.cup_height  # every centre below the rim: a level, not a heaped cup
 
 
 def test_a_ball_outside_cup_and_bowl_before_the_pour_is_a_spill() -> None:
@@ -303,3 +309,71 @@ def test_where_no_side_pours_the_first_way_the_expert_pours_in_the_turned_bowl_f
     run = run_expert(TASK, situation, np.random.default_rng([0, 8]))
     assert run.feasible and run.outcome.success, run.outcome.detail
     assert run.checked > 64  # after every candidate of the first way
+
+
+def _tilted_cup_loses_a_ball(tilt_deg: float) -> bool:
+    """The task's cup and balls alone, the cup moved kinematically (a mocap body): settled for
+    0.5 s, turned about a horizontal axis to ``tilt_deg`` at 30 degrees/s, held 1 s there.
+    Whether a ball left the cup (``cup_pour.balls_in_cup``)."""
+    config = module.default_config()
+    task = envs.make(TASK, envs.situation_set(TASK, "train")[0]).model.opt
+    spec = mujoco.MjSpec()
+    spec.option.timestep, spec.option.integrator = task.timestep, task.integrator
+    spec.option.cone, spec.option.impratio = task.cone, task.impratio
+    rest = Frame(np.eye(3), np.array([0.0, 0.0, 0.3]))
+    cup = spec.worldbody.add_body(name="cup", mocap=True, pos=rest.b.tolist())
+    add_geoms(cup, "cup/", module.object_geoms(config))
+    module.add_loose_bodies(spec.worldbody, config, rest)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    balls, body = module._ball_bodies(m), m.body("cup").id
+    ids = SimpleNamespace(object_body=body)
+    rate = math.radians(30.0) * m.opt.timestep
+    steps = [0.0] * 250 + [min(k * rate, math.radians(tilt_deg)) for k in range(3000)]
+    for angle in steps:
+        mujoco.mju_axisAngle2Quat(d.mocap_quat[0], np.array([1.0, 0.0, 0.0]), angle)
+        mujoco.mj_step(m, d)
+        if not module.balls_in_cup(config, d, ids, d.xpos[balls]).all():
+            return True
+    return False
+
+
+def test_the_cup_keeps_its_balls_upright_and_loses_them_tilted_before_the_bowl() -> None:
+    """The flared inside: tilted 20 degrees (more than a carry's accelerations tilt the
+    balls' gravity) the cup keeps every ball; at 70 degrees, balls roll out, well before the
+    cup is tilted as far as it is at the pour; the pour starts at a tilt below both."""
+    assert not _tilted_cup_loses_a_ball(20.0)
+    assert _tilted_cup_loses_a_ball(70.0)
+    assert math.radians(20.0) < module.POUR_START_TILT < math.radians(70.0) < module.POUR_ANGLE
+
+
+@pytest.mark.parametrize("n", [1, 6, 15, 30])
+def test_the_starting_balls_are_apart_and_inside_the_flared_walls(n: int) -> None:
+    config = module.default_config()
+    r, flare = config.ball_radius, config.cup_flare
+    floor, floor_radius = config.cup_floor, config.cup_floor_radius
+    c = balls_in_a_cone(n, r, floor, floor_radius, flare)
+    assert c.shape == (n, 3)
+    apart = np.linalg.norm(c[:, None] - c[None], axis=2) + 1.0 * np.eye(n)
+    assert apart.min() >= 2 * r
+    rho, z = np.hypot(c[:, 0], c[:, 1]), c[:, 2]
+    assert z.min() >= floor + r
+    wall = floor_radius + (z - floor) * math.tan(flare)
+    assert ((wall - rho) * math.cos(flare)).min() >= r
+
+
+def test_the_flared_linings_inner_faces_run_from_the_floor_to_the_rim() -> None:
+    rim, floor_r, z0, z1, t = 0.028, 0.012, 0.077, 0.1, 0.003
+    boxes = flared_lining(rim, floor_r, z0, z1, t, 16, (1.0, 1.0, 1.0, 1.0), 0.01)
+    assert len(boxes) == 16 and sum(b.mass for b in boxes) == pytest.approx(0.01)
+    for k, box in enumerate(boxes):
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, np.array(box.quat))
+        A, centre = R.reshape(3, 3), np.array(box.pos)
+        half_length = box.size[2]
+        for end, (rho, z) in ((-1, (floor_r, z0)), (1, (rim, z1))):
+            inner = centre - A[:, 0] * t / 2 + end * half_length * A[:, 2]
+            azimuth = 2 * math.pi * k / 16
+            np.testing.assert_allclose(
+                inner, [rho * math.cos(azimuth), rho * math.sin(azimuth), z], atol=1e-12
+            )

@@ -17,7 +17,7 @@ Success (``final`` and ``monitor`` of :data:`CHECKS`, after the common terms of
 * ``spilled``: before the pour starts, a ball is outside both the cup and the bowl. The pour
   starts at the first control tick at which the cup's mouth is over the bowl's opening (its
   centre within the bowl's inner radius of the bowl axis and above the rim) and the cup is
-  tilted more than 45 degrees from the vertical.
+  tilted more than 25 degrees from the vertical (:data:`POUR_START_TILT`).
 * at the final check (after the trial's retreat and 1 s of settling): the cup is still held
   (else ``dropped``) and at least 80 % of the balls (:data:`MIN_POURED`) are in the bowl (else
   ``not_poured``).
@@ -43,7 +43,8 @@ from envs.sim.success import LIFT_CLEARANCE, ContactHistory, TaskChecks, Verdict
 from envs.sim.task_config import Range, SituationRanges, TaskConfig
 from envs.tasks.common import left_hand_mount, side_grasp, situation_ranges
 from envs.tasks.pouring import (
-    ball_layers,
+    balls_in_a_cone,
+    flared_lining,
     in_cylinder,
     pour_cup_pose,
     pouring_poses,
@@ -68,13 +69,15 @@ CUP_RGBA, BALL_RGBA = (0.85, 0.85, 0.9, 1.0), (0.95, 0.55, 0.1, 1.0)
 BOWL_RGBA, COASTER_RGBA = (0.2, 0.45, 0.7, 1.0), (0.35, 0.25, 0.2, 1.0)
 
 N_BALLS = 15
-"""Balls in the cup: two layers of seven and one on top."""
+"""Balls in the cup: a ring of five on its floor, ten above them (`balls_in_a_cone`)."""
 MIN_POURED = 0.8
 """Share of the balls that must end in the bowl."""
 POUR_ANGLE = math.radians(125.0)
 """Angle between the cup's axis and the bowl's axis at the pour (the expert's: +-5 deg)."""
-POUR_START_TILT = math.radians(45.0)
-"""Tilt of the cup from the vertical from which, over the bowl, the pour has started."""
+POUR_START_TILT = math.radians(25.0)
+"""Tilt of the cup from the vertical from which, over the bowl, the pour has started (below the
+tilt at which the first ball leaves the flared inside, 50-68 degrees in
+results/beyond_tasks/linear_slerp_probe.md)."""
 
 
 def _default_ranges() -> SituationRanges:
@@ -87,17 +90,25 @@ def _default_ranges() -> SituationRanges:
 class CupPourConfig(TaskConfig):
     """Timesteps, geometry (m, kg) and situation ranges of the cup-pour task.
 
-    The cup: 6.4 cm outer diameter (the right hand opens 8 cm), 4 mm wall, 10 cm tall, 0.1 kg.
-    Balls: 7 mm radius, 3 g. The bowl: 16 cm across, 6 cm deep, on a 3 cm stem the left hand
+    The cup: 6.4 cm outer diameter (the right hand opens 8 cm), 4 mm wall, 10 cm tall, 0.1 kg; its
+    inside is a flared dish 2.3 cm deep, its walls 35 degrees from the axis (from a 2.4 cm wide
+    floor to the 5.6 cm rim), on a solid base: a ball against the wall rolls out once the cup is
+    tilted past about 90 - 35 degrees, so the cup must stay upright until it is over the bowl.
+    Balls: 5 mm radius, 3 g. The bowl: 16 cm across, 6 cm deep, on a 3 cm stem the left hand
     grips 13 cm below the rim. The coaster: 12 cm across, 6 mm thick.
     """
 
     cup_outer_radius: float = 0.032
     cup_wall: float = 0.004
     cup_height: float = 0.10
-    cup_bottom: float = 0.006
+    cup_depth: float = 0.023
+    """Depth of the inside, from the rim down to its floor, m."""
+    cup_flare: float = math.radians(35.0)
+    """Angle of the inside's wall from the cup's axis, rad."""
+    cup_lining: float = 0.003
+    """Thickness of the flared inside's wall, m."""
     cup_mass: float = 0.1
-    ball_radius: float = 0.007
+    ball_radius: float = 0.005
     ball_mass: float = 0.003
     bowl_inner_radius: float = 0.075
     bowl_wall: float = 0.004
@@ -140,7 +151,18 @@ class CupPourConfig(TaskConfig):
 
     @property
     def cup_inner_radius(self) -> float:
+        """Radius of the cup's mouth (inside the rim), m."""
         return self.cup_outer_radius - self.cup_wall
+
+    @property
+    def cup_floor(self) -> float:
+        """Height of the inside's floor above the cup's bottom face, m."""
+        return self.cup_height - self.cup_depth
+
+    @property
+    def cup_floor_radius(self) -> float:
+        """Radius of the inside's floor, m."""
+        return self.cup_inner_radius - self.cup_depth * math.tan(self.cup_flare)
 
 
 def default_config() -> CupPourConfig:
@@ -181,16 +203,25 @@ def target_geoms(config: CupPourConfig) -> list[GeomDef]:
 
 
 def object_geoms(config: CupPourConfig) -> list[GeomDef]:
-    """The cup in the object frame (its bottom face's centre at the origin, z up its axis)."""
-    return vessel_geoms(
-        config.cup_inner_radius, config.cup_wall, 0.0, config.cup_height, config.cup_bottom, 16,
-        CUP_RGBA, config.cup_mass,
+    """The cup in the object frame (its bottom face's centre at the origin, z up its axis): a
+    round wall on a solid base up to the inside's floor, the flared inside within the wall."""
+    outside = vessel_geoms(
+        config.cup_inner_radius, config.cup_wall, 0.0, config.cup_height, config.cup_floor, 16,
+        CUP_RGBA, 0.9 * config.cup_mass,
     )  # fmt: skip
+    inside = flared_lining(
+        config.cup_inner_radius, config.cup_floor_radius, config.cup_floor, config.cup_height,
+        config.cup_lining, 16, CUP_RGBA, 0.1 * config.cup_mass,
+    )  # fmt: skip
+    return outside + inside
 
 
 def ball_positions_in_cup(config: CupPourConfig) -> NDArray[np.float64]:
-    """(N_BALLS, 3) the balls' starting centres in the cup frame, stacked on its floor."""
-    return ball_layers(N_BALLS, config.ball_radius, config.cup_bottom)
+    """(N_BALLS, 3) the balls' starting centres in the cup frame, in rings on the inside's floor
+    and above it."""
+    return balls_in_a_cone(
+        N_BALLS, config.ball_radius, config.cup_floor, config.cup_floor_radius, config.cup_flare
+    )
 
 
 def add_loose_bodies(world: mujoco.MjsBody, config: CupPourConfig, cup_rest: Frame) -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
@@ -138,17 +139,74 @@ def vessel_geoms(
     return geoms
 
 
-def ball_layers(n: int, radius: float, floor: float) -> NDArray[np.float64]:
-    """(n, 3) centres of ``n`` balls of ``radius`` stacked on a floor at height ``floor`` about
-    the z axis: layers of a centre ball and a ring of six, 0.5 mm apart (m)."""
-    ring = 2 * radius + 0.0005
-    layer = [(0.0, 0.0)] + [
-        (ring * math.cos(k * math.pi / 3), ring * math.sin(k * math.pi / 3)) for k in range(6)
-    ]
-    layers = -(-n // len(layer))
-    centres = [
-        (x, y, floor + radius + 0.0005 + k * (2 * radius + 0.001))
-        for k in range(layers)
-        for x, y in layer
-    ]
+def flared_lining(
+    rim_radius: float,
+    floor_radius: float,
+    z_floor: float,
+    z_rim: float,
+    thickness: float,
+    segments: int,
+    rgba: tuple[float, float, float, float],
+    mass: float,
+) -> list[GeomDef]:
+    """The conical inside of a vessel about the z axis (m, kg): ``segments`` boxes
+    ``thickness`` thick, each leaning outwards, whose inner faces run from ``floor_radius`` at
+    ``z_floor`` to ``rim_radius`` at ``z_rim`` (the inside's half-angle ``atan((rim_radius -
+    floor_radius) / (z_rim - z_floor))``). Each box is as wide as the rim's chord and then some:
+    towards the floor the boxes overlap behind each other's inner faces (same body, no
+    self-contact), so the inner surface is closed."""
+    if not 0 < floor_radius < rim_radius or z_rim <= z_floor or segments < 6:
+        raise ValueError(
+            "flared_lining needs 0 < floor_radius < rim_radius, z_floor < z_rim, segments >= 6."
+        )
+    flare = math.atan2(rim_radius - floor_radius, z_rim - z_floor)
+    half_length = math.hypot(rim_radius - floor_radius, z_rim - z_floor) / 2
+    half_width = 1.1 * rim_radius * math.sin(math.pi / segments)
+    c, s = math.cos(flare), math.sin(flare)
+    lean = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])  # its z up the slope
+    middle = np.array([(rim_radius + floor_radius) / 2, 0.0, (z_rim + z_floor) / 2])
+    middle += lean[:, 0] * thickness / 2  # the inner face on the cone, the box behind it
+    geoms = []
+    for k in range(segments):
+        turn = rot_z(2 * math.pi * k / segments)
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, (turn @ lean).flatten())
+        x, y, z = (float(v) for v in turn @ middle)
+        w, qx, qy, qz = (float(v) for v in quat)
+        geoms.append(
+            GeomDef(
+                name=f"lining{k}",
+                type="box",
+                size=(thickness / 2, half_width, half_length),
+                pos=(x, y, z),
+                quat=(w, qx, qy, qz),
+                rgba=rgba,
+                mass=mass / segments,
+            )
+        )
+    return geoms
+
+
+def balls_in_a_cone(
+    n: int, radius: float, z_floor: float, floor_radius: float, flare: float, gap: float = 0.0005
+) -> NDArray[np.float64]:
+    """(n, 3) centres of ``n`` balls of ``radius`` in a conical inside (floor of
+    ``floor_radius`` at ``z_floor``, walls at ``flare`` rad from the axis), ``gap`` (m) apart
+    and off the walls: layers ``2 radius + gap`` apart from the floor up, each filled with rings
+    from the wall inwards (a ball at the centre where no ring fits), the lowest first."""
+    pitch = 2 * radius + gap
+    centres: list[tuple[float, float, float]] = []
+    z = z_floor + radius + gap
+    while len(centres) < n:
+        ring = floor_radius + (z - z_floor) * math.tan(flare) - (radius + gap) / math.cos(flare)
+        while ring >= pitch / 2:
+            count = int(math.pi / math.asin(pitch / 2 / ring))
+            centres += [
+                (ring * math.cos(a), ring * math.sin(a), z)
+                for a in 2 * math.pi * np.arange(count) / count
+            ]
+            ring -= pitch
+        if ring >= 0:  # room at the centre for one ball
+            centres.append((0.0, 0.0, z))
+        z += pitch
     return np.array(centres[:n])

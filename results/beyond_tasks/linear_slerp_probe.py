@@ -2,10 +2,11 @@
 `MUJOCO_GL=egl python results/beyond_tasks/linear_slerp_probe.py [--development N] [OUT.md]`.
 
 For each situation (the stored `train` pair, then N of a development set drawn from seed 7,
-never the 200 the report scores), the scripted expert's checked plan is executed twice: as
-planned (upright until over the bowl), and with its orientation replaced, from the end of the
-lift to the pour, by the linear slerp from the lift's orientation to the pour's, in time, with
-the positions and the timing kept. Each run records the first control tick at which a ball is
+never the 200 the report scores), the scripted expert's checked plan is executed three times: as
+planned (upright until over the bowl), and with its orientation replaced by the linear slerp in
+time to the pour's orientation, from the grasp's (from the grasp on: the issue's wording) and
+from the lift's (from the end of the lift on: the cup leaves the coaster upright), the positions
+and the timing kept. Each run records the first control tick at which a ball is
 outside the cup (``cup_pour.balls_in_cup``), the cup's tilt from the vertical there and whether
 the pour had started (``cup_pour.pour_started``): before it, that ball is a spill."""
 
@@ -74,10 +75,13 @@ def probe(name: str, index: int, situation: envs.Situation) -> list[dict[str, ob
     after_grasp = np.flatnonzero(T >= expert.events[0])
     near_lift = np.linalg.norm(plan.positions[after_grasp] - expert.via_points["lift"], axis=1)
     lift = int(after_grasp[np.argmin(near_lift)])
+    at_grasp = np.linalg.norm(plan.positions - expert.via_points["grasp"], axis=1) < 1e-6
+    grasp = int(np.flatnonzero(at_grasp)[-1])  # the end of the dwell: the fingers closed
     pour = int(np.argmin(np.linalg.norm(plan.positions - expert.via_points["pour"], axis=1)))
     rows = []
     for orientation, candidate in (
         ("expert (upright carry)", plan),
+        ("linear slerp, grasp to pour", linear_slerp_plan(plan, grasp, pour)),
         ("linear slerp, lift to pour", linear_slerp_plan(plan, lift, pour)),
     ):
         outcome, loss = first_loss(situation, candidate)
