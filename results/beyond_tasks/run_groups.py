@@ -9,7 +9,12 @@ tree at today's shared plan rules (the source frame turned to the object's grasp
 per demo), on the same 200 situations and demos, for `sides_paired.md`: on
 `flower_past_obstacle` the expert, fwmg, fwmg with the paper's two frames, fwmg-direct and
 augmented TP-GMM; on `cup_pour` the expert and fwmg with the learned orientation (the only
-fwmg that pours)."""
+fwmg that pours).
+
+`run_groups.py OUT --cup`: every `cup_pour` row (:data:`CUP_GROUPS`, all 200 situations) from a
+tree with the flared cup (commit fa6a34d on): the expert and fwmg, fwmg with the learned
+orientation, the other learners with it, the other learners under paced-slerp (which never
+tilts the cup) last."""
 
 import sys
 import time
@@ -48,26 +53,39 @@ CURRENT_GROUPS = [
     (OBSTACLE, ["fwmg-direct", "tpgmm-augmented"], DEFAULT, False, ALL),
 ]
 
+CUP_GROUPS = [
+    (CUP, ["expert", "fwmg"], DEFAULT, False, ALL),
+    (CUP, ["fwmg"], LEARNED, False, ALL),
+    (CUP, OTHERS, LEARNED, False, ALL),
+    (CUP, OTHERS, DEFAULT, False, ALL),
+]
+MODES = {"--current-rules": CURRENT_GROUPS, "--cup": CUP_GROUPS}
+
 
 def main() -> None:
     out = Path(sys.argv[1])
     out.mkdir(parents=True, exist_ok=True)
+    if sys.argv[2:] and sys.argv[2] not in MODES:
+        sys.exit(f"run_groups.py: unknown mode {sys.argv[2]}; modes: {', '.join(MODES)}")
+    groups = MODES[sys.argv[2]] if sys.argv[2:] else GROUPS
     demos = {
         t: pipeline.prepare_demos(t, out, 0, sets=("train",), progress=False)
-        for t in (OBSTACLE, CUP)
+        for t in dict.fromkeys(group[0] for group in groups)
     }
-    two = out / "demos_two_frames" / OBSTACLE / "train"
-    if not (two / "index.json").exists():
-        drop_frames(out / "demos" / OBSTACLE / "train", two, keep=3)
-    two_demos = pipeline.prepare_demos(
-        OBSTACLE, out, 0, demos_dir=str(out / "demos_two_frames"), sets=("train",), progress=False
-    )
+    two_demos = None
+    if any(group[3] for group in groups):
+        two = out / "demos_two_frames" / OBSTACLE / "train"
+        if not (two / "index.json").exists():
+            drop_frames(out / "demos" / OBSTACLE / "train", two, keep=3)
+        two_demos = pipeline.prepare_demos(
+            OBSTACLE, out, 0, demos_dir=str(out / "demos_two_frames"), sets=("train",),
+            progress=False,
+        )  # fmt: skip
     pool = make_process_pool(2)
     try:
-        groups = CURRENT_GROUPS if sys.argv[2:] == ["--current-rules"] else GROUPS
         for task, methods, options, two_frames, chunk in groups:
             t0 = time.time()
-            given = two_demos if two_frames else demos[task]
+            given = two_demos if two_frames and two_demos is not None else demos[task]
             every = pipeline.evaluation_specs(task, methods, 200, given, 0, options)
             specs = [s for s in every if s.situation in chunk]
             where = out / "two_frames" if two_frames else out
