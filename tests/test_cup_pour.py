@@ -377,3 +377,8 @@ def test_the_flared_linings_inner_faces_run_from_the_floor_to_the_rim() -> None:
             np.testing.assert_allclose(
                 inner, [rho * math.cos(azimuth), rho * math.sin(azimuth), z], atol=1e-12
             )
+
+
+def test_balls_that_cannot_fit_a_straight_narrow_inside_are_refused() -> None:
+    with pytest.raises(ValueError, match="no ball of radius"):
+        balls_in_a_cone(3, 0.01, 0.0, 0.005, 0.0)

@@ -194,6 +194,8 @@ def balls_in_a_cone(
     ``floor_radius`` at ``z_floor``, walls at ``flare`` rad from the axis), ``gap`` (m) apart
     and off the walls: layers ``2 radius + gap`` apart from the floor up, each filled with rings
     from the wall inwards (a ball at the centre where no ring fits), the lowest first."""
+    if flare <= 0 and floor_radius < radius + gap:
+        raise ValueError(f"no ball of radius {radius} m fits a floor of radius {floor_radius} m.")
     pitch = 2 * radius + gap
     centres: list[tuple[float, float, float]] = []
     z = z_floor + radius + gap

@@ -75,10 +75,18 @@ def versus(outcome: dict, s: object, this: dict, variant: str) -> str:
     return f"{c['a_only']} / {c['b_only']} of {c['situations']}, p = {c['mcnemar_p']:.2g}"
 
 
-def headline(rows: list[dict], two_frames: list[dict], out: Path, protocol: str) -> Path:
-    """Per task: each (method, orientation rule) and the two-frame fwmg against fwmg."""
+def headline(
+    rows: list[dict],
+    two_frames: list[dict],
+    out: Path,
+    protocol: str,
+    name: str = "headline.md",
+    tasks: list[str] = TASKS,
+) -> Path:
+    """Per task of ``tasks``: each (method, orientation rule) and the two-frame fwmg against
+    fwmg; written to ``out / name``."""
     every = rows + relabelled(two_frames)
-    summaries = summarise_trials(every, TASKS, [*ORDER, TWO_FRAMES])
+    summaries = summarise_trials(every, tasks, [*ORDER, TWO_FRAMES])
     outcome = outcomes_by(every, lambda r: (r["task"], r["method"], r.get("variant", "")))
     body = []
     for s in summaries:
@@ -106,10 +114,12 @@ def headline(rows: list[dict], two_frames: list[dict], out: Path, protocol: str)
     ]
     note = (
         f"`{TWO_FRAMES}`: fwmg fitted on the same two demos with the obstacle's frame removed "
-        "(`python -m experiments.drop_frames ... --keep 3`), i.e. the paper's two task frames."
+        "(`python -m experiments.drop_frames ... --keep 3`), i.e. the paper's two task frames.\n"
+        if two_frames
+        else ""
     )
-    text = f"{protocol}\n{note}\n\n{to_markdown(header, body)}"
-    return write_text_atomic(out / "headline.md", text)
+    text = f"{protocol}\n{note}\n{to_markdown(header, body)}"
+    return write_text_atomic(out / name, text)
 
 
 SIDES_COLUMNS = [
