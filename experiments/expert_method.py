@@ -23,6 +23,7 @@ from experiments.situations import situation_from_dict
 
 if TYPE_CHECKING:
     from envs.expert.planner import ExpertPlan
+    from envs.expert.run import ExpertRun
     from envs.sim.plan_check import PlanCheck
     from envs.sim.task_env import TaskEnv
     from experiments.trial_spec import TrialSpec
@@ -54,8 +55,8 @@ TRIAL_FIELDS = (
 """Fields of ``TrialOutcome.to_dict()`` copied into a trial row."""
 
 
-def expert_trial(spec: TrialSpec) -> Row:
-    """The expert's trial ``spec``: plan, check, execute (module docstring)."""
+def run_expert_spec(spec: TrialSpec) -> ExpertRun:
+    """The expert's run of trial ``spec``: plan, check, execute (module docstring)."""
     from envs.expert.check import check_plan as check_expert_plan
     from envs.expert.run import run_expert
     from envs.sim.plan_check import PLAN_IK_TOLERANCE
@@ -70,7 +71,12 @@ def expert_trial(spec: TrialSpec) -> Row:
             env.reset()
             return check_expert_plan(env, plan, PLAN_IK_TOLERANCE, trial)
 
-    run = run_expert(spec.task, situation, spec.rng(), trial=trial, check=check)
+    return run_expert(spec.task, situation, spec.rng(), trial=trial, check=check)
+
+
+def expert_trial(spec: TrialSpec) -> Row:
+    """The expert's trial ``spec`` as a trial row (:func:`run_expert_spec`)."""
+    run = run_expert_spec(spec)
     result = run.outcome.to_dict(include_log=False)
     row: Row = {k: result.get(k) for k in TRIAL_FIELDS}
     row.update(

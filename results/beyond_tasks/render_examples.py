@@ -4,9 +4,9 @@ results/beyond_tasks/render_examples.py TASK INDEX CAMERA ROWS_DIR [ITEM ...]`, 
 `/two-frames`: the demos without the obstacle's frame, ROWS_DIR/demos_two_frames).
 
 A method's video is its trial of the run: the same trial spec (`experiments.pipeline`), so the
-same plan, filmed by `envs.render.render_trial`; the situations are the run's
-(`ROWS_DIR/.situations_<task>_200_0_static.json`, written by `run_groups.py`). The expert is
-re-planned in the situation. Writes `results/beyond_tasks/videos/` (not committed) and
+same plan, filmed by `envs.render.render_trial`; the situations are the run's: the 200 sampled
+from seed 0 (`experiments.situations.situations_of`, or `ROWS_DIR/.situations_<task>_200_0_static.json`
+where an older `run_groups.py` wrote them). The expert's video is its trial of the run too (`experiments.expert_method.run_expert_spec`). Writes `results/beyond_tasks/videos/` (not committed) and
 `results/beyond_tasks/contact_sheet_<task>.png`."""
 
 from __future__ import annotations
@@ -15,25 +15,27 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 import envs
 import experiments.pipeline as pipeline
-from envs.expert.run import run_expert
 from envs.render import render_trial
 from envs.sim.plan import Plan
+from experiments.expert_method import run_expert_spec
 from experiments.motion import fit_segmented
 from experiments.plan_options import PlanOptions
 from experiments.plots import plot_contact_sheet
+from experiments.situations import situations_of
 from experiments.trial_pipeline import choose_spec_plan, spec_trial_config
 
 HERE = Path("results/beyond_tasks")
 task, index, camera, rows = sys.argv[1], int(sys.argv[2]), sys.argv[3], Path(sys.argv[4])
 wanted = sys.argv[5:] or ["expert", "fwmg", "fwmg@learned"]
 out = HERE / "videos"
-cached = json.loads((rows / f".situations_{task}_200_0_static.json").read_text())
-situations = [envs.Situation.from_dict(d) for d in cached]
-pipeline.situations_of = lambda *_: situations  # type: ignore[assignment]
+cache = rows / f".situations_{task}_200_0_static.json"
+if cache.exists():
+    situations = [envs.Situation.from_dict(d) for d in json.loads(cache.read_text())]
+else:
+    situations = situations_of(task, 200, 0)
+pipeline.situations_of = lambda *_: situations
 
 
 def in_time(frames: list[Path]) -> list[Path]:
@@ -53,9 +55,11 @@ def film(name: str, plan: Plan, config: object = None) -> tuple[str, list[Path]]
 
 examples = []
 for item in wanted:
-    if item == "expert":
-        run = run_expert(task, situations[index], np.random.default_rng(index))
-        verdict, frames = film(f"{task}_expert_{index:03d}", run.plan.plan)
+    if item == "expert":  # its trial of the run: the same spec, so the same plan
+        given = pipeline.prepare_demos(task, rows, 0, sets=("train",))
+        spec = pipeline.evaluation_specs(task, ["expert"], 200, given, 0, PlanOptions())[index]
+        run = run_expert_spec(spec)
+        verdict, frames = film(f"{task}_expert_{index:03d}", run.plan.plan, spec_trial_config(spec))
         examples.append((f"expert\n{verdict}", frames))
         continue
     spec_text, _, demos = item.partition("/")
