@@ -37,15 +37,18 @@ from numpy.typing import NDArray
 
 from envs.expert.config import ExpertConfig, ExpertNoise, PourPoses
 from envs.sim.contacts import is_held
-from envs.sim.geoms import GeomDef, add_geoms
+from envs.sim.geoms import GeomDef
 from envs.sim.poses import frame_from
 from envs.sim.success import LIFT_CLEARANCE, ContactHistory, TaskChecks, Verdict, judge, site_frame
 from envs.sim.task_config import Range, SituationRanges, TaskConfig
 from envs.tasks.common import left_hand_mount, side_grasp, situation_ranges
 from envs.tasks.pouring import (
+    add_balls,
+    ball_bodies,
     balls_in_a_cone,
-    flared_lining,
-    in_cylinder,
+    balls_in_bowl,
+    balls_in_cup,
+    flared_cup_geoms,
     pour_cup_pose,
     pouring_poses,
     upright_cup,
@@ -205,15 +208,10 @@ def target_geoms(config: CupPourConfig) -> list[GeomDef]:
 def object_geoms(config: CupPourConfig) -> list[GeomDef]:
     """The cup in the object frame (its bottom face's centre at the origin, z up its axis): a
     round wall on a solid base up to the inside's floor, the flared inside within the wall."""
-    outside = vessel_geoms(
-        config.cup_inner_radius, config.cup_wall, 0.0, config.cup_height, config.cup_floor, 16,
-        CUP_RGBA, 0.9 * config.cup_mass,
+    return flared_cup_geoms(
+        config.cup_inner_radius, config.cup_wall, config.cup_height, config.cup_floor,
+        config.cup_floor_radius, config.cup_lining, CUP_RGBA, config.cup_mass,
     )  # fmt: skip
-    inside = flared_lining(
-        config.cup_inner_radius, config.cup_floor_radius, config.cup_floor, config.cup_height,
-        config.cup_lining, 16, CUP_RGBA, 0.1 * config.cup_mass,
-    )  # fmt: skip
-    return outside + inside
 
 
 def ball_positions_in_cup(config: CupPourConfig) -> NDArray[np.float64]:
@@ -226,18 +224,8 @@ def ball_positions_in_cup(config: CupPourConfig) -> NDArray[np.float64]:
 
 def add_loose_bodies(world: mujoco.MjsBody, config: CupPourConfig, cup_rest: Frame) -> None:
     """The balls, free bodies ``ball<i>`` (geoms ``ball<i>/ball``), in the cup at ``cup_rest``."""
-    ball = GeomDef(
-        name="ball",
-        type="sphere",
-        size=(config.ball_radius,),
-        rgba=BALL_RGBA,
-        mass=config.ball_mass,
-        extra={"condim": 3},  # rolling balls: no torsional friction (and a cheaper contact)
-    )
-    for i, p in enumerate(cup_rest.to_world(ball_positions_in_cup(config))):
-        body = world.add_body(name=f"ball{i}", pos=p.tolist())
-        body.add_freejoint(name=f"ball{i}/joint")
-        add_geoms(body, f"ball{i}/", [ball])
+    centres = cup_rest.to_world(ball_positions_in_cup(config))
+    add_balls(world, centres, config.ball_radius, config.ball_mass, BALL_RGBA)
 
 
 def object_in_container(config: CupPourConfig) -> Frame:
@@ -286,27 +274,7 @@ def place_frame(config: CupPourConfig, frames: list[Frame], grasp: Frame) -> Fra
 
 
 def _ball_bodies(model: mujoco.MjModel) -> NDArray[np.int64]:
-    return np.array([model.body(f"ball{i}").id for i in range(N_BALLS)], dtype=np.int64)
-
-
-def balls_in_cup(
-    config: CupPourConfig, data: mujoco.MjData, ids: SceneIds, centres: NDArray[np.float64]
-) -> NDArray[np.bool_]:
-    """(n,) whether each ball centre (world, (n, 3)) is inside the cup (its cylinder, up to a
-    ball's radius above the rim)."""
-    cup = data.xpos[ids.object_body], data.xmat[ids.object_body].reshape(3, 3)
-    top = config.cup_height + config.ball_radius
-    return in_cylinder(cup, centres, config.cup_inner_radius + 0.002, -0.002, top)
-
-
-def balls_in_bowl(
-    config: CupPourConfig, data: mujoco.MjData, ids: SceneIds, centres: NDArray[np.float64]
-) -> NDArray[np.bool_]:
-    """(n,) whether each ball centre (world, (n, 3)) is inside the bowl (below its rim, within
-    its inner radius)."""
-    bowl = site_frame(data, ids.target_site)
-    floor = -config.bowl_depth - 0.002
-    return in_cylinder(bowl, centres, config.bowl_inner_radius + 0.002, floor, 0.005)
+    return ball_bodies(model, N_BALLS)
 
 
 def pour_started(config: CupPourConfig, data: mujoco.MjData, ids: SceneIds) -> bool:

@@ -8,16 +8,36 @@ axis (its x axis horizontal, ``envs.tasks.common.target_frame``).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Protocol
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from envs.expert.config import PourPoses
-from envs.sim.geoms import GeomDef
+from envs.sim.geoms import GeomDef, add_geoms
 from envs.sim.poses import rot_z
+from envs.sim.success import site_frame
 from envs.tasks.common import ring_of_boxes
 from fwmg.frames import Frame
+
+if TYPE_CHECKING:
+    from envs.sim.task_env import SceneIds
+
+
+class PouringGeometry(Protocol):
+    """What the ball tests read from a pouring task's config (m)."""
+
+    @property
+    def cup_height(self) -> float: ...
+    @property
+    def cup_inner_radius(self) -> float: ...
+    @property
+    def ball_radius(self) -> float: ...
+    @property
+    def bowl_inner_radius(self) -> float: ...
+    @property
+    def bowl_depth(self) -> float: ...
 
 
 def axis_rotation(axis: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
@@ -212,3 +232,70 @@ def balls_in_a_cone(
             centres.append((0.0, 0.0, z))
         z += pitch
     return np.array(centres[:n])
+
+
+def flared_cup_geoms(
+    mouth_radius: float,
+    wall: float,
+    height: float,
+    floor: float,
+    floor_radius: float,
+    lining: float,
+    rgba: tuple[float, float, float, float],
+    mass: float,
+) -> list[GeomDef]:
+    """A cup about the z axis, its bottom face at z = 0 (m, kg): a round wall ``wall`` thick up
+    to the rim at ``height`` around a mouth of ``mouth_radius``, on a solid base up to the
+    inside's floor at ``floor``; within the wall a :func:`flared_lining` ``lining`` thick from
+    the floor (``floor_radius``) to the rim. 90 % of ``mass`` in the wall and base."""
+    outside = vessel_geoms(mouth_radius, wall, 0.0, height, floor, 16, rgba, 0.9 * mass)
+    inside = flared_lining(mouth_radius, floor_radius, floor, height, lining, 16, rgba, 0.1 * mass)
+    return outside + inside
+
+
+def add_balls(
+    world: mujoco.MjsBody,
+    centres: NDArray[np.float64],
+    radius: float,
+    mass: float,
+    rgba: tuple[float, float, float, float],
+) -> None:
+    """Free bodies ``ball<i>`` (joint ``ball<i>/joint``, geom ``ball<i>/ball``) of ``radius``
+    and ``mass`` at the world points ``centres`` (n, 3)."""
+    ball = GeomDef(
+        name="ball",
+        type="sphere",
+        size=(radius,),
+        rgba=rgba,
+        mass=mass,
+        extra={"condim": 3},  # rolling balls: no torsional friction (and a cheaper contact)
+    )
+    for i, p in enumerate(centres):
+        body = world.add_body(name=f"ball{i}", pos=p.tolist())
+        body.add_freejoint(name=f"ball{i}/joint")
+        add_geoms(body, f"ball{i}/", [ball])
+
+
+def ball_bodies(model: mujoco.MjModel, n: int) -> NDArray[np.int64]:
+    """(n,) the body ids of ``ball0`` ... (:func:`add_balls`)."""
+    return np.array([model.body(f"ball{i}").id for i in range(n)], dtype=np.int64)
+
+
+def balls_in_cup(
+    config: PouringGeometry, data: mujoco.MjData, ids: SceneIds, centres: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """(n,) whether each ball centre (world, (n, 3)) is inside the cup (its cylinder, up to a
+    ball's radius above the rim)."""
+    cup = data.xpos[ids.object_body], data.xmat[ids.object_body].reshape(3, 3)
+    top = config.cup_height + config.ball_radius
+    return in_cylinder(cup, centres, config.cup_inner_radius + 0.002, -0.002, top)
+
+
+def balls_in_bowl(
+    config: PouringGeometry, data: mujoco.MjData, ids: SceneIds, centres: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """(n,) whether each ball centre (world, (n, 3)) is inside the bowl (below its rim, within
+    its inner radius)."""
+    bowl = site_frame(data, ids.target_site)
+    floor = -config.bowl_depth - 0.002
+    return in_cylinder(bowl, centres, config.bowl_inner_radius + 0.002, floor, 0.005)
