@@ -13,13 +13,12 @@ import json
 import sys
 from pathlib import Path
 
-from combine_tables import ORDER, headline, only_revision, read
+from combine_tables import DEMOS, ORDER, headline, only_revision, read
 
 from experiments.table_protocol import rows_protocol
 from experiments.tables import write_outcomes, write_success_tables
 
 TASK = "cup_pour"
-DEMOS = {TASK: [f"{TASK}_train_000.npz", f"{TASK}_train_001.npz"]}
 
 
 def main() -> None:
@@ -32,7 +31,7 @@ def main() -> None:
         raise SystemExit(f"{path}: no {TASK} rows on the 200 situations of seed 0")
     kernel = rows[0].get("versions", {}).get("blas_kernel", "not recorded")
     protocol = (
-        f"{rows_protocol(rows, DEMOS)}\nThe flared cup, code revision `{revision}` (OpenBLAS "
+        f"{rows_protocol(rows, {TASK: DEMOS[TASK]})}\nThe flared cup, code revision `{revision}` (OpenBLAS "
         f"kernel {kernel}); `run_groups.py OUT --cup`."
     )
     write_success_tables(rows, out, "cup_flared_evaluation", [TASK], ORDER, protocol)
