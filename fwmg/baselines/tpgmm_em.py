@@ -7,15 +7,17 @@ likelihood).
 
 from __future__ import annotations
 
+import math
 import time as _time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 from scipy.cluster.vq import kmeans2
 
-from fwmg.baselines.gmr import LOG_2PI, logsumexp, task_parameters
+from fwmg.baselines.gmr import LOG_2PI, task_parameters
 from fwmg.errors import FitError
 from fwmg.trajectory import Demonstration
 
@@ -53,74 +55,6 @@ def local_data(demos: Sequence[Demonstration]) -> NDArray[np.float64]:
     return np.concatenate(blocks, axis=1)
 
 
-def outer_products(X: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(F, N, D * D) ``vec(x x^T)`` of every point: EM's sufficient statistics, computed
-    once per fit so that both steps are matrix products over the points."""
-    return np.einsum("fni,fnj->fnij", X, X).reshape(*X.shape[:2], -1)
-
-
-def log_likelihoods(
-    X: NDArray[np.float64],
-    XX: NDArray[np.float64],
-    means: NDArray[np.float64],
-    covariances: NDArray[np.float64],
-    log_priors: NDArray[np.float64],
-    reg: float,
-) -> NDArray[np.float64]:
-    """(K, N) ``log pi_k + sum_j [log N(X_j | mu_kj, Sigma_kj) - reg/2 tr Sigma_kj^{-1}]``.
-
-    ``X`` (F, N, D) centred frame-local data, ``XX`` its :func:`outer_products`. The Mahalanobis
-    term is ``vec(P) . vec(x x^T) - 2 (P mu) . x + mu^T P mu`` with ``P = Sigma^{-1}``.
-    """
-    K, F, D = means.shape
-    chol = np.linalg.cholesky(covariances)  # (K, F, D, D)
-    precision = np.linalg.inv(covariances)
-    precision = 0.5 * (precision + np.swapaxes(precision, -1, -2))
-    p_mu = np.einsum("kfij,kfj->kfi", precision, means)  # (K, F, D)
-    quad = XX @ precision.reshape(K, F, D * D).transpose(1, 2, 0)  # (F, N, K)
-    cross = X @ p_mu.transpose(1, 2, 0)  # (F, N, K)
-    const = np.einsum("kfi,kfi->kf", p_mu, means)  # (K, F)
-    maha = quad - 2.0 * cross + const.T[:, None, :]  # (F, N, K)
-    log_det = 2.0 * np.log(np.diagonal(chol, axis1=-2, axis2=-1)).sum(axis=-1)  # (K, F)
-    trace_precision = np.trace(precision, axis1=-2, axis2=-1)  # (K, F)
-    per_component = (D * LOG_2PI + log_det + reg * trace_precision).sum(axis=1)  # (K,)
-    return np.asarray(log_priors[:, None] - 0.5 * (maha.sum(axis=0).T + per_component[:, None]))
-
-
-def m_step(
-    X: NDArray[np.float64],
-    XX: NDArray[np.float64],
-    resp: NDArray[np.float64],
-    previous: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
-    reg: float,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Priors (K,), means (K, F, D), covariances (K, F, D, D) from responsibilities (K, N).
-
-    ``Sigma = E_r[x x^T] - mu mu^T + reg I`` from the sufficient statistics (``X`` is
-    centred per frame, so the subtraction loses no meaningful precision).
-    """
-    F, N, D = X.shape
-    K = resp.shape[0]
-    Nk = resp.sum(axis=1)  # (K,)
-    alive = Nk > 1e-12 * N
-    safe_Nk = np.where(alive, Nk, 1.0)
-    means = np.swapaxes(resp @ X, 0, 1) / safe_Nk[:, None, None]  # (K, F, D)
-    second = np.swapaxes(resp @ XX, 0, 1).reshape(K, F, D, D) / safe_Nk[:, None, None, None]
-    covs = second - np.einsum("kfi,kfj->kfij", means, means)
-    covs = 0.5 * (covs + np.swapaxes(covs, -1, -2)) + reg * np.eye(D)
-    if not np.all(alive):
-        # A component nobody is responsible for keeps its old Gaussians with prior 0: it no
-        # longer contributes to the likelihood, so the objective is unchanged by it.
-        if previous is None:
-            raise FitError(
-                f"initialisation left {int(np.sum(~alive))} of {len(alive)} "
-                "components without data; use fewer components or init='kbins'."
-            )
-        means[~alive] = previous[0][~alive]
-        covs[~alive] = previous[1][~alive]
-    return Nk / N, means, covs
-
-
 def initial_responsibilities(
     demos: Sequence[Demonstration], X: NDArray[np.float64], K: int, init: str, seed: int | None
 ) -> NDArray[np.float64]:
@@ -138,6 +72,211 @@ def initial_responsibilities(
     resp = np.zeros((K, N))
     resp[labels, np.arange(N)] = 1.0
     return resp
+
+
+# --- the EM iterations, compiled ---------------------------------------------------------------
+# Loops instead of array expressions: at K <= 10 components, F = 2 frames and D = 4, the array
+# calls' overhead was most of an iteration's time (about 5x slower; tests/tpgmm_em_reference.py
+# keeps the array form as the reference the loops are tested against).
+
+
+@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _m_step(
+    Xt: NDArray[np.float64],
+    resp: NDArray[np.float64],
+    reg: float,
+    priors: NDArray[np.float64],
+    means: NDArray[np.float64],
+    covs: NDArray[np.float64],
+) -> int:
+    """M-step in place: priors ``N_k / N`` (K,), means (K, F, D) and covariances
+    ``Sigma = E_r[x x^T] - mu mu^T + reg I`` (K, F, D, D) from the responsibilities (K, N) and
+    the centred frame-local data ``Xt`` (F, D, N).
+
+    ``Xt`` is centred per frame, so the subtraction loses no meaningful precision. A component
+    nobody is responsible for keeps its old Gaussians with prior 0: it no longer contributes to
+    the likelihood, so the objective is unchanged by it. Returns the number of such components.
+    """
+    F, D, N = Xt.shape
+    K = resp.shape[0]
+    dead = 0
+    rx = np.empty(N)
+    for k in range(K):
+        r = resp[k]
+        nk = 0.0
+        for n in range(N):
+            nk += r[n]
+        priors[k] = nk / N
+        if not nk > 1e-12 * N:
+            dead += 1
+            continue
+        for f in range(F):
+            for i in range(D):
+                xi = Xt[f, i]
+                s = 0.0
+                for n in range(N):
+                    rx[n] = r[n] * xi[n]
+                    s += rx[n]
+                means[k, f, i] = s / nk
+                for j in range(i + 1):
+                    xj = Xt[f, j]
+                    s = 0.0
+                    for n in range(N):
+                        s += rx[n] * xj[n]
+                    covs[k, f, i, j] = s / nk
+            for i in range(D):
+                for j in range(i + 1):
+                    c = covs[k, f, i, j] - means[k, f, i] * means[k, f, j]
+                    covs[k, f, i, j] = c
+                    covs[k, f, j, i] = c
+                covs[k, f, i, i] += reg
+    return dead
+
+
+@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _log_likelihoods(
+    Xt: NDArray[np.float64],
+    priors: NDArray[np.float64],
+    means: NDArray[np.float64],
+    covs: NDArray[np.float64],
+    reg: float,
+    out: NDArray[np.float64],
+) -> bool:
+    """``out`` (K, N) = ``log pi_k + sum_j [log N(X_j | mu_kj, Sigma_kj) - reg/2 tr Sigma_kj^{-1}]``
+    for centred frame-local data ``Xt`` (F, D, N).
+
+    With ``Sigma = L L^T`` (Cholesky), the Mahalanobis term is ``|L^{-1} (x - mu)|^2``, the log
+    determinant ``2 sum log L_ii`` and ``tr Sigma^{-1} = |L^{-1}|_F^2``. Returns False (and
+    stops) at a covariance that is not positive definite.
+    """
+    F, D, N = Xt.shape
+    K = means.shape[0]
+    L = np.empty((D, D))
+    Linv = np.empty((D, D))
+    z = np.empty(N)
+    for k in range(K):
+        row = out[k]
+        row[:] = 0.0
+        constant = 0.0
+        for f in range(F):
+            L[:] = 0.0  # Cholesky factor (lower) of the covariance, then its inverse
+            for i in range(D):
+                for j in range(i + 1):
+                    s = covs[k, f, i, j]
+                    for m in range(j):
+                        s -= L[i, m] * L[j, m]
+                    if i == j:
+                        if not s > 0.0:
+                            return False
+                        L[i, i] = math.sqrt(s)
+                    else:
+                        L[i, j] = s / L[j, j]
+            Linv[:] = 0.0
+            trace_precision = 0.0
+            log_det = 0.0
+            for i in range(D):
+                log_det += 2.0 * math.log(L[i, i])
+                Linv[i, i] = 1.0 / L[i, i]
+                for j in range(i):
+                    s = 0.0
+                    for m in range(j, i):
+                        s -= L[i, m] * Linv[m, j]
+                    Linv[i, j] = s / L[i, i]
+                for j in range(i + 1):
+                    trace_precision += Linv[i, j] * Linv[i, j]
+            constant += D * LOG_2PI + log_det + reg * trace_precision
+            for i in range(D):  # z = row i of L^{-1} (x - mu), for every point at once
+                z[:] = 0.0
+                for j in range(i + 1):
+                    a = Linv[i, j]
+                    mu = means[k, f, j]
+                    xj = Xt[f, j]
+                    for n in range(N):
+                        z[n] += a * (xj[n] - mu)
+                for n in range(N):
+                    row[n] += z[n] * z[n]
+        log_prior = math.log(priors[k]) if priors[k] > 0.0 else -math.inf
+        for n in range(N):
+            row[n] = log_prior - 0.5 * (row[n] + constant)
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _log_evidence(log_lik: NDArray[np.float64], resp: NDArray[np.float64]) -> float:
+    """Each point's responsibilities ``resp`` (K, N) from ``log_lik`` (K, N), and the sum of
+    the points' log-evidences ``log sum_k exp(log_lik)``; a point whose entries are all -inf
+    has evidence -inf (and NaN responsibilities, as the array form gives)."""
+    K, N = log_lik.shape
+    peak = np.full(N, -math.inf)
+    for k in range(K):
+        for n in range(N):
+            peak[n] = max(peak[n], log_lik[k, n])
+    for n in range(N):
+        if not math.isfinite(peak[n]):
+            peak[n] = 0.0
+    total = np.zeros(N)
+    for k in range(K):
+        for n in range(N):
+            e = math.exp(log_lik[k, n] - peak[n])
+            resp[k, n] = e
+            total[n] += e
+    evidence = 0.0
+    for n in range(N):
+        evidence += math.log(total[n]) + peak[n]
+    for k in range(K):
+        for n in range(N):
+            resp[k, n] /= total[n]
+    return evidence
+
+
+_EMPTY_COMPONENT = -1
+"""Status of :func:`_em_iterations`: the initialisation left a component without data."""
+
+_NOT_POSITIVE_DEFINITE = -2
+"""Status of :func:`_em_iterations`: a covariance was not positive definite."""
+
+
+@numba.njit(cache=True, nogil=True)
+def _em_iterations(
+    Xt: NDArray[np.float64],
+    resp: NDArray[np.float64],
+    reg: float,
+    max_iter: int,
+    tol: float,
+) -> tuple[
+    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int, bool
+]:
+    """EM from the initial responsibilities ``resp`` (K, N; overwritten) on the centred
+    frame-local data ``Xt`` (F, D, N).
+
+    Returns priors (K,), means (K, F, D), covariances (K, F, D, D), the log-likelihood history,
+    a status (the number of iterations run, or :data:`_EMPTY_COMPONENT` /
+    :data:`_NOT_POSITIVE_DEFINITE`) and whether the mean per-point gain fell below ``tol``.
+    """
+    F, D, N = Xt.shape
+    K = resp.shape[0]
+    priors = np.zeros(K)
+    means = np.zeros((K, F, D))
+    covs = np.zeros((K, F, D, D))
+    history = np.empty(max_iter + 1)
+    log_lik = np.empty((K, N))
+    if _m_step(Xt, resp, reg, priors, means, covs) > 0:
+        return priors, means, covs, history[:0], _EMPTY_COMPONENT, False
+    if not _log_likelihoods(Xt, priors, means, covs, reg, log_lik):
+        return priors, means, covs, history[:0], _NOT_POSITIVE_DEFINITE, False
+    history[0] = _log_evidence(log_lik, resp)
+    n_iter = 0
+    converged = False
+    while n_iter < max_iter:
+        _m_step(Xt, resp, reg, priors, means, covs)
+        n_iter += 1
+        if not _log_likelihoods(Xt, priors, means, covs, reg, log_lik):
+            return priors, means, covs, history[:n_iter], _NOT_POSITIVE_DEFINITE, False
+        history[n_iter] = _log_evidence(log_lik, resp)
+        if history[n_iter] - history[n_iter - 1] < tol * N:
+            converged = True
+            break
+    return priors, means, covs, history[: n_iter + 1].copy(), n_iter, converged
 
 
 def fit_em(
@@ -164,36 +303,28 @@ def fit_em(
             f"use n_components <= {longest}."
         )
     X = local_data(demos)  # (F, N, D)
-    initial = initial_responsibilities(demos, X, n_components, init, seed)
+    resp = initial_responsibilities(demos, X, n_components, init, seed)
     centre = X.mean(axis=1, keepdims=True)  # (F, 1, D); the objective is shift-invariant
-    X = X - centre
-    XX = outer_products(X)
-    N = X.shape[1]
-    priors, means, covs = m_step(X, XX, initial, None, reg)
-    with np.errstate(divide="ignore"):
-        log_lik = log_likelihoods(X, XX, means, covs, np.log(priors), reg)
-    # Each point's log-evidence (1, N) serves twice: the objective now, the E-step next.
-    log_evidence = logsumexp(log_lik, axis=0, keepdims=True)
-    history = [float(log_evidence.sum())]
-    converged = False
-    n_iter = 0
-    while n_iter < max_iter:
-        resp = np.exp(log_lik - log_evidence)
-        priors, means, covs = m_step(X, XX, resp, (means, covs), reg)
-        n_iter += 1
-        with np.errstate(divide="ignore"):
-            log_lik = log_likelihoods(X, XX, means, covs, np.log(priors), reg)
-        log_evidence = logsumexp(log_lik, axis=0, keepdims=True)
-        history.append(float(log_evidence.sum()))
-        if history[-1] - history[-2] < tol * N:
-            converged = True
-            break
+    Xt = np.ascontiguousarray(np.swapaxes(X - centre, 1, 2))  # (F, D, N): points innermost
+    priors, means, covs, history, status, converged = _em_iterations(
+        Xt, resp, float(reg), int(max_iter), float(tol)
+    )
+    if status == _EMPTY_COMPONENT:
+        raise FitError(
+            f"initialisation left {n_components - int(np.count_nonzero(priors))} of "
+            f"{n_components} components without data; use fewer components or init='kbins'."
+        )
+    if status == _NOT_POSITIVE_DEFINITE:
+        raise FitError(
+            f"EM met a covariance that is not positive definite (reg={reg}); the "
+            "demonstrations may be degenerate: use a larger reg."
+        )
     means = means + np.swapaxes(centre, 0, 1)
     if not np.all(np.isfinite(means)) or not np.all(np.isfinite(covs)):
         raise FitError("EM produced non-finite parameters; the demonstrations may be degenerate.")
     diagnostics = EMDiagnostics(
-        loglik_history=np.asarray(history),
-        n_iter=n_iter,
+        loglik_history=history,
+        n_iter=status,
         converged=converged,
         time_s=_time.perf_counter() - t0,
     )
