@@ -6,13 +6,20 @@ bases have the world's orientation). Iterated differential IK: ``FrameTask`` on 
 plus a light ``PostureTask`` (it resolves the redundancy towards the seed), joint limits from
 ``ConfigurationLimit``, solver daqp. Converged when the TCP is within ``position_tolerance`` and
 ``orientation_tolerance`` of the target.
+
+Each iteration's QP is ``mink.solve_ik``'s (:meth:`ReachIK.velocity`): the same task residuals
+and limit rows from mink's own kernels, by the same operations in the same order, handed to daqp
+as qpsolvers hands them (tests/test_reach_ik.py compares the two bit for bit), without the
+generic per-call machinery that cost three quarters of an iteration.
 """
 
 from __future__ import annotations
 
+import ctypes
 import threading
 from dataclasses import dataclass
 
+import daqp
 import mink
 import mujoco
 import numpy as np
@@ -20,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from envs.package_data import PANDA_XML
 from envs.sim import scene
+from envs.sim.mink_native import LIE
 from fwmg.frames import Frame
 
 POSITION_TOLERANCE = 1e-3
@@ -30,6 +38,8 @@ STALL_WINDOW = 40
 """Iterations over which the error must shrink by 10 % or the seed is abandoned."""
 JOINT_LIMIT_MARGIN = 0.05
 """A solution must stay this far inside every joint range, rad (room for the controller)."""
+IK_DAMPING = 1e-3
+"""Levenberg-Marquardt damping of every iteration's QP (``mink.solve_ik``'s ``damping``)."""
 
 
 @dataclass(frozen=True)
@@ -56,7 +66,24 @@ class ReachIK:
         # Keep the solution JOINT_LIMIT_MARGIN inside the arm's ranges (the fingers keep theirs).
         self.model.jnt_range[:7, 0] += JOINT_LIMIT_MARGIN
         self.model.jnt_range[:7, 1] -= JOINT_LIMIT_MARGIN
-        self.limits = [mink.ConfigurationLimit(self.model)]
+        self.limit = mink.ConfigurationLimit(self.model)
+        self.limits = [self.limit]
+        # velocity() builds the limit's rows [P; -P] itself: no ball joints may add others.
+        P = self.limit.projection_matrix
+        G = self.limit.compute_qp_inequalities(self.configuration, dt).G
+        if P is None or G is None or not np.array_equal(G, np.vstack([P, -P])):
+            raise ValueError("ReachIK's joint limits must be boxes on hinge or slide joints.")
+        self._limit_rows = np.vstack([P, -P])
+        self._limit_lower = np.full(2 * len(P), -1e30)
+        self._limit_sense = np.zeros(2 * len(P), dtype=ctypes.c_int)
+        self._tcp = self.model.site("tcp").id
+        nv = self.model.nv
+        # The QP's buffers: W and e stack the frame task's 6 rows on the posture task's nv.
+        self._W = np.empty((6 + nv, nv))
+        self._e = np.empty(6 + nv)
+        self._W[6:] = self.posture_task.cost[:, None] * np.eye(nv)  # constant: J = I
+        self._jac = np.empty((6, nv))
+        self._h = np.empty(2 * len(P))
         self.max_iterations = max_iterations
         self.dt = dt
         self.joint_range = self.model.jnt_range[:7].copy()
@@ -64,10 +91,14 @@ class ReachIK:
 
     def fk(self, q: ArrayLike) -> Frame:
         """TCP pose in the arm's base frame at arm configuration ``q`` (7,)."""
+        return Frame(*self._tcp_pose(q))
+
+    def _tcp_pose(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`fk`'s rotation (3, 3) and position (3,), not checked again as a Frame."""
         q_full = np.concatenate([np.asarray(q, dtype=np.float64), self.finger_q])
         self.configuration.update(q_full)
         T = self.configuration.get_transform_frame_to_world("tcp", "site")
-        return Frame(T.rotation().as_matrix(), T.translation())
+        return T.rotation().as_matrix(), T.translation()
 
     def solve(
         self, target_in_base: Frame, q_seed: ArrayLike, posture: ArrayLike | None = None
@@ -92,11 +123,10 @@ class ReachIK:
                 mink.SO3(target_in_base.quat_wxyz), target_in_base.b
             )
         )
-        tasks = [self.frame_task, self.posture_task]
         iterations = 0
         checkpoint = np.inf
         while iterations < self.max_iterations:
-            err = self.frame_task.compute_error(self.configuration)
+            err = self._frame_error()[0]
             total = float(np.linalg.norm(err[:3]) + 0.1 * np.linalg.norm(err[3:]))
             if (
                 np.linalg.norm(err[:3]) < POSITION_TOLERANCE * 0.1
@@ -110,14 +140,7 @@ class ReachIK:
                 checkpoint = total
             iterations += 1
             try:
-                v = mink.solve_ik(
-                    self.configuration,
-                    tasks,
-                    self.dt,
-                    solver="daqp",
-                    damping=1e-3,
-                    limits=self.limits,
-                )
+                v = self.velocity()
             except mink.NoSolutionFound:
                 break
             self.configuration.integrate_inplace(v, self.dt)
@@ -130,6 +153,85 @@ class ReachIK:
         )
         converged = pos_err < POSITION_TOLERANCE and rot_err < ORIENTATION_TOLERANCE and inside
         return IKResult(q, converged, pos_err, rot_err, iterations)
+
+    def _frame_error(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The frame task's error (6,) and the TCP pose (wxyz_xyz, 7), as its
+        ``compute_error`` computes them (the pose only with mink's compiled kernels)."""
+        if LIE is None:
+            return self.frame_task.compute_error(self.configuration), np.empty(0)
+        data = self.configuration.data
+        frame = LIE.xmat_xpos_to_wxyz_xyz(data.site_xmat[self._tcp], data.site_xpos[self._tcp])
+        target = self.frame_task.transform_target_to_world
+        assert target is not None  # set by solve
+        return LIE.se3_rminus(target.wxyz_xyz, frame), frame
+
+    def velocity(self) -> NDArray[np.float64]:
+        """One iteration's velocity (nv,): ``mink.solve_ik(configuration, [frame_task,
+        posture_task], dt, "daqp", damping=IK_DAMPING, limits)``, operation for operation.
+
+        The tasks' weighted residuals (``W_i = cost_i J_i``, ``e_i = -cost_i gain_i error_i``,
+        LM terms ``lm_i |e_i|^2``) stack into ``H = W^T W`` plus the damping and the LM terms on
+        the diagonal and ``c = -e^T W``; the configuration limit is
+        ``[P; -P] dq <= gain [q_max - q; q - q_min]``, handed to daqp as general rows with lower
+        bounds -1e30, as qpsolvers hands it.
+
+        Raises:
+            mink.NoSolutionFound: daqp found no solution.
+        """
+        if LIE is None:  # mink without its compiled kernels: its own path
+            return self.mink_velocity()
+        # mink.solve_ik's configuration.check_limits(safety_break=False) is left out: it only
+        # writes a debug log line when q is outside its range and changes nothing below.
+        model, data = self.model, self.configuration.data
+        frame_task, posture_task, limit = self.frame_task, self.posture_task, self.limit
+        nv, W, e, jac, h = model.nv, self._W, self._e, self._jac, self._h
+        q = data.qpos
+        # FrameTask.compute_qp_residual: W[:6], e[:6]
+        error, frame = self._frame_error()
+        mujoco.mj_jacSite(model, data, jac[:3], jac[3:], self._tcp)
+        body_jac = LIE.se3_rotation_adjoint_from_xmat(data.site_xmat[self._tcp]) @ jac
+        target = frame_task.transform_target_to_world
+        assert target is not None
+        T_tb = LIE.se3_inverse_multiply(target.wxyz_xyz, frame)
+        jacobian = -LIE.se3_jlog(T_tb) @ body_jac
+        np.multiply(frame_task.cost, -frame_task.gain * error, out=e[:6])
+        np.multiply(frame_task.cost[:, None], jacobian, out=W[:6])
+        frame_mu = frame_task.lm_damping * float(e[:6] @ e[:6])
+        # PostureTask.compute_qp_residual (J = I, no floating base): W[6:] is constant, e[6:]
+        posture_error = e[6:]
+        mujoco.mj_differentiatePos(model, posture_error, 1.0, posture_task.target_q, q)
+        np.multiply(posture_task.cost, -posture_task.gain * posture_error, out=posture_error)
+        posture_mu = posture_task.lm_damping * float(e[6:] @ e[6:])
+        # mink's _compute_qp_objective
+        H = W.T @ W
+        c = -(e @ W)
+        H.flat[:: nv + 1] += IK_DAMPING + (0.0 + frame_mu + posture_mu)
+        # ConfigurationLimit.compute_qp_inequalities: h = gain [q_max - q; q - q_min]
+        n = len(limit.indices)
+        dq = np.empty(nv)
+        mujoco.mj_differentiatePos(model, dq, 1.0, q, limit.upper)
+        np.multiply(limit.gain, dq[limit.indices], out=h[:n])
+        mujoco.mj_differentiatePos(model, dq, 1.0, limit.lower, q)
+        np.multiply(limit.gain, dq[limit.indices], out=h[n:])
+        x, _, exitflag, _ = daqp.solve(
+            H, c, self._limit_rows, h, self._limit_lower, self._limit_sense, primal_start=None
+        )
+        if exitflag <= 0:
+            raise mink.NoSolutionFound("daqp")
+        return np.asarray(x) / self.dt
+
+    def mink_velocity(self) -> NDArray[np.float64]:
+        """:meth:`velocity` by ``mink.solve_ik`` itself (the reference it is tested against)."""
+        return np.asarray(
+            mink.solve_ik(
+                self.configuration,
+                [self.frame_task, self.posture_task],
+                self.dt,
+                solver="daqp",
+                damping=IK_DAMPING,
+                limits=self.limits,
+            )
+        )
 
     def solve_from_seeds(
         self, target_in_base: Frame, seeds: NDArray[np.float64], n_tries: int = 10
@@ -148,10 +250,10 @@ class ReachIK:
         return best
 
     def _seed_cost(self, q: NDArray[np.float64], target: Frame) -> float:
-        pose = self.fk(q)
-        cos_angle = (np.trace(pose.A.T @ target.A) - 1.0) / 2.0
+        A, b = self._tcp_pose(q)
+        cos_angle = (np.trace(A.T @ target.A) - 1.0) / 2.0
         angle = float(np.arccos(np.clip(cos_angle, -1.0, 1.0)))
-        return float(np.linalg.norm(pose.b - target.b)) + 0.3 * angle
+        return float(np.linalg.norm(b - target.b)) + 0.3 * angle
 
 
 _SHARED = threading.local()
