@@ -13,6 +13,9 @@ about 3 minutes). Rows:
 - exact DTW 500x500 against dtaidistance's C, and against the base commit's kernel.
 - the frame-weighted fit, the base commit's code (:data:`BASE`, from git) against today's,
   on the authors' flower pair with ``--framogen DIR``, else on 2 synthetic demos of 110 points.
+- what ``make run``'s J_DTW studies spend most on, :data:`ANALYSIS_BASE`'s code against
+  today's: TP-GMM's EM (one cross-validated tuning's worth of fits on 9 demos) and the
+  reachability IK that situation sampling runs (the solves of 12 seeded goals).
 """
 
 from __future__ import annotations
@@ -36,6 +39,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 BASE = "b3668d8"
 """The commit the speed work started from (requirements.lock): the "old" code of the fit."""
+ANALYSIS_BASE = "4b61403"
+"""The commit before the compiled EM and the direct IK QP: the "old" code of those rows."""
 
 
 def median_time(fn: Callable[[], object], repeats: int, inner: int = 1) -> float:
@@ -154,10 +159,12 @@ def bench_camera() -> None:
     env_bare.close()
 
 
-def old_module(path: str, name: str, replace: dict[str, str], folder: Path) -> ModuleType:
-    """``path`` at :data:`BASE` as module ``name`` (imports rewritten by ``replace``)."""
+def old_module(
+    path: str, name: str, replace: dict[str, str], folder: Path, commit: str = BASE
+) -> ModuleType:
+    """``path`` at ``commit`` as module ``name`` (imports rewritten by ``replace``)."""
     source = subprocess.run(
-        ["git", "show", f"{BASE}:{path}"], cwd=ROOT, capture_output=True, text=True, check=True
+        ["git", "show", f"{commit}:{path}"], cwd=ROOT, capture_output=True, text=True, check=True
     ).stdout
     for old, new in replace.items():
         source = source.replace(old, new)
@@ -240,6 +247,58 @@ def bench_dtw_and_fit(framogen: Path | None) -> None:
     )
 
 
+def bench_analysis_kernels() -> None:
+    from envs.sim import reach
+    from fwmg import Frame
+    from fwmg.baselines import tpgmm_em
+    from fwmg.synthetic import make_synthetic_demos
+
+    folder = Path(tempfile.mkdtemp(prefix="bench_speed_"))
+    try:
+        old_em = old_module("fwmg/baselines/tpgmm_em.py", "old_tpgmm_em", {}, folder, ANALYSIS_BASE)
+        old_reach = old_module("envs/sim/reach.py", "old_reach", {}, folder, ANALYSIS_BASE)
+    except subprocess.CalledProcessError:
+        row("TP-GMM EM and reach IK against their old code", "no git: no old code", "-", None)
+        return
+    demos = make_synthetic_demos(9, np.random.default_rng(2), n_points=200)
+    grid = [(k, r) for k in (3, 5, 7, 9) for r in (1e-2, 1e-4, 1e-6)]
+
+    def tuning(em: ModuleType) -> list[Any]:
+        return [em.fit_em(demos, k, r, "kbins", 0, 200, 1e-4) for k, r in grid]
+
+    same = all(
+        np.allclose(a[1], b[1], rtol=1e-9, atol=1e-12) and a[3].n_iter == b[3].n_iter
+        for a, b in zip(tuning(old_em), tuning(tpgmm_em), strict=True)
+    )
+    old, new = interleaved(lambda: tuning(old_em), lambda: tuning(tpgmm_em), 5)
+    row(
+        f"TP-GMM EM, {len(grid)} fits on 9 demos, {ANALYSIS_BASE} / today (same fits: {same})",
+        f"{old / new:.2f}x faster ({old:.2f} s -> {new:.2f} s)",
+        "(make run's J_DTW studies)",
+        None,
+    )
+    rng = np.random.default_rng(8)
+    goals = []
+    for _ in range(12):
+        quat = rng.normal(size=4)
+        position = [rng.uniform(0.2, 0.7), rng.uniform(-0.4, 0.4), rng.uniform(0.0, 0.6)]
+        goals.append(Frame.from_pose(position, quat / np.linalg.norm(quat)))
+    iks = {"old": old_reach.ReachIK(), "new": reach.ReachIK()}
+
+    def solves(which: str) -> list[Any]:
+        ik = iks[which]
+        return [ik.solve_from_seeds(g, reach.seed_grid(g)) for g in goals]
+
+    same = all(np.array_equal(a.q, b.q) for a, b in zip(solves("old"), solves("new"), strict=True))
+    old, new = interleaved(lambda: solves("old"), lambda: solves("new"), 5)
+    row(
+        f"reach IK, 12 seeded goals, {ANALYSIS_BASE} / today (same bits: {same})",
+        f"{old / new:.2f}x faster ({old:.2f} s -> {new:.2f} s)",
+        "(situation sampling)",
+        None,
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=ROOT / "results", help="fwmg paper's --out")
@@ -252,6 +311,7 @@ def main() -> None:
     bench_startup()
     bench_camera()
     bench_dtw_and_fit(args.framogen)
+    bench_analysis_kernels()
 
 
 if __name__ == "__main__":
