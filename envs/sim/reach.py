@@ -16,6 +16,7 @@ generic per-call machinery that cost three quarters of an iteration.
 from __future__ import annotations
 
 import ctypes
+import math
 import threading
 from dataclasses import dataclass
 
@@ -127,10 +128,14 @@ class ReachIK:
         checkpoint = np.inf
         while iterations < self.max_iterations:
             err = self._frame_error()[0]
-            total = float(np.linalg.norm(err[:3]) + 0.1 * np.linalg.norm(err[3:]))
+            # |err[:3]| and |err[3:]| as np.linalg.norm computes them: sqrt(x . x)
+            position, rotation = err[:3], err[3:]
+            position_error = math.sqrt(float(position.dot(position)))
+            rotation_error = math.sqrt(float(rotation.dot(rotation)))
+            total = position_error + 0.1 * rotation_error
             if (
-                np.linalg.norm(err[:3]) < POSITION_TOLERANCE * 0.1
-                and np.linalg.norm(err[3:]) < ORIENTATION_TOLERANCE * 0.1
+                position_error < POSITION_TOLERANCE * 0.1
+                and rotation_error < ORIENTATION_TOLERANCE * 0.1
             ):
                 break
             if iterations % STALL_WINDOW == 0:
