@@ -9,6 +9,7 @@ per-call machinery (``envs.sim.mink_native`` for the frame task's kernels).
 from __future__ import annotations
 
 import ctypes
+import functools
 import math
 from pathlib import Path
 
@@ -320,7 +321,16 @@ def _box_dofs(limit: mink.Limit, configuration: mink.Configuration, nv: int) -> 
 
 
 def _load_robot_model(path: Path) -> mujoco.MjModel:
-    """The robot model with its finger joints removed (welded): an arm-only IK problem."""
+    """The robot model with its finger joints removed (welded): an arm-only IK problem.
+
+    Compiled once per file and process (every trial and plan check builds an ``ArmIK``; the
+    compilation cost more than a check's setup): the IK only reads it, each ``ArmIK`` has its
+    own data."""
+    return _compiled_robot_model(str(Path(path).resolve()))
+
+
+@functools.cache
+def _compiled_robot_model(path: str) -> mujoco.MjModel:
     if not Path(path).is_file():
         raise FileNotFoundError(f"Robot model {path} does not exist (expected the Panda MJCF).")
     spec = mujoco.MjSpec.from_file(str(path))

@@ -29,6 +29,7 @@ from envs.sim.plan import Plan, min_jerk
 from envs.sim.reach_monitor import ReachMonitor
 from envs.sim.trial import TrialConfig, schedule_plan, trial_control
 from fwmg.frames import Frame
+from fwmg.quaternion import wxyz_from_matrix
 
 if TYPE_CHECKING:
     from envs.sim.task_env import SceneIds, TaskEnv
@@ -171,9 +172,12 @@ def check_plan(
     t_close, t_open = (math.inf, math.inf) if grasp is None else grasp[1]
     worst = 0.0
     monitor = None if ik_tolerance is not None else ReachMonitor(episode.control)
+    changed = _changed(P, Q).tolist()
+    A_grasp, b_grasp = (None, None) if object_in_tcp is None else (object_in_tcp.A, object_in_tcp.b)
+    tcp_pos, tcp_mat = data.site_xpos[tcp_site], data.site_xmat[tcp_site].reshape(3, 3)
     for k, (p, q) in enumerate(zip(P, Q, strict=True)):
         try:
-            e_pos, e_rot = ik.step(p, q, dt)
+            e_pos, e_rot = ik.step(p, q, dt, changed[k])
         except mink.NoSolutionFound:
             return PlanCheck(float("inf"), None, k / len(t))
         worst = max(worst, e_pos + ORIENTATION_WEIGHT * e_rot)
@@ -185,12 +189,11 @@ def check_plan(
         if k % CHECK_EVERY:
             continue
         data.qpos[ids.right.qpos] = ik.q
-        if object_in_tcp is not None and t_close < t[k] < t_open:
+        if A_grasp is not None and t_close < t[k] < t_open:
             mujoco.mj_kinematics(model, data)
-            tcp = Frame(data.site_xmat[tcp_site].reshape(3, 3), data.site_xpos[tcp_site])
-            carried = tcp.compose(object_in_tcp)
-            data.qpos[a : a + 3] = carried.b
-            data.qpos[a + 3 : a + 7] = carried.quat_wxyz
+            # Frame(tcp).compose(object_in_tcp), without re-validating MuJoCo's rotation
+            data.qpos[a : a + 3] = tcp_mat @ b_grasp + tcp_pos
+            data.qpos[a + 3 : a + 7] = wxyz_from_matrix(tcp_mat @ A_grasp)
         detect_contacts(model, data)
         pair = rules.first_violation(data)
         if pair is not None:
@@ -198,6 +201,14 @@ def check_plan(
             where = f"{geom_label(model, x)} near {geom_label(model, y)} at t = {t[k]:.2f} s"
             return PlanCheck(worst, where, k / len(t))
     return PlanCheck(worst, None, 1.0)
+
+
+def _changed(P: NDArray[np.float64], Q: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """(N,) whether each pose differs from the one before (the first always does): what
+    ``ArmIK.step`` finds by comparing, given to it instead."""
+    changed = np.ones(len(P), dtype=bool)
+    changed[1:] = np.any(P[1:] != P[:-1], axis=1) | np.any(Q[1:] != Q[:-1], axis=1)
+    return changed
 
 
 def clearance_model(env: TaskEnv) -> tuple[mujoco.MjModel, mujoco.MjData]:
