@@ -301,6 +301,68 @@ def choose_plan(
     return ChosenPlan(best[1], best[2], len(candidates), False)
 
 
+CHOICE_FIELDS = (
+    "reference",
+    "orientation_reference",
+    "source_turn_deg",
+    "yaw_offset_deg",
+    "plans_checked",
+    "plan_feasible",
+)
+"""The fields of a trial's row that :meth:`ChosenPlan.row_fields` writes."""
+
+
+def replay_choice(
+    motion: FittedMotion,
+    frames: Sequence[Frame],
+    rng: np.random.Generator,
+    options: PlanOptions,
+    row: dict[str, Any],
+) -> ChosenPlan | None:
+    """The plan :func:`choose_plan` chose for the trial whose row is ``row`` (its
+    :data:`CHOICE_FIELDS`), without checking the candidates again: the candidates up to the
+    chosen one are generated in the same order from the same ``rng`` (the chosen one's
+    motion is then the same), the checks' verdicts are read from the row. None when the row
+    does not say (no check was made, or the fields do not name one candidate): then call
+    :func:`choose_plan`.
+    """
+    if options.reference != "feasible" or not row.get("plans_checked"):
+        return None
+    candidates = plan_candidates(motion, frames, options.rules)
+    if len(candidates) == 1:
+        return None
+    wanted = {k: row.get(k) for k in CHOICE_FIELDS}
+    if row.get("plan_feasible") is True:
+        index = int(row["plans_checked"]) - 1
+    else:
+        named = [i for i, c in enumerate(candidates) if _fields_of(c, row) == wanted]
+        if len(named) != 1:
+            return None
+        index = named[0]
+    if not 0 <= index < len(candidates):
+        return None
+    for candidate in candidates[: index + 1]:
+        traj = generate_motion(motion, frames, rng, options.orientation, candidate)
+    feasible = row.get("plan_feasible") is True
+    chosen = ChosenPlan(
+        traj, candidates[index], index + 1 if feasible else len(candidates), feasible
+    )
+    fields = chosen.row_fields()
+    if {k: fields.get(k) for k in CHOICE_FIELDS} != wanted:
+        return None
+    return chosen
+
+
+def _fields_of(candidate: PlanCandidate, row: dict[str, Any]) -> dict[str, Any]:
+    """:data:`CHOICE_FIELDS` of ``candidate`` chosen as the best of an infeasible lot."""
+    fields = {
+        **candidate.row_fields(),
+        "plans_checked": row.get("plans_checked"),
+        "plan_feasible": row.get("plan_feasible"),
+    }
+    return {k: fields.get(k) for k in CHOICE_FIELDS}
+
+
 def _same_plan(a: Trajectory, b: Trajectory) -> bool:
     return all(
         np.array_equal(x, y)  # type: ignore[arg-type]

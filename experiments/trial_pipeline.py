@@ -18,6 +18,7 @@ from experiments.plan_choice import (
     PlanCandidate,
     choose_plan,
     generate_motion,
+    replay_choice,
 )
 from experiments.plan_options import REPLAN_RATE_HZ, PlanOptions
 from experiments.plan_rules import plan_check_for, trial_config
@@ -36,7 +37,7 @@ if TYPE_CHECKING:
 
 
 def choose_spec_plan(
-    model: FittedMotion, spec: TrialSpec, env: TaskEnv | None = None
+    model: FittedMotion, spec: TrialSpec, env: TaskEnv | None = None, row: Row | None = None
 ) -> ChosenPlan:
     """:func:`choose_plan` for trial ``spec`` (its situation, seed and ``variant``).
 
@@ -45,20 +46,21 @@ def choose_spec_plan(
         spec: the trial.
         env: the trial's scene, freshly built (``envs.make(spec.task, situation)``): the start
             frame is read from it and the IK check runs in it; None builds one.
+        row: the trial's row, when it ran already (e.g. to film it): the choice it records is
+            made again without checking the candidates (:func:`replay_choice`; the same plan).
     """
     import envs
 
     situation = situation_from_dict(spec.situation_params)
     env = envs.make(spec.task, situation) if env is None else env
     options = PlanOptions.from_variant(spec.variant)
+    frames = situation_frames(spec.task, situation, env)[: model.n_frames]
+    if row is not None:
+        replayed = replay_choice(model, frames, spec.rng(), options, row)
+        if replayed is not None:
+            return replayed
     check = plan_check_for(options.rules, spec.task, situation, env)
-    return choose_plan(
-        model,
-        situation_frames(spec.task, situation, env)[: model.n_frames],
-        spec.rng(),
-        options,
-        check,
-    )
+    return choose_plan(model, frames, spec.rng(), options, check)
 
 
 def online_replanner(

@@ -47,6 +47,7 @@ def render_spec(
     camera: str | None = None,
     n_key_frames: int = N_SHEET_FRAMES,
     progress: Callable[[float, float], None] | None = None,
+    row: Row | None = None,
 ) -> RenderedTrial:
     """Re-run trial ``spec`` with rendering; write the MP4 to ``path`` and ``n_key_frames``
     PNG frames next to it. Runs in a worker.
@@ -56,6 +57,8 @@ def render_spec(
             ``envs.render.DEFAULT_CAMERAS``).
         progress: ``envs.render.render_trial``'s (simulated time, expected end), in this
             process only.
+        row: the trial's row, when it ran already: its plan choice is taken from it instead
+            of checking the candidates again (``choose_spec_plan``; the same plan).
     """
     from envs.render import DEFAULT_CAMERAS, render_trial
     from envs.sim.plan import Plan
@@ -65,7 +68,7 @@ def render_spec(
     if error is not None:
         raise RuntimeError(f"fitting {spec.fit.method} failed: {error}")
     situation = situation_from_dict(spec.situation_params)
-    chosen = choose_spec_plan(motion, spec)
+    chosen = choose_spec_plan(motion, spec, row=row)
     plan = Plan.from_trajectory(chosen.trajectory)
     target = Path(path)
     result = render_trial(
@@ -154,31 +157,31 @@ def render_examples(
     from experiments.plots import plot_contact_sheet
 
     by_key = {s.key: s for s in specs}
-    jobs = []
+    jobs: list[tuple[TrialSpec, str, Path, Row | None]] = []
     for row, kind in pick_examples(rows, task_order):
         spec = by_key.get(trial_key(row))
         if spec is None:
             continue
         path = out / "videos" / video_name(spec, kind)
         path.parent.mkdir(parents=True, exist_ok=True)
-        jobs.append((spec, kind, path))
+        jobs.append((spec, kind, path, row))
     for spec, label in extra:
         path = out / "videos" / video_name(spec, label)
         path.parent.mkdir(parents=True, exist_ok=True)
-        jobs.append((spec, label, path))
-    futures: list[tuple[Future[RenderedTrial] | None, TrialSpec, str, Path]]
+        jobs.append((spec, label, path, None))
+    futures: list[tuple[Future[RenderedTrial] | None, TrialSpec, str, Path, Row | None]]
     if executor is None:
-        futures = [(None, spec, kind, path) for spec, kind, path in jobs]
+        futures = [(None, spec, kind, path, row) for spec, kind, path, row in jobs]
     else:
         futures = [
-            (executor.submit(render_spec, spec, str(path)), spec, kind, path)
-            for spec, kind, path in jobs
+            (executor.submit(render_spec, spec, str(path), row=row), spec, kind, path, row)
+            for spec, kind, path, row in jobs
         ]
     done: list[Path] = []
     sheets: dict[str, list[tuple[str, list[str]]]] = {}
-    for fut, spec, kind, path in futures:
+    for fut, spec, kind, path, row in futures:
         try:
-            rendered = fut.result() if fut is not None else render_spec(spec, str(path))
+            rendered = fut.result() if fut is not None else render_spec(spec, str(path), row=row)
         except Exception as exc:
             print(f"video {path.name} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
             continue
