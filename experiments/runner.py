@@ -289,21 +289,29 @@ def _run_in_executor(
     specs = list(specs)
     try:
         # Each model is fitted once, in parallel, then shipped with its trials: no worker
-        # refits what another one already fitted.
+        # refits what another one already fitted. A model's trials go to the pool as soon as
+        # it is fitted, so that no worker waits for the last fit.
         fit_specs = sorted({s.fit for s in specs}, key=lambda f: (f.task, f.method, f.demos))
-        fit_futures = [ex.submit(fit_model, pipeline, f) for f in fit_specs]
-        fitted: dict[FitSpec, Fitted | None] = {}
-        for f, fit_future in zip(fit_specs, fit_futures):
-            try:
-                fitted[f] = fit_future.result()
-            except Exception:  # e.g. a model that cannot travel back: each worker fits it
-                fitted[f] = None
-        futures: dict[Future[Row], tuple[TrialSpec, int]] = {
-            ex.submit(execute_trial, pipeline, s, fitted[s.fit]): (s, 0) for s in specs
+        fits: dict[Future[Fitted], FitSpec] = {
+            ex.submit(fit_model, pipeline, f): f for f in fit_specs
         }
-        while futures:
-            finished, _ = wait(futures, return_when=FIRST_COMPLETED)
-            for fut in sorted(finished, key=lambda f: futures[f][0].key):
+        fitted: dict[FitSpec, Fitted | None] = {}
+        futures: dict[Future[Row], tuple[TrialSpec, int]] = {}
+        while fits or futures:
+            pending: list[Future[Any]] = [*fits, *futures]
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            done_fits = [f for f in finished if f in fits]
+            for fit_future in sorted(done_fits, key=lambda f: fit_specs.index(fits[f])):
+                f = fits.pop(fit_future)
+                try:
+                    fitted[f] = fit_future.result()
+                except Exception:  # e.g. a model that cannot travel back: each worker fits it
+                    fitted[f] = None
+                for s in specs:
+                    if s.fit == f:
+                        futures[ex.submit(execute_trial, pipeline, s, fitted[f])] = (s, 0)
+            trials = [f for f in finished if f in futures]
+            for fut in sorted(trials, key=lambda f: futures[f][0].key):
                 spec, attempt = futures.pop(fut)
                 try:
                     row = fut.result()

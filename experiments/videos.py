@@ -171,17 +171,17 @@ def render_examples(
         jobs.append((spec, label, path, None))
     futures: list[tuple[Future[RenderedTrial] | None, TrialSpec, str, Path, Row | None]]
     if executor is None:
-        futures = [(None, spec, kind, path, row) for spec, kind, path, row in jobs]
+        futures = [(None, spec, kind, path, shown) for spec, kind, path, shown in jobs]
     else:
         futures = [
-            (executor.submit(render_spec, spec, str(path), row=row), spec, kind, path, row)
-            for spec, kind, path, row in jobs
+            (executor.submit(render_spec, spec, str(path), row=shown), spec, kind, path, shown)
+            for spec, kind, path, shown in jobs
         ]
     done: list[Path] = []
     sheets: dict[str, list[tuple[str, list[str]]]] = {}
-    for fut, spec, kind, path, row in futures:
+    for fut, spec, kind, path, shown in futures:
         try:
-            rendered = fut.result() if fut is not None else render_spec(spec, str(path), row=row)
+            rendered = fut.result() if fut is not None else render_spec(spec, str(path), row=shown)
         except Exception as exc:
             print(f"video {path.name} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
             continue

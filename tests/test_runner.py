@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -242,3 +243,35 @@ def test_duplicate_trials_are_rejected(tmp_path: Path) -> None:
     spec = make_specs()[0]
     with pytest.raises(ValueError, match="unique"):
         run_trials([spec, spec], FakePipeline(), ResultsStore(tmp_path / "t.jsonl"), progress=False)
+
+
+@dataclass(frozen=True)
+class SlowFitPipeline(FakePipeline):
+    """The ``bad`` model is fitted only once a trial of the ``good`` one has run."""
+
+    good_trial_ran: threading.Event = field(default_factory=threading.Event)
+
+    def fit(self, spec: FitSpec) -> dict[str, Any]:
+        if spec.method == "bad" and not self.good_trial_ran.wait(timeout=10):
+            raise RuntimeError("no trial ran while this model was being fitted")
+        return super().fit(spec)
+
+    def trial(self, model: dict[str, Any], spec: TrialSpec) -> dict[str, Any]:
+        if spec.method == "good":
+            self.good_trial_ran.set()
+        return super().trial(model, spec)
+
+
+def test_a_models_trials_start_before_the_other_fits_end(tmp_path: Path) -> None:
+    specs = [s for s in make_specs(n=3) if s.task == "task_a"]
+    with ThreadPoolExecutor(max_workers=2) as ex:
+        report = run_trials(
+            specs,
+            SlowFitPipeline(),
+            ResultsStore(tmp_path / "a.jsonl"),
+            executor=ex,
+            progress=False,
+        )
+    assert not report.fit_failures and report.remaining == 0
+    inline = run_trials(specs, FakePipeline(), ResultsStore(tmp_path / "b.jsonl"), progress=False)
+    assert stable(report.rows) == stable(inline.rows)
