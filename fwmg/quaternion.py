@@ -58,6 +58,16 @@ def wxyz_from_matrix(R: ArrayLike) -> NDArray[np.float64]:
     return np.asarray(q if q[0] >= 0 else -q, dtype=np.float64)
 
 
+def wxyz_from_matrices(R: ArrayLike) -> NDArray[np.float64]:
+    """:func:`wxyz_from_matrix` of each rotation matrix of a stack (N, 3, 3): (N, 4), the same
+    numbers in one call (scipy's per-call overhead is most of the cost of one)."""
+    R_arr = np.asarray(R, dtype=np.float64)
+    if R_arr.shape[0] == 0:
+        return np.zeros((0, 4))
+    q = Rotation.from_matrix(R_arr).as_quat()[:, WXYZ_FROM_XYZW]
+    return np.asarray(np.where(q[:, :1] >= 0, q, -q), dtype=np.float64)
+
+
 def quaternion_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
     """Hamilton product of ``wxyz`` quaternions (..., 4), broadcasting; the rotation ``a b``.
 

@@ -39,3 +39,16 @@ def test_product_angle_and_slerps_agree_with_scipy() -> None:
     np.testing.assert_allclose(Q.quaternion_angle(a, half), Q.quaternion_angle(a, b) / 2, atol=1e-7)
     for k in range(10):
         assert np.isclose(abs(Q.slerp_pair(a[k], b[k], 1.0) @ b[k]), 1.0)
+
+
+def test_a_stack_of_matrices_gives_the_quaternions_of_one_by_one() -> None:
+    rng = np.random.default_rng(3)
+    R = Rotation.random(300, random_state=1).as_matrix()
+    axes = rng.normal(size=(20, 3))
+    half_turns = Rotation.from_rotvec(np.pi * axes / np.linalg.norm(axes, axis=1)[:, None])
+    # not exactly orthonormal, as MuJoCo's products are
+    noisy = R @ Rotation.from_rotvec(1e-9 * rng.normal(size=(300, 3))).as_matrix()
+    for stack in (R, noisy, half_turns.as_matrix(), np.eye(3)[None]):
+        one_by_one = np.array([Q.wxyz_from_matrix(m) for m in stack])
+        assert np.array_equal(Q.wxyz_from_matrices(stack), one_by_one)
+    assert Q.wxyz_from_matrices(np.zeros((0, 3, 3))).shape == (0, 4)

@@ -29,7 +29,7 @@ from envs.sim.plan import Plan, min_jerk
 from envs.sim.reach_monitor import ReachMonitor
 from envs.sim.trial import TrialConfig, schedule_plan, trial_control
 from fwmg.frames import Frame
-from fwmg.quaternion import wxyz_from_matrix
+from fwmg.quaternion import wxyz_from_matrices
 
 if TYPE_CHECKING:
     from envs.sim.task_env import SceneIds, TaskEnv
@@ -70,6 +70,10 @@ CLEARANCE_MARGIN = 0.004
 
 CHECK_EVERY = 5
 """Control ticks between two collision checks of :func:`check_plan`."""
+
+CHECK_BLOCK = 100
+"""Control ticks whose IK :func:`check_plan` runs before their collision checks (the same
+verdict as tick by tick; at most this many ticks of IK past a collision are wasted)."""
 
 CLOSE_LINKS = 2
 """Links at most this many joints apart along the arm (the wrist's, which a margin would flag
@@ -173,34 +177,86 @@ def check_plan(
     worst = 0.0
     monitor = None if ik_tolerance is not None else ReachMonitor(episode.control)
     changed = _changed(P, Q).tolist()
-    A_grasp, b_grasp = (None, None) if object_in_tcp is None else (object_in_tcp.A, object_in_tcp.b)
-    tcp_pos, tcp_mat = data.site_xpos[tcp_site], data.site_xmat[tcp_site].reshape(3, 3)
-    for k, (p, q) in enumerate(zip(P, Q, strict=True)):
-        try:
-            e_pos, e_rot = ik.step(p, q, dt, changed[k])
-        except mink.NoSolutionFound:
-            return PlanCheck(float("inf"), None, k / len(t))
-        worst = max(worst, e_pos + ORIENTATION_WEIGHT * e_rot)
-        if monitor is None:
-            if worst > ik_tolerance:  # type: ignore[operator]
-                return PlanCheck(worst, None, k / len(t))
-        elif monitor.update(t[k], e_pos, e_rot) is not None:
-            return PlanCheck(worst, None, k / len(t))
-        if k % CHECK_EVERY:
-            continue
-        data.qpos[ids.right.qpos] = ik.q
-        if A_grasp is not None and t_close < t[k] < t_open:
-            mujoco.mj_kinematics(model, data)
-            # Frame(tcp).compose(object_in_tcp), without re-validating MuJoCo's rotation
-            data.qpos[a : a + 3] = tcp_mat @ b_grasp + tcp_pos
-            data.qpos[a + 3 : a + 7] = wxyz_from_matrix(tcp_mat @ A_grasp)
-        detect_contacts(model, data)
-        pair = rules.first_violation(data)
-        if pair is not None:
-            x, y = pair
-            where = f"{geom_label(model, x)} near {geom_label(model, y)} at t = {t[k]:.2f} s"
-            return PlanCheck(worst, where, k / len(t))
+    carried = _Carried(model, data, tcp_site, object_in_tcp)
+    n = len(t)
+    # The IK a block of ticks ahead, then the block's collision checks in order: the first
+    # problem of either kind is the same as tick by tick (a tick's IK comes before its
+    # collision check), and the carried object's poses are converted to quaternions at once.
+    for k0 in range(0, n, CHECK_BLOCK):
+        ik_failure: PlanCheck | None = None
+        points: list[tuple[int, NDArray[np.float64], float]] = []  # (tick, q_d, worst)
+        for k in range(k0, min(n, k0 + CHECK_BLOCK)):
+            try:
+                e_pos, e_rot = ik.step(P[k], Q[k], dt, changed[k])
+            except mink.NoSolutionFound:
+                ik_failure = PlanCheck(float("inf"), None, k / n)
+                break
+            worst = max(worst, e_pos + ORIENTATION_WEIGHT * e_rot)
+            if monitor is None:
+                if worst > ik_tolerance:  # type: ignore[operator]
+                    ik_failure = PlanCheck(worst, None, k / n)
+                    break
+            elif monitor.update(t[k], e_pos, e_rot) is not None:
+                ik_failure = PlanCheck(worst, None, k / n)
+                break
+            if k % CHECK_EVERY == 0:
+                points.append((k, ik.q, worst))
+        poses = carried.poses(
+            ids.right.qpos, [(k, q) for k, q, _ in points if t_close < t[k] < t_open]
+        )
+        for k, q, worst_k in points:
+            data.qpos[ids.right.qpos] = q
+            if k in poses:
+                data.qpos[a : a + 7] = poses[k]
+            detect_contacts(model, data)
+            pair = rules.first_violation(data)
+            if pair is not None:
+                x, y = pair
+                where = f"{geom_label(model, x)} near {geom_label(model, y)} at t = {t[k]:.2f} s"
+                return PlanCheck(worst_k, where, k / n)
+        if ik_failure is not None:
+            return ik_failure
     return PlanCheck(worst, None, 1.0)
+
+
+class _Carried:
+    """The carried object's poses (position, wxyz) at given right-arm configurations: the TCP
+    composed with the object's pose in the TCP frame at the grasp (``Frame.compose``'s
+    products, without re-validating MuJoCo's rotations), the quaternions of a whole block at
+    once (``wxyz_from_matrices``: the same as one by one)."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        tcp_site: int,
+        object_in_tcp: Frame | None,
+    ) -> None:
+        self.model, self.data = model, data
+        self.tcp_pos, self.tcp_mat = (
+            data.site_xpos[tcp_site],
+            data.site_xmat[tcp_site].reshape(3, 3),
+        )
+        self.grasp = object_in_tcp
+
+    def poses(
+        self, right_qpos: NDArray[np.intp], points: list[tuple[int, NDArray[np.float64]]]
+    ) -> dict[int, NDArray[np.float64]]:
+        """{tick: (7,) object pose} for the (tick, right-arm q) ``points``."""
+        if self.grasp is None or not points:
+            return {}
+        A, b = self.grasp.A, self.grasp.b
+        positions, rotations = [], []
+        for _, q in points:
+            self.data.qpos[right_qpos] = q
+            mujoco.mj_kinematics(self.model, self.data)
+            positions.append(self.tcp_mat @ b + self.tcp_pos)
+            rotations.append(self.tcp_mat @ A)
+        quats = wxyz_from_matrices(np.array(rotations))
+        return {
+            k: np.concatenate([p, quat])
+            for (k, _), p, quat in zip(points, positions, quats, strict=True)
+        }
 
 
 def _changed(P: NDArray[np.float64], Q: NDArray[np.float64]) -> NDArray[np.bool_]:
