@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from envs.package_data import PANDA_XML
 from envs.sim.control_config import PANDA_VELOCITY_LIMITS, ControlConfig
+from envs.sim.ik_replay import IKRecord
 from envs.sim.indexing import as_index
 from envs.sim.mink_native import LIE
 
@@ -62,6 +63,7 @@ class ArmIK:
         tcp_site: str = "tcp",
     ) -> None:
         self.config = config
+        self.model_path = str(model_path)
         self.model = _load_robot_model(model_path)
         arm = [
             j
@@ -150,13 +152,40 @@ class ArmIK:
         self._eye = np.eye(nv)
         self._frame_cost = np.array(self.frame_task.cost, dtype=np.float64)
         self._frame_cost_col = self._frame_cost[:, None].copy()
+        self._replay: IKRecord | None = None
+        self._replay_k = 0
 
     def reset(self, q_full: NDArray[np.float64]) -> None:
         """Back to the IK model configuration ``q_full`` (nq,), velocity zero."""
+        self._replay = None
         self.configuration.update(q_full)
         self.qd[:] = 0.0
         self._last_target[:] = np.nan
         self._last_error = (np.inf, np.inf)
+
+    def replay(self, record: IKRecord) -> None:
+        """Take the next ``record.n`` ticks from ``record`` instead of solving them: a run of
+        this same IK from this same state over the same poses (``envs.sim.ik_replay``), so
+        the ticks are the ones it would solve; then solve on from the last of them."""
+        self._replay, self._replay_k = record, 0
+
+    def _replayed(
+        self, target_pos: NDArray[np.float64], target_quat: NDArray[np.float64]
+    ) -> tuple[float, float] | None:
+        """The next recorded tick (the state it left, its error), or None once the record is
+        used up (the IK's kinematics are then brought to its last configuration)."""
+        record, k = self._replay, self._replay_k
+        assert record is not None
+        if k < record.n:
+            self._replay_k = k + 1
+            self._qpos[:] = record.q[k]
+            self.qd[:] = record.qd[k]
+            self._last_target[:3], self._last_target[3:] = target_pos, target_quat
+            self._last_error = (float(record.errors[k, 0]), float(record.errors[k, 1]))
+            return self._last_error
+        self._replay = None
+        self.configuration.update()
+        return None
 
     def _velocity_box(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(upper (nv,), lower (nv,)) of the ``VelocityLimit`` box for ``dt`` (cached per dt),
@@ -276,6 +305,10 @@ class ArmIK:
         Raises:
             mink.NoSolutionFound: When the QP fails.
         """
+        if self._replay is not None:
+            replayed = self._replayed(target_pos, target_quat)
+            if replayed is not None:
+                return replayed
         if changed is None:
             changed = not (
                 np.array_equal(target_pos, self._last_target[:3])

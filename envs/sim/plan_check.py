@@ -25,6 +25,7 @@ from scipy.spatial.transform import Rotation
 
 from envs.sim.contacts import geom_label
 from envs.sim.episode import Episode
+from envs.sim.ik_replay import IKRecorder, ik_key
 from envs.sim.plan import Plan, min_jerk
 from envs.sim.reach_monitor import ReachMonitor
 from envs.sim.trial import TrialConfig, schedule_plan, trial_control
@@ -179,44 +180,53 @@ def check_plan(
     changed = _changed(P, Q).tolist()
     carried = _Carried(model, data, tcp_site, object_in_tcp)
     n = len(t)
-    # The IK a block of ticks ahead, then the block's collision checks in order: the first
-    # problem of either kind is the same as tick by tick (a tick's IK comes before its
-    # collision check), and the carried object's poses are converted to quaternions at once.
-    for k0 in range(0, n, CHECK_BLOCK):
-        ik_failure: PlanCheck | None = None
-        points: list[tuple[int, NDArray[np.float64], float]] = []  # (tick, q_d, worst)
-        for k in range(k0, min(n, k0 + CHECK_BLOCK)):
-            try:
-                e_pos, e_rot = ik.step(P[k], Q[k], dt, changed[k])
-            except mink.NoSolutionFound:
-                ik_failure = PlanCheck(float("inf"), None, k / n)
-                break
-            worst = max(worst, e_pos + ORIENTATION_WEIGHT * e_rot)
-            if monitor is None:
-                if worst > ik_tolerance:  # type: ignore[operator]
+    # The plan's ticks, kept for the trial that follows this plan (``envs.sim.ik_replay``).
+    recorder = IKRecorder(ik, n_plan)
+    key = ik_key(ik, dt, P[:n_plan], Q[:n_plan])
+    try:
+        # The IK a block of ticks ahead, then the block's collision checks in order: the first
+        # problem of either kind is the same as tick by tick (a tick's IK comes before its
+        # collision check), and the carried object's poses are converted to quaternions at once.
+        for k0 in range(0, n, CHECK_BLOCK):
+            ik_failure: PlanCheck | None = None
+            points: list[tuple[int, NDArray[np.float64], float]] = []  # (tick, q_d, worst)
+            for k in range(k0, min(n, k0 + CHECK_BLOCK)):
+                try:
+                    e_pos, e_rot = ik.step(P[k], Q[k], dt, changed[k])
+                except mink.NoSolutionFound:
+                    ik_failure = PlanCheck(float("inf"), None, k / n)
+                    break
+                recorder.tick(e_pos, e_rot)
+                worst = max(worst, e_pos + ORIENTATION_WEIGHT * e_rot)
+                if monitor is None:
+                    if worst > ik_tolerance:  # type: ignore[operator]
+                        ik_failure = PlanCheck(worst, None, k / n)
+                        break
+                elif monitor.update(t[k], e_pos, e_rot) is not None:
                     ik_failure = PlanCheck(worst, None, k / n)
                     break
-            elif monitor.update(t[k], e_pos, e_rot) is not None:
-                ik_failure = PlanCheck(worst, None, k / n)
-                break
-            if k % CHECK_EVERY == 0:
-                points.append((k, ik.q, worst))
-        poses = carried.poses(
-            ids.right.qpos, [(k, q) for k, q, _ in points if t_close < t[k] < t_open]
-        )
-        for k, q, worst_k in points:
-            data.qpos[ids.right.qpos] = q
-            if k in poses:
-                data.qpos[a : a + 7] = poses[k]
-            detect_contacts(model, data)
-            pair = rules.first_violation(data)
-            if pair is not None:
-                x, y = pair
-                where = f"{geom_label(model, x)} near {geom_label(model, y)} at t = {t[k]:.2f} s"
-                return PlanCheck(worst_k, where, k / n)
-        if ik_failure is not None:
-            return ik_failure
-    return PlanCheck(worst, None, 1.0)
+                if k % CHECK_EVERY == 0:
+                    points.append((k, ik.q, worst))
+            poses = carried.poses(
+                ids.right.qpos, [(k, q) for k, q, _ in points if t_close < t[k] < t_open]
+            )
+            for k, q, worst_k in points:
+                data.qpos[ids.right.qpos] = q
+                if k in poses:
+                    data.qpos[a : a + 7] = poses[k]
+                detect_contacts(model, data)
+                pair = rules.first_violation(data)
+                if pair is not None:
+                    x, y = pair
+                    where = (
+                        f"{geom_label(model, x)} near {geom_label(model, y)} at t = {t[k]:.2f} s"
+                    )
+                    return PlanCheck(worst_k, where, k / n)
+            if ik_failure is not None:
+                return ik_failure
+        return PlanCheck(worst, None, 1.0)
+    finally:
+        recorder.record(key)
 
 
 class _Carried:

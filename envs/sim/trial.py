@@ -45,6 +45,7 @@ from numpy.typing import NDArray
 from envs.errors import SituationError
 from envs.sim.control import ControlConfig, ReachMonitor
 from envs.sim.episode import Episode
+from envs.sim.ik_replay import ik_key, replay_for
 from envs.sim.plan import Plan, TimingConfig, min_jerk, quaternion_angle
 from envs.sim.replanning import OnlineCommand, Replanner
 from envs.sim.task_env import make
@@ -197,6 +198,13 @@ class _Trial:
         self.episode = Episode(task, self.env, config, control, capacity=self.n_max)
         self.ik = self.episode.ik
         self.online = None if replanner is None else self._online(replanner)
+        if replanner is None:  # the plan's IK, when a check of this plan ran it already
+            sched = self.schedule
+            n = sched.n_plan
+            key = ik_key(self.ik, self.dt, sched.target_pos[:n], sched.target_quat[:n])
+            record = replay_for(key)
+            if record is not None:
+                self.ik.replay(record)
 
     def _online(self, replanner: Replanner) -> OnlineCommand:
         """The online command over this trial's schedule (``envs.sim.replanning``)."""
