@@ -93,7 +93,7 @@ class RenderResult:
 def _add_geom(
     scene: mujoco.MjvScene,
     kind: int,
-    size: Sequence[float],
+    size: Sequence[float] | NDArray[np.float64],
     pos: NDArray[np.float64],
     mat: NDArray[np.float64],
     rgba: Sequence[float],
@@ -113,6 +113,10 @@ def _add_geom(
     return geom
 
 
+_ZERO3 = np.zeros(3)
+_IDENTITY9 = np.eye(3).ravel()
+
+
 def _add_segment(
     scene: mujoco.MjvScene,
     kind: int,
@@ -121,7 +125,7 @@ def _add_segment(
     b: NDArray[np.float64],
     rgba: Sequence[float],
 ) -> None:
-    geom = _add_geom(scene, kind, (0.0, 0.0, 0.0), np.zeros(3), np.eye(3), rgba)
+    geom = _add_geom(scene, kind, _ZERO3, _ZERO3, _IDENTITY9, rgba)
     if geom is not None:
         mujoco.mjv_connector(geom, kind, width, np.asarray(a, float), np.asarray(b, float))
 
@@ -148,17 +152,33 @@ PATH_LINE_PX = 2.0
 """Width of the planned path's polyline, pixels."""
 
 
-def draw_path(scene: mujoco.MjvScene, points: NDArray[np.float64], max_segments: int = 150) -> None:
-    """The planned TCP path (N, 3) as a polyline of GL lines (subsampled).
+def path_segments(
+    points: NDArray[np.float64], max_segments: int = 150
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """The (start, end) points of the polyline :func:`draw_path` draws for ``points``."""
+    if len(points) < 2:
+        return []
+    idx = np.unique(np.linspace(0, len(points) - 1, min(len(points), max_segments + 1)).astype(int))
+    return [
+        (a, b) for a, b in zip(points[idx[:-1]], points[idx[1:]]) if np.linalg.norm(b - a) > 1e-6
+    ]
+
+
+def draw_path(
+    scene: mujoco.MjvScene,
+    points: NDArray[np.float64],
+    max_segments: int = 150,
+    segments: list[tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None,
+) -> None:
+    """The planned TCP path (N, 3) as a polyline of GL lines (subsampled); ``segments``: its
+    :func:`path_segments`, when the caller keeps them from frame to frame.
 
     Lines, not thin capsules: a capsule is about a thousand triangles at MuJoCo's default
     tessellation, and 150 of them tripled the cost of a 320x240 frame on software EGL."""
-    if len(points) < 2:
-        return
-    idx = np.unique(np.linspace(0, len(points) - 1, min(len(points), max_segments + 1)).astype(int))
-    for a, b in zip(points[idx[:-1]], points[idx[1:]]):
-        if np.linalg.norm(b - a) > 1e-6:
-            _add_segment(scene, mujoco.mjtGeom.mjGEOM_LINE, PATH_LINE_PX, a, b, PATH_RGBA)
+    if segments is None:
+        segments = path_segments(points, max_segments)
+    for a, b in segments:
+        _add_segment(scene, mujoco.mjtGeom.mjGEOM_LINE, PATH_LINE_PX, a, b, PATH_RGBA)
 
 
 class _Recorder:
@@ -204,6 +224,8 @@ class _Recorder:
         self.key_frames: list[Path] = []
         self.n_frames = 0
         self.fixed_frames: list[Frame] = []  # e.g. where a moving target will end
+        self._segments_of: NDArray[np.float64] | None = None  # the path of ``_segments``
+        self._segments: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
 
     def image(self, data: mujoco.MjData, camera: str) -> NDArray[np.uint8]:
         self.renderer.update_scene(data, camera=-1 if camera == FREE_CAMERA else camera)
@@ -211,7 +233,10 @@ class _Recorder:
             self.renderer.scene.flags[flag] = value
         if self.overlay_path is not None:
             scene = self.renderer.scene
-            draw_path(scene, self.overlay_path)
+            if self._segments_of is not self.overlay_path:  # the path changed (re-generated)
+                self._segments_of = self.overlay_path
+                self._segments = path_segments(self.overlay_path)
+            draw_path(scene, self.overlay_path, segments=self._segments)
             for site in [*self.frame_sites, self.tcp_site]:
                 draw_frame(scene, data.site_xpos[site], data.site_xmat[site].reshape(3, 3))
             for pose in self.fixed_frames:
