@@ -331,7 +331,10 @@ def test_example_videos_one_success_and_one_failure_per_method_and_task(
                 rows.append({**specs[-1].base_row(), "success": ok, "reason": reason})
     rendered: list[str] = []
 
-    def fake_render(spec: TrialSpec, path: str) -> videos.RenderedTrial:
+    def fake_render(spec: TrialSpec, path: str, row: dict | None = None) -> videos.RenderedTrial:
+        # the example's own row goes along: its plan choice is not made again
+        assert row is not None and row["situation"] == spec.situation
+        assert (row["task"], row["method"]) == (spec.task, spec.method)
         rendered.append(f"{spec.task}:{spec.method}:{spec.situation}")
         Path(path).write_bytes(b"mp4")
         frames = []
@@ -407,7 +410,8 @@ def test_the_paper_films_a_moving_target_trial_per_task(
     assert extra[0][0].situation_params["motion"] is not None
     assert moving_examples(PaperConfig(tasks=(TASK,), methods=("tpgmm",)), demos) == []
 
-    def fake_render(spec: object, path: str) -> videos.RenderedTrial:
+    def fake_render(spec: object, path: str, row: dict | None = None) -> videos.RenderedTrial:
+        assert row is None  # no row of its own: its plan is chosen as the trial's
         Path(path).write_bytes(b"mp4")
         return videos.RenderedTrial(path, [], True, None)
 
