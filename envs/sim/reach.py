@@ -10,7 +10,7 @@ plus a light ``PostureTask`` (it resolves the redundancy towards the seed), join
 Each iteration's QP is ``mink.solve_ik``'s (:meth:`ReachIK.velocity`): the same task residuals
 and limit rows from mink's own kernels, by the same operations in the same order, handed to daqp
 as qpsolvers hands them (tests/test_reach_ik.py compares the two bit for bit), without the
-generic per-call machinery that cost three quarters of an iteration.
+generic per-call machinery that cost more than half of an iteration.
 """
 
 from __future__ import annotations
