@@ -9,7 +9,8 @@ instead of reusing rows computed by other code; with the code unchanged it resum
 outside these (e.g. a method registered from your own package) is not hashed.
 
 The revision also covers the versions of the packages that decide the numbers
-(:data:`RESULT_PACKAGES`: the simulator, the IK and the numerics) and the machine's numerics
+(:data:`RESULT_PACKAGES`: the simulator, the IK, the numerics and the kernels' compiler) and the
+machine's numerics
 (:func:`numerics`: the OpenBLAS kernel and the SIMD level numpy runs): a row made under another
 MuJoCo or mink version, or on a CPU whose kernels round otherwise, is stale and rerun. Rows and
 configs record them as ``versions``.
@@ -32,8 +33,11 @@ INSTALLED_ASSETS = Path("envs", "assets")
 LENGTH = 12
 """Hex digits of the revision kept."""
 
-RESULT_PACKAGES = ("mujoco", "mink", "numpy", "scipy")
-"""Distributions whose versions decide the results (recorded beside the code revision)."""
+RESULT_PACKAGES = ("mujoco", "mink", "daqp", "numpy", "scipy", "numba", "llvmlite")
+"""Distributions whose versions decide the results (recorded beside the code revision): the
+simulator, the IK and its QP solver (called directly by ``envs.sim.arm_ik`` and
+``envs.sim.reach``), the numerics, and the compiler of the DTW and EM kernels (numba on
+llvmlite: another LLVM may round a compiled loop otherwise)."""
 
 
 def _files(folder: Path) -> list[Path]:

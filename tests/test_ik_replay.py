@@ -103,3 +103,25 @@ def test_records_are_bounded() -> None:
     assert ik_replay.replay_for(bytes([0])) is None
     assert ik_replay.replay_for(bytes([ik_replay.MAX_RECORDS + 4])) is rec
     ik_replay.clear()
+
+
+def test_a_check_under_other_controller_settings_is_not_replayed(
+    scene, monkeypatch: pytest.MonkeyPatch
+) -> None:  # type: ignore[no-untyped-def]
+    """The record is keyed by every input of the IK: a trial whose IK differs (here its
+    velocity limits) solves every tick itself and ends as it does alone."""
+    env, situation, plan = scene
+    slower = dataclasses.replace(
+        NO_RETREAT, control=dataclasses.replace(NO_RETREAT.control, velocity_scale=0.5)
+    )
+    ik_replay.clear()
+    solved = _counting_steps(monkeypatch)
+    alone = _outcome(env, situation, plan, slower)
+    alone_solves = solved[0]
+    env.reset()
+    check_plan(env, plan, trial=NO_RETREAT)
+    assert len(ik_replay._RECORDS) == 1
+    solved[0] = 0
+    assert _outcome(env, situation, plan, slower) == alone
+    assert solved[0] == alone_solves
+    ik_replay.clear()

@@ -80,11 +80,14 @@ def test_protocol_trials_and_paper_config_carry_the_revision() -> None:
 def test_another_mujoco_or_mink_version_makes_a_new_revision(
     tree: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A row made under another simulator or IK version, or another BLAS kernel or SIMD level,
-    is stale: the revision changes."""
+    """A row made under another simulator, IK, QP solver or kernel compiler version, or another
+    BLAS kernel or SIMD level, is stale: the revision changes."""
     first = hash_now()
     real = revision.dependency_versions.__wrapped__()  # type: ignore[attr-defined]
-    assert set(real) == {"mujoco", "mink", "numpy", "scipy", "blas_kernel", "simd"}
+    assert set(real) == {
+        *("mujoco", "mink", "daqp", "numpy", "scipy", "numba", "llvmlite"),
+        *("blas_kernel", "simd"),
+    }
     assert all(v != "not installed" for v in real.values())
     for name in real:
         other = {**real, name: real[name] + ".post1"}

@@ -84,3 +84,25 @@ def test_a_covariance_that_is_not_positive_definite_raises() -> None:
     Xt = np.zeros((1, 2, 5))
     status = _em_iterations(Xt, np.ones((1, 5)), 0.0, 10, 1e-4)[4]
     assert status == tpgmm_em._NOT_POSITIVE_DEFINITE
+
+
+def test_no_iterations_and_a_long_history(demos: list[Demonstration]) -> None:
+    """``max_iter=0`` is the initialisation's model; a run longer than the first history buffer
+    grows it (``tol=-inf``: every iteration runs), and neither differs from the array form."""
+    for max_iter in (0, 600):
+        _, means, _, diagnostics = fit_em(demos[:3], 4, 1e-6, "kbins", 0, max_iter, -np.inf)
+        _, ref_means, _, ref_history = fit_em_reference(
+            demos[:3], 4, 1e-6, "kbins", 0, max_iter, -np.inf
+        )
+        assert diagnostics.n_iter == max_iter == len(ref_history) - 1
+        np.testing.assert_allclose(diagnostics.loglik_history, ref_history, rtol=1e-9)
+        np.testing.assert_allclose(means, ref_means, rtol=1e-8, atol=1e-10)
+
+
+def test_a_point_no_component_explains_gets_nan_responsibilities() -> None:
+    log_lik = np.array([[-np.inf, 0.0], [-np.inf, 1.0]])
+    resp = np.empty_like(log_lik)
+    evidence = tpgmm_em._log_evidence(log_lik, resp)
+    assert evidence == -np.inf
+    assert np.all(np.isnan(resp[:, 0]))
+    np.testing.assert_allclose(resp[:, 1], [1 / (1 + np.e), np.e / (1 + np.e)])

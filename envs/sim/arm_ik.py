@@ -8,6 +8,7 @@ per-call machinery (``envs.sim.mink_native`` for the frame task's kernels).
 
 from __future__ import annotations
 
+import copy
 import ctypes
 import functools
 import math
@@ -357,9 +358,9 @@ def _load_robot_model(path: Path) -> mujoco.MjModel:
     """The robot model with its finger joints removed (welded): an arm-only IK problem.
 
     Compiled once per file and process (every trial and plan check builds an ``ArmIK``; the
-    compilation cost more than a check's setup): the IK only reads it, each ``ArmIK`` has its
-    own data."""
-    return _compiled_robot_model(str(Path(path).resolve()))
+    compilation cost more than a check's setup); each ``ArmIK`` gets its own copy (0.3 ms), so
+    an edit of one ``ArmIK.model`` changes no other IK and no later trial."""
+    return copy.copy(_compiled_robot_model(str(Path(path).resolve())))
 
 
 @functools.cache

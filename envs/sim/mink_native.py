@@ -29,4 +29,4 @@ KERNELS = (
     "se3_jlog",
     "se3_inverse_multiply",
 )
-"""The kernels of ``LIE`` that ``envs.sim.arm_ik`` calls."""
+"""The kernels of ``LIE`` that ``envs.sim.arm_ik`` and ``envs.sim.reach`` call."""

@@ -239,8 +239,10 @@ class TPGMM:
 
         Raises:
             InvalidDemonstrationError: a demo is not a Demonstration or has the wrong frames.
-            FitError: no demos, more components than points in the longest demo, or
-                ``"auto"`` with fewer than 2 demos.
+            FitError: no demos, more components than points in the longest demo,
+                ``"auto"`` with fewer than 2 demos, or a covariance that is not positive
+                definite (degenerate demos at a tiny ``reg``; under ``"auto"`` that candidate
+                scores ``inf`` and is not chosen).
 
         Warns:
             SingleDemoWarning: ``demos`` holds one demonstration (allowed: a leave-one-out fold

@@ -80,7 +80,7 @@ def initial_responsibilities(
 # keeps the array form as the reference the loops are tested against).
 
 
-@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def _m_step(
     Xt: NDArray[np.float64],
     resp: NDArray[np.float64],
@@ -133,7 +133,7 @@ def _m_step(
     return dead
 
 
-@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def _log_likelihoods(
     Xt: NDArray[np.float64],
     priors: NDArray[np.float64],
@@ -201,7 +201,7 @@ def _log_likelihoods(
     return True
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _log_evidence(log_lik: NDArray[np.float64], resp: NDArray[np.float64]) -> float:
     """Each point's responsibilities ``resp`` (K, N) from ``log_lik`` (K, N), and the sum of
     the points' log-evidences ``log sum_k exp(log_lik)``; a point whose entries are all -inf
@@ -236,7 +236,7 @@ _NOT_POSITIVE_DEFINITE = -2
 """Status of :func:`_em_iterations`: a covariance was not positive definite."""
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _em_iterations(
     Xt: NDArray[np.float64],
     resp: NDArray[np.float64],
@@ -258,7 +258,7 @@ def _em_iterations(
     priors = np.zeros(K)
     means = np.zeros((K, F, D))
     covs = np.zeros((K, F, D, D))
-    history = np.empty(max_iter + 1)
+    history = np.empty(min(max_iter, 255) + 1)  # grown as needed: max_iter may be huge
     log_lik = np.empty((K, N))
     if _m_step(Xt, resp, reg, priors, means, covs) > 0:
         return priors, means, covs, history[:0], _EMPTY_COMPONENT, False
@@ -272,6 +272,10 @@ def _em_iterations(
         n_iter += 1
         if not _log_likelihoods(Xt, priors, means, covs, reg, log_lik):
             return priors, means, covs, history[:n_iter], _NOT_POSITIVE_DEFINITE, False
+        if n_iter == len(history):
+            longer = np.empty(2 * len(history))
+            longer[:n_iter] = history
+            history = longer
         history[n_iter] = _log_evidence(log_lik, resp)
         if history[n_iter] - history[n_iter - 1] < tol * N:
             converged = True
@@ -310,9 +314,10 @@ def fit_em(
         Xt, resp, float(reg), int(max_iter), float(tol)
     )
     if status == _EMPTY_COMPONENT:
+        empty = int(np.count_nonzero(~(priors > 1e-12)))  # _m_step: N_k > 1e-12 N
         raise FitError(
-            f"initialisation left {n_components - int(np.count_nonzero(priors))} of "
-            f"{n_components} components without data; use fewer components or init='kbins'."
+            f"initialisation left {empty} of {n_components} components without data; use "
+            "fewer components or init='kbins'."
         )
     if status == _NOT_POSITIVE_DEFINITE:
         raise FitError(
