@@ -239,10 +239,9 @@ class TPGMM:
 
         Raises:
             InvalidDemonstrationError: a demo is not a Demonstration or has the wrong frames.
-            FitError: no demos, more components than points in the longest demo,
-                ``"auto"`` with fewer than 2 demos, or a covariance that is not positive
-                definite (degenerate demos at a tiny ``reg``; under ``"auto"`` that candidate
-                scores ``inf`` and is not chosen).
+            FitError: no demos, more components than points in the longest demo, ``"auto"``
+                with fewer than 2 demos, or a covariance not positive definite (under ``"auto"``
+                such a candidate scores ``inf``).
 
         Warns:
             SingleDemoWarning: ``demos`` holds one demonstration (allowed: a leave-one-out fold
