@@ -79,6 +79,25 @@ def scripted_plan(
     return envs.Plan(np.array(P), np.array(Q), np.array(G))
 
 
+def expert_plan_in(env: Any, grasp_rotation: float, config: Any = None, seed: int = 0) -> Any:
+    """The scripted expert's plan (``envs.expert.planner.ExpertPlan``) in ``env``'s situation at
+    ``grasp_rotation`` (one of ``config.grasp_rotations``; default config the task's)."""
+    from envs.expert.planner import exit_depth, expert_config, plan_expert
+
+    config = expert_config(env.task.name) if config is None else config
+    frames = list(env.frames)
+    return plan_expert(
+        env.tcp_pose(),
+        env.grasp_pose(),
+        frames[0],
+        frames[1],
+        exit_depth(env),
+        config,
+        np.random.default_rng(seed),
+        grasp_rotation,
+    )
+
+
 def find_scripted_plan(task: str, situation: Any, max_trials: int = 4) -> envs.Plan:
     """A scripted plan for ``situation`` that succeeds, searched over ``CARRY_HANDLES`` x
     ``GRASP_ROTATIONS``: candidates that the trial's IK can follow (``check_ik``) are run, at

@@ -6,9 +6,10 @@ import dataclasses
 
 import numpy as np
 import pytest
+from scripted_plans import expert_plan_in
 
 import envs
-from envs.expert.planner import exit_depth, expert_config, plan_expert
+from envs.expert.planner import expert_config
 from envs.sim import ik_replay
 from envs.sim.arm_ik import ArmIK
 from envs.sim.plan import Plan
@@ -23,18 +24,7 @@ def scene():  # type: ignore[no-untyped-def]
     """random20[0] of the flower and the expert's plan at its first grasp rotation."""
     situation = envs.situation_set(TASK, "random20")[0]
     env = envs.make(TASK, situation)
-    frames = list(env.frames)
-    config = expert_config(TASK)
-    expert = plan_expert(
-        env.tcp_pose(),
-        env.grasp_pose(),
-        frames[0],
-        frames[1],
-        exit_depth(env),
-        config,
-        np.random.default_rng(0),
-        config.grasp_rotations[0],
-    )
+    expert = expert_plan_in(env, expert_config(TASK).grasp_rotations[0])
     return env, situation, expert.plan
 
 

@@ -5,10 +5,11 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from scripted_plans import expert_plan_in
 
 import envs
 from envs.expert.check import check_plan as check_expert_plan
-from envs.expert.planner import exit_depth, expert_config, plan_expert
+from envs.expert.planner import expert_config
 from envs.sim.plan import Plan
 from envs.sim.plan_check import (
     CLEARANCE_MARGIN,
@@ -34,16 +35,7 @@ def scene():  # type: ignore[no-untyped-def]
     frames = list(env.frames)
     config = expert_config(TASK)
     for rotation in config.grasp_rotations:
-        expert = plan_expert(
-            env.tcp_pose(),
-            env.grasp_pose(),
-            frames[0],
-            frames[1],
-            exit_depth(env),
-            config,
-            np.random.default_rng(0),
-            rotation,
-        )
+        expert = expert_plan_in(env, rotation, config)
         env.reset()
         if check_expert_plan(env, expert, config.ik_tolerance).ok:
             return env, expert, frames

@@ -28,7 +28,7 @@ from envs.sim.episode import Episode
 from envs.sim.ik_replay import IKRecorder, ik_key
 from envs.sim.plan import Plan, min_jerk
 from envs.sim.reach_monitor import ReachMonitor
-from envs.sim.trial import TrialConfig, schedule_plan, trial_control
+from envs.sim.trial import TrialConfig, pose_changes, schedule_plan, trial_control
 from fwmg.frames import Frame
 from fwmg.quaternion import wxyz_from_matrices
 
@@ -177,7 +177,7 @@ def check_plan(
     t_close, t_open = (math.inf, math.inf) if grasp is None else grasp[1]
     worst = 0.0
     monitor = None if ik_tolerance is not None else ReachMonitor(episode.control)
-    changed = _changed(P, Q).tolist()
+    changed = pose_changes(P, Q).tolist()
     carried = _Carried(model, data, tcp_site, object_in_tcp)
     n = len(t)
     # The plan's ticks, kept for the trial that follows this plan (``envs.sim.ik_replay``).
@@ -267,14 +267,6 @@ class _Carried:
             k: np.concatenate([p, quat])
             for (k, _), p, quat in zip(points, positions, quats, strict=True)
         }
-
-
-def _changed(P: NDArray[np.float64], Q: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """(N,) whether each pose differs from the one before (the first always does): what
-    ``ArmIK.step`` finds by comparing, given to it instead."""
-    changed = np.ones(len(P), dtype=bool)
-    changed[1:] = np.any(P[1:] != P[:-1], axis=1) | np.any(Q[1:] != Q[:-1], axis=1)
-    return changed
 
 
 def clearance_model(env: TaskEnv) -> tuple[mujoco.MjModel, mujoco.MjData]:

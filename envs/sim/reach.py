@@ -72,11 +72,12 @@ class ReachIK:
         # velocity() builds the limit's rows [P; -P] itself: no ball joints may add others.
         P = self.limit.projection_matrix
         G = self.limit.compute_qp_inequalities(self.configuration, dt).G
-        if P is None or G is None or not np.array_equal(G, np.vstack([P, -P])):
+        rows = None if P is None else np.vstack([P, -P])
+        if rows is None or G is None or not np.array_equal(G, rows):
             raise ValueError("ReachIK's joint limits must be boxes on hinge or slide joints.")
-        self._limit_rows = np.vstack([P, -P])
-        self._limit_lower = np.full(2 * len(P), -1e30)
-        self._limit_sense = np.zeros(2 * len(P), dtype=ctypes.c_int)
+        self._limit_rows = rows
+        self._limit_lower = np.full(len(rows), -1e30)
+        self._limit_sense = np.zeros(len(rows), dtype=ctypes.c_int)
         self._tcp = self.model.site("tcp").id
         nv = self.model.nv
         # The QP's buffers: W and e stack the frame task's 6 rows on the posture task's nv.
@@ -84,7 +85,7 @@ class ReachIK:
         self._e = np.empty(6 + nv)
         self._W[6:] = self.posture_task.cost[:, None] * np.eye(nv)  # constant: J = I
         self._jac = np.empty((6, nv))
-        self._h = np.empty(2 * len(P))
+        self._h = np.empty(len(rows))
         self.max_iterations = max_iterations
         self.dt = dt
         self.joint_range = self.model.jnt_range[:7].copy()

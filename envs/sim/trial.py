@@ -153,11 +153,20 @@ def schedule_plan(timed: TimedPlan, dt: float, config: TrialConfig) -> Schedule:
     target_pos = np.concatenate([P, P_ret, np.repeat(P_end, n_settle, axis=0)])
     target_quat = np.concatenate([Q, np.repeat(Q[-1:], n_ret + n_settle, axis=0)])
     gripper = np.concatenate([G, np.full(n_ret + n_settle, G[-1])])
-    changed = np.ones(len(gripper), dtype=bool)
+    changed = pose_changes(target_pos, target_quat)
+    return Schedule(target_pos, target_quat, gripper, changed, n_plan, dt)
+
+
+def pose_changes(
+    target_pos: NDArray[np.float64], target_quat: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """(N,) whether each pose differs from the one before (the first always does): what
+    ``ArmIK.step`` would find by comparing, given to it instead."""
+    changed = np.ones(len(target_pos), dtype=bool)
     changed[1:] = np.any(target_pos[1:] != target_pos[:-1], axis=1) | np.any(
         target_quat[1:] != target_quat[:-1], axis=1
     )
-    return Schedule(target_pos, target_quat, gripper, changed, n_plan, dt)
+    return changed
 
 
 def trial_control(config: TrialConfig, task_config: AnyTaskConfig) -> ControlConfig:
