@@ -3,7 +3,8 @@
 each example, one row each).
 
 The trials are re-run from their specs (deterministic) with rendering on, at a low resolution
-so that this stays a small part of the run.
+so that this stays a small part of the run. A rerun keeps every video rendered from the same
+inputs (the record beside it, :mod:`experiments.video_record`) and renders only the others.
 """
 
 from __future__ import annotations
@@ -12,13 +13,14 @@ import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, Future
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any
 
 from experiments.protocol import SimPipeline, choose_spec_plan
 from experiments.results import Row, trial_key
 from experiments.runner import TrialSpec, fit_model
 from experiments.situations import situation_from_dict
 from experiments.trial_pipeline import spec_replanner, spec_trial_config
+from experiments.video_record import RenderedTrial, forget, reusable, video_identity, write_record
 
 VIDEO_WIDTH = 320
 VIDEO_HEIGHT = 240
@@ -27,15 +29,6 @@ VIDEO_FPS = 10
 
 N_SHEET_FRAMES = 4
 """Frames of each example on a contact sheet: the start, two during the plan, the end."""
-
-
-class RenderedTrial(NamedTuple):
-    """What :func:`render_spec` wrote and how the trial ended."""
-
-    video: str
-    key_frames: list[str]
-    success: bool
-    reason: str | None
 
 
 def render_spec(
@@ -169,19 +162,29 @@ def render_examples(
         path = out / "videos" / video_name(spec, label)
         path.parent.mkdir(parents=True, exist_ok=True)
         jobs.append((spec, label, path, None))
-    futures: list[tuple[Future[RenderedTrial] | None, TrialSpec, str, Path, Row | None]]
-    if executor is None:
-        futures = [(None, spec, kind, path, shown) for spec, kind, path, shown in jobs]
-    else:
-        futures = [
-            (executor.submit(render_spec, spec, str(path), row=shown), spec, kind, path, shown)
-            for spec, kind, path, shown in jobs
-        ]
+    # A video rendered before from the same inputs is kept (experiments.video_record); the
+    # others are rendered, in the pool when there is one.
+    Job = RenderedTrial | Future[RenderedTrial] | None
+    pending: list[tuple[TrialSpec, str, Path, Row | None, dict[str, Any], Job]] = []
+    for spec, kind, path, shown in jobs:
+        identity = video_identity(spec, kind, shown)
+        job: Job = reusable(path, identity)
+        if job is None:
+            forget(path)
+            if executor is not None:
+                job = executor.submit(render_spec, spec, str(path), row=shown)
+        pending.append((spec, kind, path, shown, identity, job))
     done: list[Path] = []
     sheets: dict[str, list[tuple[str, list[str]]]] = {}
-    for fut, spec, kind, path, shown in futures:
+    for spec, kind, path, shown, identity, job in pending:
         try:
-            rendered = fut.result() if fut is not None else render_spec(spec, str(path), row=shown)
+            if isinstance(job, RenderedTrial):
+                rendered = job
+            else:
+                rendered = (
+                    job.result() if job is not None else render_spec(spec, str(path), row=shown)
+                )
+                write_record(path, identity, rendered)
         except Exception as exc:
             print(f"video {path.name} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
             continue
