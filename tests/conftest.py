@@ -3,14 +3,18 @@
 The expert's training demos of a task are recorded once per test session, into the session's
 temporary folder, shared by the xdist workers (:mod:`shared_cache`); each module then gets its
 own copy, so no test can change what another reads and every fitted model still comes from its
-module's own files, as when each module recorded them itself.
+module's own files, as when each module recorded them itself. The same holds for the scripted
+plan of a training situation and its trial, which the trial, episode, Gymnasium, dm_env and
+dataset tests all start from: searched and run once per session, each caller unpickles its own.
 """
 
 from __future__ import annotations
 
+import pickle
 import shutil
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 from shared_cache import session_cache
@@ -35,6 +39,39 @@ def recorded_train_demos(tmp_path_factory: pytest.TempPathFactory) -> TrainDemos
         return session_cache(tmp_path_factory, f"train-demos-{task}-seed0", _record_train, task)
 
     return recorded
+
+
+ScriptedRun = Callable[..., tuple[Any, Any]]
+"""Takes a task name and a training-situation index (default 0), gives (plan, outcome):
+``scripted_plans.find_scripted_plan`` in that situation and ``envs.run_trial`` of the plan."""
+
+_SCRIPTED_RUN_FILE = "plan_and_outcome.pkl"
+
+
+def _scripted_run(task: str, index: int, folder: Path) -> None:
+    from scripted_plans import find_scripted_plan
+
+    import envs
+
+    situation = envs.situation_set(task, "train")[index]
+    plan = find_scripted_plan(task, situation)
+    outcome = envs.run_trial(task, situation, plan)
+    (folder / _SCRIPTED_RUN_FILE).write_bytes(pickle.dumps((plan, outcome)))
+
+
+@pytest.fixture(scope="session")
+def scripted_run(tmp_path_factory: pytest.TempPathFactory) -> ScriptedRun:
+    """``run(task, index=0)``: the scripted plan of ``task``'s training situation ``index``
+    and its trial's outcome, computed once per session; every call returns new objects."""
+
+    def run(task: str, index: int = 0) -> tuple[Any, Any]:
+        folder = session_cache(
+            tmp_path_factory, f"scripted-run-{task}-train{index}", _scripted_run, task, index
+        )
+        plan, outcome = pickle.loads((folder / _SCRIPTED_RUN_FILE).read_bytes())
+        return plan, outcome
+
+    return run
 
 
 @pytest.fixture(scope="module")

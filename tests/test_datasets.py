@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import gymnasium
 import numpy as np
 import pytest
 
 h5py = pytest.importorskip("h5py", reason="robomimic HDF5 needs the 'datasets' extra (h5py)")
-from scripted_plans import find_scripted_plan  # noqa: E402
 
 import envs  # noqa: E402
 from experiments.datasets import RobomimicWriter, demo_episode, env_args, replay_plan, step_dt_of  # noqa: E402
@@ -18,12 +18,17 @@ from experiments.errors import UsageError  # noqa: E402
 from fwmg.demo_file import DemoRecord  # noqa: E402
 from fwmg.frames import Frame  # noqa: E402
 
+if TYPE_CHECKING:
+    from conftest import ScriptedRun
+
 
 @pytest.mark.slow
-def test_replayed_plan_writes_the_robomimic_layout(tmp_path: Path) -> None:
+def test_replayed_plan_writes_the_robomimic_layout(
+    tmp_path: Path, scripted_run: ScriptedRun
+) -> None:
     task = "roller_on_holder"
     situation = envs.situation_set(task, "train")[0]
-    plan = find_scripted_plan(task, situation)
+    plan, _ = scripted_run(task)
     env = gymnasium.make(envs.gym_id(task), obs_cameras=("front",), image_size=(16, 16)).unwrapped
     episode, info = replay_plan(env, plan, situation)
     assert episode.success and info["reason"] is None

@@ -6,7 +6,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from collections.abc import Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pytest
@@ -16,10 +16,13 @@ pytest.importorskip("tree", reason="dm_env.test_utils needs dm-tree")
 from absl.testing import absltest  # noqa: E402  (after the skip: absl comes with dm-env)
 from dm_env import test_utils  # noqa: E402
 from plan_replay import replay_dm  # noqa: E402
-from scripted_plans import find_scripted_plan, scripted_plan  # noqa: E402
+from scripted_plans import scripted_plan  # noqa: E402
 
 import envs  # noqa: E402
 from envs.errors import EnvsError  # noqa: E402
+
+if TYPE_CHECKING:
+    from conftest import ScriptedRun
 
 FAR = np.array([1.2, 1.0, 1.5, 1.0, 0.0, 0.0, 0.0, 0.0])
 """A pose action out of the right arm's reach: the IK fails within a few steps (a LAST step)."""
@@ -170,10 +173,12 @@ def test_the_dm_control_viewer_runtime_drives_the_env() -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task", envs.task_names())
-def test_scripted_plan_replayed_through_step_succeeds_as_in_run_trial(task: str) -> None:
+def test_scripted_plan_replayed_through_step_succeeds_as_in_run_trial(
+    task: str, scripted_run: ScriptedRun
+) -> None:
     situation = envs.situation_set(task, "train")[0]
-    plan = find_scripted_plan(task, situation)
-    assert envs.run_trial(task, situation, plan).success
+    plan, outcome = scripted_run(task)
+    assert outcome.success
     total, time_step, info = replay_dm(task, situation, plan)
     assert info["success"] and info["reason"] is None
     assert total == 1.0 and time_step.reward == 1.0 and time_step.discount == 0.0

@@ -2,21 +2,24 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pytest
-from scripted_plans import find_scripted_plan
 
 import envs
 from envs.sim.episode import Episode
 from envs.sim.trial import TrialConfig, schedule_plan, trial_control
 
+if TYPE_CHECKING:
+    from conftest import ScriptedRun
+
 
 @pytest.mark.slow
-def test_episode_driven_by_the_schedule_reproduces_run_trial() -> None:
+def test_episode_driven_by_the_schedule_reproduces_run_trial(scripted_run: ScriptedRun) -> None:
     task = "flower_in_vase"
     situation = envs.situation_set(task, "train")[0]
-    plan = find_scripted_plan(task, situation)
-    outcome = envs.run_trial(task, situation, plan)
+    plan, outcome = scripted_run(task)
     config = TrialConfig()
     env = envs.make(task, situation)
     control = trial_control(config, env.config)

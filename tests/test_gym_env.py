@@ -7,16 +7,19 @@ import subprocess
 import sys
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import gymnasium
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 from plan_replay import replay_gym
-from scripted_plans import find_scripted_plan
 
 import envs
 from envs.errors import EnvsError
+
+if TYPE_CHECKING:
+    from conftest import ScriptedRun
 
 
 @pytest.mark.parametrize("env_id", envs.GYM_IDS)
@@ -149,9 +152,11 @@ def test_unreachable_target_fails_with_a_trial_reason() -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task", envs.task_names())
-def test_scripted_plan_replayed_through_step_succeeds_as_in_run_trial(task: str) -> None:
+def test_scripted_plan_replayed_through_step_succeeds_as_in_run_trial(
+    task: str, scripted_run: ScriptedRun
+) -> None:
     situation = envs.situation_set(task, "train")[0]
-    plan = find_scripted_plan(task, situation)
-    assert envs.run_trial(task, situation, plan).success
+    plan, outcome = scripted_run(task)
+    assert outcome.success
     total, terminated, info = replay_gym(task, situation, plan)
     assert terminated and info["success"] and info["reason"] is None and total == 1.0

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
-from scripted_plans import find_scripted_plan
 
 import envs
 from envs.registry import get_task
@@ -15,24 +15,17 @@ from fwmg.demo_file import DemoRecord
 from fwmg.frames import Frame
 from fwmg.trajectory import Trajectory
 
-_OUTCOMES: dict[tuple[str, int], tuple[envs.Plan, envs.TrialOutcome]] = {}
-
-
-def _scripted(task: str, index: int) -> tuple[envs.Plan, envs.TrialOutcome]:
-    """Scripted plan and outcome in train situation ``index`` of ``task`` (cached)."""
-    key = (task, index)
-    if key not in _OUTCOMES:
-        situation = envs.situation_set(task, "train")[index]
-        plan = find_scripted_plan(task, situation)
-        _OUTCOMES[key] = plan, envs.run_trial(task, situation, plan)
-    return _OUTCOMES[key]
+if TYPE_CHECKING:
+    from conftest import ScriptedRun
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task", envs.task_names())
 @pytest.mark.parametrize("index", [0, 1])
-def test_scripted_plan_succeeds_in_train_situations(task: str, index: int) -> None:
-    _, outcome = _scripted(task, index)
+def test_scripted_plan_succeeds_in_train_situations(
+    task: str, index: int, scripted_run: ScriptedRun
+) -> None:
+    _, outcome = scripted_run(task, index)
     assert outcome.success, (outcome.reason, outcome.detail)
     assert outcome.reason is None and outcome.contact is None
     events = outcome.events
@@ -48,18 +41,18 @@ def test_scripted_plan_succeeds_in_train_situations(task: str, index: int) -> No
 
 
 @pytest.mark.slow
-def test_same_plan_same_situation_same_outcome() -> None:
+def test_same_plan_same_situation_same_outcome(scripted_run: ScriptedRun) -> None:
     task = "flower_in_vase"
-    plan, first = _scripted(task, 0)
+    plan, first = scripted_run(task, 0)
     again = envs.run_trial(task, envs.situation_set(task, "train")[0], plan)
     assert first.same_result(again)
     assert np.array_equal(first.log.q, again.log.q)
 
 
 @pytest.mark.slow
-def test_outcome_is_json_safe_and_makes_a_demo_record() -> None:
+def test_outcome_is_json_safe_and_makes_a_demo_record(scripted_run: ScriptedRun) -> None:
     task = "flower_in_vase"
-    _, outcome = _scripted(task, 0)
+    _, outcome = scripted_run(task, 0)
     text = json.dumps(outcome.to_dict(), allow_nan=False)
     back = json.loads(text)
     assert back["success"] is True and back["reason"] is None
