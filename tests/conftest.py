@@ -5,7 +5,9 @@ temporary folder, shared by the xdist workers (:mod:`shared_cache`); each module
 own copy, so no test can change what another reads and every fitted model still comes from its
 module's own files, as when each module recorded them itself. The same holds for the scripted
 plan of a training situation and its trial, which the trial, episode, Gymnasium, dm_env and
-dataset tests all start from: searched and run once per session, each caller unpickles its own.
+dataset tests all start from, and for the expert's runs in the ``random20`` situations (the
+expert's 95 % test and the cup's turned-bowl test share one): computed once per session, each
+caller unpickles its own.
 """
 
 from __future__ import annotations
@@ -70,6 +72,38 @@ def scripted_run(tmp_path_factory: pytest.TempPathFactory) -> ScriptedRun:
         )
         plan, outcome = pickle.loads((folder / _SCRIPTED_RUN_FILE).read_bytes())
         return plan, outcome
+
+    return run
+
+
+ExpertRandom20 = Callable[[str, int], Any]
+"""Takes a task name and a ``random20`` index ``i``, gives the ``envs.expert.run.ExpertRun``
+of ``run_expert(task, situation i, np.random.default_rng([0, i]))``."""
+
+_EXPERT_RUN_FILE = "expert_run.pkl"
+
+
+def _expert_random20(task: str, index: int, folder: Path) -> None:
+    import numpy as np
+
+    import envs
+    from envs.expert.run import run_expert
+
+    situation = envs.situation_set(task, "random20")[index]
+    run = run_expert(task, situation, np.random.default_rng([0, index]))
+    (folder / _EXPERT_RUN_FILE).write_bytes(pickle.dumps(run))
+
+
+@pytest.fixture(scope="session")
+def expert_random20(tmp_path_factory: pytest.TempPathFactory) -> ExpertRandom20:
+    """``run(task, i)``: the expert's run in ``random20`` situation ``i`` with the generator
+    seeded ``[0, i]``, computed once per session; every call returns a new object."""
+
+    def run(task: str, index: int) -> Any:
+        folder = session_cache(
+            tmp_path_factory, f"expert-{task}-random20-{index}", _expert_random20, task, index
+        )
+        return pickle.loads((folder / _EXPERT_RUN_FILE).read_bytes())
 
     return run
 

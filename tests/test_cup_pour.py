@@ -7,6 +7,7 @@ from __future__ import annotations
 import hashlib
 import math
 from types import SimpleNamespace
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -23,6 +24,9 @@ from envs.sim.success import ContactHistory, offending_contact
 from envs.tasks import cup_pour as module
 from envs.tasks.pouring import balls_in_a_cone, flared_lining
 from fwmg import Frame
+
+if TYPE_CHECKING:
+    from conftest import ExpertRandom20
 
 TASK = module.NAME
 
@@ -292,7 +296,7 @@ def test_pour_turns_are_the_bowls_symmetries() -> None:
 
 @pytest.mark.slow
 def test_where_no_side_pours_the_first_way_the_expert_pours_in_the_turned_bowl_frame(
-    monkeypatch: pytest.MonkeyPatch,
+    monkeypatch: pytest.MonkeyPatch, expert_random20: ExpertRandom20
 ) -> None:
     """In random20 situation 8 no grasp side, pour side or speed pours towards the bowl's -y
     (the IK cannot follow any: ``ik_failed`` at the tilt); the bowl looks the same turned by
@@ -306,7 +310,7 @@ def test_where_no_side_pours_the_first_way_the_expert_pours_in_the_turned_bowl_f
         first_way = run_expert(TASK, situation, np.random.default_rng([0, 8]))
     assert not first_way.feasible and first_way.outcome.reason == "ik_failed"
     assert first_way.checked == 64
-    run = run_expert(TASK, situation, np.random.default_rng([0, 8]))
+    run = expert_random20(TASK, 8)  # run_expert(TASK, situation, default_rng([0, 8]))
     assert run.feasible and run.outcome.success, run.outcome.detail
     assert run.checked > 64  # after every candidate of the first way
 

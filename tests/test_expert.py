@@ -3,6 +3,8 @@ success in simulation."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pytest
 
@@ -10,6 +12,9 @@ import envs
 from envs.expert.planner import ExpertConfig, align_rotation, plan_expert
 from envs.sim.plan import quaternion_angle
 from fwmg import Frame
+
+if TYPE_CHECKING:
+    from conftest import ExpertRandom20
 
 TOP_DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z pointing down
 
@@ -178,14 +183,14 @@ def test_demos_differ_and_are_what_the_robot_did(flower_runs) -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task", envs.task_names())
-def test_expert_succeeds_in_95_percent_of_random_situations(task: str) -> None:
+def test_expert_succeeds_in_95_percent_of_random_situations(
+    task: str, expert_random20: ExpertRandom20
+) -> None:
     import envs
-    from envs.expert.run import run_expert
 
-    situations = envs.situation_set(task, "random20")
     failures = []
-    for i, situation in enumerate(situations):
-        run = run_expert(task, situation, np.random.default_rng([0, i]))
+    for i in range(len(envs.situation_set(task, "random20"))):
+        run = expert_random20(task, i)  # run_expert(task, situation i, default_rng([0, i]))
         if not run.outcome.success:
             failures.append((i, run.outcome.reason, run.outcome.detail))
         else:
