@@ -13,6 +13,7 @@ arm and itself, except links joined directly by a joint (``assets/panda/panda.xm
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import mujoco
@@ -20,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from envs.package_data import PANDA_XML
+from envs.sim.textures import add_builtin_texture
 
 ARM_PREFIXES = ("right/", "left/")
 RIGHT_BASE_POS = np.array([0.0, 0.0, 0.0])
@@ -113,7 +115,8 @@ def _add_table(spec: mujoco.MjSpec, name: str, table: TableBox) -> None:
 
 
 def _add_environment(spec: mujoco.MjSpec) -> None:
-    spec.add_texture(
+    add_builtin_texture(  # the pixels made once per process (envs.sim.textures)
+        spec,
         name="skybox",
         type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
         builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
@@ -122,7 +125,8 @@ def _add_environment(spec: mujoco.MjSpec) -> None:
         width=512,
         height=3072,
     )
-    spec.add_texture(
+    add_builtin_texture(
+        spec,
         name="floor",
         type=mujoco.mjtTexture.mjTEXTURE_2D,
         builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
@@ -180,8 +184,16 @@ def build_scene_spec(physics_dt: float) -> mujoco.MjSpec:
         physics_dt: Simulation timestep, s.
 
     Returns:
-        A spec to which a task adds its containers and carried object, then compiles.
+        A spec to which a task adds its containers and carried object, then compiles: a copy
+        of the one composed once per process and timestep (:func:`_scene_spec`).
     """
+    return _scene_spec(float(physics_dt)).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _scene_spec(physics_dt: float) -> mujoco.MjSpec:
+    """:func:`build_scene_spec`'s spec, composed (the Panda read twice from its XML, attached,
+    the textures' pixels set) once per process and timestep; never handed out itself."""
     spec = mujoco.MjSpec()
     spec.modelname = "fwmg_bimanual"
     _configure_options(spec, physics_dt)

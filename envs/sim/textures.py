@@ -1,0 +1,66 @@
+"""MuJoCo's builtin textures, generated once per process and handed to each scene as pixels.
+
+The compiler generates a builtin texture (a gradient, a checker) texel by texel every time a
+spec is compiled. The scene's 512 x 3072 gradient skybox took about 18 of the 24 ms that a
+task scene's compile took (measured here). A scene is compiled for every trial and every
+checked situation, and none of these renders. :func:`add_builtin_texture`
+asks the compiler for the texture's pixels once per process, with the same parameters: it
+compiles a spec that holds only that texture. Every later spec gets those pixels as the
+texture's data. The compiled models are the same to the byte (``tests/test_scenes.py``
+compares every array of the model). Only the time spent making the pixels goes away.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import mujoco
+
+_PIXELS: dict[tuple[tuple[str, Any], ...], tuple[int, int, int, bytes]] = {}
+_LOCK = threading.Lock()
+
+
+def _key(params: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
+    """A hashable form of the texture's parameters (enums as ints, sequences as tuples)."""
+
+    def frozen(value: Any) -> Any:
+        if isinstance(value, (list, tuple)):
+            return tuple(float(v) for v in value)
+        return int(value) if isinstance(value, (int, mujoco.mjtTexture, mujoco.mjtBuiltin,
+                                                  mujoco.mjtMark)) else value  # fmt: skip
+
+    return tuple(sorted((name, frozen(value)) for name, value in params.items()))
+
+
+def builtin_pixels(**params: Any) -> tuple[int, int, int, bytes]:
+    """(width, height, channels, pixels) that MuJoCo's compiler makes for the builtin texture
+    ``spec.add_texture(**params)`` (``params`` without ``name``), made once per process."""
+    key = _key(params)
+    with _LOCK:
+        made = _PIXELS.get(key)
+    if made is None:
+        alone = mujoco.MjSpec()
+        alone.add_texture(name="texture", **params)
+        model = alone.compile()
+        made = (
+            int(model.tex_width[0]),
+            int(model.tex_height[0]),
+            int(model.tex_nchannel[0]),
+            bytes(model.tex_data),
+        )
+        with _LOCK:
+            _PIXELS[key] = made
+    return made
+
+
+def add_builtin_texture(spec: mujoco.MjSpec, name: str, **params: Any) -> mujoco.MjsTexture:
+    """``spec.add_texture(name=name, **params)`` for a builtin texture (``params`` holds its
+    ``type``, ``builtin`` and generator settings), given to the spec as the pixels
+    :func:`builtin_pixels` made: the same compiled texture, without generating it again."""
+    width, height, channels, pixels = builtin_pixels(**params)
+    texture = spec.add_texture(
+        name=name, type=params["type"], width=width, height=height, nchannel=channels
+    )
+    texture.data = pixels
+    return texture
