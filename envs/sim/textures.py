@@ -8,6 +8,10 @@ asks the compiler for the texture's pixels once per process, with the same param
 compiles a spec that holds only that texture. Every later spec gets those pixels as the
 texture's data. The compiled models are the same to the byte (``tests/test_scenes.py``
 compares every array of the model). Only the time spent making the pixels goes away.
+
+A spec that holds pixels cannot be written out as XML: ``MjSpec.to_xml`` refuses it with "no
+support for buffer textures". Nothing in fwmg writes a scene's XML. To keep a compiled scene,
+use ``mujoco.mj_saveModel`` (MJB).
 """
 
 from __future__ import annotations
