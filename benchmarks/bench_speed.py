@@ -16,6 +16,8 @@ about 3 minutes). Rows:
 - what ``make run``'s J_DTW studies spend most on, :data:`ANALYSIS_BASE`'s code against
   today's: TP-GMM's EM (one cross-validated tuning's worth of fits on 9 demos) and the
   reachability IK that situation sampling runs (the solves of 12 seeded goals).
+- the scene that every trial and situation check compiles (``envs.sim.scene``), composed and
+  compiled by :data:`ANALYSIS_BASE`'s code against today's, with every model array compared.
 """
 
 from __future__ import annotations
@@ -299,6 +301,35 @@ def bench_analysis_kernels() -> None:
     )
 
 
+def bench_scene_compile() -> None:
+    from envs.sim import scene
+
+    folder = Path(tempfile.mkdtemp(prefix="bench_speed_"))
+    try:
+        old_scene = old_module("envs/sim/scene.py", "old_scene", {}, folder, ANALYSIS_BASE)
+    except subprocess.CalledProcessError:
+        row("scene compile against its old code", "no git: no old code", "-", None)
+        return
+
+    def arrays(model: Any) -> list[bytes]:
+        names = sorted(n for n in dir(model) if not n.startswith("_"))
+        values = [getattr(model, n, None) for n in names]
+        return [v.tobytes() for v in values if isinstance(v, np.ndarray)]
+
+    def compiled(module: ModuleType) -> Any:
+        return module.build_scene_spec(0.002).compile()
+
+    same = arrays(compiled(old_scene)) == arrays(compiled(scene))
+    old, new = interleaved(lambda: compiled(old_scene), lambda: compiled(scene), 15)
+    row(
+        f"the scene (both arms, no task objects) composed and compiled, {ANALYSIS_BASE} / "
+        f"today (same model bytes: {same})",
+        f"{old / new:.2f}x faster ({old * 1e3:.1f} ms -> {new * 1e3:.1f} ms)",
+        "(every trial and situation check)",
+        None,
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=ROOT / "results", help="fwmg paper's --out")
@@ -312,6 +343,7 @@ def main() -> None:
     bench_camera()
     bench_dtw_and_fit(args.framogen)
     bench_analysis_kernels()
+    bench_scene_compile()
 
 
 if __name__ == "__main__":
