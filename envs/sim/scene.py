@@ -14,6 +14,7 @@ arm and itself, except links joined directly by a joint (``assets/panda/panda.xm
 from __future__ import annotations
 
 import functools
+import threading
 from dataclasses import dataclass
 
 import mujoco
@@ -187,7 +188,12 @@ def build_scene_spec(physics_dt: float) -> mujoco.MjSpec:
         A spec to which a task adds its containers and carried object, then compiles: a copy
         of the one composed once per process and timestep (:func:`_scene_spec`).
     """
-    return _scene_spec(float(physics_dt)).copy()
+    composed = _scene_spec(float(physics_dt))
+    with _COPY_LOCK:  # situations are sampled from concurrent threads: one copy at a time
+        return composed.copy()
+
+
+_COPY_LOCK = threading.Lock()
 
 
 @functools.lru_cache(maxsize=8)
