@@ -17,7 +17,7 @@ about 3 minutes). Rows:
   today's: TP-GMM's EM (one cross-validated tuning's worth of fits on 9 demos) and the
   reachability IK that situation sampling runs (the solves of 12 seeded goals).
 - the scene that every trial and situation check compiles (``envs.sim.scene``), composed and
-  compiled by :data:`ANALYSIS_BASE`'s code against today's, with every model array compared.
+  compiled by :data:`ANALYSIS_BASE`'s code against today's, the models' MJB bytes compared.
 """
 
 from __future__ import annotations
@@ -311,15 +311,17 @@ def bench_scene_compile() -> None:
         row("scene compile against its old code", "no git: no old code", "-", None)
         return
 
-    def arrays(model: Any) -> list[bytes]:
-        names = sorted(n for n in dir(model) if not n.startswith("_"))
-        values = [getattr(model, n, None) for n in names]
-        return [v.tobytes() for v in values if isinstance(v, np.ndarray)]
+    def mjb(model: Any) -> bytes:  # every array, the names, the option and visual structs
+        import mujoco
+
+        buffer = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
+        mujoco.mj_saveModel(model, None, buffer)
+        return buffer.tobytes()
 
     def compiled(module: ModuleType) -> Any:
         return module.build_scene_spec(0.002).compile()
 
-    same = arrays(compiled(old_scene)) == arrays(compiled(scene))
+    same = mjb(compiled(old_scene)) == mjb(compiled(scene))
     old, new = interleaved(lambda: compiled(old_scene), lambda: compiled(scene), 15)
     row(
         f"the scene (both arms, no task objects) composed and compiled, {ANALYSIS_BASE} / "

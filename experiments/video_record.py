@@ -6,15 +6,18 @@ video ``V.mp4`` gets ``V.json`` beside it, written atomically once the MP4 and i
 are written. It holds the identity of what the video shows and what the rendering returned:
 
 - the code revision (:func:`experiments.revision.code_revision`): the rendering code, its
-  defaults (size, frame rate, camera), the models and the dependency versions;
+  defaults (size, frame rate, camera), the models, the versions of the packages results
+  depend on and the machine's numerics. Not the video encoder or the GL backend: they change
+  a video's bytes, not the trial it shows;
 - the trial's key (:attr:`experiments.trial_spec.TrialSpec.key`), with the digest of the
   trial's inputs;
 - the example's kind (success, failure, or a label such as the moving-target one);
 - a digest of the row whose plan choice the video replays, without its timings.
 
 A video is reused only when its record names the same identity and every file it lists
-exists. Otherwise it is rendered again, and its record is removed before that, so an
-interrupted render never leaves a record beside files it did not finish.
+exists. Otherwise the video, its listed key frames and its record are removed, and it is
+rendered again. So an interrupted render never leaves a record beside files it did not
+finish, and a failed one leaves no video of other inputs for the summary to link.
 """
 
 from __future__ import annotations
@@ -94,5 +97,14 @@ def reusable(video: Path, identity: dict[str, Any]) -> RenderedTrial | None:
 
 
 def forget(video: Path) -> None:
-    """Remove the record beside ``video`` (before it is rendered again)."""
-    record_path(video).unlink(missing_ok=True)
+    """Before ``video`` is rendered again: remove it, the key frames its record lists and the
+    record, so that a render that then fails leaves nothing of other inputs to be linked."""
+    record = record_path(video)
+    try:
+        listed = json.loads(record.read_text()).get("key_frames", [])
+    except (OSError, ValueError, AttributeError):
+        listed = []
+    for name in listed if isinstance(listed, list) else []:
+        (video.parent / str(name)).unlink(missing_ok=True)
+    video.unlink(missing_ok=True)
+    record.unlink(missing_ok=True)

@@ -22,19 +22,12 @@ SKYBOX = {
 }
 
 
-def _arrays(model: mujoco.MjModel) -> dict[str, bytes]:
-    """Every array of ``model``, as bytes (with its shape and type)."""
-    out = {}
-    for name in dir(model):
-        if name.startswith("_"):
-            continue
-        try:
-            value = getattr(model, name)
-        except Exception:  # properties that need arguments or are not arrays
-            continue
-        if isinstance(value, np.ndarray):
-            out[name] = value.dtype.str.encode() + str(value.shape).encode() + value.tobytes()
-    return out
+def _mjb(model: mujoco.MjModel) -> bytes:
+    """``model`` as MuJoCo writes it to an MJB file: every array, the names, and the option,
+    visual and statistic structs."""
+    buffer = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buffer)
+    return buffer.tobytes()
 
 
 def test_a_texture_given_as_its_pixels_compiles_as_the_builtin_one() -> None:
@@ -43,7 +36,17 @@ def test_a_texture_given_as_its_pixels_compiles_as_the_builtin_one() -> None:
     add_builtin_texture(given, "sky", **SKYBOX)
     a, b = builtin.compile(), given.compile()
     assert a.ntex == b.ntex == 1 and a.tex_data.size == 64 * 384 * 3
-    assert _arrays(a) == _arrays(b)
+    assert _mjb(a) == _mjb(b)
+
+
+def test_the_textures_own_settings_are_kept() -> None:
+    settings = {**SKYBOX, "colorspace": mujoco.mjtColorSpace.mjCOLORSPACE_SRGB}
+    builtin, given = mujoco.MjSpec(), mujoco.MjSpec()
+    builtin.add_texture(name="sky", **settings)
+    add_builtin_texture(given, "sky", **settings)
+    a, b = builtin.compile(), given.compile()
+    assert a.tex_colorspace[0] == b.tex_colorspace[0] == mujoco.mjtColorSpace.mjCOLORSPACE_SRGB
+    assert _mjb(a) == _mjb(b)
 
 
 def test_the_pixels_are_made_once_per_parameters() -> None:
@@ -68,7 +71,8 @@ def test_task_scenes_compile_to_the_same_model_as_composed_from_scratch(
         lambda spec, name, **params: spec.add_texture(name=name, **params),
     )
     before = envs.make(task, situation)
-    assert _arrays(now.model) == _arrays(before.model)
+    assert _mjb(now.model) == _mjb(before.model)
+    assert now.model.vis.global_.offwidth == before.model.vis.global_.offwidth == 1280
     for _ in range(100):
         mujoco.mj_step(now.model, now.data)
         mujoco.mj_step(before.model, before.data)

@@ -130,5 +130,7 @@ def test_a_render_that_fails_leaves_no_record_and_is_tried_again(
 
     monkeypatch.setattr(videos, "render_spec", broken)
     assert [f for f in videos.render_examples(tmp_path, changed, specs) if f.suffix == ".mp4"] == []
-    # The old records are gone: the old videos are not taken for the new inputs' ones.
-    assert not any(record_path(f).exists() for f in files if f.suffix == ".mp4")
+    # The old videos, their key frames and records are gone: nothing of the old inputs is
+    # taken for the new ones, nor linked from the summary.
+    assert not any(f.exists() or record_path(f).exists() for f in files if f.suffix == ".mp4")
+    assert list((tmp_path / "videos").glob("*.png")) == []

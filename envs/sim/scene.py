@@ -14,6 +14,7 @@ arm and itself, except links joined directly by a joint (``assets/panda/panda.xm
 from __future__ import annotations
 
 import functools
+import os
 import threading
 from dataclasses import dataclass
 
@@ -194,6 +195,15 @@ def build_scene_spec(physics_dt: float) -> mujoco.MjSpec:
 
 
 _COPY_LOCK = threading.Lock()
+
+
+def _new_copy_lock_in_child() -> None:
+    """A process forked while another thread held :data:`_COPY_LOCK` gets a free one."""
+    global _COPY_LOCK
+    _COPY_LOCK = threading.Lock()
+
+
+os.register_at_fork(after_in_child=_new_copy_lock_in_child)
 
 
 @functools.lru_cache(maxsize=8)

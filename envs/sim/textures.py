@@ -6,8 +6,9 @@ task scene's compile took (measured here). A scene is compiled for every trial a
 checked situation, and none of these renders. :func:`add_builtin_texture`
 asks the compiler for the texture's pixels once per process, with the same parameters: it
 compiles a spec that holds only that texture. Every later spec gets those pixels as the
-texture's data. The compiled models are the same to the byte (``tests/test_scenes.py``
-compares every array of the model). Only the time spent making the pixels goes away.
+texture's data. The compiled models are the same to the byte (``tests/test_textures.py``
+compares the models' MJB files). Only the time spent making the pixels goes away. Each spec
+then holds the pixels (4.7 MB for the skybox, so a live ``TaskEnv`` takes about 4 MB more).
 
 A spec that holds pixels cannot be written out as XML: ``MjSpec.to_xml`` refuses it with "no
 support for buffer textures". Nothing in fwmg writes a scene's XML. To keep a compiled scene,
@@ -16,6 +17,7 @@ use ``mujoco.mj_saveModel`` (MJB).
 
 from __future__ import annotations
 
+import os
 import threading
 from typing import Any
 
@@ -58,13 +60,28 @@ def builtin_pixels(**params: Any) -> tuple[int, int, int, bytes]:
     return made
 
 
+GENERATOR_SETTINGS = frozenset(
+    ("builtin", "rgb1", "rgb2", "mark", "markrgb", "random", "width", "height", "nchannel")
+)
+"""What only generates a builtin texture's pixels; every other setting (``type``,
+``colorspace``, ...) is the texture's own and is given to it as well."""
+
+
 def add_builtin_texture(spec: mujoco.MjSpec, name: str, **params: Any) -> mujoco.MjsTexture:
     """``spec.add_texture(name=name, **params)`` for a builtin texture (``params`` holds its
     ``type``, ``builtin`` and generator settings), given to the spec as the pixels
     :func:`builtin_pixels` made: the same compiled texture, without generating it again."""
     width, height, channels, pixels = builtin_pixels(**params)
-    texture = spec.add_texture(
-        name=name, type=params["type"], width=width, height=height, nchannel=channels
-    )
+    own = {k: v for k, v in params.items() if k not in GENERATOR_SETTINGS}
+    texture = spec.add_texture(name=name, width=width, height=height, nchannel=channels, **own)
     texture.data = pixels
     return texture
+
+
+def _new_lock_in_child() -> None:
+    """A process forked while another thread held :data:`_LOCK` gets a free one."""
+    global _LOCK
+    _LOCK = threading.Lock()
+
+
+os.register_at_fork(after_in_child=_new_lock_in_child)
