@@ -12,14 +12,13 @@ caller unpickles its own.
 
 from __future__ import annotations
 
-import pickle
 import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
-from shared_cache import session_cache
+from shared_cache import session_cache, session_result
 
 TrainDemos = Callable[[str], Path]
 """Takes a task name, gives a folder ``ROOT`` with ``ROOT/task/train`` holding the expert's two
@@ -47,18 +46,15 @@ ScriptedRun = Callable[..., tuple[Any, Any]]
 """Takes a task name and a training-situation index (default 0), gives (plan, outcome):
 ``scripted_plans.find_scripted_plan`` in that situation and ``envs.run_trial`` of the plan."""
 
-_SCRIPTED_RUN_FILE = "plan_and_outcome.pkl"
 
-
-def _scripted_run(task: str, index: int, folder: Path) -> None:
+def _scripted_run(task: str, index: int) -> tuple[Any, Any]:
     from scripted_plans import find_scripted_plan
 
     import envs
 
     situation = envs.situation_set(task, "train")[index]
     plan = find_scripted_plan(task, situation)
-    outcome = envs.run_trial(task, situation, plan)
-    (folder / _SCRIPTED_RUN_FILE).write_bytes(pickle.dumps((plan, outcome)))
+    return plan, envs.run_trial(task, situation, plan)
 
 
 @pytest.fixture(scope="session")
@@ -67,11 +63,8 @@ def scripted_run(tmp_path_factory: pytest.TempPathFactory) -> ScriptedRun:
     and its trial's outcome, computed once per session; every call returns new objects."""
 
     def run(task: str, index: int = 0) -> tuple[Any, Any]:
-        folder = session_cache(
-            tmp_path_factory, f"scripted-run-{task}-train{index}", _scripted_run, task, index
-        )
-        plan, outcome = pickle.loads((folder / _SCRIPTED_RUN_FILE).read_bytes())
-        return plan, outcome
+        key = f"scripted-run-{task}-train{index}"
+        return session_result(tmp_path_factory, key, _scripted_run, task, index)
 
     return run
 
@@ -80,18 +73,15 @@ ExpertRandom20 = Callable[[str, int], Any]
 """Takes a task name and a ``random20`` index ``i``, gives the ``envs.expert.run.ExpertRun``
 of ``run_expert(task, situation i, np.random.default_rng([0, i]))``."""
 
-_EXPERT_RUN_FILE = "expert_run.pkl"
 
-
-def _expert_random20(task: str, index: int, folder: Path) -> None:
+def _expert_random20(task: str, index: int) -> Any:
     import numpy as np
 
     import envs
     from envs.expert.run import run_expert
 
     situation = envs.situation_set(task, "random20")[index]
-    run = run_expert(task, situation, np.random.default_rng([0, index]))
-    (folder / _EXPERT_RUN_FILE).write_bytes(pickle.dumps(run))
+    return run_expert(task, situation, np.random.default_rng([0, index]))
 
 
 @pytest.fixture(scope="session")
@@ -100,10 +90,8 @@ def expert_random20(tmp_path_factory: pytest.TempPathFactory) -> ExpertRandom20:
     seeded ``[0, i]``, computed once per session; every call returns a new object."""
 
     def run(task: str, index: int) -> Any:
-        folder = session_cache(
-            tmp_path_factory, f"expert-{task}-random20-{index}", _expert_random20, task, index
-        )
-        return pickle.loads((folder / _EXPERT_RUN_FILE).read_bytes())
+        key = f"expert-{task}-random20-{index}"
+        return session_result(tmp_path_factory, key, _expert_random20, task, index)
 
     return run
 

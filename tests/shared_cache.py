@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import pickle
 import re
 import shutil
 from collections.abc import Callable, Iterator
@@ -79,3 +80,23 @@ def session_cache(
         build(*args, partial)
         os.rename(partial, final)
     return final
+
+
+_RESULT_FILE = "result.pkl"
+
+
+def _pickle_result(compute: Callable[..., object], *args: Any) -> None:
+    *inputs, folder = args
+    (folder / _RESULT_FILE).write_bytes(pickle.dumps(compute(*inputs)))
+
+
+def session_result(
+    tmp_path_factory: pytest.TempPathFactory,
+    key: str,
+    compute: Callable[..., Any],
+    *args: Any,
+) -> Any:
+    """``compute(*args)``, computed once per session under ``key`` (:func:`session_cache`,
+    pickled); every call returns a new object, so no caller changes what another reads."""
+    folder = session_cache(tmp_path_factory, key, _pickle_result, compute, *args)
+    return pickle.loads((folder / _RESULT_FILE).read_bytes())
