@@ -6,15 +6,20 @@ Making a renderer costs seconds on software EGL (the GL context, the offscreen b
 shadow map), so :class:`CameraRenderer` makes one per image size, once, and rebinds it to each
 new model (a new ``MjvScene``, the same GL context and uploaded assets). Images are rendered
 ``fast``: no shadows, reflections or multisampling (about 10x cheaper on software EGL, the same
-trade ``envs.render.render_trial`` makes for videos), and observation-sized images (at most
-:data:`SMALL_IMAGE_PX` a side) with coarser primitives: the scene is made of capsules, boxes and
-cylinders, whose triangles, not pixels, are what software EGL spends its time on at 84x84, and
-the floor's grid of quads is coarser (:data:`FAST_PLANE_GRID_M`).
+trade ``envs.render.render_trial`` makes for videos), and images of up to :data:`VIDEO_IMAGE_PX` a
+side with coarser primitives: the scene is made of capsules, boxes and cylinders, whose
+triangles, not pixels, are what software EGL spends its time on at these sizes, and the floor's
+grid of quads is coarser (:data:`FAST_PLANE_GRID_M`). Observation-sized images (at most
+:data:`SMALL_IMAGE_PX`) get the coarsest primitives (:data:`FAST_TESSELLATION`), video-sized ones
+(the paper's 320x240 example videos) a finer step (:data:`VIDEO_TESSELLATION`); larger images
+keep MuJoCo's own.
 """
 
 from __future__ import annotations
 
 import copy
+import os
+import threading
 
 import mujoco
 import numpy as np
@@ -32,8 +37,18 @@ cost of an 84x84 image on software EGL. At 25 cm (576 quads) the mean difference
 levels at 84x84 (the floor's lighting, `benchmarks/bench_speed.py` times it)."""
 
 SMALL_IMAGE_PX = 128
-"""Largest side, px, of an image rendered with :data:`FAST_TESSELLATION` (larger ones, e.g. a
-640x480 ``render()``, keep MuJoCo's tessellation)."""
+"""Largest side, px, of an image rendered with :data:`FAST_TESSELLATION`."""
+
+VIDEO_TESSELLATION = (16, 8, 4)
+"""``vis.quality`` (numslices, numstacks, numquads) of fast images larger than
+:data:`SMALL_IMAGE_PX` and at most :data:`VIDEO_IMAGE_PX` a side: 3.5x fewer triangles than
+MuJoCo's default; with :data:`FAST_PLANE_GRID_M` a 320x240 frame of a task scene costs half
+(12.9 -> 6.6 ms on software EGL here), and differs by 0.4 grey levels on average (0.7 % of its
+pixels by more than 8), along curved silhouettes and on the floor."""
+
+VIDEO_IMAGE_PX = 320
+"""Largest side, px, of an image rendered with coarser primitives (larger ones, e.g. a 640x480
+``render()``, keep MuJoCo's tessellation and the floor's grid)."""
 
 
 def _render_model(model: mujoco.MjModel, size: tuple[int, int], fast: bool) -> mujoco.MjModel:
@@ -46,8 +61,10 @@ def _render_model(model: mujoco.MjModel, size: tuple[int, int], fast: bool) -> m
         quality = render_model.vis.quality
         quality.offsamples = 0
         quality.shadowsize = 0
-        if max(size) <= SMALL_IMAGE_PX:
-            quality.numslices, quality.numstacks, quality.numquads = FAST_TESSELLATION
+        if max(size) <= VIDEO_IMAGE_PX:
+            small = max(size) <= SMALL_IMAGE_PX
+            tessellation = FAST_TESSELLATION if small else VIDEO_TESSELLATION
+            quality.numslices, quality.numstacks, quality.numquads = tessellation
             planes = render_model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE
             grid = render_model.geom_size[planes, 2]
             render_model.geom_size[planes, 2] = np.maximum(grid, FAST_PLANE_GRID_M)
@@ -106,6 +123,12 @@ class CameraRenderer:
             renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         return np.asarray(renderer.render(), dtype=np.uint8)
 
+    def bound(self, model: mujoco.MjModel, size: tuple[int, int]) -> mujoco.Renderer:
+        """The renderer of images of ``size`` (H, W), bound to ``model``; the caller updates its
+        scene (``update_scene(data, camera)``, with ``fast``: shadows and reflections off) and
+        renders."""
+        return self._renderer(model, size)
+
     def _renderer(self, model: mujoco.MjModel, size: tuple[int, int]) -> _ReboundRenderer:
         bound = self._models.get(size)
         if bound is not None and bound[0] is model:
@@ -135,3 +158,28 @@ class CameraRenderer:
         self._renderers.clear()
         self._assets.clear()
         self._models.clear()
+
+
+_THREAD = threading.local()
+
+
+def _forget_in_child() -> None:
+    # A forked child cannot use its parent's GL contexts: it makes its own.
+    global _THREAD
+    _THREAD = threading.local()
+
+
+os.register_at_fork(after_in_child=_forget_in_child)
+
+
+def thread_camera_renderer(fast: bool = True) -> CameraRenderer:
+    """This thread's :class:`CameraRenderer` (``fast`` or not), made on first use and kept:
+    e.g. every video a pool worker films reuses one GL context per image size (a context costs
+    about 0.5 s on software EGL, its first frame included). A GL context is current in one
+    thread at a time, so each thread has its own."""
+    renderers: dict[bool, CameraRenderer] | None = getattr(_THREAD, "renderers", None)
+    if renderers is None:
+        renderers = _THREAD.renderers = {}
+    if fast not in renderers:
+        renderers[fast] = CameraRenderer(fast)
+    return renderers[fast]

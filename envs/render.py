@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from envs.camera_renderer import thread_camera_renderer
 from envs.registry import get_task
 from envs.sim.plan import Plan
 from envs.sim.replanning import Replanner
@@ -201,11 +202,10 @@ class _Recorder:
         fast: bool,
         progress: Callable[[float], None] | None = None,
     ) -> None:
-        _ensure_headless_gl()
         self.progress = progress
-        if fast:
-            model.vis.quality.offsamples = 0
-        self.renderer = mujoco.Renderer(model, height=height, width=width)
+        self.model = model
+        self.size = (height, width)
+        self.cameras_renderer = thread_camera_renderer(fast)  # kept for the next trial filmed
         self.flags = (
             {mujoco.mjtRndFlag.mjRND_SHADOW: 0, mujoco.mjtRndFlag.mjRND_REFLECTION: 0}
             if fast
@@ -228,11 +228,12 @@ class _Recorder:
         self._segments: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
 
     def image(self, data: mujoco.MjData, camera: str) -> NDArray[np.uint8]:
-        self.renderer.update_scene(data, camera=-1 if camera == FREE_CAMERA else camera)
+        renderer = self.cameras_renderer.bound(self.model, self.size)
+        renderer.update_scene(data, camera=-1 if camera == FREE_CAMERA else camera)
         for flag, value in self.flags.items():
-            self.renderer.scene.flags[flag] = value
+            renderer.scene.flags[flag] = value
         if self.overlay_path is not None:
-            scene = self.renderer.scene
+            scene = renderer.scene
             if self._segments_of is not self.overlay_path:  # the path changed (re-generated)
                 self._segments_of = self.overlay_path
                 self._segments = path_segments(self.overlay_path)
@@ -241,7 +242,7 @@ class _Recorder:
                 draw_frame(scene, data.site_xpos[site], data.site_xmat[site].reshape(3, 3))
             for pose in self.fixed_frames:
                 draw_frame(scene, pose.b, pose.A)
-        return np.asarray(self.renderer.render())
+        return np.asarray(renderer.render())
 
     def key_frame(self, data: mujoco.MjData, label: str) -> None:
         for camera in self.cameras:
@@ -258,9 +259,6 @@ class _Recorder:
                 self.progress(t)
         while self.key_times and t + 1e-9 >= self.key_times[0]:
             self.key_frame(data, f"t{self.key_times.pop(0):07.3f}")
-
-    def close(self) -> None:
-        self.renderer.close()
 
 
 def render_trial(
@@ -298,7 +296,9 @@ def render_trial(
             task frames and, for a moving target, frame 2 at its second pose.
         config: Trial settings.
         n_key_frames: Number of key frames per camera (>= 2).
-        fast: No shadows, reflections or multisampling (software EGL renders ~10x faster).
+        fast: No shadows, reflections or multisampling (software EGL renders ~10x faster), and
+            coarser primitives at video sizes (``envs.camera_renderer``); the GL context is
+            kept for the next trial this thread films.
         replanner: Online re-generation (``envs.sim.replanning``), as for ``envs.run_trial``.
         progress: Called at each video frame with (simulated time, expected end of the trial:
             the timed plan and the settling hold), both s.
@@ -369,6 +369,5 @@ def render_trial(
         recorder.key_frame(env.data, "end")
     finally:
         writer.close()
-        recorder.close()
     os.replace(tmp, video)
     return RenderResult(outcome, video, recorder.key_frames, recorder.n_frames)

@@ -9,6 +9,8 @@ import hashlib
 import importlib
 import importlib.metadata
 import inspect
+import sys
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -193,6 +195,15 @@ class MethodOrigin:
         }
 
 
+@functools.lru_cache(maxsize=4)
+def _packages_distributions(path: tuple[str, ...]) -> Mapping[str, list[str]]:
+    """``importlib.metadata.packages_distributions()`` for the import path ``path`` (it reads
+    every installed distribution's file list: about 0.3 s here, once per path, not once per
+    method)."""
+    del path  # the cache key: a changed sys.path finds other distributions
+    return importlib.metadata.packages_distributions()
+
+
 @functools.cache
 def method_origin(name: str) -> MethodOrigin:
     """The :class:`MethodOrigin` of method ``name`` (cached per process)."""
@@ -203,7 +214,7 @@ def method_origin(name: str) -> MethodOrigin:
         module_name = factory.__module__
         import_path = f"{module_name}:{getattr(factory, '__qualname__', type(factory).__name__)}"
     top = module_name.split(".")[0]
-    dists = importlib.metadata.packages_distributions().get(top, [])
+    dists = _packages_distributions(tuple(sys.path)).get(top, [])
     distribution, version = (dists[0], "") if dists else ("", "")
     if distribution:
         try:

@@ -14,6 +14,7 @@ import subprocess
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -68,6 +69,36 @@ def test_import_path_builds_the_class_with_params(on_path: None) -> None:
     assert origin.import_path == PLUGIN
     assert origin.version == "0.1.0"  # the module's __version__: not installed
     assert len(origin.code_sha256) == 64
+
+
+def test_the_installed_distributions_are_read_once_per_import_path(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Every method's origin from one scan of the installed distributions (0.3 s each), and a
+    new scan when the import path changes."""
+    import importlib.metadata
+
+    scans = []
+    real = importlib.metadata.packages_distributions
+
+    def counted() -> Any:
+        scans.append(1)
+        return real()
+
+    monkeypatch.setattr(importlib.metadata, "packages_distributions", counted)
+    fwmg.method_plugins._packages_distributions.cache_clear()
+    fwmg.method_origin.cache_clear()
+    try:
+        origins = [fwmg.method_origin(name) for name in fwmg.METHODS]
+        assert len(scans) == 1
+        assert {o.distribution for o in origins} == {"fwmg"}
+        monkeypatch.syspath_prepend(str(PLUGINS))
+        fwmg.method_origin.cache_clear()
+        fwmg.method_origin("fwmg")
+        assert len(scans) == 2
+    finally:
+        fwmg.method_plugins._packages_distributions.cache_clear()
+        fwmg.method_origin.cache_clear()
 
 
 @pytest.mark.parametrize(

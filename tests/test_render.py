@@ -48,6 +48,48 @@ def test_render_trial_writes_mp4_and_key_frames(tmp_path) -> None:
     assert not list(tmp_path.glob(".*tmp*"))
 
 
+def _short_plan(env: envs.TaskEnv) -> envs.Plan:
+    p0, q0 = env.tcp_pose()
+    pg, qg = env.grasp_pose()
+    return envs.Plan(
+        np.array([p0, 0.5 * (p0 + pg)]), np.array([q0, qg]), np.zeros(2), time=np.array([0.0, 0.5])
+    )
+
+
+@pytest.mark.slow
+def test_trials_filmed_in_one_thread_share_one_renderer_and_film_what_a_fresh_one_does(
+    tmp_path,
+) -> None:
+    """The second trial filmed in a thread reuses its GL context (rebound to the new scene), and
+    its frames are the ones a thread filming it first makes."""
+    import threading
+
+    from envs.camera_renderer import thread_camera_renderer
+
+    task = "flower_in_vase"
+    first, second = envs.situation_set(task, "train")[:2]
+    config = envs.TrialConfig(settle_s=0.1)
+    options = {"fps": 10, "width": 64, "height": 48, "config": config, "n_key_frames": 2}
+
+    def film(situation, name: str) -> envs.RenderResult:
+        plan = _short_plan(envs.make(task, situation))
+        return envs.render_trial(task, situation, plan, tmp_path, name=name, **options)
+
+    film(first, "first")
+    made = thread_camera_renderer().renderers_made
+    after = film(second, "second")
+    assert thread_camera_renderer().renderers_made == made  # no new GL context
+    fresh: list[envs.RenderResult] = []
+    other = threading.Thread(target=lambda: fresh.append(film(second, "fresh")))
+    other.start()
+    other.join()
+    assert fresh and after.n_frames == fresh[0].n_frames
+    for ours, theirs in zip(after.key_frames, fresh[0].key_frames, strict=True):
+        np.testing.assert_array_equal(imageio.imread(ours), imageio.imread(theirs))
+    frames = [list(imageio_ffmpeg.read_frames(str(r.video)))[1:] for r in (after, fresh[0])]
+    assert frames[0] == frames[1]
+
+
 def test_unknown_camera_is_reported(tmp_path) -> None:
     task = "flower_in_vase"
     situation = envs.situation_set(task, "train")[0]
