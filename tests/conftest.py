@@ -96,6 +96,31 @@ def expert_random20(tmp_path_factory: pytest.TempPathFactory) -> ExpertRandom20:
     return run
 
 
+ExpertTrain0 = Callable[[str], Any]
+"""Takes a task name, gives the ``envs.expert.run.ExpertRun`` of ``run_expert(task, training
+situation 0, np.random.default_rng(0))``."""
+
+
+def _expert_train0(task: str) -> Any:
+    import numpy as np
+
+    import envs
+    from envs.expert.run import run_expert
+
+    return run_expert(task, envs.situation_set(task, "train")[0], np.random.default_rng(0))
+
+
+@pytest.fixture(scope="session")
+def expert_train0(tmp_path_factory: pytest.TempPathFactory) -> ExpertTrain0:
+    """``run(task)``: the expert's run in ``task``'s first training situation with the
+    generator seeded 0, computed once per session; every call returns a new object."""
+
+    def run(task: str) -> Any:
+        return session_result(tmp_path_factory, f"expert-{task}-train0", _expert_train0, task)
+
+    return run
+
+
 @pytest.fixture(scope="module")
 def train_demos_copy(
     recorded_train_demos: TrainDemos, tmp_path_factory: pytest.TempPathFactory

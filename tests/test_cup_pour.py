@@ -26,7 +26,7 @@ from envs.tasks.pouring import balls_in_a_cone, flared_lining
 from fwmg import Frame
 
 if TYPE_CHECKING:
-    from conftest import ExpertRandom20
+    from conftest import ExpertRandom20, ExpertTrain0
 
 TASK = module.NAME
 
@@ -210,11 +210,8 @@ def test_the_expert_carries_the_cup_upright_until_over_the_bowl() -> None:
 
 
 @pytest.mark.slow
-def test_the_expert_pours() -> None:
-    from envs.expert.run import run_expert
-
-    situation = envs.situation_set(TASK, "train")[0]
-    run = run_expert(TASK, situation, np.random.default_rng(0))
+def test_the_expert_pours(expert_train0: ExpertTrain0) -> None:
+    run = expert_train0(TASK)  # run_expert(TASK, training situation 0, default_rng(0))
     assert run.outcome.success, run.outcome.detail
 
 
