@@ -157,8 +157,44 @@ def bench_camera() -> None:
         "(the camera's cost)",
         None,
     )
+    bench_video_frame(task_env)
     env.close()
     env_bare.close()
+
+
+def bench_video_frame(task_env: Any) -> None:
+    """A 320x240 frame of ``fwmg paper``'s example videos: the renderer each video made before
+    (MuJoCo's primitives, fast flags) against today's (coarser primitives, one per thread)."""
+    import copy
+
+    import mujoco
+
+    from envs.camera_renderer import thread_camera_renderer
+
+    model = copy.copy(task_env.model)
+    model.vis.quality.offsamples = 0
+    old = mujoco.Renderer(model, height=240, width=320)
+    cameras = thread_camera_renderer()
+
+    def old_frame() -> None:
+        old.update_scene(task_env.data, camera="front")
+        old.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        old.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        old.render()
+
+    def new_frame() -> None:
+        cameras.image(task_env.model, task_env.data, "front", (240, 320))
+
+    old_frame()
+    new_frame()
+    t_old, t_new = interleaved(old_frame, new_frame, 31)
+    old.close()
+    row(
+        "320x240 video frame, MuJoCo's primitives / today's",
+        f"{t_old / t_new:.2f}x faster ({t_old * 1e3:.1f} ms -> {t_new * 1e3:.1f} ms)",
+        "(make run's videos)",
+        None,
+    )
 
 
 def old_module(

@@ -101,3 +101,49 @@ def test_fwmg_imports_without_movement_primitives() -> None:
         "assert 'movement_primitives' not in [m for m in sys.modules if sys.modules[m]]\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_a_repeated_rollout_is_kept_and_equals_a_fresh_one(
+    demos: list[Demonstration], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The same segment generated again (a plan choice does it for several candidates) reuses
+    its rollout, a copy equal to what a fresh model gives; other frames roll out anew."""
+    import fwmg.baselines.dmp as dmp_module
+
+    oriented = [
+        Demonstration(
+            positions=d.positions,
+            frames=d.frames,
+            orientations=np.tile([1.0, 0.0, 0.0, 0.0], (len(d), 1)),
+            time=d.time,
+        )
+        for d in demos
+    ]
+    model = DMPMethod(reference=1).fit(oriented)
+    rollouts = []
+    dmp_type = type(model._dmps[1])
+    real = dmp_type.open_loop
+
+    def counted(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        rollouts.append(1)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(dmp_type, "open_loop", counted)
+    rng = np.random.default_rng(5)
+    here, there = sample_situation(rng), sample_situation(rng)
+    model.generate(here)
+    again = model.generate(here)
+    assert len(rollouts) == 1
+    fresh = DMPMethod(reference=1).fit(oriented).generate(here)
+    np.testing.assert_array_equal(again.positions, fresh.positions)
+    assert again.orientations is not None and fresh.orientations is not None
+    np.testing.assert_array_equal(again.orientations, fresh.orientations)
+    model.generate(there)
+    assert len(rollouts) == 3  # the new frames, and the fresh model's
+    model.fit(oriented)
+    model.generate(here)
+    assert len(rollouts) == 4  # a refit forgets what it kept
+    monkeypatch.setattr(dmp_module, "ROLLOUT_CACHE_SIZE", 1)
+    model.generate(there)
+    model.generate(here)
+    assert len(rollouts) == 6 and len(model._rollouts) == 1

@@ -35,6 +35,10 @@ def nearest_situation_index(demos: Sequence[Demonstration], frames: Sequence[Fra
     return int(np.argmin(costs))
 
 
+ROLLOUT_CACHE_SIZE = 64
+"""Open-loop rollouts a fitted :class:`DMPMethod` keeps (``DMPMethod._rollout``)."""
+
+
 class DMPMethod:
     """DMP fitted to a reference demo, replayed from the new start to the new goal.
 
@@ -66,6 +70,7 @@ class DMPMethod:
         self._demos: list[Demonstration] = []
         self._dmps: list[Any] = []
         self._oriented = False
+        self._rollouts: dict[tuple[int, bytes], NDArray[np.float64]] = {}
 
     def __repr__(self) -> str:
         return (
@@ -122,7 +127,29 @@ class DMPMethod:
         self._demos = demos
         chosen = range(len(demos)) if self.reference is None else [self.reference % len(demos)]
         self._dmps = [self._make_dmp(demos[i]) if i in chosen else None for i in range(len(demos))]
+        self._rollouts = {}
         return self
+
+    def _rollout(
+        self, index: int, start_y: NDArray[np.float64], goal_y: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Demo ``index``'s DMP run open loop from ``start_y`` to ``goal_y``: (T, 3 or 7), a new
+        array. The rollout is a function of these alone (its forcing term is fixed at fit
+        time), and movement_primitives integrates orientations in Python (its compiled step
+        is not in the PyPI wheel), about 0.3 s for a demo segment; a plan choice generates the
+        same segment for several candidates, so the last :data:`ROLLOUT_CACHE_SIZE` rollouts
+        are kept."""
+        key = (index, np.concatenate([start_y, goal_y]).tobytes())
+        Y = self._rollouts.get(key)
+        if Y is None:
+            dmp = self._dmps[index]
+            dmp.configure(start_y=start_y, goal_y=goal_y)
+            _, rolled = dmp.open_loop()
+            Y = np.asarray(rolled)[: len(self._demos[index])]
+            if len(self._rollouts) >= ROLLOUT_CACHE_SIZE:
+                self._rollouts.pop(next(iter(self._rollouts)))  # the oldest
+            self._rollouts[key] = Y
+        return Y.copy()
 
     def generate(
         self, frames: Sequence[Frame], rng: np.random.Generator | None = None
@@ -149,7 +176,7 @@ class DMPMethod:
             index = nearest_situation_index(self._demos, frames)
         else:
             index = self.reference % len(self._demos)
-        demo, dmp = self._demos[index], self._dmps[index]
+        demo = self._demos[index]
         old1, old2 = demo.frames[0], demo.frames[1]
         new1, new2 = frames[0], frames[1]
         start = new1.to_world(old1.to_local(demo.positions[0]))
@@ -162,11 +189,10 @@ class DMPMethod:
             q_goal = wxyz_from_matrix(
                 new2.A @ old2.A.T @ rotations_from_wxyz(demo.orientations[-1]).as_matrix()
             )
-            dmp.configure(start_y=np.r_[start, q_start], goal_y=np.r_[goal, q_goal])
+            start_y, goal_y = np.r_[start, q_start], np.r_[goal, q_goal]
         else:
-            dmp.configure(start_y=start, goal_y=goal)
-        _, Y = dmp.open_loop()
-        Y = np.asarray(Y)[: len(demo)]
+            start_y, goal_y = start, goal
+        Y = self._rollout(index, start_y, goal_y)
         return Trajectory(
             positions=Y[:, :3],
             orientations=Y[:, 3:] if self._oriented else None,
