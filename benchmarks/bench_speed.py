@@ -110,7 +110,7 @@ def bench_camera() -> None:
     import mujoco
 
     import envs  # noqa: F401  (registers the ids)
-    from envs.render import _ensure_headless_gl
+    from envs.camera_renderer import ensure_headless_gl
 
     def make(cameras: tuple[str, ...]) -> tuple[Any, Any]:
         env = gymnasium.make("fwmg/FlowerInVase-v0", obs_cameras=cameras, image_size=(84, 84))
@@ -138,7 +138,7 @@ def bench_camera() -> None:
         ratio <= 1.5,
     )
     task_env = env.unwrapped.task_env
-    _ensure_headless_gl()
+    ensure_headless_gl()
     old = mujoco.Renderer(task_env.model, height=84, width=84)  # what every observation used
 
     def old_image() -> None:

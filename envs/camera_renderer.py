@@ -51,6 +51,26 @@ VIDEO_IMAGE_PX = 320
 ``render()``, keep MuJoCo's tessellation and the floor's grid)."""
 
 
+def ensure_headless_gl() -> None:
+    """Use EGL when mujoco was imported before ``MUJOCO_GL`` was set and there is no display."""
+    if os.environ.get("DISPLAY"):
+        return
+    from mujoco.rendering.classic import gl_context
+
+    if getattr(gl_context, "_MUJOCO_GL", "egl") in (
+        "",
+        "glfw",
+        "enable",
+        "enabled",
+        "on",
+        "true",
+        "1",
+    ):
+        from mujoco.egl import GLContext
+
+        gl_context.GLContext = GLContext
+
+
 def _render_model(model: mujoco.MjModel, size: tuple[int, int], fast: bool) -> mujoco.MjModel:
     """A copy of ``model`` with the visual settings of the images (the physics model keeps its
     own): an offscreen buffer of the image size, and the fast quality settings."""
@@ -139,11 +159,9 @@ class CameraRenderer:
         if renderer is not None and self._assets[size] == assets:
             renderer.rebind(render_model)
         else:
-            from envs.render import _ensure_headless_gl
-
             if renderer is not None:
                 renderer.close()
-            _ensure_headless_gl()
+            ensure_headless_gl()
             renderer = _ReboundRenderer(render_model, height=size[0], width=size[1])
             self._renderers[size] = renderer
             self._assets[size] = assets

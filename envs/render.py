@@ -54,26 +54,6 @@ PATH_RGBA = (1.0, 0.55, 0.0, 0.9)
 AXIS_RGBA = ((0.9, 0.1, 0.1, 1.0), (0.1, 0.8, 0.1, 1.0), (0.1, 0.3, 0.95, 1.0))
 
 
-def _ensure_headless_gl() -> None:
-    """Use EGL when mujoco was imported before ``MUJOCO_GL`` was set and there is no display."""
-    if os.environ.get("DISPLAY"):
-        return
-    from mujoco.rendering.classic import gl_context
-
-    if getattr(gl_context, "_MUJOCO_GL", "egl") in (
-        "",
-        "glfw",
-        "enable",
-        "enabled",
-        "on",
-        "true",
-        "1",
-    ):
-        from mujoco.egl import GLContext
-
-        gl_context.GLContext = GLContext
-
-
 @dataclass(frozen=True)
 class RenderResult:
     """What ``render_trial`` wrote, and the trial's outcome.

@@ -104,10 +104,11 @@ def test_the_planned_path_is_drawn_as_lines_where_it_projects() -> None:
     where it passes in front of the camera (a bare frame there has no such orange)."""
     import mujoco
 
-    from envs.render import PATH_RGBA, _ensure_headless_gl, draw_path
+    from envs.camera_renderer import ensure_headless_gl
+    from envs.render import PATH_RGBA, draw_path
 
     env = envs.make("flower_in_vase", envs.situation_set("flower_in_vase", "random20")[0])
-    _ensure_headless_gl()
+    ensure_headless_gl()
     renderer = mujoco.Renderer(env.model, 120, 160)
     start = env.tcp_pose()[0]
     s = np.linspace(0.0, 1.0, 400)[:, None]
