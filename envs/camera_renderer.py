@@ -91,19 +91,24 @@ def _render_model(model: mujoco.MjModel, size: tuple[int, int], fast: bool) -> m
     return render_model
 
 
+_ASSET_PREFIXES = ("tex_", "mat_", "mesh_", "hfield_", "skin_")
+"""Model arrays that ``mjr_makeContext`` uploads or draws from (textures, materials, meshes,
+height fields, skins)."""
+
+
 def _assets(model: mujoco.MjModel) -> tuple[bytes, ...]:
-    """What a GL context holds of a model: textures, meshes, height fields, skins, visual
-    settings; two models with equal assets can share a renderer."""
-    arrays = (
-        model.tex_data,
-        model.tex_width,
-        model.tex_height,
-        model.mesh_vert,
-        model.mesh_face,
-        model.hfield_data,
-        model.skin_vert,
-    )
-    return (*(np.ascontiguousarray(a).tobytes() for a in arrays), str(model.vis.quality).encode())
+    """What a GL context holds of a model; two models with equal assets can share a renderer.
+
+    Every texture, material, mesh, height-field and skin array; the planes' geoms (the context
+    holds each plane's grid, made from its size); the visual settings and the model's extent
+    (``stat.extent`` sets the fog, the shadow clip and an infinite plane's extent; the other
+    statistics are the physics')."""
+    names = sorted(n for n in dir(model) if n.startswith(_ASSET_PREFIXES))
+    planes = np.flatnonzero(model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE)
+    arrays = [getattr(model, n) for n in names]
+    arrays += [planes, model.geom_size[planes], model.geom_matid[planes]]
+    settings = f"{model.vis}|{model.stat.extent!r}".encode()
+    return (*(np.ascontiguousarray(a).tobytes() for a in arrays), settings)
 
 
 class _ReboundRenderer(mujoco.Renderer):
@@ -181,9 +186,15 @@ class CameraRenderer:
 _THREAD = threading.local()
 
 
+_INHERITED: list[threading.local] = []
+"""The parent's renderers in a forked child: kept, neither used nor freed (freeing a GL context
+made in the parent would call EGL on it)."""
+
+
 def _forget_in_child() -> None:
     # A forked child cannot use its parent's GL contexts: it makes its own.
     global _THREAD
+    _INHERITED.append(_THREAD)
     _THREAD = threading.local()
 
 
@@ -194,7 +205,9 @@ def thread_camera_renderer(fast: bool = True) -> CameraRenderer:
     """This thread's :class:`CameraRenderer` (``fast`` or not), made on first use and kept:
     e.g. every video a pool worker films reuses one GL context per image size (a context costs
     about 0.5 s on software EGL, its first frame included). A GL context is current in one
-    thread at a time, so each thread has its own."""
+    thread at a time, so each thread has its own; a forked child starts with none (though
+    software EGL cannot render in a child forked after its parent rendered at all, which is why
+    fwmg's pools spawn their workers)."""
     renderers: dict[bool, CameraRenderer] | None = getattr(_THREAD, "renderers", None)
     if renderers is None:
         renderers = _THREAD.renderers = {}

@@ -9,6 +9,7 @@ import hashlib
 import importlib
 import importlib.metadata
 import inspect
+import os
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -196,12 +197,25 @@ class MethodOrigin:
 
 
 @functools.lru_cache(maxsize=4)
-def _packages_distributions(path: tuple[str, ...]) -> Mapping[str, list[str]]:
+def _packages_distributions(path: tuple[tuple[str, int], ...]) -> Mapping[str, list[str]]:
     """``importlib.metadata.packages_distributions()`` for the import path ``path`` (it reads
-    every installed distribution's file list: about 0.3 s here, once per path, not once per
-    method)."""
-    del path  # the cache key: a changed sys.path finds other distributions
+    every installed distribution's file list: about 0.3 s here, once per state of the path,
+    not once per method)."""
+    del path  # the cache key: another path, or a package installed since, finds others
     return importlib.metadata.packages_distributions()
+
+
+def _import_path_state() -> tuple[tuple[str, int], ...]:
+    """``sys.path`` with each folder's modification time: installing a distribution adds its
+    ``.dist-info`` folder (or a ``.pth`` file) to one of them, as ``importlib.metadata``'s own
+    cache of folder listings notices."""
+    state = []
+    for entry in sys.path:
+        try:
+            state.append((entry, os.stat(entry or ".").st_mtime_ns))
+        except OSError:
+            state.append((entry, -1))
+    return tuple(state)
 
 
 @functools.cache
@@ -214,7 +228,7 @@ def method_origin(name: str) -> MethodOrigin:
         module_name = factory.__module__
         import_path = f"{module_name}:{getattr(factory, '__qualname__', type(factory).__name__)}"
     top = module_name.split(".")[0]
-    dists = _packages_distributions(tuple(sys.path)).get(top, [])
+    dists = _packages_distributions(_import_path_state()).get(top, [])
     distribution, version = (dists[0], "") if dists else ("", "")
     if distribution:
         try:

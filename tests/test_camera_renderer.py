@@ -21,8 +21,9 @@ from envs.camera_renderer import (
 
 
 def test_a_rebound_renderer_draws_what_a_fresh_one_draws() -> None:
-    train = envs.situation_set("flower_in_vase", "train")
-    first, second = (envs.make("flower_in_vase", s) for s in train[:2])
+    """Another task's scene (other bodies, the same assets): the renderer moves to it."""
+    first = envs.make("flower_in_vase", envs.situation_set("flower_in_vase", "train")[0])
+    second = envs.make("cup_pour", envs.situation_set("cup_pour", "train")[0])
     shared = CameraRenderer()
     shared.image(first.model, first.data, "front", (40, 56))
     rebound = shared.image(second.model, second.data, "front", (40, 56))
@@ -31,7 +32,7 @@ def test_a_rebound_renderer_draws_what_a_fresh_one_draws() -> None:
     assert shared.renderers_made == 1 and fresh.renderers_made == 1
     assert rebound.shape == (40, 56, 3) and rebound.dtype == np.uint8
     np.testing.assert_array_equal(rebound, made)
-    # The two situations differ where the objects stand: the rebinding really moved.
+    # The two scenes differ where the objects stand: the rebinding really moved.
     before = shared.image(first.model, first.data, "front", (40, 56))
     assert np.abs(before.astype(int) - rebound).sum() > 0
     shared.close()
@@ -134,3 +135,21 @@ def test_each_thread_and_each_forked_child_has_its_own_renderers() -> None:
 
 def _child_has_a_new_renderer() -> bool:
     return not hasattr(thread_camera_renderer(), "made_in_parent")
+
+
+def test_a_scene_whose_floor_differs_gets_its_own_context() -> None:
+    """The context holds each plane's grid: a scene with a smaller floor is not drawn with the
+    last scene's."""
+    scene = envs.make("flower_in_vase", envs.situation_set("flower_in_vase", "train")[0])
+    small_floor = copy.copy(scene.model)
+    floor = int(np.flatnonzero(small_floor.geom_type == mujoco.mjtGeom.mjGEOM_PLANE)[0])
+    small_floor.geom_size[floor, :2] = 0.7
+    shared = CameraRenderer()
+    shared.image(scene.model, scene.data, "front", (240, 320))
+    drawn = shared.image(small_floor, scene.data, "front", (240, 320))
+    fresh = CameraRenderer()
+    expected = fresh.image(small_floor, scene.data, "front", (240, 320))
+    assert shared.renderers_made == 2
+    np.testing.assert_array_equal(drawn, expected)
+    shared.close()
+    fresh.close()

@@ -101,6 +101,18 @@ def test_the_installed_distributions_are_read_once_per_import_path(
         fwmg.method_origin.cache_clear()
 
 
+def test_a_distribution_installed_since_the_last_lookup_is_found(
+    on_path: None, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    site = tmp_path / "site"
+    site.mkdir()
+    monkeypatch.syspath_prepend(str(site))
+    assert fwmg.method_origin("fwmg").distribution == "fwmg"  # the distributions, read once
+    write_fake_distribution(site)  # installed into a folder already on the path
+    origin = fwmg.method_origin(PLUGIN)
+    assert (origin.distribution, origin.version) == ("fwmg-replay-plugin", "0.1.0")
+
+
 @pytest.mark.parametrize(
     ("path", "says"),
     [

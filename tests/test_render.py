@@ -66,21 +66,20 @@ def test_trials_filmed_in_one_thread_share_one_renderer_and_film_what_a_fresh_on
 
     from envs.camera_renderer import thread_camera_renderer
 
-    task = "flower_in_vase"
-    first, second = envs.situation_set(task, "train")[:2]
     config = envs.TrialConfig(settle_s=0.1)
     options = {"fps": 10, "width": 64, "height": 48, "config": config, "n_key_frames": 2}
 
-    def film(situation, name: str) -> envs.RenderResult:
+    def film(task: str, name: str) -> envs.RenderResult:
+        situation = envs.situation_set(task, "train")[0]
         plan = _short_plan(envs.make(task, situation))
         return envs.render_trial(task, situation, plan, tmp_path, name=name, **options)
 
-    film(first, "first")
+    film("flower_in_vase", "first")
     made = thread_camera_renderer().renderers_made
-    after = film(second, "second")
+    after = film("cup_pour", "second")  # another scene, the same assets
     assert thread_camera_renderer().renderers_made == made  # no new GL context
     fresh: list[envs.RenderResult] = []
-    other = threading.Thread(target=lambda: fresh.append(film(second, "fresh")))
+    other = threading.Thread(target=lambda: fresh.append(film("cup_pour", "fresh")))
     other.start()
     other.join()
     assert fresh and after.n_frames == fresh[0].n_frames
