@@ -34,12 +34,16 @@ check-lock: $(VENV_STAMP)
 TEST_WORKERS ?= 2
 PYTEST := MUJOCO_GL=$${MUJOCO_GL:-egl} $(PY) -m pytest
 
+# The wall time of a run that passed (install apart) goes to .make_test.json, which `make bench`
+# reports beside the goal (tools/test_timing.py).
 test: $(VENV_STAMP) check-lock
+	@date +%s.%N > .make_test.start
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 	$(PY) -m mypy
 	$(PYTEST) -n $(TEST_WORKERS) --dist worksteal -m "not serial" --durations=15
 	$(PYTEST) -p no:xdist -m serial
+	@$(PY) -m tools.test_timing
 
 test-fast: $(VENV_STAMP)
 	$(PY) -m ruff check .

@@ -81,7 +81,18 @@ def bench_make_run(out: Path) -> None:
         row("`make run` (fwmg paper, last run)", f"{total:.0f} s", "<= 300 s", total <= 300.0)
     else:
         row("`make run` (fwmg paper)", f"no {timing}", "<= 300 s, install excluded", None)
-    row("`make test`", "not timed here (run `time make test`)", "<= 300 s", None)
+    try:  # tools/test_timing.py's record of the last passing `make test` here
+        last = json.loads((ROOT / ".make_test.json").read_text())
+        seconds = float(last["seconds"])
+    except (OSError, ValueError, KeyError, TypeError):
+        row("`make test`", "no passing run recorded here (run `make test`)", "<= 300 s", None)
+    else:
+        row(
+            f"`make test` (last passing run here, install apart, {last['code_revision']})",
+            f"{seconds:.0f} s",
+            "<= 300 s",
+            seconds <= 300.0,
+        )
 
 
 def bench_startup() -> None:
