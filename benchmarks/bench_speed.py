@@ -3,13 +3,14 @@
 Run: ``.venv/bin/python benchmarks/bench_speed.py`` (``make bench`` runs it with the others;
 about 3 minutes). Rows:
 
-- ``make run`` and ``make test``: wall times too long to repeat here; the row shows the last
-  ``fwmg paper`` timing in ``--out`` (``results/paper_timing.json``) and leaves ``make test``
-  to its own run.
+- ``make run`` and ``make test``: wall times too long to repeat here; the rows show the last
+  ``fwmg paper`` timing in ``--out`` (``results/paper_timing.json``) and the last passing
+  ``make test`` here (``.make_test.json``, ``tools/test_timing.py``).
 - start-up: ``fwmg --version``, ``--help``, ``list`` and an argument error against
   ``python -c "import numpy"``, interleaved, median of 5.
 - the Gymnasium step with one 84x84 camera against the same step without, and the image of
-  the renderer as it was (MuJoCo's defaults, shadows, 4x multisampling) against today's.
+  the renderer as it was (MuJoCo's defaults, shadows, 4x multisampling) against today's; a
+  320x240 frame of the example videos, MuJoCo's primitives against today's.
 - exact DTW 500x500 against dtaidistance's C, and against the base commit's kernel.
 - the frame-weighted fit, the base commit's code (:data:`BASE`, from git) against today's,
   on the authors' flower pair with ``--framogen DIR``, else on 2 synthetic demos of 110 points.

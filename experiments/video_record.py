@@ -79,32 +79,37 @@ def write_record(video: Path, identity: dict[str, Any], rendered: RenderedTrial)
     )
 
 
-def reusable(video: Path, identity: dict[str, Any]) -> RenderedTrial | None:
+def kept(video: Path, identity: dict[str, Any]) -> RenderedTrial | None:
     """The rendering recorded beside ``video`` if it shows ``identity`` and all its files
-    exist; None otherwise (no record, an unreadable one, another identity, a missing file)."""
+    exist. Otherwise (no record, an unreadable one, another identity, a missing file) None,
+    once the video, the key frames its record lists and the record are removed: a render that
+    then fails leaves nothing of other inputs to be linked."""
     try:
         record = json.loads(record_path(video).read_text())
+    except (OSError, ValueError):
+        record = None
+    rendered = _rendering(video, record, identity) if isinstance(record, dict) else None
+    if rendered is None:
+        listed = record.get("key_frames", []) if isinstance(record, dict) else []
+        for name in listed if isinstance(listed, list) else []:
+            (video.parent / str(name)).unlink(missing_ok=True)
+        video.unlink(missing_ok=True)
+        record_path(video).unlink(missing_ok=True)
+    return rendered
+
+
+def _rendering(
+    video: Path, record: dict[str, Any], identity: dict[str, Any]
+) -> RenderedTrial | None:
+    """The rendering ``record`` describes, if it shows ``identity`` and its files exist."""
+    try:
         if record["identity"] != identity:
             return None
         folder = video.parent
         files = [folder / record["video"], *(folder / f for f in record["key_frames"])]
         success, reason = bool(record["success"]), record["reason"]
-    except (OSError, ValueError, KeyError, TypeError):
+    except (KeyError, TypeError):
         return None
     if not all(f.is_file() for f in files):
         return None
     return RenderedTrial(str(files[0]), [str(f) for f in files[1:]], success, reason)
-
-
-def forget(video: Path) -> None:
-    """Before ``video`` is rendered again: remove it, the key frames its record lists and the
-    record, so that a render that then fails leaves nothing of other inputs to be linked."""
-    record = record_path(video)
-    try:
-        listed = json.loads(record.read_text()).get("key_frames", [])
-    except (OSError, ValueError, AttributeError):
-        listed = []
-    for name in listed if isinstance(listed, list) else []:
-        (video.parent / str(name)).unlink(missing_ok=True)
-    video.unlink(missing_ok=True)
-    record.unlink(missing_ok=True)

@@ -20,7 +20,7 @@ from experiments.results import Row, trial_key
 from experiments.runner import TrialSpec, fit_model
 from experiments.situations import situation_from_dict
 from experiments.trial_pipeline import spec_replanner, spec_trial_config
-from experiments.video_record import RenderedTrial, forget, reusable, video_identity, write_record
+from experiments.video_record import RenderedTrial, kept, video_identity, write_record
 
 VIDEO_WIDTH = 320
 VIDEO_HEIGHT = 240
@@ -168,11 +168,9 @@ def render_examples(
     pending: list[tuple[TrialSpec, str, Path, Row | None, dict[str, Any], Job]] = []
     for spec, kind, path, shown in jobs:
         identity = video_identity(spec, kind, shown)
-        job: Job = reusable(path, identity)
-        if job is None:
-            forget(path)
-            if executor is not None:
-                job = executor.submit(render_spec, spec, str(path), row=shown)
+        job: Job = kept(path, identity)
+        if job is None and executor is not None:
+            job = executor.submit(render_spec, spec, str(path), row=shown)
         pending.append((spec, kind, path, shown, identity, job))
     done: list[Path] = []
     sheets: dict[str, list[tuple[str, list[str]]]] = {}

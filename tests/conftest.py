@@ -5,9 +5,10 @@ temporary folder, shared by the xdist workers (:mod:`shared_cache`); each module
 own copy, so no test can change what another reads and every fitted model still comes from its
 module's own files, as when each module recorded them itself. The same holds for the scripted
 plan of a training situation and its trial, which the trial, episode, Gymnasium, dm_env and
-dataset tests all start from, and for the expert's runs in the ``random20`` situations (the
-expert's 95 % test and the cup's turned-bowl test share one): computed once per session, each
-caller unpickles its own.
+dataset tests all start from, and for the expert's runs (the expert's 95 % test and the cup's
+turned-bowl test share random20 situation 8; the task contract, the cup's pour and the place-time
+test share the first training situation): computed once per session, each caller unpickles
+its own.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from shared_cache import session_cache, session_result
 
@@ -69,54 +71,32 @@ def scripted_run(tmp_path_factory: pytest.TempPathFactory) -> ScriptedRun:
     return run
 
 
-ExpertRandom20 = Callable[[str, int], Any]
-"""Takes a task name and a ``random20`` index ``i``, gives the ``envs.expert.run.ExpertRun``
-of ``run_expert(task, situation i, np.random.default_rng([0, i]))``."""
+ExpertRun = Callable[[str, str, int, Any], Any]
+"""Takes a task name, a situation set, an index ``i`` and a seed, gives the
+``envs.expert.run.ExpertRun`` of ``run_expert(task, situation i of the set,
+np.random.default_rng(seed))``."""
 
 
-def _expert_random20(task: str, index: int) -> Any:
+def _expert_run(task: str, situations: str, index: int, seed: Any) -> Any:
     import numpy as np
 
     import envs
     from envs.expert.run import run_expert
 
-    situation = envs.situation_set(task, "random20")[index]
-    return run_expert(task, situation, np.random.default_rng([0, index]))
+    situation = envs.situation_set(task, situations)[index]
+    return run_expert(task, situation, np.random.default_rng(seed))
 
 
 @pytest.fixture(scope="session")
-def expert_random20(tmp_path_factory: pytest.TempPathFactory) -> ExpertRandom20:
-    """``run(task, i)``: the expert's run in ``random20`` situation ``i`` with the generator
-    seeded ``[0, i]``, computed once per session; every call returns a new object."""
+def expert_run(tmp_path_factory: pytest.TempPathFactory) -> ExpertRun:
+    """``run(task, situations, i, seed)``: the expert's run in situation ``i`` of the set with
+    the generator seeded ``seed``, computed once per session; every call returns a new
+    object."""
 
-    def run(task: str, index: int) -> Any:
-        key = f"expert-{task}-random20-{index}"
-        return session_result(tmp_path_factory, key, _expert_random20, task, index)
-
-    return run
-
-
-ExpertTrain0 = Callable[[str], Any]
-"""Takes a task name, gives the ``envs.expert.run.ExpertRun`` of ``run_expert(task, training
-situation 0, np.random.default_rng(0))``."""
-
-
-def _expert_train0(task: str) -> Any:
-    import numpy as np
-
-    import envs
-    from envs.expert.run import run_expert
-
-    return run_expert(task, envs.situation_set(task, "train")[0], np.random.default_rng(0))
-
-
-@pytest.fixture(scope="session")
-def expert_train0(tmp_path_factory: pytest.TempPathFactory) -> ExpertTrain0:
-    """``run(task)``: the expert's run in ``task``'s first training situation with the
-    generator seeded 0, computed once per session; every call returns a new object."""
-
-    def run(task: str) -> Any:
-        return session_result(tmp_path_factory, f"expert-{task}-train0", _expert_train0, task)
+    def run(task: str, situations: str, index: int, seed: Any) -> Any:
+        words = "-".join(str(w) for w in np.atleast_1d(seed))
+        key = f"expert-{task}-{situations}{index}-seed{words}"
+        return session_result(tmp_path_factory, key, _expert_run, task, situations, index, seed)
 
     return run
 

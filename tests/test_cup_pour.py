@@ -26,7 +26,7 @@ from envs.tasks.pouring import balls_in_a_cone, flared_lining
 from fwmg import Frame
 
 if TYPE_CHECKING:
-    from conftest import ExpertRandom20, ExpertTrain0
+    from conftest import ExpertRun
 
 TASK = module.NAME
 
@@ -210,8 +210,8 @@ def test_the_expert_carries_the_cup_upright_until_over_the_bowl() -> None:
 
 
 @pytest.mark.slow
-def test_the_expert_pours(expert_train0: ExpertTrain0) -> None:
-    run = expert_train0(TASK)  # run_expert(TASK, training situation 0, default_rng(0))
+def test_the_expert_pours(expert_run: ExpertRun) -> None:
+    run = expert_run(TASK, "train", 0, 0)
     assert run.outcome.success, run.outcome.detail
 
 
@@ -293,7 +293,7 @@ def test_pour_turns_are_the_bowls_symmetries() -> None:
 
 @pytest.mark.slow
 def test_where_no_side_pours_the_first_way_the_expert_pours_in_the_turned_bowl_frame(
-    monkeypatch: pytest.MonkeyPatch, expert_random20: ExpertRandom20
+    monkeypatch: pytest.MonkeyPatch, expert_run: ExpertRun
 ) -> None:
     """In random20 situation 8 no grasp side, pour side or speed pours towards the bowl's -y
     (the IK cannot follow any: ``ik_failed`` at the tilt); the bowl looks the same turned by
@@ -307,7 +307,7 @@ def test_where_no_side_pours_the_first_way_the_expert_pours_in_the_turned_bowl_f
         first_way = run_expert(TASK, situation, np.random.default_rng([0, 8]))
     assert not first_way.feasible and first_way.outcome.reason == "ik_failed"
     assert first_way.checked == 64
-    run = expert_random20(TASK, 8)  # run_expert(TASK, situation, default_rng([0, 8]))
+    run = expert_run(TASK, "random20", 8, [0, 8])
     assert run.feasible and run.outcome.success, run.outcome.detail
     assert run.checked > 64  # after every candidate of the first way
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ExpertTrain0, TrainDemos
+from conftest import ExpertRun, TrainDemos
 from scipy.spatial.transform import Rotation
 
 import fwmg
@@ -57,14 +57,14 @@ def test_the_place_time_is_the_first_entry_after_lift_off(demo_files: list[Path]
         assert demo_place_time(str(path)) == t
 
 
-def test_the_place_time_is_the_trials_own_to_within_a_tick(expert_train0: ExpertTrain0) -> None:
+def test_the_place_time_is_the_trials_own_to_within_a_tick(expert_run: ExpertRun) -> None:
     """The expert's trial and the demo recorded from it: the replay finds the trial's place
     event, at most one control tick early (the monitor reads the poses a physics step
     earlier)."""
     import envs
 
     task = "flower_in_vase"
-    run = expert_train0(task)  # run_expert(task, training situation 0, default_rng(0))
+    run = expert_run(task, "train", 0, 0)
     assert run.outcome.success and run.record is not None
     trial = run.outcome.events["place_time"]
     replay = recorded_place_time(run.record)

@@ -14,7 +14,7 @@ from envs.sim.plan import quaternion_angle
 from fwmg import Frame
 
 if TYPE_CHECKING:
-    from conftest import ExpertRandom20
+    from conftest import ExpertRun
 
 TOP_DOWN = np.array([0.0, 1.0, 0.0, 0.0])  # tool z pointing down
 
@@ -184,13 +184,13 @@ def test_demos_differ_and_are_what_the_robot_did(flower_runs) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("task", envs.task_names())
 def test_expert_succeeds_in_95_percent_of_random_situations(
-    task: str, expert_random20: ExpertRandom20
+    task: str, expert_run: ExpertRun
 ) -> None:
     import envs
 
     failures = []
     for i in range(len(envs.situation_set(task, "random20"))):
-        run = expert_random20(task, i)  # run_expert(task, situation i, default_rng([0, i]))
+        run = expert_run(task, "random20", i, [0, i])
         if not run.outcome.success:
             failures.append((i, run.outcome.reason, run.outcome.detail))
         else:

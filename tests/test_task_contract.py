@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 import pytest
 import wide_vase_task
-from conftest import ExpertTrain0
+from conftest import ExpertRun
 
 import envs
 import envs.registry as registry
@@ -148,10 +148,8 @@ def test_stored_sets_exist_with_their_seeds(task: str) -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task", TASKS)
-def test_expert_succeeds_in_the_first_training_situation(
-    task: str, expert_train0: ExpertTrain0
-) -> None:
-    run = expert_train0(task)  # run_expert(task, training situation 0, default_rng(0))
+def test_expert_succeeds_in_the_first_training_situation(task: str, expert_run: ExpertRun) -> None:
+    run = expert_run(task, "train", 0, 0)
     assert run.outcome.success, (run.outcome.reason, run.outcome.detail)
     assert run.outcome.contact is None and run.record is not None
 

@@ -17,47 +17,35 @@ use ``mujoco.mj_saveModel`` (MJB).
 
 from __future__ import annotations
 
-import os
-import threading
+import functools
 from typing import Any
 
 import mujoco
 
-_PIXELS: dict[tuple[tuple[str, Any], ...], tuple[int, int, int, bytes]] = {}
-_LOCK = threading.Lock()
 
-
-def _key(params: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
-    """A hashable form of the texture's parameters (enums as ints, sequences as tuples)."""
-
-    def frozen(value: Any) -> Any:
-        if isinstance(value, (list, tuple)):
-            return tuple(float(v) for v in value)
-        return int(value) if isinstance(value, (int, mujoco.mjtTexture, mujoco.mjtBuiltin,
-                                                  mujoco.mjtMark)) else value  # fmt: skip
-
-    return tuple(sorted((name, frozen(value)) for name, value in params.items()))
+def _frozen(value: Any) -> Any:
+    """A hashable form of a texture setting that ``add_texture`` takes as it is (sequences as
+    tuples of floats)."""
+    return tuple(float(v) for v in value) if isinstance(value, (list, tuple)) else value
 
 
 def builtin_pixels(**params: Any) -> tuple[int, int, int, bytes]:
     """(width, height, channels, pixels) that MuJoCo's compiler makes for the builtin texture
     ``spec.add_texture(**params)`` (``params`` without ``name``), made once per process."""
-    key = _key(params)
-    with _LOCK:
-        made = _PIXELS.get(key)
-    if made is None:
-        alone = mujoco.MjSpec()
-        alone.add_texture(name="texture", **params)
-        model = alone.compile()
-        made = (
-            int(model.tex_width[0]),
-            int(model.tex_height[0]),
-            int(model.tex_nchannel[0]),
-            bytes(model.tex_data),
-        )
-        with _LOCK:
-            _PIXELS[key] = made
-    return made
+    return _pixels(tuple(sorted((name, _frozen(value)) for name, value in params.items())))
+
+
+@functools.cache
+def _pixels(params: tuple[tuple[str, Any], ...]) -> tuple[int, int, int, bytes]:
+    alone = mujoco.MjSpec()
+    alone.add_texture(name="texture", **dict(params))
+    model = alone.compile()
+    return (
+        int(model.tex_width[0]),
+        int(model.tex_height[0]),
+        int(model.tex_nchannel[0]),
+        bytes(model.tex_data),
+    )
 
 
 GENERATOR_SETTINGS = frozenset(
@@ -76,12 +64,3 @@ def add_builtin_texture(spec: mujoco.MjSpec, name: str, **params: Any) -> mujoco
     texture = spec.add_texture(name=name, width=width, height=height, nchannel=channels, **own)
     texture.data = pixels
     return texture
-
-
-def _new_lock_in_child() -> None:
-    """A process forked while another thread held :data:`_LOCK` gets a free one."""
-    global _LOCK
-    _LOCK = threading.Lock()
-
-
-os.register_at_fork(after_in_child=_new_lock_in_child)
