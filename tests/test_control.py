@@ -257,3 +257,40 @@ def test_ik_qp_equals_minks_task_and_limit_terms_bit_for_bit() -> None:
             assert np.array_equal(c, c_ref)
             assert np.array_equal(upper, upper_ref)
             assert np.array_equal(lower, lower_ref)
+
+
+def test_ik_ticks_equal_those_from_minks_own_frame_objective(monkeypatch) -> None:
+    """Whole IK ticks (QP, daqp, integration, pose error) with the compiled QP
+    (``envs.sim.ik_qp``) equal those with the frame task's objective from mink's own
+    ``compute_qp_objective``, tick for tick and to the last bit: along a path that turns, one
+    that dwells (converged ticks) and one that leaves the reachable space (the box active)."""
+    from envs.sim import arm_ik
+
+    rng = np.random.default_rng(11)
+    start = ArmIK(HOME_Q, ControlConfig())
+    p0, xmat = start.tcp_pose()
+    q0 = np.empty(4)
+    mujoco.mju_mat2Quat(q0, xmat)
+    n = 400
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    positions = p0 + s * np.array([0.15, -0.1, -0.2]) + 0.01 * np.sin(12 * s)
+    positions[250:300] = positions[249]  # a dwell
+    positions[300:] += s[300:] * np.array([1.5, 0.0, 0.0])  # out of reach
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    quats = [(mink.SO3(q0) @ mink.SO3.exp(0.8 * float(t) * axis)).wxyz for t in s[:, 0]]
+
+    def ticks() -> tuple[np.ndarray, np.ndarray]:
+        ik = ArmIK(HOME_Q, ControlConfig())
+        errors, qs = [], []
+        for k in range(n):
+            errors.append(ik.step(positions[k], np.asarray(quats[k]), 0.01))
+            qs.append(ik.q)
+        return np.array(errors), np.array(qs)
+
+    compiled = ticks()
+    monkeypatch.setattr(arm_ik, "LIE", None)
+    reference = ticks()
+    assert compiled[0].tobytes() == reference[0].tobytes()
+    assert compiled[1].tobytes() == reference[1].tobytes()
+    assert compiled[0][-1, 0] > 0.1  # the end is out of reach: the limits were active

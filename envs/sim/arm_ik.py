@@ -11,7 +11,6 @@ from __future__ import annotations
 import copy
 import ctypes
 import functools
-import math
 from pathlib import Path
 
 import daqp
@@ -22,23 +21,21 @@ from numpy.typing import ArrayLike, NDArray
 
 from envs.package_data import PANDA_XML
 from envs.sim.control_config import PANDA_VELOCITY_LIMITS, ControlConfig
+from envs.sim.ik_qp import (
+    N_TERM_ROWS,
+    POSITION_LOWER,
+    POSITION_UPPER,
+    POSTURE_COST,
+    POSTURE_H,
+    add_posture_and_limits,
+    arm_ik_qp,
+    pose_error,
+    same_target,
+    velocity_of_step,
+)
 from envs.sim.ik_replay import IKRecord
 from envs.sim.indexing import as_index
 from envs.sim.mink_native import LIE
-
-
-def _pose_error(
-    pos: NDArray[np.float64],
-    xmat: NDArray[np.float64],
-    target_pos: NDArray[np.float64],
-    target_quat: NDArray[np.float64],
-) -> tuple[float, float]:
-    """Position (m) and rotation angle (rad) between a site pose and a target pose (wxyz)."""
-    quat = np.empty(4)
-    mujoco.mju_mat2Quat(quat, xmat)
-    d = target_pos - pos
-    dot = min(1.0, abs(float(quat @ target_quat)))
-    return math.sqrt(float(d @ d)), 2.0 * math.acos(dot)
 
 
 class ArmIK:
@@ -125,15 +122,14 @@ class ArmIK:
         self._posture_cost = np.array(self.posture_task.cost[:nv], dtype=np.float64)
         self._posture_h = self._posture_cost * self._posture_cost
         self._posture_gain = float(self.posture_task.gain)
-        self._H = np.empty((nv, nv))
-        self._H_diag = self._H.reshape(-1)[:: nv + 1]  # a view
-        self._c = np.empty(nv)
-        self._upper = np.empty(nv)
-        self._lower_box = np.empty(nv)
+        # The QP's buffers (envs.sim.ik_qp.arm_ik_qp): H, c, upper and lower in one array.
+        self._qp_out = np.empty((nv + 3, nv))
+        self._H = self._qp_out[:nv]
+        self._c, self._upper, self._lower_box = self._qp_out[nv:]
         self._no_rows = np.zeros((0, nv))
         self._sense = np.zeros(nv, dtype=ctypes.c_int)
         self._arm_qpos_index = as_index(self.arm_qpos)
-        self._arm_dof_index = as_index(self.arm_dof)
+        self._arm_dofs = np.asarray(self.arm_dof, dtype=np.intp)
         self._base_inv: mink.SE3 | None = None
         if base_pose is not None:
             pos, quat = base_pose
@@ -150,9 +146,23 @@ class ArmIK:
         self._qpos = data.qpos
         self._tcp_pos, self._tcp_xmat = data.site_xpos[self.tcp_id], data.site_xmat[self.tcp_id]
         self._jac = np.empty((6, nv))
-        self._eye = np.eye(nv)
+        self._quat = np.empty(4)
+        self._v = np.empty(nv)
         self._frame_cost = np.array(self.frame_task.cost, dtype=np.float64)
-        self._frame_cost_col = self._frame_cost[:, None].copy()
+        self._terms = np.empty((N_TERM_ROWS, nv))  # envs.sim.ik_qp's rows
+        self._terms[POSTURE_COST], self._terms[POSTURE_H] = self._posture_cost, self._posture_h
+        self._terms[POSITION_UPPER] = self._position_upper
+        self._terms[POSITION_LOWER] = self._position_lower
+        self._scalars = np.array(
+            [
+                self.frame_task.gain,
+                self.frame_task.lm_damping,
+                self._posture_gain,
+                config.ik_damping,
+                self._position_gain,
+            ],
+            dtype=np.float64,
+        )
         self._replay: IKRecord | None = None
         self._replay_k = 0
 
@@ -201,29 +211,6 @@ class ArmIK:
             box = self._velocity_bounds[dt] = (upper, lower)
         return box
 
-    def _frame_objective(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The frame task's ``compute_qp_objective`` (H (nv, nv), c (nv,)): the same kernels
-        and operations in the same order, without its generic per-call look-ups."""
-        task = self.frame_task
-        if LIE is None or task.transform_target_to_world is None:
-            return task.compute_qp_objective(self.configuration)
-        target = task.transform_target_to_world.wxyz_xyz
-        xmat = self._tcp_xmat
-        frame = LIE.xmat_xpos_to_wxyz_xyz(xmat, self._tcp_pos)
-        jac = self._jac
-        conf = self.configuration
-        mujoco.mj_jacSite(conf.model, conf.data, jac[:3], jac[3:], self.tcp_id)
-        jac_body = LIE.se3_rotation_adjoint_from_xmat(xmat) @ jac  # (6, nv), TCP frame
-        error = LIE.se3_rminus(target, frame)
-        jacobian = -LIE.se3_jlog(LIE.se3_inverse_multiply(target, frame)) @ jac_body
-        weighted_error = self._frame_cost * (-task.gain * error)
-        weighted_jacobian = self._frame_cost_col * jacobian
-        mu = task.lm_damping * float(weighted_error @ weighted_error)
-        H = weighted_jacobian.T @ weighted_jacobian
-        if mu > 0.0:
-            H = H + mu * self._eye
-        return H, -weighted_error @ weighted_jacobian
-
     def _qp(
         self, dt: float
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -232,35 +219,49 @@ class ArmIK:
 
         The objective is the sum of the tasks' ``compute_qp_objective`` plus the LM damping on
         the diagonal, as in ``mink.build_ik``; both limits are boxes on ``dq`` (their ``G`` is
-        ``[P; -P]`` with ``P`` selecting dofs, checked at construction). The posture task
-        (``J = I``) and the limits are evaluated here from their own data, bit for bit what
-        their ``compute_qp_objective`` / ``compute_qp_inequalities`` give (``tests``): the
-        posture task adds ``diag(w^2)`` to ``H`` and ``w^2 gain (q - q*)`` to ``c``, the
-        configuration limit bounds ``dq`` by ``gain (q_max - q)`` and ``gain (q_min - q)``.
+        ``[P; -P]`` with ``P`` selecting dofs, checked at construction). One compiled call
+        (``envs.sim.ik_qp.arm_ik_qp``) evaluates the frame task with mink's kernels, the posture
+        task (``J = I``: ``diag(w^2)`` in ``H``, ``w^2 gain (q - q*)`` in ``c``) and the
+        limits (``gain (q_max - q)``, ``gain (q_min - q)``, ``+-dt v_max``), bit for bit what
+        mink's ``compute_qp_objective`` / ``compute_qp_inequalities`` give (``tests``).
         """
-        q = self._qpos
-        H_frame, c_frame = self._frame_objective()
-        H, c = self._H, self._c
-        np.copyto(H, H_frame)
-        w = self._posture_cost
+        task = self.frame_task
+        target = task.transform_target_to_world
         q_posture = self.posture_task.target_q
-        assert q_posture is not None  # set at construction
-        np.subtract(q, q_posture, out=c)  # the posture error q ⊖ q*
-        c *= self._posture_gain
-        c *= w
-        c *= w
-        c += c_frame
-        self._H_diag += self._posture_h
-        self._H_diag += self.config.ik_damping
+        assert target is not None and q_posture is not None  # set by step / at construction
         upper_v, lower_v = self._velocity_box(dt)
-        upper, lower, gain = self._upper, self._lower_box, self._position_gain
-        np.subtract(self._position_upper, q, out=upper)
-        upper *= gain
-        np.minimum(upper, upper_v, out=upper)
-        np.subtract(self._position_lower, q, out=lower)
-        lower *= gain
-        np.maximum(lower, lower_v, out=lower)
-        return H, c, upper, lower
+        if LIE is None:  # mink without its compiled kernels: the frame task by its own path
+            H_frame, c_frame = task.compute_qp_objective(self.configuration)
+            add_posture_and_limits(
+                H_frame,
+                c_frame,
+                self._qpos,
+                q_posture,
+                self._terms,
+                upper_v,
+                lower_v,
+                self._scalars,
+                self._qp_out,
+            )
+        else:
+            mujoco.mj_jacSite(
+                self.model, self.configuration.data, self._jac[:3], self._jac[3:], self.tcp_id
+            )
+            arm_ik_qp(
+                self._tcp_xmat,
+                self._tcp_pos,
+                target.wxyz_xyz,
+                self._jac,
+                self._qpos,
+                q_posture,
+                self._frame_cost,
+                self._terms,
+                upper_v,
+                lower_v,
+                self._scalars,
+                self._qp_out,
+            )
+        return self._H, self._c, self._upper, self._lower_box
 
     def _solve(self, dt: float) -> NDArray[np.float64]:
         """The QP of ``mink.build_ik`` (``_qp``), solved with daqp: ``dq`` (nv,).
@@ -271,7 +272,7 @@ class ArmIK:
         """
         H, c, upper, lower = self._qp(dt)
         x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, upper, lower, self._sense)
-        if exitflag <= 0 or np.count_nonzero(np.isfinite(x)) < len(x):
+        if exitflag <= 0 or not velocity_of_step(x, dt, self._arm_dofs, self._v, self.qd):
             raise mink.NoSolutionFound("daqp")
         return np.asarray(x)
 
@@ -310,33 +311,33 @@ class ArmIK:
             replayed = self._replayed(target_pos, target_quat)
             if replayed is not None:
                 return replayed
+        last = self._last_target
         if changed is None:
-            changed = not (
-                np.array_equal(target_pos, self._last_target[:3])
-                and np.array_equal(target_quat, self._last_target[3:])
-            )
+            changed = not same_target(target_pos, target_quat, last)
         if not changed and self._last_error[0] < 1e-6 and self._last_error[1] < 1e-5:
             # Converged on an unchanged target (dwells, settling): the QP's answer is v = 0.
             self.qd[:] = 0.0
             return self._last_error
-        self._last_target[:3], self._last_target[3:] = target_pos, target_quat
+        last[:3], last[3:] = target_pos, target_quat
         wxyz_xyz = np.empty(7)
         wxyz_xyz[:4], wxyz_xyz[4:] = target_quat, target_pos
         target = mink.SE3(wxyz_xyz=wxyz_xyz)
         if self._base_inv is not None:
             target = self._base_inv @ target
+            target_pos, target_quat = target.translation(), target.rotation().wxyz
         # What ``set_target`` does, without its defensive copy: ``target`` is a new value.
         self.frame_task.transform_target_to_world = target
-        x = self._solve(dt)
-        v = x / dt
-        self.configuration.integrate_inplace(v, dt)
-        self.qd[:] = v[self._arm_dof_index]
-        if self._base_inv is None:
-            error = _pose_error(self._tcp_pos, self._tcp_xmat, target_pos, target_quat)
-        else:
-            error = _pose_error(
-                self._tcp_pos, self._tcp_xmat, target.translation(), target.rotation().wxyz
-            )
+        self._solve(dt)  # v = x / dt and qd = v[arm dofs] written by velocity_of_step
+        v = self._v
+        # mink's ``integrate_inplace`` and ``update``, called directly: the IK model has no
+        # equality constraints (removed at load), so ``update`` is kinematics and comPos.
+        model, data = self.model, self.configuration.data
+        mujoco.mj_integratePos(model, self._qpos, v, dt)
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        quat = self._quat
+        mujoco.mju_mat2Quat(quat, self._tcp_xmat)
+        error = pose_error(quat, self._tcp_pos, target_pos, target_quat)
         self._last_error = error
         return error
 

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from envs.package_data import PANDA_XML
 from envs.sim import scene
+from envs.sim.ik_qp import reach_ik_qp
 from envs.sim.mink_native import LIE
 from fwmg.frames import Frame
 
@@ -86,6 +87,24 @@ class ReachIK:
         self._W[6:] = self.posture_task.cost[:, None] * np.eye(nv)  # constant: J = I
         self._jac = np.empty((6, nv))
         self._h = np.empty(len(rows))
+        self._qp_out = np.empty((nv + 1, nv))  # H, then c (envs.sim.ik_qp.reach_ik_qp)
+        scalar = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+        if not (np.all(np.isin(self.model.jnt_type, scalar)) and self.model.nq == nv):
+            raise ValueError("ReachIK's model must have hinge and slide joints only.")
+        self._limit_dofs = np.asarray(self.limit.indices, dtype=np.intp)
+        self._frame_cost = np.array(self.frame_task.cost, dtype=np.float64)
+        self._posture_cost = np.array(self.posture_task.cost, dtype=np.float64)
+        self._scalars = np.array(
+            [
+                self.frame_task.gain,
+                self.frame_task.lm_damping,
+                self.posture_task.gain,
+                self.posture_task.lm_damping,
+                self.limit.gain,
+                IK_DAMPING,
+            ],
+            dtype=np.float64,
+        )
         self.max_iterations = max_iterations
         self.dt = dt
         self.joint_range = self.model.jnt_range[:7].copy()
@@ -188,39 +207,39 @@ class ReachIK:
             return self.mink_velocity()
         # mink.solve_ik's configuration.check_limits(safety_break=False) is left out: it only
         # writes a debug log line when q is outside its range and changes nothing below.
-        model, data = self.model, self.configuration.data
+        model, data, tcp = self.model, self.configuration.data, self._tcp
         frame_task, posture_task, limit = self.frame_task, self.posture_task, self.limit
-        nv, W, e, jac, h = model.nv, self._W, self._e, self._jac, self._h
-        q = data.qpos
-        # FrameTask.compute_qp_residual: W[:6], e[:6]
-        error, frame = self._frame_error()
-        mujoco.mj_jacSite(model, data, jac[:3], jac[3:], self._tcp)
-        body_jac = LIE.se3_rotation_adjoint_from_xmat(data.site_xmat[self._tcp]) @ jac
+        jac, out = self._jac, self._qp_out
         target = frame_task.transform_target_to_world
-        assert target is not None
-        T_tb = LIE.se3_inverse_multiply(target.wxyz_xyz, frame)
-        jacobian = -LIE.se3_jlog(T_tb) @ body_jac
-        np.multiply(frame_task.cost, -frame_task.gain * error, out=e[:6])
-        np.multiply(frame_task.cost[:, None], jacobian, out=W[:6])
-        frame_mu = frame_task.lm_damping * float(e[:6] @ e[:6])
-        # PostureTask.compute_qp_residual (J = I, no floating base): W[6:] is constant, e[6:]
-        posture_error = e[6:]
-        mujoco.mj_differentiatePos(model, posture_error, 1.0, posture_task.target_q, q)
-        np.multiply(posture_task.cost, -posture_task.gain * posture_error, out=posture_error)
-        posture_mu = posture_task.lm_damping * float(e[6:] @ e[6:])
-        # mink's _compute_qp_objective
-        H = W.T @ W
-        c = -(e @ W)
-        H.flat[:: nv + 1] += IK_DAMPING + (0.0 + frame_mu + posture_mu)
-        # ConfigurationLimit.compute_qp_inequalities: h = gain [q_max - q; q - q_min]
-        n = len(limit.indices)
-        dq = np.empty(nv)
-        mujoco.mj_differentiatePos(model, dq, 1.0, q, limit.upper)
-        np.multiply(limit.gain, dq[limit.indices], out=h[:n])
-        mujoco.mj_differentiatePos(model, dq, 1.0, limit.lower, q)
-        np.multiply(limit.gain, dq[limit.indices], out=h[n:])
+        assert target is not None and posture_task.target_q is not None  # set by solve
+        mujoco.mj_jacSite(model, data, jac[:3], jac[3:], tcp)
+        reach_ik_qp(
+            data.site_xmat[tcp],
+            data.site_xpos[tcp],
+            target.wxyz_xyz,
+            jac,
+            data.qpos,
+            posture_task.target_q,
+            self._frame_cost,
+            self._posture_cost,
+            limit.upper,
+            limit.lower,
+            self._limit_dofs,
+            self._scalars,
+            self._W,
+            self._e,
+            self._h,
+            out,
+        )
+        nv = model.nv
         x, _, exitflag, _ = daqp.solve(
-            H, c, self._limit_rows, h, self._limit_lower, self._limit_sense, primal_start=None
+            out[:nv],
+            out[nv],
+            self._limit_rows,
+            self._h,
+            self._limit_lower,
+            self._limit_sense,
+            primal_start=None,
         )
         if exitflag <= 0:
             raise mink.NoSolutionFound("daqp")
