@@ -6,13 +6,16 @@ EXTRAS := test,dev,dmp,dask,datasets,dm
 .PHONY: install lock check-lock test test-fast test-pythons run lint typecheck bench clean
 
 # The venv holds exactly the locked versions (requirements.lock, made from pyproject.toml by
-# `make lock`); fwmg itself is installed editable on top, without resolving anything.
+# `make lock`); fwmg itself is installed editable on top, without resolving anything. Then
+# every numba kernel is compiled once into its cache (experiments/jit_warmup.py), so that no
+# command, test worker or pool worker compiles them again.
 $(VENV_STAMP): pyproject.toml $(LOCK)
 	test -x $(PY) || python3 -m venv .venv
 	$(PY) -m pip install -q "pip==$$(sed -n 's/^pip==//p' $(LOCK))"
 	$(PY) -m pip install -q --no-deps -r $(LOCK)
 	$(PY) -m pip install -q --no-deps --no-build-isolation -e .
 	$(PY) -m pip check
+	$(PY) -m experiments.jit_warmup
 	touch $(VENV_STAMP)
 
 install: $(VENV_STAMP)

@@ -93,6 +93,40 @@ def test_impedance_follows_the_data_it_is_applied_to() -> None:
         mujoco.mj_step2(model, data)
 
 
+def test_impedance_torques_are_numpys_formula_bit_for_bit() -> None:
+    """The compiled law gives ``clip(K (q_d - q) + D (qd_d - qd) + bias, -L, L) / gear`` as
+    numpy evaluates it, to the last bit: inside the clip, on both sides of it, with a geared
+    actuator and with a NaN velocity (it propagates, as ``np.minimum`` does)."""
+    model = mujoco.MjModel.from_xml_path(str(PANDA_SCENE_XML))
+    model.actuator_gear[3, 0] = 2.5
+    data = mujoco.MjData(model)
+    cfg = ControlConfig()
+    law = JointImpedance(
+        model, range(7), range(7), range(7), cfg.stiffness, cfg.damping, cfg.torque_limits
+    )
+    rng = np.random.default_rng(4)
+    K, D, L = (np.asarray(x, dtype=float) for x in (cfg.stiffness, cfg.damping, cfg.torque_limits))
+    clipped = inside = 0
+    for trial in range(200):
+        data.qpos[:7] = HOME_Q + rng.normal(scale=0.3, size=7)
+        data.qvel[:7] = rng.normal(scale=2.0, size=7)
+        if trial == 7:
+            data.qvel[2] = np.nan
+        q_d, qd_d = HOME_Q + rng.normal(scale=0.3, size=7), rng.normal(size=7)
+        law.set_target(q_d, qd_d)
+        mujoco.mj_step1(model, data)
+        law.apply(data)
+        tau = (q_d - data.qpos[:7]) * K
+        tau += (qd_d - data.qvel[:7]) * D
+        tau += data.qfrc_bias[:7]
+        tau = np.maximum(np.minimum(tau, L), -L)
+        tau[3] *= 1.0 / 2.5
+        assert data.ctrl[:7].tobytes() == tau.tobytes(), trial
+        clipped += int(np.count_nonzero(np.abs(tau) == L))
+        inside += int(np.count_nonzero(np.abs(tau) < L))
+    assert clipped > 100 and inside > 100
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("radius", [0.05, 0.1])
 def test_circle_at_0_2_m_per_s_is_tracked_within_5mm(flower, radius: float) -> None:

@@ -49,7 +49,7 @@ def _frame_residual(
     jac_body = np.dot(se3_rotation_adjoint_from_xmat(xmat), jac)
     jacobian = np.dot(-se3_jlog(se3_inverse_multiply(target, frame)), jac_body)
     weighted_error = np.empty(6)
-    weighted_jacobian = np.empty_like(jacobian)
+    weighted_jacobian = np.empty((6, jacobian.shape[1]))
     for i in range(6):
         weighted_error[i] = cost[i] * (-gain * error[i])
         for j in range(jacobian.shape[1]):
@@ -156,7 +156,9 @@ def pose_error(
     target_quat: NDArray[np.float64],
 ) -> tuple[float, float]:
     """Position (m) and rotation angle (rad) between a pose and a target pose (wxyz)."""
-    d = target_pos - pos
+    d = np.empty(3)
+    for i in range(3):
+        d[i] = target_pos[i] - pos[i]
     dot = abs(np.dot(quat, target_quat))
     return math.sqrt(np.dot(d, d)), 2.0 * math.acos(dot if dot < 1.0 else 1.0)
 
@@ -228,18 +230,26 @@ def reach_ik_qp(
     weighted_error, weighted_jacobian = _frame_residual(
         xmat, tcp_pos, target, jac, frame_cost, frame_gain
     )
-    e[:6] = weighted_error
-    W[:6] = weighted_jacobian
-    frame_mu = frame_lm * np.dot(e[:6], e[:6])
+    posture_error = np.empty(nv)
     for i in range(nv):
-        e[6 + i] = posture_cost[i] * (-posture_gain * ((q[i] - q_posture[i]) / 1.0))
-    posture_mu = posture_lm * np.dot(e[6:], e[6:])
-    out[:nv] = np.dot(W.T, W)
+        posture_error[i] = posture_cost[i] * (-posture_gain * ((q[i] - q_posture[i]) / 1.0))
+    for j in range(nv):
+        for i in range(6):
+            W[i, j] = weighted_jacobian[i, j]
+    for i in range(6):
+        e[i] = weighted_error[i]
+    for i in range(nv):
+        e[6 + i] = posture_error[i]
+    frame_mu = frame_lm * np.dot(weighted_error, weighted_error)
+    posture_mu = posture_lm * np.dot(posture_error, posture_error)
+    H = np.dot(W.T, W)
     c = np.dot(e, W)
     diagonal = damping + (0.0 + frame_mu + posture_mu)
     for i in range(nv):
-        out[nv, i] = -c[i]
+        for j in range(nv):
+            out[i, j] = H[i, j]
         out[i, i] += diagonal
+        out[nv, i] = -c[i]
     n = limit_dofs.shape[0]
     for k in range(n):
         i = limit_dofs[k]

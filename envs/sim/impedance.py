@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 import mujoco
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -80,7 +81,12 @@ class JointImpedance:
         self.q_d = np.zeros(width)
         self.qd_d = np.zeros(width)
         self.tau = np.zeros(width)
-        self._err = np.zeros(width)
+        # _impedance's constants: the gains and clip as rows, the actuators as index arrays
+        # (the product by a unit gear is exact, so torque motors get 1.0).
+        self._gains = np.stack([self.K, self.D, self.limit, self.neg_limit])
+        self._act_ids = np.asarray(acts, dtype=np.intp)
+        self._rel = np.asarray(self.rel, dtype=np.intp)
+        self._gear_scale = np.ones(len(acts)) if self.inv_gear is None else self.inv_gear.copy()
         self._blocked = blocked
         self._views: tuple[Any, ...] | None = None
 
@@ -114,19 +120,48 @@ class JointImpedance:
         if views is None or views[0] is not data:
             views = self._bind(data)
         _, qpos, qvel, qfrc_bias, ctrl = views
-        tau, err = self.tau, self._err
-        np.subtract(self.q_d, qpos, out=tau)
-        tau *= self.K
-        np.subtract(self.qd_d, qvel, out=err)
-        err *= self.D
-        tau += err
-        tau += qfrc_bias
-        np.minimum(tau, self.limit, out=tau)
-        np.maximum(tau, self.neg_limit, out=tau)
-        if self.inv_gear is None:
-            ctrl[self.act_idx] = tau[self.rel]
-        else:
-            ctrl[self.act_idx] = tau[self.rel] * self.inv_gear
+        _impedance(
+            qpos,
+            qvel,
+            qfrc_bias,
+            self.q_d,
+            self.qd_d,
+            self._gains,
+            self._act_ids,
+            self._rel,
+            self._gear_scale,
+            self.tau,
+            ctrl,
+        )
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _impedance(
+    qpos: NDArray[np.float64],
+    qvel: NDArray[np.float64],
+    qfrc_bias: NDArray[np.float64],
+    q_d: NDArray[np.float64],
+    qd_d: NDArray[np.float64],
+    gains: NDArray[np.float64],
+    act_ids: NDArray[np.intp],
+    rel: NDArray[np.intp],
+    gear_scale: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    ctrl: NDArray[np.float64],
+) -> None:
+    """``tau = K (q_d - q) + D (qd_d - qd) + bias`` clipped to ``+-limit`` (``gains``: rows K,
+    D, limit, -limit), then ``ctrl[act_ids] = tau[rel] * gear_scale``: numpy's operations in
+    numpy's order (``np.minimum`` / ``np.maximum`` propagate NaN), one call per physics step."""
+    for i in range(tau.shape[0]):
+        t = (q_d[i] - qpos[i]) * gains[0, i]
+        t = t + (qd_d[i] - qvel[i]) * gains[1, i]
+        t = t + qfrc_bias[i]
+        bound = gains[2, i]
+        t = t if (t < bound or t != t) else bound
+        bound = gains[3, i]
+        tau[i] = t if (t > bound or t != t) else bound
+    for k in range(act_ids.shape[0]):
+        ctrl[act_ids[k]] = tau[rel[k]] * gear_scale[k]
 
 
 def arms_impedance(model: mujoco.MjModel, ids: SceneIds, config: ControlConfig) -> JointImpedance:

@@ -24,14 +24,18 @@ EPS = 1e-10
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _quat_rotate(out: NDArray[np.float64], v: NDArray[np.float64], q: NDArray[np.float64]) -> None:
+def _quat_rotate(
+    out: NDArray[np.float64], v: NDArray[np.float64], at: int, q: NDArray[np.float64]
+) -> None:
+    """``out`` = ``v[at:at + 3]`` rotated by the quaternion ``q``."""
     w, x, y, z = q[0], q[1], q[2], q[3]
-    tx = 2.0 * (y * v[2] - z * v[1])
-    ty = 2.0 * (z * v[0] - x * v[2])
-    tz = 2.0 * (x * v[1] - y * v[0])
-    out[0] = v[0] + w * tx + (y * tz - z * ty)
-    out[1] = v[1] + w * ty + (z * tx - x * tz)
-    out[2] = v[2] + w * tz + (x * ty - y * tx)
+    v0, v1, v2 = v[at], v[at + 1], v[at + 2]
+    tx = 2.0 * (y * v2 - z * v1)
+    ty = 2.0 * (z * v0 - x * v2)
+    tz = 2.0 * (x * v1 - y * v0)
+    out[0] = v0 + w * tx + (y * tz - z * ty)
+    out[1] = v1 + w * ty + (z * tx - x * tz)
+    out[2] = v2 + w * tz + (x * ty - y * tx)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -63,6 +67,7 @@ def _mat33_transpose(m: NDArray[np.float64]) -> NDArray[np.float64]:
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _so3_log(wxyz: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The rotation vector of the quaternion ``wxyz[:4]``."""
     q0, q1, q2, q3 = wxyz[0], wxyz[1], wxyz[2], wxyz[3]
     if q0 < 0.0:
         q0, q1, q2, q3 = -q0, -q1, -q2, -q3
@@ -152,7 +157,8 @@ def xmat_xpos_to_wxyz_xyz(
 ) -> NDArray[np.float64]:
     """The pose (7,) of a MuJoCo frame's ``xmat`` (9,) and ``xpos`` (3,)."""
     out = np.empty(7)
-    out[:4] = mat33_to_quat(xmat)
+    q = mat33_to_quat(xmat)
+    out[0], out[1], out[2], out[3] = q[0], q[1], q[2], q[3]
     out[4], out[5], out[6] = xpos[0], xpos[1], xpos[2]
     return out
 
@@ -165,7 +171,7 @@ def se3_inverse_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDAr
     neg_t = np.empty(3)
     neg_t[0], neg_t[1], neg_t[2] = -a[4], -a[5], -a[6]
     inv_t = np.empty(3)
-    _quat_rotate(inv_t, neg_t, inv_q)
+    _quat_rotate(inv_t, neg_t, 0, inv_q)
     out = np.empty(7)
     p, q = inv_q, b
     out[0] = p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3]
@@ -173,7 +179,7 @@ def se3_inverse_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDAr
     out[2] = p[0] * q[2] - p[1] * q[3] + p[2] * q[0] + p[3] * q[1]
     out[3] = p[0] * q[3] + p[1] * q[2] - p[2] * q[1] + p[3] * q[0]
     rotated = np.empty(3)
-    _quat_rotate(rotated, b[4:], inv_q)
+    _quat_rotate(rotated, b, 4, inv_q)
     out[4] = rotated[0] + inv_t[0]
     out[5] = rotated[1] + inv_t[1]
     out[6] = rotated[2] + inv_t[2]
@@ -183,7 +189,7 @@ def se3_inverse_multiply(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDAr
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def se3_log(pose: NDArray[np.float64]) -> NDArray[np.float64]:
     """The tangent ``[v; omega]`` (6,) of a pose."""
-    omega = _so3_log(pose[:4])
+    omega = _so3_log(pose)
     theta = math.sqrt(omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2])
     t2 = theta * theta
     skw = _skew3(omega[0], omega[1], omega[2])
@@ -200,11 +206,11 @@ def se3_log(pose: NDArray[np.float64]) -> NDArray[np.float64]:
     vinv[0] += 1.0
     vinv[4] += 1.0
     vinv[8] += 1.0
-    t = pose[4:]
+    x, y, z = pose[4], pose[5], pose[6]  # the translation
     tangent = np.empty(6)
-    tangent[0] = vinv[0] * t[0] + vinv[1] * t[1] + vinv[2] * t[2]
-    tangent[1] = vinv[3] * t[0] + vinv[4] * t[1] + vinv[5] * t[2]
-    tangent[2] = vinv[6] * t[0] + vinv[7] * t[1] + vinv[8] * t[2]
+    tangent[0] = vinv[0] * x + vinv[1] * y + vinv[2] * z
+    tangent[1] = vinv[3] * x + vinv[4] * y + vinv[5] * z
+    tangent[2] = vinv[6] * x + vinv[7] * y + vinv[8] * z
     tangent[3], tangent[4], tangent[5] = omega[0], omega[1], omega[2]
     return tangent
 
