@@ -203,7 +203,7 @@ def test_target_just_out_of_reach_is_tracked_not_failed(flower) -> None:
 def test_qp_failure_is_ik_failed(flower, monkeypatch) -> None:
     task, situation = flower
 
-    def no_solution(self, dt):
+    def no_solution(self, dt, target=None):
         raise mink.NoSolutionFound("daqp")
 
     monkeypatch.setattr(ArmIK, "_solve", no_solution)

@@ -37,9 +37,9 @@ def _counting_steps(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     solved = [0]
     solve = ArmIK._solve
 
-    def counted(self, dt):  # type: ignore[no-untyped-def]
+    def counted(self, dt, target=None):  # type: ignore[no-untyped-def]
         solved[0] += 1
-        return solve(self, dt)
+        return solve(self, dt, target)
 
     monkeypatch.setattr(ArmIK, "_solve", counted)
     return solved

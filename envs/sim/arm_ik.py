@@ -142,10 +142,12 @@ class ArmIK:
         self._last_target = np.full(7, np.nan)
         self._last_error = (np.inf, np.inf)
         # Views into the IK data (its buffers never move): fewer binding calls per tick.
-        data = self.configuration.data
+        data = self._data = self.configuration.data
         self._qpos = data.qpos
         self._tcp_pos, self._tcp_xmat = data.site_xpos[self.tcp_id], data.site_xmat[self.tcp_id]
         self._jac = np.empty((6, nv))
+        self._jacp, self._jacr = self._jac[:3], self._jac[3:]
+        self._target = np.empty(7)
         self._quat = np.empty(4)
         self._v = np.empty(nv)
         self._frame_cost = np.array(self.frame_task.cost, dtype=np.float64)
@@ -212,7 +214,7 @@ class ArmIK:
         return box
 
     def _qp(
-        self, dt: float
+        self, dt: float, target: NDArray[np.float64] | None = None
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """The IK QP ``min 1/2 dq' H dq + c' dq, lower <= dq <= upper``: (H (nv, nv), c (nv,),
         upper (nv,), lower (nv,)), buffers overwritten by the next call.
@@ -224,11 +226,12 @@ class ArmIK:
         task (``J = I``: ``diag(w^2)`` in ``H``, ``w^2 gain (q - q*)`` in ``c``) and the
         limits (``gain (q_max - q)``, ``gain (q_min - q)``, ``+-dt v_max``), bit for bit what
         mink's ``compute_qp_objective`` / ``compute_qp_inequalities`` give (``tests``).
+
+        ``target``: the TCP target (wxyz_xyz, IK world); None: the frame task's.
         """
         task = self.frame_task
-        target = task.transform_target_to_world
         q_posture = self.posture_task.target_q
-        assert target is not None and q_posture is not None  # set by step / at construction
+        assert q_posture is not None  # set at construction
         upper_v, lower_v = self._velocity_box(dt)
         if LIE is None:  # mink without its compiled kernels: the frame task by its own path
             H_frame, c_frame = task.compute_qp_objective(self.configuration)
@@ -244,13 +247,14 @@ class ArmIK:
                 self._qp_out,
             )
         else:
-            mujoco.mj_jacSite(
-                self.model, self.configuration.data, self._jac[:3], self._jac[3:], self.tcp_id
-            )
+            if target is None:
+                assert task.transform_target_to_world is not None
+                target = task.transform_target_to_world.wxyz_xyz
+            mujoco.mj_jacSite(self.model, self._data, self._jacp, self._jacr, self.tcp_id)
             arm_ik_qp(
                 self._tcp_xmat,
                 self._tcp_pos,
-                target.wxyz_xyz,
+                target,
                 self._jac,
                 self._qpos,
                 q_posture,
@@ -263,14 +267,14 @@ class ArmIK:
             )
         return self._H, self._c, self._upper, self._lower_box
 
-    def _solve(self, dt: float) -> NDArray[np.float64]:
+    def _solve(self, dt: float, target: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
         """The QP of ``mink.build_ik`` (``_qp``), solved with daqp: ``dq`` (nv,).
 
         The box limits are handed to daqp as simple bounds, which is what makes a tick cheap;
         daqp is called directly (qpsolvers' dispatch would cost as much as the solve). A failed
         solve raises mink's ``NoSolutionFound``, as ``mink.solve_ik`` does.
         """
-        H, c, upper, lower = self._qp(dt)
+        H, c, upper, lower = self._qp(dt, target)
         x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, upper, lower, self._sense)
         if exitflag <= 0 or not velocity_of_step(x, dt, self._arm_dofs, self._v, self.qd):
             raise mink.NoSolutionFound("daqp")
@@ -319,20 +323,19 @@ class ArmIK:
             self.qd[:] = 0.0
             return self._last_error
         last[:3], last[3:] = target_pos, target_quat
-        wxyz_xyz = np.empty(7)
-        wxyz_xyz[:4], wxyz_xyz[4:] = target_quat, target_pos
-        target = mink.SE3(wxyz_xyz=wxyz_xyz)
+        target = self._target  # wxyz_xyz, IK world
+        target[:4], target[4:] = target_quat, target_pos
         if self._base_inv is not None:
-            target = self._base_inv @ target
-            target_pos, target_quat = target.translation(), target.rotation().wxyz
-        # What ``set_target`` does, without its defensive copy: ``target`` is a new value.
-        self.frame_task.transform_target_to_world = target
-        self._solve(dt)  # v = x / dt and qd = v[arm dofs] written by velocity_of_step
-        v = self._v
+            moved = self._base_inv @ mink.SE3(wxyz_xyz=target.copy())
+            target[:] = moved.wxyz_xyz
+            target_pos, target_quat = moved.translation(), moved.rotation().wxyz
+        if LIE is None:  # mink's own objective reads the target from the frame task
+            self.frame_task.transform_target_to_world = mink.SE3(wxyz_xyz=target.copy())
+        self._solve(dt, target)  # v = x / dt and qd = v[arm dofs] written by velocity_of_step
         # mink's ``integrate_inplace`` and ``update``, called directly: the IK model has no
         # equality constraints (removed at load), so ``update`` is kinematics and comPos.
-        model, data = self.model, self.configuration.data
-        mujoco.mj_integratePos(model, self._qpos, v, dt)
+        model, data = self.model, self._data
+        mujoco.mj_integratePos(model, self._qpos, self._v, dt)
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         quat = self._quat
