@@ -19,6 +19,8 @@ about 3 minutes). Rows:
   reachability IK that situation sampling runs (the solves of 12 seeded goals).
 - the scene that every trial and situation check compiles (``envs.sim.scene``), composed and
   compiled by :data:`ANALYSIS_BASE`'s code against today's, the models' MJB bytes compared.
+- the trial IK's tick (``envs.sim.arm_ik``, every tick of every plan check and trial),
+  :data:`IK_BASE`'s code against today's over 2000 ticks, the ticks compared bit for bit.
 """
 
 from __future__ import annotations
@@ -44,6 +46,8 @@ BASE = "b3668d8"
 """The commit the speed work started from (requirements.lock): the "old" code of the fit."""
 ANALYSIS_BASE = "4b61403"
 """The commit before the compiled EM and the direct IK QP: the "old" code of those rows."""
+IK_BASE = "ee8b077"
+"""The commit before the compiled IK tick: the "old" code of the trial IK's row."""
 
 
 def median_time(fn: Callable[[], object], repeats: int, inner: int = 1) -> float:
@@ -380,6 +384,40 @@ def bench_scene_compile() -> None:
     )
 
 
+def bench_trial_ik() -> None:
+    import mujoco
+
+    from envs.sim import arm_ik
+    from envs.sim.control_config import ControlConfig
+    from envs.sim.scene import HOME_Q
+
+    folder = Path(tempfile.mkdtemp(prefix="bench_speed_"))
+    try:
+        old_ik = old_module("envs/sim/arm_ik.py", "old_arm_ik", {}, folder, IK_BASE)
+    except subprocess.CalledProcessError:
+        row("trial IK tick against its old code", "no git: no old code", "-", None)
+        return
+    position, xmat = arm_ik.ArmIK(HOME_Q, ControlConfig()).tcp_pose()
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, xmat)
+    n = 2000
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    path = position + s * np.array([0.15, -0.1, -0.2]) + 0.01 * np.sin(12 * s)
+
+    def ticks(module: ModuleType) -> np.ndarray:
+        ik = module.ArmIK(HOME_Q, ControlConfig())
+        return np.array([(*ik.step(path[k], quat, 0.01), *ik.q) for k in range(n)])
+
+    same = ticks(old_ik).tobytes() == ticks(arm_ik).tobytes()
+    old, new = interleaved(lambda: ticks(old_ik), lambda: ticks(arm_ik), 5)
+    row(
+        f"trial IK, {n} ticks, {IK_BASE} / today (same ticks: {same})",
+        f"{old / new:.2f}x faster ({old / n * 1e6:.0f} us -> {new / n * 1e6:.0f} us a tick)",
+        "(every plan check and trial)",
+        None,
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--out", type=Path, default=ROOT / "results", help="fwmg paper's --out")
@@ -394,6 +432,7 @@ def main() -> None:
     bench_dtw_and_fit(args.framogen)
     bench_analysis_kernels()
     bench_scene_compile()
+    bench_trial_ik()
 
 
 if __name__ == "__main__":
