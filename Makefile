@@ -68,3 +68,4 @@ bench: $(VENV_STAMP)
 
 clean:
 	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache
+	find fwmg envs experiments tests -name __pycache__ -prune -exec rm -rf {} +  # numba's caches too

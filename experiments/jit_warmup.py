@@ -1,11 +1,12 @@
 """Compile every numba kernel once, at install: ``python -m experiments.jit_warmup``.
 
 fwmg's and envs' kernels are compiled on first use and cached next to their modules
-(``cache=True``), so a fresh checkout pays the compilation (about 15 s) in its first command,
+(``cache=True``), so a fresh checkout pays the compilation (about 30 s) in its first command,
 and in every process that starts before the cache is written (each test worker, each pool
 worker). ``make install`` runs this module after installing, so that the first command and
 ``make test`` / ``make run`` start from a written cache; a changed kernel is recompiled on its
-next use, as numba checks each cached kernel against its source file.
+next use, as numba checks each cached kernel against its source file (and
+``envs.sim.kernel_cache`` the modules a kernel calls into).
 
 Each kernel is compiled by the code path that calls it, on small inputs of the types a trial,
 a fit and the J_DTW studies pass (``tests/test_jit_warmup.py`` checks that a real trial and
@@ -43,7 +44,7 @@ def compiled_signatures() -> dict[str, int]:
     counts = {}
     for module in kernel_modules():
         for name, value in vars(module).items():
-            if isinstance(value, CPUDispatcher):
+            if isinstance(value, CPUDispatcher) and value.py_func.__module__ == module.__name__:
                 counts[f"{module.__name__}.{name}"] = len(value.signatures)
     return counts
 

@@ -36,8 +36,8 @@ LENGTH = 12
 RESULT_PACKAGES = ("mujoco", "mink", "daqp", "numpy", "scipy", "numba", "llvmlite")
 """Distributions whose versions decide the results (recorded beside the code revision): the
 simulator, the IK and its QP solver (called directly by ``envs.sim.arm_ik`` and
-``envs.sim.reach``), the numerics, and the compiler of the DTW and EM kernels (numba on
-llvmlite: another LLVM may round a compiled loop otherwise)."""
+``envs.sim.reach``), the numerics, and the compiler of the DTW, EM, IK and impedance kernels
+(numba on llvmlite: another LLVM may round a compiled loop otherwise)."""
 
 
 def _files(folder: Path) -> list[Path]:

@@ -254,12 +254,14 @@ def test_diverging_simulation_is_unstable_sim_and_stops_cleanly(flower, kick: fl
 
 
 def test_ik_qp_equals_minks_task_and_limit_terms_bit_for_bit() -> None:
+    from arm_ik_reference import reference_qp
+
     """``ArmIK._qp`` evaluates the posture task and both limits from their own data: the very
     numbers of mink's ``compute_qp_objective`` / ``compute_qp_inequalities``, to the last bit,
     near and beyond the joint limits too."""
     rng = np.random.default_rng(0)
     ik = ArmIK(HOME_Q, ControlConfig())
-    conf, nv = ik.configuration, ik.model.nv
+    conf = ik.configuration
     low, high = ik.model.jnt_range[: ik.model.njnt].T
     for dt in (0.01, 0.002):
         for _ in range(20):
@@ -272,32 +274,24 @@ def test_ik_qp_equals_minks_task_and_limit_terms_bit_for_bit() -> None:
             quat /= np.linalg.norm(quat)
             target = pos + rng.normal(scale=0.05, size=3)
             ik.frame_task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3(quat), target))
-            H_ref = np.zeros((nv, nv))
-            c_ref = np.zeros(nv)
-            for task in ik.tasks:
-                H_t, c_t = task.compute_qp_objective(conf)
-                H_ref += H_t
-                c_ref += c_t
-            H_ref.flat[:: nv + 1] += ik.config.ik_damping
-            upper_ref, lower_ref = np.full(nv, 1e30), np.full(nv, -1e30)
-            for limit in ik.limits:
-                G, h = limit.compute_qp_inequalities(conf, dt)
-                nb = len(h) // 2
-                dofs = np.argmax(np.abs(G[:nb]), axis=1)
-                upper_ref[dofs] = np.minimum(upper_ref[dofs], h[:nb])
-                lower_ref[dofs] = np.maximum(lower_ref[dofs], -h[nb:])
+            H_ref, c_ref, upper_ref, lower_ref = reference_qp(
+                conf, ik.tasks, ik.limits, ik.config, dt
+            )
             H, c, upper, lower = ik._qp(dt)
-            assert np.array_equal(H, H_ref)
-            assert np.array_equal(c, c_ref)
-            assert np.array_equal(upper, upper_ref)
-            assert np.array_equal(lower, lower_ref)
+            assert H.tobytes() == H_ref.tobytes()  # signs of zero too
+            assert c.tobytes() == c_ref.tobytes()
+            assert upper.tobytes() == upper_ref.tobytes()
+            assert lower.tobytes() == lower_ref.tobytes()
 
 
-def test_ik_ticks_equal_those_from_minks_own_frame_objective(monkeypatch) -> None:
-    """Whole IK ticks (QP, daqp, integration, pose error) with the compiled QP
-    (``envs.sim.ik_qp``) equal those with the frame task's objective from mink's own
-    ``compute_qp_objective``, tick for tick and to the last bit: along a path that turns, one
-    that dwells (converged ticks) and one that leaves the reachable space (the box active)."""
+def test_ik_ticks_equal_the_reference_by_minks_public_api(monkeypatch) -> None:
+    """Whole IK ticks (QP, daqp, integration, pose error), compiled (``envs.sim.ik_qp``) and
+    by mink's own objective (its compiled kernels taken away from ArmIK), equal those of
+    ``tests/arm_ik_reference.py`` (mink's public API, numpy), tick for tick and to the last bit:
+    along a path that turns, one that dwells (converged ticks) and one that leaves the
+    reachable space (the box active)."""
+    from arm_ik_reference import ReferenceIK
+
     from envs.sim import arm_ik
 
     rng = np.random.default_rng(11)
@@ -308,23 +302,68 @@ def test_ik_ticks_equal_those_from_minks_own_frame_objective(monkeypatch) -> Non
     n = 400
     s = np.linspace(0.0, 1.0, n)[:, None]
     positions = p0 + s * np.array([0.15, -0.1, -0.2]) + 0.01 * np.sin(12 * s)
-    positions[250:300] = positions[249]  # a dwell
+    positions[250:300] = positions[249]  # a dwell, settling
     positions[300:] += s[300:] * np.array([1.5, 0.0, 0.0])  # out of reach
     axis = rng.normal(size=3)
     axis /= np.linalg.norm(axis)
     quats = [(mink.SO3(q0) @ mink.SO3.exp(0.8 * float(t) * axis)).wxyz for t in s[:, 0]]
+    quats[250:300] = [quats[249]] * 50
+    positions[:30], quats[:30] = p0, [q0] * 30  # at the start pose: converged ticks
 
-    def ticks() -> tuple[np.ndarray, np.ndarray]:
-        ik = ArmIK(HOME_Q, ControlConfig())
+    def ticks(ik) -> tuple[bytes, bytes]:  # type: ignore[no-untyped-def]
         errors, qs = [], []
         for k in range(n):
             errors.append(ik.step(positions[k], np.asarray(quats[k]), 0.01))
             qs.append(ik.q)
-        return np.array(errors), np.array(qs)
+        return np.array(errors).tobytes(), np.array(qs).tobytes()
 
-    compiled = ticks()
+    reference = ticks(ReferenceIK(HOME_Q, ControlConfig()))
+    compiled = ArmIK(HOME_Q, ControlConfig())
+    assert compiled._compiled  # the machine's BLAS agrees with numpy's (envs.sim.ik_qp)
+    assert ticks(compiled) == reference
     monkeypatch.setattr(arm_ik, "LIE", None)
-    reference = ticks()
-    assert compiled[0].tobytes() == reference[0].tobytes()
-    assert compiled[1].tobytes() == reference[1].tobytes()
-    assert compiled[0][-1, 0] > 0.1  # the end is out of reach: the limits were active
+    by_mink = ArmIK(HOME_Q, ControlConfig())
+    assert not by_mink._compiled
+    assert ticks(by_mink) == reference
+    errors = np.frombuffer(reference[0]).reshape(n, 2)
+    assert errors[-1, 0] > 0.1  # the end is out of reach: the limits were active
+    assert np.count_nonzero(errors[:30, 0] < 1e-6) > 10  # converged ticks at the start
+
+
+OTHER_BLAS_TICKS = """
+import numpy as np, mujoco
+from arm_ik_reference import ReferenceIK
+from envs.sim.arm_ik import ArmIK
+from envs.sim.control_config import ControlConfig
+from envs.sim.ik_qp import products_match_numpy
+from envs.sim.scene import HOME_Q
+ik, ref = ArmIK(HOME_Q, ControlConfig()), ReferenceIK(HOME_Q, ControlConfig())
+p0, xmat = ik.tcp_pose()
+q0 = np.empty(4)
+mujoco.mju_mat2Quat(q0, xmat)
+same = True
+for k in range(150):
+    p = p0 + k / 150 * np.array([0.1, -0.1, -0.15])
+    same &= ik.step(p, q0, 0.01) == ref.step(p, q0, 0.01) and ik.q.tobytes() == ref.q.tobytes()
+print(products_match_numpy(7), same)
+"""
+
+
+def test_with_blas_kernels_that_round_otherwise_the_ticks_are_still_minks() -> None:
+    """OpenBLAS's Nehalem kernels (``OPENBLAS_CORETYPE``) round numba's ``gemm`` and numpy's
+    ``syrk`` differently: ArmIK sees it (``products_match_numpy``) and takes mink's path, so
+    its ticks still equal the reference's."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    env = {**os.environ, "OPENBLAS_CORETYPE": "Nehalem"}
+    env["PYTHONPATH"] = os.pathsep.join([str(here), str(here.parent), env.get("PYTHONPATH", "")])
+    run = subprocess.run(
+        [sys.executable, "-c", OTHER_BLAS_TICKS], capture_output=True, text=True, env=env
+    )
+    assert run.returncode == 0, run.stderr
+    match, same = run.stdout.split()
+    assert (match, same) == ("False", "True")

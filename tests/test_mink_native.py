@@ -1,6 +1,6 @@
 """mink's private Lie-group kernels (``envs.sim.mink_native``) exist and agree with mink's public API.
 
-The trial's IK depends on them (``envs.sim.arm_ik.ArmIK._frame_objective``); if a mink release
+The IKs depend on them (``envs.sim.se3_kernels`` is their port, tested against them); if a mink release
 drops or changes them, these tests say so before any trial number moves.
 """
 

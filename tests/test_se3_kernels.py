@@ -38,7 +38,7 @@ def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
 @pytest.mark.skipif(LIE is None, reason="mink without its compiled kernels")
 @pytest.mark.parametrize("angle", ANGLES)
 def test_kernels_are_minks_bit_for_bit(angle: float | None) -> None:
-    rng = np.random.default_rng(abs(hash(angle)) % 2**32)
+    rng = np.random.default_rng(ANGLES.index(angle))
     for _ in range(400):
         a, b = _pose(rng, angle), _pose(rng, angle)
         xmat = mink.SO3(b[:4]).as_matrix().ravel().copy()

@@ -2,8 +2,11 @@
 
 At each control tick :class:`ArmIK` solves mink's IK QP toward the plan's TCP pose and
 integrates the desired configuration ``q_d`` open loop (the loop, tasks, limits and why are in
-``envs.sim.control``'s docstring). The QP's terms are mink's own, assembled without its generic
-per-call machinery (``envs.sim.mink_native`` for the frame task's kernels).
+``envs.sim.control``'s docstring). The QP's terms are mink's own to the last bit, assembled in
+one compiled call (``envs.sim.ik_qp``) without mink's generic per-call machinery; where mink has
+no compiled kernels or the machine's BLAS rounds the compiled products otherwise, by mink's own
+``compute_qp_objective``. The frame task's ``transform_target_to_world`` is set only on that
+path: the compiled one keeps the target in a buffer.
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ from __future__ import annotations
 import copy
 import ctypes
 import functools
+import math
 from pathlib import Path
 
 import daqp
@@ -22,14 +26,21 @@ from numpy.typing import ArrayLike, NDArray
 from envs.package_data import PANDA_XML
 from envs.sim.control_config import PANDA_VELOCITY_LIMITS, ControlConfig
 from envs.sim.ik_qp import (
+    FRAME_GAIN,
+    FRAME_LM_DAMPING,
+    IK_DAMPING,
+    N_SCALARS,
     N_TERM_ROWS,
+    POSITION_GAIN,
     POSITION_LOWER,
     POSITION_UPPER,
     POSTURE_COST,
+    POSTURE_GAIN,
     POSTURE_H,
     add_posture_and_limits,
     arm_ik_qp,
     pose_error,
+    products_match_numpy,
     same_target,
     velocity_of_step,
 )
@@ -151,20 +162,19 @@ class ArmIK:
         self._quat = np.empty(4)
         self._v = np.empty(nv)
         self._frame_cost = np.array(self.frame_task.cost, dtype=np.float64)
+        # Compiled QP and pose error where their products are numpy's (envs.sim.ik_qp), else
+        # the frame task's objective by mink's own path and the errors by numpy.
+        self._compiled = LIE is not None and products_match_numpy(nv)
         self._terms = np.empty((N_TERM_ROWS, nv))  # envs.sim.ik_qp's rows
         self._terms[POSTURE_COST], self._terms[POSTURE_H] = self._posture_cost, self._posture_h
         self._terms[POSITION_UPPER] = self._position_upper
         self._terms[POSITION_LOWER] = self._position_lower
-        self._scalars = np.array(
-            [
-                self.frame_task.gain,
-                self.frame_task.lm_damping,
-                self._posture_gain,
-                config.ik_damping,
-                self._position_gain,
-            ],
-            dtype=np.float64,
-        )
+        self._scalars = np.empty(N_SCALARS)
+        self._scalars[FRAME_GAIN] = self.frame_task.gain
+        self._scalars[FRAME_LM_DAMPING] = self.frame_task.lm_damping
+        self._scalars[POSTURE_GAIN] = self._posture_gain
+        self._scalars[IK_DAMPING] = config.ik_damping
+        self._scalars[POSITION_GAIN] = self._position_gain
         self._replay: IKRecord | None = None
         self._replay_k = 0
 
@@ -219,12 +229,9 @@ class ArmIK:
         """The IK QP ``min 1/2 dq' H dq + c' dq, lower <= dq <= upper``: (H (nv, nv), c (nv,),
         upper (nv,), lower (nv,)), buffers overwritten by the next call.
 
-        The objective is the sum of the tasks' ``compute_qp_objective`` plus the LM damping on
-        the diagonal, as in ``mink.build_ik``; both limits are boxes on ``dq`` (their ``G`` is
-        ``[P; -P]`` with ``P`` selecting dofs, checked at construction). One compiled call
-        (``envs.sim.ik_qp.arm_ik_qp``) evaluates the frame task with mink's kernels, the posture
-        task (``J = I``: ``diag(w^2)`` in ``H``, ``w^2 gain (q - q*)`` in ``c``) and the
-        limits (``gain (q_max - q)``, ``gain (q_min - q)``, ``+-dt v_max``), bit for bit what
+        The tasks' ``compute_qp_objective`` plus the damping on the diagonal, as in
+        ``mink.build_ik``; both limits are boxes on ``dq`` (``[P; -P]``, checked at
+        construction). One compiled call (``envs.sim.ik_qp.arm_ik_qp``), bit for bit what
         mink's ``compute_qp_objective`` / ``compute_qp_inequalities`` give (``tests``).
 
         ``target``: the TCP target (wxyz_xyz, IK world); None: the frame task's.
@@ -233,19 +240,10 @@ class ArmIK:
         q_posture = self.posture_task.target_q
         assert q_posture is not None  # set at construction
         upper_v, lower_v = self._velocity_box(dt)
-        if LIE is None:  # mink without its compiled kernels: the frame task by its own path
+        if not self._compiled:  # the frame task's objective by mink's own path
             H_frame, c_frame = task.compute_qp_objective(self.configuration)
-            add_posture_and_limits(
-                H_frame,
-                c_frame,
-                self._qpos,
-                q_posture,
-                self._terms,
-                upper_v,
-                lower_v,
-                self._scalars,
-                self._qp_out,
-            )
+            terms = (self._terms, upper_v, lower_v, self._scalars, self._qp_out)
+            add_posture_and_limits(H_frame, c_frame, self._qpos, q_posture, *terms)
         else:
             if target is None:
                 assert task.transform_target_to_world is not None
@@ -275,6 +273,7 @@ class ArmIK:
         solve raises mink's ``NoSolutionFound``, as ``mink.solve_ik`` does.
         """
         H, c, upper, lower = self._qp(dt, target)
+        # Writes v = x / dt and qd = v[arm dofs] into self._v and self.qd (velocity_of_step).
         x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, upper, lower, self._sense)
         if exitflag <= 0 or not velocity_of_step(x, dt, self._arm_dofs, self._v, self.qd):
             raise mink.NoSolutionFound("daqp")
@@ -315,6 +314,7 @@ class ArmIK:
             replayed = self._replayed(target_pos, target_quat)
             if replayed is not None:
                 return replayed
+        target_pos, target_quat = _as_vector(target_pos), _as_vector(target_quat)
         last = self._last_target
         if changed is None:
             changed = not same_target(target_pos, target_quat, last)
@@ -329,7 +329,7 @@ class ArmIK:
             moved = self._base_inv @ mink.SE3(wxyz_xyz=target.copy())
             target[:] = moved.wxyz_xyz
             target_pos, target_quat = moved.translation(), moved.rotation().wxyz
-        if LIE is None:  # mink's own objective reads the target from the frame task
+        if not self._compiled:  # mink's own objective reads the target from the frame task
             self.frame_task.transform_target_to_world = mink.SE3(wxyz_xyz=target.copy())
         self._solve(dt, target)  # v = x / dt and qd = v[arm dofs] written by velocity_of_step
         # mink's ``integrate_inplace`` and ``update``, called directly: the IK model has no
@@ -340,9 +340,21 @@ class ArmIK:
         mujoco.mj_comPos(model, data)
         quat = self._quat
         mujoco.mju_mat2Quat(quat, self._tcp_xmat)
-        error = pose_error(quat, self._tcp_pos, target_pos, target_quat)
+        if self._compiled:
+            error = pose_error(quat, self._tcp_pos, target_pos, target_quat)
+        else:  # numpy's dot products
+            d = target_pos - self._tcp_pos
+            dot = min(1.0, abs(float(quat @ target_quat)))
+            error = math.sqrt(float(d @ d)), 2.0 * math.acos(dot)
         self._last_error = error
         return error
+
+
+def _as_vector(value: ArrayLike) -> NDArray[np.float64]:
+    """``value`` as the float64 array the compiled kernels take (no copy when it is one)."""
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        return value
+    return np.ascontiguousarray(value, dtype=np.float64)
 
 
 def _box_dofs(limit: mink.Limit, configuration: mink.Configuration, nv: int) -> NDArray[np.intp]:

@@ -1,24 +1,31 @@
-"""The trial IK's QP and pose error, each one compiled call per control tick.
+"""The IKs' QPs, compiled: the trial IK's QP and pose error, one call each per control tick, and
+the reachability IK's task residuals and limit bounds, one call per iteration.
 
 ``envs.sim.arm_ik.ArmIK`` solves mink's IK QP at every tick of every plan check and trial
 (``min 1/2 dq' H dq + c' dq`` over a box). Assembled from numpy calls and mink's kernels, that
 was about 30 calls of a few microseconds each, most of a tick's time; here it is one call.
+``envs.sim.reach.ReachIK`` (situation sampling) gets its residuals the same way.
 
 The numbers are mink's to the last bit (``tests/test_control.py`` compares them with mink's own
 ``compute_qp_objective`` / ``compute_qp_inequalities``): the Lie-group kernels are mink's
 ported operation for operation (``envs.sim.se3_kernels``), every element-wise step is the one
 numpy takes, and the matrix products go through BLAS as numpy's do (numba's ``np.dot``), so
-their sums are accumulated in the same order.
+their sums are accumulated in the same order where both link OpenBLAS kernels that agree
+(:func:`products_match_numpy`, checked once per process; elsewhere the IKs take mink's path).
+NaNs aside: their sign bits may differ from the C kernels'.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from envs.sim import se3_kernels
+from envs.sim.kernel_cache import forget_when_changed
 from envs.sim.se3_kernels import (
     se3_inverse_multiply,
     se3_jlog,
@@ -30,6 +37,9 @@ from envs.sim.se3_kernels import (
 # Rows of ArmIK's constant terms, ``terms`` below (each of nv entries).
 POSTURE_COST, POSTURE_H, POSITION_UPPER, POSITION_LOWER = 0, 1, 2, 3
 N_TERM_ROWS = 4
+# Entries of ArmIK's scalars, ``scalars`` below.
+FRAME_GAIN, FRAME_LM_DAMPING, POSTURE_GAIN, IK_DAMPING, POSITION_GAIN = 0, 1, 2, 3, 4
+N_SCALARS = 5
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -95,7 +105,8 @@ def add_posture_and_limits(
     """``ArmIK``'s QP from the frame task's objective ``H_frame``, ``c_frame`` into ``out``
     (nv + 3, nv): rows ``:nv`` H, then c, upper, lower (see :func:`arm_ik_qp`)."""
     nv = q.shape[0]
-    posture_gain, damping, position_gain = scalars[2], scalars[3], scalars[4]
+    posture_gain, damping = scalars[POSTURE_GAIN], scalars[IK_DAMPING]
+    position_gain = scalars[POSITION_GAIN]
     w, h = terms[POSTURE_COST], terms[POSTURE_H]
     c, upper, lower = out[nv], out[nv + 1], out[nv + 2]
     for i in range(nv):
@@ -141,7 +152,7 @@ def arm_ik_qp(
     velocity limit's ``+-dt v_max``.
     """
     H_frame, c_frame = _frame_objective(
-        xmat, tcp_pos, target, jac, frame_cost, scalars[0], scalars[1]
+        xmat, tcp_pos, target, jac, frame_cost, scalars[FRAME_GAIN], scalars[FRAME_LM_DAMPING]
     )
     add_posture_and_limits(
         H_frame, c_frame, q, q_posture, terms, velocity_upper, velocity_lower, scalars, out
@@ -199,7 +210,7 @@ def velocity_of_step(
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def reach_ik_qp(
+def reach_ik_residuals(
     xmat: NDArray[np.float64],
     tcp_pos: NDArray[np.float64],
     target: NDArray[np.float64],
@@ -215,43 +226,89 @@ def reach_ik_qp(
     W: NDArray[np.float64],
     e: NDArray[np.float64],
     h: NDArray[np.float64],
-    out: NDArray[np.float64],
 ) -> None:
-    """``mink.solve_ik``'s QP for ``envs.sim.reach.ReachIK`` (scalar joints only, so ``q1 ⊖ q2``
-    is ``q1 - q2``): H into ``out[:nv]``, c into ``out[nv]``, the limit rows' bounds into ``h``.
+    """The terms of ``mink.solve_ik``'s QP for ``envs.sim.reach.ReachIK`` (scalar joints only,
+    so ``q1 ⊖ q2`` is ``q1 - q2``): the frame task's weighted residual into ``W[:6]``,
+    ``e[:6]``, the posture task's into ``e[6:]`` (its ``W[6:]``, constant, is the caller's),
+    the configuration limit's bounds ``gain [q_max - q; q - q_min]`` into ``h``. ``scalars``:
+    the frame task's gain, the posture task's gain, the configuration limit's gain.
 
-    ``W`` (6 + nv, nv) and ``e`` (6 + nv,) stack the frame task's weighted residual on the
-    posture task's (``W[6:]``, constant, is the caller's); ``scalars``: the frame task's gain
-    and LM damping, the posture task's, the configuration limit's gain, the IK damping.
+    ``H = W^T W`` and ``c = -e^T W`` are the caller's, by numpy: that ``W^T W`` is a ``syrk``
+    over 6 + nv rows, which numba's ``gemm`` rounds alike only thanks to the zeros of ``W``.
     """
     nv = q.shape[0]
-    frame_gain, frame_lm, posture_gain, posture_lm = scalars[0], scalars[1], scalars[2], scalars[3]
-    limit_gain, damping = scalars[4], scalars[5]
+    frame_gain, posture_gain, limit_gain = scalars[0], scalars[1], scalars[2]
     weighted_error, weighted_jacobian = _frame_residual(
         xmat, tcp_pos, target, jac, frame_cost, frame_gain
     )
-    posture_error = np.empty(nv)
-    for i in range(nv):
-        posture_error[i] = posture_cost[i] * (-posture_gain * ((q[i] - q_posture[i]) / 1.0))
-    for j in range(nv):
-        for i in range(6):
-            W[i, j] = weighted_jacobian[i, j]
     for i in range(6):
         e[i] = weighted_error[i]
-    for i in range(nv):
-        e[6 + i] = posture_error[i]
-    frame_mu = frame_lm * np.dot(weighted_error, weighted_error)
-    posture_mu = posture_lm * np.dot(posture_error, posture_error)
-    H = np.dot(W.T, W)
-    c = np.dot(e, W)
-    diagonal = damping + (0.0 + frame_mu + posture_mu)
-    for i in range(nv):
         for j in range(nv):
-            out[i, j] = H[i, j]
-        out[i, i] += diagonal
-        out[nv, i] = -c[i]
+            W[i, j] = weighted_jacobian[i, j]
+    for i in range(nv):
+        e[6 + i] = posture_cost[i] * (-posture_gain * ((q[i] - q_posture[i]) / 1.0))
     n = limit_dofs.shape[0]
     for k in range(n):
         i = limit_dofs[k]
         h[k] = limit_gain * ((limit_upper[i] - q[i]) / 1.0)
         h[n + k] = limit_gain * ((q[i] - limit_lower[i]) / 1.0)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _blas_products(
+    A: NDArray[np.float64], B: NDArray[np.float64], W: NDArray[np.float64], e: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+    return np.dot(A, B), np.dot(W.T, W), np.dot(e, W), np.dot(e, e)
+
+
+@functools.cache
+def products_match_numpy(nv: int) -> bool:
+    """Whether the compiled kernels' matrix products (numba's ``np.dot``, through scipy's BLAS)
+    equal numpy's ``@`` to the last bit on operands shaped as an IK's: a (6, 6) adjoint times a
+    (6, nv) Jacobian, ``W.T @ W`` and ``e @ W`` of a frame task's ``W`` (6, nv), and dot
+    products of 3, 4, 6 and nv entries; 50 random draws.
+
+    The kernels' bit-identity with mink needs it. It holds with OpenBLAS's Haswell and Zen
+    kernels; numpy's ``W.T @ W`` is a ``syrk`` and numba's a ``gemm``, which other kernels may
+    round differently. Where it does not hold the IKs take mink's own path (slower, the same
+    numbers as mink)."""
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        A, B = rng.normal(size=(6, 6)), rng.normal(size=(6, nv))
+        W, e = rng.normal(size=(6, nv)), rng.normal(size=6)
+        AB, WW, eW, _ = _blas_products(A, B, W, e)
+        if not (
+            (A @ B).tobytes() == AB.tobytes()
+            and (W.T @ W).tobytes() == WW.tobytes()
+            and (e @ W).tobytes() == eW.tobytes()
+        ):
+            return False
+        for n in (3, 4, 6, nv):
+            x, y = rng.normal(size=n), rng.normal(size=n)
+            if float(x @ y) != _dot(x, y):
+                return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _dot(x: NDArray[np.float64], y: NDArray[np.float64]) -> float:
+    return np.dot(x, y)
+
+
+# These kernels have envs.sim.se3_kernels' compiled in; numba would not notice an edit there.
+forget_when_changed(
+    [
+        _frame_residual,
+        _frame_objective,
+        add_posture_and_limits,
+        arm_ik_qp,
+        pose_error,
+        same_target,
+        velocity_of_step,
+        reach_ik_residuals,
+        _blas_products,
+        _dot,
+    ],
+    [se3_kernels.__file__],
+    "ik_qp",
+)

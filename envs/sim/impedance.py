@@ -71,19 +71,19 @@ class JointImpedance:
             width = len(qpos)
             self.rel = np.arange(width)
             self.qpos_idx, self.dof_idx = qpos, dof
-        self.K, self.D, self.limit = np.zeros(width), np.zeros(width), np.zeros(width)
+        # K, D, limit and -limit are the rows of _impedance's one array (views: an edit of
+        # them in place reaches the law).
+        self._gains = np.zeros((4, width))
+        self.K, self.D, self.limit, self.neg_limit = self._gains
         self.K[self.rel], self.D[self.rel], self.limit[self.rel] = K, D, L
-        self.neg_limit = -self.limit
+        np.negative(self.limit, out=self.neg_limit)
         gear = model.actuator_gear[acts, 0]
         # Unit gears (torque motors) need no division: the product by 1 is exact, and skipped.
         self.inv_gear: NDArray[np.float64] | None = None if np.all(gear == 1.0) else 1.0 / gear
-        self.act_idx = as_index(acts)
         self.q_d = np.zeros(width)
         self.qd_d = np.zeros(width)
         self.tau = np.zeros(width)
-        # _impedance's constants: the gains and clip as rows, the actuators as index arrays
-        # (the product by a unit gear is exact, so torque motors get 1.0).
-        self._gains = np.stack([self.K, self.D, self.limit, self.neg_limit])
+        # The actuators as index arrays (the product by a unit gear is exact: torque motors 1.0).
         self._act_ids = np.asarray(acts, dtype=np.intp)
         self._rel = np.asarray(self.rel, dtype=np.intp)
         self._gear_scale = np.ones(len(acts)) if self.inv_gear is None else self.inv_gear.copy()

@@ -1,16 +1,16 @@
 """mink's compiled Lie-group kernels: the one place ``envs`` reaches into mink's internals.
 
-Why: the trial's IK evaluates the frame task's QP objective at every control tick
-(``envs.sim.arm_ik.ArmIK._frame_objective``). It does so with the very kernels and operations,
-in the same order, that ``mink.FrameTask.compute_qp_objective`` uses, so the answer is mink's
-bit for bit, without mink's generic per-call look-ups, which cost more than the maths. Those
-kernels (``mink.tasks.frame_task._native``, i.e. ``mink.lie._lie_ops_c``) are not mink's public
-API: ``pyproject.toml`` bounds mink's version, and ``tests/test_mink_native.py`` fails with a
-clear message if the installed mink lacks them or they no longer agree with the public
-``mink.SE3`` / ``mink.SO3``.
+Why: the IKs' QPs are mink's bit for bit. Their compiled path (``envs.sim.ik_qp``) runs a
+numba port of these kernels (``envs.sim.se3_kernels``), tested against them; the reachability
+IK's convergence test calls them directly (``envs.sim.reach.ReachIK._frame_error``). They
+(``mink.tasks.frame_task._native``, i.e. ``mink.lie._lie_ops_c``) are not mink's public API:
+``pyproject.toml`` bounds mink's version, and ``tests/test_mink_native.py`` fails with a clear
+message if the installed mink lacks them or they no longer agree with the public ``mink.SE3``
+/ ``mink.SO3``.
 
 ``LIE`` is None when mink runs its Python path (no compiled extension, or
-``MINK_DISABLE_NATIVE`` set); the IK then calls ``compute_qp_objective`` itself.
+``MINK_DISABLE_NATIVE`` set); the IKs then take mink's own path (``compute_qp_objective``,
+``mink.solve_ik``), whose numbers the port would not match.
 """
 
 from __future__ import annotations
@@ -29,4 +29,4 @@ KERNELS = (
     "se3_jlog",
     "se3_inverse_multiply",
 )
-"""The kernels of ``LIE`` that ``envs.sim.arm_ik`` and ``envs.sim.reach`` call."""
+"""The kernels of ``LIE`` that ``envs.sim.se3_kernels`` ports and ``envs.sim.reach`` calls."""

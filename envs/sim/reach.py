@@ -8,9 +8,9 @@ plus a light ``PostureTask`` (it resolves the redundancy towards the seed), join
 ``orientation_tolerance`` of the target.
 
 Each iteration's QP is ``mink.solve_ik``'s (:meth:`ReachIK.velocity`): the same task residuals
-and limit rows from mink's own kernels, by the same operations in the same order, handed to daqp
-as qpsolvers hands them (tests/test_reach_ik.py compares the two bit for bit), without the
-generic per-call machinery that cost more than half of an iteration.
+and limit rows (compiled, ``envs.sim.ik_qp.reach_ik_residuals``), the same products by numpy,
+handed to daqp as qpsolvers hands them (tests/test_reach_ik.py compares the two bit for bit),
+without the generic per-call machinery that cost more than half of an iteration.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from envs.package_data import PANDA_XML
 from envs.sim import scene
-from envs.sim.ik_qp import reach_ik_qp
+from envs.sim.ik_qp import products_match_numpy, reach_ik_residuals
 from envs.sim.mink_native import LIE
 from fwmg.frames import Frame
 
@@ -87,24 +87,18 @@ class ReachIK:
         self._W[6:] = self.posture_task.cost[:, None] * np.eye(nv)  # constant: J = I
         self._jac = np.empty((6, nv))
         self._h = np.empty(len(rows))
-        self._qp_out = np.empty((nv + 1, nv))  # H, then c (envs.sim.ik_qp.reach_ik_qp)
         scalar = (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
         if not (np.all(np.isin(self.model.jnt_type, scalar)) and self.model.nq == nv):
             raise ValueError("ReachIK's model must have hinge and slide joints only.")
         self._limit_dofs = np.asarray(self.limit.indices, dtype=np.intp)
         self._frame_cost = np.array(self.frame_task.cost, dtype=np.float64)
         self._posture_cost = np.array(self.posture_task.cost, dtype=np.float64)
+        # reach_ik_residuals' scalars: the frame task's, the posture task's and the limit's gain
         self._scalars = np.array(
-            [
-                self.frame_task.gain,
-                self.frame_task.lm_damping,
-                self.posture_task.gain,
-                self.posture_task.lm_damping,
-                self.limit.gain,
-                IK_DAMPING,
-            ],
-            dtype=np.float64,
+            [self.frame_task.gain, self.posture_task.gain, self.limit.gain], dtype=np.float64
         )
+        # The compiled terms where their products are numpy's (envs.sim.ik_qp), else mink's path.
+        self._compiled = LIE is not None and products_match_numpy(nv)
         self.max_iterations = max_iterations
         self.dt = dt
         self.joint_range = self.model.jnt_range[:7].copy()
@@ -147,7 +141,7 @@ class ReachIK:
         iterations = 0
         checkpoint = np.inf
         while iterations < self.max_iterations:
-            err = self._frame_error()[0]
+            err = self._frame_error()
             # |err[:3]| and |err[3:]| as np.linalg.norm computes them: sqrt(x . x)
             position, rotation = err[:3], err[3:]
             position_error = math.sqrt(float(position.dot(position)))
@@ -179,16 +173,15 @@ class ReachIK:
         converged = pos_err < POSITION_TOLERANCE and rot_err < ORIENTATION_TOLERANCE and inside
         return IKResult(q, converged, pos_err, rot_err, iterations)
 
-    def _frame_error(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """The frame task's error (6,) and the TCP pose (wxyz_xyz, 7), as its
-        ``compute_error`` computes them (the pose only with mink's compiled kernels)."""
+    def _frame_error(self) -> NDArray[np.float64]:
+        """The frame task's error (6,), as its ``compute_error`` computes it."""
         if LIE is None:
-            return self.frame_task.compute_error(self.configuration), np.empty(0)
+            return self.frame_task.compute_error(self.configuration)
         data = self.configuration.data
         frame = LIE.xmat_xpos_to_wxyz_xyz(data.site_xmat[self._tcp], data.site_xpos[self._tcp])
         target = self.frame_task.transform_target_to_world
         assert target is not None  # set by solve
-        return LIE.se3_rminus(target.wxyz_xyz, frame), frame
+        return LIE.se3_rminus(target.wxyz_xyz, frame)
 
     def velocity(self) -> NDArray[np.float64]:
         """One iteration's velocity (nv,): ``mink.solve_ik(configuration, [frame_task,
@@ -203,17 +196,17 @@ class ReachIK:
         Raises:
             mink.NoSolutionFound: daqp found no solution.
         """
-        if LIE is None:  # mink without its compiled kernels: its own path
+        if not self._compiled:  # mink without its compiled kernels, or other products
             return self.mink_velocity()
         # mink.solve_ik's configuration.check_limits(safety_break=False) is left out: it only
         # writes a debug log line when q is outside its range and changes nothing below.
         model, data, tcp = self.model, self.configuration.data, self._tcp
         frame_task, posture_task, limit = self.frame_task, self.posture_task, self.limit
-        jac, out = self._jac, self._qp_out
+        W, e, jac, nv = self._W, self._e, self._jac, model.nv
         target = frame_task.transform_target_to_world
         assert target is not None and posture_task.target_q is not None  # set by solve
         mujoco.mj_jacSite(model, data, jac[:3], jac[3:], tcp)
-        reach_ik_qp(
+        reach_ik_residuals(
             data.site_xmat[tcp],
             data.site_xpos[tcp],
             target.wxyz_xyz,
@@ -226,20 +219,18 @@ class ReachIK:
             limit.lower,
             self._limit_dofs,
             self._scalars,
-            self._W,
-            self._e,
+            W,
+            e,
             self._h,
-            out,
         )
-        nv = model.nv
+        frame_mu = frame_task.lm_damping * float(e[:6] @ e[:6])
+        posture_mu = posture_task.lm_damping * float(e[6:] @ e[6:])
+        # mink's _compute_qp_objective
+        H = W.T @ W
+        c = -(e @ W)
+        H.flat[:: nv + 1] += IK_DAMPING + (0.0 + frame_mu + posture_mu)
         x, _, exitflag, _ = daqp.solve(
-            out[:nv],
-            out[nv],
-            self._limit_rows,
-            self._h,
-            self._limit_lower,
-            self._limit_sense,
-            primal_start=None,
+            H, c, self._limit_rows, self._h, self._limit_lower, self._limit_sense, primal_start=None
         )
         if exitflag <= 0:
             raise mink.NoSolutionFound("daqp")

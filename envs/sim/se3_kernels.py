@@ -4,8 +4,8 @@ Why: the IK QPs (``envs.sim.ik_qp``) are assembled inside one compiled call per 
 compiled call cannot reach mink's C extension (``mink.lie._lie_ops_c``, see
 ``envs.sim.mink_native``). These are its C functions line for line: the same expressions,
 evaluated in the same order, each operation rounded on its own (no fused multiply-adds, no
-reassociation: numba's default, as the C extension is compiled without FMA), the same libm
-calls. So each returns mink's numbers to the last bit, which ``tests/test_se3_kernels.py``
+reassociation: numba's default, as the x86-64 C extension is compiled without FMA), the same
+libm calls. So each returns mink's numbers to the last bit, which ``tests/test_se3_kernels.py``
 checks against the C kernels on random poses, small rotations and the branches between.
 
 Poses are ``wxyz_xyz`` (7,) arrays, tangents ``[v; omega]`` (6,), matrices row-major.
