@@ -39,14 +39,13 @@ def kernel_modules() -> list[ModuleType]:
 
 def compiled_signatures() -> dict[str, int]:
     """``{module.kernel: number of compiled specialisations}`` of every numba kernel."""
-    from numba.core.registry import CPUDispatcher
+    from envs.sim.kernel_cache import kernels_of
 
-    counts = {}
-    for module in kernel_modules():
-        for name, value in vars(module).items():
-            if isinstance(value, CPUDispatcher) and value.py_func.__module__ == module.__name__:
-                counts[f"{module.__name__}.{name}"] = len(value.signatures)
-    return counts
+    return {
+        f"{module.__name__}.{kernel.__name__}": len(kernel.signatures)
+        for module in kernel_modules()
+        for kernel in kernels_of(module)
+    }
 
 
 def _fwmg_kernels() -> None:

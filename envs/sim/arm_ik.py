@@ -114,25 +114,32 @@ class ArmIK:
         # Scalar joints only: qpos and dof addresses coincide and q1 ⊖ q2 is q1 - q2, so the
         # QP terms below are mink's own, computed without its generic per-call machinery.
         nv = self.model.nv
-        position_dofs = _box_dofs(position_limit, self.configuration, nv)
-        # +-inf off the limited dofs: gain (q_max - q) = inf there, which no bound is above.
-        self._position_upper = np.full(nv, np.inf)
-        self._position_lower = np.full(nv, -np.inf)
-        self._position_upper[position_dofs] = position_limit.upper[position_dofs]
-        self._position_lower[position_dofs] = position_limit.lower[position_dofs]
-        self._position_gain = float(position_limit.gain)
-        if not 0.0 < self._position_gain <= 1.0:
+        position_gain = float(position_limit.gain)
+        if not 0.0 < position_gain <= 1.0:
             raise ValueError(
-                f"The configuration limit's gain must be in (0, 1], got {self._position_gain}."
+                f"The configuration limit's gain must be in (0, 1], got {position_gain}."
             )
+        if self.posture_task.lm_damping != 0.0:
+            raise ValueError("The posture task must have no LM damping.")
+        # The QP's constant terms (envs.sim.ik_qp's rows): the posture cost w and w^2, the
+        # configuration limit's bounds, +-inf off its dofs (gain (q_max - q) = inf there, which
+        # no bound is above).
+        self._terms = np.empty((N_TERM_ROWS, nv))
+        w = self._terms[POSTURE_COST] = np.asarray(self.posture_task.cost[:nv], dtype=np.float64)
+        self._terms[POSTURE_H] = w * w
+        position_dofs = _box_dofs(position_limit, self.configuration, nv)
+        self._terms[POSITION_UPPER], self._terms[POSITION_LOWER] = np.inf, -np.inf
+        self._terms[POSITION_UPPER, position_dofs] = position_limit.upper[position_dofs]
+        self._terms[POSITION_LOWER, position_dofs] = position_limit.lower[position_dofs]
+        self._scalars = np.empty(N_SCALARS)
+        self._scalars[FRAME_GAIN] = self.frame_task.gain
+        self._scalars[FRAME_LM_DAMPING] = self.frame_task.lm_damping
+        self._scalars[POSTURE_GAIN] = self.posture_task.gain
+        self._scalars[IK_DAMPING] = config.ik_damping
+        self._scalars[POSITION_GAIN] = position_gain
         self._velocity_dofs = as_index(_box_dofs(velocity_limit, self.configuration, nv))
         self._velocity_max = np.array(velocity_limit.limit, dtype=np.float64)
         self._velocity_bounds: dict[float, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-        if self.posture_task.lm_damping != 0.0:
-            raise ValueError("The posture task must have no LM damping.")
-        self._posture_cost = np.array(self.posture_task.cost[:nv], dtype=np.float64)
-        self._posture_h = self._posture_cost * self._posture_cost
-        self._posture_gain = float(self.posture_task.gain)
         # The QP's buffers (envs.sim.ik_qp.arm_ik_qp): H, c, upper and lower in one array.
         self._qp_out = np.empty((nv + 3, nv))
         self._H = self._qp_out[:nv]
@@ -165,16 +172,6 @@ class ArmIK:
         # Compiled QP and pose error where their products are numpy's (envs.sim.ik_qp), else
         # the frame task's objective by mink's own path and the errors by numpy.
         self._compiled = LIE is not None and products_match_numpy(nv)
-        self._terms = np.empty((N_TERM_ROWS, nv))  # envs.sim.ik_qp's rows
-        self._terms[POSTURE_COST], self._terms[POSTURE_H] = self._posture_cost, self._posture_h
-        self._terms[POSITION_UPPER] = self._position_upper
-        self._terms[POSITION_LOWER] = self._position_lower
-        self._scalars = np.empty(N_SCALARS)
-        self._scalars[FRAME_GAIN] = self.frame_task.gain
-        self._scalars[FRAME_LM_DAMPING] = self.frame_task.lm_damping
-        self._scalars[POSTURE_GAIN] = self._posture_gain
-        self._scalars[IK_DAMPING] = config.ik_damping
-        self._scalars[POSITION_GAIN] = self._position_gain
         self._replay: IKRecord | None = None
         self._replay_k = 0
 
@@ -270,10 +267,10 @@ class ArmIK:
 
         The box limits are handed to daqp as simple bounds, which is what makes a tick cheap;
         daqp is called directly (qpsolvers' dispatch would cost as much as the solve). A failed
-        solve raises mink's ``NoSolutionFound``, as ``mink.solve_ik`` does.
+        solve raises mink's ``NoSolutionFound``, as ``mink.solve_ik`` does. Also writes
+        ``v = dq / dt`` into ``self._v`` and the arm's into ``self.qd`` (``velocity_of_step``).
         """
         H, c, upper, lower = self._qp(dt, target)
-        # Writes v = x / dt and qd = v[arm dofs] into self._v and self.qd (velocity_of_step).
         x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, upper, lower, self._sense)
         if exitflag <= 0 or not velocity_of_step(x, dt, self._arm_dofs, self._v, self.qd):
             raise mink.NoSolutionFound("daqp")

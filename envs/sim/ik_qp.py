@@ -19,13 +19,14 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from envs.sim import se3_kernels
-from envs.sim.kernel_cache import forget_when_changed
+from envs.sim.kernel_cache import forget_when_changed, kernels_of
 from envs.sim.se3_kernels import (
     se3_inverse_multiply,
     se3_jlog,
@@ -257,8 +258,8 @@ def reach_ik_residuals(
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _blas_products(
     A: NDArray[np.float64], B: NDArray[np.float64], W: NDArray[np.float64], e: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
-    return np.dot(A, B), np.dot(W.T, W), np.dot(e, W), np.dot(e, e)
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    return np.dot(A, B), np.dot(W.T, W), np.dot(e, W)
 
 
 @functools.cache
@@ -276,7 +277,7 @@ def products_match_numpy(nv: int) -> bool:
     for _ in range(50):
         A, B = rng.normal(size=(6, 6)), rng.normal(size=(6, nv))
         W, e = rng.normal(size=(6, nv)), rng.normal(size=6)
-        AB, WW, eW, _ = _blas_products(A, B, W, e)
+        AB, WW, eW = _blas_products(A, B, W, e)
         if not (
             (A @ B).tobytes() == AB.tobytes()
             and (W.T @ W).tobytes() == WW.tobytes()
@@ -296,19 +297,4 @@ def _dot(x: NDArray[np.float64], y: NDArray[np.float64]) -> float:
 
 
 # These kernels have envs.sim.se3_kernels' compiled in; numba would not notice an edit there.
-forget_when_changed(
-    [
-        _frame_residual,
-        _frame_objective,
-        add_posture_and_limits,
-        arm_ik_qp,
-        pose_error,
-        same_target,
-        velocity_of_step,
-        reach_ik_residuals,
-        _blas_products,
-        _dot,
-    ],
-    [se3_kernels.__file__],
-    "ik_qp",
-)
+forget_when_changed(kernels_of(sys.modules[__name__]), [se3_kernels.__file__], "ik_qp")

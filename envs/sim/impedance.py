@@ -77,16 +77,12 @@ class JointImpedance:
         self.K, self.D, self.limit, self.neg_limit = self._gains
         self.K[self.rel], self.D[self.rel], self.limit[self.rel] = K, D, L
         np.negative(self.limit, out=self.neg_limit)
-        gear = model.actuator_gear[acts, 0]
-        # Unit gears (torque motors) need no division: the product by 1 is exact, and skipped.
-        self.inv_gear: NDArray[np.float64] | None = None if np.all(gear == 1.0) else 1.0 / gear
         self.q_d = np.zeros(width)
         self.qd_d = np.zeros(width)
         self.tau = np.zeros(width)
-        # The actuators as index arrays (the product by a unit gear is exact: torque motors 1.0).
-        self._act_ids = np.asarray(acts, dtype=np.intp)
-        self._rel = np.asarray(self.rel, dtype=np.intp)
-        self._gear_scale = np.ones(len(acts)) if self.inv_gear is None else self.inv_gear.copy()
+        self._act_ids = acts
+        # ctrl = tau / gear as tau * (1 / gear); a unit gear's product is exact (torque motors).
+        self._gear_scale = 1.0 / model.actuator_gear[acts, 0]
         self._blocked = blocked
         self._views: tuple[Any, ...] | None = None
 
@@ -128,7 +124,7 @@ class JointImpedance:
             self.qd_d,
             self._gains,
             self._act_ids,
-            self._rel,
+            self.rel,
             self._gear_scale,
             self.tau,
             ctrl,

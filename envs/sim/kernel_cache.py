@@ -14,7 +14,19 @@ import hashlib
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from types import ModuleType
 from typing import Any
+
+from numba.core.registry import CPUDispatcher
+
+
+def kernels_of(module: ModuleType) -> list[Any]:
+    """The numba kernels defined in ``module`` (not those it imports)."""
+    return [
+        value
+        for value in vars(module).values()
+        if isinstance(value, CPUDispatcher) and value.py_func.__module__ == module.__name__
+    ]
 
 
 def forget_when_changed(kernels: Sequence[Any], dependencies: Sequence[str], name: str) -> bool:
